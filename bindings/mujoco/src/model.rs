@@ -1,0 +1,425 @@
+//! [`Model`]: a compiled, immutable MuJoCo model.
+
+use std::ffi::{CStr, CString};
+use std::mem::MaybeUninit;
+use std::os::raw::c_char;
+use std::path::Path;
+use std::ptr::NonNull;
+use std::sync::Mutex;
+
+use crate::error::MujocoError;
+use crate::ffi;
+use crate::state::StateLayout;
+use crate::sys;
+
+/// MuJoCo's compiler swaps the process-wide error handlers while it runs, so models are compiled
+/// one at a time.
+static LOAD_LOCK: Mutex<()> = Mutex::new(());
+
+/// Name of the in-memory file used to compile a model given as a string.
+const VFS_FILE: &str = "tread_model.xml";
+
+/// Kinds of named MuJoCo objects that [`Model::id`] and [`Model::name`] look up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectKind {
+    /// `<body>`.
+    Body,
+    /// `<joint>` (and `<freejoint>`).
+    Joint,
+    /// `<geom>`.
+    Geom,
+    /// `<site>`.
+    Site,
+    /// `<actuator>` children.
+    Actuator,
+    /// `<tendon>` children.
+    Tendon,
+    /// `<custom><numeric>`.
+    Numeric,
+    /// `<custom><text>`.
+    Text,
+}
+
+impl ObjectKind {
+    fn raw(self) -> i32 {
+        (match self {
+            ObjectKind::Body => sys::mjOBJ_BODY,
+            ObjectKind::Joint => sys::mjOBJ_JOINT,
+            ObjectKind::Geom => sys::mjOBJ_GEOM,
+            ObjectKind::Site => sys::mjOBJ_SITE,
+            ObjectKind::Actuator => sys::mjOBJ_ACTUATOR,
+            ObjectKind::Tendon => sys::mjOBJ_TENDON,
+            ObjectKind::Numeric => sys::mjOBJ_NUMERIC,
+            ObjectKind::Text => sys::mjOBJ_TEXT,
+        }) as i32
+    }
+}
+
+/// Geometric primitive of a geom (`mjtGeom`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeomKind {
+    /// Infinite plane (the floor).
+    Plane,
+    /// Height field.
+    HeightField,
+    /// Sphere; size\[0\] = radius.
+    Sphere,
+    /// Capsule; size\[0\] = radius, size\[1\] = half-length along local z.
+    Capsule,
+    /// Ellipsoid; size = the three radii.
+    Ellipsoid,
+    /// Cylinder; size\[0\] = radius, size\[1\] = half-length along local z.
+    Cylinder,
+    /// Box; size = the three half-sizes.
+    Box,
+    /// Mesh.
+    Mesh,
+    /// A type this wrapper does not know.
+    Other(i32),
+}
+
+/// A compiled MuJoCo model (`mjModel`). Immutable once loaded, hence `Send + Sync`: share it in an
+/// [`std::sync::Arc`] between threads, each with its own [`crate::Data`].
+pub struct Model {
+    ptr: NonNull<sys::mjModel>,
+    origin: String,
+}
+
+// SAFETY: the wrapper never mutates an mjModel after compilation, and MuJoCo only reads the model
+// while stepping (mj_step takes `const mjModel*`), so sharing and sending it is sound.
+unsafe impl Send for Model {}
+// SAFETY: see the `Send` impl: all access through `&Model` is read-only.
+unsafe impl Sync for Model {}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model")
+            .field("origin", &self.origin)
+            .field("nq", &self.nq())
+            .field("nv", &self.nv())
+            .field("nu", &self.nu())
+            .finish()
+    }
+}
+
+impl Drop for Model {
+    fn drop(&mut self) {
+        // SAFETY: ptr came from mj_loadXML, is non-null and is freed only here.
+        unsafe { sys::mj_deleteModel(self.ptr.as_ptr()) }
+    }
+}
+
+fn check_version() -> Result<(), MujocoError> {
+    let library = crate::library_version();
+    let header = sys::mjVERSION_HEADER as i32;
+    if library != header {
+        return Err(MujocoError::VersionMismatch { header, library });
+    }
+    Ok(())
+}
+
+impl Model {
+    /// Loads and compiles an MJCF file. Includes and assets resolve relative to its folder.
+    ///
+    /// # Errors
+    /// [`MujocoError::Load`] with MuJoCo's message if the file is missing or does not compile.
+    pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Model, MujocoError> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        if !path.is_file() {
+            return Err(MujocoError::Io {
+                path: origin,
+                message: "no such file".into(),
+            });
+        }
+        let cpath = CString::new(path.to_string_lossy().as_bytes())
+            .map_err(|_| MujocoError::Nul(origin.clone()))?;
+        Self::load(origin, |err, len| {
+            // SAFETY: cpath is a valid C string, a null VFS makes MuJoCo read from disk, and the
+            // error buffer is valid for `len` bytes.
+            unsafe { sys::mj_loadXML(cpath.as_ptr(), std::ptr::null(), err, len) }
+        })
+    }
+
+    /// Compiles an MJCF document held in memory. It cannot `<include>` other files; their paths
+    /// would not resolve.
+    ///
+    /// # Errors
+    /// [`MujocoError::Load`] with MuJoCo's message if it does not compile.
+    pub fn from_xml_str(xml: &str) -> Result<Model, MujocoError> {
+        let len = i32::try_from(xml.len()).map_err(|_| MujocoError::Load {
+            origin: "<string>".into(),
+            message: "model text larger than 2 GiB".into(),
+        })?;
+        let name = CString::new(VFS_FILE).expect("constant has no NUL");
+        // The VFS is about 2 MB (2000 file names of 1000 bytes): keep it off the stack.
+        let mut vfs: Box<MaybeUninit<sys::mjVFS>> = Box::new_uninit();
+        // SAFETY: mj_defaultVFS initialises every field of the struct it is given.
+        unsafe { sys::mj_defaultVFS(vfs.as_mut_ptr()) };
+        // SAFETY: initialised just above.
+        let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
+        // SAFETY: vfs is initialised, name is a valid C string.
+        let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, name.as_ptr(), len) };
+        if rc != 0 {
+            return Err(MujocoError::Load {
+                origin: "<string>".into(),
+                message: format!("could not create the in-memory file (code {rc})"),
+            });
+        }
+        // SAFETY: mj_makeEmptyFileVFS allocated `len` bytes at filedata[idx] for our file.
+        unsafe {
+            let idx = sys::mj_findFileVFS(&*vfs, name.as_ptr());
+            debug_assert!(idx >= 0);
+            std::ptr::copy_nonoverlapping(
+                xml.as_ptr(),
+                vfs.filedata[idx as usize] as *mut u8,
+                xml.len(),
+            );
+        }
+        let result = Self::load("<string>".into(), |err, elen| {
+            // SAFETY: the VFS holds the file under `name`; the error buffer is valid for `elen`.
+            unsafe { sys::mj_loadXML(name.as_ptr(), &*vfs, err, elen) }
+        });
+        // SAFETY: frees the buffers mj_makeEmptyFileVFS allocated; the box itself drops after.
+        unsafe { sys::mj_deleteVFS(&mut *vfs) };
+        result
+    }
+
+    fn load(
+        origin: String,
+        load: impl FnOnce(*mut c_char, i32) -> *mut sys::mjModel,
+    ) -> Result<Model, MujocoError> {
+        check_version()?;
+        ffi::install_handlers();
+        let mut err = [0 as c_char; 1024];
+        let ptr = {
+            let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
+            load(err.as_mut_ptr(), err.len() as i32)
+        };
+        ffi::log_pending_warnings("compiling the model");
+        match NonNull::new(ptr) {
+            Some(ptr) => Ok(Model { ptr, origin }),
+            None => {
+                // SAFETY: MuJoCo NUL-terminates the error buffer it was given.
+                let message = unsafe { CStr::from_ptr(err.as_ptr()) }
+                    .to_string_lossy()
+                    .trim()
+                    .to_owned();
+                Err(MujocoError::Load { origin, message })
+            }
+        }
+    }
+
+    /// Where the model came from: its path, or `<string>`.
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// The raw model, for fields this wrapper does not expose. Reading through its pointers is
+    /// `unsafe`.
+    pub fn raw(&self) -> &sys::mjModel {
+        // SAFETY: ptr is valid for the life of self and never mutated.
+        unsafe { self.ptr.as_ref() }
+    }
+
+    /// Pointer for FFI calls. MuJoCo functions taking it must not write to it.
+    pub fn as_ptr(&self) -> *const sys::mjModel {
+        self.ptr.as_ptr()
+    }
+
+    /// Number of generalised coordinates.
+    pub fn nq(&self) -> usize {
+        self.raw().nq as usize
+    }
+    /// Number of degrees of freedom.
+    pub fn nv(&self) -> usize {
+        self.raw().nv as usize
+    }
+    /// Number of actuator activations.
+    pub fn na(&self) -> usize {
+        self.raw().na as usize
+    }
+    /// Number of actuators (controls).
+    pub fn nu(&self) -> usize {
+        self.raw().nu as usize
+    }
+    /// Number of bodies, the world body 0 included.
+    pub fn nbody(&self) -> usize {
+        self.raw().nbody as usize
+    }
+    /// Number of joints.
+    pub fn njnt(&self) -> usize {
+        self.raw().njnt as usize
+    }
+    /// Number of geoms.
+    pub fn ngeom(&self) -> usize {
+        self.raw().ngeom as usize
+    }
+    /// Simulation timestep in seconds (`<option timestep>`).
+    pub fn timestep_secs(&self) -> f64 {
+        self.raw().opt.timestep
+    }
+    /// Number of `mjtNum`s in the mjData stack (`<size nstack>`), the arena `mj_copyData` copies.
+    pub fn nstack(&self) -> usize {
+        self.raw().nstack as usize
+    }
+
+    /// The layout of this model's state snapshot.
+    pub fn state_layout(&self) -> StateLayout {
+        StateLayout::new(self.nq(), self.nv(), self.na(), self.nu())
+    }
+
+    /// Id of the named object, if it exists.
+    pub fn id(&self, kind: ObjectKind, name: &str) -> Option<usize> {
+        let cname = CString::new(name).ok()?;
+        // SAFETY: model valid, cname a valid C string.
+        let id = unsafe { sys::mj_name2id(self.as_ptr(), kind.raw(), cname.as_ptr()) };
+        usize::try_from(id).ok()
+    }
+
+    /// Name of an object, if it has one.
+    pub fn name(&self, kind: ObjectKind, id: usize) -> Option<&str> {
+        // SAFETY: model valid; mj_id2name returns null or a pointer into m->names, which lives
+        // as long as the model.
+        let p = unsafe { sys::mj_id2name(self.as_ptr(), kind.raw(), id as i32) };
+        if p.is_null() {
+            return None;
+        }
+        // SAFETY: non-null, NUL-terminated, owned by the model.
+        unsafe { CStr::from_ptr(p) }.to_str().ok().filter(|s| !s.is_empty())
+    }
+
+    /// The numbers of a `<custom><numeric name=... data=...>` field.
+    pub fn numeric(&self, name: &str) -> Option<&[f64]> {
+        let id = self.id(ObjectKind::Numeric, name)?;
+        let m = self.raw();
+        // SAFETY: id < nnumeric; numeric_adr/size index into numeric_data (nnumericdata long).
+        unsafe {
+            let adr = *m.numeric_adr.add(id) as usize;
+            let size = *m.numeric_size.add(id) as usize;
+            Some(std::slice::from_raw_parts(m.numeric_data.add(adr), size))
+        }
+    }
+
+    /// The string of a `<custom><text name=... data=...>` field.
+    pub fn text(&self, name: &str) -> Option<&str> {
+        let id = self.id(ObjectKind::Text, name)?;
+        let m = self.raw();
+        // SAFETY: id < ntext; text_adr points at a NUL-terminated string inside text_data.
+        let s = unsafe { CStr::from_ptr(m.text_data.add(*m.text_adr.add(id) as usize)) };
+        s.to_str().ok()
+    }
+
+    /// Control range `(lo, hi)` of actuator `i`, or `None` if the actuator is not `ctrllimited`.
+    pub fn actuator_ctrlrange(&self, i: usize) -> Option<(f64, f64)> {
+        assert!(i < self.nu(), "actuator {i} out of range");
+        let m = self.raw();
+        // SAFETY: i < nu; ctrllimited has nu entries, ctrlrange 2*nu.
+        unsafe {
+            if *m.actuator_ctrllimited.add(i) == 0 {
+                return None;
+            }
+            Some((*m.actuator_ctrlrange.add(2 * i), *m.actuator_ctrlrange.add(2 * i + 1)))
+        }
+    }
+
+    /// Primitive type of geom `i`.
+    pub fn geom_kind(&self, i: usize) -> GeomKind {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: i < ngeom.
+        let t = unsafe { *self.raw().geom_type.add(i) } as u32;
+        match t {
+            sys::mjGEOM_PLANE => GeomKind::Plane,
+            sys::mjGEOM_HFIELD => GeomKind::HeightField,
+            sys::mjGEOM_SPHERE => GeomKind::Sphere,
+            sys::mjGEOM_CAPSULE => GeomKind::Capsule,
+            sys::mjGEOM_ELLIPSOID => GeomKind::Ellipsoid,
+            sys::mjGEOM_CYLINDER => GeomKind::Cylinder,
+            sys::mjGEOM_BOX => GeomKind::Box,
+            sys::mjGEOM_MESH => GeomKind::Mesh,
+            other => GeomKind::Other(other as i32),
+        }
+    }
+
+    /// Size parameters of geom `i` (meaning depends on [`GeomKind`]).
+    pub fn geom_size(&self, i: usize) -> [f64; 3] {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_size has 3*ngeom entries.
+        unsafe { *(self.raw().geom_size.add(3 * i) as *const [f64; 3]) }
+    }
+
+    /// Bounding-sphere radius of geom `i` (`geom_rbound`).
+    pub fn geom_rbound(&self, i: usize) -> f64 {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_rbound has ngeom entries.
+        unsafe { *self.raw().geom_rbound.add(i) }
+    }
+
+    /// Body that geom `i` belongs to.
+    pub fn geom_body(&self, i: usize) -> usize {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_bodyid has ngeom entries.
+        unsafe { *self.raw().geom_bodyid.add(i) as usize }
+    }
+
+    /// Parent of body `b` (the world body is its own parent).
+    pub fn body_parent(&self, b: usize) -> usize {
+        assert!(b < self.nbody(), "body {b} out of range");
+        // SAFETY: body_parentid has nbody entries.
+        unsafe { *self.raw().body_parentid.add(b) as usize }
+    }
+
+    /// Top-level ancestor of body `b` (the child of the world that holds it).
+    pub fn body_root(&self, b: usize) -> usize {
+        assert!(b < self.nbody(), "body {b} out of range");
+        // SAFETY: body_rootid has nbody entries.
+        unsafe { *self.raw().body_rootid.add(b) as usize }
+    }
+
+    /// Joints of body `b`, as a range of joint ids.
+    pub fn body_joints(&self, b: usize) -> std::ops::Range<usize> {
+        assert!(b < self.nbody(), "body {b} out of range");
+        let m = self.raw();
+        // SAFETY: body_jntadr/body_jntnum have nbody entries.
+        let (adr, num) = unsafe { (*m.body_jntadr.add(b), *m.body_jntnum.add(b)) };
+        if num <= 0 {
+            0..0
+        } else {
+            adr as usize..(adr + num) as usize
+        }
+    }
+
+    /// Type of joint `j` as MuJoCo's `mjtJoint` (0 free, 1 ball, 2 slide, 3 hinge).
+    pub fn joint_type(&self, j: usize) -> u32 {
+        assert!(j < self.njnt(), "joint {j} out of range");
+        // SAFETY: jnt_type has njnt entries.
+        unsafe { *self.raw().jnt_type.add(j) as u32 }
+    }
+
+    /// Address of joint `j`'s first coordinate in qpos.
+    pub fn joint_qpos_adr(&self, j: usize) -> usize {
+        assert!(j < self.njnt(), "joint {j} out of range");
+        // SAFETY: jnt_qposadr has njnt entries.
+        unsafe { *self.raw().jnt_qposadr.add(j) as usize }
+    }
+
+    /// Address of joint `j`'s first DOF in qvel.
+    pub fn joint_dof_adr(&self, j: usize) -> usize {
+        assert!(j < self.njnt(), "joint {j} out of range");
+        // SAFETY: jnt_dofadr has njnt entries.
+        unsafe { *self.raw().jnt_dofadr.add(j) as usize }
+    }
+
+    /// Axis of joint `j` in its body's frame.
+    pub fn joint_axis(&self, j: usize) -> [f64; 3] {
+        assert!(j < self.njnt(), "joint {j} out of range");
+        // SAFETY: jnt_axis has 3*njnt entries.
+        unsafe { *(self.raw().jnt_axis.add(3 * j) as *const [f64; 3]) }
+    }
+
+    /// The model's reference configuration `qpos0`.
+    pub fn qpos0(&self) -> &[f64] {
+        // SAFETY: qpos0 has nq entries and lives as long as the model.
+        unsafe { std::slice::from_raw_parts(self.raw().qpos0, self.nq()) }
+    }
+}

@@ -1,0 +1,93 @@
+//! [`Plan`]: piecewise-constant controls.
+
+/// One piece of a plan: a control held for `steps` propagation steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment<'a> {
+    /// The control vector.
+    pub control: &'a [f64],
+    /// How many steps it is held (at least 1).
+    pub steps: u32,
+}
+
+/// A sequence of piecewise-constant controls, stored flat so that a planner can reuse one plan
+/// buffer for every expansion without allocating.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Plan {
+    control_dim: usize,
+    controls: Vec<f64>,
+    steps: Vec<u32>,
+}
+
+impl Plan {
+    /// An empty plan for controls of `control_dim` numbers.
+    pub fn new(control_dim: usize) -> Self {
+        Plan {
+            control_dim,
+            controls: Vec::new(),
+            steps: Vec::new(),
+        }
+    }
+
+    /// Dimension of each control.
+    pub fn control_dim(&self) -> usize {
+        self.control_dim
+    }
+
+    /// Appends a control held for `steps` steps.
+    ///
+    /// # Panics
+    /// If `control` has the wrong dimension or `steps == 0`.
+    pub fn push(&mut self, control: &[f64], steps: u32) {
+        assert_eq!(control.len(), self.control_dim, "control of wrong dimension");
+        assert!(steps > 0, "a segment is held for at least one step");
+        self.controls.extend_from_slice(control);
+        self.steps.push(steps);
+    }
+
+    /// Appends every segment of `other`.
+    pub fn extend(&mut self, other: &Plan) {
+        assert_eq!(other.control_dim, self.control_dim, "plans of different control dimension");
+        self.controls.extend_from_slice(&other.controls);
+        self.steps.extend_from_slice(&other.steps);
+    }
+
+    /// Removes every segment, keeping the buffers.
+    pub fn clear(&mut self) {
+        self.controls.clear();
+        self.steps.clear();
+    }
+
+    /// Number of segments.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// Whether the plan has no segment.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// Segment `i`.
+    pub fn segment(&self, i: usize) -> Segment<'_> {
+        let d = self.control_dim;
+        Segment {
+            control: &self.controls[i * d..(i + 1) * d],
+            steps: self.steps[i],
+        }
+    }
+
+    /// The segments in order.
+    pub fn segments(&self) -> impl ExactSizeIterator<Item = Segment<'_>> + '_ {
+        (0..self.len()).map(move |i| self.segment(i))
+    }
+
+    /// Total number of steps.
+    pub fn total_steps(&self) -> u64 {
+        self.steps.iter().map(|&s| u64::from(s)).sum()
+    }
+
+    /// Duration in seconds for a system stepping every `step_secs`.
+    pub fn duration_secs(&self, step_secs: f64) -> f64 {
+        self.total_steps() as f64 * step_secs
+    }
+}

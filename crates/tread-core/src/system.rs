@@ -1,0 +1,108 @@
+//! [`System`] and [`Propagator`]: forward propagation, the only primitive the planners use.
+
+use std::fmt;
+
+use crate::{Bounds, Footprint, Plan, Pose2, Trajectory};
+
+/// A robot model for propagation-only planning.
+///
+/// A system is immutable and shared between threads; the per-thread mutable part (simulator
+/// scratch memory) lives in the [`Propagator`]s it hands out. States are flat `f64` vectors of
+/// [`System::state_dim`] numbers whose layout the system defines; planners only look at them
+/// through [`System::pose`] and the bounds.
+pub trait System: Send + Sync {
+    /// Short name, e.g. `diff_drive_first_order`.
+    fn name(&self) -> &str;
+
+    /// Number of numbers in a state.
+    fn state_dim(&self) -> usize;
+
+    /// Names of the state's numbers, for logs and recordings.
+    fn state_names(&self) -> Vec<String>;
+
+    /// Bounds of the control space `U`; `control_bounds().dim()` is the control dimension.
+    fn control_bounds(&self) -> &Bounds;
+
+    /// Seconds per propagation step; a trajectory records one state per step.
+    fn step_secs(&self) -> f64;
+
+    /// Workspace projection of a state: position and heading.
+    fn pose(&self, state: &[f64]) -> Pose2;
+
+    /// The robot's outline seen from above.
+    fn footprint(&self) -> &Footprint;
+
+    /// Upper bound on the planar speed (m/s), for admissible time heuristics.
+    fn max_speed_mps(&self) -> f64;
+
+    /// The state at rest at `pose` (zero velocities), written into `out` (`state_dim` long).
+    fn rest_state(&self, pose: Pose2, out: &mut [f64]);
+
+    /// A new propagator, one per worker thread.
+    fn propagator(&self) -> Box<dyn Propagator>;
+}
+
+/// Forward propagation with per-thread scratch memory.
+pub trait Propagator: Send {
+    /// Propagates `plan` from `start`, replacing `out` with the start state followed by the state
+    /// after every step. Allocates nothing once `out` has grown to the plan's length.
+    ///
+    /// # Errors
+    /// [`Invalid`] at the first step whose state is not valid (a state bound left, a non-finite
+    /// number, a simulator warning). `out` then holds the states up to and including that step. A
+    /// failed propagation never affects the next one.
+    fn propagate(&mut self, start: &[f64], plan: &Plan, out: &mut Trajectory) -> Result<(), Invalid>;
+}
+
+/// Why a propagation stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    /// Index of the offending state in the trajectory (0 = the start state).
+    pub state_index: usize,
+    /// What was wrong.
+    pub reason: InvalidReason,
+}
+
+/// What made a state invalid.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InvalidReason {
+    /// State number `dim` left its bound `[lo, hi]`.
+    StateBound {
+        /// Index of the number in the state.
+        dim: usize,
+        /// Its value.
+        value: f64,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// State number `dim` is NaN or infinite.
+    NonFinite {
+        /// Index of the number in the state.
+        dim: usize,
+    },
+    /// The start state or a control has the wrong dimension, or a control is outside `U`.
+    BadInput(&'static str),
+    /// The simulator reported a problem (MuJoCo warning or error).
+    Simulator(String),
+    /// A system-specific validity rule failed (e.g. the robot tipped over).
+    Rule(String),
+}
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "state {}: ", self.state_index)?;
+        match &self.reason {
+            InvalidReason::StateBound { dim, value, lo, hi } => {
+                write!(f, "state[{dim}] = {value} outside [{lo}, {hi}]")
+            }
+            InvalidReason::NonFinite { dim } => write!(f, "state[{dim}] is not finite"),
+            InvalidReason::BadInput(what) => write!(f, "bad input: {what}"),
+            InvalidReason::Simulator(msg) => write!(f, "simulator: {msg}"),
+            InvalidReason::Rule(msg) => f.write_str(msg),
+        }
+    }
+}
+
+impl std::error::Error for Invalid {}

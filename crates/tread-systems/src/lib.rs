@@ -1,0 +1,40 @@
+//! # tread-systems
+//!
+//! The robots tread plans for, each defined by one MJCF file (see `mjcf/` in the repository):
+//!
+//! - [`FirstOrderDiffDrive`]: state (x, y, θ), controls the two track speeds; propagated with the
+//!   exact solution (arcs of constant curvature), so no integration error.
+//! - [`SecondOrderDiffDrive`]: state (x, y, θ, v_l, v_r), controls the two track accelerations;
+//!   RK4 at the planner step. The track-speed limit is a state bound: leaving it invalidates the
+//!   trajectory.
+//! - [`MujocoSystem`]: any MJCF with actuators, stepped by MuJoCo (the Segway RMP 440 LE).
+//!
+//! [`load_robot`] reads a file and returns the right one. The MJCF is the single source of the
+//! control ranges (actuator `ctrlrange`), the step (`<option timestep>`, times `tread:substeps`
+//! for MuJoCo robots), the footprint (the robot's geoms seen from above) and, for the analytic
+//! drives, their parameters (`<custom><numeric name="tread:...">`).
+//!
+//! ```
+//! use tread_core::{Plan, Pose2, Trajectory};
+//! let robot = tread_systems::load_robot(concat!(env!("CARGO_MANIFEST_DIR"),
+//!     "/../../mjcf/diff_drive_first_order.xml"))?;
+//! let mut start = vec![0.0; robot.system.state_dim()];
+//! robot.system.rest_state(Pose2::new(0.0, 0.0, 0.0), &mut start);
+//! let mut plan = Plan::new(2);
+//! plan.push(&[0.5, 0.5], 10); // 1 s straight at 0.5 m/s
+//! let mut traj = Trajectory::default();
+//! robot.system.propagator().propagate(&start, &plan, &mut traj).unwrap();
+//! let end = robot.system.pose(traj.last().unwrap());
+//! assert!((end.x - 0.5).abs() < 1e-12);
+//! # Ok::<(), tread_systems::RobotError>(())
+//! ```
+
+mod diff_drive;
+mod error;
+mod mujoco_system;
+mod robot;
+
+pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
+pub use error::RobotError;
+pub use mujoco_system::{MujocoPropagator, MujocoSystem};
+pub use robot::{load_robot, load_robot_str, Robot, RobotKind};

@@ -1,0 +1,323 @@
+//! [`MujocoSystem`]: any actuated MJCF model, stepped by MuJoCo.
+
+use std::sync::Arc;
+
+use tread_core::{Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
+use tread_mujoco::{sys, Data, Model, MujocoError, StateLayout};
+
+use crate::error::RobotError;
+use crate::robot::{base_body, control_bounds, footprint, scalar_or};
+
+/// Where the base pose lives in qpos.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PoseMap {
+    /// A free joint: position at `adr..adr+3`, quaternion (w, x, y, z) at `adr+3..adr+7`.
+    Free { adr: usize },
+    /// Slide x, slide y and a hinge about z.
+    Planar { x: usize, y: usize, yaw: usize },
+}
+
+/// A robot simulated by MuJoCo.
+///
+/// State = the snapshot `[time | qpos | qvel | act | ctrl | qacc_warmstart]` of
+/// [`tread_mujoco::StateLayout`] (offset by one: the layout's index 0 is state\[0\]). Restoring it
+/// continues the simulation bitwise identically. One planner step is `tread:substeps` MuJoCo
+/// timesteps (default 1); the trajectory records the state after each planner step.
+///
+/// A step is invalid when MuJoCo raises a warning (bad qacc and the like, or a full contact
+/// buffer) or an error, when qpos/qvel hold a non-finite number, or when the base tilts more
+/// than `tread:max_tilt` radians (if the model sets it).
+pub struct MujocoSystem {
+    model: Arc<Model>,
+    layout: StateLayout,
+    controls: Bounds,
+    substeps: usize,
+    pose_map: PoseMap,
+    footprint: Footprint,
+    max_speed: f64,
+    max_tilt: Option<f64>,
+    name: String,
+}
+
+impl std::fmt::Debug for MujocoSystem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MujocoSystem")
+            .field("model", &self.model)
+            .field("substeps", &self.substeps)
+            .finish()
+    }
+}
+
+impl MujocoSystem {
+    /// Builds the system from a loaded model.
+    ///
+    /// # Errors
+    /// [`RobotError::Model`] if an actuator is unlimited, the base has neither a free joint nor
+    /// planar (slide x, slide y, hinge z) joints, or no speed bound can be derived
+    /// (`tread:max_speed`, or `tread:wheel_radius` times the largest wheel-speed control).
+    pub fn new(model: Arc<Model>) -> Result<Self, RobotError> {
+        let controls = control_bounds(&model)?;
+        let base = base_body(&model)?;
+        let pose_map = pose_map(&model, base)?;
+        let footprint = footprint(&model)?;
+        let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
+        if substeps < 1.0 || substeps.fract() != 0.0 {
+            return Err(RobotError::model(model.origin(), "tread:substeps must be a whole number >= 1"));
+        }
+        let max_ctrl = controls.lo().iter().chain(controls.hi()).fold(0.0f64, |m, v| m.max(v.abs()));
+        let max_speed = match (model.numeric("tread:max_speed"), model.numeric("tread:wheel_radius")) {
+            (Some(_), _) => scalar_or(&model, "tread:max_speed", 0.0)?,
+            (None, Some(_)) => scalar_or(&model, "tread:wheel_radius", 0.0)? * max_ctrl,
+            (None, None) => {
+                return Err(RobotError::model(
+                    model.origin(),
+                    "set <numeric name=\"tread:max_speed\"> (m/s) or tread:wheel_radius: the planner's \
+                     time heuristic needs a speed bound",
+                ))
+            }
+        };
+        let max_tilt = model
+            .numeric("tread:max_tilt")
+            .map(|_| scalar_or(&model, "tread:max_tilt", 0.0))
+            .transpose()?;
+        let name = model
+            .origin()
+            .rsplit('/')
+            .next()
+            .unwrap_or("mujoco")
+            .trim_end_matches(".xml")
+            .to_owned();
+        Ok(MujocoSystem {
+            layout: model.state_layout(),
+            model,
+            controls,
+            substeps: substeps as usize,
+            pose_map,
+            footprint,
+            max_speed,
+            max_tilt,
+            name,
+        })
+    }
+
+    /// The MuJoCo model.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// Layout of the state vector.
+    pub fn layout(&self) -> StateLayout {
+        self.layout
+    }
+
+    /// MuJoCo timesteps per planner step.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// A propagator with its own `mjData` (the concrete type, for direct access to the data).
+    ///
+    /// # Errors
+    /// If MuJoCo cannot allocate the data.
+    pub fn mujoco_propagator(&self) -> Result<MujocoPropagator, MujocoError> {
+        Ok(MujocoPropagator {
+            data: Data::new(self.model.clone())?,
+            layout: self.layout,
+            controls: self.controls.clone(),
+            substeps: self.substeps,
+            pose_map: self.pose_map,
+            max_tilt: self.max_tilt,
+        })
+    }
+}
+
+fn pose_map(model: &Model, base: usize) -> Result<PoseMap, RobotError> {
+    let joints = model.body_joints(base);
+    let first = joints.start;
+    if !joints.is_empty() && model.joint_type(first) == sys::mjJNT_FREE {
+        return Ok(PoseMap::Free {
+            adr: model.joint_qpos_adr(first),
+        });
+    }
+    let (mut x, mut y, mut yaw) = (None, None, None);
+    for j in joints {
+        let axis = model.joint_axis(j);
+        let along = |k: usize| (axis[k].abs() - 1.0).abs() < 1e-9;
+        match model.joint_type(j) {
+            sys::mjJNT_SLIDE if along(0) => x = Some(model.joint_qpos_adr(j)),
+            sys::mjJNT_SLIDE if along(1) => y = Some(model.joint_qpos_adr(j)),
+            sys::mjJNT_HINGE if along(2) => yaw = Some(model.joint_qpos_adr(j)),
+            _ => {}
+        }
+    }
+    match (x, y, yaw) {
+        (Some(x), Some(y), Some(yaw)) => Ok(PoseMap::Planar { x, y, yaw }),
+        _ => Err(RobotError::model(
+            model.origin(),
+            "the base body needs a <freejoint> or slide-x, slide-y and hinge-z joints to have a planar pose",
+        )),
+    }
+}
+
+fn yaw_of(q: &[f64]) -> f64 {
+    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+}
+
+/// Tilt of the body's z axis from the world's vertical (rad).
+fn tilt_of(q: &[f64]) -> f64 {
+    let zz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+    zz.clamp(-1.0, 1.0).acos()
+}
+
+impl PoseMap {
+    fn pose(&self, qpos: &[f64]) -> Pose2 {
+        match *self {
+            PoseMap::Free { adr } => Pose2::new(qpos[adr], qpos[adr + 1], yaw_of(&qpos[adr + 3..adr + 7])),
+            PoseMap::Planar { x, y, yaw } => Pose2::new(qpos[x], qpos[y], qpos[yaw]),
+        }
+    }
+}
+
+impl System for MujocoSystem {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn state_dim(&self) -> usize {
+        self.layout.len()
+    }
+    fn state_names(&self) -> Vec<String> {
+        let l = self.layout;
+        let mut names = vec!["time".to_owned()];
+        names.extend((0..l.nq).map(|i| format!("qpos[{i}]")));
+        names.extend((0..l.nv).map(|i| format!("qvel[{i}]")));
+        names.extend((0..l.na).map(|i| format!("act[{i}]")));
+        names.extend((0..l.nu).map(|i| format!("ctrl[{i}]")));
+        names.extend((0..l.nv).map(|i| format!("qacc_warmstart[{i}]")));
+        names
+    }
+    fn control_bounds(&self) -> &Bounds {
+        &self.controls
+    }
+    fn step_secs(&self) -> f64 {
+        self.model.timestep_secs() * self.substeps as f64
+    }
+    fn pose(&self, state: &[f64]) -> Pose2 {
+        self.pose_map.pose(&state[self.layout.qpos()])
+    }
+    fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+    fn max_speed_mps(&self) -> f64 {
+        self.max_speed
+    }
+    fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
+        out.fill(0.0);
+        let qpos = &mut out[self.layout.qpos()];
+        qpos.copy_from_slice(self.model.qpos0());
+        match self.pose_map {
+            PoseMap::Free { adr } => {
+                qpos[adr] = pose.x;
+                qpos[adr + 1] = pose.y;
+                let (s, c) = (0.5 * pose.theta).sin_cos();
+                qpos[adr + 3..adr + 7].copy_from_slice(&[c, 0.0, 0.0, s]);
+            }
+            PoseMap::Planar { x, y, yaw } => {
+                qpos[x] = pose.x;
+                qpos[y] = pose.y;
+                qpos[yaw] = pose.theta;
+            }
+        }
+    }
+    fn propagator(&self) -> Box<dyn Propagator> {
+        match self.mujoco_propagator() {
+            Ok(p) => Box::new(p),
+            // mj_makeData only fails when memory runs out; a planner cannot go on without it.
+            Err(e) => panic!("cannot allocate MuJoCo data for {}: {e}", self.model.origin()),
+        }
+    }
+}
+
+/// A [`Propagator`] owning one `mjData`.
+pub struct MujocoPropagator {
+    data: Data,
+    layout: StateLayout,
+    controls: Bounds,
+    substeps: usize,
+    pose_map: PoseMap,
+    max_tilt: Option<f64>,
+}
+
+impl MujocoPropagator {
+    /// The underlying MuJoCo data (its state is the last propagated one).
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+
+    fn check(&self, index: usize) -> Result<(), Invalid> {
+        let d = &self.data;
+        let qpos = d.qpos();
+        for (offset, v) in [(self.layout.qpos().start, qpos), (self.layout.qvel().start, d.qvel())] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Invalid {
+                    state_index: index,
+                    reason: InvalidReason::NonFinite { dim: offset + i },
+                });
+            }
+        }
+        if let (Some(limit), PoseMap::Free { adr }) = (self.max_tilt, self.pose_map) {
+            let tilt = tilt_of(&qpos[adr + 3..adr + 7]);
+            if tilt > limit {
+                return Err(Invalid {
+                    state_index: index,
+                    reason: InvalidReason::Rule(format!("base tilted {tilt:.3} rad > tread:max_tilt {limit}")),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Propagator for MujocoPropagator {
+    fn propagate(&mut self, start: &[f64], plan: &Plan, out: &mut Trajectory) -> Result<(), Invalid> {
+        let dim = self.layout.len();
+        out.reset(dim, self.data.model().timestep_secs() * self.substeps as f64);
+        let bad = |what| Invalid {
+            state_index: 0,
+            reason: InvalidReason::BadInput(what),
+        };
+        if plan.control_dim() != self.controls.dim() {
+            return Err(bad("plan of wrong control dimension"));
+        }
+        if plan.segments().any(|s| !self.controls.contains(s.control)) {
+            return Err(bad("control outside the actuators' ctrlrange"));
+        }
+        self.data.restore_state(start).map_err(|_| bad("start state of wrong dimension"))?;
+        out.reserve(plan.total_steps() as usize + 1);
+        out.push(start);
+        self.check(0)?;
+        let mut index = 0;
+        for seg in plan.segments() {
+            self.data.ctrl_mut().copy_from_slice(seg.control);
+            for _ in 0..seg.steps {
+                index += 1;
+                let stepped = if self.substeps == 1 {
+                    self.data.step()
+                } else {
+                    self.data.step_n(self.substeps)
+                };
+                let data = &self.data;
+                out.push_with(|slot| {
+                    data.save_state(slot).expect("slot has the layout's length");
+                });
+                if let Err(e) = stepped {
+                    return Err(Invalid {
+                        state_index: index,
+                        reason: InvalidReason::Simulator(e.to_string()),
+                    });
+                }
+                self.check(index)?;
+            }
+        }
+        Ok(())
+    }
+}

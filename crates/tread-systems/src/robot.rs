@@ -1,0 +1,286 @@
+//! Reading a robot from its MJCF: kind, control bounds, step, footprint, parameters.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use tread_core::{Bounds, Footprint, System};
+use tread_mujoco::{Data, GeomKind, Model, ObjectKind};
+
+use crate::diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
+use crate::error::RobotError;
+use crate::mujoco_system::MujocoSystem;
+
+/// Which propagator a robot file asks for (`<custom><text name="tread:system">`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotKind {
+    /// `diff_drive_first_order`: analytic, exact arcs.
+    DiffDriveFirstOrder,
+    /// `diff_drive_second_order`: analytic, RK4.
+    DiffDriveSecondOrder,
+    /// `mujoco` (or no `tread:system` text): stepped by MuJoCo.
+    Mujoco,
+}
+
+/// A robot built from its MJCF file, with the planner defaults the file carries.
+#[derive(Clone)]
+pub struct Robot {
+    /// Which propagator it uses.
+    pub kind: RobotKind,
+    /// The system to plan with.
+    pub system: Arc<dyn System>,
+    /// Range of steps a random control is held, inclusive (`tread:hold_steps`, default 1..=50).
+    pub hold_steps: (u32, u32),
+    /// Goal tolerance in x, y (m) (`tread:goal_radius`, default 0.5).
+    pub goal_radius_m: f64,
+    /// The file it came from.
+    pub origin: String,
+}
+
+impl std::fmt::Debug for Robot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Robot")
+            .field("kind", &self.kind)
+            .field("system", &self.system.name())
+            .field("origin", &self.origin)
+            .finish()
+    }
+}
+
+/// Loads the robot defined by an MJCF file.
+///
+/// # Errors
+/// [`RobotError::Mujoco`] with MuJoCo's message if the file does not load;
+/// [`RobotError::Model`] if it lacks what tread needs (limited actuators, a base body with a free
+/// or planar joint, the drive parameters of an analytic robot).
+pub fn load_robot(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
+    build(Arc::new(Model::from_xml_file(path)?))
+}
+
+/// Loads a robot from MJCF text (which cannot `<include>` other files).
+///
+/// # Errors
+/// As [`load_robot`].
+pub fn load_robot_str(xml: &str) -> Result<Robot, RobotError> {
+    build(Arc::new(Model::from_xml_str(xml)?))
+}
+
+fn build(model: Arc<Model>) -> Result<Robot, RobotError> {
+    let origin = model.origin().to_owned();
+    let kind = match model.text("tread:system") {
+        Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,
+        Some("diff_drive_second_order") => RobotKind::DiffDriveSecondOrder,
+        Some("mujoco") | None => RobotKind::Mujoco,
+        Some(other) => {
+            return Err(RobotError::model(
+                &origin,
+                format!(
+                    "tread:system is {other:?}; expected diff_drive_first_order, \
+                     diff_drive_second_order or mujoco"
+                ),
+            ))
+        }
+    };
+    let hold = numeric_or(&model, "tread:hold_steps", &[1.0, 50.0])?;
+    let hold_steps = match hold.as_slice() {
+        [lo, hi] if *lo >= 1.0 && lo <= hi => (*lo as u32, *hi as u32),
+        _ => {
+            return Err(RobotError::model(
+                &origin,
+                format!("tread:hold_steps must be two numbers 1 <= lo <= hi, got {hold:?}"),
+            ))
+        }
+    };
+    let goal_radius_m = scalar_or(&model, "tread:goal_radius", 0.5)?;
+    let system: Arc<dyn System> = match kind {
+        RobotKind::DiffDriveFirstOrder => {
+            Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?))
+        }
+        RobotKind::DiffDriveSecondOrder => {
+            let p = diff_drive_params(&model)?;
+            let limit = scalar(&model, "tread:track_speed_limit")?;
+            let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
+            Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
+        }
+        RobotKind::Mujoco => Arc::new(MujocoSystem::new(model)?),
+    };
+    Ok(Robot {
+        kind,
+        system,
+        hold_steps,
+        goal_radius_m,
+        origin,
+    })
+}
+
+fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> {
+    let controls = control_bounds(model)?;
+    if controls.dim() != 2 {
+        return Err(RobotError::model(
+            model.origin(),
+            format!("a differential drive has 2 actuators (left, right), this model has {}", controls.dim()),
+        ));
+    }
+    let track_width_m = scalar(model, "tread:track_width")?;
+    if track_width_m <= 0.0 {
+        return Err(RobotError::model(model.origin(), "tread:track_width must be positive"));
+    }
+    Ok(DiffDriveParams {
+        track_width_m,
+        controls,
+        step_secs: model.timestep_secs(),
+        footprint: footprint(model)?,
+    })
+}
+
+pub(crate) fn scalar(model: &Model, name: &str) -> Result<f64, RobotError> {
+    match model.numeric(name) {
+        Some([v]) if v.is_finite() => Ok(*v),
+        Some(v) => Err(RobotError::model(
+            model.origin(),
+            format!("<numeric name=\"{name}\"> must hold one finite number, it holds {v:?}"),
+        )),
+        None => Err(RobotError::model(
+            model.origin(),
+            format!("missing <custom><numeric name=\"{name}\" data=\"...\"/>"),
+        )),
+    }
+}
+
+pub(crate) fn scalar_or(model: &Model, name: &str, default: f64) -> Result<f64, RobotError> {
+    if model.numeric(name).is_none() {
+        return Ok(default);
+    }
+    scalar(model, name)
+}
+
+fn numeric_or(model: &Model, name: &str, default: &[f64]) -> Result<Vec<f64>, RobotError> {
+    Ok(model.numeric(name).unwrap_or(default).to_vec())
+}
+
+/// Control bounds from the actuators' `ctrlrange`, in actuator order.
+pub(crate) fn control_bounds(model: &Model) -> Result<Bounds, RobotError> {
+    if model.nu() == 0 {
+        return Err(RobotError::model(model.origin(), "the model has no actuators: nothing to control"));
+    }
+    let mut lo = Vec::with_capacity(model.nu());
+    let mut hi = Vec::with_capacity(model.nu());
+    for i in 0..model.nu() {
+        let name = model.name(ObjectKind::Actuator, i).unwrap_or("(unnamed)").to_owned();
+        let (l, h) = model.actuator_ctrlrange(i).ok_or_else(|| {
+            RobotError::model(
+                model.origin(),
+                format!("actuator {i} ({name}) has no ctrlrange: the control space must be bounded"),
+            )
+        })?;
+        if !(l < h) {
+            return Err(RobotError::model(
+                model.origin(),
+                format!("actuator {i} ({name}) has an empty ctrlrange [{l}, {h}]"),
+            ));
+        }
+        lo.push(l);
+        hi.push(h);
+    }
+    Ok(Bounds::new(lo, hi))
+}
+
+/// The robot's base body: `tread:base` if given, else the first body under the world that has a
+/// joint.
+pub(crate) fn base_body(model: &Model) -> Result<usize, RobotError> {
+    if let Some(name) = model.text("tread:base") {
+        return model.id(ObjectKind::Body, name).ok_or_else(|| {
+            RobotError::model(model.origin(), format!("tread:base names body {name:?}, which does not exist"))
+        });
+    }
+    (1..model.nbody())
+        .find(|&b| model.body_parent(b) == 0 && !model.body_joints(b).is_empty())
+        .ok_or_else(|| RobotError::model(model.origin(), "no movable body under <worldbody>: where is the robot?"))
+}
+
+/// Convex hull of the robot's geoms (every geom in the base body's subtree) projected on the
+/// ground plane, in the base frame at the reference configuration.
+pub(crate) fn footprint(model: &Arc<Model>) -> Result<Footprint, RobotError> {
+    let base = base_body(model)?;
+    // Positions come from MuJoCo's own kinematics at qpos0.
+    let mut data = Data::new(model.clone())?;
+    data.forward()?;
+    let origin = data.body_xpos(base);
+    let q = data.body_xquat(base);
+    let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+    let (s, c) = yaw.sin_cos();
+    let mut pts = Vec::new();
+    let m: &Model = model;
+    for g in 0..m.ngeom() {
+        if m.body_root(m.geom_body(g)) != m.body_root(base) || m.geom_body(g) == 0 {
+            continue;
+        }
+        let pos = data.geom_xpos(g);
+        let r = data.geom_xmat(g);
+        let size = m.geom_size(g);
+        let mut add_local = |p: [f64; 3]| {
+            // world = pos + R p, then into the base frame (planar).
+            let w = [
+                pos[0] + r[0] * p[0] + r[1] * p[1] + r[2] * p[2] - origin[0],
+                pos[1] + r[3] * p[0] + r[4] * p[1] + r[5] * p[2] - origin[1],
+            ];
+            pts.push([c * w[0] + s * w[1], -s * w[0] + c * w[1]]);
+        };
+        const N: usize = 24;
+        let ring = |k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / N as f64;
+            (a.cos(), a.sin())
+        };
+        match m.geom_kind(g) {
+            GeomKind::Box => {
+                for k in 0..8 {
+                    let sx = if k & 1 == 0 { -1.0 } else { 1.0 };
+                    let sy = if k & 2 == 0 { -1.0 } else { 1.0 };
+                    let sz = if k & 4 == 0 { -1.0 } else { 1.0 };
+                    add_local([sx * size[0], sy * size[1], sz * size[2]]);
+                }
+            }
+            GeomKind::Cylinder => {
+                for k in 0..N {
+                    let (ca, sa) = ring(k);
+                    for z in [-size[1], size[1]] {
+                        add_local([size[0] * ca, size[0] * sa, z]);
+                    }
+                }
+            }
+            GeomKind::Capsule => {
+                for k in 0..N {
+                    let (ca, sa) = ring(k);
+                    for z in [-size[1], size[1]] {
+                        // the silhouette of each end sphere, in three orthogonal rings
+                        add_local([size[0] * ca, size[0] * sa, z]);
+                        add_local([size[0] * ca, 0.0, z + size[0] * sa]);
+                        add_local([0.0, size[0] * ca, z + size[0] * sa]);
+                    }
+                }
+            }
+            GeomKind::Sphere | GeomKind::Ellipsoid => {
+                let (a, b, cc) = match m.geom_kind(g) {
+                    GeomKind::Sphere => (size[0], size[0], size[0]),
+                    _ => (size[0], size[1], size[2]),
+                };
+                for k in 0..N {
+                    let (ca, sa) = ring(k);
+                    add_local([a * ca, b * sa, 0.0]);
+                    add_local([a * ca, 0.0, cc * sa]);
+                    add_local([0.0, b * ca, cc * sa]);
+                }
+            }
+            GeomKind::Plane | GeomKind::HeightField => {}
+            GeomKind::Mesh | GeomKind::Other(_) => {
+                // Conservative: the bounding sphere's equator.
+                let rb = m.geom_rbound(g);
+                for k in 0..N {
+                    let (ca, sa) = ring(k);
+                    let w = [pos[0] + rb * ca - origin[0], pos[1] + rb * sa - origin[1]];
+                    pts.push([c * w[0] + s * w[1], -s * w[0] + c * w[1]]);
+                }
+            }
+        }
+    }
+    Footprint::convex_hull(&pts).map_err(|e| RobotError::model(m.origin(), format!("robot footprint: {e}")))
+}

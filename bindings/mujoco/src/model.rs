@@ -215,6 +215,12 @@ impl Model {
         &self.origin
     }
 
+    /// The model's name (`<mujoco model="...">`), empty if unnamed.
+    pub fn model_name(&self) -> &str {
+        // SAFETY: m->names starts with the model's NUL-terminated name and lives as long as self.
+        unsafe { CStr::from_ptr(self.raw().names) }.to_str().unwrap_or("")
+    }
+
     /// The raw model, for fields this wrapper does not expose. Reading through its pointers is
     /// `unsafe`.
     pub fn raw(&self) -> &sys::mjModel {

@@ -1,1 +1,51 @@
-fn main(){}
+//! Propagation throughput of each system: one 500-step plan of 10 segments per iteration.
+//! Criterion reports time per plan; steps/s = 500 / that time.
+//!
+//! Run: `cargo bench -p tread-systems --bench propagation`.
+
+#![allow(missing_docs, reason = "criterion_group! generates undocumented functions")]
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rand::SeedableRng;
+use tread_core::{Plan, Pose2, Trajectory};
+use tread_systems::load_robot;
+
+fn propagation(c: &mut Criterion) {
+    let mut g = c.benchmark_group("propagate_500_steps");
+    g.throughput(Throughput::Elements(500));
+    for file in ["diff_drive_first_order.xml", "diff_drive_second_order.xml", "segway_rmp440le.xml"] {
+        let robot = load_robot(format!("{}/../../mjcf/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let s = &robot.system;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut plan = Plan::new(2);
+        let mut u = [0.0; 2];
+        for _ in 0..10 {
+            s.control_bounds().sample_into(&mut rng, &mut u);
+            if file.contains("second") {
+                u = [u[0] * 0.1, u[0] * 0.1]; // stay inside the track-speed bound for 5 s
+            }
+            plan.push(&u, 50);
+        }
+        let mut start = vec![0.0; s.state_dim()];
+        s.rest_state(Pose2::default(), &mut start);
+        let mut p = s.propagator();
+        let mut t = Trajectory::default();
+        p.propagate(&start, &plan, &mut t).expect("benchmark plan is valid");
+        g.bench_function(s.name().to_owned(), |b| {
+            b.iter(|| {
+                p.propagate(black_box(&start), &plan, &mut t).unwrap();
+                black_box(t.len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
+    targets = propagation
+}
+criterion_main!(benches);

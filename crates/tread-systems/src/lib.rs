@@ -38,3 +38,25 @@ pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive}
 pub use error::RobotError;
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
 pub use robot::{load_robot, load_robot_str, Robot, RobotKind};
+
+/// The robot models shipped in the repository's `mjcf/` folder, embedded in the binary so tread
+/// runs without the repository at hand.
+pub mod builtin {
+    use crate::{load_robot_str, Robot, RobotError};
+
+    /// `(name, MJCF text)` of every built-in robot.
+    pub const ROBOTS: [(&str, &str); 3] = [
+        ("first-order", include_str!("../../../mjcf/diff_drive_first_order.xml")),
+        ("second-order", include_str!("../../../mjcf/diff_drive_second_order.xml")),
+        ("segway", include_str!("../../../mjcf/segway_rmp440le.xml")),
+    ];
+
+    /// Loads a built-in robot by name (`first-order`, `second-order`, `segway`).
+    pub fn robot(name: &str) -> Option<Result<Robot, RobotError>> {
+        let (name, xml) = ROBOTS.iter().find(|(n, _)| *n == name)?;
+        Some(load_robot_str(xml).map(|mut r| {
+            r.origin = format!("built-in {name}");
+            r
+        }))
+    }
+}

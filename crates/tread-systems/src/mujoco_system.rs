@@ -80,13 +80,10 @@ impl MujocoSystem {
             .numeric("tread:max_tilt")
             .map(|_| scalar_or(&model, "tread:max_tilt", 0.0))
             .transpose()?;
-        let name = model
-            .origin()
-            .rsplit('/')
-            .next()
-            .unwrap_or("mujoco")
-            .trim_end_matches(".xml")
-            .to_owned();
+        let name = match model.model_name() {
+            "" => "mujoco".to_owned(),
+            n => n.to_owned(),
+        };
         Ok(MujocoSystem {
             layout: model.state_layout(),
             model,

@@ -172,7 +172,7 @@ pub(crate) fn control_bounds(model: &Model) -> Result<Bounds, RobotError> {
                 format!("actuator {i} ({name}) has no ctrlrange: the control space must be bounded"),
             )
         })?;
-        if !(l < h) {
+        if l.partial_cmp(&h) != Some(std::cmp::Ordering::Less) {
             return Err(RobotError::model(
                 model.origin(),
                 format!("actuator {i} ({name}) has an empty ctrlrange [{l}, {h}]"),

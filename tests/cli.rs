@@ -1,0 +1,95 @@
+//! `tread` as a user runs it.
+
+use tread_e2e::{repo, tread};
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn straight_plan_ends_where_the_closed_form_says() {
+    let o = tread(&["propagate", "--robot", "first-order", "--start", "1,2,0.5", "--plan", "0.5,0.5:20", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["valid"], true);
+    assert_eq!(v["steps"], 20);
+    let (x, y) = (v["end"]["x"].as_f64().unwrap(), v["end"]["y"].as_f64().unwrap());
+    assert!((x - (1.0 + 0.5_f64.cos())).abs() < 1e-12 && (y - (2.0 + 0.5_f64.sin())).abs() < 1e-12);
+}
+
+#[test]
+fn csv_and_svg_are_written_with_every_state() {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, svg) = (dir.join("t.csv"), dir.join("t.svg"));
+    let o = tread(&[
+        "propagate", "--robot", "segway", "--plan", "4,4:20;-2,3:10",
+        "--csv", csv.to_str().unwrap(), "--svg", svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 31, "header + start + 30 steps");
+    assert!(lines[0].starts_with("t,pose_x,pose_y,pose_theta,time,qpos[0]"));
+    let last: Vec<f64> = lines[31].split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((last[0] - 1.5).abs() < 1e-12, "30 steps of 0.05 s");
+    assert!(last[1] > 0.5, "the Segway drove forward: x = {}", last[1]);
+    let pic = std::fs::read_to_string(&svg).unwrap();
+    assert!(pic.starts_with("<svg") && pic.contains("<polyline") && pic.matches("<polygon").count() >= 2);
+}
+
+#[test]
+fn a_state_bound_violation_fails_with_its_reason() {
+    let o = tread(&["propagate", "--robot", "second-order", "--plan", "0.2,0.2:50"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("outside [-0.7, 0.7]"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_broken_mjcf_is_reported_with_mujocos_message() {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.xml");
+    std::fs::write(&bad, "<mujoco><worldbody><body><geom size=\"0.1\"></body></mujoco>").unwrap();
+    let o = tread(&["propagate", "--robot", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("MuJoCo could not load") && err.contains("bad.xml"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // an MJCF that loads but has no actuators names the problem
+    let inert = dir.join("inert.xml");
+    std::fs::write(&inert, "<mujoco><worldbody><body><freejoint/><geom size=\"0.1\"/></body></worldbody></mujoco>").unwrap();
+    let err = stderr(&tread(&["propagate", "--robot", inert.to_str().unwrap()]));
+    assert!(err.contains("no actuators"), "{err}");
+}
+
+#[test]
+fn robots_from_files_and_built_ins_agree() {
+    let file = repo().join("mjcf/diff_drive_first_order.xml");
+    let a = tread(&["propagate", "--robot", file.to_str().unwrap(), "--json"]);
+    let b = tread(&["propagate", "--robot", "first-order", "--json"]);
+    let end = |o: &std::process::Output| {
+        let v: serde_json::Value = serde_json::from_str(stdout(o).trim()).unwrap();
+        v["end"].clone()
+    };
+    assert_eq!(end(&a), end(&b));
+    let list = stdout(&tread(&["robots"]));
+    for name in ["first-order", "second-order", "segway"] {
+        assert!(list.contains(name), "{list}");
+    }
+}
+
+#[test]
+fn malformed_plans_are_rejected_with_the_segment_named() {
+    let err = stderr(&tread(&["propagate", "--plan", "0.1,0.1:5;0.2:3"]));
+    assert!(err.contains("plan segment 1") && err.contains("1 controls given"), "{err}");
+    let err = stderr(&tread(&["propagate", "--plan", "0.1,0.1:0"]));
+    assert!(err.contains("at least one step"), "{err}");
+    let err = stderr(&tread(&["propagate", "--plan", "0.9,0.1:3"]));
+    assert!(err.contains("outside the control bounds"), "{err}");
+}

@@ -14,11 +14,11 @@ pub struct Args {
     #[arg(long, default_value = "first-order")]
     robot: String,
     /// Start pose "x,y,theta" (m, m, rad); the robot starts at rest.
-    #[arg(long, default_value = "0,0,0")]
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
     start: String,
     /// Plan: segments "u1,u2:steps" separated by ';'. Default: a tour through the control space
     /// (straight, arc, turn in place, reverse) scaled to the robot's control bounds.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     plan: Option<String>,
     /// Where to write the trajectory (CSV: time and the state's named numbers).
     #[arg(long)]

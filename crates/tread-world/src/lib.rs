@@ -1,0 +1,34 @@
+//! # tread-world
+//!
+//! Worlds for planning and the informed local goals of the paper (Section IV):
+//!
+//! - [`OccupancyGrid`] obstacle maps: Moving AI `.map`/`.scen` files ([`movingai`]) and a seeded
+//!   city-map generator ([`citygen`]);
+//! - [`CostMap`] traversability maps, c_tv in \[0, 1\], from PGM/PNG files or a seeded terrain
+//!   generator, and the path cost ∫ exp(K·c_tv) dt ([`CostMapCost`]);
+//! - [`CollisionChecker`]: the robot footprint against a map, fast through a clearance field and
+//!   exact (parry2d) near obstacles, along whole trajectories;
+//! - [`ProblemSet`]: seeded, saved start/goal pairs;
+//! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
+//! - [`lower_bound`]: the physical limit every planner result is compared against.
+
+pub mod citygen;
+mod collision;
+mod costmap;
+mod edt;
+mod error;
+mod grid;
+mod los;
+mod medial;
+pub mod movingai;
+mod problems;
+mod thetastar;
+
+pub use collision::CollisionChecker;
+pub use costmap::{CostMap, CostMapCost, DEFAULT_K};
+pub use edt::FeatureTransform;
+pub use error::WorldError;
+pub use grid::{GridFrame, OccupancyGrid};
+pub use medial::{LocalGoal, MedialAxisField, MedialAxisParams};
+pub use problems::{Problem, ProblemSet};
+pub use thetastar::{lower_bound, CostField};

@@ -1,0 +1,404 @@
+//! [`MedialAxisField`]: the paper's medial-axis local-goal field φ(p, p_G) among obstacles.
+
+use std::collections::{BinaryHeap, VecDeque};
+
+use serde::{Deserialize, Serialize};
+
+use crate::edt::FeatureTransform;
+use crate::error::WorldError;
+use crate::grid::{GridFrame, OccupancyGrid};
+use crate::los::traverse;
+
+/// Tunables of [`MedialAxisField::new`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MedialAxisParams {
+    /// Clearance a cell needs to be used at all, and that lines of sight keep (m). The robot's
+    /// inscribed radius is a good value.
+    pub clearance_m: f64,
+    /// Two 4-neighbours whose nearest obstacles are more than this many cells apart put the
+    /// medial axis between them.
+    pub split_cells: f64,
+    /// Longest line of sight considered for the attractive target (m).
+    pub max_sight_m: f64,
+    /// Range of the local goal's distance |U| (m).
+    pub goal_distance_m: (f64, f64),
+}
+
+impl Default for MedialAxisParams {
+    fn default() -> Self {
+        MedialAxisParams {
+            clearance_m: 0.3,
+            split_cells: 2.0,
+            max_sight_m: 20.0,
+            goal_distance_m: (1.0, 5.0),
+        }
+    }
+}
+
+/// The informed local goal at a point: where the controller should head next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalGoal {
+    /// Position (m).
+    pub x: f64,
+    /// Position (m).
+    pub y: f64,
+    /// Heading of U (rad).
+    pub theta: f64,
+}
+
+/// Medial-axis field among obstacles, computed once per (map, goal), queried in O(1).
+///
+/// For every usable cell p (clearance at least `clearance_m`):
+/// - the **medial axis** (MA) is made of the cells whose 4-neighbours have far-apart nearest
+///   obstacles (thinned to one side);
+/// - **h\*** on the MA comes from Dijkstra from the goal over the MA graph. The goal connects to
+///   the MA cells it sees, and MA cells connect to MA cells up to two cells away that they see;
+/// - **U_att(p)** points to the visible MA point (or the goal) with the least h\*, and
+///   h\*(p) = |p − target| + h\*(target);
+/// - **U_rep(p)** points from p to the nearest MA cell, away from the closest obstacle;
+/// - U = w·U_rep + (1 − w)·U_att with w = |U_rep| / (|U_rep| + |U_att|). The local goal is p plus
+///   U scaled to reach the MA (|U_rep|, or |U_att| on the MA), clamped to `goal_distance_m`.
+///
+/// A local goal must be visible from p (with clearance) and have a lower h\* than p. If the blend
+/// breaks that rule, its length is halved up to three times, and after that the local goal
+/// falls back to the attractive target itself, which always keeps the rule. So following φ from
+/// any reachable cell arrives at the goal, with h\* falling at every step.
+/// [`MedialAxisField::fallback_fraction`] reports how often the fallback was needed.
+#[derive(Debug, Clone)]
+pub struct MedialAxisField {
+    frame: GridFrame,
+    goal: (f64, f64),
+    params: MedialAxisParams,
+    ma: Vec<bool>,
+    h: Vec<f64>,
+    local: Vec<[f32; 3]>,
+    fallback: usize,
+    reachable: usize,
+}
+
+const GOAL: u32 = u32::MAX - 1;
+const NONE: u32 = u32::MAX;
+
+#[derive(PartialEq)]
+struct Entry(f64, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+impl MedialAxisField {
+    /// Builds the field for `goal` on `grid`.
+    ///
+    /// # Errors
+    /// [`WorldError::BadQuery`] if the goal is outside the map or has less than `clearance_m`.
+    pub fn new(grid: &OccupancyGrid, goal: (f64, f64), params: MedialAxisParams) -> Result<Self, WorldError> {
+        let ft = FeatureTransform::of_obstacles(grid);
+        Self::with_clearance(grid, &ft, goal, params)
+    }
+
+    /// As [`MedialAxisField::new`], reusing a clearance field already computed for `grid`.
+    ///
+    /// # Errors
+    /// As [`MedialAxisField::new`].
+    pub fn with_clearance(grid: &OccupancyGrid, ft: &FeatureTransform, goal: (f64, f64), params: MedialAxisParams) -> Result<Self, WorldError> {
+        let f = *grid.frame();
+        let res = f.resolution_m;
+        let n = f.len();
+        let usable: Vec<bool> = (0..n).map(|i| !grid.cells()[i] && ft.distance_cells(i) * res >= params.clearance_m).collect();
+        let bad_goal = |problem: &str| WorldError::BadQuery {
+            which: "goal",
+            x: goal.0,
+            y: goal.1,
+            problem: problem.to_owned(),
+        };
+        let (gx, gy) = f.cell_of(goal.0, goal.1).ok_or_else(|| bad_goal("outside the map"))?;
+        let goal_cell = f.index(gx, gy);
+        if !usable[goal_cell] {
+            return Err(bad_goal(&format!("less than {} m from an obstacle", params.clearance_m)));
+        }
+        let ma = medial_axis(&f, ft, &usable, params.split_cells);
+        let centre = |i: usize| {
+            let (x, y) = f.coords(i);
+            f.center(x, y)
+        };
+        let sees = |a: (f64, f64), b: (f64, f64)| traverse(&f, a, b, |x, y| usable[f.index(x, y)]);
+        let dist = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+        let sight = params.max_sight_m;
+
+        // h* on the MA graph, from the goal.
+        let mut h_ma = vec![f64::INFINITY; n];
+        let mut parent = vec![NONE; n];
+        let mut heap = BinaryHeap::new();
+        let reach = (sight / res).ceil() as i64;
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let (x, y) = (gx as i64 + dx, gy as i64 + dy);
+                if x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
+                    continue;
+                }
+                let i = f.index(x as usize, y as usize);
+                let c = centre(i);
+                if ma[i] && dist(c, goal) <= sight && sees(c, goal) {
+                    h_ma[i] = dist(c, goal);
+                    parent[i] = GOAL;
+                    heap.push(Entry(h_ma[i], i as u32));
+                }
+            }
+        }
+        while let Some(Entry(g, s)) = heap.pop() {
+            let s = s as usize;
+            if g > h_ma[s] {
+                continue;
+            }
+            let (sx, sy) = f.coords(s);
+            for dy in -2i64..=2 {
+                for dx in -2i64..=2 {
+                    let (x, y) = (sx as i64 + dx, sy as i64 + dy);
+                    if (dx == 0 && dy == 0) || x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
+                        continue;
+                    }
+                    let j = f.index(x as usize, y as usize);
+                    if !ma[j] {
+                        continue;
+                    }
+                    let c = g + res * ((dx * dx + dy * dy) as f64).sqrt();
+                    if c < h_ma[j] && sees(centre(j), centre(s)) {
+                        h_ma[j] = c;
+                        parent[j] = s as u32;
+                        heap.push(Entry(c, j as u32));
+                    }
+                }
+            }
+        }
+        let target_pos = |t: u32| if t == GOAL { goal } else { centre(t as usize) };
+        let target_h = |t: u32| if t == GOAL { 0.0 } else { h_ma[t as usize] };
+
+        // Attractive targets, in breadth-first order outward from the reached MA and the goal.
+        let mut target = vec![NONE; n];
+        let mut h = vec![f64::INFINITY; n];
+        let mut order = Vec::with_capacity(n);
+        let mut seen = vec![false; n];
+        let mut queue = VecDeque::new();
+        seen[goal_cell] = true;
+        queue.push_back(goal_cell);
+        for i in 0..n {
+            if ma[i] && h_ma[i].is_finite() && !seen[i] {
+                seen[i] = true;
+                queue.push_back(i);
+            }
+        }
+        while let Some(c) = queue.pop_front() {
+            order.push(c);
+            let (x, y) = f.coords(c);
+            for (nx, ny, _) in f.neighbours8(x, y) {
+                let j = f.index(nx, ny);
+                if usable[j] && !seen[j] {
+                    seen[j] = true;
+                    queue.push_back(j);
+                }
+            }
+        }
+        let mut cands: Vec<u32> = Vec::with_capacity(16);
+        for &p in &order {
+            let cp = centre(p);
+            cands.clear();
+            if ma[p] && h_ma[p].is_finite() {
+                // an MA cell aims at least at its successor on the MA (strictly lower h*)
+                cands.push(parent[p]);
+            }
+            if dist(cp, goal) <= sight {
+                cands.push(GOAL);
+            }
+            let (x, y) = f.coords(p);
+            for (nx, ny, _) in f.neighbours8(x, y) {
+                let t = target[f.index(nx, ny)];
+                if t != NONE && !cands.contains(&t) {
+                    cands.push(t);
+                }
+            }
+            // Advance each candidate along the MA toward the goal while it stays in sight.
+            let base = cands.len();
+            for k in 0..base {
+                let mut t = cands[k];
+                for _ in 0..4 {
+                    if t == GOAL {
+                        break;
+                    }
+                    let nt = parent[t as usize];
+                    if nt == NONE || dist(cp, target_pos(nt)) > sight || !sees(cp, target_pos(nt)) {
+                        break;
+                    }
+                    t = nt;
+                }
+                if t != cands[k] && !cands.contains(&t) {
+                    cands.push(t);
+                }
+            }
+            cands.sort_by(|a, b| target_h(*a).total_cmp(&target_h(*b)).then(a.cmp(b)));
+            for &t in cands.iter() {
+                let tp = target_pos(t);
+                if t != p as u32 && (parent[p] == t || dist(cp, tp) <= sight) && sees(cp, tp) {
+                    target[p] = t;
+                    h[p] = dist(cp, tp) + target_h(t);
+                    break;
+                }
+            }
+        }
+
+        // Nearest MA cell of every cell, for U_rep.
+        let ma_ft = FeatureTransform::new(f, |x, y| ma[f.index(x, y)], false);
+        let mut local = vec![[f32::NAN; 3]; n];
+        let (lmin, lmax) = params.goal_distance_m;
+        let mut fallback = 0usize;
+        let mut reachable = 0usize;
+        for p in 0..n {
+            if target[p] == NONE {
+                continue;
+            }
+            reachable += 1;
+            let cp = centre(p);
+            let tp = target_pos(target[p]);
+            let att = (tp.0 - cp.0, tp.1 - cp.1);
+            let (sx, sy) = ma_ft.site(p);
+            let rep = if ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0 {
+                let m = f.center(sx as usize, sy as usize);
+                (m.0 - cp.0, m.1 - cp.1)
+            } else {
+                (0.0, 0.0)
+            };
+            let (nr, na) = (rep.0.hypot(rep.1), att.0.hypot(att.1));
+            let w = if nr + na > 0.0 { nr / (nr + na) } else { 0.0 };
+            let u = (w * rep.0 + (1.0 - w) * att.0, w * rep.1 + (1.0 - w) * att.1);
+            let nu = u.0.hypot(u.1);
+            let h_at = |q: (f64, f64)| f.cell_of(q.0, q.1).map_or(f64::INFINITY, |(ix, iy)| h[f.index(ix, iy)]);
+            let mut chosen = None;
+            if nu > 1e-12 {
+                let reach_ma = if nr > 1e-12 { nr } else { na };
+                let mut len = reach_ma.clamp(lmin, lmax).min(na.max(nr));
+                for _ in 0..4 {
+                    let g = (cp.0 + u.0 / nu * len, cp.1 + u.1 / nu * len);
+                    if sees(cp, g) && h_at(g) < h[p] - 1e-9 {
+                        chosen = Some((g, u.1.atan2(u.0)));
+                        break;
+                    }
+                    len *= 0.5;
+                }
+            }
+            let (g, th) = match chosen {
+                Some(c) => c,
+                None => {
+                    fallback += 1;
+                    (tp, att.1.atan2(att.0))
+                }
+            };
+            local[p] = [g.0 as f32, g.1 as f32, th as f32];
+        }
+        Ok(MedialAxisField {
+            frame: f,
+            goal,
+            params,
+            ma,
+            h,
+            local,
+            fallback,
+            reachable,
+        })
+    }
+
+    /// The grid's frame.
+    pub fn frame(&self) -> &GridFrame {
+        &self.frame
+    }
+
+    /// The goal.
+    pub fn goal(&self) -> (f64, f64) {
+        self.goal
+    }
+
+    /// The parameters it was built with.
+    pub fn params(&self) -> &MedialAxisParams {
+        &self.params
+    }
+
+    /// Whether cell `i` is on the medial axis.
+    pub fn is_medial(&self, i: usize) -> bool {
+        self.ma[i]
+    }
+
+    /// h* of cell `i` in metres (∞ if unreachable).
+    #[inline]
+    pub fn h_cell(&self, i: usize) -> f64 {
+        self.h[i]
+    }
+
+    /// h* at a point in metres (its cell's; ∞ outside or unreachable).
+    #[inline]
+    pub fn h(&self, x: f64, y: f64) -> f64 {
+        self.frame.cell_of(x, y).map_or(f64::INFINITY, |(ix, iy)| self.h[self.frame.index(ix, iy)])
+    }
+
+    /// φ(p, p_G): the informed local goal at a point, or `None` where the goal is unreachable.
+    #[inline]
+    pub fn local_goal(&self, x: f64, y: f64) -> Option<LocalGoal> {
+        let (ix, iy) = self.frame.cell_of(x, y)?;
+        let l = self.local[self.frame.index(ix, iy)];
+        (!l[0].is_nan()).then(|| LocalGoal {
+            x: f64::from(l[0]),
+            y: f64::from(l[1]),
+            theta: f64::from(l[2]),
+        })
+    }
+
+    /// Share of reachable cells whose blended U broke the rule and fell back to U_att's target.
+    pub fn fallback_fraction(&self) -> f64 {
+        self.fallback as f64 / self.reachable.max(1) as f64
+    }
+
+    /// Number of cells from which the goal is reachable.
+    pub fn reachable_cells(&self) -> usize {
+        self.reachable
+    }
+}
+
+/// Cells whose 4-neighbour's nearest obstacle is more than `split` cells from their own,
+/// keeping the one of each such pair that is farther from its obstacle (ties: the lower index).
+fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64) -> Vec<bool> {
+    let mut ma = vec![false; f.len()];
+    let s2 = split * split;
+    for iy in 0..f.height {
+        for ix in 0..f.width {
+            let p = f.index(ix, iy);
+            if !usable[p] {
+                continue;
+            }
+            let sp = ft.site(p);
+            for (nx, ny) in [(ix + 1, iy), (ix, iy + 1)] {
+                if nx >= f.width || ny >= f.height {
+                    continue;
+                }
+                let q = f.index(nx, ny);
+                if !usable[q] {
+                    continue;
+                }
+                let sq = ft.site(q);
+                let d = ((sp.0 - sq.0) as f64).powi(2) + ((sp.1 - sq.1) as f64).powi(2);
+                if d > s2 {
+                    let (dp, dq) = (ft.distance2_cells(p), ft.distance2_cells(q));
+                    if dp >= dq {
+                        ma[p] = true;
+                    } else {
+                        ma[q] = true;
+                    }
+                }
+            }
+        }
+    }
+    ma
+}

@@ -1,0 +1,286 @@
+//! [`CostField`]: cost-to-go h* and the successor toward the goal of every cell, by the paper's
+//! modified Theta* (or plain 8-connected Dijkstra, for comparison); and [`lower_bound`].
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use crate::costmap::CostMap;
+use crate::edt::FeatureTransform;
+use crate::error::WorldError;
+use crate::grid::{GridFrame, OccupancyGrid};
+use crate::los::traverse_t;
+
+/// Cost-to-go field over a grid whose cells have a cost rate per metre (∞ = impassable).
+///
+/// On a cost map the rate is exp(K·c_tv), so h* is ∫ exp(K·c_tv) ds from the cell's centre to the
+/// goal along the field's path (divide by the speed for the paper's time integral). On an
+/// obstacle map the rate is 1, so h* is a path length.
+#[derive(Debug, Clone)]
+pub struct CostField {
+    frame: GridFrame,
+    goal: (f64, f64),
+    goal_cell: usize,
+    rate: Vec<f64>,
+    h: Vec<f64>,
+    next: Vec<u32>,
+}
+
+#[derive(PartialEq)]
+struct Entry(f64, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // min-heap on cost, ties by index for determinism
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+const UNREACHED: u32 = u32::MAX;
+
+/// Longest octile path over the straight line it follows: 1 / cos(22.5°).
+const OCTILE_RATIO: f64 = 1.082_392_200_292_394;
+
+impl CostField {
+    /// Cost of the straight segment between two points: Σ over the cells it crosses of length ×
+    /// rate; ∞ if it crosses an impassable cell or leaves the grid.
+    pub fn segment_cost(&self, a: (f64, f64), b: (f64, f64)) -> f64 {
+        segment_cost(&self.frame, &self.rate, a, b)
+    }
+
+    /// The paper's modified Theta* from `goal`. A node may take its parent's parent as its own
+    /// (an any-angle shortcut) when the straight line between them has non-increasing cost rate
+    /// toward the goal (within `tolerance`, relative), or is shorter than `min_len_cells`. The
+    /// line's cost is always the exact integral, so a shortcut is taken only when it is cheaper.
+    /// On uniform terrain this is plain Theta*.
+    ///
+    /// # Errors
+    /// [`WorldError::BadQuery`] if the goal is outside the grid or on an impassable cell.
+    pub fn theta_star(frame: GridFrame, rate: Vec<f64>, goal: (f64, f64), tolerance: f64, min_len_cells: f64) -> Result<Self, WorldError> {
+        Self::search(frame, rate, goal, Some((tolerance, min_len_cells)))
+    }
+
+    /// Plain 8-connected Dijkstra from `goal` with the same edge costs (segment integrals between
+    /// neighbouring centres).
+    ///
+    /// # Errors
+    /// As [`CostField::theta_star`].
+    pub fn dijkstra8(frame: GridFrame, rate: Vec<f64>, goal: (f64, f64)) -> Result<Self, WorldError> {
+        Self::search(frame, rate, goal, None)
+    }
+
+    /// The Theta* field of a cost map with exponent `k` (tolerance 2%, shortcuts under 2 cells
+    /// always tried).
+    ///
+    /// # Errors
+    /// As [`CostField::theta_star`].
+    pub fn on_cost_map(map: &CostMap, goal: (f64, f64), k: f64) -> Result<Self, WorldError> {
+        Self::theta_star(*map.frame(), cost_map_rates(map, k), goal, 0.02, 2.0)
+    }
+
+    fn search(frame: GridFrame, rate: Vec<f64>, goal: (f64, f64), shortcut: Option<(f64, f64)>) -> Result<Self, WorldError> {
+        let Some((gx, gy)) = frame.cell_of(goal.0, goal.1) else {
+            return Err(WorldError::BadQuery {
+                which: "goal",
+                x: goal.0,
+                y: goal.1,
+                problem: "outside the map".into(),
+            });
+        };
+        let goal_cell = frame.index(gx, gy);
+        if !rate[goal_cell].is_finite() {
+            return Err(WorldError::BadQuery {
+                which: "goal",
+                x: goal.0,
+                y: goal.1,
+                problem: "on an impassable cell".into(),
+            });
+        }
+        let n = frame.len();
+        let mut h = vec![f64::INFINITY; n];
+        let mut next = vec![UNREACHED; n];
+        let mut closed = vec![false; n];
+        let mut heap = BinaryHeap::new();
+        h[goal_cell] = 0.0;
+        next[goal_cell] = goal_cell as u32;
+        heap.push(Entry(0.0, goal_cell as u32));
+        let centre = |i: usize| {
+            let (x, y) = frame.coords(i);
+            frame.center(x, y)
+        };
+        while let Some(Entry(g, s)) = heap.pop() {
+            let s = s as usize;
+            if closed[s] || g > h[s] {
+                continue;
+            }
+            closed[s] = true;
+            let (sx, sy) = frame.coords(s);
+            let ps = next[s] as usize;
+            for (nx, ny, _) in frame.neighbours8(sx, sy) {
+                let nb = frame.index(nx, ny);
+                if closed[nb] || !rate[nb].is_finite() {
+                    continue;
+                }
+                let (cn, cs) = (centre(nb), centre(s));
+                // path 2: straight to s's successor
+                if let Some((tol, min_len)) = shortcut {
+                    if ps != s {
+                        let cp = centre(ps);
+                        let len_cells = (cp.0 - cn.0).hypot(cp.1 - cn.1) / frame.resolution_m;
+                        if len_cells < min_len || downhill(&frame, &rate, cn, cp, tol) {
+                            let c = h[ps] + segment_cost(&frame, &rate, cn, cp);
+                            if c < h[nb] {
+                                h[nb] = c;
+                                next[nb] = ps as u32;
+                                heap.push(Entry(c, nb as u32));
+                            }
+                            // Theta* takes path 2 when the line exists; path 1 below can still
+                            // win if it is cheaper, which keeps h* ≤ Dijkstra's.
+                        }
+                    }
+                }
+                // path 1: through s
+                let c = g + segment_cost(&frame, &rate, cn, cs);
+                if c < h[nb] {
+                    h[nb] = c;
+                    next[nb] = s as u32;
+                    heap.push(Entry(c, nb as u32));
+                }
+            }
+        }
+        Ok(CostField {
+            frame,
+            goal,
+            goal_cell,
+            rate,
+            h,
+            next,
+        })
+    }
+
+    /// The grid's frame.
+    pub fn frame(&self) -> &GridFrame {
+        &self.frame
+    }
+
+    /// The goal point.
+    pub fn goal(&self) -> (f64, f64) {
+        self.goal
+    }
+
+    /// h* of cell `i` (∞ if the goal cannot be reached from it).
+    #[inline]
+    pub fn h_cell(&self, i: usize) -> f64 {
+        self.h[i]
+    }
+
+    /// h* at a world point (its cell's value; ∞ outside the map).
+    #[inline]
+    pub fn h(&self, x: f64, y: f64) -> f64 {
+        self.frame.cell_of(x, y).map_or(f64::INFINITY, |(ix, iy)| self.h[self.frame.index(ix, iy)])
+    }
+
+    /// Successor cell of cell `i` toward the goal (the goal cell is its own), if reachable.
+    #[inline]
+    pub fn next_cell(&self, i: usize) -> Option<usize> {
+        (self.next[i] != UNREACHED).then_some(self.next[i] as usize)
+    }
+
+    /// The local goal φ(p): the centre of p's successor on the lowest-cost path (the goal itself
+    /// once the successor is the goal cell). `None` when p is unreachable or outside.
+    pub fn local_goal(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+        let (ix, iy) = self.frame.cell_of(x, y)?;
+        let nxt = self.next_cell(self.frame.index(ix, iy))?;
+        if nxt == self.goal_cell {
+            return Some(self.goal);
+        }
+        let (cx, cy) = self.frame.coords(nxt);
+        Some(self.frame.center(cx, cy))
+    }
+
+    /// The field's path from a point's cell to the goal, as cell centres (the goal last).
+    pub fn path_from(&self, x: f64, y: f64) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        let Some((ix, iy)) = self.frame.cell_of(x, y) else { return out };
+        let mut c = self.frame.index(ix, iy);
+        while let Some(n) = self.next_cell(c) {
+            let (cx, cy) = self.frame.coords(c);
+            out.push(self.frame.center(cx, cy));
+            if n == c || out.len() > self.frame.len() {
+                break;
+            }
+            c = n;
+        }
+        if !out.is_empty() {
+            out.push(self.goal);
+        }
+        out
+    }
+}
+
+/// Rates exp(K·c) per cell of a cost map (∞ where c ≥ 1).
+pub(crate) fn cost_map_rates(map: &CostMap, k: f64) -> Vec<f64> {
+    map.costs()
+        .iter()
+        .map(|&c| if c >= 1.0 { f64::INFINITY } else { (k * f64::from(c)).exp() })
+        .collect()
+}
+
+fn segment_cost(frame: &GridFrame, rate: &[f64], a: (f64, f64), b: (f64, f64)) -> f64 {
+    let len = (b.0 - a.0).hypot(b.1 - a.1);
+    let mut total = 0.0;
+    let ok = traverse_t(frame, a, b, |x, y, t0, t1| {
+        let r = rate[frame.index(x, y)];
+        total += (t1 - t0) * len * r;
+        r.is_finite()
+    });
+    if ok {
+        total
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Whether the cost rate never rises (by more than `tol`, relative) walking from `from` to `to`.
+fn downhill(frame: &GridFrame, rate: &[f64], from: (f64, f64), to: (f64, f64), tol: f64) -> bool {
+    let mut prev = f64::INFINITY;
+    traverse_t(frame, from, to, |x, y, _, _| {
+        let r = rate[frame.index(x, y)];
+        let ok = r.is_finite() && r <= prev * (1.0 + tol);
+        prev = r;
+        ok
+    })
+}
+
+/// A lower bound on the duration of any collision-free trajectory from `start` to `goal`: the
+/// robot's centre keeps at least `r_in` (the footprint's inscribed radius) from every obstacle,
+/// so its path lies in the cells whose centre clearance is at least `r_in − res/√2`. The bound
+/// is the larger of the straight-line distance and the 8-connected shortest path through those
+/// cells, less two cells for the ends and divided by 1.0824 (the worst ratio of an octile path to
+/// the straight line it follows), all divided by `v_max`. `None` if no such path exists.
+pub fn lower_bound(
+    grid: &OccupancyGrid,
+    clearance: &FeatureTransform,
+    r_in_m: f64,
+    start: (f64, f64),
+    goal: (f64, f64),
+    v_max_mps: f64,
+) -> Option<f64> {
+    let f = *grid.frame();
+    let res = f.resolution_m;
+    let need = r_in_m - res * std::f64::consts::FRAC_1_SQRT_2;
+    let rate: Vec<f64> = (0..f.len())
+        .map(|i| if clearance.distance_cells(i) * res >= need && !grid.cells()[i] { 1.0 } else { f64::INFINITY })
+        .collect();
+    let field = CostField::dijkstra8(f, rate, goal).ok()?;
+    let d8 = field.h(start.0, start.1);
+    if !d8.is_finite() {
+        return None;
+    }
+    let euclid = (goal.0 - start.0).hypot(goal.1 - start.1);
+    Some(euclid.max((d8 - 2.0 * res) / OCTILE_RATIO) / v_max_mps)
+}

@@ -1,0 +1,233 @@
+//! The local-goal fields: medial axis shape, following φ to the goal, Theta* against Dijkstra
+//! and the lower bound.
+
+mod common;
+
+use rand::{Rng, SeedableRng};
+use tread_world::{citygen, lower_bound, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid};
+
+fn params() -> MedialAxisParams {
+    MedialAxisParams { clearance_m: 0.5, ..MedialAxisParams::default() }
+}
+
+/// A free rectangle of `w` x `h` cells inside a one-cell wall.
+fn room(w: usize, h: usize) -> OccupancyGrid {
+    let mut g = OccupancyGrid::free(w + 2, h + 2, 1.0);
+    for ix in 0..w + 2 {
+        g.set_blocked(ix, 0, true);
+        g.set_blocked(ix, h + 1, true);
+    }
+    for iy in 0..h + 2 {
+        g.set_blocked(0, iy, true);
+        g.set_blocked(w + 1, iy, true);
+    }
+    g
+}
+
+fn medial_cells(f: &MedialAxisField) -> Vec<(usize, usize)> {
+    let fr = *f.frame();
+    (0..fr.len()).filter(|&i| f.is_medial(i)).map(|i| fr.coords(i)).collect()
+}
+
+#[test]
+fn medial_axis_of_a_corridor_is_its_centre_line() {
+    for width in [5usize, 6, 9] {
+        let g = room(60, width);
+        let field = MedialAxisField::new(&g, (50.5, 1.5 + (width / 2) as f64), params()).unwrap();
+        let centre = (width as f64 + 1.0) / 2.0 + 0.5; // y of the centre line, in world metres
+        let ma = medial_cells(&field);
+        // away from the corridor's ends, one MA cell per column, within a cell of the centre
+        for x in 10..50 {
+            let col: Vec<_> = ma.iter().filter(|c| c.0 == x).collect();
+            assert_eq!(col.len(), 1, "width {width}, column {x}: {col:?}");
+            let y = col[0].1 as f64 + 0.5;
+            assert!((y - centre).abs() <= 1.0, "width {width}: MA at y {y}, centre {centre}");
+        }
+    }
+}
+
+#[test]
+fn medial_axis_of_a_room_is_its_skeleton_within_one_cell() {
+    // 40 x 20 free cells from (1, 1): the skeleton is the segment y = 11 for x in [11, 31], plus
+    // four diagonals from its ends to the corners.
+    let g = room(40, 20);
+    let field = MedialAxisField::new(&g, (20.5, 10.5), params()).unwrap();
+    let dist_to_skeleton = |x: f64, y: f64| -> f64 {
+        let seg = |ax: f64, ay: f64, bx: f64, by: f64| {
+            let (dx, dy) = (bx - ax, by - ay);
+            let t = (((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            (x - ax - t * dx).hypot(y - ay - t * dy)
+        };
+        [
+            seg(11.0, 11.0, 31.0, 11.0),
+            seg(1.0, 1.0, 11.0, 11.0),
+            seg(1.0, 21.0, 11.0, 11.0),
+            seg(41.0, 1.0, 31.0, 11.0),
+            seg(41.0, 21.0, 31.0, 11.0),
+        ]
+        .into_iter()
+        .fold(f64::MAX, f64::min)
+    };
+    let ma = medial_cells(&field);
+    assert!(ma.len() > 40);
+    for &(x, y) in &ma {
+        let d = dist_to_skeleton(x as f64 + 0.5, y as f64 + 0.5);
+        assert!(d <= 1.0, "MA cell {x},{y} is {d:.2} from the skeleton");
+    }
+    // and the skeleton is covered: every point of it, except within 3 cells of a corner
+    for k in 0..=200 {
+        let t = k as f64 / 200.0;
+        for (ax, ay, bx, by) in [(11.0, 11.0, 31.0, 11.0), (4.0, 4.0, 11.0, 11.0), (38.0, 18.0, 31.0, 11.0)] {
+            let (px, py) = (ax + t * (bx - ax), ay + t * (by - ay));
+            let near = ma.iter().any(|&(x, y)| (x as f64 + 0.5 - px).hypot(y as f64 + 0.5 - py) <= 1.5);
+            assert!(near, "skeleton point {px:.1},{py:.1} has no MA cell near it");
+        }
+    }
+}
+
+/// Follows φ cell by cell from `from` until within a cell of the goal: from the centre of the
+/// current cell to its local goal, whose cell is the next one. Checks every hop stays in free
+/// cells and h* falls. Returns the number of hops.
+fn follow(field: &MedialAxisField, g: &OccupancyGrid, from: (f64, f64)) -> usize {
+    let goal = field.goal();
+    let f = *g.frame();
+    let snap = |q: (f64, f64)| {
+        let (ix, iy) = f.cell_of(q.0, q.1).expect("inside the map");
+        f.center(ix, iy)
+    };
+    let mut p = snap(from);
+    let mut h = field.h(p.0, p.1);
+    for hop in 0..10_000 {
+        if (p.0 - goal.0).hypot(p.1 - goal.1) <= g.frame().resolution_m {
+            return hop;
+        }
+        let l = field.local_goal(p.0, p.1).unwrap_or_else(|| panic!("no local goal at {p:?}"));
+        // the straight hop stays in free cells
+        let n = (((l.x - p.0).hypot(l.y - p.1)) / 0.05).ceil() as usize + 1;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let (x, y) = (p.0 + t * (l.x - p.0), p.1 + t * (l.y - p.1));
+            assert!(!g.point_blocked(x, y), "hop {hop} from {p:?} to {l:?} enters an obstacle at {x:.2},{y:.2}");
+        }
+        let hn = field.h(l.x, l.y);
+        assert!(hn < h, "hop {hop}: h* rose from {h} to {hn} at {l:?}");
+        h = hn;
+        p = snap((l.x, l.y)); // the local goal's own (free) cell
+    }
+    panic!("did not arrive from {from:?}");
+}
+
+fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
+    let ft = FeatureTransform::of_obstacles(g);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let f = *g.frame();
+    let roomy: Vec<usize> = (0..f.len()).filter(|&i| !g.cells()[i] && ft.distance_cells(i) * f.resolution_m >= 1.5).collect();
+    let gc = roomy[rng.random_range(0..roomy.len())];
+    let (gx, gy) = f.coords(gc);
+    let field = MedialAxisField::with_clearance(g, &ft, f.center(gx, gy), params()).unwrap();
+    let mut followed = 0;
+    let mut attempts = 0;
+    while followed < 200 {
+        attempts += 1;
+        assert!(attempts < 20_000, "{name}: too few reachable cells");
+        let c = roomy[rng.random_range(0..roomy.len())];
+        let (x, y) = f.coords(c);
+        if !field.h_cell(c).is_finite() {
+            continue; // another connected region
+        }
+        follow(&field, g, f.center(x, y));
+        followed += 1;
+    }
+    eprintln!("{name}: fallback {:.1}% of {} reachable cells", 100.0 * field.fallback_fraction(), field.reachable_cells());
+}
+
+#[test]
+fn following_phi_reaches_the_goal_on_every_shared_city_map() {
+    for (name, g) in common::shared_maps() {
+        check_following(&name, &g, 1);
+    }
+}
+
+#[test]
+fn following_phi_reaches_the_goal_on_generated_city_maps() {
+    for seed in 0..3 {
+        let g = citygen::generate(&citygen::CityParams::default(), seed, 1.0);
+        check_following(&format!("city {seed}"), &g, seed + 10);
+    }
+}
+
+fn cost_maps() -> Vec<CostMap> {
+    (0..3).map(|s| CostMap::generate(96, 96, 1.0, 14, 0.95, s)).collect()
+}
+
+#[test]
+fn theta_star_is_no_worse_than_dijkstra_and_no_better_than_the_bound() {
+    for map in cost_maps() {
+        let goal = (60.5, 30.5);
+        let rate: Vec<f64> = map.costs().iter().map(|&c| (4.68 * f64::from(c)).exp()).collect();
+        let rmin = rate.iter().copied().fold(f64::MAX, f64::min);
+        let th = CostField::theta_star(*map.frame(), rate.clone(), goal, 0.02, 2.0).unwrap();
+        let dj = CostField::dijkstra8(*map.frame(), rate, goal).unwrap();
+        let f = *map.frame();
+        let mut better = 0;
+        for i in 0..f.len() {
+            let (a, b) = (th.h_cell(i), dj.h_cell(i));
+            assert!(a <= b + 1e-9, "cell {i}: Theta* {a} > Dijkstra {b}");
+            let (x, y) = f.coords(i);
+            let c = f.center(x, y);
+            let bound = (c.0 - goal.0).hypot(c.1 - goal.1) * rmin;
+            assert!(a >= bound - 1e-9, "cell {i}: Theta* {a} below the bound {bound}");
+            better += usize::from(a < b - 1e-6);
+        }
+        assert!(better > f.len() / 2, "any-angle paths should beat 8-connected ones on most cells: {better}");
+    }
+}
+
+#[test]
+fn following_the_cost_field_reaches_the_goal_with_falling_h() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for map in cost_maps() {
+        let goal = (20.5, 70.5);
+        let field = CostField::on_cost_map(&map, goal, tread_world::DEFAULT_K).unwrap();
+        for _ in 0..200 {
+            let mut p = (rng.random_range(0.0..96.0), rng.random_range(0.0..96.0));
+            let mut h = field.h(p.0, p.1);
+            assert!(h.is_finite());
+            let mut hops = 0;
+            while (p.0 - goal.0).hypot(p.1 - goal.1) > 1.0 {
+                let q = field.local_goal(p.0, p.1).unwrap();
+                let hq = field.h(q.0, q.1);
+                assert!(hq < h, "h rose from {h} to {hq}");
+                assert!(field.segment_cost(p, q).is_finite());
+                (p, h) = (q, hq);
+                hops += 1;
+                assert!(hops < 500);
+            }
+        }
+    }
+}
+
+#[test]
+fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
+    let g = citygen::generate(&citygen::CityParams::default(), 4, 1.0);
+    let ft = FeatureTransform::of_obstacles(&g);
+    let f = *g.frame();
+    let rate: Vec<f64> = (0..f.len()).map(|i| if ft.distance_cells(i) >= 1.0 { 1.0 } else { f64::INFINITY }).collect();
+    let goal = (60.5, 60.5);
+    let th = CostField::theta_star(f, rate, goal, 0.0, 0.0).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    let mut checked = 0;
+    while checked < 100 {
+        let (x, y) = (rng.random_range(0..f.width), rng.random_range(0..f.height));
+        let s = f.center(x, y);
+        let path = th.h(s.0, s.1);
+        if !path.is_finite() {
+            continue;
+        }
+        let lb = lower_bound(&g, &ft, 0.3, s, goal, 0.7).unwrap();
+        let euclid = (s.0 - goal.0).hypot(s.1 - goal.1) / 0.7;
+        assert!(lb >= euclid - 1e-9, "bound {lb} below the straight line {euclid}");
+        assert!(lb <= path / 0.7 + 1e-9, "bound {lb} above a feasible path's time {}", path / 0.7);
+        checked += 1;
+    }
+}

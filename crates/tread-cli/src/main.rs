@@ -4,8 +4,10 @@
 //! - `tread robots`: the built-in robots and what their MJCF says (controls, step, footprint).
 //! - `tread propagate`: forward-propagate a plan for a robot, print the end state and write the
 //!   trajectory as CSV and an SVG picture.
+//! - `tread world ...`: generate city maps and cost maps, make problem sets, render fields.
 
 mod propagate;
+mod world;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -24,6 +26,9 @@ enum Command {
     Robots,
     /// Propagate a plan of piecewise-constant controls and save the trajectory.
     Propagate(propagate::Args),
+    /// Maps, cost maps, problem sets and local-goal fields: generate, render, inspect.
+    #[command(subcommand)]
+    World(world::Command),
 }
 
 /// A built-in robot name (`first-order`, `second-order`, `segway`) or a path to an MJCF file.
@@ -65,5 +70,6 @@ fn main() -> Result<()> {
             Ok(())
         }
         Command::Propagate(args) => propagate::run(args),
+        Command::World(cmd) => world::run(cmd),
     }
 }

@@ -12,6 +12,11 @@ use crate::grid::{GridFrame, OccupancyGrid};
 /// The paper's exponent: cost(τ) = ∫ exp(K·c_tv(τ(t))) dt with K = 4.68.
 pub const DEFAULT_K: f64 = 4.68;
 
+/// Number of hills of the shipped cost maps (see [`CostMap::shipped`]).
+pub const SHIPPED_HILLS: usize = 18;
+/// Highest cost of the shipped cost maps.
+pub const SHIPPED_MAX_COST: f64 = 0.97;
+
 /// Traversability cost per cell, in \[0, 1\]; 1 is impassable.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CostMap {
@@ -99,6 +104,12 @@ impl CostMap {
         let span = (hi - lo).max(1e-12);
         let cost = raw.iter().map(|v| ((v - lo) / span * max_cost).min(1.0) as f32).collect();
         CostMap { frame, cost }
+    }
+
+    /// The generator behind the shipped maps `data/costmaps/terrain_{seed}.pgm`: 128 × 128 cells
+    /// of 0.5 m, [`SHIPPED_HILLS`] hills, costs up to [`SHIPPED_MAX_COST`].
+    pub fn shipped(seed: u64) -> Self {
+        Self::generate(128, 128, 0.5, SHIPPED_HILLS, SHIPPED_MAX_COST, seed)
     }
 
     /// Loads a grayscale image (binary or ASCII PGM, or 8/16-bit grey or RGB(A) PNG): black = 0

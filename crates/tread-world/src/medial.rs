@@ -61,7 +61,9 @@ pub struct LocalGoal {
 ///
 /// A local goal must be visible from p (with clearance) and have a lower h\* than p. If the blend
 /// breaks that rule, its length is halved up to three times, and after that the local goal
-/// falls back to the attractive target itself, which always keeps the rule. So following φ from
+/// falls back to the attractive target itself, which always keeps the rule. A cell that sees
+/// no target at all (behind a corner, or deep in a wide open area) takes as its local goal the
+/// neighbour with the least h\* (a Dijkstra outward from the cells that do have targets). So following φ from
 /// any reachable cell arrives at the goal, with h\* falling at every step.
 /// [`MedialAxisField::fallback_fraction`] reports how often the fallback was needed.
 #[derive(Debug, Clone)]
@@ -252,6 +254,36 @@ impl MedialAxisField {
             }
         }
 
+        // Cells that see no target (behind a corner, or far out in a wide open space) take the
+        // best neighbour that has one as their waypoint: a Dijkstra outward from the cells that
+        // have targets. Their local goal is that neighbour's centre.
+        let mut via = vec![NONE; n];
+        let mut heap = BinaryHeap::new();
+        for p in 0..n {
+            if h[p].is_finite() {
+                heap.push(Entry(h[p], p as u32));
+            }
+        }
+        while let Some(Entry(g, s)) = heap.pop() {
+            let s = s as usize;
+            if g > h[s] {
+                continue;
+            }
+            let (x, y) = f.coords(s);
+            for (nx, ny, step) in f.neighbours8(x, y) {
+                let j = f.index(nx, ny);
+                if !usable[j] || target[j] != NONE {
+                    continue;
+                }
+                let c = g + step * res;
+                if c < h[j] && sees(centre(j), centre(s)) {
+                    h[j] = c;
+                    via[j] = s as u32;
+                    heap.push(Entry(c, j as u32));
+                }
+            }
+        }
+
         // Nearest MA cell of every cell, for U_rep.
         let ma_ft = FeatureTransform::new(f, |x, y| ma[f.index(x, y)], false);
         let mut local = vec![[f32::NAN; 3]; n];
@@ -259,6 +291,13 @@ impl MedialAxisField {
         let mut fallback = 0usize;
         let mut reachable = 0usize;
         for p in 0..n {
+            if via[p] != NONE {
+                reachable += 1;
+                fallback += 1;
+                let (cp, v) = (centre(p), centre(via[p] as usize));
+                local[p] = [v.0 as f32, v.1 as f32, (v.1 - cp.1).atan2(v.0 - cp.0) as f32];
+                continue;
+            }
             if target[p] == NONE {
                 continue;
             }

@@ -125,6 +125,26 @@ fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
     let gc = roomy[rng.random_range(0..roomy.len())];
     let (gx, gy) = f.coords(gc);
     let field = MedialAxisField::with_clearance(g, &ft, f.center(gx, gy), params()).unwrap();
+    // every usable cell connected to the goal has a finite h* and a local goal
+    let usable = |i: usize| !g.cells()[i] && ft.distance_cells(i) * f.resolution_m >= params().clearance_m;
+    let mut seen = vec![false; f.len()];
+    let mut queue = std::collections::VecDeque::from([gc]);
+    seen[gc] = true;
+    let mut connected = 0;
+    while let Some(c) = queue.pop_front() {
+        connected += 1;
+        assert!(field.h_cell(c).is_finite(), "{name}: cell {:?} is connected to the goal but has no h*", f.coords(c));
+        let (x, y) = f.coords(c);
+        // 4-connected: a diagonal squeeze between two corners is no passage
+        for (nx, ny, step) in f.neighbours8(x, y) {
+            let j = f.index(nx, ny);
+            if step == 1.0 && usable(j) && !seen[j] {
+                seen[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+    assert!(connected > f.len() / 10, "{name}: goal region of {connected} cells");
     let mut followed = 0;
     let mut attempts = 0;
     while followed < 200 {

@@ -1,0 +1,203 @@
+//! Generated city maps, cost maps and problem sets.
+
+mod common;
+
+use std::collections::VecDeque;
+
+use tread_core::{Cost, Footprint, Pose2, Trajectory};
+use tread_world::{citygen, movingai, CollisionChecker, CostMap, CostMapCost, OccupancyGrid, ProblemSet, WorldError};
+
+fn largest_free_component_share(g: &OccupancyGrid) -> f64 {
+    let f = *g.frame();
+    let mut seen = vec![false; f.len()];
+    let mut best = 0;
+    for s in 0..f.len() {
+        if g.cells()[s] || seen[s] {
+            continue;
+        }
+        let mut size = 0;
+        let mut q = VecDeque::from([s]);
+        seen[s] = true;
+        while let Some(c) = q.pop_front() {
+            size += 1;
+            let (x, y) = f.coords(c);
+            for (nx, ny) in [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)] {
+                if nx < f.width && ny < f.height {
+                    let j = f.index(nx, ny);
+                    if !g.cells()[j] && !seen[j] {
+                        seen[j] = true;
+                        q.push_back(j);
+                    }
+                }
+            }
+        }
+        best = best.max(size);
+    }
+    best as f64 / (f.len() - g.blocked_count()) as f64
+}
+
+#[test]
+fn city_maps_are_seeded_connected_and_city_like() {
+    let p = citygen::CityParams::default();
+    let a = citygen::generate(&p, 7, 1.0);
+    assert_eq!(a, citygen::generate(&p, 7, 1.0), "same seed, same map");
+    assert_ne!(a, citygen::generate(&p, 8, 1.0));
+    for seed in 0..10 {
+        let g = citygen::generate(&p, seed, 1.0);
+        let blocked = g.blocked_count() as f64 / g.frame().len() as f64;
+        assert!((0.3..0.8).contains(&blocked), "seed {seed}: {blocked:.2} blocked");
+        assert_eq!(largest_free_component_share(&g), 1.0, "seed {seed}: streets must all connect");
+        // round trip through the .map format
+        assert_eq!(movingai::parse_map(&movingai::write_map(&g), "city", 1.0).unwrap(), g);
+    }
+}
+
+#[test]
+fn cost_maps_are_seeded_bounded_and_round_trip_through_pgm_and_png() {
+    let m = CostMap::generate(64, 48, 0.5, 10, 0.95, 3);
+    assert_eq!(m, CostMap::generate(64, 48, 0.5, 10, 0.95, 3));
+    let (lo, hi) = m.costs().iter().fold((1.0f32, 0.0f32), |(l, h), &c| (l.min(c), h.max(c)));
+    assert!(lo.abs() < 1e-6 && (hi - 0.95).abs() < 1e-6, "{lo} {hi}");
+    assert_eq!(m.impassable().blocked_count(), 0);
+    let dir = std::env::temp_dir().join(format!("tread-cost-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for ext in ["pgm", "png"] {
+        let path = dir.join(format!("m.{ext}"));
+        if ext == "pgm" { m.save_pgm(&path).unwrap() } else { m.save_png(&path).unwrap() }
+        let back = CostMap::load(&path, 0.5).unwrap();
+        assert_eq!(back.frame(), m.frame());
+        for (a, b) in m.costs().iter().zip(back.costs()) {
+            assert!((a - b).abs() <= 0.5 / 255.0 + 1e-6, "{ext}: {a} vs {b}");
+        }
+    }
+    // orientation: the image's top row is the map's top (largest y)
+    let mut costs = vec![0.0f32; 6];
+    costs[5] = 1.0; // cell (2, 1) of a 3x2 map: top right
+    let frame = tread_world::GridFrame { width: 3, height: 2, resolution_m: 1.0 };
+    let corner = CostMap::new(frame, costs).unwrap();
+    let path = dir.join("corner.pgm");
+    corner.save_pgm(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[bytes.len() - 6..], &[0, 0, 255, 0, 0, 0], "top row first");
+    assert_eq!(CostMap::load(&path, 1.0).unwrap(), corner);
+    assert!(corner.impassable().is_blocked(2, 1));
+}
+
+#[test]
+fn bad_images_are_named_errors() {
+    let dir = std::env::temp_dir().join(format!("tread-badimg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, bytes) in [
+        ("a.pgm", b"P5\n4 4\n255\n\x00\x01".to_vec()),
+        ("b.pgm", b"P2\n2 2\n255\n0 1 x 3".to_vec()),
+        ("c.png", b"\x89PNG\r\n\x1a\nbroken".to_vec()),
+        ("d.txt", b"hello".to_vec()),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        let e = CostMap::load(&p, 1.0).unwrap_err();
+        assert!(matches!(e, WorldError::Image { .. }) && e.to_string().contains(name), "{name}: {e}");
+    }
+    let frame = tread_world::GridFrame { width: 2, height: 1, resolution_m: 1.0 };
+    assert!(CostMap::new(frame, vec![0.0, f32::NAN]).unwrap_err().to_string().contains("NaN"));
+}
+
+#[test]
+fn path_cost_is_the_integral_of_exp_k_c() {
+    let frame = tread_world::GridFrame { width: 20, height: 10, resolution_m: 1.0 };
+    // left half cost 0.2, right half 0.6
+    let costs = (0..200).map(|i| if i % 20 < 10 { 0.2 } else { 0.6 }).collect();
+    let map = std::sync::Arc::new(CostMap::new(frame, costs).unwrap());
+    let cost = CostMapCost::new(map, 4.68);
+    let robot = tread_systems_free_robot();
+    // 4 s inside the left half
+    let mut t = Trajectory::new(3, 0.5);
+    for k in 0..=8 {
+        t.push(&[2.0 + 0.5 * k as f64, 5.0, 0.0]);
+    }
+    let (c02, c06) = (f64::from(0.2f32), f64::from(0.6f32)); // the map stores f32
+    let expect = 4.0 * (4.68 * c02).exp();
+    assert!((cost.trajectory_cost(&robot, &t) - expect).abs() < 1e-12 * expect);
+    // crossing into the right half: one trapezoid straddles the boundary
+    let mut t = Trajectory::new(3, 1.0);
+    for x in [8.5, 9.5, 10.5, 11.5] {
+        t.push(&[x, 5.0, 0.0]);
+    }
+    let (a, b) = ((4.68 * c02).exp(), (4.68 * c06).exp());
+    let expect = a + 0.5 * (a + b) + b;
+    assert!((cost.trajectory_cost(&robot, &t) - expect).abs() < 1e-12 * expect);
+}
+
+/// A minimal (x, y, θ) system for cost evaluation.
+fn tread_systems_free_robot() -> impl tread_core::System {
+    struct P(Footprint);
+    impl tread_core::System for P {
+        fn name(&self) -> &str { "p" }
+        fn state_dim(&self) -> usize { 3 }
+        fn state_names(&self) -> Vec<String> { Vec::new() }
+        fn control_bounds(&self) -> &tread_core::Bounds { unimplemented!("not propagated") }
+        fn step_secs(&self) -> f64 { 1.0 }
+        fn pose(&self, s: &[f64]) -> Pose2 { Pose2::new(s[0], s[1], s[2]) }
+        fn footprint(&self) -> &Footprint { &self.0 }
+        fn max_speed_mps(&self) -> f64 { 1.0 }
+        fn rest_state(&self, _: Pose2, _: &mut [f64]) {}
+        fn propagator(&self) -> Box<dyn tread_core::Propagator> { unimplemented!("not propagated") }
+    }
+    P(Footprint::rectangle(0.45, 0.3))
+}
+
+#[test]
+fn problem_sets_are_seeded_valid_saved_and_checked() {
+    let g = citygen::generate(&citygen::CityParams::default(), 2, 1.0);
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    let set = ProblemSet::generate(&c, "city-2", 10, 40.0, 0.9, 17).unwrap();
+    assert_eq!(set, ProblemSet::generate(&c, "city-2", 10, 40.0, 0.9, 17).unwrap());
+    assert_eq!(set.problems.len(), 10);
+    for p in &set.problems {
+        assert!(p.start.distance(&p.goal) >= 40.0);
+        assert!(!c.collides(&p.start, 0.0) && !c.collides(&p.goal, 0.0));
+    }
+    set.validate(&c).unwrap();
+    let path = std::env::temp_dir().join(format!("tread-problems-{}.json", std::process::id()));
+    set.save(&path).unwrap();
+    assert_eq!(ProblemSet::load(&path).unwrap(), set);
+    // a start moved into a building, or off the map, is caught and named
+    let mut bad = set.clone();
+    let f = *c.grid().frame();
+    let blocked = (0..f.len()).find(|&i| c.grid().cells()[i]).unwrap();
+    let (bx, by) = f.coords(blocked);
+    let (x, y) = f.center(bx, by);
+    bad.problems[3].start = Pose2::new(x, y, 0.0);
+    let e = bad.validate(&c).unwrap_err().to_string();
+    assert!(e.contains("problem 3") && e.contains("start") && e.contains("overlaps"), "{e}");
+    bad.problems[3].start = Pose2::new(-5.0, 10.0, 0.0);
+    let e = bad.validate(&c).unwrap_err().to_string();
+    assert!(e.contains("outside the map"), "{e}");
+    std::fs::write(&path, "{\"map\": 3}").unwrap();
+    assert!(matches!(ProblemSet::load(&path), Err(WorldError::Parse { .. })));
+}
+
+#[test]
+fn problem_sets_on_the_shared_boston_map() {
+    let Some(dir) = common::shared_dir() else { return };
+    let g = movingai::load_map(dir.join("Boston_0_256.map"), 1.0).unwrap();
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    let set = ProblemSet::generate(&c, "Boston_0_256", 10, 100.0, 1.0, 1).unwrap();
+    set.validate(&c).unwrap();
+}
+
+#[test]
+fn the_shipped_cost_maps_regenerate_byte_for_byte() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/costmaps");
+    let tmp = std::env::temp_dir().join(format!("tread-shipped-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    for seed in 1..=3 {
+        let shipped = dir.join(format!("terrain_{seed}.pgm"));
+        let fresh = tmp.join(format!("terrain_{seed}.pgm"));
+        CostMap::shipped(seed).save_pgm(&fresh).unwrap();
+        assert_eq!(std::fs::read(&shipped).unwrap(), std::fs::read(&fresh).unwrap(), "{}", shipped.display());
+        let m = CostMap::load(&shipped, 0.5).unwrap();
+        assert_eq!(m.frame().width, 128);
+        assert_eq!(m.impassable().blocked_count(), 0);
+    }
+}

@@ -53,8 +53,8 @@ pub struct LocalGoal {
 ///   obstacles (thinned to one side);
 /// - **h\*** on the MA comes from Dijkstra from the goal over the MA graph. The goal connects to
 ///   the MA cells it sees, and MA cells connect to MA cells up to two cells away that they see;
-/// - **U_att(p)** points to the visible MA point (or the goal) with the least h\*, and
-///   h\*(p) = |p − target| + h\*(target);
+/// - **U_att(p)** points to the visible MA point (or the goal) with the least h\*, and off the
+///   MA h\*(p) = |p − target| + h\*(target);
 /// - **U_rep(p)** points from p to the nearest MA cell, away from the closest obstacle;
 /// - U = w·U_rep + (1 − w)·U_att with w = |U_rep| / (|U_rep| + |U_att|). The local goal is p plus
 ///   U scaled to reach the MA (|U_rep|, or |U_att| on the MA), clamped to `goal_distance_m`.
@@ -131,7 +131,7 @@ impl MedialAxisField {
             f.center(x, y)
         };
         let sees = |a: (f64, f64), b: (f64, f64)| traverse(&f, a, b, |x, y| usable[f.index(x, y)]);
-        let dist = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+        let dist = |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
         let sight = params.max_sight_m;
 
         // h* on the MA graph, from the goal.
@@ -225,32 +225,33 @@ impl MedialAxisField {
                     cands.push(t);
                 }
             }
-            // Advance each candidate along the MA toward the goal while it stays in sight.
-            let base = cands.len();
-            for k in 0..base {
-                let mut t = cands[k];
-                for _ in 0..4 {
-                    if t == GOAL {
-                        break;
-                    }
-                    let nt = parent[t as usize];
-                    if nt == NONE || dist(cp, target_pos(nt)) > sight || !sees(cp, target_pos(nt)) {
-                        break;
-                    }
-                    t = nt;
-                }
-                if t != cands[k] && !cands.contains(&t) {
-                    cands.push(t);
-                }
-            }
+            // The visible candidate with the least h*, then advanced along the MA toward the goal
+            // while it stays in sight.
             cands.sort_by(|a, b| target_h(*a).total_cmp(&target_h(*b)).then(a.cmp(b)));
-            for &t in cands.iter() {
+            let visible = |t: u32| {
                 let tp = target_pos(t);
-                if t != p as u32 && (parent[p] == t || dist(cp, tp) <= sight) && sees(cp, tp) {
-                    target[p] = t;
-                    h[p] = dist(cp, tp) + target_h(t);
+                t != p as u32 && (parent[p] == t || dist(cp, tp) <= sight) && sees(cp, tp)
+            };
+            let Some(mut t) = cands.iter().copied().find(|&t| visible(t)) else { continue };
+            for _ in 0..2 {
+                if t == GOAL {
                     break;
                 }
+                let nt = parent[t as usize];
+                if nt == NONE || dist(cp, target_pos(nt)) > sight || !sees(cp, target_pos(nt)) {
+                    break;
+                }
+                t = nt;
+            }
+            target[p] = t;
+            h[p] = dist(cp, target_pos(t)) + target_h(t);
+        }
+
+        // On the MA itself, h* is the MA graph's cost-to-go: then a local goal at a cell's target
+        // always has a lower h* than the cell (|p − t| + h*(t) > h*(t)).
+        for p in 0..n {
+            if ma[p] && h_ma[p].is_finite() && target[p] != NONE {
+                h[p] = h_ma[p];
             }
         }
 
@@ -261,7 +262,13 @@ impl MedialAxisField {
         let mut heap = BinaryHeap::new();
         for p in 0..n {
             if h[p].is_finite() {
-                heap.push(Entry(h[p], p as u32));
+                let (x, y) = f.coords(p);
+                if f.neighbours8(x, y).any(|(nx, ny, _)| {
+                    let j = f.index(nx, ny);
+                    usable[j] && !h[j].is_finite()
+                }) {
+                    heap.push(Entry(h[p], p as u32));
+                }
             }
         }
         while let Some(Entry(g, s)) = heap.pop() {

@@ -42,6 +42,10 @@ impl Ord for Entry {
 
 const UNREACHED: u32 = u32::MAX;
 
+/// Longest any-angle shortcut Theta* tries, in cells. Longer lines cost time in proportion to
+/// their length and rarely win on varied terrain; past it a path bends at a cell centre.
+pub const MAX_LINE_CELLS: f64 = 32.0;
+
 /// Longest octile path over the straight line it follows: 1 / cos(22.5°).
 const OCTILE_RATIO: f64 = 1.082_392_200_292_394;
 
@@ -101,6 +105,7 @@ impl CostField {
             });
         }
         let n = frame.len();
+        let rate_min = rate.iter().copied().filter(|r| r.is_finite()).fold(f64::INFINITY, f64::min);
         let mut h = vec![f64::INFINITY; n];
         let mut next = vec![UNREACHED; n];
         let mut closed = vec![false; n];
@@ -112,6 +117,8 @@ impl CostField {
             let (x, y) = frame.coords(i);
             frame.center(x, y)
         };
+        // (A lazy variant that traverses each shortcut once, when its node is popped, was slower
+        // here: its lower bound at the cheapest rate is too loose on varied terrain.)
         while let Some(Entry(g, s)) = heap.pop() {
             let s = s as usize;
             if closed[s] || g > h[s] {
@@ -125,30 +132,32 @@ impl CostField {
                 if closed[nb] || !rate[nb].is_finite() {
                     continue;
                 }
-                let (cn, cs) = (centre(nb), centre(s));
-                // path 2: straight to s's successor
+                // path 1: through s (a step between neighbours: half a step in each cell; a
+                // diagonal step also needs both side cells passable, as the traversal would)
+                let step = frame.resolution_m * if nx != sx && ny != sy { std::f64::consts::SQRT_2 } else { 1.0 };
+                let sides_ok = nx == sx || ny == sy || (rate[frame.index(nx, sy)].is_finite() && rate[frame.index(sx, ny)].is_finite());
+                let c = if sides_ok { g + 0.5 * step * (rate[nb] + rate[s]) } else { f64::INFINITY };
+                if c < h[nb] {
+                    h[nb] = c;
+                    next[nb] = s as u32;
+                    heap.push(Entry(c, nb as u32));
+                }
+                // path 2: straight to s's successor, traversed only if it could be cheaper than
+                // what nb has (the straight line at the cheapest rate bounds it from below)
                 if let Some((tol, min_len)) = shortcut {
                     if ps != s {
-                        let cp = centre(ps);
-                        let len_cells = (cp.0 - cn.0).hypot(cp.1 - cn.1) / frame.resolution_m;
-                        if len_cells < min_len || downhill(&frame, &rate, cn, cp, tol) {
-                            let c = h[ps] + segment_cost(&frame, &rate, cn, cp);
+                        let (cn, cp) = (centre(nb), centre(ps));
+                        let len = ((cp.0 - cn.0).powi(2) + (cp.1 - cn.1).powi(2)).sqrt();
+                        if len <= MAX_LINE_CELLS * frame.resolution_m && h[ps] + len * rate_min < h[nb] {
+                            let monotone = len / frame.resolution_m >= min_len;
+                            let c = h[ps] + line_cost(&frame, &rate, cn, cp, monotone.then_some(tol));
                             if c < h[nb] {
                                 h[nb] = c;
                                 next[nb] = ps as u32;
                                 heap.push(Entry(c, nb as u32));
                             }
-                            // Theta* takes path 2 when the line exists; path 1 below can still
-                            // win if it is cheaper, which keeps h* ≤ Dijkstra's.
                         }
                     }
-                }
-                // path 1: through s
-                let c = g + segment_cost(&frame, &rate, cn, cs);
-                if c < h[nb] {
-                    h[nb] = c;
-                    next[nb] = s as u32;
-                    heap.push(Entry(c, nb as u32));
                 }
             }
         }
@@ -231,7 +240,7 @@ pub(crate) fn cost_map_rates(map: &CostMap, k: f64) -> Vec<f64> {
 }
 
 fn segment_cost(frame: &GridFrame, rate: &[f64], a: (f64, f64), b: (f64, f64)) -> f64 {
-    let len = (b.0 - a.0).hypot(b.1 - a.1);
+    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
     let mut total = 0.0;
     let ok = traverse_t(frame, a, b, |x, y, t0, t1| {
         let r = rate[frame.index(x, y)];
@@ -245,15 +254,25 @@ fn segment_cost(frame: &GridFrame, rate: &[f64], a: (f64, f64), b: (f64, f64)) -
     }
 }
 
-/// Whether the cost rate never rises (by more than `tol`, relative) walking from `from` to `to`.
-fn downhill(frame: &GridFrame, rate: &[f64], from: (f64, f64), to: (f64, f64), tol: f64) -> bool {
+/// Cost of the segment from `from` to `to` as [`segment_cost`], in the same single traversal
+/// checking the paper's modified line of sight when `tol` is given: the rate must never rise
+/// (by more than `tol`, relative) walking toward `to`. ∞ when the line is not acceptable.
+fn line_cost(frame: &GridFrame, rate: &[f64], from: (f64, f64), to: (f64, f64), tol: Option<f64>) -> f64 {
+    let len = ((to.0 - from.0).powi(2) + (to.1 - from.1).powi(2)).sqrt();
+    let mut total = 0.0;
     let mut prev = f64::INFINITY;
-    traverse_t(frame, from, to, |x, y, _, _| {
+    let ok = traverse_t(frame, from, to, |x, y, t0, t1| {
         let r = rate[frame.index(x, y)];
-        let ok = r.is_finite() && r <= prev * (1.0 + tol);
+        total += (t1 - t0) * len * r;
+        let downhill = tol.is_none_or(|tol| r <= prev * (1.0 + tol));
         prev = r;
-        ok
-    })
+        r.is_finite() && downhill
+    });
+    if ok {
+        total
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// A lower bound on the duration of any collision-free trajectory from `start` to `goal`: the
@@ -281,6 +300,6 @@ pub fn lower_bound(
     if !d8.is_finite() {
         return None;
     }
-    let euclid = (goal.0 - start.0).hypot(goal.1 - start.1);
+    let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
     Some(euclid.max((d8 - 2.0 * res) / OCTILE_RATIO) / v_max_mps)
 }

@@ -26,8 +26,15 @@ fn csv_and_svg_are_written_with_every_state() {
     std::fs::create_dir_all(&dir).unwrap();
     let (csv, svg) = (dir.join("t.csv"), dir.join("t.svg"));
     let o = tread(&[
-        "propagate", "--robot", "segway", "--plan", "4,4:20;-2,3:10",
-        "--csv", csv.to_str().unwrap(), "--svg", svg.to_str().unwrap(),
+        "propagate",
+        "--robot",
+        "segway",
+        "--plan",
+        "4,4:20;-2,3:10",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -63,7 +70,8 @@ fn a_broken_mjcf_is_reported_with_mujocos_message() {
     assert!(!err.contains("panicked"), "{err}");
     // an MJCF that loads but has no actuators names the problem
     let inert = dir.join("inert.xml");
-    std::fs::write(&inert, "<mujoco><worldbody><body><freejoint/><geom size=\"0.1\"/></body></worldbody></mujoco>").unwrap();
+    std::fs::write(&inert, "<mujoco><worldbody><body><freejoint/><geom size=\"0.1\"/></body></worldbody></mujoco>")
+        .unwrap();
     let err = stderr(&tread(&["propagate", "--robot", inert.to_str().unwrap()]));
     assert!(err.contains("no actuators"), "{err}");
 }
@@ -92,4 +100,64 @@ fn malformed_plans_are_rejected_with_the_segment_named() {
     assert!(err.contains("at least one step"), "{err}");
     let err = stderr(&tread(&["propagate", "--plan", "0.9,0.1:3"]));
     assert!(err.contains("outside the control bounds"), "{err}");
+}
+
+#[test]
+fn world_commands_write_maps_problems_and_pictures() {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-world-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("city.map");
+    let o = tread(&["world", "city", "--seed", "4", "--size", "96", "--out", map.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&map).unwrap();
+    assert!(text.starts_with("type octile\nheight 96\nwidth 96\nmap\n"));
+    let problems = dir.join("p.json");
+    let o = tread(&[
+        "world",
+        "problems",
+        "--map",
+        map.to_str().unwrap(),
+        "--n",
+        "5",
+        "--min-separation",
+        "30",
+        "--out",
+        problems.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&problems).unwrap()).unwrap();
+    assert_eq!(v["problems"].as_array().unwrap().len(), 5);
+    let pics = dir.join("pics");
+    let o = tread(&[
+        "world",
+        "render",
+        "--map",
+        map.to_str().unwrap(),
+        "--out-dir",
+        pics.to_str().unwrap(),
+        "--size",
+        "300",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["medial_axis.png", "h_star.png"] {
+        let bytes = std::fs::read(pics.join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 1000, "{name}");
+    }
+    let shipped = repo().join("crates/tread-world/data/costmaps/terrain_1.pgm");
+    let o = tread(&[
+        "world",
+        "render",
+        "--costmap",
+        shipped.to_str().unwrap(),
+        "--resolution",
+        "0.5",
+        "--out-dir",
+        pics.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read(pics.join("cost_map.png")).unwrap().starts_with(b"\x89PNG"));
+    // a goal inside a building is refused with a reason
+    let o = tread(&["world", "render", "--map", "city:1:64", "--goal", "-3,5", "--out-dir", pics.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("goal") && stderr(&o).contains("outside the map"), "{}", stderr(&o));
 }

@@ -19,11 +19,7 @@ pub fn tread_bin() -> PathBuf {
 
 /// Runs `tread` with `args`; returns the output.
 pub fn tread(args: &[&str]) -> Output {
-    Command::new(tread_bin())
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("tread runs")
+    Command::new(tread_bin()).args(args).env("RUST_LOG", "warn").output().expect("tread runs")
 }
 
 /// The repository root.

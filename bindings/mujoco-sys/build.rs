@@ -16,9 +16,8 @@ fn main() {
     println!("cargo:rerun-if-changed=src/shim.c");
     println!("cargo:rerun-if-changed=wrapper.h");
 
-    let include_dir = env::var_os("MUJOCO_INCLUDE_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/include"));
+    let include_dir =
+        env::var_os("MUJOCO_INCLUDE_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("/usr/include"));
     let header = include_dir.join("mujoco").join("mujoco.h");
     if !header.is_file() {
         panic!(
@@ -56,9 +55,7 @@ fn main() {
         .generate()
         .expect("bindgen could not generate the MuJoCo bindings (is libclang-dev installed?)");
     let out = PathBuf::from(env::var("OUT_DIR").expect("OUT_DIR is set by cargo"));
-    bindings
-        .write_to_file(out.join("bindings.rs"))
-        .expect("could not write bindings.rs");
+    bindings.write_to_file(out.join("bindings.rs")).expect("could not write bindings.rs");
 }
 
 /// Emits the link directives for `libmujoco`, accepting a versioned file name as the wheel ships it.
@@ -74,10 +71,7 @@ fn link_library() {
     }
     match versioned_library(&dir) {
         Some(name) => println!("cargo:rustc-link-lib=dylib:+verbatim={name}"),
-        None => panic!(
-            "MUJOCO_LIB_DIR={} holds neither libmujoco.so nor libmujoco.so.<version>",
-            dir.display()
-        ),
+        None => panic!("MUJOCO_LIB_DIR={} holds neither libmujoco.so nor libmujoco.so.<version>", dir.display()),
     }
 }
 

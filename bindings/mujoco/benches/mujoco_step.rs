@@ -59,11 +59,7 @@ fn step_loop(c: &mut Criterion) {
 
 fn snapshots(c: &mut Criterion) {
     let xml = segway_xml();
-    let default_arena = xml
-        .lines()
-        .filter(|l| !l.trim_start().starts_with("<size"))
-        .collect::<Vec<_>>()
-        .join("\n");
+    let default_arena = xml.lines().filter(|l| !l.trim_start().starts_with("<size")).collect::<Vec<_>>().join("\n");
     for (name, text) in [("sized_arena", xml.as_str()), ("default_arena", default_arena.as_str())] {
         let model = Arc::new(Model::from_xml_str(text).unwrap());
         let (src, snap) = settled(&model);

@@ -77,14 +77,8 @@ impl Data {
             // A partly made mjData may leak here; MuJoCo gives no way to free it safely.
             return Err(MujocoError::Engine(ffi::last_error()));
         }
-        let ptr = NonNull::new(raw)
-            .ok_or_else(|| MujocoError::Engine("mj_makeData returned null".into()))?;
-        Ok(Data {
-            ptr,
-            model,
-            warnings_seen: [0; NWARN],
-            needs_reset: false,
-        })
+        let ptr = NonNull::new(raw).ok_or_else(|| MujocoError::Engine("mj_makeData returned null".into()))?;
+        Ok(Data { ptr, model, warnings_seen: [0; NWARN], needs_reset: false })
     }
 
     /// The model this state belongs to.
@@ -269,9 +263,7 @@ impl Data {
     pub fn copy_from(&mut self, src: &Data) {
         assert!(Arc::ptr_eq(&self.model, &src.model), "copy_from across models");
         // SAFETY: both data belong to the same model; the shim guards mju_error.
-        let rc = unsafe {
-            sys::tread_copy_data(self.ptr.as_ptr(), self.model.as_ptr(), src.ptr.as_ptr())
-        };
+        let rc = unsafe { sys::tread_copy_data(self.ptr.as_ptr(), self.model.as_ptr(), src.ptr.as_ptr()) };
         if rc != 0 {
             self.needs_reset = true;
         }
@@ -290,10 +282,7 @@ impl Data {
     pub fn save_state(&self, out: &mut [f64]) -> Result<(), MujocoError> {
         let l = self.state_layout();
         if out.len() != l.len() {
-            return Err(MujocoError::StateLength {
-                expected: l.len(),
-                got: out.len(),
-            });
+            return Err(MujocoError::StateLength { expected: l.len(), got: out.len() });
         }
         out[l.time()] = self.time_secs();
         out[l.qpos()].copy_from_slice(self.qpos());
@@ -311,10 +300,7 @@ impl Data {
     pub fn restore_state(&mut self, state: &[f64]) -> Result<(), MujocoError> {
         let l = self.state_layout();
         if state.len() != l.len() {
-            return Err(MujocoError::StateLength {
-                expected: l.len(),
-                got: state.len(),
-            });
+            return Err(MujocoError::StateLength { expected: l.len(), got: state.len() });
         }
         self.recover();
         self.set_time_secs(state[l.time()]);
@@ -322,8 +308,7 @@ impl Data {
         self.qvel_mut().copy_from_slice(&state[l.qvel()]);
         self.act_mut().copy_from_slice(&state[l.act()]);
         self.ctrl_mut().copy_from_slice(&state[l.ctrl()]);
-        self.qacc_warmstart_mut()
-            .copy_from_slice(&state[l.qacc_warmstart()]);
+        self.qacc_warmstart_mut().copy_from_slice(&state[l.qacc_warmstart()]);
         Ok(())
     }
 }

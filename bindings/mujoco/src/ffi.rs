@@ -20,10 +20,7 @@ pub(crate) fn install_handlers() {
 
 fn buffer_to_string(buf: &[c_char]) -> String {
     // SAFETY: the shim always NUL-terminates within the buffer length it was given.
-    unsafe { CStr::from_ptr(buf.as_ptr()) }
-        .to_string_lossy()
-        .trim_end()
-        .to_owned()
+    unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy().trim_end().to_owned()
 }
 
 /// The calling thread's last MuJoCo error message.

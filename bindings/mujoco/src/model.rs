@@ -127,13 +127,9 @@ impl Model {
         let path = path.as_ref();
         let origin = path.display().to_string();
         if !path.is_file() {
-            return Err(MujocoError::Io {
-                path: origin,
-                message: "no such file".into(),
-            });
+            return Err(MujocoError::Io { path: origin, message: "no such file".into() });
         }
-        let cpath = CString::new(path.to_string_lossy().as_bytes())
-            .map_err(|_| MujocoError::Nul(origin.clone()))?;
+        let cpath = CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Nul(origin.clone()))?;
         Self::load(origin, |err, len| {
             // SAFETY: cpath is a valid C string, a null VFS makes MuJoCo read from disk, and the
             // error buffer is valid for `len` bytes.
@@ -170,11 +166,7 @@ impl Model {
         unsafe {
             let idx = sys::mj_findFileVFS(&*vfs, name.as_ptr());
             debug_assert!(idx >= 0);
-            std::ptr::copy_nonoverlapping(
-                xml.as_ptr(),
-                vfs.filedata[idx as usize] as *mut u8,
-                xml.len(),
-            );
+            std::ptr::copy_nonoverlapping(xml.as_ptr(), vfs.filedata[idx as usize] as *mut u8, xml.len());
         }
         let result = Self::load("<string>".into(), |err, elen| {
             // SAFETY: the VFS holds the file under `name`; the error buffer is valid for `elen`.
@@ -185,10 +177,7 @@ impl Model {
         result
     }
 
-    fn load(
-        origin: String,
-        load: impl FnOnce(*mut c_char, i32) -> *mut sys::mjModel,
-    ) -> Result<Model, MujocoError> {
+    fn load(origin: String, load: impl FnOnce(*mut c_char, i32) -> *mut sys::mjModel) -> Result<Model, MujocoError> {
         check_version()?;
         ffi::install_handlers();
         let mut err = [0 as c_char; 1024];
@@ -201,10 +190,7 @@ impl Model {
             Some(ptr) => Ok(Model { ptr, origin }),
             None => {
                 // SAFETY: MuJoCo NUL-terminates the error buffer it was given.
-                let message = unsafe { CStr::from_ptr(err.as_ptr()) }
-                    .to_string_lossy()
-                    .trim()
-                    .to_owned();
+                let message = unsafe { CStr::from_ptr(err.as_ptr()) }.to_string_lossy().trim().to_owned();
                 Err(MujocoError::Load { origin, message })
             }
         }

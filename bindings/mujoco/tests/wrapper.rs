@@ -45,8 +45,7 @@ fn a_model_loads_from_a_string_and_a_small_pendulum_swings_like_one() {
 
 #[test]
 fn bad_mjcf_gives_mujocos_own_message() {
-    let err = Model::from_xml_str("<mujoco><worldbody><body><geom type=\"sphere\"/></worldbody></mujoco>")
-        .unwrap_err();
+    let err = Model::from_xml_str("<mujoco><worldbody><body><geom type=\"sphere\"/></worldbody></mujoco>").unwrap_err();
     let MujocoError::Load { origin, message } = &err else { panic!("{err:?}") };
     assert_eq!(origin, "<string>");
     // MuJoCo's XML parser names the mismatched tag
@@ -180,10 +179,13 @@ fn threads_stepping_one_model_match_sequential_bit_for_bit() {
     };
     let sequential: Vec<Vec<f64>> = controls.iter().map(|&c| run(m.clone(), c)).collect();
     let threaded: Vec<Vec<f64>> = std::thread::scope(|s| {
-        let handles: Vec<_> = controls.iter().map(|&c| {
-            let m = m.clone();
-            s.spawn(move || run(m, c))
-        }).collect();
+        let handles: Vec<_> = controls
+            .iter()
+            .map(|&c| {
+                let m = m.clone();
+                s.spawn(move || run(m, c))
+            })
+            .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for (a, b) in sequential.iter().zip(&threaded) {

@@ -32,17 +32,14 @@ pub struct Args {
 }
 
 fn parse_numbers(s: &str, what: &str) -> Result<Vec<f64>> {
-    s.split(',')
-        .map(|v| v.trim().parse::<f64>().with_context(|| format!("{what}: {v:?} is not a number")))
-        .collect()
+    s.split(',').map(|v| v.trim().parse::<f64>().with_context(|| format!("{what}: {v:?} is not a number"))).collect()
 }
 
 fn parse_plan(spec: &str, dim: usize) -> Result<Plan> {
     let mut plan = Plan::new(dim);
     for (i, seg) in spec.split(';').filter(|s| !s.trim().is_empty()).enumerate() {
-        let (u, steps) = seg
-            .split_once(':')
-            .with_context(|| format!("plan segment {i} {seg:?}: expected \"u1,u2:steps\""))?;
+        let (u, steps) =
+            seg.split_once(':').with_context(|| format!("plan segment {i} {seg:?}: expected \"u1,u2:steps\""))?;
         let u = parse_numbers(u, &format!("plan segment {i}"))?;
         if u.len() != dim {
             bail!("plan segment {i}: {} controls given, the robot has {dim}", u.len());
@@ -67,7 +64,11 @@ fn default_plan(system: &dyn System) -> Plan {
         (0..b.dim())
             .map(|i| {
                 let f = f[i.min(1)];
-                if f >= 0.0 { f * b.hi()[i] } else { -f * b.lo()[i] }
+                if f >= 0.0 {
+                    f * b.hi()[i]
+                } else {
+                    -f * b.lo()[i]
+                }
             })
             .collect()
     };
@@ -103,11 +104,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let result = system.propagator().propagate(&start, &plan, &mut traj);
     let secs = t0.elapsed().as_secs_f64();
     let end = traj.last().map(|s| system.pose(s)).unwrap_or_default();
-    let path_m: f64 = traj
-        .states()
-        .zip(traj.states().skip(1))
-        .map(|(a, b)| system.pose(a).distance(&system.pose(b)))
-        .sum();
+    let path_m: f64 =
+        traj.states().zip(traj.states().skip(1)).map(|(a, b)| system.pose(a).distance(&system.pose(b))).sum();
     if args.json {
         let v = serde_json::json!({
             "robot": system.name(),
@@ -122,7 +120,13 @@ pub(crate) fn run(args: Args) -> Result<()> {
         println!("{v}");
     } else {
         println!("robot      {} ({})", system.name(), robot.origin);
-        println!("plan       {} segments, {} steps of {} s = {:.2} s", plan.len(), plan.total_steps(), system.step_secs(), plan.duration_secs(system.step_secs()));
+        println!(
+            "plan       {} segments, {} steps of {} s = {:.2} s",
+            plan.len(),
+            plan.total_steps(),
+            system.step_secs(),
+            plan.duration_secs(system.step_secs())
+        );
         match &result {
             Ok(()) => println!("valid      yes"),
             Err(e) => println!("valid      no: {e}"),
@@ -199,7 +203,11 @@ fn svg(system: &dyn System, traj: &Trajectory) -> String {
             })
             .collect();
         let shade = if i == 0 { "#2a7" } else { "#89b" };
-        let _ = writeln!(out, "<polygon points=\"{}\" fill=\"none\" stroke=\"{shade}\" stroke-width=\"1\"/>", pts.join(" "));
+        let _ = writeln!(
+            out,
+            "<polygon points=\"{}\" fill=\"none\" stroke=\"{shade}\" stroke-width=\"1\"/>",
+            pts.join(" ")
+        );
     }
     let line: Vec<String> = poses.iter().map(|p| format!("{:.1},{:.1}", px(p.x), py(p.y))).collect();
     let _ = writeln!(out, "<polyline points=\"{}\" fill=\"none\" stroke=\"#c33\" stroke-width=\"2\"/>", line.join(" "));

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use tread_world::{citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid, ProblemSet};
+use tread_world::{
+    citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams,
+    OccupancyGrid, ProblemSet,
+};
 
 /// `tread world` subcommands.
 #[derive(clap::Subcommand)]
@@ -94,14 +97,24 @@ fn load_costmap(spec: &str, resolution: f64) -> Result<CostMap> {
         let mut parts = rest.split(':');
         let seed: u64 = parts.next().unwrap_or("1").parse().with_context(|| format!("{spec}: bad seed"))?;
         let size: usize = parts.next().map_or(Ok(128), str::parse).with_context(|| format!("{spec}: bad size"))?;
-        return Ok(CostMap::generate(size, size, resolution, tread_world::SHIPPED_HILLS, tread_world::SHIPPED_MAX_COST, seed));
+        return Ok(CostMap::generate(
+            size,
+            size,
+            resolution,
+            tread_world::SHIPPED_HILLS,
+            tread_world::SHIPPED_MAX_COST,
+            seed,
+        ));
     }
     Ok(CostMap::load(spec, resolution)?)
 }
 
-
 fn parse_xy(s: &str) -> Result<(f64, f64)> {
-    let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("{s:?} is not x,y"))?;
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{s:?} is not x,y"))?;
     let [x, y] = v[..] else { bail!("{s:?} is not x,y") };
     Ok((x, y))
 }
@@ -137,7 +150,11 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
             let p = citygen::CityParams { width: size, height: size, ..citygen::CityParams::default() };
             let g = citygen::generate(&p, seed, 1.0);
             std::fs::write(&out, movingai::write_map(&g)).with_context(|| format!("writing {}", out.display()))?;
-            println!("wrote {} ({size}x{size}, {:.0}% blocked)", out.display(), 100.0 * g.blocked_count() as f64 / g.frame().len() as f64);
+            println!(
+                "wrote {} ({size}x{size}, {:.0}% blocked)",
+                out.display(),
+                100.0 * g.blocked_count() as f64 / g.frame().len() as f64
+            );
         }
         Command::Costmaps { out_dir } => {
             std::fs::create_dir_all(&out_dir)?;
@@ -177,7 +194,11 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                         field.reachable_cells(),
                         100.0 * field.fallback_fraction()
                     );
-                    save(&tread_pictures::medial_axis_picture(&grid, &field, stride, size), &out_dir, "medial_axis.png")?;
+                    save(
+                        &tread_pictures::medial_axis_picture(&grid, &field, stride, size),
+                        &out_dir,
+                        "medial_axis.png",
+                    )?;
                     save(&tread_pictures::h_star_picture(&grid, &field, size), &out_dir, "h_star.png")?;
                 }
                 (None, Some(spec)) => {
@@ -189,8 +210,17 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                     };
                     let t = Instant::now();
                     let field = CostField::on_cost_map(&map, goal, tread_world::DEFAULT_K)?;
-                    println!("Theta* cost field for goal {:.1},{:.1} in {:.1} ms", goal.0, goal.1, t.elapsed().as_secs_f64() * 1e3);
-                    save(&tread_pictures::cost_map_picture(&map, Some(&field), stride, size), &out_dir, "cost_map.png")?;
+                    println!(
+                        "Theta* cost field for goal {:.1},{:.1} in {:.1} ms",
+                        goal.0,
+                        goal.1,
+                        t.elapsed().as_secs_f64() * 1e3
+                    );
+                    save(
+                        &tread_pictures::cost_map_picture(&map, Some(&field), stride, size),
+                        &out_dir,
+                        "cost_map.png",
+                    )?;
                 }
                 _ => bail!("give --map or --costmap"),
             }

@@ -17,10 +17,7 @@ impl Bounds {
     /// model data, so this is a bug.
     pub fn new(lo: Vec<f64>, hi: Vec<f64>) -> Self {
         assert_eq!(lo.len(), hi.len(), "bounds corners of different dimension");
-        assert!(
-            lo.iter().zip(&hi).all(|(l, h)| l <= h),
-            "bounds with lo > hi: {lo:?} {hi:?}"
-        );
+        assert!(lo.iter().zip(&hi).all(|(l, h)| l <= h), "bounds with lo > hi: {lo:?} {hi:?}");
         Bounds { lo, hi }
     }
 
@@ -46,10 +43,7 @@ impl Bounds {
 
     /// The first dimension where `x` is outside, if any.
     pub fn first_violation(&self, x: &[f64]) -> Option<usize> {
-        x.iter()
-            .zip(&self.lo)
-            .zip(&self.hi)
-            .position(|((v, l), h)| !(l <= v && v <= h))
+        x.iter().zip(&self.lo).zip(&self.hi).position(|((v, l), h)| !(l <= v && v <= h))
     }
 
     /// Clamps `x` into the bounds in place.

@@ -19,22 +19,16 @@ impl Footprint {
         if pts.len() < 3 {
             return Err(format!("footprint needs 3 distinct points, got {}", pts.len()));
         }
-        let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-            (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-        };
+        let cross =
+            |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
         // Andrew's monotone chain.
         let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
         for pass in 0..2 {
             let start = hull.len();
-            let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-                Box::new(pts.iter())
-            } else {
-                Box::new(pts.iter().rev())
-            };
+            let iter: Box<dyn Iterator<Item = &[f64; 2]>> =
+                if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
             for &p in iter {
-                while hull.len() >= start + 2
-                    && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 1e-12
-                {
+                while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 1e-12 {
                     hull.pop();
                 }
                 hull.push(p);

@@ -21,11 +21,7 @@ pub struct Plan {
 impl Plan {
     /// An empty plan for controls of `control_dim` numbers.
     pub fn new(control_dim: usize) -> Self {
-        Plan {
-            control_dim,
-            controls: Vec::new(),
-            steps: Vec::new(),
-        }
+        Plan { control_dim, controls: Vec::new(), steps: Vec::new() }
     }
 
     /// Dimension of each control.
@@ -70,10 +66,7 @@ impl Plan {
     /// Segment `i`.
     pub fn segment(&self, i: usize) -> Segment<'_> {
         let d = self.control_dim;
-        Segment {
-            control: &self.controls[i * d..(i + 1) * d],
-            steps: self.steps[i],
-        }
+        Segment { control: &self.controls[i * d..(i + 1) * d], steps: self.steps[i] }
     }
 
     /// The segments in order.

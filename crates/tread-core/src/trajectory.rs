@@ -12,11 +12,7 @@ pub struct Trajectory {
 impl Trajectory {
     /// An empty trajectory for states of `dim` numbers recorded every `step_secs`.
     pub fn new(dim: usize, step_secs: f64) -> Self {
-        Trajectory {
-            dim,
-            step_secs,
-            states: Vec::new(),
-        }
+        Trajectory { dim, step_secs, states: Vec::new() }
     }
 
     /// Clears the states and sets the layout, keeping the buffer.

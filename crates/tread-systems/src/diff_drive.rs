@@ -1,8 +1,6 @@
 //! Analytic differential drives (ML4KP's "treaded vehicle" parameterisation).
 
-use tread_core::{
-    wrap_angle, Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory,
-};
+use tread_core::{wrap_angle, Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
 
 /// Parameters shared by both differential drives, read from the robot's MJCF.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,12 +16,7 @@ pub struct DiffDriveParams {
 }
 
 fn check_inputs(start: &[f64], dim: usize, plan: &Plan, controls: &Bounds) -> Result<(), Invalid> {
-    let bad = |what| {
-        Err(Invalid {
-            state_index: 0,
-            reason: InvalidReason::BadInput(what),
-        })
-    };
+    let bad = |what| Err(Invalid { state_index: 0, reason: InvalidReason::BadInput(what) });
     if start.len() != dim {
         return bad("start state of wrong dimension");
     }
@@ -34,10 +27,7 @@ fn check_inputs(start: &[f64], dim: usize, plan: &Plan, controls: &Bounds) -> Re
         return bad("control outside the control bounds");
     }
     if let Some(dim) = start.iter().position(|v| !v.is_finite()) {
-        return Err(Invalid {
-            state_index: 0,
-            reason: InvalidReason::NonFinite { dim },
-        });
+        return Err(Invalid { state_index: 0, reason: InvalidReason::NonFinite { dim } });
     }
     Ok(())
 }
@@ -150,11 +140,7 @@ pub struct SecondOrderDiffDrive {
 impl SecondOrderDiffDrive {
     /// The system with these parameters, a track-speed limit (m/s) and RK4 substeps per step.
     pub fn new(p: DiffDriveParams, track_speed_limit_mps: f64, substeps: u32) -> Self {
-        SecondOrderDiffDrive {
-            p,
-            speed_limit: track_speed_limit_mps,
-            substeps: substeps.max(1),
-        }
+        SecondOrderDiffDrive { p, speed_limit: track_speed_limit_mps, substeps: substeps.max(1) }
     }
 
     /// Its parameters.
@@ -229,12 +215,7 @@ impl Propagator for SecondOrderDiffDrive {
                 if s[dim].abs() > lim {
                     return Err(Invalid {
                         state_index: index,
-                        reason: InvalidReason::StateBound {
-                            dim,
-                            value: s[dim],
-                            lo: -lim,
-                            hi: lim,
-                        },
+                        reason: InvalidReason::StateBound { dim, value: s[dim], lo: -lim, hi: lim },
                     });
                 }
             }

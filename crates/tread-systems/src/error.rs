@@ -20,9 +20,6 @@ pub enum RobotError {
 
 impl RobotError {
     pub(crate) fn model(origin: &str, what: impl Into<String>) -> Self {
-        RobotError::Model {
-            origin: origin.to_owned(),
-            what: what.into(),
-        }
+        RobotError::Model { origin: origin.to_owned(), what: what.into() }
     }
 }

@@ -41,10 +41,7 @@ pub struct MujocoSystem {
 
 impl std::fmt::Debug for MujocoSystem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MujocoSystem")
-            .field("model", &self.model)
-            .field("substeps", &self.substeps)
-            .finish()
+        f.debug_struct("MujocoSystem").field("model", &self.model).field("substeps", &self.substeps).finish()
     }
 }
 
@@ -76,10 +73,7 @@ impl MujocoSystem {
                 ))
             }
         };
-        let max_tilt = model
-            .numeric("tread:max_tilt")
-            .map(|_| scalar_or(&model, "tread:max_tilt", 0.0))
-            .transpose()?;
+        let max_tilt = model.numeric("tread:max_tilt").map(|_| scalar_or(&model, "tread:max_tilt", 0.0)).transpose()?;
         let name = match model.model_name() {
             "" => "mujoco".to_owned(),
             n => n.to_owned(),
@@ -132,9 +126,7 @@ fn pose_map(model: &Model, base: usize) -> Result<PoseMap, RobotError> {
     let joints = model.body_joints(base);
     let first = joints.start;
     if !joints.is_empty() && model.joint_type(first) == sys::mjJNT_FREE {
-        return Ok(PoseMap::Free {
-            adr: model.joint_qpos_adr(first),
-        });
+        return Ok(PoseMap::Free { adr: model.joint_qpos_adr(first) });
     }
     let (mut x, mut y, mut yaw) = (None, None, None);
     for j in joints {
@@ -255,10 +247,7 @@ impl MujocoPropagator {
         let qpos = d.qpos();
         for (offset, v) in [(self.layout.qpos().start, qpos), (self.layout.qvel().start, d.qvel())] {
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                return Err(Invalid {
-                    state_index: index,
-                    reason: InvalidReason::NonFinite { dim: offset + i },
-                });
+                return Err(Invalid { state_index: index, reason: InvalidReason::NonFinite { dim: offset + i } });
             }
         }
         if let (Some(limit), PoseMap::Free { adr }) = (self.max_tilt, self.pose_map) {
@@ -278,10 +267,7 @@ impl Propagator for MujocoPropagator {
     fn propagate(&mut self, start: &[f64], plan: &Plan, out: &mut Trajectory) -> Result<(), Invalid> {
         let dim = self.layout.len();
         out.reset(dim, self.data.model().timestep_secs() * self.substeps as f64);
-        let bad = |what| Invalid {
-            state_index: 0,
-            reason: InvalidReason::BadInput(what),
-        };
+        let bad = |what| Invalid { state_index: 0, reason: InvalidReason::BadInput(what) };
         if plan.control_dim() != self.controls.dim() {
             return Err(bad("plan of wrong control dimension"));
         }
@@ -297,20 +283,13 @@ impl Propagator for MujocoPropagator {
             self.data.ctrl_mut().copy_from_slice(seg.control);
             for _ in 0..seg.steps {
                 index += 1;
-                let stepped = if self.substeps == 1 {
-                    self.data.step()
-                } else {
-                    self.data.step_n(self.substeps)
-                };
+                let stepped = if self.substeps == 1 { self.data.step() } else { self.data.step_n(self.substeps) };
                 let data = &self.data;
                 out.push_with(|slot| {
                     data.save_state(slot).expect("slot has the layout's length");
                 });
                 if let Err(e) = stepped {
-                    return Err(Invalid {
-                        state_index: index,
-                        reason: InvalidReason::Simulator(e.to_string()),
-                    });
+                    return Err(Invalid { state_index: index, reason: InvalidReason::Simulator(e.to_string()) });
                 }
                 self.check(index)?;
             }

@@ -92,9 +92,7 @@ fn build(model: Arc<Model>) -> Result<Robot, RobotError> {
     };
     let goal_radius_m = scalar_or(&model, "tread:goal_radius", 0.5)?;
     let system: Arc<dyn System> = match kind {
-        RobotKind::DiffDriveFirstOrder => {
-            Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?))
-        }
+        RobotKind::DiffDriveFirstOrder => Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?)),
         RobotKind::DiffDriveSecondOrder => {
             let p = diff_drive_params(&model)?;
             let limit = scalar(&model, "tread:track_speed_limit")?;
@@ -103,13 +101,7 @@ fn build(model: Arc<Model>) -> Result<Robot, RobotError> {
         }
         RobotKind::Mujoco => Arc::new(MujocoSystem::new(model)?),
     };
-    Ok(Robot {
-        kind,
-        system,
-        hold_steps,
-        goal_radius_m,
-        origin,
-    })
+    Ok(Robot { kind, system, hold_steps, goal_radius_m, origin })
 }
 
 fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> {
@@ -124,12 +116,7 @@ fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> 
     if track_width_m <= 0.0 {
         return Err(RobotError::model(model.origin(), "tread:track_width must be positive"));
     }
-    Ok(DiffDriveParams {
-        track_width_m,
-        controls,
-        step_secs: model.timestep_secs(),
-        footprint: footprint(model)?,
-    })
+    Ok(DiffDriveParams { track_width_m, controls, step_secs: model.timestep_secs(), footprint: footprint(model)? })
 }
 
 pub(crate) fn scalar(model: &Model, name: &str) -> Result<f64, RobotError> {
@@ -139,10 +126,9 @@ pub(crate) fn scalar(model: &Model, name: &str) -> Result<f64, RobotError> {
             model.origin(),
             format!("<numeric name=\"{name}\"> must hold one finite number, it holds {v:?}"),
         )),
-        None => Err(RobotError::model(
-            model.origin(),
-            format!("missing <custom><numeric name=\"{name}\" data=\"...\"/>"),
-        )),
+        None => {
+            Err(RobotError::model(model.origin(), format!("missing <custom><numeric name=\"{name}\" data=\"...\"/>")))
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! The analytic drives against closed-form solutions.
 
 use tread_core::{InvalidReason, Plan, Pose2, System, Trajectory};
-use tread_systems::{load_robot, SecondOrderDiffDrive, RobotKind};
+use tread_systems::{load_robot, RobotKind, SecondOrderDiffDrive};
 
 fn mjcf(name: &str) -> String {
     format!("{}/../../mjcf/{name}", env!("CARGO_MANIFEST_DIR"))

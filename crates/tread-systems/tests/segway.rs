@@ -33,9 +33,7 @@ fn drive(r: &Robot, controls: [f64; 2], secs: f64) -> Trajectory {
 
 /// Heading change between states i and j, unwrapped along the way.
 fn yaw_change(r: &Robot, t: &Trajectory, i: usize, j: usize) -> f64 {
-    (i..j)
-        .map(|k| tread_core::wrap_angle(r.system.pose(t.state(k + 1)).theta - r.system.pose(t.state(k)).theta))
-        .sum()
+    (i..j).map(|k| tread_core::wrap_angle(r.system.pose(t.state(k + 1)).theta - r.system.pose(t.state(k)).theta)).sum()
 }
 
 #[test]
@@ -142,7 +140,10 @@ fn simulator_trouble_invalidates_the_trajectory_and_not_the_next_one() {
     let mut wild = start.clone();
     wild[1 + 11 + 2] = 1e12;
     let e = p.propagate(&wild, &plan, &mut t).unwrap_err();
-    assert!(matches!(e.reason, InvalidReason::Simulator(_) | InvalidReason::NonFinite { .. } | InvalidReason::Rule(_)), "{e}");
+    assert!(
+        matches!(e.reason, InvalidReason::Simulator(_) | InvalidReason::NonFinite { .. } | InvalidReason::Rule(_)),
+        "{e}"
+    );
     // the same propagator now matches a fresh one exactly
     p.propagate(&start, &plan, &mut t).unwrap();
     let mut fresh = Trajectory::default();

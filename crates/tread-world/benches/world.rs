@@ -13,7 +13,10 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use tread_core::{Footprint, Pose2};
-use tread_world::{citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid};
+use tread_world::{
+    citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams,
+    OccupancyGrid,
+};
 
 fn map256() -> (String, OccupancyGrid) {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/maps/Boston_0_256.map");
@@ -43,10 +46,14 @@ fn collision(c: &mut Criterion) {
     let (w, h) = g.frame().extent_m();
     let checker = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let poses: Vec<Pose2> = (0..4096).map(|_| Pose2::new(rng.random_range(0.0..w), rng.random_range(0.0..h), rng.random_range(-3.2..3.2))).collect();
+    let poses: Vec<Pose2> = (0..4096)
+        .map(|_| Pose2::new(rng.random_range(0.0..w), rng.random_range(0.0..h), rng.random_range(-3.2..3.2)))
+        .collect();
     let mut grp = c.benchmark_group(format!("collision_checks_{name}"));
     grp.throughput(Throughput::Elements(poses.len() as u64));
-    grp.bench_function("fast_then_exact", |b| b.iter(|| poses.iter().filter(|p| checker.collides(black_box(p), 0.1)).count()));
+    grp.bench_function("fast_then_exact", |b| {
+        b.iter(|| poses.iter().filter(|p| checker.collides(black_box(p), 0.1)).count())
+    });
     grp.bench_function("exact_only", |b| b.iter(|| poses.iter().filter(|p| checker.exact(black_box(p), 0.1)).count()));
     grp.finish();
 }

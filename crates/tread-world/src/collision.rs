@@ -160,9 +160,7 @@ impl CollisionChecker {
                 }
                 let (cx, cy) = f.center(ix, iy);
                 let cell = Pose::translation(cx, cy);
-                let d = query::distance(&robot, &self.polygon, &cell, &self.cell)
-                    .map(|r| r.distance)
-                    .unwrap_or(0.0);
+                let d = query::distance(&robot, &self.polygon, &cell, &self.cell).map(|r| r.distance).unwrap_or(0.0);
                 if d <= margin_m {
                     return true;
                 }

@@ -74,11 +74,7 @@ impl CostMap {
     /// make the highest peaks impassable.
     pub fn generate(width: usize, height: usize, resolution_m: f64, hills: usize, max_cost: f64, seed: u64) -> Self {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let frame = GridFrame {
-            width,
-            height,
-            resolution_m,
-        };
+        let frame = GridFrame { width, height, resolution_m };
         let scale = width.min(height) as f64;
         let bumps: Vec<(f64, f64, f64, f64)> = (0..hills)
             .map(|_| {
@@ -126,16 +122,9 @@ impl CostMap {
         } else if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
             decode_pgm(&bytes, &origin)?
         } else {
-            return Err(WorldError::Image {
-                origin,
-                message: "not a PGM (P2/P5) or PNG image".into(),
-            });
+            return Err(WorldError::Image { origin, message: "not a PGM (P2/P5) or PNG image".into() });
         };
-        let frame = GridFrame {
-            width: w,
-            height: h,
-            resolution_m,
-        };
+        let frame = GridFrame { width: w, height: h, resolution_m };
         let mut cost = vec![0.0f32; frame.len()];
         for row in 0..h {
             for col in 0..w {
@@ -151,7 +140,8 @@ impl CostMap {
     /// [`WorldError::Io`].
     pub fn save_pgm(&self, path: impl AsRef<Path>) -> Result<(), WorldError> {
         let f = &self.frame;
-        let mut out = format!("P5\n# tread cost map, resolution {} m\n{} {}\n255\n", f.resolution_m, f.width, f.height).into_bytes();
+        let mut out = format!("P5\n# tread cost map, resolution {} m\n{} {}\n255\n", f.resolution_m, f.width, f.height)
+            .into_bytes();
         for row in 0..f.height {
             for col in 0..f.width {
                 out.push((self.cost(col, f.height - 1 - row) * 255.0).round() as u8);
@@ -162,10 +152,7 @@ impl CostMap {
 }
 
 fn decode_pgm(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), WorldError> {
-    let bad = |m: &str| WorldError::Image {
-        origin: origin.to_owned(),
-        message: m.to_owned(),
-    };
+    let bad = |m: &str| WorldError::Image { origin: origin.to_owned(), message: m.to_owned() };
     // header tokens, skipping comments
     let mut pos = 2;
     let mut tokens = Vec::new();
@@ -202,11 +189,18 @@ fn decode_pgm(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), Wo
             return Err(bad(&format!("PGM data has {} bytes, {}x{} needs {}", data.len(), w, h, n * per)));
         }
         (0..n)
-            .map(|i| if per == 1 { f32::from(data[i]) / m } else { f32::from(u16::from_be_bytes([data[2 * i], data[2 * i + 1]])) / m })
+            .map(|i| {
+                if per == 1 {
+                    f32::from(data[i]) / m
+                } else {
+                    f32::from(u16::from_be_bytes([data[2 * i], data[2 * i + 1]])) / m
+                }
+            })
             .collect()
     } else {
         let text = std::str::from_utf8(&bytes[pos..]).map_err(|_| bad("ASCII PGM holds non-text bytes"))?;
-        let v: Result<Vec<f32>, _> = text.split_ascii_whitespace().take(n).map(|t| t.parse::<f32>().map(|x| x / m)).collect();
+        let v: Result<Vec<f32>, _> =
+            text.split_ascii_whitespace().take(n).map(|t| t.parse::<f32>().map(|x| x / m)).collect();
         let v = v.map_err(|_| bad("ASCII PGM holds a non-number"))?;
         if v.len() < n {
             return Err(bad(&format!("ASCII PGM has {} values, {}x{} needs {n}", v.len(), w, h)));
@@ -217,10 +211,7 @@ fn decode_pgm(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), Wo
 }
 
 fn decode_png(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), WorldError> {
-    let bad = |m: String| WorldError::Image {
-        origin: origin.to_owned(),
-        message: m,
-    };
+    let bad = |m: String| WorldError::Image { origin: origin.to_owned(), message: m };
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().map_err(|e| bad(format!("PNG: {e}")))?;

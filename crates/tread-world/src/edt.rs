@@ -88,8 +88,8 @@ impl FeatureTransform {
         let mut g = vec![INF; w * h];
         let mut grow = vec![0usize; w * h];
         for px in 0..w {
-            for py in 0..h {
-                f[py] = if site_at(px, py) { 0.0 } else { INF };
+            for (py, v) in f[..h].iter_mut().enumerate() {
+                *v = if site_at(px, py) { 0.0 } else { INF };
             }
             envelope(&f[..h], &mut d[..h], &mut arg[..h], &mut v[..h], &mut z[..h + 1]);
             for py in 0..h {

@@ -49,9 +49,6 @@ pub enum WorldError {
 
 impl WorldError {
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
-        WorldError::Io {
-            path: path.display().to_string(),
-            source,
-        }
+        WorldError::Io { path: path.display().to_string(), source }
     }
 }

@@ -76,8 +76,11 @@ impl GridFrame {
         D.iter().filter_map(move |&(dx, dy, len)| {
             let nx = ix as i64 + dx;
             let ny = iy as i64 + dy;
-            (nx >= 0 && ny >= 0 && (nx as usize) < self.width && (ny as usize) < self.height)
-                .then_some((nx as usize, ny as usize, len))
+            (nx >= 0 && ny >= 0 && (nx as usize) < self.width && (ny as usize) < self.height).then_some((
+                nx as usize,
+                ny as usize,
+                len,
+            ))
         })
     }
 }
@@ -101,15 +104,8 @@ impl OccupancyGrid {
 
     /// An empty (all free) grid.
     pub fn free(width: usize, height: usize, resolution_m: f64) -> Self {
-        let frame = GridFrame {
-            width,
-            height,
-            resolution_m,
-        };
-        OccupancyGrid {
-            frame,
-            blocked: vec![false; frame.len()],
-        }
+        let frame = GridFrame { width, height, resolution_m };
+        OccupancyGrid { frame, blocked: vec![false; frame.len()] }
     }
 
     /// The grid's frame.

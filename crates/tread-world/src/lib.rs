@@ -30,5 +30,6 @@ pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid};
 pub use medial::{LocalGoal, MedialAxisField, MedialAxisParams};
+pub use problems::check_pose;
 pub use problems::{Problem, ProblemSet};
-pub use thetastar::{lower_bound, CostField};
+pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, MAX_LINE_CELLS};

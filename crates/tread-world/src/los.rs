@@ -72,7 +72,12 @@ pub(crate) fn traverse_t(
 }
 
 /// [`traverse_t`] without the intervals.
-pub(crate) fn traverse(frame: &GridFrame, a: (f64, f64), b: (f64, f64), mut visit: impl FnMut(usize, usize) -> bool) -> bool {
+pub(crate) fn traverse(
+    frame: &GridFrame,
+    a: (f64, f64),
+    b: (f64, f64),
+    mut visit: impl FnMut(usize, usize) -> bool,
+) -> bool {
     traverse_t(frame, a, b, |x, y, _, _| visit(x, y))
 }
 

@@ -26,12 +26,7 @@ pub struct MedialAxisParams {
 
 impl Default for MedialAxisParams {
     fn default() -> Self {
-        MedialAxisParams {
-            clearance_m: 0.3,
-            split_cells: 2.0,
-            max_sight_m: 20.0,
-            goal_distance_m: (1.0, 5.0),
-        }
+        MedialAxisParams { clearance_m: 0.3, split_cells: 2.0, max_sight_m: 20.0, goal_distance_m: (1.0, 5.0) }
     }
 }
 
@@ -109,17 +104,19 @@ impl MedialAxisField {
     ///
     /// # Errors
     /// As [`MedialAxisField::new`].
-    pub fn with_clearance(grid: &OccupancyGrid, ft: &FeatureTransform, goal: (f64, f64), params: MedialAxisParams) -> Result<Self, WorldError> {
+    pub fn with_clearance(
+        grid: &OccupancyGrid,
+        ft: &FeatureTransform,
+        goal: (f64, f64),
+        params: MedialAxisParams,
+    ) -> Result<Self, WorldError> {
         let f = *grid.frame();
         let res = f.resolution_m;
         let n = f.len();
-        let usable: Vec<bool> = (0..n).map(|i| !grid.cells()[i] && ft.distance_cells(i) * res >= params.clearance_m).collect();
-        let bad_goal = |problem: &str| WorldError::BadQuery {
-            which: "goal",
-            x: goal.0,
-            y: goal.1,
-            problem: problem.to_owned(),
-        };
+        let usable: Vec<bool> =
+            (0..n).map(|i| !grid.cells()[i] && ft.distance_cells(i) * res >= params.clearance_m).collect();
+        let bad_goal =
+            |problem: &str| WorldError::BadQuery { which: "goal", x: goal.0, y: goal.1, problem: problem.to_owned() };
         let (gx, gy) = f.cell_of(goal.0, goal.1).ok_or_else(|| bad_goal("outside the map"))?;
         let goal_cell = f.index(gx, gy);
         if !usable[goal_cell] {
@@ -346,16 +343,7 @@ impl MedialAxisField {
             };
             local[p] = [g.0 as f32, g.1 as f32, th as f32];
         }
-        Ok(MedialAxisField {
-            frame: f,
-            goal,
-            params,
-            ma,
-            h,
-            local,
-            fallback,
-            reachable,
-        })
+        Ok(MedialAxisField { frame: f, goal, params, ma, h, local, fallback, reachable })
     }
 
     /// The grid's frame.
@@ -395,11 +383,7 @@ impl MedialAxisField {
     pub fn local_goal(&self, x: f64, y: f64) -> Option<LocalGoal> {
         let (ix, iy) = self.frame.cell_of(x, y)?;
         let l = self.local[self.frame.index(ix, iy)];
-        (!l[0].is_nan()).then(|| LocalGoal {
-            x: f64::from(l[0]),
-            y: f64::from(l[1]),
-            theta: f64::from(l[2]),
-        })
+        (!l[0].is_nan()).then(|| LocalGoal { x: f64::from(l[0]), y: f64::from(l[1]), theta: f64::from(l[2]) })
     }
 
     /// Share of reachable cells whose blended U broke the rule and fell back to U_att's target.

@@ -17,11 +17,7 @@ use crate::grid::{GridFrame, OccupancyGrid};
 /// # Errors
 /// [`WorldError::Parse`] naming the line and what is wrong.
 pub fn parse_map(text: &str, origin: &str, resolution_m: f64) -> Result<OccupancyGrid, WorldError> {
-    let err = |line: usize, message: String| WorldError::Parse {
-        origin: origin.to_owned(),
-        line,
-        message,
-    };
+    let err = |line: usize, message: String| WorldError::Parse { origin: origin.to_owned(), line, message };
     let mut lines = text.split('\n').map(|l| l.strip_suffix('\r').unwrap_or(l)).enumerate();
     let (mut width, mut height, mut kind) = (None, None, None);
     let map_line = loop {
@@ -63,11 +59,7 @@ pub fn parse_map(text: &str, origin: &str, resolution_m: f64) -> Result<Occupanc
     if !(resolution_m > 0.0 && resolution_m.is_finite()) {
         return Err(WorldError::Invalid(format!("resolution {resolution_m} m per cell must be positive")));
     }
-    let frame = GridFrame {
-        width,
-        height,
-        resolution_m,
-    };
+    let frame = GridFrame { width, height, resolution_m };
     let mut blocked = vec![false; frame.len()];
     let mut rest: Vec<(usize, &str)> = lines.collect();
     while rest.last().is_some_and(|(_, l)| l.trim().is_empty()) {
@@ -84,7 +76,10 @@ pub fn parse_map(text: &str, origin: &str, resolution_m: f64) -> Result<Occupanc
         }
         let bytes = line.as_bytes();
         if bytes.len() != width {
-            return Err(err(n, format!("row {rows} has {} cells, the header says width {width}", line.chars().count())));
+            return Err(err(
+                n,
+                format!("row {rows} has {} cells, the header says width {width}", line.chars().count()),
+            ));
         }
         let iy = height - 1 - rows;
         for (ix, &c) in bytes.iter().enumerate() {
@@ -169,15 +164,13 @@ pub fn parse_scen(text: &str, origin: &str) -> Result<Vec<Scenario>, WorldError>
             continue;
         }
         let f: Vec<&str> = line.split_whitespace().collect();
-        let err = |m: String| WorldError::Parse {
-            origin: origin.to_owned(),
-            line: n,
-            message: m,
-        };
+        let err = |m: String| WorldError::Parse { origin: origin.to_owned(), line: n, message: m };
         if f.len() != 9 {
             return Err(err(format!("expected 9 fields, found {}", f.len())));
         }
-        let int = |k: usize| f[k].parse::<usize>().map_err(|_| err(format!("field {} {:?} is not a whole number", k + 1, f[k])));
+        let int = |k: usize| {
+            f[k].parse::<usize>().map_err(|_| err(format!("field {} {:?} is not a whole number", k + 1, f[k])))
+        };
         let (w, h) = (int(2)?, int(3)?);
         let (sx, sy, gx, gy) = (int(4)?, int(5)?, int(6)?, int(7)?);
         if sx >= w || gx >= w || sy >= h || gy >= h {

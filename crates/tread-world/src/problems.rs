@@ -40,12 +40,7 @@ pub struct ProblemSet {
 /// # Errors
 /// [`WorldError::BadQuery`] saying which and why.
 pub fn check_pose(checker: &CollisionChecker, which: &'static str, p: &Pose2) -> Result<(), WorldError> {
-    let bad = |problem: String| WorldError::BadQuery {
-        which,
-        x: p.x,
-        y: p.y,
-        problem,
-    };
+    let bad = |problem: String| WorldError::BadQuery { which, x: p.x, y: p.y, problem };
     let f = checker.grid().frame();
     if f.cell_of(p.x, p.y).is_none() {
         let (w, h) = f.extent_m();
@@ -132,13 +127,7 @@ impl ProblemSet {
             }
             problems.push(Problem { start, goal });
         }
-        Ok(ProblemSet {
-            map: map.to_owned(),
-            resolution_m: res,
-            min_separation_m,
-            seed,
-            problems,
-        })
+        Ok(ProblemSet { map: map.to_owned(), resolution_m: res, min_separation_m, seed, problems })
     }
 
     /// Checks every problem against a map: inside, collision-free.

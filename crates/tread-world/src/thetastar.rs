@@ -64,7 +64,13 @@ impl CostField {
     ///
     /// # Errors
     /// [`WorldError::BadQuery`] if the goal is outside the grid or on an impassable cell.
-    pub fn theta_star(frame: GridFrame, rate: Vec<f64>, goal: (f64, f64), tolerance: f64, min_len_cells: f64) -> Result<Self, WorldError> {
+    pub fn theta_star(
+        frame: GridFrame,
+        rate: Vec<f64>,
+        goal: (f64, f64),
+        tolerance: f64,
+        min_len_cells: f64,
+    ) -> Result<Self, WorldError> {
         Self::search(frame, rate, goal, Some((tolerance, min_len_cells)))
     }
 
@@ -86,7 +92,12 @@ impl CostField {
         Self::theta_star(*map.frame(), cost_map_rates(map, k), goal, 0.02, 2.0)
     }
 
-    fn search(frame: GridFrame, rate: Vec<f64>, goal: (f64, f64), shortcut: Option<(f64, f64)>) -> Result<Self, WorldError> {
+    fn search(
+        frame: GridFrame,
+        rate: Vec<f64>,
+        goal: (f64, f64),
+        shortcut: Option<(f64, f64)>,
+    ) -> Result<Self, WorldError> {
         let Some((gx, gy)) = frame.cell_of(goal.0, goal.1) else {
             return Err(WorldError::BadQuery {
                 which: "goal",
@@ -135,7 +146,9 @@ impl CostField {
                 // path 1: through s (a step between neighbours: half a step in each cell; a
                 // diagonal step also needs both side cells passable, as the traversal would)
                 let step = frame.resolution_m * if nx != sx && ny != sy { std::f64::consts::SQRT_2 } else { 1.0 };
-                let sides_ok = nx == sx || ny == sy || (rate[frame.index(nx, sy)].is_finite() && rate[frame.index(sx, ny)].is_finite());
+                let sides_ok = nx == sx
+                    || ny == sy
+                    || (rate[frame.index(nx, sy)].is_finite() && rate[frame.index(sx, ny)].is_finite());
                 let c = if sides_ok { g + 0.5 * step * (rate[nb] + rate[s]) } else { f64::INFINITY };
                 if c < h[nb] {
                     h[nb] = c;
@@ -161,14 +174,7 @@ impl CostField {
                 }
             }
         }
-        Ok(CostField {
-            frame,
-            goal,
-            goal_cell,
-            rate,
-            h,
-            next,
-        })
+        Ok(CostField { frame, goal, goal_cell, rate, h, next })
     }
 
     /// The grid's frame.
@@ -233,10 +239,7 @@ impl CostField {
 
 /// Rates exp(K·c) per cell of a cost map (∞ where c ≥ 1).
 pub(crate) fn cost_map_rates(map: &CostMap, k: f64) -> Vec<f64> {
-    map.costs()
-        .iter()
-        .map(|&c| if c >= 1.0 { f64::INFINITY } else { (k * f64::from(c)).exp() })
-        .collect()
+    map.costs().iter().map(|&c| if c >= 1.0 { f64::INFINITY } else { (k * f64::from(c)).exp() }).collect()
 }
 
 fn segment_cost(frame: &GridFrame, rate: &[f64], a: (f64, f64), b: (f64, f64)) -> f64 {
@@ -302,4 +305,14 @@ pub fn lower_bound(
     }
     let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
     Some(euclid.max((d8 - 2.0 * res) / OCTILE_RATIO) / v_max_mps)
+}
+
+/// The cost-map equivalent of [`lower_bound`]: no trajectory from `start` to `goal` costs less
+/// than the straight-line distance travelled at `v_max` through the cheapest cell,
+/// |goal − start| · exp(K·min c_tv) / v_max, in the paper's units (seconds weighted by
+/// exp(K·c_tv)).
+pub fn lower_bound_on_cost_map(map: &CostMap, k: f64, start: (f64, f64), goal: (f64, f64), v_max_mps: f64) -> f64 {
+    let c_min = map.costs().iter().copied().fold(1.0f32, f32::min);
+    let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
+    euclid * (k * f64::from(c_min)).exp() / v_max_mps
 }

@@ -65,7 +65,11 @@ fn fast_and_exact_never_disagree_on_100k_random_poses() {
         let (w, h) = g.frame().extent_m();
         let c = CollisionChecker::new(g, &fp, 0.1);
         for _ in 0..per_map {
-            let p = Pose2::new(rng.random_range(-1.0..w + 1.0), rng.random_range(-1.0..h + 1.0), rng.random_range(-4.0..4.0));
+            let p = Pose2::new(
+                rng.random_range(-1.0..w + 1.0),
+                rng.random_range(-1.0..h + 1.0),
+                rng.random_range(-4.0..4.0),
+            );
             let margin = if rng.random_bool(0.5) { 0.0 } else { rng.random_range(0.0..0.2) };
             let exact = c.exact(&p, margin);
             if let Some(fast) = c.fast(&p, margin) {
@@ -83,16 +87,34 @@ fn fast_and_exact_never_disagree_on_100k_random_poses() {
 
 struct Planar;
 impl System for Planar {
-    fn name(&self) -> &str { "planar" }
-    fn state_dim(&self) -> usize { 3 }
-    fn state_names(&self) -> Vec<String> { vec!["x".into(), "y".into(), "theta".into()] }
-    fn control_bounds(&self) -> &tread_core::Bounds { unimplemented!("not propagated") }
-    fn step_secs(&self) -> f64 { 1.0 }
-    fn pose(&self, s: &[f64]) -> Pose2 { Pose2::new(s[0], s[1], s[2]) }
-    fn footprint(&self) -> &Footprint { unimplemented!("not needed") }
-    fn max_speed_mps(&self) -> f64 { 1.0 }
+    fn name(&self) -> &str {
+        "planar"
+    }
+    fn state_dim(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["x".into(), "y".into(), "theta".into()]
+    }
+    fn control_bounds(&self) -> &tread_core::Bounds {
+        unimplemented!("not propagated")
+    }
+    fn step_secs(&self) -> f64 {
+        1.0
+    }
+    fn pose(&self, s: &[f64]) -> Pose2 {
+        Pose2::new(s[0], s[1], s[2])
+    }
+    fn footprint(&self) -> &Footprint {
+        unimplemented!("not needed")
+    }
+    fn max_speed_mps(&self) -> f64 {
+        1.0
+    }
     fn rest_state(&self, _: Pose2, _: &mut [f64]) {}
-    fn propagator(&self) -> Box<dyn tread_core::Propagator> { unimplemented!("not propagated") }
+    fn propagator(&self) -> Box<dyn tread_core::Propagator> {
+        unimplemented!("not propagated")
+    }
 }
 
 #[test]

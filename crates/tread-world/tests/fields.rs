@@ -4,7 +4,9 @@
 mod common;
 
 use rand::{Rng, SeedableRng};
-use tread_world::{citygen, lower_bound, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid};
+use tread_world::{
+    citygen, lower_bound, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid,
+};
 
 fn params() -> MedialAxisParams {
     MedialAxisParams { clearance_m: 0.5, ..MedialAxisParams::default() }
@@ -121,7 +123,8 @@ fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
     let ft = FeatureTransform::of_obstacles(g);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let f = *g.frame();
-    let roomy: Vec<usize> = (0..f.len()).filter(|&i| !g.cells()[i] && ft.distance_cells(i) * f.resolution_m >= 1.5).collect();
+    let roomy: Vec<usize> =
+        (0..f.len()).filter(|&i| !g.cells()[i] && ft.distance_cells(i) * f.resolution_m >= 1.5).collect();
     let gc = roomy[rng.random_range(0..roomy.len())];
     let (gx, gy) = f.coords(gc);
     let field = MedialAxisField::with_clearance(g, &ft, f.center(gx, gy), params()).unwrap();
@@ -158,7 +161,11 @@ fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
         follow(&field, g, f.center(x, y));
         followed += 1;
     }
-    eprintln!("{name}: fallback {:.1}% of {} reachable cells", 100.0 * field.fallback_fraction(), field.reachable_cells());
+    eprintln!(
+        "{name}: fallback {:.1}% of {} reachable cells",
+        100.0 * field.fallback_fraction(),
+        field.reachable_cells()
+    );
 }
 
 #[test]

@@ -63,7 +63,11 @@ fn cost_maps_are_seeded_bounded_and_round_trip_through_pgm_and_png() {
     std::fs::create_dir_all(&dir).unwrap();
     for ext in ["pgm", "png"] {
         let path = dir.join(format!("m.{ext}"));
-        if ext == "pgm" { m.save_pgm(&path).unwrap() } else { m.save_png(&path).unwrap() }
+        if ext == "pgm" {
+            m.save_pgm(&path).unwrap()
+        } else {
+            m.save_png(&path).unwrap()
+        }
         let back = CostMap::load(&path, 0.5).unwrap();
         assert_eq!(back.frame(), m.frame());
         for (a, b) in m.costs().iter().zip(back.costs()) {
@@ -126,22 +130,49 @@ fn path_cost_is_the_integral_of_exp_k_c() {
     let (a, b) = ((4.68 * c02).exp(), (4.68 * c06).exp());
     let expect = a + 0.5 * (a + b) + b;
     assert!((cost.trajectory_cost(&robot, &t) - expect).abs() < 1e-12 * expect);
+    // the cost-map lower bound: 3 m at 1 m/s through the cheapest cell (c = 0.2)
+    let lb = tread_world::lower_bound_on_cost_map(
+        &CostMap::new(frame, (0..200).map(|i| if i % 20 < 10 { 0.2 } else { 0.6 }).collect()).unwrap(),
+        4.68,
+        (8.5, 5.0),
+        (11.5, 5.0),
+        1.0,
+    );
+    assert!((lb - 3.0 * a).abs() < 1e-12 && lb <= expect);
 }
 
 /// A minimal (x, y, θ) system for cost evaluation.
 fn tread_systems_free_robot() -> impl tread_core::System {
     struct P(Footprint);
     impl tread_core::System for P {
-        fn name(&self) -> &str { "p" }
-        fn state_dim(&self) -> usize { 3 }
-        fn state_names(&self) -> Vec<String> { Vec::new() }
-        fn control_bounds(&self) -> &tread_core::Bounds { unimplemented!("not propagated") }
-        fn step_secs(&self) -> f64 { 1.0 }
-        fn pose(&self, s: &[f64]) -> Pose2 { Pose2::new(s[0], s[1], s[2]) }
-        fn footprint(&self) -> &Footprint { &self.0 }
-        fn max_speed_mps(&self) -> f64 { 1.0 }
+        fn name(&self) -> &str {
+            "p"
+        }
+        fn state_dim(&self) -> usize {
+            3
+        }
+        fn state_names(&self) -> Vec<String> {
+            Vec::new()
+        }
+        fn control_bounds(&self) -> &tread_core::Bounds {
+            unimplemented!("not propagated")
+        }
+        fn step_secs(&self) -> f64 {
+            1.0
+        }
+        fn pose(&self, s: &[f64]) -> Pose2 {
+            Pose2::new(s[0], s[1], s[2])
+        }
+        fn footprint(&self) -> &Footprint {
+            &self.0
+        }
+        fn max_speed_mps(&self) -> f64 {
+            1.0
+        }
         fn rest_state(&self, _: Pose2, _: &mut [f64]) {}
-        fn propagator(&self) -> Box<dyn tread_core::Propagator> { unimplemented!("not propagated") }
+        fn propagator(&self) -> Box<dyn tread_core::Propagator> {
+            unimplemented!("not propagated")
+        }
     }
     P(Footprint::rectangle(0.45, 0.3))
 }

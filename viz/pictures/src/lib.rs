@@ -62,11 +62,7 @@ impl Canvas {
         }
         let mut pixmap = Pixmap::new(w, h).ok_or(PictureError::Size(w, h))?;
         pixmap.fill(Color::WHITE);
-        Ok(Canvas {
-            pixmap,
-            px_per_m: px_per_m as f32,
-            height_m: height_m as f32,
-        })
+        Ok(Canvas { pixmap, px_per_m: px_per_m as f32, height_m: height_m as f32 })
     }
 
     /// Picture size in pixels.
@@ -111,7 +107,11 @@ impl Canvas {
         let mut pb = PathBuilder::new();
         for (i, &(x, y)) in pts.iter().enumerate() {
             let p = self.px(x, y);
-            if i == 0 { pb.move_to(p.0, p.1) } else { pb.line_to(p.0, p.1) }
+            if i == 0 {
+                pb.move_to(p.0, p.1)
+            } else {
+                pb.line_to(p.0, p.1)
+            }
         }
         pb.close();
         let Some(path) = pb.finish() else { return };
@@ -149,10 +149,14 @@ impl Canvas {
 
     /// The robot's footprint at a pose.
     pub fn footprint(&mut self, fp: &Footprint, pose: &Pose2, fill: Option<Rgba>, outline: Rgba) {
-        let pts: Vec<(f64, f64)> = fp.vertices().iter().map(|v| {
-            let w = pose.world_from_body(*v);
-            (w[0], w[1])
-        }).collect();
+        let pts: Vec<(f64, f64)> = fp
+            .vertices()
+            .iter()
+            .map(|v| {
+                let w = pose.world_from_body(*v);
+                (w[0], w[1])
+            })
+            .collect();
         self.polygon(&pts, fill, Some((1.0, outline)));
     }
 
@@ -175,10 +179,9 @@ impl Canvas {
     /// [`PictureError::Write`].
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), PictureError> {
         let path = path.as_ref();
-        self.pixmap.save_png(path).map_err(|e| PictureError::Write {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        self.pixmap
+            .save_png(path)
+            .map_err(|e| PictureError::Write { path: path.display().to_string(), message: e.to_string() })
     }
 
     /// The picture's RGBA pixel at `(px, py)` (row 0 at the top).
@@ -192,7 +195,8 @@ impl Canvas {
 
 /// A perceptual-ish colour ramp (dark blue → teal → yellow) for t ∈ [0, 1].
 pub fn ramp(t: f64) -> Rgba {
-    const STOPS: [[f64; 3]; 5] = [[48.0, 18.0, 59.0], [40.0, 120.0, 142.0], [53.0, 183.0, 121.0], [180.0, 222.0, 44.0], [253.0, 231.0, 37.0]];
+    const STOPS: [[f64; 3]; 5] =
+        [[48.0, 18.0, 59.0], [40.0, 120.0, 142.0], [53.0, 183.0, 121.0], [180.0, 222.0, 44.0], [253.0, 231.0, 37.0]];
     let t = t.clamp(0.0, 1.0) * 4.0;
     let i = (t.floor() as usize).min(3);
     let f = t - i as f64;
@@ -250,7 +254,13 @@ pub fn h_star_picture(grid: &OccupancyGrid, field: &MedialAxisField, max_px: u32
     for i in 0..f.len() {
         let (ix, iy) = f.coords(i);
         let v = field.h_cell(i);
-        let col = if grid.cells()[i] { OBSTACLE } else if v.is_finite() { ramp(v / max) } else { [170, 170, 170, 255] };
+        let col = if grid.cells()[i] {
+            OBSTACLE
+        } else if v.is_finite() {
+            ramp(v / max)
+        } else {
+            [170, 170, 170, 255]
+        };
         c.rect(ix as f64 * r, iy as f64 * r, (ix + 1) as f64 * r, (iy + 1) as f64 * r, col);
     }
     let g = field.goal();

@@ -12,6 +12,7 @@
 //! - [`Invalid`]: why a propagation produced no valid trajectory (a state bound, a NaN, a
 //!   simulator warning).
 //! - [`Cost`]: the cost of a trajectory, [`DurationCost`] by default.
+//! - [`Validity`] and [`CostToGo`]: what a world tells a planner about trajectories and poses.
 //!
 //! ```
 //! use tread_core::{Plan, Trajectory};
@@ -27,6 +28,7 @@ mod cost;
 mod footprint;
 mod plan;
 mod pose;
+mod problem;
 mod system;
 mod trajectory;
 
@@ -35,5 +37,6 @@ pub use cost::{Cost, DurationCost};
 pub use footprint::Footprint;
 pub use plan::{Plan, Segment};
 pub use pose::{wrap_angle, Pose2};
+pub use problem::{AlwaysValid, CostToGo, Validity};
 pub use system::{Invalid, InvalidReason, Propagator, System};
 pub use trajectory::Trajectory;

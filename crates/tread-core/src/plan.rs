@@ -47,6 +47,26 @@ impl Plan {
         self.steps.extend_from_slice(&other.steps);
     }
 
+    /// Keeps only the first `steps` steps (cutting the segment that crosses that point).
+    pub fn truncate_steps(&mut self, steps: u64) {
+        let mut left = steps;
+        for i in 0..self.steps.len() {
+            let s = u64::from(self.steps[i]);
+            if left == 0 {
+                self.steps.truncate(i);
+                self.controls.truncate(i * self.control_dim);
+                return;
+            }
+            if s >= left {
+                self.steps[i] = left as u32;
+                self.steps.truncate(i + 1);
+                self.controls.truncate((i + 1) * self.control_dim);
+                return;
+            }
+            left -= s;
+        }
+    }
+
     /// Removes every segment, keeping the buffers.
     pub fn clear(&mut self) {
         self.controls.clear();
@@ -82,5 +102,31 @@ impl Plan {
     /// Duration in seconds for a system stepping every `step_secs`.
     pub fn duration_secs(&self, step_secs: f64) -> f64 {
         self.total_steps() as f64 * step_secs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncation_cuts_inside_a_segment() {
+        let mut p = Plan::new(1);
+        p.push(&[1.0], 3);
+        p.push(&[2.0], 4);
+        p.push(&[3.0], 5);
+        let mut q = p.clone();
+        q.truncate_steps(5);
+        assert_eq!(q.total_steps(), 5);
+        assert_eq!(q.len(), 2);
+        assert_eq!(q.segment(1).steps, 2);
+        let mut q = p.clone();
+        q.truncate_steps(3);
+        assert_eq!((q.len(), q.total_steps()), (1, 3));
+        let mut q = p.clone();
+        q.truncate_steps(100);
+        assert_eq!(q, p);
+        q.truncate_steps(0);
+        assert!(q.is_empty());
     }
 }

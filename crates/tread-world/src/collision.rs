@@ -197,3 +197,9 @@ impl CollisionChecker {
         None
     }
 }
+
+impl tread_core::Validity for CollisionChecker {
+    fn first_invalid(&self, system: &dyn System, trajectory: &Trajectory) -> Option<usize> {
+        self.first_collision(system, trajectory)
+    }
+}

@@ -29,7 +29,7 @@ pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_HILLS, SHIPPED_MAX_CO
 pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid};
-pub use medial::{LocalGoal, MedialAxisField, MedialAxisParams};
+pub use medial::{LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams};
 pub use problems::check_pose;
 pub use problems::{Problem, ProblemSet};
-pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, MAX_LINE_CELLS};
+pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MAX_LINE_CELLS};

@@ -316,3 +316,18 @@ pub fn lower_bound_on_cost_map(map: &CostMap, k: f64, start: (f64, f64), goal: (
     let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
     euclid * (k * f64::from(c_min)).exp() / v_max_mps
 }
+
+/// h\* of a [`CostField`] as the paper's time-weighted cost: ∫ exp(K·c) ds over the top speed.
+#[derive(Debug, Clone)]
+pub struct CostFieldCostToGo {
+    /// The field.
+    pub field: std::sync::Arc<CostField>,
+    /// Top speed (m/s).
+    pub v_max_mps: f64,
+}
+
+impl tread_core::CostToGo for CostFieldCostToGo {
+    fn cost_to_go(&self, pose: &tread_core::Pose2) -> f64 {
+        self.field.h(pose.x, pose.y) / self.v_max_mps
+    }
+}

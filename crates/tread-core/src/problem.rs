@@ -1,0 +1,27 @@
+//! What a world tells a planner: validity of trajectories and a cost-to-go estimate.
+
+use crate::{Pose2, System, Trajectory};
+
+/// Validity of trajectories in a world (collision, terrain). Implemented by the worlds; the
+/// planners only call it.
+pub trait Validity: Send + Sync {
+    /// Index of the first state of `trajectory` that is invalid (or reached by an invalid
+    /// motion), `None` if every state is valid.
+    fn first_invalid(&self, system: &dyn System, trajectory: &Trajectory) -> Option<usize>;
+}
+
+/// A world without obstacles: every trajectory is valid.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AlwaysValid;
+
+impl Validity for AlwaysValid {
+    fn first_invalid(&self, _: &dyn System, _: &Trajectory) -> Option<usize> {
+        None
+    }
+}
+
+/// An estimate of the cost from a pose to the goal, in the planner's cost units.
+pub trait CostToGo: Send + Sync {
+    /// The estimate at `pose` (∞ where the goal is unreachable).
+    fn cost_to_go(&self, pose: &Pose2) -> f64;
+}

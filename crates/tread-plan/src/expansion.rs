@@ -1,0 +1,145 @@
+//! [`Expansion`]: where the controls of a new edge come from (the paper's EXPAND-NODE hook), and
+//! the shared edge builder.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use tread_core::{Plan, Pose2, Propagator, Trajectory};
+
+use crate::problem::Problem;
+
+/// What an expansion may look at besides the node's state.
+#[derive(Clone, Copy)]
+pub struct ExpansionContext<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// The node's workspace pose.
+    pub pose: Pose2,
+}
+
+/// Proposes the plans of new edges out of a node.
+pub trait Expansion: Send {
+    /// Short name (`random`, `rlc`, `slc`).
+    fn name(&self) -> &str;
+
+    /// Fills `out` with `k` plans out of `state` (reusing the plans already in `out`). The first
+    /// plan is the informed one for expansions that have one (the paper's first Blossom control).
+    fn propose(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Plan>,
+    );
+}
+
+/// Random controls: each plan is one control drawn uniformly from U, held for a number of steps
+/// drawn uniformly from `hold_steps` (inclusive).
+#[derive(Debug, Clone)]
+pub struct RandomExpansion {
+    hold_steps: (u32, u32),
+    control: Vec<f64>,
+}
+
+impl RandomExpansion {
+    /// Random controls held for `hold_steps.0..=hold_steps.1` steps.
+    pub fn new(hold_steps: (u32, u32)) -> Self {
+        RandomExpansion {
+            hold_steps: (hold_steps.0.max(1), hold_steps.1.max(hold_steps.0.max(1))),
+            control: Vec::new(),
+        }
+    }
+}
+
+/// Resizes `out` to `k` cleared plans of `dim` controls, keeping their buffers.
+pub(crate) fn reset_plans(out: &mut Vec<Plan>, k: usize, dim: usize) {
+    out.truncate(k);
+    for p in out.iter_mut() {
+        if p.control_dim() == dim {
+            p.clear();
+        } else {
+            *p = Plan::new(dim);
+        }
+    }
+    while out.len() < k {
+        out.push(Plan::new(dim));
+    }
+}
+
+impl Expansion for RandomExpansion {
+    fn name(&self) -> &str {
+        "random"
+    }
+
+    fn propose(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        _state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Plan>,
+    ) {
+        let b = ctx.problem.system.control_bounds();
+        reset_plans(out, k, b.dim());
+        self.control.resize(b.dim(), 0.0);
+        for p in out.iter_mut() {
+            b.sample_into(rng, &mut self.control);
+            let steps = rng.random_range(self.hold_steps.0..=self.hold_steps.1);
+            p.push(&self.control, steps);
+        }
+    }
+}
+
+/// A propagated edge candidate, with the buffers reused between iterations.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Candidate {
+    pub plan: Plan,
+    pub traj: Trajectory,
+    pub cost: f64,
+    pub h: f64,
+    pub h_bound: f64,
+    pub in_goal: bool,
+    pub end_pose: Pose2,
+}
+
+/// Propagates a plan from a state into `c`: cuts it where it first enters the goal, and computes
+/// its cost and heuristics. Returns false when the propagation itself is invalid.
+pub(crate) fn build_candidate(
+    problem: &Problem,
+    propagator: &mut dyn Propagator,
+    state: &[f64],
+    plan: &Plan,
+    c: &mut Candidate,
+) -> bool {
+    c.plan.clone_from(plan);
+    if propagator.propagate(state, plan, &mut c.traj).is_err() {
+        return false;
+    }
+    let sys = &*problem.system;
+    let mut cut = None;
+    for i in 1..c.traj.len() {
+        if problem.goal.contains(&sys.pose(c.traj.state(i))) {
+            cut = Some(i);
+            break;
+        }
+    }
+    if let Some(i) = cut {
+        while c.traj.len() > i + 1 {
+            c.traj.pop();
+        }
+        c.plan.truncate_steps(i as u64);
+    }
+    c.in_goal = cut.is_some();
+    let end = c.traj.last().expect("a propagation records the start state");
+    c.end_pose = sys.pose(end);
+    c.cost = problem.cost.trajectory_cost(sys, &c.traj);
+    c.h = if c.in_goal { 0.0 } else { problem.heuristic.cost_to_go(&c.end_pose) };
+    c.h_bound = if c.in_goal { 0.0 } else { problem.bound.cost_to_go(&c.end_pose) };
+    true
+}
+
+/// Uniform sample of a workspace point.
+pub(crate) fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
+    let w = problem.workspace;
+    [rng.random_range(w[0]..w[2]), rng.random_range(w[1]..w[3])]
+}

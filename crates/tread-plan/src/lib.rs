@@ -1,0 +1,100 @@
+//! # tread-plan
+//!
+//! Propagation-only kinodynamic planners: they only ever forward-propagate controls.
+//!
+//! - [`Problem`]: system, validity, start state, [`GoalRegion`], cost, heuristics, workspace.
+//! - [`StopCondition`]: iterations, wall time, first solution, external cancel. Combine them
+//!   freely.
+//! - [`Dirt`] (dominance-informed regions with Blossom expansion, asymptotically optimal),
+//!   [`Rrt`] (kinodynamic RRT) and [`Sst`] (stable sparse RRT, Li, Littlefield & Bekris 2016).
+//!   All implement [`Planner`] over an [`Expansion`] plug-in; [`RandomExpansion`] is the
+//!   classic one, and the learned expansions of later crates plug in the same way.
+//! - [`Tree`]: the search tree, nodes in an arena addressed by [`NodeId`].
+//! - [`Solution`] and [`Solution::validate`]: an independent replay of the plan from the start.
+//! - [`Observer`]: planner events for visualisation and logs. The planners know nothing of rerun.
+//!
+//! The same seed gives the same tree bit for bit, as long as the stop condition does not
+//! depend on wall time.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use tread_core::{AlwaysValid, DurationCost, Pose2};
+//! use tread_plan::{Dirt, DirtParams, GoalRegion, Planner, Problem, RandomExpansion, StopCondition};
+//!
+//! let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
+//! let problem = Problem::new(robot.system.clone(), Arc::new(AlwaysValid), Pose2::new(1.0, 1.0, 0.0),
+//!     GoalRegion::new(8.0, 6.0, robot.goal_radius_m), [0.0, 0.0, 10.0, 10.0]);
+//! let mut dirt = Dirt::new(DirtParams::default(), RandomExpansion::new(robot.hold_steps));
+//! let out = dirt.solve(&problem, &StopCondition::iterations(3000), 7, &mut ());
+//! let solution = out.solution.expect("open field: solved");
+//! solution.validate(&problem).expect("the replay agrees with the tree");
+//! assert!(solution.cost >= problem.lower_bound_secs());
+//! ```
+
+mod dirt;
+mod expansion;
+mod nn;
+mod observer;
+mod problem;
+mod rrt;
+mod solution;
+mod sst;
+mod stop;
+mod tree;
+
+pub use dirt::{Dirt, DirtParams};
+pub use expansion::{Expansion, ExpansionContext, RandomExpansion};
+pub use nn::NearestNeighbours;
+pub use observer::Observer;
+pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
+pub use rrt::Rrt;
+pub use solution::{Solution, ValidationError};
+pub use sst::{Sst, SstParams};
+pub use stop::StopCondition;
+pub use tree::{Edge, Node, NodeId, Tree};
+
+/// A planner: builds a tree from the problem's start until the stop condition holds.
+pub trait Planner {
+    /// Short name (`dirt`, `rrt`, `sst`).
+    fn name(&self) -> &str;
+
+    /// Plans with a generator seeded by `seed`, reporting to `observer`.
+    fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome;
+}
+
+/// One row of the anytime trace, written whenever the best cost improves (and at the end).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TraceRow {
+    /// Seconds since the start of `solve`.
+    pub time_secs: f64,
+    /// Iterations done.
+    pub iteration: u64,
+    /// Best solution cost so far (∞ before the first).
+    pub best_cost: f64,
+    /// Tree size.
+    pub nodes: usize,
+}
+
+/// What a planner returns.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The final tree.
+    pub tree: Tree,
+    /// The best solution, if any.
+    pub solution: Option<Solution>,
+    /// The anytime trace.
+    pub trace: Vec<TraceRow>,
+    /// Iterations done.
+    pub iterations: u64,
+    /// Wall time of `solve`.
+    pub elapsed_secs: f64,
+    /// Propagations made (edges tried).
+    pub propagations: u64,
+}
+
+impl Outcome {
+    /// Time and iteration of the first solution, if one was found.
+    pub fn first_solution(&self) -> Option<&TraceRow> {
+        self.trace.iter().find(|r| r.best_cost.is_finite())
+    }
+}

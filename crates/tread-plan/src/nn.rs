@@ -1,0 +1,124 @@
+//! [`NearestNeighbours`] over the workspace projection, backed by a kiddo k-d tree.
+
+use std::collections::HashMap;
+
+use kiddo::float::kdtree::KdTree;
+use kiddo::SquaredEuclidean;
+
+const BUCKET: usize = 32;
+
+/// Nearest-neighbour index of node positions (x, y).
+///
+/// kiddo's fixed buckets cannot hold more than `BUCKET` items at one exact point (a robot
+/// turning in place adds many nodes at one position). Past `BUCKET − 1` duplicates, a point is
+/// stored nudged by a few nanometres, which no distance test here can notice. The nudge is
+/// deterministic.
+#[derive(Debug)]
+pub struct NearestNeighbours {
+    tree: KdTree<f64, u64, 2, BUCKET, u32>,
+    duplicates: HashMap<[u64; 2], u32>,
+    len: usize,
+}
+
+impl Default for NearestNeighbours {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl NearestNeighbours {
+    /// An empty index.
+    pub fn new() -> Self {
+        NearestNeighbours { tree: KdTree::new(), duplicates: HashMap::new(), len: 0 }
+    }
+
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Inserts item `id` at `p`; returns the point actually stored (pass it to `remove`).
+    pub fn insert(&mut self, p: [f64; 2], id: u32) -> [f64; 2] {
+        let key = [p[0].to_bits(), p[1].to_bits()];
+        let count = self.duplicates.entry(key).or_insert(0);
+        *count += 1;
+        let stored = if *count as usize >= BUCKET { [p[0] + 1e-9 * f64::from(*count), p[1]] } else { p };
+        self.tree.add(&stored, u64::from(id));
+        self.len += 1;
+        stored
+    }
+
+    /// Removes item `id` stored at `stored`.
+    pub fn remove(&mut self, stored: [f64; 2], id: u32) {
+        if self.tree.remove(&stored, u64::from(id)) > 0 {
+            self.len -= 1;
+        }
+    }
+
+    /// The nearest item and its distance.
+    pub fn nearest(&self, p: [f64; 2]) -> Option<(u32, f64)> {
+        if self.len == 0 {
+            return None;
+        }
+        let n = self.tree.nearest_one::<SquaredEuclidean>(&p);
+        Some((n.item as u32, n.distance.sqrt()))
+    }
+
+    /// Every item within `radius` of `p`, with distances, sorted by (distance, id), into `out`.
+    pub fn within(&self, p: [f64; 2], radius: f64, out: &mut Vec<(u32, f64)>) {
+        out.clear();
+        if self.len == 0 {
+            return;
+        }
+        for n in self.tree.within_unsorted::<SquaredEuclidean>(&p, radius * radius) {
+            out.push((n.item as u32, n.distance.sqrt()));
+        }
+        out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn many_items_at_one_point_do_not_break_the_tree() {
+        let mut nn = NearestNeighbours::new();
+        let mut stored = Vec::new();
+        for i in 0..500 {
+            stored.push(nn.insert([1.0, 2.0], i));
+        }
+        nn.insert([5.0, 5.0], 999);
+        let mut out = Vec::new();
+        nn.within([1.0, 2.0], 0.001, &mut out);
+        assert_eq!(out.len(), 500);
+        assert_eq!(nn.nearest([4.9, 5.0]).unwrap().0, 999);
+        for (i, s) in stored.iter().enumerate() {
+            nn.remove(*s, i as u32);
+        }
+        assert_eq!(nn.len(), 1);
+    }
+
+    #[test]
+    fn within_matches_brute_force() {
+        let mut nn = NearestNeighbours::new();
+        let pts: Vec<[f64; 2]> =
+            (0..300).map(|i| [(i as f64 * 0.37).sin() * 10.0, (i as f64 * 0.91).cos() * 10.0]).collect();
+        for (i, p) in pts.iter().enumerate() {
+            nn.insert(*p, i as u32);
+        }
+        let mut out = Vec::new();
+        nn.within([1.0, -2.0], 3.5, &mut out);
+        let mut brute: Vec<u32> =
+            (0..300).filter(|&i| (pts[i][0] - 1.0).hypot(pts[i][1] + 2.0) <= 3.5).map(|i| i as u32).collect();
+        let mut got: Vec<u32> = out.iter().map(|x| x.0).collect();
+        brute.sort();
+        got.sort();
+        assert_eq!(got, brute);
+    }
+}

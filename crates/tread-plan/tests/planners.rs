@@ -1,0 +1,147 @@
+//! The planners on open fields, corridors and the shared Boston map, with independent replay.
+
+use std::sync::Arc;
+
+use tread_core::{Footprint, Pose2, Validity};
+use tread_plan::{
+    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams, StopCondition,
+};
+use tread_systems::{builtin, Robot};
+use tread_world::{CollisionChecker, OccupancyGrid};
+
+fn robot(name: &str) -> Robot {
+    builtin::robot(name).unwrap().unwrap()
+}
+
+/// A 20 m x 12 m field (0.25 m cells), optionally with a wall leaving a 2.5 m corridor gap.
+fn world(fp: &Footprint, wall: bool) -> (Arc<CollisionChecker>, [f64; 4]) {
+    let mut g = OccupancyGrid::free(80, 48, 0.25);
+    if wall {
+        for iy in 0..48 {
+            // wall at x = 10 m except a gap for y in [8, 10.5) m
+            if !(32..42).contains(&iy) {
+                g.set_blocked(40, iy, true);
+                g.set_blocked(41, iy, true);
+            }
+        }
+    }
+    (Arc::new(CollisionChecker::new(g, fp, 0.1)), [0.0, 0.0, 20.0, 12.0])
+}
+
+fn problem(r: &Robot, wall: bool) -> Problem {
+    let (c, ws) = world(r.system.footprint(), wall);
+    let validity: Arc<dyn Validity> = c;
+    Problem::new(r.system.clone(), validity, Pose2::new(2.0, 3.0, 0.0), GoalRegion::new(17.0, 3.0, r.goal_radius_m), ws)
+}
+
+fn planners(r: &Robot) -> Vec<Box<dyn Planner>> {
+    vec![
+        Box::new(Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps))),
+        Box::new(Rrt::new(RandomExpansion::new(r.hold_steps), 0.05)),
+        Box::new(Sst::new(SstParams::default(), RandomExpansion::new(r.hold_steps))),
+    ]
+}
+
+fn check(out: &Outcome, p: &Problem, what: &str) -> f64 {
+    let s = out.solution.as_ref().unwrap_or_else(|| panic!("{what}: no solution in {} iterations", out.iterations));
+    s.validate(p).unwrap_or_else(|e| panic!("{what}: {e}"));
+    assert!(s.cost >= p.lower_bound_secs() - 1e-9, "{what}: cost {} below the bound {}", s.cost, p.lower_bound_secs());
+    s.cost
+}
+
+#[test]
+fn all_planners_solve_open_fields_and_corridors_for_both_drives() {
+    for name in ["first-order", "second-order"] {
+        let r = robot(name);
+        for wall in [false, true] {
+            let p = problem(&r, wall);
+            for mut planner in planners(&r) {
+                let budget = if name == "second-order" { 30_000 } else { 15_000 };
+                let out = planner.solve(&p, &StopCondition::iterations(budget).or_first_solution(), 1, &mut ());
+                let cost = check(&out, &p, &format!("{} {name} wall={wall}", planner.name()));
+                eprintln!(
+                    "{} {name} wall={wall}: cost {cost:.1} s (bound {:.1}) after {} iterations, {} nodes",
+                    planner.name(),
+                    p.lower_bound_secs(),
+                    out.iterations,
+                    out.tree.len()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn dirt_cost_never_rises_and_improves_with_budget() {
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let (mut short, mut long) = (0.0, 0.0);
+    let seeds = 8;
+    for seed in 0..seeds {
+        let mut dirt = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+        let out = dirt.solve(&p, &StopCondition::iterations(12_000), seed, &mut ());
+        let costs: Vec<f64> = out.trace.iter().map(|t| t.best_cost).collect();
+        assert!(costs.windows(2).all(|w| w[1] <= w[0]), "seed {seed}: best cost rose: {costs:?}");
+        check(&out, &p, "dirt");
+        // the best cost at a quarter of the budget, from the same run's trace
+        let at =
+            |it: u64| out.trace.iter().filter(|t| t.iteration <= it).map(|t| t.best_cost).fold(f64::INFINITY, f64::min);
+        let quarter = at(3_000);
+        short += if quarter.is_finite() { quarter } else { 2.0 * out.solution.as_ref().unwrap().cost };
+        long += out.solution.as_ref().unwrap().cost;
+    }
+    eprintln!("mean best cost: {:.2} s at 3k iterations, {:.2} s at 12k", short / seeds as f64, long / seeds as f64);
+    assert!(long < short, "more budget must help on average: {long} vs {short}");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_tree_bit_for_bit() {
+    for name in ["first-order", "segway"] {
+        let r = robot(name);
+        let p = problem(&r, true);
+        let iters = if name == "segway" { 300 } else { 3000 };
+        for make in 0..3 {
+            let run = |seed| planners(&r).swap_remove(make).solve(&p, &StopCondition::iterations(iters), seed, &mut ());
+            let (a, b, c) = (run(5), run(5), run(6));
+            assert_eq!(a.tree.len(), b.tree.len());
+            for ((ia, na), (_, nb)) in a.tree.nodes().zip(b.tree.nodes()) {
+                assert_eq!(na.parent, nb.parent);
+                assert!(a.tree.state(ia).iter().zip(b.tree.state(ia)).all(|(x, y)| x.to_bits() == y.to_bits()));
+                assert_eq!(na.g.to_bits(), nb.g.to_bits());
+            }
+            let differs = a.tree.len() != c.tree.len()
+                || a.tree.nodes().zip(c.tree.nodes()).any(|((_, x), (_, y))| x.pose != y.pose);
+            assert!(differs, "{name}: another seed should give another tree");
+        }
+    }
+}
+
+#[test]
+fn a_corrupted_solution_is_caught_by_the_replay() {
+    let r = robot("first-order");
+    let p = problem(&r, false);
+    let mut dirt = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+    let out = dirt.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 3, &mut ());
+    let good = out.solution.unwrap();
+    good.validate(&p).unwrap();
+    // a control nudged in one segment
+    let mut bad = good.clone();
+    let mut plan = tread_core::Plan::new(2);
+    for (i, s) in good.plan.segments().enumerate() {
+        let mut u = s.control.to_vec();
+        if i == good.plan.len() / 2 {
+            u[0] = (u[0] - 0.05).max(-0.7);
+        }
+        plan.push(&u, s.steps);
+    }
+    bad.plan = plan;
+    assert!(bad.validate(&p).is_err());
+    // a cost that does not match
+    let mut bad = good.clone();
+    bad.cost *= 0.9;
+    assert!(matches!(bad.validate(&p), Err(tread_plan::ValidationError::Cost { .. })));
+    // a plan cut short ends outside the goal
+    let mut bad = good.clone();
+    bad.plan.truncate_steps(bad.plan.total_steps() / 2);
+    assert!(bad.validate(&p).is_err());
+}

@@ -161,3 +161,107 @@ fn world_commands_write_maps_problems_and_pictures() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("goal") && stderr(&o).contains("outside the map"), "{}", stderr(&o));
 }
+
+/// The rerun CLI from the project's venv (installed by the test command), if present.
+fn rerun_cli() -> Option<std::path::PathBuf> {
+    let p =
+        std::env::var_os("TREAD_RERUN").map(std::path::PathBuf::from).unwrap_or_else(|| repo().join(".venv/bin/rerun"));
+    if p.is_file() {
+        return Some(p);
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI must have the rerun CLI at {} (scripts/bootstrap installs it)",
+        p.display()
+    );
+    eprintln!("note: no rerun CLI at {}; skipping the recording check", p.display());
+    None
+}
+
+#[test]
+fn plan_solves_a_city_problem_and_writes_json_png_and_a_valid_recording() {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, rrd) = (dir.join("plan.png"), dir.join("plan.rrd"));
+    let o = tread(&[
+        "plan",
+        "--map",
+        "city:2:96",
+        "--iterations",
+        "20000",
+        "--seed",
+        "3",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["solved"], true, "{v}");
+    let ratio = v["cost_over_lower_bound"].as_f64().unwrap();
+    assert!(ratio >= 1.0, "cost below the lower bound: {v}");
+    assert!(v["first_solution_iteration"].as_u64().unwrap() <= v["iterations"].as_u64().unwrap());
+    let trace = v["trace"].as_array().unwrap();
+    let costs: Vec<f64> = trace.iter().map(|t| t["best_cost"].as_f64().unwrap_or(f64::INFINITY)).collect();
+    assert!(costs.windows(2).all(|w| w[1] <= w[0]), "best cost rose: {costs:?}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 5000);
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
+    if let Some(rerun) = rerun_cli() {
+        let out = std::process::Command::new(rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+        assert!(
+            out.status.success(),
+            "rerun rrd verify: {}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // same seed, same result
+    let again = tread(&["plan", "--map", "city:2:96", "--iterations", "20000", "--seed", "3", "--json"]);
+    let w: serde_json::Value = serde_json::from_str(stdout(&again).trim()).unwrap();
+    assert_eq!(v["cost"], w["cost"]);
+    assert_eq!(v["nodes"], w["nodes"]);
+}
+
+#[test]
+fn plan_on_a_cost_map_and_with_each_planner() {
+    for planner in ["dirt", "rrt", "sst"] {
+        let o = tread(&[
+            "plan",
+            "--costmap",
+            "terrain:2:48",
+            "--resolution",
+            "0.5",
+            "--planner",
+            planner,
+            "--iterations",
+            "15000",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{planner}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+        assert_eq!(v["solved"], true, "{planner}: {v}");
+        assert!(v["cost_over_lower_bound"].as_f64().unwrap() >= 1.0);
+    }
+}
+
+#[test]
+fn plan_rejects_a_start_in_collision_with_a_reason() {
+    // city maps start with a street, then a building: (5.5, 5.5) m is inside the first block
+    let o = tread(&["plan", "--map", "city:1:64", "--start", "-2,5,0", "--goal", "30,30"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("start") && e.contains("outside the map"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn the_api_example_runs() {
+    let exe = tread_e2e::tread_bin().parent().unwrap().join("examples/plan_city");
+    assert!(exe.is_file(), "{} missing: cargo test --workspace --all-targets builds it", exe.display());
+    let o = std::process::Command::new(exe).arg("2").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("solved:"), "{}", stdout(&o));
+}

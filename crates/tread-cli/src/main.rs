@@ -4,8 +4,10 @@
 //! - `tread robots`: the built-in robots and what their MJCF says (controls, step, footprint).
 //! - `tread propagate`: forward-propagate a plan for a robot, print the end state and write the
 //!   trajectory as CSV and an SVG picture.
+//! - `tread plan`: plan on a map with DIRT, RRT or SST; summary, JSON, PNG, rerun recording.
 //! - `tread world ...`: generate city maps and cost maps, make problem sets, render fields.
 
+mod plan;
 mod propagate;
 mod world;
 
@@ -26,6 +28,8 @@ enum Command {
     Robots,
     /// Propagate a plan of piecewise-constant controls and save the trajectory.
     Propagate(propagate::Args),
+    /// Plan on a map: DIRT, RRT or SST, with a summary, JSON, a PNG and a rerun recording.
+    Plan(Box<plan::Args>),
     /// Maps, cost maps, problem sets and local-goal fields: generate, render, inspect.
     #[command(subcommand)]
     World(world::Command),
@@ -71,5 +75,6 @@ fn main() -> Result<()> {
         }
         Command::Propagate(args) => propagate::run(args),
         Command::World(cmd) => world::run(cmd),
+        Command::Plan(args) => plan::run(*args),
     }
 }

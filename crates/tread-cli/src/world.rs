@@ -92,7 +92,7 @@ pub(crate) fn load_map(spec: &str, resolution: f64) -> Result<OccupancyGrid> {
     Ok(movingai::load_map(spec, resolution)?)
 }
 
-fn load_costmap(spec: &str, resolution: f64) -> Result<CostMap> {
+pub(crate) fn load_costmap(spec: &str, resolution: f64) -> Result<CostMap> {
     if let Some(rest) = spec.strip_prefix("terrain:") {
         let mut parts = rest.split(':');
         let seed: u64 = parts.next().unwrap_or("1").parse().with_context(|| format!("{spec}: bad seed"))?;

@@ -145,3 +145,41 @@ fn a_corrupted_solution_is_caught_by_the_replay() {
     bad.plan.truncate_steps(bad.plan.total_steps() / 2);
     assert!(bad.validate(&p).is_err());
 }
+
+#[test]
+fn dirt_solves_nine_of_ten_problems_on_the_shared_boston_map() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/maps/Boston_0_256.map");
+    let Ok(grid) = tread_world::movingai::load_map(&path, 1.0) else {
+        eprintln!("note: {} absent; skipping the Boston test", path.display());
+        return;
+    };
+    let r = robot("first-order");
+    let checker = Arc::new(CollisionChecker::new(grid, r.system.footprint(), 0.25));
+    let set = tread_world::ProblemSet::generate(&checker, "Boston_0_256", 10, 100.0, 0.6, 1).unwrap();
+    let budget = 200_000;
+    let mut solved = 0;
+    for (i, q) in set.problems.iter().enumerate() {
+        let goal = GoalRegion::new(q.goal.x, q.goal.y, r.goal_radius_m);
+        let mut p = Problem::new(r.system.clone(), checker.clone(), q.start, goal, [0.0, 0.0, 256.0, 256.0]);
+        let field = tread_world::MedialAxisField::with_clearance(
+            checker.grid(),
+            checker.clearance(),
+            (goal.x, goal.y),
+            tread_world::MedialAxisParams::default(),
+        )
+        .unwrap();
+        p.heuristic = Arc::new(tread_world::MedialAxisCostToGo { field: Arc::new(field), v_max_mps: 0.7 });
+        let mut dirt = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+        let out = dirt.solve(&p, &StopCondition::iterations(budget).or_first_solution(), i as u64, &mut ());
+        if let Some(s) = &out.solution {
+            s.validate(&p).unwrap();
+            solved += 1;
+        }
+        eprintln!(
+            "problem {i}: {} after {} iterations",
+            out.solution.as_ref().map_or("unsolved".into(), |s| format!("cost {:.0} s", s.cost)),
+            out.iterations
+        );
+    }
+    assert!(solved >= 9, "DIRT+Random solved {solved} of 10 within {budget} iterations");
+}

@@ -300,3 +300,82 @@ pub fn cost_map_picture(map: &CostMap, field: Option<&CostField>, stride: usize,
     }
     c
 }
+
+/// What a planning picture is drawn over.
+pub enum Background<'a> {
+    /// An obstacle map, with the medial axis if given.
+    Obstacles(&'a OccupancyGrid, Option<&'a MedialAxisField>),
+    /// A cost map.
+    Costs(&'a CostMap),
+}
+
+/// A planning run: the map, the tree's edges (thin), the solution's path (thick red) with the
+/// footprint drawn along it, the start (green footprint) and the goal disk (green ring).
+pub fn plan_picture(
+    background: Background<'_>,
+    tree: &tread_plan::Tree,
+    solution: Option<&[Pose2]>,
+    footprint: &Footprint,
+    goal: &tread_plan::GoalRegion,
+    max_px: u32,
+) -> Canvas {
+    let frame = match &background {
+        Background::Obstacles(g, _) => *g.frame(),
+        Background::Costs(m) => *m.frame(),
+    };
+    let (w, h) = frame.extent_m();
+    let mut c = Canvas::new(w, h, pixels_per_metre(w, h, max_px)).expect("map has a size");
+    let r = frame.resolution_m;
+    match background {
+        Background::Obstacles(g, field) => {
+            c.obstacles(g, OBSTACLE);
+            if let Some(field) = field {
+                for i in 0..frame.len() {
+                    if field.is_medial(i) {
+                        let (ix, iy) = frame.coords(i);
+                        c.rect(
+                            ix as f64 * r,
+                            iy as f64 * r,
+                            (ix + 1) as f64 * r,
+                            (iy + 1) as f64 * r,
+                            [240, 200, 200, 255],
+                        );
+                    }
+                }
+            }
+        }
+        Background::Costs(m) => {
+            for i in 0..frame.len() {
+                let (ix, iy) = frame.coords(i);
+                let v = f64::from(m.costs()[i]);
+                let col = if v >= 1.0 { OBSTACLE } else { ramp(v) };
+                c.rect(ix as f64 * r, iy as f64 * r, (ix + 1) as f64 * r, (iy + 1) as f64 * r, col);
+            }
+        }
+    }
+    let mut pts = Vec::new();
+    for (id, _) in tree.nodes() {
+        pts.clear();
+        pts.extend(tree.edge_poses(id).iter().map(|p| (f64::from(p[0]), f64::from(p[1]))));
+        c.polyline(&pts, 0.8, [70, 110, 170, 150]);
+    }
+    let ring: Vec<(f64, f64)> = (0..=48)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 48.0;
+            (goal.x + goal.radius_m * a.cos(), goal.y + goal.radius_m * a.sin())
+        })
+        .collect();
+    c.polyline(&ring, 2.5, GOAL);
+    if let Some((_, root)) = tree.nodes().next() {
+        c.footprint(footprint, &root.pose, Some([60, 200, 90, 200]), GOAL);
+    }
+    if let Some(path) = solution {
+        let every = (path.len() / 25).max(1);
+        for p in path.iter().step_by(every) {
+            c.footprint(footprint, p, None, [200, 40, 40, 200]);
+        }
+        let line: Vec<(f64, f64)> = path.iter().map(|p| (p.x, p.y)).collect();
+        c.polyline(&line, 2.5, [210, 30, 30, 255]);
+    }
+    c
+}

@@ -1,0 +1,356 @@
+//! `tread plan`: one planning run, summarised, drawn and recorded.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use tread_core::{Cost, CostToGo, Pose2, Validity};
+use tread_plan::{
+    Dirt, DirtParams, EuclideanCostToGo, GoalRegion, NodeId, Observer, Outcome, Planner, Problem, RandomExpansion, Rrt,
+    Sst, SstParams, StopCondition, Tree,
+};
+use tread_world::{
+    check_pose, lower_bound, lower_bound_on_cost_map, CollisionChecker, CostField, CostFieldCostToGo, CostMap,
+    CostMapCost, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet,
+};
+
+/// Arguments of `tread plan`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Robot: built-in (first-order, second-order, segway) or an MJCF file.
+    #[arg(long, default_value = "first-order")]
+    robot: String,
+    /// Obstacle map: a `.map` file or `city:SEED[:SIZE]`.
+    #[arg(long, default_value = "city:1")]
+    map: String,
+    /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
+    #[arg(long)]
+    costmap: Option<String>,
+    /// Metres per cell.
+    #[arg(long, default_value_t = 1.0)]
+    resolution: f64,
+    /// Start "x,y,theta" (with --goal); default: a generated problem.
+    #[arg(long, allow_hyphen_values = true, requires = "goal")]
+    start: Option<String>,
+    /// Goal "x,y".
+    #[arg(long, allow_hyphen_values = true, requires = "start")]
+    goal: Option<String>,
+    /// A problem set (JSON from `tread world problems`) to take the problem from.
+    #[arg(long, conflicts_with = "start")]
+    problems: Option<PathBuf>,
+    /// Index of the problem in the set (or in the generated set).
+    #[arg(long, default_value_t = 0)]
+    index: usize,
+    /// Seed of the generated problem set.
+    #[arg(long, default_value_t = 1)]
+    problem_seed: u64,
+    /// Planner: dirt, rrt or sst.
+    #[arg(long, default_value = "dirt")]
+    planner: String,
+    /// Expansion: random.
+    #[arg(long, default_value = "random")]
+    expansion: String,
+    /// Blossom number (DIRT).
+    #[arg(long, default_value_t = 5)]
+    blossom: usize,
+    /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
+    #[arg(long, default_value = "field")]
+    heuristic: String,
+    /// Iteration budget.
+    #[arg(long)]
+    iterations: Option<u64>,
+    /// Wall-time budget (s).
+    #[arg(long)]
+    time: Option<f64>,
+    /// Stop at the first solution.
+    #[arg(long)]
+    first_solution: bool,
+    /// Planner seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Draw the map, tree and solution to this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Record the map, field, growing tree and solution to this rerun file (.rrd).
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
+fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what}: {s:?}"))?;
+    if v.len() != n {
+        bail!("{what} takes {n} comma-separated numbers, got {s:?}");
+    }
+    Ok(v)
+}
+
+/// The world of a run: validity, cost, heuristics and what to draw.
+struct World {
+    checker: Arc<CollisionChecker>,
+    costmap: Option<Arc<CostMap>>,
+    name: String,
+}
+
+struct Progress<'a> {
+    bar: ProgressBar,
+    recorder: Option<&'a mut tread_rerun::Recorder>,
+}
+
+impl Observer for Progress<'_> {
+    fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.node_added(tree, node, iteration);
+        }
+    }
+    fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
+        self.bar.set_message(format!("best {cost:.1}"));
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.solution_improved(tree, node, cost, iteration);
+        }
+    }
+    fn iteration_done(&mut self, iteration: u64, nodes: usize) {
+        if iteration % 256 == 0 {
+            self.bar.set_position(iteration);
+        }
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.iteration_done(iteration, nodes);
+        }
+    }
+}
+
+pub(crate) fn run(args: Args) -> Result<()> {
+    let robot = crate::resolve_robot(&args.robot)?;
+    let sys = robot.system.clone();
+    let fp = sys.footprint().clone();
+    let gap = 0.25 * args.resolution.min(1.0);
+    let world = match &args.costmap {
+        Some(spec) => {
+            let m = Arc::new(crate::world::load_costmap(spec, args.resolution)?);
+            World {
+                checker: Arc::new(CollisionChecker::new(m.impassable(), &fp, gap)),
+                costmap: Some(m),
+                name: spec.clone(),
+            }
+        }
+        None => {
+            let g = crate::world::load_map(&args.map, args.resolution)?;
+            World { checker: Arc::new(CollisionChecker::new(g, &fp, gap)), costmap: None, name: args.map.clone() }
+        }
+    };
+    let frame = *world.checker.grid().frame();
+    let (w, h) = frame.extent_m();
+    // the query
+    let (start, goal_xy) = match (&args.start, &args.goal, &args.problems) {
+        (Some(s), Some(g), _) => {
+            let s = parse(s, 3, "--start")?;
+            let g = parse(g, 2, "--goal")?;
+            (Pose2::new(s[0], s[1], s[2]), (g[0], g[1]))
+        }
+        (_, _, Some(path)) => {
+            let set = ProblemSet::load(path)?;
+            let p = set
+                .problems
+                .get(args.index)
+                .with_context(|| format!("{} has {} problems", path.display(), set.problems.len()))?;
+            (p.start, (p.goal.x, p.goal.y))
+        }
+        _ => {
+            let set = ProblemSet::generate(
+                &world.checker,
+                &world.name,
+                args.index + 1,
+                0.4 * w.max(h),
+                fp.bounding_radius(),
+                args.problem_seed,
+            )?;
+            let p = set.problems[args.index];
+            (p.start, (p.goal.x, p.goal.y))
+        }
+    };
+    check_pose(&world.checker, "start", &start)?;
+    check_pose(&world.checker, "goal", &Pose2::new(goal_xy.0, goal_xy.1, 0.0))?;
+    let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
+    let validity: Arc<dyn Validity> = world.checker.clone();
+    let mut problem = Problem::new(sys.clone(), validity, start, goal, [0.0, 0.0, w, h]);
+    let v_max = sys.max_speed_mps();
+    let t_pre = std::time::Instant::now();
+    let mut medial = None;
+    let lower;
+    match &world.costmap {
+        Some(m) => {
+            let k = tread_world::DEFAULT_K;
+            let cost: Arc<dyn Cost> = Arc::new(CostMapCost::new(m.clone(), k));
+            problem.cost = cost;
+            let c_min = m.costs().iter().copied().fold(1.0f32, f32::min);
+            // admissible: the Euclidean time at the cheapest rate
+            let rate_min = (k * f64::from(c_min)).exp();
+            problem.bound =
+                Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
+            if args.heuristic == "field" {
+                let field = Arc::new(CostField::on_cost_map(m, goal_xy, k)?);
+                problem.heuristic = Arc::new(CostFieldCostToGo { field, v_max_mps: v_max });
+            } else {
+                problem.heuristic = problem.bound.clone();
+            }
+            lower = lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max);
+        }
+        None => {
+            if args.heuristic == "field" {
+                let params = MedialAxisParams { clearance_m: inscribed(&fp), ..MedialAxisParams::default() };
+                let field = Arc::new(MedialAxisField::with_clearance(
+                    world.checker.grid(),
+                    world.checker.clearance(),
+                    goal_xy,
+                    params,
+                )?);
+                problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: v_max });
+                medial = Some(field);
+            } else if args.heuristic != "euclidean" {
+                bail!("--heuristic is field or euclidean, not {:?}", args.heuristic);
+            }
+            lower = lower_bound(
+                world.checker.grid(),
+                world.checker.clearance(),
+                inscribed(&fp),
+                (start.x, start.y),
+                goal_xy,
+                v_max,
+            )
+            .context("the goal cannot be reached from the start on this map")?;
+        }
+    }
+    let preprocess_secs = t_pre.elapsed().as_secs_f64();
+    let mut stop = StopCondition {
+        max_iterations: args.iterations,
+        max_time: args.time.map(std::time::Duration::from_secs_f64),
+        first_solution: args.first_solution,
+        ..StopCondition::default()
+    };
+    if stop.max_iterations.is_none() && stop.max_time.is_none() {
+        stop.max_iterations = Some(20_000);
+    }
+    if args.expansion != "random" {
+        bail!("--expansion {:?} is not available yet (random)", args.expansion);
+    }
+    let exp = RandomExpansion::new(robot.hold_steps);
+    let mut planner: Box<dyn Planner> = match args.planner.as_str() {
+        "dirt" => Box::new(Dirt::new(DirtParams { blossom: args.blossom, prune: false }, exp)),
+        "rrt" => Box::new(Rrt::new(exp, 0.05)),
+        "sst" => Box::new(Sst::new(SstParams { delta_bn: 2.0 * args.resolution, delta_s: args.resolution }, exp)),
+        other => bail!("--planner is dirt, rrt or sst, not {other:?}"),
+    };
+    let mut recorder = match &args.record {
+        Some(path) => {
+            let mut r = tread_rerun::Recorder::create(path)?;
+            match &world.costmap {
+                Some(m) => r.log_cost_map(m)?,
+                None => r.log_map(world.checker.grid(), medial.as_deref())?,
+            }
+            r.log_query(&fp, &start, &goal)?;
+            Some(r)
+        }
+        None => None,
+    };
+    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(stop.max_iterations.unwrap_or(0)) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {pos}/{len} iterations {per_sec} {msg} [{elapsed}]")
+            .expect("valid template"),
+    );
+    let out = {
+        let mut obs = Progress { bar: bar.clone(), recorder: recorder.as_mut() };
+        planner.solve(&problem, &stop, args.seed, &mut obs)
+    };
+    bar.finish_and_clear();
+    let replay = match &out.solution {
+        Some(s) => Some(s.validate(&problem).context("internal error: the solution does not replay")?),
+        None => None,
+    };
+    let path_poses: Option<Vec<Pose2>> = replay.as_ref().map(|t| t.states().map(|s| sys.pose(s)).collect());
+    if let Some(r) = recorder.as_mut() {
+        if let Some(p) = &path_poses {
+            r.log_solution_path(p, out.iterations)?;
+        }
+        r.finish()?;
+    }
+    if let Some(png) = &args.png {
+        let bg = match &world.costmap {
+            Some(m) => tread_pictures::Background::Costs(m),
+            None => tread_pictures::Background::Obstacles(world.checker.grid(), medial.as_deref()),
+        };
+        tread_pictures::plan_picture(bg, &out.tree, path_poses.as_deref(), &fp, &goal, 1024).save(png)?;
+    }
+    report(&args, &world.name, sys.name(), &out, lower, preprocess_secs);
+    if out.solution.is_none() && !args.json {
+        eprintln!("no solution within the budget");
+    }
+    Ok(())
+}
+
+/// A heuristic scaled by a constant (the cheapest cost rate on cost maps).
+struct ScaledCostToGo {
+    inner: EuclideanCostToGo,
+    scale: f64,
+}
+
+impl CostToGo for ScaledCostToGo {
+    fn cost_to_go(&self, p: &Pose2) -> f64 {
+        self.inner.cost_to_go(p) * self.scale
+    }
+}
+
+fn inscribed(fp: &tread_core::Footprint) -> f64 {
+    let v = fp.vertices();
+    (0..v.len())
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            (ex * (-a[1]) - ey * (-a[0])) / ex.hypot(ey)
+        })
+        .fold(f64::MAX, f64::min)
+        .max(0.0)
+}
+
+fn report(args: &Args, map: &str, robot: &str, out: &Outcome, lower: f64, preprocess_secs: f64) {
+    let first = out.first_solution();
+    let cost = out.solution.as_ref().map(|s| s.cost);
+    let ips = out.iterations as f64 / out.elapsed_secs.max(1e-9);
+    if args.json {
+        let v = serde_json::json!({
+            "robot": robot, "map": map, "planner": args.planner, "expansion": args.expansion, "seed": args.seed,
+            "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
+            "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
+            "iterations": out.iterations, "nodes": out.tree.len(), "propagations": out.propagations,
+            "plan_secs": out.elapsed_secs, "preprocess_secs": preprocess_secs, "iterations_per_sec": ips,
+            "trace": out.trace,
+        });
+        println!("{v}");
+        return;
+    }
+    println!("robot        {robot} on {map}");
+    println!("planner      {} with {} expansion, seed {}", args.planner, args.expansion, args.seed);
+    match cost {
+        Some(c) => {
+            println!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);
+            if let Some(f) = first {
+                println!(
+                    "first        after {:.3} s, {} iterations (cost {:.2})",
+                    f.time_secs, f.iteration, f.best_cost
+                );
+            }
+        }
+        None => println!("solved       no (lower bound {lower:.2})"),
+    }
+    println!("tree         {} nodes, {} propagations", out.tree.len(), out.propagations);
+    println!(
+        "time         {:.3} s planning ({ips:.0} iterations/s), {preprocess_secs:.3} s preprocessing",
+        out.elapsed_secs
+    );
+}

@@ -1,0 +1,61 @@
+//! Planner throughput on one fixed problem (first-order drive, a 20 m x 12 m field with a wall
+//! and a gap, Random expansion): iterations per second of DIRT, RRT and SST, side by side, and
+//! the tree's memory per node (printed once, from `Tree::heap_bytes`).
+//!
+//! Run: `cargo bench -p tread-plan --bench planners`.
+
+#![allow(missing_docs, reason = "criterion_group! generates undocumented functions")]
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use tread_core::Pose2;
+use tread_plan::{Dirt, DirtParams, GoalRegion, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams, StopCondition};
+use tread_world::{CollisionChecker, OccupancyGrid};
+
+const ITERS: u64 = 2000;
+
+fn planners(c: &mut Criterion) {
+    let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
+    let mut g = OccupancyGrid::free(80, 48, 0.25);
+    for iy in (0..48).filter(|iy| !(32..42).contains(iy)) {
+        g.set_blocked(40, iy, true);
+        g.set_blocked(41, iy, true);
+    }
+    let checker = Arc::new(CollisionChecker::new(g, robot.system.footprint(), 0.1));
+    let p = Problem::new(
+        robot.system.clone(),
+        checker,
+        Pose2::new(2.0, 3.0, 0.0),
+        GoalRegion::new(17.0, 3.0, 0.5),
+        [0.0, 0.0, 20.0, 12.0],
+    );
+    let make = |name: &str| -> Box<dyn Planner> {
+        let e = RandomExpansion::new(robot.hold_steps);
+        match name {
+            "dirt" => Box::new(Dirt::new(DirtParams::default(), e)),
+            "rrt" => Box::new(Rrt::new(e, 0.05)),
+            _ => Box::new(Sst::new(SstParams::default(), e)),
+        }
+    };
+    let mut grp = c.benchmark_group(format!("planner_{ITERS}_iterations"));
+    grp.sample_size(10);
+    grp.throughput(Throughput::Elements(ITERS));
+    for name in ["dirt", "rrt", "sst"] {
+        let out = make(name).solve(&p, &StopCondition::iterations(ITERS), 1, &mut ());
+        eprintln!(
+            "{name}: {} nodes, {:.0} bytes per node, {} propagations",
+            out.tree.len(),
+            out.tree.heap_bytes() as f64 / out.tree.len() as f64,
+            out.propagations
+        );
+        grp.bench_function(name, |b| {
+            b.iter(|| make(name).solve(black_box(&p), &StopCondition::iterations(ITERS), 1, &mut ()).tree.len())
+        });
+    }
+    grp.finish();
+}
+
+criterion_group!(benches, planners);
+criterion_main!(benches);

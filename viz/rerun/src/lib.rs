@@ -1,0 +1,238 @@
+//! # tread-rerun
+//!
+//! rerun recordings (`.rrd`) of planning runs, for review off-screen: the map (an image) with its
+//! medial axis and local-goal field, or a cost map; the start footprint and the goal; the tree
+//! as it grows on the `iteration` timeline; and each improved solution.
+//!
+//! The 2D view is in map cells: one unit is one cell, y points down (the image's convention), so
+//! the map image and everything on it line up. A [`Recorder`] is an [`Observer`] for the
+//! planners, which know nothing of rerun.
+//!
+//! Inspect a recording with the viewer from the PyPI `rerun-sdk` of the same version
+//! (0.36.3): `rerun run.rrd`, or check it with `rerun rrd verify run.rrd`.
+
+use std::path::Path;
+
+use rerun::{Arrows2D, Color, Image, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder};
+use tread_core::{Footprint, Pose2};
+use tread_plan::{GoalRegion, NodeId, Observer, Tree};
+use tread_world::{CostMap, GridFrame, MedialAxisField, OccupancyGrid};
+
+/// A recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// rerun refused to create or write the recording.
+    #[error("rerun recording {path}: {message}")]
+    Rerun {
+        /// The file.
+        path: String,
+        /// rerun's message.
+        message: String,
+    },
+}
+
+/// Edges are logged in batches of this many nodes, one entity per batch.
+const BATCH: usize = 100;
+
+/// Writes one planning run to an `.rrd` file.
+pub struct Recorder {
+    rec: RecordingStream,
+    path: String,
+    frame: Option<GridFrame>,
+    pending: Vec<Vec<[f32; 2]>>,
+    batches: usize,
+    last_iteration: u64,
+    /// The first logging error, reported by `finish` (observer callbacks cannot fail).
+    error: Option<String>,
+}
+
+impl Recorder {
+    /// Creates (or truncates) the recording file.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`] if the file cannot be created.
+    pub fn create(path: impl AsRef<Path>) -> Result<Self, RecordError> {
+        let p = path.as_ref();
+        let rec = RecordingStreamBuilder::new("tread")
+            .save(p)
+            .map_err(|e| RecordError::Rerun { path: p.display().to_string(), message: e.to_string() })?;
+        Ok(Recorder {
+            rec,
+            path: p.display().to_string(),
+            frame: None,
+            pending: Vec::new(),
+            batches: 0,
+            last_iteration: 0,
+            error: None,
+        })
+    }
+
+    fn err(&self, e: impl std::fmt::Display) -> RecordError {
+        RecordError::Rerun { path: self.path.clone(), message: e.to_string() }
+    }
+
+    /// Map-cell coordinates (y down) of a world point.
+    fn px(&self, x: f64, y: f64) -> [f32; 2] {
+        let f = self.frame.expect("the map is logged first");
+        [(x / f.resolution_m) as f32, (f.height as f64 - y / f.resolution_m) as f32]
+    }
+
+    /// Logs an obstacle map as an image, with its medial axis (points) and local-goal field
+    /// (arrows from every 4th cell) when given.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_map(&mut self, grid: &OccupancyGrid, field: Option<&MedialAxisField>) -> Result<(), RecordError> {
+        let f = *grid.frame();
+        self.frame = Some(f);
+        let mut rgb = Vec::with_capacity(f.len() * 3);
+        for row in 0..f.height {
+            for ix in 0..f.width {
+                let v = if grid.is_blocked(ix, f.height - 1 - row) { 40 } else { 245 };
+                rgb.extend_from_slice(&[v, v, v + 5 * u8::from(v < 100)]);
+            }
+        }
+        self.rec
+            .log_static("world/map", &Image::from_rgb24(rgb, [f.width as u32, f.height as u32]))
+            .map_err(|e| self.err(e))?;
+        if let Some(field) = field {
+            let mut ma = Vec::new();
+            for i in 0..f.len() {
+                if field.is_medial(i) {
+                    let (ix, iy) = f.coords(i);
+                    let c = f.center(ix, iy);
+                    ma.push(self.px(c.0, c.1));
+                }
+            }
+            let pts = Points2D::new(ma).with_radii([0.35]).with_colors([Color::from_rgb(220, 60, 60)]);
+            self.rec.log_static("world/medial_axis", &pts).map_err(|e| self.err(e))?;
+            let (mut origins, mut vectors) = (Vec::new(), Vec::new());
+            for iy in (0..f.height).step_by(4) {
+                for ix in (0..f.width).step_by(4) {
+                    let c = f.center(ix, iy);
+                    if let Some(l) = field.local_goal(c.0, c.1) {
+                        let (a, b) = (self.px(c.0, c.1), self.px(l.x, l.y));
+                        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt().max(1e-6);
+                        let s = len.min(3.0) / len;
+                        origins.push(a);
+                        vectors.push([(b[0] - a[0]) * s, (b[1] - a[1]) * s]);
+                    }
+                }
+            }
+            let arrows =
+                Arrows2D::from_vectors(vectors).with_origins(origins).with_colors([Color::from_rgb(30, 90, 200)]);
+            self.rec.log_static("world/field", &arrows).map_err(|e| self.err(e))?;
+        }
+        Ok(())
+    }
+
+    /// Logs a cost map as an image (c_tv on the same colour ramp as the PNG pictures).
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_cost_map(&mut self, map: &CostMap) -> Result<(), RecordError> {
+        let f = *map.frame();
+        self.frame = Some(f);
+        let mut rgb = Vec::with_capacity(f.len() * 3);
+        for row in 0..f.height {
+            for ix in 0..f.width {
+                let c = tread_pictures::ramp(map.cost(ix, f.height - 1 - row));
+                rgb.extend_from_slice(&c[..3]);
+            }
+        }
+        self.rec
+            .log_static("world/map", &Image::from_rgb24(rgb, [f.width as u32, f.height as u32]))
+            .map_err(|e| self.err(e))
+    }
+
+    /// Logs the start footprint and the goal disk.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_query(&mut self, footprint: &Footprint, start: &Pose2, goal: &GoalRegion) -> Result<(), RecordError> {
+        let mut outline: Vec<[f32; 2]> = footprint
+            .vertices()
+            .iter()
+            .map(|v| {
+                let w = start.world_from_body(*v);
+                self.px(w[0], w[1])
+            })
+            .collect();
+        outline.push(outline[0]);
+        let ring: Vec<[f32; 2]> = (0..=48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                self.px(goal.x + goal.radius_m * a.cos(), goal.y + goal.radius_m * a.sin())
+            })
+            .collect();
+        let green = Color::from_rgb(30, 170, 60);
+        self.rec
+            .log_static("world/start", &LineStrips2D::new([outline]).with_colors([green]))
+            .map_err(|e| self.err(e))?;
+        self.rec.log_static("world/goal", &LineStrips2D::new([ring]).with_colors([green])).map_err(|e| self.err(e))
+    }
+
+    fn flush_batch(&mut self) {
+        if self.pending.is_empty() {
+            return;
+        }
+        self.rec.set_time_sequence("iteration", self.last_iteration as i64);
+        let strips = std::mem::take(&mut self.pending);
+        let entity = format!("world/tree/batch_{:05}", self.batches);
+        self.batches += 1;
+        let arch = LineStrips2D::new(strips)
+            .with_colors([Color::from_unmultiplied_rgba(70, 110, 170, 170)])
+            .with_radii([0.08]);
+        if let Err(e) = self.rec.log(entity, &arch) {
+            self.error.get_or_insert(e.to_string());
+        }
+    }
+
+    /// Logs a solution path (world poses) at an iteration.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_solution_path(&mut self, poses: &[Pose2], iteration: u64) -> Result<(), RecordError> {
+        self.rec.set_time_sequence("iteration", iteration as i64);
+        let strip: Vec<[f32; 2]> = poses.iter().map(|p| self.px(p.x, p.y)).collect();
+        let arch = LineStrips2D::new([strip]).with_colors([Color::from_rgb(210, 30, 30)]).with_radii([0.3]);
+        self.rec.log("world/solution", &arch).map_err(|e| self.err(e))
+    }
+
+    /// Flushes everything to the file.
+    ///
+    /// # Errors
+    /// The first logging error of the run, or a failed flush.
+    pub fn finish(&mut self) -> Result<(), RecordError> {
+        self.flush_batch();
+        if let Some(e) = self.error.take() {
+            return Err(self.err(e));
+        }
+        self.rec.flush_blocking().map_err(|e| self.err(e))
+    }
+}
+
+impl Observer for Recorder {
+    fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
+        let strip: Vec<[f32; 2]> =
+            tree.edge_poses(node).iter().map(|p| self.px(f64::from(p[0]), f64::from(p[1]))).collect();
+        self.pending.push(strip);
+        self.last_iteration = iteration;
+        if self.pending.len() >= BATCH {
+            self.flush_batch();
+        }
+    }
+
+    fn solution_improved(&mut self, tree: &Tree, node: NodeId, _cost: f64, iteration: u64) {
+        self.flush_batch();
+        let mut poses = Vec::new();
+        for n in tree.path_to(node) {
+            poses.extend(
+                tree.edge_poses(n).iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))),
+            );
+        }
+        if let Err(e) = self.log_solution_path(&poses, iteration) {
+            self.error.get_or_insert(e.to_string());
+        }
+    }
+}

@@ -256,12 +256,3 @@ fn plan_rejects_a_start_in_collision_with_a_reason() {
     assert!(e.contains("start") && e.contains("outside the map"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
 }
-
-#[test]
-fn the_api_example_runs() {
-    let exe = tread_e2e::tread_bin().parent().unwrap().join("examples/plan_city");
-    assert!(exe.is_file(), "{} missing: cargo test --workspace --all-targets builds it", exe.display());
-    let o = std::process::Command::new(exe).arg("2").output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).starts_with("solved:"), "{}", stdout(&o));
-}

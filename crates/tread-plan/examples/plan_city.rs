@@ -10,6 +10,10 @@ use tread_world::{citygen, CollisionChecker, MedialAxisCostToGo, MedialAxisField
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(1), |s| s.parse())?;
+    plan(seed)
+}
+
+fn plan(seed: u64) -> Result<(), Box<dyn std::error::Error>> {
     // the robot, from its MJCF; a 128 m x 128 m city at 1 m per cell
     let robot = tread_systems::builtin::robot("first-order").expect("built in")?;
     let map = citygen::generate(&citygen::CityParams::default(), seed, 1.0);
@@ -38,4 +42,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         end.y
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_example_runs() {
+        super::plan(1).expect("the example plans");
+    }
 }

@@ -75,6 +75,9 @@ pub struct Args {
     /// Draw the map, tree and solution to this PNG.
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Longer side of the PNG in pixels.
+    #[arg(long, default_value_t = 1024)]
+    png_size: u32,
     /// Record the map, field, growing tree and solution to this rerun file (.rrd).
     #[arg(long)]
     record: Option<PathBuf>,
@@ -285,7 +288,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             Some(m) => tread_pictures::Background::Costs(m),
             None => tread_pictures::Background::Obstacles(world.checker.grid(), medial.as_deref()),
         };
-        tread_pictures::plan_picture(bg, &out.tree, path_poses.as_deref(), &fp, &goal, 1024).save(png)?;
+        tread_pictures::plan_picture(bg, &out.tree, path_poses.as_deref(), &fp, &goal, args.png_size).save(png)?;
     }
     report(&args, &world.name, sys.name(), &out, lower, preprocess_secs);
     if out.solution.is_none() && !args.json {

@@ -1,6 +1,6 @@
 //! [`Dirt`]: Dominance-Informed Region Trees (Littlefield & Bekris, IROS 2018).
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
@@ -8,7 +8,7 @@ use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, Expa
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Run;
+use crate::solution::Start;
 use crate::stop::StopCondition;
 use crate::tree::{NodeId, Tree};
 use crate::{Outcome, Planner};
@@ -88,22 +88,9 @@ impl<E: Expansion> Planner for Dirt<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let cdim = sys.control_bounds().dim();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut tree = Tree::new(sys.state_dim(), cdim);
-        let mut nn = NearestNeighbours::new();
-        let mut propagator = sys.propagator();
-        let mut run = Run::new();
-        let p0 = sys.pose(&problem.start);
-        let root = tree.add_root(
-            &problem.start,
-            p0,
-            problem.heuristic.cost_to_go(&p0),
-            problem.bound.cost_to_go(&p0),
-            problem.goal.contains(&p0),
-        );
-        nn.insert([p0.x, p0.y], root.0);
-        run.offer(&tree, root);
+        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, mut run, control_dim: cdim } =
+            Start::new(problem, seed);
+        let root = NodeId(0);
         let mut expanded = vec![false];
         let mut stored: Vec<Vec<u32>> = vec![Vec::new()];
         let mut pool = Pool { slots: Vec::new(), free: Vec::new() };
@@ -165,17 +152,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                     pool.free.push(slot);
                     continue;
                 }
-                let id = tree.add(
-                    sel,
-                    c.traj.last().expect("non-empty"),
-                    c.end_pose,
-                    &c.plan,
-                    c.traj.states().map(|s| sys.pose(s)),
-                    c.cost,
-                    c.h,
-                    c.h_bound,
-                    c.in_goal,
-                );
+                let id = tree.add_candidate(sel, c, sys);
                 tree.node_mut(id).r_dir = r;
                 r_max = r_max.max(r);
                 for &(n, d) in near.iter() {
@@ -192,10 +169,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 break;
             }
             if let Some(id) = added {
-                observer.node_added(&tree, id, run.iterations);
-                if run.offer(&tree, id) {
-                    observer.solution_improved(&tree, id, tree.node(id).g, run.iterations);
-                }
+                run.added(&tree, id, observer);
                 if tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
                     next = Some(id);
                 }

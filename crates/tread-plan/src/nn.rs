@@ -1,7 +1,5 @@
 //! [`NearestNeighbours`] over the workspace projection, backed by a kiddo k-d tree.
 
-use std::collections::HashMap;
-
 use kiddo::float::kdtree::KdTree;
 use kiddo::SquaredEuclidean;
 
@@ -9,14 +7,14 @@ const BUCKET: usize = 32;
 
 /// Nearest-neighbour index of node positions (x, y).
 ///
-/// kiddo's fixed buckets cannot hold more than `BUCKET` items at one exact point (a robot
-/// turning in place adds many nodes at one position). Past `BUCKET − 1` duplicates, a point is
-/// stored nudged by a few nanometres, which no distance test here can notice. The nudge is
-/// deterministic.
+/// kiddo's fixed buckets cannot split more than `BUCKET` items that share a coordinate on one
+/// axis (a robot turning in place adds many nodes at one position; depending on the kiddo
+/// release, even a shared x alone is too many). So every point is stored nudged by a tiny
+/// amount that depends only on its id: below 0.5 µm on each axis, distinct on each axis for
+/// any 4096 consecutive ids, and deterministic. No distance test here can notice it.
 #[derive(Debug)]
 pub struct NearestNeighbours {
     tree: KdTree<f64, u64, 2, BUCKET, u32>,
-    duplicates: HashMap<[u64; 2], u32>,
     len: usize,
 }
 
@@ -29,7 +27,7 @@ impl Default for NearestNeighbours {
 impl NearestNeighbours {
     /// An empty index.
     pub fn new() -> Self {
-        NearestNeighbours { tree: KdTree::new(), duplicates: HashMap::new(), len: 0 }
+        NearestNeighbours { tree: KdTree::new(), len: 0 }
     }
 
     /// Number of indexed points.
@@ -44,10 +42,9 @@ impl NearestNeighbours {
 
     /// Inserts item `id` at `p`; returns the point actually stored (pass it to `remove`).
     pub fn insert(&mut self, p: [f64; 2], id: u32) -> [f64; 2] {
-        let key = [p[0].to_bits(), p[1].to_bits()];
-        let count = self.duplicates.entry(key).or_insert(0);
-        *count += 1;
-        let stored = if *count as usize >= BUCKET { [p[0] + 1e-9 * f64::from(*count), p[1]] } else { p };
+        const STEP: f64 = 1e-10;
+        let stored =
+            [p[0] + STEP * f64::from(id % 4096), p[1] + STEP * f64::from((id / 4096) % 4096 + (id % 4096) / 2)];
         self.tree.add(&stored, u64::from(id));
         self.len += 1;
         stored
@@ -93,11 +90,17 @@ mod tests {
         for i in 0..500 {
             stored.push(nn.insert([1.0, 2.0], i));
         }
-        nn.insert([5.0, 5.0], 999);
+        // and many sharing only x
+        for i in 500..1500 {
+            stored.push(nn.insert([3.0, f64::from(i)], i));
+        }
+        nn.insert([5.0, 5.0], 5000);
         let mut out = Vec::new();
         nn.within([1.0, 2.0], 0.001, &mut out);
         assert_eq!(out.len(), 500);
-        assert_eq!(nn.nearest([4.9, 5.0]).unwrap().0, 999);
+        assert_eq!(nn.nearest([4.9, 5.0]).unwrap().0, 5000);
+        nn.within([3.0, 700.0], 2.5, &mut out);
+        assert_eq!(out.iter().map(|x| x.0).collect::<Vec<_>>(), vec![700, 699, 701, 698, 702]);
         for (i, s) in stored.iter().enumerate() {
             nn.remove(*s, i as u32);
         }

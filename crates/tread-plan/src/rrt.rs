@@ -1,16 +1,13 @@
 //! [`Rrt`]: kinodynamic RRT.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use tread_core::Plan;
 
 use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, ExpansionContext};
-use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Run;
+use crate::solution::Start;
 use crate::stop::StopCondition;
-use crate::tree::{NodeId, Tree};
+use crate::tree::NodeId;
 use crate::{Outcome, Planner};
 
 /// Kinodynamic RRT (LaValle & Kuffner 2001): extend the node nearest to a random workspace
@@ -34,22 +31,8 @@ impl<E: Expansion> Planner for Rrt<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let cdim = sys.control_bounds().dim();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut tree = Tree::new(sys.state_dim(), cdim);
-        let mut nn = NearestNeighbours::new();
-        let mut propagator = sys.propagator();
-        let mut run = Run::new();
-        let p0 = sys.pose(&problem.start);
-        let root = tree.add_root(
-            &problem.start,
-            p0,
-            problem.heuristic.cost_to_go(&p0),
-            problem.bound.cost_to_go(&p0),
-            problem.goal.contains(&p0),
-        );
-        nn.insert([p0.x, p0.y], 0);
-        run.offer(&tree, root);
+        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, mut run, control_dim: cdim } =
+            Start::new(problem, seed);
         let mut plans: Vec<Plan> = Vec::new();
         let mut cand = Candidate::default();
         let mut state = Vec::new();
@@ -72,23 +55,9 @@ impl<E: Expansion> Planner for Rrt<E> {
             {
                 continue;
             }
-            let end = cand.traj.last().expect("non-empty");
-            let id = tree.add(
-                near,
-                end,
-                cand.end_pose,
-                &cand.plan,
-                cand.traj.states().map(|s| sys.pose(s)),
-                cand.cost,
-                cand.h,
-                cand.h_bound,
-                cand.in_goal,
-            );
+            let id = tree.add_candidate(near, &cand, sys);
             nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
-            observer.node_added(&tree, id, run.iterations);
-            if run.offer(&tree, id) {
-                observer.solution_improved(&tree, id, tree.node(id).g, run.iterations);
-            }
+            run.added(&tree, id, observer);
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

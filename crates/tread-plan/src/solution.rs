@@ -101,6 +101,48 @@ impl Solution {
     }
 }
 
+/// What every planner starts from: the generator, a tree holding the root, the neighbour index
+/// holding the root's position, a propagator and the book-keeping.
+pub(crate) struct Start {
+    pub rng: rand_chacha::ChaCha8Rng,
+    pub tree: Tree,
+    pub nn: crate::nn::NearestNeighbours,
+    pub root_stored_at: [f64; 2],
+    pub propagator: Box<dyn tread_core::Propagator>,
+    pub run: Run,
+    pub control_dim: usize,
+}
+
+impl Start {
+    pub fn new(problem: &Problem, seed: u64) -> Self {
+        use rand::SeedableRng;
+        let sys = &*problem.system;
+        let control_dim = sys.control_bounds().dim();
+        let mut tree = Tree::new(sys.state_dim(), control_dim);
+        let p0 = sys.pose(&problem.start);
+        let root = tree.add_root(
+            &problem.start,
+            p0,
+            problem.heuristic.cost_to_go(&p0),
+            problem.bound.cost_to_go(&p0),
+            problem.goal.contains(&p0),
+        );
+        let mut nn = crate::nn::NearestNeighbours::new();
+        let root_stored_at = nn.insert([p0.x, p0.y], root.0);
+        let mut run = Run::new();
+        run.offer(&tree, root);
+        Start {
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+            tree,
+            nn,
+            root_stored_at,
+            propagator: sys.propagator(),
+            run,
+            control_dim,
+        }
+    }
+}
+
 /// Book-keeping shared by the planners: time, iterations, best solution and the trace.
 pub(crate) struct Run {
     start: Instant,
@@ -137,6 +179,14 @@ impl Run {
             return true;
         }
         false
+    }
+
+    /// Reports a new node to the observer and offers it as a solution.
+    pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn crate::Observer) {
+        observer.node_added(tree, id, self.iterations);
+        if self.offer(tree, id) {
+            observer.solution_improved(tree, id, tree.node(id).g, self.iterations);
+        }
     }
 
     pub fn finish(mut self, tree: Tree, control_dim: usize) -> Outcome {

@@ -1,16 +1,14 @@
 //! [`Sst`]: Stable Sparse RRT (Li, Littlefield & Bekris, IJRR 2016).
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use tread_core::Plan;
 
 use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, ExpansionContext};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Run;
+use crate::solution::Start;
 use crate::stop::StopCondition;
-use crate::tree::{NodeId, Tree};
+use crate::tree::NodeId;
 use crate::{Outcome, Planner};
 
 /// SST's radii (m, in the workspace projection).
@@ -51,27 +49,14 @@ impl<E: Expansion> Planner for Sst<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let cdim = sys.control_bounds().dim();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut tree = Tree::new(sys.state_dim(), cdim);
-        let mut active = NearestNeighbours::new();
-        let mut stored_at: Vec<[f64; 2]> = Vec::new();
-        let mut witnesses = NearestNeighbours::new();
-        let mut rep: Vec<Option<NodeId>> = Vec::new();
-        let mut propagator = sys.propagator();
-        let mut run = Run::new();
+        let Start { mut rng, mut tree, nn, root_stored_at, mut propagator, mut run, control_dim: cdim } =
+            Start::new(problem, seed);
+        let mut active = nn;
+        let mut stored_at: Vec<[f64; 2]> = vec![root_stored_at];
         let p0 = sys.pose(&problem.start);
-        let root = tree.add_root(
-            &problem.start,
-            p0,
-            problem.heuristic.cost_to_go(&p0),
-            problem.bound.cost_to_go(&p0),
-            problem.goal.contains(&p0),
-        );
-        stored_at.push(active.insert([p0.x, p0.y], 0));
+        let mut witnesses = NearestNeighbours::new();
         witnesses.insert([p0.x, p0.y], 0);
-        rep.push(Some(root));
-        run.offer(&tree, root);
+        let mut rep: Vec<Option<NodeId>> = vec![Some(NodeId(0))];
         let (mut plans, mut near): (Vec<Plan>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
         let mut cand = Candidate::default();
         let mut state = Vec::new();
@@ -109,17 +94,7 @@ impl<E: Expansion> Planner for Sst<E> {
                 observer.iteration_done(run.iterations, tree.len());
                 continue;
             }
-            let id = tree.add(
-                sel,
-                cand.traj.last().expect("non-empty"),
-                cand.end_pose,
-                &cand.plan,
-                cand.traj.states().map(|s| sys.pose(s)),
-                cand.cost,
-                cand.h,
-                cand.h_bound,
-                cand.in_goal,
-            );
+            let id = tree.add_candidate(sel, &cand, sys);
             stored_at.push(active.insert(end, id.0));
             if let Some(old) = rep[w].replace(id) {
                 // the old representative is dominated: deactivate, and prune inactive leaves
@@ -142,10 +117,7 @@ impl<E: Expansion> Planner for Sst<E> {
                     n = parent;
                 }
             }
-            observer.node_added(&tree, id, run.iterations);
-            if run.offer(&tree, id) {
-                observer.solution_improved(&tree, id, tree.node(id).g, run.iterations);
-            }
+            run.added(&tree, id, observer);
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

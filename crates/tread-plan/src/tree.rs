@@ -191,6 +191,27 @@ impl Tree {
         id
     }
 
+    /// Adds the node a propagated candidate edge reaches from `parent`.
+    pub(crate) fn add_candidate(
+        &mut self,
+        parent: NodeId,
+        c: &crate::expansion::Candidate,
+        system: &dyn tread_core::System,
+    ) -> NodeId {
+        let end = c.traj.last().expect("a propagation records its start");
+        self.add(
+            parent,
+            end,
+            c.end_pose,
+            &c.plan,
+            c.traj.states().map(|s| system.pose(s)),
+            c.cost,
+            c.h,
+            c.h_bound,
+            c.in_goal,
+        )
+    }
+
     /// Bytes held by the tree's arenas (capacity), for memory benchmarks.
     pub fn heap_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>()

@@ -18,6 +18,7 @@ mod costmap;
 mod edt;
 mod error;
 mod grid;
+mod heap;
 mod los;
 mod medial;
 pub mod movingai;

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::edt::FeatureTransform;
 use crate::error::WorldError;
 use crate::grid::{GridFrame, OccupancyGrid};
+use crate::heap::Entry;
 use crate::los::traverse;
 
 /// Tunables of [`MedialAxisField::new`].
@@ -75,20 +76,6 @@ pub struct MedialAxisField {
 
 const GOAL: u32 = u32::MAX - 1;
 const NONE: u32 = u32::MAX;
-
-#[derive(PartialEq)]
-struct Entry(f64, u32);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-    }
-}
 
 impl MedialAxisField {
     /// Builds the field for `goal` on `grid`.

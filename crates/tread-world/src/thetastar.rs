@@ -1,13 +1,13 @@
 //! [`CostField`]: cost-to-go h* and the successor toward the goal of every cell, by the paper's
 //! modified Theta* (or plain 8-connected Dijkstra, for comparison); and [`lower_bound`].
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::costmap::CostMap;
 use crate::edt::FeatureTransform;
 use crate::error::WorldError;
 use crate::grid::{GridFrame, OccupancyGrid};
+use crate::heap::Entry;
 use crate::los::traverse_t;
 
 /// Cost-to-go field over a grid whose cells have a cost rate per metre (∞ = impassable).
@@ -23,21 +23,6 @@ pub struct CostField {
     rate: Vec<f64>,
     h: Vec<f64>,
     next: Vec<u32>,
-}
-
-#[derive(PartialEq)]
-struct Entry(f64, u32);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // min-heap on cost, ties by index for determinism
-        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-    }
 }
 
 const UNREACHED: u32 = u32::MAX;

@@ -3,7 +3,7 @@
 mod common;
 
 use rand::{Rng, SeedableRng};
-use tread_core::{Footprint, Pose2, System, Trajectory};
+use tread_core::{Footprint, Pose2, Trajectory};
 use tread_world::{citygen, CollisionChecker, OccupancyGrid};
 
 /// 10 m x 10 m at 0.1 m per cell, one blocked cell covering [5.0, 5.1] x [5.0, 5.1].
@@ -85,38 +85,6 @@ fn fast_and_exact_never_disagree_on_100k_random_poses() {
     assert!(decided as f64 > 0.5 * total as f64, "fast path decided {decided} of {total}");
 }
 
-struct Planar;
-impl System for Planar {
-    fn name(&self) -> &str {
-        "planar"
-    }
-    fn state_dim(&self) -> usize {
-        3
-    }
-    fn state_names(&self) -> Vec<String> {
-        vec!["x".into(), "y".into(), "theta".into()]
-    }
-    fn control_bounds(&self) -> &tread_core::Bounds {
-        unimplemented!("not propagated")
-    }
-    fn step_secs(&self) -> f64 {
-        1.0
-    }
-    fn pose(&self, s: &[f64]) -> Pose2 {
-        Pose2::new(s[0], s[1], s[2])
-    }
-    fn footprint(&self) -> &Footprint {
-        unimplemented!("not needed")
-    }
-    fn max_speed_mps(&self) -> f64 {
-        1.0
-    }
-    fn rest_state(&self, _: Pose2, _: &mut [f64]) {}
-    fn propagator(&self) -> Box<dyn tread_core::Propagator> {
-        unimplemented!("not propagated")
-    }
-}
-
 #[test]
 fn a_wall_between_two_recorded_states_is_not_missed() {
     // a one-cell wall across x in [5.0, 5.1]
@@ -128,16 +96,16 @@ fn a_wall_between_two_recorded_states_is_not_missed() {
     let mut t = Trajectory::new(3, 1.0);
     t.push(&[2.0, 5.0, 0.0]);
     t.push(&[8.0, 5.0, 0.0]); // jumps over the wall
-    assert_eq!(c.first_collision(&Planar, &t), Some(1));
+    assert_eq!(c.first_collision(&common::Planar(Footprint::rectangle(0.45, 0.3)), &t), Some(1));
     // a turn in place next to the wall sweeps the corners into it
     let mut t = Trajectory::new(3, 1.0);
     t.push(&[4.5, 5.0, 0.0]); // front edge 5 cm short of the wall
     t.push(&[4.5, 5.0, std::f64::consts::PI]); // the same outline after half a turn...
     assert!(!c.collides(&Pose2::new(4.5, 5.0, std::f64::consts::PI), 0.02));
     // ...but the corners (0.54 m from the centre) swing through x = 5.04 on the way
-    assert_eq!(c.first_collision(&Planar, &t), Some(1));
+    assert_eq!(c.first_collision(&common::Planar(Footprint::rectangle(0.45, 0.3)), &t), Some(1));
     let mut t = Trajectory::new(3, 1.0);
     t.push(&[2.0, 5.0, 0.0]);
     t.push(&[4.0, 5.0, 0.0]);
-    assert_eq!(c.first_collision(&Planar, &t), None);
+    assert_eq!(c.first_collision(&common::Planar(Footprint::rectangle(0.45, 0.3)), &t), None);
 }

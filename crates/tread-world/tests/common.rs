@@ -31,3 +31,37 @@ pub fn shared_dir() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/maps");
     dir.is_dir().then_some(dir)
 }
+
+/// A bare (x, y, θ) system for checking trajectories written by hand; it is never propagated.
+pub struct Planar(pub tread_core::Footprint);
+
+impl tread_core::System for Planar {
+    fn name(&self) -> &str {
+        "planar"
+    }
+    fn state_dim(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["x".into(), "y".into(), "theta".into()]
+    }
+    fn control_bounds(&self) -> &tread_core::Bounds {
+        unimplemented!("not propagated")
+    }
+    fn step_secs(&self) -> f64 {
+        1.0
+    }
+    fn pose(&self, s: &[f64]) -> tread_core::Pose2 {
+        tread_core::Pose2::new(s[0], s[1], s[2])
+    }
+    fn footprint(&self) -> &tread_core::Footprint {
+        &self.0
+    }
+    fn max_speed_mps(&self) -> f64 {
+        1.0
+    }
+    fn rest_state(&self, _: tread_core::Pose2, _: &mut [f64]) {}
+    fn propagator(&self) -> Box<dyn tread_core::Propagator> {
+        unimplemented!("not propagated")
+    }
+}

@@ -183,8 +183,11 @@ fn following_phi_reaches_the_goal_on_generated_city_maps() {
     }
 }
 
+/// The three shipped cost maps (128 x 128 cells, used at 0.5 m; here at 1 m per cell so the
+/// coordinates below are in cells).
 fn cost_maps() -> Vec<CostMap> {
-    (0..3).map(|s| CostMap::generate(96, 96, 1.0, 14, 0.95, s)).collect()
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/costmaps");
+    (1..=3).map(|s| CostMap::load(dir.join(format!("terrain_{s}.pgm")), 1.0).unwrap()).collect()
 }
 
 #[test]
@@ -217,7 +220,7 @@ fn following_the_cost_field_reaches_the_goal_with_falling_h() {
         let goal = (20.5, 70.5);
         let field = CostField::on_cost_map(&map, goal, tread_world::DEFAULT_K).unwrap();
         for _ in 0..200 {
-            let mut p = (rng.random_range(0.0..96.0), rng.random_range(0.0..96.0));
+            let mut p = (rng.random_range(0.0..128.0), rng.random_range(0.0..128.0));
             let mut h = field.h(p.0, p.1);
             assert!(h.is_finite());
             let mut hops = 0;

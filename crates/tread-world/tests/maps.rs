@@ -113,7 +113,7 @@ fn path_cost_is_the_integral_of_exp_k_c() {
     let costs = (0..200).map(|i| if i % 20 < 10 { 0.2 } else { 0.6 }).collect();
     let map = std::sync::Arc::new(CostMap::new(frame, costs).unwrap());
     let cost = CostMapCost::new(map, 4.68);
-    let robot = tread_systems_free_robot();
+    let robot = common::Planar(Footprint::rectangle(0.45, 0.3));
     // 4 s inside the left half
     let mut t = Trajectory::new(3, 0.5);
     for k in 0..=8 {
@@ -139,42 +139,6 @@ fn path_cost_is_the_integral_of_exp_k_c() {
         1.0,
     );
     assert!((lb - 3.0 * a).abs() < 1e-12 && lb <= expect);
-}
-
-/// A minimal (x, y, θ) system for cost evaluation.
-fn tread_systems_free_robot() -> impl tread_core::System {
-    struct P(Footprint);
-    impl tread_core::System for P {
-        fn name(&self) -> &str {
-            "p"
-        }
-        fn state_dim(&self) -> usize {
-            3
-        }
-        fn state_names(&self) -> Vec<String> {
-            Vec::new()
-        }
-        fn control_bounds(&self) -> &tread_core::Bounds {
-            unimplemented!("not propagated")
-        }
-        fn step_secs(&self) -> f64 {
-            1.0
-        }
-        fn pose(&self, s: &[f64]) -> Pose2 {
-            Pose2::new(s[0], s[1], s[2])
-        }
-        fn footprint(&self) -> &Footprint {
-            &self.0
-        }
-        fn max_speed_mps(&self) -> f64 {
-            1.0
-        }
-        fn rest_state(&self, _: Pose2, _: &mut [f64]) {}
-        fn propagator(&self) -> Box<dyn tread_core::Propagator> {
-            unimplemented!("not propagated")
-        }
-    }
-    P(Footprint::rectangle(0.45, 0.3))
 }
 
 #[test]

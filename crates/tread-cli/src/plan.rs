@@ -207,7 +207,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         }
         None => {
             if args.heuristic == "field" {
-                let params = MedialAxisParams { clearance_m: inscribed(&fp), ..MedialAxisParams::default() };
+                let params = MedialAxisParams { clearance_m: fp.inscribed_radius(), ..MedialAxisParams::default() };
                 let field = Arc::new(MedialAxisField::with_clearance(
                     world.checker.grid(),
                     world.checker.clearance(),
@@ -222,7 +222,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             lower = lower_bound(
                 world.checker.grid(),
                 world.checker.clearance(),
-                inscribed(&fp),
+                fp.inscribed_radius(),
                 (start.x, start.y),
                 goal_xy,
                 v_max,
@@ -307,18 +307,6 @@ impl CostToGo for ScaledCostToGo {
     fn cost_to_go(&self, p: &Pose2) -> f64 {
         self.inner.cost_to_go(p) * self.scale
     }
-}
-
-fn inscribed(fp: &tread_core::Footprint) -> f64 {
-    let v = fp.vertices();
-    (0..v.len())
-        .map(|i| {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-            (ex * (-a[1]) - ey * (-a[0])) / ex.hypot(ey)
-        })
-        .fold(f64::MAX, f64::min)
-        .max(0.0)
 }
 
 fn report(args: &Args, map: &str, robot: &str, out: &Outcome, lower: f64, preprocess_secs: f64) {

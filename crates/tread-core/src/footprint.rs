@@ -63,6 +63,21 @@ impl Footprint {
         self.vertices.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max)
     }
 
+    /// Radius of the largest origin-centred disk inside the polygon (0 if the origin is outside):
+    /// an obstacle closer than this to the body origin always touches the robot.
+    pub fn inscribed_radius(&self) -> f64 {
+        let v = &self.vertices;
+        (0..v.len())
+            .map(|i| {
+                let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                // signed distance of the origin to the edge line, positive inside (ccw polygon)
+                (ex * -a[1] - ey * -a[0]) / ex.hypot(ey)
+            })
+            .fold(f64::MAX, f64::min)
+            .max(0.0)
+    }
+
     /// Area (m²).
     pub fn area(&self) -> f64 {
         let n = self.vertices.len();
@@ -93,6 +108,7 @@ mod tests {
         let f = Footprint::rectangle(0.45, 0.3);
         assert!((f.area() - 0.54).abs() < 1e-12);
         assert!((f.bounding_radius() - 0.45f64.hypot(0.3)).abs() < 1e-12);
+        assert!((f.inscribed_radius() - 0.3).abs() < 1e-12);
     }
 
     #[test]

@@ -34,22 +34,6 @@ pub struct CollisionChecker {
     max_gap_m: f64,
 }
 
-/// Radius of the largest origin-centred disk inside the polygon (0 if the origin is outside).
-fn inscribed_radius(f: &Footprint) -> f64 {
-    let v = f.vertices();
-    let n = v.len();
-    let mut r = f64::MAX;
-    for i in 0..n {
-        let (a, b) = (v[i], v[(i + 1) % n]);
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = ex.hypot(ey);
-        // signed distance of the origin to the edge line, positive inside (ccw polygon)
-        let d = (ex * (0.0 - a[1]) - ey * (0.0 - a[0])) / len;
-        r = r.min(d);
-    }
-    r.max(0.0)
-}
-
 impl CollisionChecker {
     /// A checker for `footprint` on `grid`. `max_gap_m` bounds how far any point of the
     /// footprint may move between two tested poses of a trajectory (a quarter of a cell is a good
@@ -67,7 +51,7 @@ impl CollisionChecker {
             polygon,
             cell: Cuboid::new(Vector::new(h, h)),
             r_out: footprint.bounding_radius(),
-            r_in: inscribed_radius(footprint),
+            r_in: footprint.inscribed_radius(),
             max_gap_m: max_gap_m.max(1e-6),
             grid,
         }

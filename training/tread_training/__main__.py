@@ -1,0 +1,66 @@
+"""Command line: `python -m tread_training <command>`; see `--help`."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="tread_training", description="Train, evaluate and export tread's goal-reaching controllers.")
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    t = sub.add_parser("train", help="train a controller on an MJCF robot and write its ONNX file and policy card")
+    t.add_argument("--robot", required=True, help="MJCF file, or a built-in name: first-order, second-order, segway")
+    t.add_argument("--algo", required=True, choices=["sac", "td3", "dqn", "slc"])
+    t.add_argument("--config", default="full", choices=["full", "quick"])
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--runs", type=Path, default=Path("training/runs"), help="where SB3 models and curves go (not committed)")
+    t.add_argument("--out", type=Path, help="folder for <algo>.onnx and <algo>.card.json (default: training/policies/<model name>)")
+    t.add_argument("--trials", type=int, default=30, help="evaluation trials of 100 goals for the card")
+
+    e = sub.add_parser("export", help="export a finished run (ONNX + card) without training again")
+    e.add_argument("--run", type=Path, required=True)
+    e.add_argument("--out", type=Path, required=True)
+    e.add_argument("--trials", type=int, default=30)
+
+    v = sub.add_parser("validate", help="check a policy card against its ONNX file and robot")
+    v.add_argument("card", type=Path)
+
+    pl = sub.add_parser("plot", help="training-comparison plot (PNG + CSV) from finished runs")
+    pl.add_argument("--robot", required=True)
+    pl.add_argument("--runs", type=Path, default=Path("training/runs"))
+    pl.add_argument("--png", type=Path, required=True)
+    pl.add_argument("--csv", type=Path, required=True)
+
+    fx = sub.add_parser("fixtures", help="write the parity fixtures the Rust tests read")
+    fx.add_argument("--out", type=Path, default=Path("tests/fixtures"))
+
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    from . import pipeline
+
+    if args.cmd == "train":
+        pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:])
+    elif args.cmd == "export":
+        pipeline.export_run(args.run, args.out, args.trials)
+    elif args.cmd == "validate":
+        from .card import validate_card_file
+
+        validate_card_file(args.card)
+        print(f"{args.card}: valid")
+    elif args.cmd == "plot":
+        from .plots import training_comparison
+
+        training_comparison(args.robot, args.runs, args.png, args.csv)
+    elif args.cmd == "fixtures":
+        from .fixtures import write_fixtures
+
+        write_fixtures(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,329 @@
+"""Forward dynamics of the robots, one per kind, all stepping whole planner steps.
+
+The analytic drives are vectorised over a batch of states (shape `(n, dim)`) and follow the Rust
+propagators operation for operation (`crates/tread-systems/src/diff_drive.rs`): exact arcs for the
+first order, RK4 for the second. The parity fixtures check the two agree to 1e-9. MuJoCo robots
+step through the `mujoco` package on the same MJCF file the Rust side loads with Debian's 2.2.2.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, RobotSpec, load_model
+
+TAU = 2.0 * math.pi
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angle in (-pi, pi], as `tread_core::wrap_angle` computes it (Euclidean remainder)."""
+    r = np.mod(a, TAU)
+    return np.where(r > math.pi, r - TAU, r)
+
+
+class Dynamics(Protocol):
+    """A robot's dynamics as training sees it: batches of states, whole planner steps."""
+
+    spec: RobotSpec
+    #: Length of a state vector.
+    state_dim: int
+    #: Number of velocity features (the part of the state that is not transformation-invariant).
+    velocity_dim: int
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """`n` initial states: pose at the origin, velocities sampled within their bounds."""
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """Hold `controls` for `steps` planner steps from `states`; the new states and a validity mask."""
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        """Poses (x, y, theta), shape `(n, 3)`."""
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        """Scaled velocity features, shape `(n, velocity_dim)`, each roughly in [-1, 1]."""
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        """Name, unit and scale of each velocity feature, for the policy card."""
+
+
+def arc(x: np.ndarray, y: np.ndarray, th: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float):
+    """One exact arc of a unicycle at speed v and turn rate w (as the Rust `arc`)."""
+    th1 = th + w * dt
+    straight = np.abs(w) < 1e-9
+    thm = th + 0.5 * w * dt
+    safe_w = np.where(straight, 1.0, w)
+    r = v / safe_w
+    xs = np.where(straight, x + v * dt * np.cos(thm), x + r * (np.sin(th1) - np.sin(th)))
+    ys = np.where(straight, y + v * dt * np.sin(thm), y - r * (np.cos(th1) - np.cos(th)))
+    return xs, ys, th1
+
+
+class FirstOrderDrive:
+    """First-order differential drive: state (x, y, theta), controls (v_left, v_right) in m/s."""
+
+    state_dim = 3
+    velocity_dim = 0
+
+    def __init__(self, spec: RobotSpec):
+        assert spec.kind == FIRST_ORDER
+        self.spec = spec
+        self.b = float(spec.track_width_m)  # type: ignore[arg-type]
+        self.dt = spec.step_secs
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return np.zeros((n, 3))
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        controls = np.clip(controls, self.spec.ctrl_lo, self.spec.ctrl_hi)
+        v = 0.5 * (controls[:, 0] + controls[:, 1])
+        w = (controls[:, 1] - controls[:, 0]) / self.b
+        x, y, th = states[:, 0], states[:, 1], states[:, 2]
+        for _ in range(steps):
+            x, y, th = arc(x, y, th, v, w, self.dt)
+            th = wrap_angle(th)
+        out = np.stack([x, y, th], axis=1)
+        return out, np.all(np.isfinite(out), axis=1)
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        return states[:, :3]
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        return np.zeros((len(states), 0))
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        return []
+
+
+class SecondOrderDrive:
+    """Second-order differential drive: state (x, y, theta, v_left, v_right), controls the track
+    accelerations (m/s^2). RK4 at the planner step, as the Rust propagator.
+
+    The track speeds must stay within the speed limit (a state bound the planner enforces). The
+    action-to-control mapping therefore saturates each acceleration so that one planner step
+    cannot leave the bound (`saturate`); the Rust expansion applies the same rule."""
+
+    state_dim = 5
+    velocity_dim = 2
+    #: Fraction of the speed limit the saturation aims for (rounding must not cross the bound).
+    margin = 1.0 - 1e-9
+
+    def __init__(self, spec: RobotSpec):
+        assert spec.kind == SECOND_ORDER
+        self.spec = spec
+        self.b = float(spec.track_width_m)  # type: ignore[arg-type]
+        self.lim = float(spec.track_speed_limit)  # type: ignore[arg-type]
+        self.dt = spec.step_secs
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        s = np.zeros((n, 5))
+        s[:, 3:] = rng.uniform(-self.lim, self.lim, size=(n, 2))
+        return s
+
+    def saturate(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        """Clamp accelerations so the speeds after one planner step stay within the limit."""
+        lim = self.lim * self.margin
+        v = states[:, 3:5]
+        lo = np.maximum(self.spec.ctrl_lo, (-lim - v) / self.dt)
+        hi = np.minimum(self.spec.ctrl_hi, (lim - v) / self.dt)
+        return np.clip(controls, lo, np.maximum(lo, hi))
+
+    def deriv(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        v = 0.5 * (s[:, 3] + s[:, 4])
+        sn, cs = np.sin(s[:, 2]), np.cos(s[:, 2])
+        return np.stack([v * cs, v * sn, (s[:, 4] - s[:, 3]) / self.b, a[:, 0], a[:, 1]], axis=1)
+
+    def rk4(self, s: np.ndarray, a: np.ndarray, h: float) -> np.ndarray:
+        k1 = self.deriv(s, a)
+        k2 = self.deriv(s + 0.5 * h * k1, a)
+        k3 = self.deriv(s + 0.5 * h * k2, a)
+        k4 = self.deriv(s + h * k3, a)
+        return s + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """Hold the controls, re-saturated at every planner step (the saturation depends on speed)."""
+        s = states.copy()
+        for _ in range(steps):
+            a = self.saturate(s, controls)
+            s = self.step_raw(s, a, 1)
+        ok = np.all(np.isfinite(s), axis=1) & np.all(np.abs(s[:, 3:5]) <= self.lim, axis=1)
+        return s, ok
+
+    def step_raw(self, states: np.ndarray, controls: np.ndarray, steps: int) -> np.ndarray:
+        """Exactly the Rust propagator: given controls held, one substep of RK4 per planner step."""
+        s = states.copy()
+        for _ in range(steps):
+            s = self.rk4(s, controls, self.dt)
+            s[:, 2] = wrap_angle(s[:, 2])
+        return s
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        return states[:, :3]
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        return states[:, 3:5] / self.lim
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        return [
+            {"name": "v_left", "unit": "m/s", "scale": self.lim, "source": "state[3]"},
+            {"name": "v_right", "unit": "m/s", "scale": self.lim, "source": "state[4]"},
+        ]
+
+
+def quat_yaw(q: np.ndarray) -> float:
+    """Yaw of a unit quaternion (w, x, y, z), as the Rust `yaw_of`."""
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quat_tilt(q: np.ndarray) -> float:
+    """Angle between the body's z axis and the world's z axis."""
+    w, x, y, z = q
+    zz = 1.0 - 2.0 * (x * x + y * y)
+    return math.acos(max(-1.0, min(1.0, zz)))
+
+
+class MujocoDrive:
+    """A MuJoCo-simulated vehicle with a free-joint base. State = (qpos, qvel, act, ctrl,
+    qacc_warmstart) flattened; stepping restores it into one `mjData`, so a batch is stepped state
+    by state. Invalid: non-finite state, MuJoCo warnings, or tilt beyond `tread:max_tilt`."""
+
+    def __init__(self, spec: RobotSpec, warmup_secs: tuple[float, float] = (0.0, 1.5)):
+        assert spec.kind == MUJOCO
+        self.spec = spec
+        self.model = load_model(spec.path)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if not free:
+            raise ValueError(f"{spec.path}: training needs a free-joint base (the vehicle's chassis)")
+        self.qadr = int(m.jnt_qposadr[free[0]])
+        self.vadr = int(m.jnt_dofadr[free[0]])
+        self.base_body = int(m.jnt_bodyid[free[0]])
+        self.nq, self.nv, self.na, self.nu = m.nq, m.nv, m.na, m.nu
+        self.state_dim = self.nq + self.nv + self.na + self.nu + self.nv
+        self.velocity_dim = 3 + self.nu
+        self.warmup_secs = warmup_secs
+        ranges = np.abs(np.concatenate([spec.ctrl_lo, spec.ctrl_hi]))
+        self.actuator_scale = float(np.max(ranges))
+        self.max_speed = max(spec.max_speed_mps(), 0.1)
+        self.max_tilt = spec.max_tilt if spec.max_tilt is not None else math.pi / 2
+
+    # -- state as one flat vector -------------------------------------------------------------
+    def save(self) -> np.ndarray:
+        d = self.data
+        return np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, d.qacc_warmstart])
+
+    def restore(self, s: np.ndarray) -> None:
+        d = self.data
+        i = 0
+        for arr, n in ((d.qpos, self.nq), (d.qvel, self.nv), (d.act, self.na), (d.ctrl, self.nu)):
+            arr[:] = s[i : i + n]
+            i += n
+        d.qacc_warmstart[:] = s[i : i + self.nv]
+        d.time = 0.0
+
+    def rest_state(self) -> np.ndarray:
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        return self.save()
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """From rest, a random constant control for a random time, then the pose moved back to
+        the origin with heading 0 (velocities rotated with it): a physically consistent moving
+        state, as the paper samples velocities."""
+        out = np.zeros((n, self.state_dim))
+        for k in range(n):
+            s = self.rest_state()
+            secs = rng.uniform(*self.warmup_secs)
+            steps = int(round(secs / self.spec.step_secs))
+            if steps > 0:
+                ctrl = rng.uniform(self.spec.ctrl_lo, self.spec.ctrl_hi)
+                s, ok = self.step(s[None, :], ctrl[None, :], steps)
+                s = s[0] if ok[0] else self.rest_state()
+            out[k] = self.recentre(s)
+        return out
+
+    def recentre(self, s: np.ndarray) -> np.ndarray:
+        """The same motion with the base at (0, 0) and heading 0."""
+        s = s.copy()
+        q = s[self.qadr + 3 : self.qadr + 7]
+        yaw = quat_yaw(q)
+        c, sn = math.cos(-yaw / 2), math.sin(-yaw / 2)
+        rot = np.array([c, 0.0, 0.0, sn])
+        q2 = np.zeros(4)
+        mujoco.mju_mulQuat(q2, rot, q)
+        s[self.qadr + 3 : self.qadr + 7] = q2 / np.linalg.norm(q2)
+        s[self.qadr : self.qadr + 2] = 0.0
+        # free joint: linear velocity in the world frame, angular velocity in the body frame
+        vo = self.nq + self.vadr
+        cy, sy = math.cos(-yaw), math.sin(-yaw)
+        vx, vy = s[vo], s[vo + 1]
+        s[vo], s[vo + 1] = cy * vx - sy * vy, sy * vx + cy * vy
+        return s
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        out = np.empty_like(states)
+        ok = np.ones(len(states), dtype=bool)
+        controls = np.clip(controls, self.spec.ctrl_lo, self.spec.ctrl_hi)
+        m, d = self.model, self.data
+        for k in range(len(states)):
+            self.restore(states[k])
+            d.ctrl[:] = controls[k]
+            d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 0
+            for _ in range(steps * self.spec.substeps):
+                mujoco.mj_step(m, d)
+            s = self.save()
+            bad = not np.all(np.isfinite(s)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+            if not bad:
+                bad = quat_tilt(d.qpos[self.qadr + 3 : self.qadr + 7]) > self.max_tilt
+            ok[k] = not bad
+            out[k] = s
+        return out, ok
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        q = states[:, self.qadr : self.qadr + 7]
+        yaw = np.array([quat_yaw(r[3:7]) for r in q])
+        return np.stack([q[:, 0], q[:, 1], yaw], axis=1)
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        """Base velocity in the base's heading frame (forward, lateral), yaw rate, and the
+        actuators' velocities (`actuator_velocity`: here the wheel pairs' mean speeds)."""
+        out = np.zeros((len(states), self.velocity_dim))
+        vo = self.nq + self.vadr
+        for k, s in enumerate(states):
+            yaw = quat_yaw(s[self.qadr + 3 : self.qadr + 7])
+            c, sn = math.cos(yaw), math.sin(yaw)
+            vx, vy = s[vo], s[vo + 1]
+            fwd, lat = c * vx + sn * vy, -sn * vx + c * vy
+            # angular velocity is in the body frame; its z component is the yaw rate when level
+            wz = s[vo + 5]
+            self.restore(s)
+            mujoco.mj_forward(self.model, self.data)
+            act_v = np.array(self.data.actuator_velocity)
+            out[k, :3] = [fwd / self.max_speed, lat / self.max_speed, wz / math.pi]
+            out[k, 3:] = act_v / self.actuator_scale
+        return out
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        names: list[dict[str, object]] = [
+            {"name": "v_forward", "unit": "m/s", "scale": self.max_speed, "source": "base linear velocity in the heading frame, x"},
+            {"name": "v_lateral", "unit": "m/s", "scale": self.max_speed, "source": "base linear velocity in the heading frame, y"},
+            {"name": "yaw_rate", "unit": "rad/s", "scale": math.pi, "source": "base angular velocity (body frame), z"},
+        ]
+        for i in range(self.nu):
+            nm = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"actuator{i}"
+            names.append({"name": f"{nm}_velocity", "unit": "actuator", "scale": self.actuator_scale, "source": f"actuator_velocity[{i}]"})
+        return names
+
+
+def make_dynamics(spec: RobotSpec):
+    """The dynamics of a robot of any kind."""
+    if spec.kind == FIRST_ORDER:
+        return FirstOrderDrive(spec)
+    if spec.kind == SECOND_ORDER:
+        return SecondOrderDrive(spec)
+    return MujocoDrive(spec)

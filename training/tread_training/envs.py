@@ -1,0 +1,154 @@
+"""Goal-conditioned environments: reach a local goal in an empty world, sparse reward -1/0.
+
+Re-parameterised as the paper says (Section IV-A): every episode starts with the robot at the
+origin with heading 0, its velocities sampled within their bounds; the goal is a point at a random
+bearing and a distance sized for local goals. Episodes end only at the time limit (or when the
+robot leaves its valid states: tipped, non-finite, beyond a state bound), never on success: SB3's
+Hindsight Experience Replay relabels rewards, not done flags, so a success-termination would be
+wrong for relabelled goals. `info["is_success"]` reports reaching the goal.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .dynamics import make_dynamics
+from .features import POSE_DIM
+from .robots import MUJOCO, RobotSpec, load_robot
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """The goal-reaching task a policy is trained on; recorded in its card."""
+
+    #: A goal counts as reached within this distance (m).
+    tolerance_m: float
+    #: Goals are drawn at distances uniform in this range (m); also the feature scale (max).
+    goal_distance_m: tuple[float, float]
+    #: Planner steps per decision (the control is held that long).
+    decision_steps: int
+    #: Decisions per episode.
+    episode_decisions: int
+
+    @staticmethod
+    def default_for(spec: RobotSpec) -> "TaskParams":
+        """Defaults sized for the planner's local goals (a few metres) and each robot's speed."""
+        if spec.kind == MUJOCO:
+            # 0.1 s decisions on the 0.05 s planner step; a 10 s episode
+            return TaskParams(0.3, (0.4, 4.0), 2, 100)
+        if spec.kind == "diff_drive_second_order":
+            # accelerations of 0.2 m/s^2 need longer to turn around: a 15 s episode
+            return TaskParams(0.2, (0.3, 3.0), 1, 150)
+        return TaskParams(0.2, (0.3, 3.0), 1, 100)
+
+    @property
+    def goal_scale(self) -> float:
+        """The feature scale: goals farther than this are clipped to it."""
+        return self.goal_distance_m[1]
+
+    def to_dict(self) -> dict[str, Any]:
+        """For the card."""
+        d = asdict(self)
+        d["goal_distance_m"] = list(self.goal_distance_m)
+        return d
+
+
+def discrete_actions(dim: int) -> np.ndarray:
+    """The 3^dim controls of DQN: each dimension at its minimum, middle or maximum, as actions."""
+    return np.array(list(itertools.product([-1.0, 0.0, 1.0], repeat=dim)), dtype=np.float32)
+
+
+def sample_goals(rng: np.random.Generator, n: int, task: TaskParams) -> np.ndarray:
+    """Goal points around the origin: distance uniform in the range, bearing uniform."""
+    r = rng.uniform(task.goal_distance_m[0], task.goal_distance_m[1], size=n)
+    a = rng.uniform(-math.pi, math.pi, size=n)
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def goal_distance(achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    """Euclidean distance between goal points, over the last axis."""
+    return np.linalg.norm(np.asarray(achieved) - np.asarray(desired), axis=-1)
+
+
+class GoalReachEnv(gym.Env):
+    """Reach a goal point from a re-parameterised start. Actions in [-1, 1]^m map affinely to the
+    robot's control bounds (DQN: one of 3^m discrete actions). One step = one decision."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, robot: RobotSpec | str, task: TaskParams | None = None, discrete: bool = False):
+        super().__init__()
+        self.spec_robot = robot if isinstance(robot, RobotSpec) else load_robot(robot)
+        self.task = task or TaskParams.default_for(self.spec_robot)
+        self.dyn = make_dynamics(self.spec_robot)
+        m = self.spec_robot.control_dim
+        self.discrete = discrete
+        self.table = discrete_actions(m)
+        if discrete:
+            self.action_space: gym.Space = gym.spaces.Discrete(len(self.table))
+        else:
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
+        obs_dim = POSE_DIM + self.dyn.velocity_dim
+        big = np.inf
+        self.observation_space = gym.spaces.Dict(
+            {
+                "observation": gym.spaces.Box(-big, big, shape=(obs_dim,), dtype=np.float64),
+                "achieved_goal": gym.spaces.Box(-big, big, shape=(2,), dtype=np.float64),
+                "desired_goal": gym.spaces.Box(-big, big, shape=(2,), dtype=np.float64),
+            }
+        )
+        self._state = np.zeros((1, self.dyn.state_dim))
+        self._goal = np.zeros(2)
+        self._t = 0
+
+    # -- gymnasium API -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._state = self.dyn.sample_initial(self.np_random, 1)
+        self._goal = sample_goals(self.np_random, 1, self.task)[0]
+        if options and "goal" in options:
+            self._goal = np.asarray(options["goal"], dtype=np.float64)
+        self._t = 0
+        return self._obs(), {"is_success": self._success()}
+
+    def step(self, action):
+        control = self.control_of(action)
+        self._state, ok = self.dyn.step(self._state, control[None, :], self.task.decision_steps)
+        self._t += 1
+        obs = self._obs()
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], {}))
+        terminated = not bool(ok[0])
+        if terminated:
+            reward = -1.0
+        truncated = self._t >= self.task.episode_decisions
+        return obs, reward, terminated, truncated, {"is_success": self._success() and not terminated}
+
+    def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
+        """0 within the tolerance, -1 otherwise; vectorised over leading axes (HER calls it on batches)."""
+        d = goal_distance(achieved_goal, desired_goal)
+        r = -(d > self.task.tolerance_m).astype(np.float64)
+        return r if np.ndim(r) else float(r)
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def control_of(self, action) -> np.ndarray:
+        """The control an action stands for, after the robot's own saturation rules."""
+        if self.discrete:
+            a = self.table[int(np.asarray(action).reshape(-1)[0])]
+        else:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        return self.spec_robot.control_of_action(a)
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        pose = self.dyn.pose(self._state)[0]
+        vel = self.dyn.velocity_features(self._state)[0]
+        o = np.concatenate([[pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2])], vel])
+        return {"observation": o, "achieved_goal": pose[:2].copy(), "desired_goal": self._goal.copy()}
+
+    def _success(self) -> bool:
+        return bool(goal_distance(self.dyn.pose(self._state)[0, :2], self._goal) <= self.task.tolerance_m)

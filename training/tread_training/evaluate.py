@@ -1,0 +1,185 @@
+"""The paper's evaluation protocol for goal-reaching controllers (Section V-A).
+
+A controller is scored by the time it takes to reach goals in an empty world: `trials` trials of
+`goals` random goals each (30 x 100 in the paper), the same goals and initial states for every
+controller of one robot (seeded). A goal not reached within the episode counts at the episode's
+length (its cost is then the episode time), and the success rate is reported beside it.
+
+Two reference lines come with every evaluation, on the same goals:
+- `baseline`: a hand-written turn-then-drive controller (turn toward the goal, on a braking curve
+  for the second order, while driving at full speed times cos^2 of the bearing). It is a goal-reaching
+  trajectory any learned controller should match or beat; the paper plots such a baseline.
+- `lower_bound`: distance minus tolerance over the top speed, which no controller can beat.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Callable
+
+import numpy as np
+
+from .dynamics import make_dynamics
+from .envs import TaskParams, sample_goals
+from .features import robot_frame_features
+from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, RobotSpec
+
+#: A controller: features (n, f) float32 -> actions (n, m) in [-1, 1].
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass
+class Score:
+    """One evaluation's figures."""
+
+    trials: int
+    goals: int
+    #: Fraction of goals reached within the episode.
+    success_rate: float
+    #: Mean time to the goal (s), a failure counted at the episode length.
+    mean_cost_s: float
+    #: Mean time to the goal (s) over the goals reached only.
+    mean_time_reached_s: float
+    #: The turn-then-drive baseline's mean cost (s) on the same goals.
+    baseline_cost_s: float
+    #: Its success rate.
+    baseline_success_rate: float
+    #: Mean of distance-minus-tolerance over top speed (s): no controller does better.
+    lower_bound_s: float
+
+    def to_dict(self) -> dict[str, float | int]:
+        """For the card and CSVs."""
+        return asdict(self)
+
+
+def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarray, goals: np.ndarray, dyn=None) -> np.ndarray:
+    """Run a controller closed-loop, one decision per period, from each initial state (at the
+    origin, heading 0) toward its goal; the time (s) each reaches its goal, inf if it does not."""
+    dyn = dyn or make_dynamics(spec)
+    n = len(initial)
+    states = initial.copy()
+    times = np.full(n, np.inf)
+    active = np.ones(n, dtype=bool)
+    period = task.decision_steps * spec.step_secs
+    for k in range(task.episode_decisions):
+        idx = np.flatnonzero(active)
+        if len(idx) == 0:
+            break
+        s = states[idx]
+        feats = features_of_states(dyn, s, goals[idx], task.goal_scale)
+        actions = np.asarray(policy(feats), dtype=np.float64).reshape(len(idx), -1)
+        controls = spec.control_of_action(actions)
+        s2, ok = dyn.step(s, controls, task.decision_steps)
+        states[idx] = s2
+        pos = dyn.pose(s2)[:, :2]
+        reached = ok & (np.linalg.norm(pos - goals[idx], axis=1) <= task.tolerance_m)
+        times[idx[reached]] = (k + 1) * period
+        active[idx[reached | ~ok]] = False
+    return times
+
+
+def features_of_states(dyn, states: np.ndarray, goals: np.ndarray, scale: float) -> np.ndarray:
+    """Policy features of world-frame states and goals."""
+    pose = dyn.pose(states)
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    dx, dy = goals[:, 0] - pose[:, 0], goals[:, 1] - pose[:, 1]
+    rel = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+    return robot_frame_features(rel, dyn.velocity_features(states), scale)
+
+
+def turn_then_drive(spec: RobotSpec, task: TaskParams) -> Policy:
+    """The baseline controller, on the same features a learned policy sees."""
+    scale = task.goal_scale
+    if spec.kind in (FIRST_ORDER, SECOND_ORDER):
+        b = float(spec.track_width_m)  # type: ignore[arg-type]
+        vmax = spec.max_speed_mps()
+    else:
+        b = 1.0
+        vmax = spec.max_speed_mps()
+    wmax = 2.0 * vmax / b
+    # angular acceleration limit: a second-order drive must brake its turn (a braking curve)
+    alpha = 2.0 * float(np.max(np.abs(spec.ctrl_hi))) / b if spec.kind == SECOND_ORDER else math.inf
+
+    def track_speeds(feats: np.ndarray) -> np.ndarray:
+        gx, gy = feats[:, 0] * scale, feats[:, 1] * scale
+        bearing = np.arctan2(gy, gx)
+        w = np.sign(bearing) * np.minimum(np.minimum(wmax, 4.0 * np.abs(bearing)), 0.8 * np.sqrt(2.0 * alpha * np.abs(bearing)))
+        v = vmax * np.maximum(np.cos(bearing), 0.0) ** 2
+        vl, vr = v - 0.5 * w * b, v + 0.5 * w * b
+        over = np.maximum(1.0, np.maximum(np.abs(vl), np.abs(vr)) / vmax)
+        return np.stack([vl / over, vr / over], axis=1)
+
+    if spec.kind == FIRST_ORDER:
+        return lambda f: spec.action_of_control(track_speeds(f))
+    if spec.kind == SECOND_ORDER:
+        lim = float(spec.track_speed_limit)  # type: ignore[arg-type]
+
+        def second(f: np.ndarray) -> np.ndarray:
+            want = track_speeds(f)
+            have = f[:, 2:4] * lim
+            acc = np.clip((want - have) / spec.step_secs, spec.ctrl_lo, spec.ctrl_hi)
+            return spec.action_of_control(acc)
+
+        return second
+    r = spec.wheel_radius_m or 1.0
+
+    def wheels(f: np.ndarray) -> np.ndarray:
+        ctrl = track_speeds(f) / r
+        return spec.action_of_control(np.clip(ctrl, spec.ctrl_lo, spec.ctrl_hi))
+
+    return wheels
+
+
+def protocol_goals(spec: RobotSpec, task: TaskParams, trials: int, goals: int, seed: int, dyn=None):
+    """The initial states and goals of every trial, the same for every controller of a robot."""
+    dyn = dyn or make_dynamics(spec)
+    rng = np.random.default_rng(seed)
+    initial = dyn.sample_initial(rng, trials * goals)
+    g = sample_goals(rng, trials * goals, task)
+    return initial, g
+
+
+def evaluate(
+    spec: RobotSpec,
+    task: TaskParams,
+    policy: Policy,
+    trials: int = 30,
+    goals: int = 100,
+    seed: int = 2024,
+    plans_max_steps: int | None = None,
+) -> Score:
+    """The protocol: `trials` x `goals` goal-reaching episodes, with the two reference lines.
+    With `plans_max_steps`, `policy` is an SLC (features -> plans) run as the planner runs it."""
+    dyn = make_dynamics(spec)
+    initial, g = protocol_goals(spec, task, trials, goals, seed, dyn)
+    episode = task.episode_decisions * task.decision_steps * spec.step_secs
+    if plans_max_steps is None:
+        times = rollout(spec, task, policy, initial, g, dyn)
+    else:
+        from .slc import rollout_plans
+
+        times = rollout_plans(spec, task, policy, initial, g, plans_max_steps)
+    base = rollout(spec, task, turn_then_drive(spec, task), initial, g, dyn)
+    dist = np.linalg.norm(g, axis=1)
+    lb = np.maximum(dist - task.tolerance_m, 0.0) / spec.max_speed_mps()
+    ok = np.isfinite(times)
+    return Score(
+        trials=trials,
+        goals=goals,
+        success_rate=float(ok.mean()),
+        mean_cost_s=float(np.where(ok, times, episode).mean()),
+        mean_time_reached_s=float(times[ok].mean()) if ok.any() else math.nan,
+        baseline_cost_s=float(np.where(np.isfinite(base), base, episode).mean()),
+        baseline_success_rate=float(np.isfinite(base).mean()),
+        lower_bound_s=float(lb.mean()),
+    )
+
+
+def random_policy(dim: int, seed: int = 0) -> Policy:
+    """Uniform random actions: the floor a trained controller must clear."""
+    rng = np.random.default_rng(seed)
+    return lambda f: rng.uniform(-1.0, 1.0, size=(len(f), dim))
+
+
+__all__ = ["Score", "evaluate", "rollout", "turn_then_drive", "random_policy", "protocol_goals", "MUJOCO"]

@@ -1,0 +1,74 @@
+"""The policy's input: the goal relative to the robot, and the robot's own velocities.
+
+The environment's observations are in the episode's frame (`observation` = x, y, cos theta,
+sin theta, velocity features; `achieved_goal` = x, y; `desired_goal` = the goal's x, y), which is
+what Hindsight Experience Replay relabels. The networks never see that frame: a parameter-free
+feature extractor turns the dictionary into the transformation-invariant vector
+
+    [g_x / s, g_y / s, velocity features...]
+
+where (g_x, g_y) is the goal in the robot's frame (x forward, y left), its length clipped to the
+goal scale `s` (the largest training goal distance) with the direction kept. That vector is the
+exported ONNX model's input, and what the Rust planner computes from a tree node and a local goal.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+#: Number of leading entries of `observation` that hold the pose (x, y, cos theta, sin theta).
+POSE_DIM = 4
+
+
+def relative_goal_np(observation: np.ndarray, goal: np.ndarray, scale: float) -> np.ndarray:
+    """Goal in the robot's frame, clipped to length `scale`, divided by `scale`; shape (n, 2)."""
+    observation = np.atleast_2d(observation)
+    goal = np.atleast_2d(goal)
+    dx = goal[:, 0] - observation[:, 0]
+    dy = goal[:, 1] - observation[:, 1]
+    c, s = observation[:, 2], observation[:, 3]
+    gx = c * dx + s * dy
+    gy = -s * dx + c * dy
+    norm = np.hypot(gx, gy)
+    shrink = np.where(norm > scale, scale / np.maximum(norm, 1e-300), 1.0)
+    return np.stack([gx * shrink / scale, gy * shrink / scale], axis=1)
+
+
+def features_np(observation: np.ndarray, goal: np.ndarray, scale: float) -> np.ndarray:
+    """The policy input for a batch of (observation, goal) pairs; float32, shape (n, 2 + nv)."""
+    observation = np.atleast_2d(observation)
+    rel = relative_goal_np(observation, goal, scale)
+    return np.concatenate([rel, observation[:, POSE_DIM:]], axis=1).astype(np.float32)
+
+
+def robot_frame_features(goal_in_robot_frame: np.ndarray, velocity_features: np.ndarray, scale: float) -> np.ndarray:
+    """The same vector from a goal already in the robot's frame (what the planner has)."""
+    g = np.atleast_2d(goal_in_robot_frame).astype(np.float64)
+    n = len(g)
+    obs = np.concatenate([np.zeros((n, 2)), np.ones((n, 1)), np.zeros((n, 1)), np.atleast_2d(velocity_features).reshape(n, -1)], axis=1)
+    return features_np(obs, g, scale)
+
+
+class RelativeGoalExtractor(BaseFeaturesExtractor):
+    """SB3 feature extractor computing `features_np` in torch (no parameters)."""
+
+    def __init__(self, observation_space: gym.spaces.Dict, goal_scale: float):
+        obs_dim = observation_space["observation"].shape[0]
+        super().__init__(observation_space, features_dim=2 + obs_dim - POSE_DIM)
+        self.goal_scale = float(goal_scale)
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        o = observations["observation"]
+        g = observations["desired_goal"]
+        dx = g[:, 0] - o[:, 0]
+        dy = g[:, 1] - o[:, 1]
+        c, s = o[:, 2], o[:, 3]
+        gx = c * dx + s * dy
+        gy = -s * dx + c * dy
+        norm = torch.sqrt(gx * gx + gy * gy)
+        shrink = torch.where(norm > self.goal_scale, self.goal_scale / norm.clamp_min(1e-30), torch.ones_like(norm))
+        rel = torch.stack([gx * shrink, gy * shrink], dim=1) / self.goal_scale
+        return torch.cat([rel, o[:, POSE_DIM:]], dim=1)

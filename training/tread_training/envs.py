@@ -95,7 +95,7 @@ class GoalReachEnv(gym.Env):
         else:
             self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
         obs_dim = POSE_DIM + self.dyn.velocity_dim
-        big = np.inf
+        big = 1e6  # finite: SB3 compares spaces when loading a model
         self.observation_space = gym.spaces.Dict(
             {
                 "observation": gym.spaces.Box(-big, big, shape=(obs_dim,), dtype=np.float64),

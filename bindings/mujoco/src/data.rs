@@ -125,6 +125,8 @@ impl Data {
         qacc_warmstart, qacc_warmstart_mut, qacc_warmstart, nv;
         /// Generalised accelerations of the last step (nv).
         qacc, qacc_mut, qacc, nv;
+        /// Actuator velocities, the transmissions' rates (nu; valid after a step or [`Data::forward`]).
+        actuator_velocity, actuator_velocity_mut, actuator_velocity, nu;
     }
 
     /// World position of body `b`'s frame (valid after a step or [`Data::forward`]).

@@ -6,7 +6,9 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use tread_core::{Cost, CostToGo, Pose2, Validity};
-use tread_plan::{
+use tread_policy::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, PolicyModel};
+use tread_systems::Robot;
+use tread_plan::{Expansion, 
     Dirt, DirtParams, EuclideanCostToGo, GoalRegion, NodeId, Observer, Outcome, Planner, Problem, RandomExpansion, Rrt,
     Sst, SstParams, StopCondition, Tree,
 };
@@ -48,9 +50,26 @@ pub struct Args {
     /// Planner: dirt, rrt or sst.
     #[arg(long, default_value = "dirt")]
     planner: String,
-    /// Expansion: random.
+    /// Expansion: random (random controls), rlc (the learned RL controller toward local goals:
+    /// φ first, random ones after) or slc (the supervised controller, the same way). The
+    /// ablation flags below override parts of it.
     #[arg(long, default_value = "random")]
     expansion: String,
+    /// Ablation: the first Blossom plan's local goal, informed (φ) or random.
+    #[arg(long)]
+    first_goal: Option<String>,
+    /// Ablation: the first plan's controller, rlc, slc or random.
+    #[arg(long)]
+    first: Option<String>,
+    /// Ablation: the later Blossom plans' controller, rlc, slc or random.
+    #[arg(long)]
+    later: Option<String>,
+    /// RL policy card (default: the shipped SAC policy of the robot).
+    #[arg(long)]
+    rlc_policy: Option<PathBuf>,
+    /// SLC policy card (default: the shipped SLC of the robot).
+    #[arg(long)]
+    slc_policy: Option<PathBuf>,
     /// Blossom number (DIRT).
     #[arg(long, default_value_t = 5)]
     blossom: usize,
@@ -184,6 +203,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let validity: Arc<dyn Validity> = world.checker.clone();
     let mut problem = Problem::new(sys.clone(), validity, start, goal, [0.0, 0.0, w, h]);
     let v_max = sys.max_speed_mps();
+    let learned = expansion_config(&args)?.is_some();
     let t_pre = std::time::Instant::now();
     let mut medial = None;
     let lower;
@@ -197,16 +217,23 @@ pub(crate) fn run(args: Args) -> Result<()> {
             let rate_min = (k * f64::from(c_min)).exp();
             problem.bound =
                 Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
-            if args.heuristic == "field" {
+            if args.heuristic == "field" || learned {
                 let field = Arc::new(CostField::on_cost_map(m, goal_xy, k)?);
-                problem.heuristic = Arc::new(CostFieldCostToGo { field, v_max_mps: v_max });
-            } else {
+                problem.local_goals = Some(field.clone());
+                if args.heuristic == "field" {
+                    problem.heuristic = Arc::new(CostFieldCostToGo { field, v_max_mps: v_max });
+                }
+            }
+            if args.heuristic != "field" {
                 problem.heuristic = problem.bound.clone();
             }
             lower = lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max);
         }
         None => {
-            if args.heuristic == "field" {
+            if args.heuristic != "field" && args.heuristic != "euclidean" {
+                bail!("--heuristic is field or euclidean, not {:?}", args.heuristic);
+            }
+            if args.heuristic == "field" || learned {
                 let params = MedialAxisParams { clearance_m: fp.inscribed_radius(), ..MedialAxisParams::default() };
                 let field = Arc::new(MedialAxisField::with_clearance(
                     world.checker.grid(),
@@ -214,10 +241,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
                     goal_xy,
                     params,
                 )?);
-                problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: v_max });
+                if args.heuristic == "field" {
+                    problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: v_max });
+                }
+                problem.local_goals = Some(field.clone());
                 medial = Some(field);
-            } else if args.heuristic != "euclidean" {
-                bail!("--heuristic is field or euclidean, not {:?}", args.heuristic);
             }
             lower = lower_bound(
                 world.checker.grid(),
@@ -240,10 +268,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     if stop.max_iterations.is_none() && stop.max_time.is_none() {
         stop.max_iterations = Some(20_000);
     }
-    if args.expansion != "random" {
-        bail!("--expansion {:?} is not available yet (random)", args.expansion);
-    }
-    let exp = RandomExpansion::new(robot.hold_steps);
+    let exp = expansion(&args, &robot)?;
     let mut planner: Box<dyn Planner> = match args.planner.as_str() {
         "dirt" => Box::new(Dirt::new(DirtParams { blossom: args.blossom, prune: false }, exp)),
         "rrt" => Box::new(Rrt::new(exp, 0.05)),
@@ -295,6 +320,67 @@ pub(crate) fn run(args: Args) -> Result<()> {
         eprintln!("no solution within the budget");
     }
     Ok(())
+}
+
+fn controller(s: &str, flag: &str) -> Result<Controller> {
+    Ok(match s {
+        "rlc" => Controller::Rlc,
+        "slc" => Controller::Slc,
+        "random" => Controller::Random,
+        other => bail!("{flag} is rlc, slc or random, not {other:?}"),
+    })
+}
+
+/// The expansion configuration the flags ask for; `None` for plain random controls.
+fn expansion_config(args: &Args) -> Result<Option<ExpansionConfig>> {
+    let mut cfg = match args.expansion.as_str() {
+        "random" => ExpansionConfig { first_goal: FirstGoal::Random, first: Controller::Random, later: Controller::Random },
+        "rlc" => ExpansionConfig::RLC,
+        "slc" => ExpansionConfig::SLC,
+        other => bail!("--expansion is random, rlc or slc, not {other:?}"),
+    };
+    if let Some(g) = &args.first_goal {
+        cfg.first_goal = match g.as_str() {
+            "informed" => FirstGoal::Informed,
+            "random" => FirstGoal::Random,
+            other => bail!("--first-goal is informed or random, not {other:?}"),
+        };
+    }
+    if let Some(c) = &args.first {
+        cfg.first = controller(c, "--first")?;
+    }
+    if let Some(c) = &args.later {
+        cfg.later = controller(c, "--later")?;
+    }
+    Ok((cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg))
+}
+
+/// A policy from a card file, or the shipped one of a built-in robot.
+fn policy_model(card: Option<&PathBuf>, robot_arg: &str, algo: &str) -> Result<Option<PolicyModel>> {
+    if let Some(path) = card {
+        return Ok(Some(PolicyModel::load(path)?));
+    }
+    match tread_policy::shipped::policy(robot_arg, algo) {
+        Some(m) => Ok(Some(m?)),
+        None => Ok(None),
+    }
+}
+
+/// The expansion of a run, with its policies checked against the robot before planning.
+fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
+    let Some(cfg) = expansion_config(args)? else {
+        return Ok(Box::new(RandomExpansion::new(robot.hold_steps)));
+    };
+    let uses = |c| cfg.first == c || cfg.later == c;
+    let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), &args.robot, "sac")? } else { None };
+    let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), &args.robot, "slc")? } else { None };
+    if uses(Controller::Rlc) && rlc.is_none() {
+        bail!("--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)", cfg.name(), args.robot);
+    }
+    if uses(Controller::Slc) && slc.is_none() {
+        bail!("--expansion {} needs an SLC for {}: pass --slc-policy CARD (train one with scripts/train)", cfg.name(), args.robot);
+    }
+    Ok(Box::new(LearnedExpansion::new(robot, cfg, rlc.as_ref(), slc.as_ref())?))
 }
 
 /// A heuristic scaled by a constant (the cheapest cost rate on cost maps).

@@ -37,6 +37,6 @@ pub use cost::{Cost, DurationCost};
 pub use footprint::Footprint;
 pub use plan::{Plan, Segment};
 pub use pose::{wrap_angle, Pose2};
-pub use problem::{AlwaysValid, CostToGo, Validity};
+pub use problem::{AlwaysValid, CostToGo, LocalGoals, Validity};
 pub use system::{Invalid, InvalidReason, Propagator, System};
 pub use trajectory::Trajectory;

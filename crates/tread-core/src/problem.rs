@@ -25,3 +25,12 @@ pub trait CostToGo: Send + Sync {
     /// The estimate at `pose` (∞ where the goal is unreachable).
     fn cost_to_go(&self, pose: &Pose2) -> f64;
 }
+
+/// The informed local goal function φ(p, p_G) of the paper (Section IV-B/C): from a workspace
+/// pose, a point to steer toward that lowers the cost-to-go and keeps clear of obstacles (the
+/// medial-axis field among obstacles, the Theta* wavefront on cost maps).
+pub trait LocalGoals: Send + Sync {
+    /// The local goal `[x, y]` for a robot at `pose`, or `None` where the field has none (outside
+    /// the map, in an obstacle, or cut off from the goal).
+    fn local_goal(&self, pose: &Pose2) -> Option<[f64; 2]>;
+}

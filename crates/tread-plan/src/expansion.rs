@@ -51,8 +51,9 @@ impl RandomExpansion {
     }
 }
 
-/// Resizes `out` to `k` cleared plans of `dim` controls, keeping their buffers.
-pub(crate) fn reset_plans(out: &mut Vec<Plan>, k: usize, dim: usize) {
+/// Resizes `out` to `k` cleared plans of `dim` controls, keeping their buffers (for
+/// [`Expansion`] implementations).
+pub fn reset_plans(out: &mut Vec<Plan>, k: usize, dim: usize) {
     out.truncate(k);
     for p in out.iter_mut() {
         if p.control_dim() == dim {
@@ -142,4 +143,21 @@ pub(crate) fn build_candidate(
 pub(crate) fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
     let w = problem.workspace;
     [rng.random_range(w[0]..w[2]), rng.random_range(w[1]..w[3])]
+}
+
+impl Expansion for Box<dyn Expansion> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+
+    fn propose(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Plan>,
+    ) {
+        (**self).propose(ctx, state, k, rng, out);
+    }
 }

@@ -43,7 +43,7 @@ mod stop;
 mod tree;
 
 pub use dirt::{Dirt, DirtParams};
-pub use expansion::{Expansion, ExpansionContext, RandomExpansion};
+pub use expansion::{reset_plans, Expansion, ExpansionContext, RandomExpansion};
 pub use nn::NearestNeighbours;
 pub use observer::Observer;
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};

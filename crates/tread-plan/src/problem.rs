@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use tread_core::{Cost, CostToGo, DurationCost, Pose2, System, Validity};
+use tread_core::{Cost, CostToGo, DurationCost, LocalGoals, Pose2, System, Validity};
 
 /// The goal: a disk in the workspace (x, y), as in the paper's X_G.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -69,6 +69,8 @@ pub struct Problem {
     pub bound: Arc<dyn CostToGo>,
     /// Workspace rectangle `[x0, y0, x1, y1]` where selection samples.
     pub workspace: [f64; 4],
+    /// The informed local goals φ for learned expansions (none by default).
+    pub local_goals: Option<Arc<dyn LocalGoals>>,
 }
 
 impl std::fmt::Debug for Problem {
@@ -99,6 +101,7 @@ impl Problem {
             heuristic: h.clone(),
             bound: h,
             workspace,
+            local_goals: None,
         }
     }
 

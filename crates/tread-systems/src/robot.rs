@@ -34,6 +34,10 @@ pub struct Robot {
     pub goal_radius_m: f64,
     /// The file it came from.
     pub origin: String,
+    /// The compiled MuJoCo model (every robot is an MJCF file, also the analytic ones).
+    pub model: Arc<Model>,
+    /// Hex SHA-256 of the MJCF bytes it was loaded from (a policy card pins its robot with it).
+    pub model_sha256: String,
 }
 
 impl std::fmt::Debug for Robot {
@@ -53,7 +57,10 @@ impl std::fmt::Debug for Robot {
 /// [`RobotError::Model`] if it lacks what tread needs (limited actuators, a base body with a free
 /// or planar joint, the drive parameters of an analytic robot).
 pub fn load_robot(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
-    build(Arc::new(Model::from_xml_file(path)?))
+    let path = path.as_ref();
+    let model = Arc::new(Model::from_xml_file(path)?);
+    let bytes = std::fs::read(path).map_err(|e| RobotError::model(&path.display().to_string(), e.to_string()))?;
+    build(model, &bytes)
 }
 
 /// Loads a robot from MJCF text (which cannot `<include>` other files).
@@ -61,10 +68,15 @@ pub fn load_robot(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
 /// # Errors
 /// As [`load_robot`].
 pub fn load_robot_str(xml: &str) -> Result<Robot, RobotError> {
-    build(Arc::new(Model::from_xml_str(xml)?))
+    build(Arc::new(Model::from_xml_str(xml)?), xml.as_bytes())
 }
 
-fn build(model: Arc<Model>) -> Result<Robot, RobotError> {
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError> {
     let origin = model.origin().to_owned();
     let kind = match model.text("tread:system") {
         Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,
@@ -99,9 +111,9 @@ fn build(model: Arc<Model>) -> Result<Robot, RobotError> {
             let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
             Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
         }
-        RobotKind::Mujoco => Arc::new(MujocoSystem::new(model)?),
+        RobotKind::Mujoco => Arc::new(MujocoSystem::new(model.clone())?),
     };
-    Ok(Robot { kind, system, hold_steps, goal_radius_m, origin })
+    Ok(Robot { kind, system, hold_steps, goal_radius_m, origin, model, model_sha256: sha256_hex(bytes) })
 }
 
 fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> {

@@ -434,3 +434,9 @@ impl tread_core::CostToGo for MedialAxisCostToGo {
         self.field.h(pose.x, pose.y) / self.v_max_mps
     }
 }
+
+impl tread_core::LocalGoals for MedialAxisField {
+    fn local_goal(&self, pose: &tread_core::Pose2) -> Option<[f64; 2]> {
+        MedialAxisField::local_goal(self, pose.x, pose.y).map(|g| [g.x, g.y])
+    }
+}

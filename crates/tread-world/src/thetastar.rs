@@ -316,3 +316,9 @@ impl tread_core::CostToGo for CostFieldCostToGo {
         self.field.h(pose.x, pose.y) / self.v_max_mps
     }
 }
+
+impl tread_core::LocalGoals for CostField {
+    fn local_goal(&self, pose: &tread_core::Pose2) -> Option<[f64; 2]> {
+        CostField::local_goal(self, pose.x, pose.y).map(|(x, y)| [x, y])
+    }
+}

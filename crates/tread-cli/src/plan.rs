@@ -6,12 +6,12 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use tread_core::{Cost, CostToGo, Pose2, Validity};
+use tread_plan::{
+    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
+    RandomExpansion, Rrt, Sst, SstParams, StopCondition, Tree,
+};
 use tread_policy::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
-use tread_plan::{Expansion, 
-    Dirt, DirtParams, EuclideanCostToGo, GoalRegion, NodeId, Observer, Outcome, Planner, Problem, RandomExpansion, Rrt,
-    Sst, SstParams, StopCondition, Tree,
-};
 use tread_world::{
     check_pose, lower_bound, lower_bound_on_cost_map, CollisionChecker, CostField, CostFieldCostToGo, CostMap,
     CostMapCost, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet,
@@ -334,7 +334,9 @@ fn controller(s: &str, flag: &str) -> Result<Controller> {
 /// The expansion configuration the flags ask for; `None` for plain random controls.
 fn expansion_config(args: &Args) -> Result<Option<ExpansionConfig>> {
     let mut cfg = match args.expansion.as_str() {
-        "random" => ExpansionConfig { first_goal: FirstGoal::Random, first: Controller::Random, later: Controller::Random },
+        "random" => {
+            ExpansionConfig { first_goal: FirstGoal::Random, first: Controller::Random, later: Controller::Random }
+        }
         "rlc" => ExpansionConfig::RLC,
         "slc" => ExpansionConfig::SLC,
         other => bail!("--expansion is random, rlc or slc, not {other:?}"),
@@ -375,10 +377,18 @@ fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
     let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), &args.robot, "sac")? } else { None };
     let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), &args.robot, "slc")? } else { None };
     if uses(Controller::Rlc) && rlc.is_none() {
-        bail!("--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)", cfg.name(), args.robot);
+        bail!(
+            "--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)",
+            cfg.name(),
+            args.robot
+        );
     }
     if uses(Controller::Slc) && slc.is_none() {
-        bail!("--expansion {} needs an SLC for {}: pass --slc-policy CARD (train one with scripts/train)", cfg.name(), args.robot);
+        bail!(
+            "--expansion {} needs an SLC for {}: pass --slc-policy CARD (train one with scripts/train)",
+            cfg.name(),
+            args.robot
+        );
     }
     Ok(Box::new(LearnedExpansion::new(robot, cfg, rlc.as_ref(), slc.as_ref())?))
 }

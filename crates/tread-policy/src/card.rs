@@ -174,7 +174,10 @@ pub fn expected_layout(robot: &Robot) -> Vec<String> {
         RobotKind::Mujoco => {
             names.extend(["v_forward", "v_lateral", "yaw_rate"].map(String::from));
             for i in 0..robot.model.nu() {
-                let n = robot.model.name(tread_mujoco::ObjectKind::Actuator, i).map_or(format!("actuator{i}"), str::to_owned);
+                let n = robot
+                    .model
+                    .name(tread_mujoco::ObjectKind::Actuator, i)
+                    .map_or(format!("actuator{i}"), str::to_owned);
                 names.push(format!("{n}_velocity"));
             }
         }
@@ -196,7 +199,8 @@ impl Card {
     /// # Errors
     /// [`PolicyError::Card`] for JSON that is not a card of this format.
     pub fn parse(text: &str, label: &str) -> Result<Card, PolicyError> {
-        let card: Card = serde_json::from_str(text).map_err(|e| PolicyError::card(label, format!("not a policy card: {e}")))?;
+        let card: Card =
+            serde_json::from_str(text).map_err(|e| PolicyError::card(label, format!("not a policy card: {e}")))?;
         if card.format != FORMAT {
             return Err(PolicyError::card(label, format!("format is {:?}, expected {FORMAT:?}", card.format)));
         }
@@ -248,10 +252,19 @@ impl Card {
             ));
         }
         if (self.robot.step_secs - sys.step_secs()).abs() > 1e-12 {
-            problems.push(format!("planner step {} s differs from the robot's {} s", self.robot.step_secs, sys.step_secs()));
+            problems.push(format!(
+                "planner step {} s differs from the robot's {} s",
+                self.robot.step_secs,
+                sys.step_secs()
+            ));
         }
-        if self.decision.steps == 0 || (f64::from(self.decision.steps) * sys.step_secs() - self.decision.secs).abs() > 1e-9 {
-            problems.push(format!("decision period {} steps / {} s does not fit the planner step", self.decision.steps, self.decision.secs));
+        if self.decision.steps == 0
+            || (f64::from(self.decision.steps) * sys.step_secs() - self.decision.secs).abs() > 1e-9
+        {
+            problems.push(format!(
+                "decision period {} steps / {} s does not fit the planner step",
+                self.decision.steps, self.decision.secs
+            ));
         }
         let want = expected_layout(robot);
         let have: Vec<&str> = self.observation.layout.iter().map(|e| e.name.as_str()).collect();
@@ -259,16 +272,27 @@ impl Card {
             problems.push(format!("input layout {have:?}; tread computes {want:?} for this robot"));
         }
         if self.observation.layout.len() != self.onnx.input_dim {
-            problems.push(format!("{} layout entries but onnx.input_dim {}", self.observation.layout.len(), self.onnx.input_dim));
+            problems.push(format!(
+                "{} layout entries but onnx.input_dim {}",
+                self.observation.layout.len(),
+                self.onnx.input_dim
+            ));
         }
         if self.observation.layout.iter().any(|e| !(e.scale.is_finite() && e.scale > 0.0)) {
             problems.push("every layout scale must be finite and positive".to_owned());
         }
         let out = b.dim() + usize::from(self.kind == PolicyKind::Plan);
         if self.onnx.output_dim != out {
-            problems.push(format!("onnx.output_dim {} but a {:?} for {} controls has {out}", self.onnx.output_dim, self.kind, b.dim()));
+            problems.push(format!(
+                "onnx.output_dim {} but a {:?} for {} controls has {out}",
+                self.onnx.output_dim,
+                self.kind,
+                b.dim()
+            ));
         }
-        if self.kind == PolicyKind::Plan && self.plan.as_ref().is_none_or(|p| p.duration_steps[0] < 1 || p.duration_steps[0] > p.duration_steps[1]) {
+        if self.kind == PolicyKind::Plan
+            && self.plan.as_ref().is_none_or(|p| p.duration_steps[0] < 1 || p.duration_steps[0] > p.duration_steps[1])
+        {
             problems.push("a plan policy needs plan.duration_steps = [1, max]".to_owned());
         }
         if !(self.goal.tolerance_m > 0.0 && self.observation.goal_scale_m > 0.0) {

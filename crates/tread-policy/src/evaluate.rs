@@ -96,7 +96,8 @@ pub fn evaluate(robot: &Robot, model: &PolicyModel, episodes: usize, seed: u64) 
     let horizon = card.episode.decisions * card.decision.steps;
     let episode_secs = f64::from(horizon) * sys.step_secs();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut state, mut input, mut control, mut raw) = (Vec::new(), vec![0.0f32; features.len()], vec![0.0; dim], vec![0.0; dim]);
+    let (mut state, mut input, mut control, mut raw) =
+        (Vec::new(), vec![0.0f32; features.len()], vec![0.0; dim], vec![0.0; dim]);
     let mut plan = Plan::new(dim);
     let mut traj = Trajectory::new(sys.state_dim(), sys.step_secs());
     let (mut reached_n, mut cost_sum) = (0usize, 0.0f64);

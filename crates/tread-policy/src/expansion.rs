@@ -51,9 +51,11 @@ pub struct ExpansionConfig {
 
 impl ExpansionConfig {
     /// The paper's RLC: SAC toward φ first, toward random local goals after.
-    pub const RLC: ExpansionConfig = ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Rlc, later: Controller::Rlc };
+    pub const RLC: ExpansionConfig =
+        ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Rlc, later: Controller::Rlc };
     /// The paper's SLC: the supervised controller toward φ first, random local goals after.
-    pub const SLC: ExpansionConfig = ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Slc, later: Controller::Slc };
+    pub const SLC: ExpansionConfig =
+        ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Slc, later: Controller::Slc };
 
     /// Short name: `rlc`, `slc`, or `<first goal>-<first>-<later>` for other combinations.
     pub fn name(&self) -> String {
@@ -100,7 +102,10 @@ impl Learned {
     fn new(model: &PolicyModel, robot: &Robot, want: PolicyKind) -> Result<Learned, PolicyError> {
         let card = model.card();
         if card.kind != want {
-            return Err(PolicyError::card(model.label(), format!("is a {:?} policy; this use needs a {want:?}", card.kind)));
+            return Err(PolicyError::card(
+                model.label(),
+                format!("is a {:?} policy; this use needs a {want:?}", card.kind),
+            ));
         }
         let features = FeatureBuilder::new(card, robot, model.label())?;
         Ok(Learned {
@@ -177,7 +182,9 @@ impl LearnedExpansion {
             if !cfg.uses(c) {
                 return Ok(None);
             }
-            let m = m.ok_or_else(|| PolicyError::card(controller_name(c), "this expansion needs that policy, and none was given"))?;
+            let m = m.ok_or_else(|| {
+                PolicyError::card(controller_name(c), "this expansion needs that policy, and none was given")
+            })?;
             Learned::new(m, robot, kind).map(Some)
         };
         let rlc = need(rlc, Controller::Rlc, PolicyKind::Controller)?;
@@ -216,7 +223,15 @@ impl LearnedExpansion {
     }
 
     /// Runs the batch's features through a policy; on failure counts it and returns false.
-    fn infer(learned: &mut Learned, jobs: &[Job], batch: &[usize], system: &dyn System, input: &mut Vec<f32>, outputs: &mut Vec<f32>, failures: &mut u64) -> bool {
+    fn infer(
+        learned: &mut Learned,
+        jobs: &[Job],
+        batch: &[usize],
+        system: &dyn System,
+        input: &mut Vec<f32>,
+        outputs: &mut Vec<f32>,
+        failures: &mut u64,
+    ) -> bool {
         let n = learned.features.len();
         input.resize(batch.len() * n, 0.0);
         for (row, &j) in batch.iter().enumerate() {
@@ -283,7 +298,14 @@ impl Expansion for LearnedExpansion {
         &self.name
     }
 
-    fn propose(&mut self, ctx: &ExpansionContext<'_>, state: &[f64], k: usize, rng: &mut ChaCha8Rng, out: &mut Vec<Plan>) {
+    fn propose(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Plan>,
+    ) {
         let dim = self.system.control_bounds().dim();
         reset_plans(out, k, dim);
         self.jobs.resize_with(k, Job::default);
@@ -307,7 +329,8 @@ impl Expansion for LearnedExpansion {
             } else {
                 None
             };
-            job.goal = informed.unwrap_or_else(|| LearnedExpansion::random_goal(&ctx.pose, learned.goal_distance_m, rng));
+            job.goal =
+                informed.unwrap_or_else(|| LearnedExpansion::random_goal(&ctx.pose, learned.goal_distance_m, rng));
             job.state.clear();
             job.state.extend_from_slice(state);
             job.active = true;

@@ -54,7 +54,12 @@ impl PolicyModel {
             if &got != want {
                 return Err(PolicyError::card(
                     label,
-                    format!("ONNX file {} has SHA-256 {}…, the card says {}…", card.onnx.file, &got[..12], want.get(..12).unwrap_or(want)),
+                    format!(
+                        "ONNX file {} has SHA-256 {}…, the card says {}…",
+                        card.onnx.file,
+                        &got[..12],
+                        want.get(..12).unwrap_or(want)
+                    ),
                 ));
             }
         }
@@ -101,7 +106,10 @@ impl PolicyModel {
         let c = &self.card.onnx;
         let check = |what: &str, outlets: &[ort::value::Outlet], name: &str, dim: usize| -> Result<(), PolicyError> {
             let [o] = outlets else {
-                return Err(PolicyError::card(&self.label, format!("the ONNX model has {} {what}s, expected one", outlets.len())));
+                return Err(PolicyError::card(
+                    &self.label,
+                    format!("the ONNX model has {} {what}s, expected one", outlets.len()),
+                ));
             };
             let ok_shape = match o.dtype() {
                 ValueType::Tensor { ty: TensorElementType::Float32, shape, .. } => {
@@ -112,7 +120,11 @@ impl PolicyModel {
             if o.name() != name || !ok_shape {
                 return Err(PolicyError::card(
                     &self.label,
-                    format!("the ONNX {what} is {:?} {:?}; the card says {name:?} float32 [batch, {dim}]", o.name(), o.dtype()),
+                    format!(
+                        "the ONNX {what} is {:?} {:?}; the card says {name:?} float32 [batch, {dim}]",
+                        o.name(),
+                        o.dtype()
+                    ),
                 ));
             }
             Ok(())
@@ -159,14 +171,21 @@ impl Policy {
     pub fn run(&mut self, input: &[f32], rows: usize) -> Result<&[f32], PolicyError> {
         let c = &self.model.card.onnx;
         if input.len() != rows * c.input_dim || rows == 0 {
-            return Err(PolicyError::onnx(&self.model.label, format!("{} inputs for {rows} rows of {}", input.len(), c.input_dim)));
+            return Err(PolicyError::onnx(
+                &self.model.label,
+                format!("{} inputs for {rows} rows of {}", input.len(), c.input_dim),
+            ));
         }
         let label = &self.model.label;
-        let tensor = TensorRef::from_array_view(([rows, c.input_dim], input)).map_err(|e| PolicyError::onnx(label, e))?;
+        let tensor =
+            TensorRef::from_array_view(([rows, c.input_dim], input)).map_err(|e| PolicyError::onnx(label, e))?;
         let outputs = self.session.run(ort::inputs![tensor]).map_err(|e| PolicyError::onnx(label, e))?;
         let (_, data) = outputs[0].try_extract_tensor::<f32>().map_err(|e| PolicyError::onnx(label, e))?;
         if data.len() != rows * c.output_dim {
-            return Err(PolicyError::onnx(label, format!("{} outputs for {rows} rows of {}", data.len(), c.output_dim)));
+            return Err(PolicyError::onnx(
+                label,
+                format!("{} outputs for {rows} rows of {}", data.len(), c.output_dim),
+            ));
         }
         self.out.clear();
         self.out.extend_from_slice(data);

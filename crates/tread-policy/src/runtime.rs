@@ -91,7 +91,9 @@ pub fn find_library() -> Result<PathBuf, PolicyError> {
 /// does not load (e.g. a version older than 1.31).
 pub fn environment() -> Result<&'static Environment, PolicyError> {
     if let Some(r) = ENV.get() {
-        return r.as_ref().map_err(|(path, message)| PolicyError::Runtime { path: path.clone(), message: message.clone() });
+        return r
+            .as_ref()
+            .map_err(|(path, message)| PolicyError::Runtime { path: path.clone(), message: message.clone() });
     }
     let path = find_library()?;
     let r = ENV.get_or_init(|| {

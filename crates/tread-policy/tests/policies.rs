@@ -15,7 +15,8 @@ fn repo() -> PathBuf {
 }
 
 fn json(path: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+        .expect("JSON")
 }
 
 fn floats(v: &Value) -> Vec<f64> {
@@ -32,7 +33,12 @@ fn onnx_outputs_match_onnx_runtime_in_python() {
         let fx = json(&f);
         let model = PolicyModel::load(&repo().join(fx["card"].as_str().expect("card"))).expect("card loads");
         let mut policy = model.session().expect("session");
-        let inputs: Vec<f32> = fx["inputs"].as_array().expect("inputs").iter().flat_map(|r| floats(r).into_iter().map(|v| v as f32)).collect();
+        let inputs: Vec<f32> = fx["inputs"]
+            .as_array()
+            .expect("inputs")
+            .iter()
+            .flat_map(|r| floats(r).into_iter().map(|v| v as f32))
+            .collect();
         let want: Vec<f64> = fx["outputs"].as_array().expect("outputs").iter().flat_map(floats).collect();
         let rows = fx["inputs"].as_array().expect("inputs").len();
         let got = policy.run(&inputs, rows).expect("runs");
@@ -95,7 +101,11 @@ fn shipped_policies_reach_goals_as_their_cards_say() {
             score.mean_cost_s,
             model.card().evaluation.mean_cost_s
         );
-        assert!((score.success_rate - card).abs() <= 0.05, "{robot_name}/{algo}: {} vs the card's {card}", score.success_rate);
+        assert!(
+            (score.success_rate - card).abs() <= 0.05,
+            "{robot_name}/{algo}: {} vs the card's {card}",
+            score.success_rate
+        );
     }
 }
 

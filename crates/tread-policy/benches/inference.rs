@@ -1,0 +1,87 @@
+//! Policy inference and the learned expansion, side by side in one run:
+//! - one query, a batched Blossom of 5 queries, and 5 single queries one after the other
+//!   (the shipped first-order SAC policy, one ONNX Runtime thread);
+//! - DIRT iterations per second with the RLC, SLC and Random expansions on one problem
+//!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field).
+//!
+//! Run: `cargo bench -p tread-policy --bench inference`.
+
+#![allow(missing_docs, reason = "criterion_group! generates undocumented functions")]
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use tread_plan::{Dirt, DirtParams, Expansion, GoalRegion, Planner, Problem, RandomExpansion, StopCondition};
+use tread_policy::{shipped, ExpansionConfig, LearnedExpansion};
+use tread_world::{citygen, CollisionChecker, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet};
+
+fn inference(c: &mut Criterion) {
+    let model = shipped::policy("first-order", "sac").unwrap().unwrap();
+    let mut policy = model.session().unwrap();
+    let n = model.card().onnx.input_dim;
+    let one: Vec<f32> = (0..n).map(|i| 0.1 * i as f32).collect();
+    let five: Vec<f32> = (0..5 * n).map(|i| 0.05 * i as f32 - 0.3).collect();
+    let mut g = c.benchmark_group("inference");
+    g.bench_function("single", |b| b.iter(|| policy.run(black_box(&one), 1).unwrap()[0]));
+    g.bench_function("blossom_5_batched", |b| b.iter(|| policy.run(black_box(&five), 5).unwrap()[0]));
+    g.bench_function("blossom_5_one_by_one", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for r in 0..5 {
+                s += policy.run(black_box(&five[r * n..(r + 1) * n]), 1).unwrap()[0];
+            }
+            s
+        })
+    });
+    g.finish();
+}
+
+const ITERS: u64 = 1000;
+
+fn dirt(c: &mut Criterion) {
+    let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
+    let params = citygen::CityParams { width: 128, height: 128, ..citygen::CityParams::default() };
+    let grid = citygen::generate(&params, 3, 0.5);
+    let checker = Arc::new(CollisionChecker::new(grid, robot.system.footprint(), 0.1));
+    let clearance = robot.system.footprint().inscribed_radius();
+    let set = ProblemSet::generate(&checker, "bench", 1, 40.0, clearance, 3).unwrap();
+    let q = &set.problems[0];
+    let goal = GoalRegion::new(q.goal.x, q.goal.y, robot.goal_radius_m);
+    let mut p = Problem::new(robot.system.clone(), checker.clone(), q.start, goal, [0.0, 0.0, 64.0, 64.0]);
+    let mparams = MedialAxisParams { clearance_m: clearance, ..MedialAxisParams::default() };
+    let field = Arc::new(
+        MedialAxisField::with_clearance(checker.grid(), checker.clearance(), (q.goal.x, q.goal.y), mparams).unwrap(),
+    );
+    p.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: robot.system.max_speed_mps() });
+    p.local_goals = Some(field);
+    let rlc = shipped::policy("first-order", "sac").unwrap().unwrap();
+    let slc = shipped::policy("first-order", "slc").unwrap().unwrap();
+    let make = |name: &str| -> Dirt<Box<dyn Expansion>> {
+        let e: Box<dyn Expansion> = match name {
+            "rlc" => Box::new(LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).unwrap()),
+            "slc" => Box::new(LearnedExpansion::new(&robot, ExpansionConfig::SLC, None, Some(&slc)).unwrap()),
+            _ => Box::new(RandomExpansion::new(robot.hold_steps)),
+        };
+        Dirt::new(DirtParams::default(), e)
+    };
+    let mut g = c.benchmark_group(format!("dirt_{ITERS}_iterations"));
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(ITERS));
+    for name in ["random", "slc", "rlc"] {
+        let out = make(name).solve(&p, &StopCondition::iterations(ITERS), 1, &mut ());
+        eprintln!(
+            "{name}: {} nodes, best cost {:?}, {} propagations",
+            out.tree.len(),
+            out.solution.as_ref().map(|s| s.cost),
+            out.propagations
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| make(name).solve(black_box(&p), &StopCondition::iterations(ITERS), 1, &mut ()).tree.len())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, inference, dirt);
+criterion_main!(benches);

@@ -7,6 +7,7 @@
 //! - `tread plan`: plan on a map with DIRT, RRT or SST; summary, JSON, PNG, rerun recording.
 //! - `tread world ...`: generate city maps and cost maps, make problem sets, render fields.
 
+mod bench;
 mod plan;
 mod propagate;
 mod world;
@@ -30,6 +31,10 @@ enum Command {
     Propagate(propagate::Args),
     /// Plan on a map: DIRT, RRT or SST, with a summary, JSON, a PNG and a rerun recording.
     Plan(Box<plan::Args>),
+    /// Experiments: run an experiment file (parallel, resumable, shardable) and report the
+    /// paper's metrics as CSVs and plots.
+    #[command(subcommand)]
+    Bench(bench::Command),
     /// Maps, cost maps, problem sets and local-goal fields: generate, render, inspect.
     #[command(subcommand)]
     World(world::Command),
@@ -76,5 +81,7 @@ fn main() -> Result<()> {
         Command::Propagate(args) => propagate::run(args),
         Command::World(cmd) => world::run(cmd),
         Command::Plan(args) => plan::run(*args),
+        Command::Bench(bench::Command::Run(args)) => bench::run(args),
+        Command::Bench(bench::Command::Report(args)) => bench::report(&args),
     }
 }

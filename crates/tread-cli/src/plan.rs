@@ -18,7 +18,7 @@ use tread_world::{
 };
 
 /// Arguments of `tread plan`.
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub struct Args {
     /// Robot: built-in (first-order, second-order, segway) or an MJCF file.
     #[arg(long, default_value = "first-order")]
@@ -115,6 +115,7 @@ fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
 }
 
 /// The world of a run: validity, cost, heuristics and what to draw.
+#[derive(Clone)]
 struct World {
     checker: Arc<CollisionChecker>,
     costmap: Option<Arc<CostMap>>,
@@ -148,7 +149,20 @@ impl Observer for Progress<'_> {
     }
 }
 
-pub(crate) fn run(args: Args) -> Result<()> {
+/// A planning problem ready to solve, as `tread plan` and `tread bench` build it.
+#[derive(Clone)]
+pub(crate) struct Prepared {
+    pub robot: Robot,
+    world: World,
+    pub problem: Problem,
+    /// Lower bound on any solution's cost.
+    pub lower: f64,
+    medial: Option<Arc<MedialAxisField>>,
+    pub preprocess_secs: f64,
+}
+
+/// Builds the world, the query, the fields and the problem that `args` describe.
+pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
     let robot = crate::resolve_robot(&args.robot)?;
     let sys = robot.system.clone();
     let fp = sys.footprint().clone();
@@ -259,6 +273,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
         }
     }
     let preprocess_secs = t_pre.elapsed().as_secs_f64();
+    Ok(Prepared { robot, world, problem, lower, medial, preprocess_secs })
+}
+
+/// The stop condition of `args` (20 000 iterations when neither budget is given).
+pub(crate) fn stop_condition(args: &Args) -> StopCondition {
     let mut stop = StopCondition {
         max_iterations: args.iterations,
         max_time: args.time.map(std::time::Duration::from_secs_f64),
@@ -268,13 +287,28 @@ pub(crate) fn run(args: Args) -> Result<()> {
     if stop.max_iterations.is_none() && stop.max_time.is_none() {
         stop.max_iterations = Some(20_000);
     }
-    let exp = expansion(&args, &robot)?;
-    let mut planner: Box<dyn Planner> = match args.planner.as_str() {
+    stop
+}
+
+/// The planner of `args` over its expansion (policies checked against the robot first).
+pub(crate) fn make_planner(args: &Args, robot: &Robot) -> Result<Box<dyn Planner>> {
+    let exp = expansion(args, robot)?;
+    Ok(match args.planner.as_str() {
         "dirt" => Box::new(Dirt::new(DirtParams { blossom: args.blossom, prune: false }, exp)),
         "rrt" => Box::new(Rrt::new(exp, 0.05)),
         "sst" => Box::new(Sst::new(SstParams { delta_bn: 2.0 * args.resolution, delta_s: args.resolution }, exp)),
         other => bail!("--planner is dirt, rrt or sst, not {other:?}"),
-    };
+    })
+}
+
+pub(crate) fn run(args: Args) -> Result<()> {
+    let Prepared { robot, world, problem, lower, medial, preprocess_secs } = prepare(&args)?;
+    let sys = robot.system.clone();
+    let fp = sys.footprint().clone();
+    let stop = stop_condition(&args);
+    let mut planner = make_planner(&args, &robot)?;
+    let start = sys.pose(&problem.start);
+    let goal = problem.goal;
     let mut recorder = match &args.record {
         Some(path) => {
             let mut r = tread_rerun::Recorder::create(path)?;

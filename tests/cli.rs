@@ -256,3 +256,66 @@ fn plan_rejects_a_start_in_collision_with_a_reason() {
     assert!(e.contains("start") && e.contains("outside the map"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
 }
+
+fn plan_json(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["plan", "--robot", "first-order", "--map", "city:1:96", "--iterations", "2000", "--seed", "4", "--json"];
+    args.extend_from_slice(extra);
+    let o = tread(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).unwrap()
+}
+
+#[test]
+fn learned_expansions_plan_and_beat_random_controls() {
+    let random = plan_json(&["--expansion", "random"]);
+    let rlc = plan_json(&["--expansion", "rlc"]);
+    let slc = plan_json(&["--expansion", "slc"]);
+    assert_eq!(rlc["solved"], true, "{rlc}");
+    assert_eq!(slc["solved"], true, "{slc}");
+    let ratio = |v: &serde_json::Value| v["cost_over_lower_bound"].as_f64().unwrap_or(f64::INFINITY);
+    assert!(ratio(&rlc) < ratio(&random), "RLC {} vs Random {}", ratio(&rlc), ratio(&random));
+    assert!(ratio(&rlc) < 1.6, "RLC within 1.6x of the lower bound: {}", ratio(&rlc));
+    // an ablation: random later controls keep the informed first plan
+    let abl = plan_json(&["--expansion", "rlc", "--later", "random"]);
+    assert_eq!(abl["expansion"], "rlc", "{abl}");
+    assert_eq!(abl["solved"], true, "{abl}");
+}
+
+#[test]
+fn a_policy_for_another_robot_is_refused_before_planning() {
+    let card = repo().join("training/policies/diff_drive_second_order/sac.card.json");
+    let o = tread(&["plan", "--robot", "first-order", "--map", "city:1:96", "--expansion", "rlc", "--rlc-policy", card.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("sac.card.json") && e.contains("SHA-256") && e.contains("input layout"), "{e}");
+    let o = tread(&["plan", "--robot", "first-order", "--expansion", "rlc", "--later", "bogus"]);
+    assert!(!o.status.success() && stderr(&o).contains("--later is rlc, slc or random"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
+    let base = std::env::temp_dir().join(format!("tread-bench-{}", std::process::id()));
+    let exp = repo().join("crates/tread-cli/experiments/city_first_order.toml");
+    let run = |dir: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["bench", "run", exp.to_str().unwrap(), "--quick", "--jobs", "2", "--out", dir.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = tread(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let (a, b) = (base.join("a"), base.join("b"));
+    let o = run(&a, &[]);
+    assert!(stdout(&o).contains("RLC,8,"), "{}", stdout(&o));
+    assert!(a.join("plots.png").is_file(), "the four-panel plot is drawn");
+    // sharded into two halves and merged: the same numbers
+    run(&b, &["--shard", "0/2", "--no-plots"]);
+    run(&b, &["--shard", "1/2", "--no-plots"]);
+    let o = tread(&["bench", "report", b.to_str().unwrap(), "--no-plots"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = |d: &std::path::Path| std::fs::read_to_string(d.join("by_iterations.csv")).unwrap();
+    assert_eq!(csv(&a), csv(&b), "same seeds, same CSV");
+    // resuming a finished sweep redoes nothing
+    let o = run(&a, &["--no-plots"]);
+    assert!(stderr(&o).contains("0 to do (24 done)"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&base).ok();
+}

@@ -391,15 +391,24 @@ fn expansion_config(args: &Args) -> Result<Option<ExpansionConfig>> {
     Ok((cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg))
 }
 
-/// A policy from a card file, or the shipped one of a built-in robot.
-fn policy_model(card: Option<&PathBuf>, robot_arg: &str, algo: &str) -> Result<Option<PolicyModel>> {
+/// A policy from a card file; else the shipped one of a built-in robot; else, for a robot from
+/// an MJCF file, `training/policies/<model name>/<algo>.card.json` in the source tree when
+/// `scripts/train` has written one there.
+fn policy_model(card: Option<&PathBuf>, robot_arg: &str, robot: &Robot, algo: &str) -> Result<Option<PolicyModel>> {
     if let Some(path) = card {
         return Ok(Some(PolicyModel::load(path)?));
     }
-    match tread_policy::shipped::policy(robot_arg, algo) {
-        Some(m) => Ok(Some(m?)),
-        None => Ok(None),
+    if let Some(m) = tread_policy::shipped::policy(robot_arg, algo) {
+        return Ok(Some(m?));
     }
+    let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../training/policies")
+        .join(robot.model.model_name())
+        .join(format!("{algo}.card.json"));
+    if local.is_file() {
+        return Ok(Some(PolicyModel::load(&local)?));
+    }
+    Ok(None)
 }
 
 /// The expansion of a run, with its policies checked against the robot before planning.
@@ -408,8 +417,8 @@ fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
         return Ok(Box::new(RandomExpansion::new(robot.hold_steps)));
     };
     let uses = |c| cfg.first == c || cfg.later == c;
-    let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), &args.robot, "sac")? } else { None };
-    let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), &args.robot, "slc")? } else { None };
+    let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), &args.robot, robot, "sac")? } else { None };
+    let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), &args.robot, robot, "slc")? } else { None };
     if uses(Controller::Rlc) && rlc.is_none() {
         bail!(
             "--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)",

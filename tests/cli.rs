@@ -258,7 +258,8 @@ fn plan_rejects_a_start_in_collision_with_a_reason() {
 }
 
 fn plan_json(extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["plan", "--robot", "first-order", "--map", "city:1:96", "--iterations", "2000", "--seed", "4", "--json"];
+    let mut args =
+        vec!["plan", "--robot", "first-order", "--map", "city:1:96", "--iterations", "2000", "--seed", "4", "--json"];
     args.extend_from_slice(extra);
     let o = tread(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -284,7 +285,17 @@ fn learned_expansions_plan_and_beat_random_controls() {
 #[test]
 fn a_policy_for_another_robot_is_refused_before_planning() {
     let card = repo().join("training/policies/diff_drive_second_order/sac.card.json");
-    let o = tread(&["plan", "--robot", "first-order", "--map", "city:1:96", "--expansion", "rlc", "--rlc-policy", card.to_str().unwrap()]);
+    let o = tread(&[
+        "plan",
+        "--robot",
+        "first-order",
+        "--map",
+        "city:1:96",
+        "--expansion",
+        "rlc",
+        "--rlc-policy",
+        card.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("sac.card.json") && e.contains("SHA-256") && e.contains("input layout"), "{e}");
@@ -297,7 +308,8 @@ fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
     let base = std::env::temp_dir().join(format!("tread-bench-{}", std::process::id()));
     let exp = repo().join("crates/tread-cli/experiments/city_first_order.toml");
     let run = |dir: &std::path::Path, extra: &[&str]| {
-        let mut args = vec!["bench", "run", exp.to_str().unwrap(), "--quick", "--jobs", "2", "--out", dir.to_str().unwrap()];
+        let mut args =
+            vec!["bench", "run", exp.to_str().unwrap(), "--quick", "--jobs", "2", "--out", dir.to_str().unwrap()];
         args.extend_from_slice(extra);
         let o = tread(&args);
         assert!(o.status.success(), "{}", stderr(&o));
@@ -315,7 +327,9 @@ fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
     let csv = |d: &std::path::Path| std::fs::read_to_string(d.join("by_iterations.csv")).unwrap();
     assert_eq!(csv(&a), csv(&b), "same seeds, same CSV");
     // resuming a finished sweep redoes nothing
-    let o = run(&a, &["--no-plots"]);
-    assert!(stderr(&o).contains("0 to do (24 done)"), "{}", stderr(&o));
+    let lines = || std::fs::read_to_string(a.join("runs.jsonl")).unwrap().lines().count();
+    assert_eq!(lines(), 24, "2 maps x 2 problems x 2 seeds x 3 variants");
+    run(&a, &["--no-plots"]);
+    assert_eq!(lines(), 24, "nothing redone");
     std::fs::remove_dir_all(&base).ok();
 }

@@ -10,6 +10,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 from .robots import load_robot  # noqa: E402
 
@@ -28,8 +29,15 @@ def training_comparison(robot: str, runs: Path, png: Path, csv_out: Path, slc_ca
     rate, vs training steps, for every algorithm with a finished run in `runs/<model name>/`, with
     the baseline and the lower bound. Also writes all points as one CSV."""
     spec = load_robot(robot)
-    folder = runs / spec.name
-    curves = {a: read_curve(folder / a / "curve.csv") for a in ("sac", "td3", "dqn") if (folder / a / "curve.csv").is_file()}
+    # run folders are named after the model (`scripts/train`) or after the name given
+    folders = [runs / spec.name, runs / str(robot)]
+    curves = {}
+    for a in ("sac", "td3", "dqn"):
+        for folder in folders:
+            if (folder / a / "curve.csv").is_file():
+                curves[a] = read_curve(folder / a / "curve.csv")
+                break
+    folder = folders[0]
     if not curves:
         raise FileNotFoundError(f"no finished runs under {folder}")
     png.parent.mkdir(parents=True, exist_ok=True)
@@ -47,6 +55,9 @@ def training_comparison(robot: str, runs: Path, png: Path, csv_out: Path, slc_ca
         ev = json.loads(card.read_text())["evaluation"]
         ax_c.axhline(ev["mean_cost_s"], color=COLOURS["slc"], ls="-.", lw=1, label="SLC (supervised, final)")
         ax_s.axhline(ev["success_rate"], color=COLOURS["slc"], ls="-.", lw=1, label="SLC (supervised, final)")
+    kfmt = matplotlib.ticker.FuncFormatter(lambda x, _: f"{x / 1000:.0f}k")
+    ax_c.xaxis.set_major_formatter(kfmt)
+    ax_s.xaxis.set_major_formatter(kfmt)
     ax_c.set_xlabel("training steps (decisions)")
     ax_c.set_ylabel("mean time to goal (s), failures at episode length")
     ax_s.set_xlabel("training steps (decisions)")

@@ -499,7 +499,7 @@ pub fn report(args: &ReportArgs) -> Result<()> {
         bail!("{}: no runs*.jsonl results", args.dir.display());
     }
     // one result per run (a resumed shard may have written one twice)
-    results.sort_by(|a, b| a.key().cmp(&b.key()));
+    results.sort_by_key(RunResult::key);
     results.dedup_by(|a, b| a.key() == b.key());
     let exp: Option<Experiment> =
         std::fs::read_to_string(args.dir.join("experiment.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
@@ -561,7 +561,7 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     for v in &variants {
         let runs: Vec<&RunResult> = results.iter().filter(|r| &r.variant == v).collect();
         let mut firsts: Vec<(u64, f64)> = runs.iter().filter_map(|r| r.trace.first().map(|t| (t.0, t.1))).collect();
-        firsts.sort_by(|a, b| a.0.cmp(&b.0));
+        firsts.sort_by_key(|a| a.0);
         let med_it = firsts.get(firsts.len() / 2).map(|f| f.0 as f64).unwrap_or(f64::NAN);
         let mut ts: Vec<f64> = firsts.iter().map(|f| f.1).collect();
         ts.sort_by(f64::total_cmp);

@@ -217,7 +217,7 @@ pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
     let validity: Arc<dyn Validity> = world.checker.clone();
     let mut problem = Problem::new(sys.clone(), validity, start, goal, [0.0, 0.0, w, h]);
     let v_max = sys.max_speed_mps();
-    let learned = expansion_config(&args)?.is_some();
+    let learned = expansion_config(args)?.is_some();
     let t_pre = std::time::Instant::now();
     let mut medial = None;
     let lower;

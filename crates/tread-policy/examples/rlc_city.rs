@@ -18,8 +18,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// (expansion, best cost) pairs.
+type Costs = Vec<(&'static str, Option<f64>)>;
+
 /// Best cost after 3 000 DIRT iterations with each expansion.
-fn compare(seed: u64) -> Result<Vec<(&'static str, Option<f64>)>, Box<dyn std::error::Error>> {
+fn compare(seed: u64) -> Result<Costs, Box<dyn std::error::Error>> {
     let robot = tread_systems::builtin::robot("first-order").expect("built in")?;
     let map = citygen::generate(&citygen::CityParams::default(), seed, 1.0);
     let checker = Arc::new(CollisionChecker::new(map, robot.system.footprint(), 0.25));

@@ -333,3 +333,26 @@ fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
     assert_eq!(lines(), 24, "nothing redone");
     std::fs::remove_dir_all(&base).ok();
 }
+
+#[test]
+fn every_experiment_files_quick_variant_runs_end_to_end() {
+    let dir = repo().join("crates/tread-cli/experiments");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
+    files.sort();
+    assert!(files.len() >= 4, "city (two vehicles), cost maps, ablations");
+    for f in files {
+        let out = std::env::temp_dir().join(format!(
+            "tread-quick-{}-{}",
+            std::process::id(),
+            f.file_stem().unwrap().to_str().unwrap()
+        ));
+        let o = tread(&["bench", "run", f.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}: {}", f.display(), stderr(&o));
+        for csv in ["summary.csv", "by_time.csv", "by_iterations.csv"] {
+            let text = std::fs::read_to_string(out.join(csv)).unwrap();
+            assert!(text.lines().count() > 3, "{}: {csv}", f.display());
+        }
+        assert!(out.join("plots.png").is_file(), "{}: plots.png", f.display());
+        std::fs::remove_dir_all(&out).ok();
+    }
+}

@@ -356,3 +356,26 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
         std::fs::remove_dir_all(&out).ok();
     }
 }
+
+#[test]
+fn plan_runs_a_segway_scene_by_name() {
+    let o = tread(&[
+        "plan",
+        "--scene",
+        "corridor",
+        "--expansion",
+        "rlc",
+        "--blossom",
+        "1",
+        "--iterations",
+        "300",
+        "--first-solution",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["solved"], true, "{v}");
+    assert_eq!(v["robot"], "segway_corridor");
+    let o = tread(&["plan", "--scene", "no_such_scene"]);
+    assert!(!o.status.success() && stderr(&o).contains("built-in: corridor, pillars, gap"), "{}", stderr(&o));
+}

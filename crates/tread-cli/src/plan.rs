@@ -14,7 +14,7 @@ use tread_policy::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, Pol
 use tread_systems::Robot;
 use tread_world::{
     check_pose, lower_bound, lower_bound_on_cost_map, CollisionChecker, CostField, CostFieldCostToGo, CostMap,
-    CostMapCost, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet,
+    CostMapCost, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, OccupancyGrid, ProblemSet,
 };
 
 /// Arguments of `tread plan`.
@@ -26,6 +26,11 @@ pub struct Args {
     /// Obstacle map: a `.map` file or `city:SEED[:SIZE]`.
     #[arg(long, default_value = "city:1")]
     map: String,
+    /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap` (the Segway's built-in
+    /// scenes) or a scene MJCF file. The robot is the scene's (simulated with its obstacles), the
+    /// grid is derived from the scene's geoms, and the start and goal default to the scene's.
+    #[arg(long, conflicts_with_all = ["costmap"])]
+    scene: Option<String>,
     /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
     #[arg(long)]
     costmap: Option<String>,
@@ -163,28 +168,49 @@ pub(crate) struct Prepared {
 
 /// Builds the world, the query, the fields and the problem that `args` describe.
 pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
-    let robot = crate::resolve_robot(&args.robot)?;
+    let scene = args.scene.as_deref().map(load_scene_arg).transpose()?;
+    let robot = match &scene {
+        Some((r, _)) => r.clone(),
+        None => crate::resolve_robot(&args.robot)?,
+    };
     let sys = robot.system.clone();
     let fp = sys.footprint().clone();
     let gap = 0.25 * args.resolution.min(1.0);
-    let world = match &args.costmap {
-        Some(spec) => {
-            let m = Arc::new(crate::world::load_costmap(spec, args.resolution)?);
-            World {
-                checker: Arc::new(CollisionChecker::new(m.impassable(), &fp, gap)),
-                costmap: Some(m),
-                name: spec.clone(),
-            }
+    let world = if let Some((_, sc)) = &scene {
+        let res = sc.resolution_m;
+        let [x0, y0, x1, y1] = sc.workspace;
+        if x0 != 0.0 || y0 != 0.0 {
+            bail!("scene {}: tread:workspace must start at 0 0", sc.name);
         }
-        None => {
-            let g = crate::world::load_map(&args.map, args.resolution)?;
-            World { checker: Arc::new(CollisionChecker::new(g, &fp, gap)), costmap: None, name: args.map.clone() }
+        let (w, h) = (((x1 / res).round() as usize).max(1), ((y1 / res).round() as usize).max(1));
+        let grid = OccupancyGrid::from_fn(w, h, res, |x, y| sc.blocks_cell(x, y, res));
+        World {
+            checker: Arc::new(CollisionChecker::new(grid, &fp, 0.25 * res)),
+            costmap: None,
+            name: format!("scene:{}", sc.name),
+        }
+    } else {
+        match &args.costmap {
+            Some(spec) => {
+                let m = Arc::new(crate::world::load_costmap(spec, args.resolution)?);
+                World {
+                    checker: Arc::new(CollisionChecker::new(m.impassable(), &fp, gap)),
+                    costmap: Some(m),
+                    name: spec.clone(),
+                }
+            }
+            None => {
+                let g = crate::world::load_map(&args.map, args.resolution)?;
+                World { checker: Arc::new(CollisionChecker::new(g, &fp, gap)), costmap: None, name: args.map.clone() }
+            }
         }
     };
     let frame = *world.checker.grid().frame();
     let (w, h) = frame.extent_m();
     // the query
+    let scene_query = scene.as_ref().and_then(|(_, sc)| Some((sc.start?, sc.goal?)));
     let (start, goal_xy) = match (&args.start, &args.goal, &args.problems) {
+        (None, None, None) if scene_query.is_some() => scene_query.expect("checked"),
         (Some(s), Some(g), _) => {
             let s = parse(s, 3, "--start")?;
             let g = parse(g, 2, "--goal")?;
@@ -274,6 +300,14 @@ pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
     }
     let preprocess_secs = t_pre.elapsed().as_secs_f64();
     Ok(Prepared { robot, world, problem, lower, medial, preprocess_secs })
+}
+
+/// A scene by built-in name (`mjcf/scenes/segway_<name>.xml`) or file.
+fn load_scene_arg(spec: &str) -> Result<(Robot, tread_systems::Scene)> {
+    let builtin = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../mjcf/scenes/segway_{spec}.xml"));
+    let path = if builtin.is_file() { builtin } else { PathBuf::from(spec) };
+    tread_systems::load_scene(&path)
+        .with_context(|| format!("scene {spec:?} (built-in: corridor, pillars, gap; or a scene MJCF file)"))
 }
 
 /// The stop condition of `args` (20 000 iterations when neither budget is given).
@@ -398,8 +432,17 @@ fn policy_model(card: Option<&PathBuf>, robot_arg: &str, robot: &Robot, algo: &s
     if let Some(path) = card {
         return Ok(Some(PolicyModel::load(path)?));
     }
-    if let Some(m) = tread_policy::shipped::policy(robot_arg, algo) {
-        return Ok(Some(m?));
+    if let Some(m) =
+        tread_policy::shipped::policy(robot_arg, algo).or_else(|| tread_policy::shipped::for_robot(robot, algo))
+    {
+        let m = m?;
+        // a built-in name picks its policy; a scene or file robot only one trained on its model
+        if m.card().robot.sha256 == robot.model_sha256 {
+            return Ok(Some(m));
+        }
+        if let Some(m) = tread_policy::shipped::for_robot(robot, algo) {
+            return Ok(Some(m?));
+        }
     }
     let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../training/policies")

@@ -151,6 +151,23 @@ pub struct LearnedExpansion {
     failures: u64,
 }
 
+/// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away: a local
+/// goal closer than the controller's shortest training goal would be reached at once (on fine
+/// grids φ can point to a neighbouring cell). At most 64 hops.
+fn informed_goal(field: &dyn tread_core::LocalGoals, pose: &Pose2, min_m: f64) -> Option<[f64; 2]> {
+    let mut g = field.local_goal(pose)?;
+    for _ in 0..64 {
+        if (g[0] - pose.x).hypot(g[1] - pose.y) >= min_m {
+            break;
+        }
+        match field.local_goal(&Pose2::new(g[0], g[1], pose.theta)) {
+            Some(n) if n != g => g = n,
+            _ => break,
+        }
+    }
+    Some(g)
+}
+
 /// A random control held for a random number of steps in `hold` (inclusive).
 fn random_plan(system: &dyn System, hold: (u32, u32), rng: &mut ChaCha8Rng, control: &mut [f64], plan: &mut Plan) {
     system.control_bounds().sample_into(rng, control);
@@ -325,7 +342,10 @@ impl Expansion for LearnedExpansion {
                 continue;
             };
             let informed = if i == 0 && self.cfg.first_goal == FirstGoal::Informed {
-                ctx.problem.local_goals.as_ref().and_then(|f| f.local_goal(&ctx.pose))
+                ctx.problem
+                    .local_goals
+                    .as_ref()
+                    .and_then(|f| informed_goal(&**f, &ctx.pose, learned.goal_distance_m[0]))
             } else {
                 None
             };

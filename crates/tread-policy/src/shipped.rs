@@ -31,3 +31,15 @@ pub fn policy(robot: &str, algo: &str) -> Option<Result<PolicyModel, PolicyError
         .find(|(r, a, _, _)| *r == robot && *a == algo)
         .map(|(r, a, card, onnx)| PolicyModel::from_bytes(card, onnx, &format!("shipped {r}/{a}")))
 }
+
+/// The shipped policy `algo` trained on this robot's model file (matched by its SHA-256), e.g.
+/// the Segway's inside any scene that includes the Segway's file.
+///
+/// # Errors
+/// As [`policy`].
+pub fn for_robot(robot: &tread_systems::Robot, algo: &str) -> Option<Result<PolicyModel, PolicyError>> {
+    POLICIES.iter().find_map(|(r, a, card, _)| {
+        let matches = *a == algo && crate::Card::parse(card, r).is_ok_and(|c| c.robot.sha256 == robot.model_sha256);
+        matches.then(|| policy(r, a).expect("listed"))
+    })
+}

@@ -37,6 +37,7 @@ pub struct MujocoSystem {
     max_speed: f64,
     max_tilt: Option<f64>,
     name: String,
+    obstacle_geom: Arc<[bool]>,
 }
 
 impl std::fmt::Debug for MujocoSystem {
@@ -78,7 +79,12 @@ impl MujocoSystem {
             "" => "mujoco".to_owned(),
             n => n.to_owned(),
         };
+        // obstacles: world-body geoms other than planes (the floor); touching one is invalid
+        let obstacle_geom: Arc<[bool]> = (0..model.ngeom())
+            .map(|g| model.geom_body(g) == 0 && model.geom_kind(g) != tread_mujoco::GeomKind::Plane)
+            .collect();
         Ok(MujocoSystem {
+            obstacle_geom,
             layout: model.state_layout(),
             model,
             controls,
@@ -118,7 +124,14 @@ impl MujocoSystem {
             substeps: self.substeps,
             pose_map: self.pose_map,
             max_tilt: self.max_tilt,
+            obstacles: self.obstacle_geom.iter().any(|&o| o).then(|| self.obstacle_geom.clone()),
         })
+    }
+
+    /// Whether geom `g` is an obstacle (a world-body geom other than a plane): a MuJoCo contact
+    /// between the robot and one makes the state invalid.
+    pub fn is_obstacle_geom(&self, g: usize) -> bool {
+        self.obstacle_geom.get(g).copied().unwrap_or(false)
     }
 }
 
@@ -234,6 +247,7 @@ pub struct MujocoPropagator {
     substeps: usize,
     pose_map: PoseMap,
     max_tilt: Option<f64>,
+    obstacles: Option<Arc<[bool]>>,
 }
 
 impl MujocoPropagator {
@@ -257,6 +271,23 @@ impl MujocoPropagator {
                     state_index: index,
                     reason: InvalidReason::Rule(format!("base tilted {tilt:.3} rad > tread:max_tilt {limit}")),
                 });
+            }
+        }
+        // contacts are those of the last step (a restored start state has none computed yet)
+        if let (Some(obs), true) = (&self.obstacles, index > 0) {
+            for i in 0..d.ncon() {
+                let (a, b) = d.contact_geoms(i);
+                let (oa, ob) = (obs[a], obs[b]);
+                // obstacle against a robot geom (world geoms never collide with each other)
+                let robot_geom = |g: usize| d.model().geom_body(g) != 0;
+                if (oa && robot_geom(b)) || (ob && robot_geom(a)) {
+                    let (o, r) = if oa { (a, b) } else { (b, a) };
+                    let name = |g| d.model().name(tread_mujoco::ObjectKind::Geom, g).unwrap_or("?").to_owned();
+                    return Err(Invalid {
+                        state_index: index,
+                        reason: InvalidReason::Rule(format!("robot geom {:?} touches obstacle {:?}", name(r), name(o))),
+                    });
+                }
             }
         }
         Ok(())

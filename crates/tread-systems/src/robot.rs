@@ -71,12 +71,12 @@ pub fn load_robot_str(xml: &str) -> Result<Robot, RobotError> {
     build(Arc::new(Model::from_xml_str(xml)?), xml.as_bytes())
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError> {
+pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError> {
     let origin = model.origin().to_owned();
     let kind = match model.text("tread:system") {
         Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,

@@ -108,6 +108,20 @@ impl OccupancyGrid {
         OccupancyGrid { frame, blocked: vec![false; frame.len()] }
     }
 
+    /// A grid whose cell `(ix, iy)` is blocked when `blocked(x, y)` holds at its centre (world
+    /// metres; the grid starts at the origin).
+    pub fn from_fn(width: usize, height: usize, resolution_m: f64, blocked: impl Fn(f64, f64) -> bool) -> Self {
+        let frame = GridFrame { width, height, resolution_m };
+        let cells = (0..frame.len())
+            .map(|i| {
+                let (ix, iy) = frame.coords(i);
+                let (x, y) = frame.center(ix, iy);
+                blocked(x, y)
+            })
+            .collect();
+        OccupancyGrid { frame, blocked: cells }
+    }
+
     /// The grid's frame.
     pub fn frame(&self) -> &GridFrame {
         &self.frame

@@ -158,7 +158,8 @@ pub struct Experiment {
     #[serde(default = "one")]
     pub resolution: f64,
     /// Maps: `shared:FILE` (in the shared Moving AI folder), `city:SEED:SIZE`, a `.map` file,
-    /// `terrain:SEED` or `costmap:FILE` (cost maps).
+    /// `terrain:SEED` or `costmap:FILE` (cost maps), `scene:NAME` (a MuJoCo scene; its own
+    /// start and goal are problem 0, so use `problems = 1`).
     pub maps: Vec<String>,
     /// Used instead of `maps` when a `shared:` map is absent.
     #[serde(default)]
@@ -237,6 +238,8 @@ impl Experiment {
             vec!["--costmap".into(), map.to_owned()]
         } else if let Some(f) = map.strip_prefix("costmap:") {
             vec!["--costmap".into(), file(f)]
+        } else if let Some(sc) = map.strip_prefix("scene:") {
+            vec!["--scene".into(), sc.to_owned()]
         } else if map.starts_with("city:") {
             vec!["--map".into(), map.to_owned()]
         } else {

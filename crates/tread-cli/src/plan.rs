@@ -425,24 +425,16 @@ fn expansion_config(args: &Args) -> Result<Option<ExpansionConfig>> {
     Ok((cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg))
 }
 
-/// A policy from a card file; else the shipped one of a built-in robot; else, for a robot from
-/// an MJCF file, `training/policies/<model name>/<algo>.card.json` in the source tree when
+/// A policy from a card file; else the shipped one trained on this robot's model (matched by
+/// its SHA-256: the built-in robots, and scenes that include them); else, for a robot from an
+/// MJCF file, `training/policies/<model name>/<algo>.card.json` in the source tree when
 /// `scripts/train` has written one there.
-fn policy_model(card: Option<&PathBuf>, robot_arg: &str, robot: &Robot, algo: &str) -> Result<Option<PolicyModel>> {
+fn policy_model(card: Option<&PathBuf>, robot: &Robot, algo: &str) -> Result<Option<PolicyModel>> {
     if let Some(path) = card {
         return Ok(Some(PolicyModel::load(path)?));
     }
-    if let Some(m) =
-        tread_policy::shipped::policy(robot_arg, algo).or_else(|| tread_policy::shipped::for_robot(robot, algo))
-    {
-        let m = m?;
-        // a built-in name picks its policy; a scene or file robot only one trained on its model
-        if m.card().robot.sha256 == robot.model_sha256 {
-            return Ok(Some(m));
-        }
-        if let Some(m) = tread_policy::shipped::for_robot(robot, algo) {
-            return Ok(Some(m?));
-        }
+    if let Some(m) = tread_policy::shipped::for_robot(robot, algo) {
+        return Ok(Some(m?));
     }
     let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../training/policies")
@@ -461,9 +453,9 @@ fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
     };
     let uses = |c| cfg.first == c || cfg.later == c;
     let rlc =
-        if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), &args.robot, robot, "sac")? } else { None };
+        if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), robot, "sac")? } else { None };
     let slc =
-        if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), &args.robot, robot, "slc")? } else { None };
+        if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), robot, "slc")? } else { None };
     if uses(Controller::Rlc) && rlc.is_none() {
         bail!(
             "--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)",

@@ -452,10 +452,8 @@ fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
         return Ok(Box::new(RandomExpansion::new(robot.hold_steps)));
     };
     let uses = |c| cfg.first == c || cfg.later == c;
-    let rlc =
-        if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), robot, "sac")? } else { None };
-    let slc =
-        if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), robot, "slc")? } else { None };
+    let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), robot, "sac")? } else { None };
+    let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), robot, "slc")? } else { None };
     if uses(Controller::Rlc) && rlc.is_none() {
         bail!(
             "--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)",

@@ -108,9 +108,10 @@ impl<E: Expansion> Planner for Dirt<E> {
             state.clear();
             state.extend_from_slice(tree.state(sel));
             if stored[sel.index()].is_empty() {
-                let k = if expanded[sel.index()] { 1 } else { self.params.blossom.max(1) };
+                let k_first = !expanded[sel.index()];
+                let k = if k_first { self.params.blossom.max(1) } else { 1 };
                 expanded[sel.index()] = true;
-                let ctx = ExpansionContext { problem, pose: tree.node(sel).pose };
+                let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: k_first };
                 self.expansion.propose(&ctx, &state, k, &mut rng, &mut plans);
                 for plan in &plans {
                     let slot = pool.take();

@@ -14,6 +14,10 @@ pub struct ExpansionContext<'a> {
     pub problem: &'a Problem,
     /// The node's workspace pose.
     pub pose: Pose2,
+    /// Whether this is the node's first expansion. DIRT asks for the informed plan only then: a
+    /// deterministic controller toward the same informed goal would repeat the same edge on
+    /// every later expansion of the node. RRT and SST always pass `true`.
+    pub first_expansion: bool,
 }
 
 /// Proposes the plans of new edges out of a node.

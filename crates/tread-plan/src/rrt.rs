@@ -47,7 +47,7 @@ impl<E: Expansion> Planner for Rrt<E> {
             let near = NodeId(near);
             state.clear();
             state.extend_from_slice(tree.state(near));
-            let ctx = ExpansionContext { problem, pose: tree.node(near).pose };
+            let ctx = ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
             if !build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)

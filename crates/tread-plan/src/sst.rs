@@ -71,7 +71,7 @@ impl<E: Expansion> Planner for Sst<E> {
                 .unwrap_or_else(|| NodeId(active.nearest(s).expect("the root stays active").0));
             state.clear();
             state.extend_from_slice(tree.state(sel));
-            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose };
+            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
             if !build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)

@@ -28,13 +28,14 @@ pub enum FirstGoal {
 }
 
 /// What makes a plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Controller {
     /// The RL policy, closed-loop toward the local goal (RLC).
     Rlc,
     /// The supervised plan predictor toward the local goal (SLC).
     Slc,
     /// A random control held for a random number of steps (no local goal).
+    #[default]
     Random,
 }
 
@@ -128,6 +129,7 @@ struct Job {
     state: Vec<f64>,
     steps: u32,
     active: bool,
+    controller: Controller,
 }
 
 /// The learned Blossom expansion. One per planner thread (it owns inference sessions).
@@ -327,8 +329,12 @@ impl Expansion for LearnedExpansion {
         reset_plans(out, k, dim);
         self.jobs.resize_with(k, Job::default);
         for (i, plan) in out.iter_mut().enumerate() {
-            let c = if i == 0 { self.cfg.first } else { self.cfg.later };
+            // the informed plan only on a node's first expansion: a deterministic controller toward
+            // the same φ goal would repeat the same edge on every later one
+            let informed_slot = i == 0 && ctx.first_expansion;
+            let c = if informed_slot { self.cfg.first } else { self.cfg.later };
             let job = &mut self.jobs[i];
+            job.controller = c;
             job.index = i;
             job.active = false;
             job.steps = 0;
@@ -341,7 +347,7 @@ impl Expansion for LearnedExpansion {
                 random_plan(&*self.system, self.hold_steps, rng, &mut self.control, plan);
                 continue;
             };
-            let informed = if i == 0 && self.cfg.first_goal == FirstGoal::Informed {
+            let informed = if informed_slot && self.cfg.first_goal == FirstGoal::Informed {
                 ctx.problem
                     .local_goals
                     .as_ref()
@@ -366,8 +372,7 @@ impl Expansion for LearnedExpansion {
             for _ in 0..=self.max_steps {
                 self.batch.clear();
                 for (i, job) in self.jobs.iter().enumerate() {
-                    let c = if i == 0 { self.cfg.first } else { self.cfg.later };
-                    if job.active && c == which {
+                    if job.active && job.controller == which {
                         self.batch.push(i);
                     }
                 }

@@ -45,7 +45,7 @@ fn rlc_first_plan_reaches_the_informed_goal_and_the_rest_scatter() {
     for name in ["first-order", "second-order"] {
         let goal = [1.5, -1.0];
         let (robot, problem, mut exp) = setup(name, ExpansionConfig::RLC, goal);
-        let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0) };
+        let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
         let mut plans = Vec::new();
         exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(3), &mut plans);
         assert_eq!(plans.len(), 5);
@@ -70,7 +70,7 @@ fn rlc_first_plan_reaches_the_informed_goal_and_the_rest_scatter() {
 fn slc_first_plan_heads_for_the_informed_goal() {
     let goal = [2.0, 0.5];
     let (robot, problem, mut exp) = setup("first-order", ExpansionConfig::SLC, goal);
-    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0) };
+    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
     let mut plans = Vec::new();
     exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(3), &mut plans);
     let e = end_of(&robot, &problem.start, &plans[0]);
@@ -84,7 +84,7 @@ fn slc_first_plan_heads_for_the_informed_goal() {
 fn same_seed_same_blossom_and_ablations_switch_the_parts() {
     let goal = [1.0, 1.0];
     let (_, problem, mut exp) = setup("second-order", ExpansionConfig::RLC, goal);
-    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0) };
+    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
     let (mut a, mut b) = (Vec::new(), Vec::new());
     exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut a);
     exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut b);
@@ -106,7 +106,7 @@ fn same_seed_same_blossom_and_ablations_switch_the_parts() {
 }
 
 fn ctx_for(problem: &Problem) -> ExpansionContext<'_> {
-    ExpansionContext { problem, pose: Pose2::new(0.0, 0.0, 0.0) }
+    ExpansionContext { problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true }
 }
 
 #[test]

@@ -348,7 +348,7 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
         ));
         let o = tread(&["bench", "run", f.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}: {}", f.display(), stderr(&o));
-        for csv in ["summary.csv", "by_time.csv", "by_iterations.csv"] {
+        for csv in ["summary.csv", "summary_by_map.csv", "by_time.csv", "by_iterations.csv"] {
             let text = std::fs::read_to_string(out.join(csv)).unwrap();
             assert!(text.lines().count() > 3, "{}: {csv}", f.display());
         }
@@ -358,7 +358,10 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
 }
 
 #[test]
-fn plan_runs_a_segway_scene_by_name() {
+fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, rrd) = (dir.join("scene3d.png"), dir.join("scene.rrd"));
     let o = tread(&[
         "plan",
         "--scene",
@@ -371,11 +374,39 @@ fn plan_runs_a_segway_scene_by_name() {
         "300",
         "--first-solution",
         "--json",
+        "--png-3d",
+        png.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(v["solved"], true, "{v}");
     assert_eq!(v["robot"], "segway_corridor");
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000, "{} bytes", bytes.len());
+    if let Some(rerun) = rerun_cli() {
+        let out = std::process::Command::new(&rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+        assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
+        let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(&rrd).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        // the chassis moves on the sim_time timeline; the tree and the obstacles are on the floor
+        for needle in ["world3d/robot/00_chassis", "world3d/tree", "world3d/obstacles/00_inner_block", "sim_time"] {
+            assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
+        }
+        // one chassis pose per planner step of the solution: its chunks hold many rows
+        let out = std::process::Command::new(&rerun).args(["rrd", "print"]).arg(&rrd).output().unwrap();
+        let rows: usize = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.contains("/world3d/robot/00_chassis") && l.contains("Transform3D:translation"))
+            .filter_map(|l| l.split(" with ").nth(1)?.split(' ').next()?.parse::<usize>().ok())
+            .sum();
+        assert!(rows >= 10, "{rows} chassis poses in the recording");
+    }
+    // --png-3d needs a scene
+    let o = tread(&["plan", "--map", "city:1:64", "--iterations", "10", "--png-3d", png.to_str().unwrap()]);
+    assert!(!o.status.success() && stderr(&o).contains("--scene"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
     let o = tread(&["plan", "--scene", "no_such_scene"]);
     assert!(!o.status.success() && stderr(&o).contains("built-in: corridor, pillars, gap"), "{}", stderr(&o));
 }

@@ -340,6 +340,13 @@ impl Model {
         unsafe { *(self.raw().geom_size.add(3 * i) as *const [f64; 3]) }
     }
 
+    /// Colour of geom `i` (`geom_rgba`, 0..1 each).
+    pub fn geom_rgba(&self, i: usize) -> [f32; 4] {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_rgba has 4*ngeom entries.
+        unsafe { *(self.raw().geom_rgba.add(4 * i) as *const [f32; 4]) }
+    }
+
     /// Bounding-sphere radius of geom `i` (`geom_rbound`).
     pub fn geom_rbound(&self, i: usize) -> f64 {
         assert!(i < self.ngeom(), "geom {i} out of range");

@@ -558,37 +558,55 @@ pub fn report(args: &ReportArgs) -> Result<()> {
             by_t.push_str(&format!("{v},{g:.6},{n},{},{},{}\n", fmt(s), fmt(c), fmt(l)));
         }
     }
-    let mut summary = String::from(
-        "variant,runs,solved,median_first_solution_iteration,median_first_solution_secs,normalised_cost,cost_over_lower_bound,iterations_per_sec\n",
-    );
+    let header = "runs,solved,median_first_solution_iteration,median_first_solution_secs,normalised_cost,cost_over_lower_bound,iterations_per_sec";
+    let mut summary = format!("variant,{header}\n");
+    let mut by_map = format!("map,variant,{header}\n");
+    let maps: Vec<String> =
+        results.iter().map(|r| r.map.clone()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
     for v in &variants {
         let runs: Vec<&RunResult> = results.iter().filter(|r| &r.variant == v).collect();
-        let mut firsts: Vec<(u64, f64)> = runs.iter().filter_map(|r| r.trace.first().map(|t| (t.0, t.1))).collect();
-        firsts.sort_by_key(|a| a.0);
-        let med_it = firsts.get(firsts.len() / 2).map(|f| f.0 as f64).unwrap_or(f64::NAN);
-        let mut ts: Vec<f64> = firsts.iter().map(|f| f.1).collect();
-        ts.sort_by(f64::total_cmp);
-        let med_t = ts.get(ts.len() / 2).copied().unwrap_or(f64::NAN);
-        let (n, s, c, l) = metric(&|r| r.cost.unwrap_or(f64::INFINITY), v);
-        let ips =
-            runs.iter().map(|r| r.iterations as f64).sum::<f64>() / runs.iter().map(|r| r.secs).sum::<f64>().max(1e-9);
-        summary.push_str(&format!(
-            "{v},{n},{},{},{},{},{},{ips:.0}\n",
-            (s * n as f64).round(),
-            fmt(med_it),
-            fmt(med_t),
-            fmt(c),
-            fmt(l)
-        ));
+        summary.push_str(&format!("{v},{}\n", summary_row(&runs, &best)));
+    }
+    for m in &maps {
+        for v in &variants {
+            let runs: Vec<&RunResult> = results.iter().filter(|r| &r.variant == v && &r.map == m).collect();
+            by_map.push_str(&format!("{m},{v},{}\n", summary_row(&runs, &best)));
+        }
     }
     std::fs::write(args.dir.join("by_iterations.csv"), by_it)?;
     std::fs::write(args.dir.join("by_time.csv"), by_t)?;
     std::fs::write(args.dir.join("summary.csv"), &summary)?;
+    std::fs::write(args.dir.join("summary_by_map.csv"), &by_map)?;
     print!("{summary}");
     if !args.no_plots {
         plots(&args.dir, exp.as_ref().map_or("experiment", |e| e.name.as_str()))?;
     }
     Ok(())
+}
+
+/// One summary line (without the labels) over `runs`: how many, how many solved, the median
+/// first solution (iterations and seconds, over the solved runs), the mean normalised cost and
+/// cost / lower bound of the final solutions, and iterations per second.
+fn summary_row(runs: &[&RunResult], best: &BTreeMap<(String, usize), f64>) -> String {
+    let fmt = |x: f64| if x.is_finite() { format!("{x:.6}") } else { String::new() };
+    let mut firsts: Vec<(u64, f64)> = runs.iter().filter_map(|r| r.trace.first().map(|t| (t.0, t.1))).collect();
+    firsts.sort_by_key(|a| a.0);
+    let med_it = firsts.get(firsts.len() / 2).map_or(f64::NAN, |f| f.0 as f64);
+    let mut ts: Vec<f64> = firsts.iter().map(|f| f.1).collect();
+    ts.sort_by(f64::total_cmp);
+    let med_t = ts.get(ts.len() / 2).copied().unwrap_or(f64::NAN);
+    let (mut solved, mut norm, mut lb) = (0usize, 0.0, 0.0);
+    for r in runs {
+        if let Some(c) = r.cost {
+            solved += 1;
+            norm += c / best[&(r.map.clone(), r.problem)];
+            lb += c / r.lower_bound;
+        }
+    }
+    let mean = |x: f64| if solved > 0 { x / solved as f64 } else { f64::NAN };
+    let ips =
+        runs.iter().map(|r| r.iterations as f64).sum::<f64>() / runs.iter().map(|r| r.secs).sum::<f64>().max(1e-9);
+    format!("{},{solved},{},{},{},{},{ips:.0}", runs.len(), fmt(med_it), fmt(med_t), fmt(mean(norm)), fmt(mean(lb)))
 }
 
 /// Draws the four-panel figure with `viz/plots/bench_plots.py` in the project's venv.

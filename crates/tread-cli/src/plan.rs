@@ -102,9 +102,14 @@ pub struct Args {
     /// Longer side of the PNG in pixels.
     #[arg(long, default_value_t = 1024)]
     png_size: u32,
-    /// Record the map, field, growing tree and solution to this rerun file (.rrd).
+    /// Record the map, field, growing tree and solution to this rerun file (.rrd). A scene adds a
+    /// 3D view: the robot's bodies along the solution, the tree on the floor.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// With --scene: draw the 3D view (obstacles, the robot's bodies along the solution, the tree
+    /// projected on the floor) to this PNG.
+    #[arg(long)]
+    png_3d: Option<PathBuf>,
 }
 
 fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
@@ -164,6 +169,8 @@ pub(crate) struct Prepared {
     pub lower: f64,
     medial: Option<Arc<MedialAxisField>>,
     pub preprocess_secs: f64,
+    /// The MuJoCo scene, when the world is one.
+    scene: Option<tread_systems::Scene>,
 }
 
 /// Builds the world, the query, the fields and the problem that `args` describe.
@@ -299,7 +306,7 @@ pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
         }
     }
     let preprocess_secs = t_pre.elapsed().as_secs_f64();
-    Ok(Prepared { robot, world, problem, lower, medial, preprocess_secs })
+    Ok(Prepared { robot, world, problem, lower, medial, preprocess_secs, scene: scene.map(|(_, sc)| sc) })
 }
 
 /// A scene by built-in name (`mjcf/scenes/segway_<name>.xml`) or file.
@@ -336,7 +343,10 @@ pub(crate) fn make_planner(args: &Args, robot: &Robot) -> Result<Box<dyn Planner
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
-    let Prepared { robot, world, problem, lower, medial, preprocess_secs } = prepare(&args)?;
+    let Prepared { robot, world, problem, lower, medial, preprocess_secs, scene } = prepare(&args)?;
+    if args.png_3d.is_some() && scene.is_none() {
+        bail!("--png-3d draws a MuJoCo scene: give --scene");
+    }
     let sys = robot.system.clone();
     let fp = sys.footprint().clone();
     let stop = stop_condition(&args);
@@ -370,11 +380,44 @@ pub(crate) fn run(args: Args) -> Result<()> {
         None => None,
     };
     let path_poses: Option<Vec<Pose2>> = replay.as_ref().map(|t| t.states().map(|s| sys.pose(s)).collect());
+    let views = match &scene {
+        Some(sc) if recorder.is_some() || args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay.as_ref())?),
+        _ => None,
+    };
     if let Some(r) = recorder.as_mut() {
         if let Some(p) = &path_poses {
             r.log_solution_path(p, out.iterations)?;
         }
+        if let Some(v) = &views {
+            r.log_obstacles_3d(v.workspace, &v.obstacles)?;
+            r.log_tree_3d(&out.tree, path_poses.as_deref())?;
+            if !v.frames.is_empty() {
+                r.log_robot_motion(&v.robot, &v.frames)?;
+            }
+        }
         r.finish()?;
+    }
+    if let (Some(png), Some(v)) = (&args.png_3d, &views) {
+        // the robot every ~1 s along the solution, and at its end
+        let step = v.frames.get(1).map_or(1.0, |f| f.0 - v.frames[0].0);
+        let every = ((1.0 / step).round() as usize).max(1);
+        let mut snapshots: Vec<Vec<tread_core::Pose3>> = v.frames.iter().step_by(every).map(|f| f.1.clone()).collect();
+        if let Some(last) = v.frames.last() {
+            if (v.frames.len() - 1) % every != 0 {
+                snapshots.push(last.1.clone());
+            }
+        }
+        let view = tread_pictures::Scene3d {
+            workspace: v.workspace,
+            obstacles: &v.obstacles,
+            robot: &v.robot,
+            snapshots: &snapshots,
+            tree: Some(&out.tree),
+            solution: path_poses.as_deref(),
+            goal: Some((goal.x, goal.y, goal.radius_m)),
+        };
+        let (canvas, _) = tread_pictures::scene_3d_picture(&view, &tread_pictures::Camera::default(), args.png_size);
+        canvas.save(png)?;
     }
     if let Some(png) = &args.png {
         let bg = match &world.costmap {
@@ -388,6 +431,31 @@ pub(crate) fn run(args: Args) -> Result<()> {
         eprintln!("no solution within the budget");
     }
     Ok(())
+}
+
+/// What the 3D views of a scene show: its obstacles, and the robot's solids posed at every state
+/// of the replayed solution.
+struct SceneViews {
+    workspace: [f64; 4],
+    obstacles: Vec<(tread_core::Solid, tread_core::Pose3)>,
+    robot: Vec<tread_core::Solid>,
+    frames: Vec<(f64, Vec<tread_core::Pose3>)>,
+}
+
+impl SceneViews {
+    fn new(robot: &Robot, scene: &tread_systems::Scene, replay: Option<&tread_core::Trajectory>) -> Result<Self> {
+        let mut solids = tread_systems::Solids::new(robot.model.clone())?;
+        let obstacles = solids.obstacles()?;
+        let mut frames = Vec::new();
+        if let Some(t) = replay {
+            for (i, state) in t.states().enumerate() {
+                let mut poses = Vec::new();
+                solids.robot_poses(state, &mut poses).context("posing the robot along the solution")?;
+                frames.push((i as f64 * t.step_secs(), poses));
+            }
+        }
+        Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames })
+    }
 }
 
 fn controller(s: &str, flag: &str) -> Result<Controller> {

@@ -29,6 +29,7 @@ mod footprint;
 mod plan;
 mod pose;
 mod problem;
+mod solid;
 mod system;
 mod trajectory;
 
@@ -38,5 +39,6 @@ pub use footprint::Footprint;
 pub use plan::{Plan, Segment};
 pub use pose::{wrap_angle, Pose2};
 pub use problem::{AlwaysValid, CostToGo, LocalGoals, Validity};
+pub use solid::{Pose3, Solid, SolidShape};
 pub use system::{Invalid, InvalidReason, Propagator, System};
 pub use trajectory::Trajectory;

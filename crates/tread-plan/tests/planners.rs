@@ -183,3 +183,44 @@ fn dirt_solves_nine_of_ten_problems_on_the_shared_boston_map() {
     }
     assert!(solved >= 9, "DIRT+Random solved {solved} of 10 within {budget} iterations");
 }
+
+/// Random controls that note, per node pose, how often DIRT offered the informed (first) slot.
+struct Counting {
+    inner: RandomExpansion,
+    first_offers: std::collections::HashMap<[u64; 3], (u32, u32)>,
+}
+
+impl tread_plan::Expansion for Counting {
+    fn name(&self) -> &str {
+        "counting"
+    }
+    fn propose(
+        &mut self,
+        ctx: &tread_plan::ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut rand_chacha::ChaCha8Rng,
+        out: &mut Vec<tread_core::Plan>,
+    ) {
+        let key = [ctx.pose.x.to_bits(), ctx.pose.y.to_bits(), ctx.pose.theta.to_bits()];
+        let e = self.first_offers.entry(key).or_default();
+        e.0 += u32::from(ctx.first_expansion);
+        e.1 += 1;
+        self.inner.propose(ctx, state, k, rng, out);
+    }
+}
+
+#[test]
+fn dirt_offers_the_informed_plan_only_on_a_nodes_first_expansion() {
+    // a deterministic controller toward the informed goal would otherwise repeat one edge on
+    // every re-expansion of a node (the Segway's RLC stalled in the pillar room that way)
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let exp = Counting { inner: RandomExpansion::new(r.hold_steps), first_offers: Default::default() };
+    let mut dirt = Dirt::new(DirtParams { blossom: 3, prune: false }, exp);
+    dirt.solve(&p, &StopCondition::iterations(3000), 5, &mut ());
+    let offers = &dirt.expansion().first_offers;
+    assert!(offers.len() > 100);
+    assert!(offers.values().all(|&(first, _)| first == 1), "a node got the informed slot more than once");
+    assert!(offers.values().any(|&(_, all)| all > 1), "no node was expanded twice: the test shows nothing");
+}

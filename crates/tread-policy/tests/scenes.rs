@@ -130,3 +130,10 @@ fn rlc_solutions_replay_in_the_corridor_and_through_the_gap() {
     rlc_solution_replays("corridor");
     rlc_solution_replays("gap");
 }
+
+#[test]
+fn an_rlc_solution_replays_in_the_pillar_room() {
+    // this one needs DIRT's re-expansions to try random local goals: toward the informed goal
+    // alone the tree stalled between the first two pillars
+    rlc_solution_replays("pillars");
+}

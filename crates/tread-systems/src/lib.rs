@@ -34,12 +34,14 @@ mod error;
 mod mujoco_system;
 mod robot;
 pub mod scene;
+mod solids;
 
 pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 pub use error::RobotError;
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
 pub use robot::{load_robot, load_robot_str, Robot, RobotKind};
 pub use scene::{load_scene, Scene};
+pub use solids::Solids;
 
 /// The robot models shipped in the repository's `mjcf/` folder, embedded in the binary so tread
 /// runs without the repository at hand.

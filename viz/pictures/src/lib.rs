@@ -13,6 +13,9 @@
 
 use std::path::Path;
 
+mod view3d;
+pub use view3d::{scene_3d_picture, Camera, Scene3d};
+
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
 use tread_core::{Footprint, Pose2};
 use tread_world::{CostField, CostMap, MedialAxisField, OccupancyGrid};

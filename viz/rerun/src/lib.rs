@@ -8,13 +8,21 @@
 //! the map image and everything on it line up. A [`Recorder`] is an [`Observer`] for the
 //! planners, which know nothing of rerun.
 //!
+//! A MuJoCo scene adds a 3D view under `world3d` (metres, z up): the obstacles and the robot's
+//! bodies as solids, the robot moving along the solution on the `sim_time` timeline, and the
+//! tree projected on the floor ([`Recorder::log_obstacles_3d`], [`Recorder::log_tree_3d`],
+//! [`Recorder::log_robot_motion`]).
+//!
 //! Inspect a recording with the viewer from the PyPI `rerun-sdk` of the same version
 //! (0.36.3): `rerun run.rrd`, or check it with `rerun rrd verify run.rrd`.
 
 use std::path::Path;
 
-use rerun::{Arrows2D, Color, Image, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder};
-use tread_core::{Footprint, Pose2};
+use rerun::{
+    Arrows2D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, FillMode, Image, LineStrips2D, LineStrips3D,
+    Points2D, RecordingStream, RecordingStreamBuilder, Transform3D, ViewCoordinates,
+};
+use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
 use tread_plan::{GoalRegion, NodeId, Observer, Tree};
 use tread_world::{CostMap, GridFrame, MedialAxisField, OccupancyGrid};
 
@@ -197,6 +205,115 @@ impl Recorder {
         let strip: Vec<[f32; 2]> = poses.iter().map(|p| self.px(p.x, p.y)).collect();
         let arch = LineStrips2D::new([strip]).with_colors([Color::from_rgb(210, 30, 30)]).with_radii([0.3]);
         self.rec.log("world/solution", &arch).map_err(|e| self.err(e))
+    }
+
+    /// Logs static solids under `world3d/<group>/<name>`, each at its pose (or at the origin of
+    /// its entity when `pose` is `None`, for solids moved by a transform later).
+    fn log_solids(&mut self, group: &str, solids: &[(Solid, Option<Pose3>)]) -> Result<(), RecordError> {
+        for (k, (s, pose)) in solids.iter().enumerate() {
+            let entity = format!("world3d/{group}/{k:02}_{}", s.name);
+            let [r, g, b, a] = s.rgba.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let color = Color::from_unmultiplied_rgba(r, g, b, a);
+            let (pos, cols) = match pose {
+                Some(p) => (p.pos.map(|v| v as f32), p.columns().map(|c| c.map(|v| v as f32))),
+                None => ([0.0; 3], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+            };
+            let res = match s.shape {
+                SolidShape::Box { half } => self.rec.log_static(
+                    entity.as_str(),
+                    &Boxes3D::from_half_sizes([half.map(|v| v as f32)])
+                        .with_colors([color])
+                        .with_fill_mode(FillMode::Solid),
+                ),
+                SolidShape::Cylinder { radius, half_length } => self.rec.log_static(
+                    entity.as_str(),
+                    &Cylinders3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
+                        .with_colors([color])
+                        .with_fill_mode(FillMode::Solid),
+                ),
+                SolidShape::Capsule { radius, half_length } => self.rec.log_static(
+                    entity.as_str(),
+                    &Capsules3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
+                        .with_translations([[0.0, 0.0, -half_length as f32]])
+                        .with_colors([color]),
+                ),
+                SolidShape::Sphere { radius } => self.rec.log_static(
+                    entity.as_str(),
+                    &Ellipsoids3D::from_radii([radius as f32]).with_colors([color]).with_fill_mode(FillMode::Solid),
+                ),
+            };
+            res.map_err(|e| self.err(e))?;
+            if pose.is_some() {
+                self.rec
+                    .log_static(entity.as_str(), &Transform3D::from_translation_mat3x3(pos, cols))
+                    .map_err(|e| self.err(e))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Starts the 3D view (metres, z up) with the floor's outline over `workspace`
+    /// (`[x0, y0, x1, y1]`) and the scene's obstacles at their poses.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_obstacles_3d(&mut self, workspace: [f64; 4], obstacles: &[(Solid, Pose3)]) -> Result<(), RecordError> {
+        self.rec.log_static("world3d", &ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(|e| self.err(e))?;
+        let [x0, y0, x1, y1] = workspace.map(|v| v as f32);
+        let outline = [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0], [x0, y0, 0.0]];
+        self.rec
+            .log_static("world3d/floor", &LineStrips3D::new([outline]).with_colors([Color::from_rgb(120, 120, 120)]))
+            .map_err(|e| self.err(e))?;
+        let solids: Vec<(Solid, Option<Pose3>)> = obstacles.iter().map(|(s, p)| (s.clone(), Some(*p))).collect();
+        self.log_solids("obstacles", &solids)
+    }
+
+    /// Logs the whole tree projected on the floor (z = 1 cm) under `world3d/tree`, and the
+    /// solution (when given, world poses) above it.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_tree_3d(&mut self, tree: &Tree, solution: Option<&[Pose2]>) -> Result<(), RecordError> {
+        let strips: Vec<Vec<[f32; 3]>> = tree
+            .nodes()
+            .filter(|(_, n)| n.edge.is_some())
+            .map(|(id, _)| tree.edge_poses(id).iter().map(|p| [p[0], p[1], 0.01]).collect())
+            .collect();
+        let arch = LineStrips3D::new(strips)
+            .with_colors([Color::from_unmultiplied_rgba(70, 110, 170, 200)])
+            .with_radii([0.01]);
+        self.rec.log_static("world3d/tree", &arch).map_err(|e| self.err(e))?;
+        if let Some(path) = solution {
+            let strip: Vec<[f32; 3]> = path.iter().map(|p| [p.x as f32, p.y as f32, 0.02]).collect();
+            let arch = LineStrips3D::new([strip]).with_colors([Color::from_rgb(210, 30, 30)]).with_radii([0.03]);
+            self.rec.log_static("world3d/solution", &arch).map_err(|e| self.err(e))?;
+        }
+        Ok(())
+    }
+
+    /// Logs the robot's solids (once) and their poses over time on the `sim_time` timeline:
+    /// `frames` holds, per instant, the time (s) and the pose of each solid, in `robot`'s order.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`]; a frame whose length differs from `robot`'s.
+    pub fn log_robot_motion(&mut self, robot: &[Solid], frames: &[(f64, Vec<Pose3>)]) -> Result<(), RecordError> {
+        let solids: Vec<(Solid, Option<Pose3>)> = robot.iter().map(|s| (s.clone(), None)).collect();
+        self.log_solids("robot", &solids)?;
+        for (t, poses) in frames {
+            if poses.len() != robot.len() {
+                return Err(self.err(format!("a frame has {} poses for {} solids", poses.len(), robot.len())));
+            }
+            self.rec.set_duration_secs("sim_time", *t);
+            for (k, (s, p)) in robot.iter().zip(poses).enumerate() {
+                let entity = format!("world3d/robot/{k:02}_{}", s.name);
+                let cols = p.columns().map(|c| c.map(|v| v as f32));
+                self.rec
+                    .log(entity.as_str(), &Transform3D::from_translation_mat3x3(p.pos.map(|v| v as f32), cols))
+                    .map_err(|e| self.err(e))?;
+            }
+        }
+        self.rec.disable_timeline("sim_time");
+        Ok(())
     }
 
     /// Flushes everything to the file.

@@ -1,6 +1,8 @@
 //! Planner throughput on one fixed problem (first-order drive, a 20 m x 12 m field with a wall
 //! and a gap, Random expansion): iterations per second of DIRT, RRT and SST, side by side, and
-//! the tree's memory per node (printed once, from `Tree::heap_bytes`).
+//! the tree's memory per node (printed once, from `Tree::heap_bytes`). Also the nearest-neighbour
+//! index (kiddo's k-d tree) against a linear scan over the same points, for a nearest and a
+//! radius query at 10 k and 100 k nodes.
 //!
 //! Run: `cargo bench -p tread-plan --bench planners`.
 
@@ -57,5 +59,49 @@ fn planners(c: &mut Criterion) {
     grp.finish();
 }
 
-criterion_group!(benches, planners);
+fn nearest_neighbours(c: &mut Criterion) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for n in [10_000usize, 100_000] {
+        // nodes spread over a 256 m x 256 m map, as on the city maps
+        let pts: Vec<[f64; 2]> = (0..n).map(|_| [rng.random_range(0.0..256.0), rng.random_range(0.0..256.0)]).collect();
+        let mut nn = tread_plan::NearestNeighbours::new();
+        for (i, p) in pts.iter().enumerate() {
+            nn.insert(*p, i as u32);
+        }
+        let queries: Vec<[f64; 2]> =
+            (0..256).map(|_| [rng.random_range(0.0..256.0), rng.random_range(0.0..256.0)]).collect();
+        let mut g = c.benchmark_group(format!("nearest_{n}_nodes"));
+        g.throughput(Throughput::Elements(queries.len() as u64));
+        g.bench_function("kd_tree_nearest", |b| {
+            b.iter(|| queries.iter().map(|q| nn.nearest(black_box(*q)).unwrap().0).sum::<u32>())
+        });
+        g.bench_function("linear_scan_nearest", |b| {
+            b.iter(|| {
+                queries
+                    .iter()
+                    .map(|q| {
+                        let d = |p: &[f64; 2]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                        pts.iter().enumerate().min_by(|a, b| d(a.1).total_cmp(&d(b.1))).unwrap().0 as u32
+                    })
+                    .sum::<u32>()
+            })
+        });
+        let mut out = Vec::new();
+        g.bench_function("kd_tree_within_4m", |b| {
+            b.iter(|| {
+                queries
+                    .iter()
+                    .map(|q| {
+                        nn.within(black_box(*q), 4.0, &mut out);
+                        out.len()
+                    })
+                    .sum::<usize>()
+            })
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, planners, nearest_neighbours);
 criterion_main!(benches);

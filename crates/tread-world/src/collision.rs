@@ -82,6 +82,13 @@ impl CollisionChecker {
         }
     }
 
+    /// The margin the trajectory check ([`CollisionChecker::first_collision`], hence the
+    /// planners' validity) keeps from obstacles: half the largest gap between checked poses. A
+    /// start or goal must be free by this margin too, or no trajectory from it is ever valid.
+    pub fn margin_m(&self) -> f64 {
+        0.5 * self.max_gap_m
+    }
+
     /// Whether the footprint at `pose`, inflated by `margin_m`, touches an obstacle or leaves the
     /// map: the fast test first, the exact one only if it cannot decide.
     #[inline]
@@ -156,7 +163,7 @@ impl CollisionChecker {
     /// Index of the first state of `traj` whose footprint (or the motion leading to it) touches
     /// an obstacle, or `None` if the whole trajectory is free. Allocates nothing.
     pub fn first_collision(&self, system: &dyn System, traj: &Trajectory) -> Option<usize> {
-        let margin = 0.5 * self.max_gap_m;
+        let margin = self.margin_m();
         let mut prev: Option<Pose2> = None;
         for (i, s) in traj.states().enumerate() {
             let p = system.pose(s);

@@ -49,8 +49,12 @@ pub fn check_pose(checker: &CollisionChecker, which: &'static str, p: &Pose2) ->
     if !p.theta.is_finite() {
         return Err(bad("heading is not finite".into()));
     }
-    if checker.collides(p, 0.0) {
-        return Err(bad("the robot's footprint there overlaps an obstacle or the map's edge".into()));
+    if checker.collides(p, checker.margin_m()) {
+        return Err(bad(format!(
+            "the robot's footprint there overlaps an obstacle or the map's edge (or comes within the \
+             collision check's margin of {} m)",
+            checker.margin_m()
+        )));
     }
     Ok(())
 }
@@ -122,7 +126,9 @@ impl ProblemSet {
             if region[cs] != region[cg] || start.distance(&goal) < min_separation_m {
                 continue;
             }
-            if checker.collides(&start, 0.0) || checker.collides(&goal, 0.0) {
+            // free by the trajectory check's margin, or no edge out of the start is ever valid
+            let m = checker.margin_m();
+            if checker.collides(&start, m) || checker.collides(&goal, m) {
                 continue;
             }
             problems.push(Problem { start, goal });

@@ -142,6 +142,24 @@ fn path_cost_is_the_integral_of_exp_k_c() {
 }
 
 #[test]
+fn a_start_inside_the_collision_checks_margin_is_refused() {
+    // a wall of cells at x in [10, 11) m; the footprint's front edge 0.05 m short of it: clear of
+    // the wall, but inside the 0.125 m margin every trajectory check keeps, so no edge out of
+    // it could ever be valid (generated city problems had such starts, and never grew a tree)
+    let mut g = OccupancyGrid::free(20, 20, 1.0);
+    for iy in 0..20 {
+        g.set_blocked(10, iy, true);
+    }
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    assert_eq!(c.margin_m(), 0.125);
+    let p = Pose2::new(10.0 - 0.45 - 0.05, 5.0, 0.0);
+    assert!(!c.collides(&p, 0.0) && c.collides(&p, c.margin_m()));
+    let err = tread_world::check_pose(&c, "start", &p).unwrap_err().to_string();
+    assert!(err.contains("margin of 0.125 m"), "{err}");
+    assert!(tread_world::check_pose(&c, "start", &Pose2::new(9.3, 5.0, 0.0)).is_ok());
+}
+
+#[test]
 fn problem_sets_are_seeded_valid_saved_and_checked() {
     let g = citygen::generate(&citygen::CityParams::default(), 2, 1.0);
     let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
@@ -150,7 +168,8 @@ fn problem_sets_are_seeded_valid_saved_and_checked() {
     assert_eq!(set.problems.len(), 10);
     for p in &set.problems {
         assert!(p.start.distance(&p.goal) >= 40.0);
-        assert!(!c.collides(&p.start, 0.0) && !c.collides(&p.goal, 0.0));
+        // free by the trajectory check's margin, so a planner's first edge can be valid
+        assert!(!c.collides(&p.start, c.margin_m()) && !c.collides(&p.goal, c.margin_m()));
     }
     set.validate(&c).unwrap();
     let path = std::env::temp_dir().join(format!("tread-problems-{}.json", std::process::id()));

@@ -9,6 +9,13 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A fresh scratch folder for one test (each test removes its own when it is done).
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tread-e2e-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 #[test]
 fn straight_plan_ends_where_the_closed_form_says() {
     let o = tread(&["propagate", "--robot", "first-order", "--start", "1,2,0.5", "--plan", "0.5,0.5:20", "--json"]);
@@ -22,8 +29,7 @@ fn straight_plan_ends_where_the_closed_form_says() {
 
 #[test]
 fn csv_and_svg_are_written_with_every_state() {
-    let dir = std::env::temp_dir().join(format!("tread-e2e-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("e2e");
     let (csv, svg) = (dir.join("t.csv"), dir.join("t.svg"));
     let o = tread(&[
         "propagate",
@@ -59,8 +65,7 @@ fn a_state_bound_violation_fails_with_its_reason() {
 
 #[test]
 fn a_broken_mjcf_is_reported_with_mujocos_message() {
-    let dir = std::env::temp_dir().join(format!("tread-e2e-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("bad");
     let bad = dir.join("bad.xml");
     std::fs::write(&bad, "<mujoco><worldbody><body><geom size=\"0.1\"></body></mujoco>").unwrap();
     let o = tread(&["propagate", "--robot", bad.to_str().unwrap()]);
@@ -104,8 +109,7 @@ fn malformed_plans_are_rejected_with_the_segment_named() {
 
 #[test]
 fn world_commands_write_maps_problems_and_pictures() {
-    let dir = std::env::temp_dir().join(format!("tread-e2e-world-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("world");
     let map = dir.join("city.map");
     let o = tread(&["world", "city", "--seed", "4", "--size", "96", "--out", map.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -180,8 +184,7 @@ fn rerun_cli() -> Option<std::path::PathBuf> {
 
 #[test]
 fn plan_solves_a_city_problem_and_writes_json_png_and_a_valid_recording() {
-    let dir = std::env::temp_dir().join(format!("tread-e2e-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("plan");
     let (png, rrd) = (dir.join("plan.png"), dir.join("plan.rrd"));
     let o = tread(&[
         "plan",
@@ -359,8 +362,7 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
 
 #[test]
 fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
-    let dir = std::env::temp_dir().join(format!("tread-e2e-scene-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("scene");
     let (png, rrd) = (dir.join("scene3d.png"), dir.join("scene.rrd"));
     let o = tread(&[
         "plan",

@@ -524,38 +524,20 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     let max_t = results.iter().map(|r| r.secs).fold(0.0, f64::max).max(1e-3);
     let it_grid = log_grid(1.0, max_it, 40);
     let t_grid = log_grid((max_t / 1e3).max(1e-4), max_t, 40);
-    let metric = |at: &dyn Fn(&RunResult) -> f64, v: &str| -> (usize, f64, f64, f64) {
-        let runs: Vec<&RunResult> = results.iter().filter(|r| r.variant == v).collect();
-        let (mut solved, mut norm, mut lb) = (0usize, 0.0, 0.0);
-        for r in &runs {
-            let c = at(r);
-            if c.is_finite() {
-                solved += 1;
-                norm += c / best[&(r.map.clone(), r.problem)];
-                lb += c / r.lower_bound;
-            }
-        }
-        let n = runs.len().max(1) as f64;
-        let s = solved.max(1) as f64;
-        (
-            runs.len(),
-            solved as f64 / n,
-            if solved > 0 { norm / s } else { f64::NAN },
-            if solved > 0 { lb / s } else { f64::NAN },
-        )
-    };
-    let fmt = |x: f64| if x.is_finite() { format!("{x:.6}") } else { String::new() };
+    let of_variant = |v: &str| -> Vec<&RunResult> { results.iter().filter(|r| r.variant == v).collect() };
     let mut by_it = String::from("variant,iterations,runs,success,normalised_cost,cost_over_lower_bound\n");
     let mut by_t = String::from("variant,secs,runs,success,normalised_cost,cost_over_lower_bound\n");
     for v in &variants {
         for &g in &it_grid {
             let g = g.round() as u64;
-            let (n, s, c, l) = metric(&|r| r.cost_at_iteration(g), v);
-            by_it.push_str(&format!("{v},{g},{n},{},{},{}\n", fmt(s), fmt(c), fmt(l)));
+            let (n, solved, c, l) = metric(&of_variant(v), &best, |r| r.cost_at_iteration(g));
+            let s = solved as f64 / n.max(1) as f64;
+            by_it.push_str(&format!("{v},{g},{n},{},{},{}\n", csv_num(s), csv_num(c), csv_num(l)));
         }
         for &g in &t_grid {
-            let (n, s, c, l) = metric(&|r| r.cost_at_time(g), v);
-            by_t.push_str(&format!("{v},{g:.6},{n},{},{},{}\n", fmt(s), fmt(c), fmt(l)));
+            let (n, solved, c, l) = metric(&of_variant(v), &best, |r| r.cost_at_time(g));
+            let s = solved as f64 / n.max(1) as f64;
+            by_t.push_str(&format!("{v},{g:.6},{n},{},{},{}\n", csv_num(s), csv_num(c), csv_num(l)));
         }
     }
     let header = "runs,solved,median_first_solution_iteration,median_first_solution_secs,normalised_cost,cost_over_lower_bound,iterations_per_sec";
@@ -564,8 +546,7 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     let maps: Vec<String> =
         results.iter().map(|r| r.map.clone()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
     for v in &variants {
-        let runs: Vec<&RunResult> = results.iter().filter(|r| &r.variant == v).collect();
-        summary.push_str(&format!("{v},{}\n", summary_row(&runs, &best)));
+        summary.push_str(&format!("{v},{}\n", summary_row(&of_variant(v), &best)));
     }
     for m in &maps {
         for v in &variants {
@@ -584,29 +565,50 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     Ok(())
 }
 
-/// One summary line (without the labels) over `runs`: how many, how many solved, the median
-/// first solution (iterations and seconds, over the solved runs), the mean normalised cost and
-/// cost / lower bound of the final solutions, and iterations per second.
-fn summary_row(runs: &[&RunResult], best: &BTreeMap<(String, usize), f64>) -> String {
-    let fmt = |x: f64| if x.is_finite() { format!("{x:.6}") } else { String::new() };
-    let mut firsts: Vec<(u64, f64)> = runs.iter().filter_map(|r| r.trace.first().map(|t| (t.0, t.1))).collect();
-    firsts.sort_by_key(|a| a.0);
-    let med_it = firsts.get(firsts.len() / 2).map_or(f64::NAN, |f| f.0 as f64);
-    let mut ts: Vec<f64> = firsts.iter().map(|f| f.1).collect();
-    ts.sort_by(f64::total_cmp);
-    let med_t = ts.get(ts.len() / 2).copied().unwrap_or(f64::NAN);
+/// Over `runs`, with `at` giving each run's best cost at some point (infinite if unsolved): how
+/// many runs, how many solved, and the mean normalised cost and cost / lower bound over the
+/// solved ones (NaN when none is).
+fn metric(
+    runs: &[&RunResult],
+    best: &BTreeMap<(String, usize), f64>,
+    at: impl Fn(&RunResult) -> f64,
+) -> (usize, usize, f64, f64) {
     let (mut solved, mut norm, mut lb) = (0usize, 0.0, 0.0);
     for r in runs {
-        if let Some(c) = r.cost {
+        let c = at(r);
+        if c.is_finite() {
             solved += 1;
             norm += c / best[&(r.map.clone(), r.problem)];
             lb += c / r.lower_bound;
         }
     }
     let mean = |x: f64| if solved > 0 { x / solved as f64 } else { f64::NAN };
+    (runs.len(), solved, mean(norm), mean(lb))
+}
+
+/// A CSV number: six decimals, or empty when undefined (no solved run).
+fn csv_num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.6}")
+    } else {
+        String::new()
+    }
+}
+
+/// One summary line (without the labels) over `runs`: how many, how many solved, the median
+/// first solution (iterations and seconds, over the solved runs), the mean normalised cost and
+/// cost / lower bound of the final solutions, and iterations per second.
+fn summary_row(runs: &[&RunResult], best: &BTreeMap<(String, usize), f64>) -> String {
+    let mut firsts: Vec<(u64, f64)> = runs.iter().filter_map(|r| r.trace.first().map(|t| (t.0, t.1))).collect();
+    firsts.sort_by_key(|a| a.0);
+    let med_it = firsts.get(firsts.len() / 2).map_or(f64::NAN, |f| f.0 as f64);
+    let mut ts: Vec<f64> = firsts.iter().map(|f| f.1).collect();
+    ts.sort_by(f64::total_cmp);
+    let med_t = ts.get(ts.len() / 2).copied().unwrap_or(f64::NAN);
+    let (_, solved, norm, lb) = metric(runs, best, |r| r.cost.unwrap_or(f64::INFINITY));
     let ips =
         runs.iter().map(|r| r.iterations as f64).sum::<f64>() / runs.iter().map(|r| r.secs).sum::<f64>().max(1e-9);
-    format!("{},{solved},{},{},{},{},{ips:.0}", runs.len(), fmt(med_it), fmt(med_t), fmt(mean(norm)), fmt(mean(lb)))
+    format!("{},{solved},{},{},{},{},{ips:.0}", runs.len(), csv_num(med_it), csv_num(med_t), csv_num(norm), csv_num(lb))
 }
 
 /// Draws the four-panel figure with `viz/plots/bench_plots.py` in the project's venv.

@@ -156,16 +156,15 @@ fn sphere(cam: &Camera, s: &Solid, pose: &Pose3, radius: f64, alpha: u8, out: &m
 /// map from a world point to its pixel (for tests and overlays).
 pub fn scene_3d_picture(scene: &Scene3d<'_>, cam: &Camera, max_px: u32) -> (Canvas, impl Fn([f64; 3]) -> (f32, f32)) {
     let cam = *cam;
-    let cam = &cam;
     let mut faces_out = Vec::new();
     for (s, p) in scene.obstacles {
-        faces(cam, s, p, 255, &mut faces_out);
+        faces(&cam, s, p, 255, &mut faces_out);
     }
     let last = scene.snapshots.len().saturating_sub(1);
     for (i, poses) in scene.snapshots.iter().enumerate() {
         let alpha = if i == last { 255 } else { 110 };
         for (s, p) in scene.robot.iter().zip(poses) {
-            faces(cam, s, p, alpha, &mut faces_out);
+            faces(&cam, s, p, alpha, &mut faces_out);
         }
     }
     faces_out.sort_by(|a, b| a.depth.total_cmp(&b.depth));
@@ -222,10 +221,9 @@ pub fn scene_3d_picture(scene: &Scene3d<'_>, cam: &Camera, max_px: u32) -> (Canv
         let edge = [f.fill[0] / 2, f.fill[1] / 2, f.fill[2] / 2, f.fill[3]];
         c.polygon(&pts, Some(f.fill), Some((0.6, edge)));
     }
-    let (height, cam) = (h, *cam);
     let pixel = move |p: [f64; 3]| {
         let (u, v) = to_canvas(cam.project(p));
-        ((u * ppm) as f32, ((height - v) * ppm) as f32)
+        ((u * ppm) as f32, ((h - v) * ppm) as f32)
     };
     (c, pixel)
 }

@@ -281,7 +281,7 @@ fn learned_expansions_plan_and_beat_random_controls() {
     assert!(ratio(&rlc) < 1.6, "RLC within 1.6x of the lower bound: {}", ratio(&rlc));
     // an ablation: random later controls keep the informed first plan
     let abl = plan_json(&["--expansion", "rlc", "--later", "random"]);
-    assert_eq!(abl["expansion"], "rlc", "{abl}");
+    assert_eq!(abl["expansion"], "informed-rlc-random", "{abl}");
     assert_eq!(abl["solved"], true, "{abl}");
 }
 
@@ -309,7 +309,7 @@ fn a_policy_for_another_robot_is_refused_before_planning() {
 #[test]
 fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
     let base = std::env::temp_dir().join(format!("tread-bench-{}", std::process::id()));
-    let exp = repo().join("crates/tread-cli/experiments/city_first_order.toml");
+    let exp = repo().join("crates/tread/experiments/city_first_order.toml");
     let run = |dir: &std::path::Path, extra: &[&str]| {
         let mut args =
             vec!["bench", "run", exp.to_str().unwrap(), "--quick", "--jobs", "2", "--out", dir.to_str().unwrap()];
@@ -339,7 +339,7 @@ fn bench_quick_runs_resumes_and_gives_the_same_csv_for_the_same_seeds() {
 
 #[test]
 fn every_experiment_files_quick_variant_runs_end_to_end() {
-    let dir = repo().join("crates/tread-cli/experiments");
+    let dir = repo().join("crates/tread/experiments");
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
     files.sort();
     assert!(files.len() >= 4, "city (two vehicles), cost maps, ablations");
@@ -410,5 +410,107 @@ fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
     assert!(!o.status.success() && stderr(&o).contains("--scene"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).ok();
     let o = tread(&["plan", "--scene", "no_such_scene"]);
-    assert!(!o.status.success() && stderr(&o).contains("built-in: corridor, pillars, gap"), "{}", stderr(&o));
+    assert!(!o.status.success() && stderr(&o).contains("built-in scene (corridor, pillars, gap)"), "{}", stderr(&o));
+}
+
+/// `tread plan --out` then `tread propagate --plan-file`: the replay ends at the file's last state
+/// bit for bit, at the same cost, and both agree with the planner's own report.
+fn round_trip(tag: &str, plan_args: &[&str]) {
+    let dir = scratch(tag);
+    let file = dir.join("plan.json");
+    let mut args = vec!["plan", "--json", "--out", file.to_str().unwrap()];
+    args.extend_from_slice(plan_args);
+    let o = tread(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(summary["solved"], true, "{summary}");
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(saved["format"], "tread-solution/1");
+    assert_eq!(saved["cost"], summary["cost"], "the file holds the reported solution");
+    assert_eq!(saved, summary["solution"], "--json carries the same solution object");
+    let steps: u64 = saved["plan"].as_array().unwrap().iter().map(|s| s["steps"].as_u64().unwrap()).sum();
+    let states = saved["states"].as_array().unwrap();
+    assert_eq!(states.len() as u64, steps + 1, "a state at every planner step, the start first");
+    let o = tread(&["propagate", "--plan-file", file.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let replay: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(replay["valid"], true, "{replay}");
+    assert_eq!(replay["in_goal"], true, "{replay}");
+    let last: Vec<f64> = states.last().unwrap().as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let end: Vec<f64> = replay["end_state"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(end.len(), last.len());
+    for (i, (a, b)) in end.iter().zip(&last).enumerate() {
+        assert_eq!(a.to_bits(), b.to_bits(), "state number {i}: replay {a} vs file {b}");
+    }
+    assert_eq!(replay["cost"].as_f64().unwrap().to_bits(), saved["cost"].as_f64().unwrap().to_bits());
+    // the states as CSV: a header and one row per planner step
+    let csv = dir.join("plan.csv");
+    let mut args = vec!["plan", "--out", csv.to_str().unwrap()];
+    args.extend_from_slice(plan_args);
+    assert!(tread(&args).status.success());
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), states.len() + 1);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_first_order_solution_round_trips_through_its_file() {
+    round_trip("rt-fo", &["--map", "city:1:96", "--iterations", "3000", "--seed", "2"]);
+}
+
+#[test]
+fn a_segway_solution_round_trips_through_its_file() {
+    round_trip("rt-segway", &["--scene", "corridor", "--expansion", "rlc", "--blossom", "1", "--iterations", "60"]);
+}
+
+#[test]
+fn a_replay_refuses_a_plan_for_another_robot() {
+    let dir = scratch("rt-other");
+    let file = dir.join("plan.json");
+    let o = tread(&["plan", "--map", "city:1:96", "--iterations", "3000", "--out", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text =
+        std::fs::read_to_string(&file).unwrap().replacen("\"spec\": \"first-order\"", "\"spec\": \"second-order\"", 1);
+    std::fs::write(&file, text).unwrap();
+    let o = tread(&["propagate", "--plan-file", file.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("SHA-256"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_binary_copied_out_of_the_source_tree_keeps_its_scenes_policies_and_experiments() {
+    // The binary the suite built, copied into an empty folder and run from there: the built-in
+    // scenes, the shipped policies and the experiment files are embedded. (ONNX Runtime is still
+    // found as documented: TREAD_ORT_DYLIB, the venv, next to the executable.)
+    let dir = scratch("relocated");
+    let bin = dir.join("tread");
+    std::fs::copy(tread_e2e::tread_bin(), &bin).unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(&bin).args(args).current_dir(&dir).env("RUST_LOG", "warn").output().unwrap()
+    };
+    let o = run(&["plan", "--scene", "corridor", "--iterations", "5", "--blossom", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("scene:corridor"), "{}", stdout(&o));
+    let o = run(&["plan", "--map", "city:1:96", "--expansion", "rlc", "--iterations", "300"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("rlc expansion"), "{}", stdout(&o));
+    let o = run(&["bench", "list"]);
+    assert!(o.status.success() && stdout(&o).contains("costmaps_first_order"), "{}", stdout(&o));
+    let o = run(&[
+        "bench",
+        "run",
+        "costmaps_first_order",
+        "--quick",
+        "--seeds",
+        "1",
+        "--problems",
+        "1",
+        "--out",
+        "sweep",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines = std::fs::read_to_string(dir.join("sweep/runs.jsonl")).unwrap().lines().count();
+    assert_eq!(lines, 6, "2 maps x 1 problem x 1 seed x 3 variants");
+    std::fs::remove_dir_all(&dir).ok();
 }

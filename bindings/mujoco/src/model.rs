@@ -78,6 +78,21 @@ pub enum GeomKind {
     Other(i32),
 }
 
+/// Kind of a joint (`mjtJoint`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Free joint: 3 positions and a unit quaternion in qpos, 6 DOFs (linear, then angular).
+    Free,
+    /// Ball joint: a unit quaternion, 3 DOFs.
+    Ball,
+    /// Slide (prismatic) joint along its axis.
+    Slide,
+    /// Hinge (revolute) joint about its axis.
+    Hinge,
+    /// A type this wrapper does not know.
+    Other(i32),
+}
+
 /// A compiled MuJoCo model (`mjModel`). Immutable once loaded, hence `Send + Sync`: share it in an
 /// [`std::sync::Arc`] between threads, each with its own [`crate::Data`].
 pub struct Model {
@@ -138,39 +153,69 @@ impl Model {
     }
 
     /// Compiles an MJCF document held in memory. It cannot `<include>` other files; their paths
-    /// would not resolve.
+    /// would not resolve (see [`Model::from_xml_files`]).
     ///
     /// # Errors
     /// [`MujocoError::Load`] with MuJoCo's message if it does not compile.
     pub fn from_xml_str(xml: &str) -> Result<Model, MujocoError> {
-        let len = i32::try_from(xml.len()).map_err(|_| MujocoError::Load {
-            origin: "<string>".into(),
-            message: "model text larger than 2 GiB".into(),
-        })?;
-        let name = CString::new(VFS_FILE).expect("constant has no NUL");
+        Self::from_xml_files(VFS_FILE, &[(VFS_FILE, xml)])
+    }
+
+    /// Compiles an MJCF document held in memory together with the files it `<include>`s, all
+    /// given as `(file name, text)` in an in-memory file system (MuJoCo's VFS). `main` names the
+    /// document to compile. MuJoCo's VFS matches file names without their folders, so an
+    /// `<include file="../robot.xml"/>` finds the file given as `robot.xml`.
+    ///
+    /// # Errors
+    /// [`MujocoError::Load`] if `main` is not among `files`, a file is too large or its name too
+    /// long for the VFS, or the model does not compile (with MuJoCo's message).
+    pub fn from_xml_files(main: &str, files: &[(&str, &str)]) -> Result<Model, MujocoError> {
+        let origin = if main == VFS_FILE { "<string>".to_owned() } else { format!("<embedded {main}>") };
+        let load_error = |message: String| MujocoError::Load { origin: origin.clone(), message };
+        if !files.iter().any(|(n, _)| *n == main) {
+            return Err(load_error(format!("{main:?} is not among the in-memory files")));
+        }
+        if files.len() > sys::mjMAXVFS as usize {
+            return Err(load_error(format!("{} files; MuJoCo's VFS holds at most {}", files.len(), sys::mjMAXVFS)));
+        }
         // The VFS is about 2 MB (2000 file names of 1000 bytes): keep it off the stack.
         let mut vfs: Box<MaybeUninit<sys::mjVFS>> = Box::new_uninit();
         // SAFETY: mj_defaultVFS initialises every field of the struct it is given.
         unsafe { sys::mj_defaultVFS(vfs.as_mut_ptr()) };
         // SAFETY: initialised just above.
         let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
-        // SAFETY: vfs is initialised, name is a valid C string.
-        let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, name.as_ptr(), len) };
-        if rc != 0 {
-            return Err(MujocoError::Load {
-                origin: "<string>".into(),
-                message: format!("could not create the in-memory file (code {rc})"),
-            });
+        let mut result = Ok(());
+        for (name, text) in files {
+            let added = (|| {
+                let len = i32::try_from(text.len()).map_err(|_| format!("{name}: larger than 2 GiB"))?;
+                if name.len() >= sys::mjMAXVFSNAME as usize {
+                    return Err(format!("{name}: file name longer than {} bytes", sys::mjMAXVFSNAME - 1));
+                }
+                let cname = CString::new(*name).map_err(|_| format!("{name:?}: file name holds a NUL"))?;
+                // SAFETY: vfs is initialised, cname is a valid C string.
+                let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, cname.as_ptr(), len) };
+                if rc != 0 {
+                    return Err(format!("{name}: could not create the in-memory file (code {rc})"));
+                }
+                // SAFETY: mj_makeEmptyFileVFS allocated `len` bytes at filedata[idx] for this file.
+                unsafe {
+                    let idx = sys::mj_findFileVFS(&*vfs, cname.as_ptr());
+                    debug_assert!(idx >= 0);
+                    std::ptr::copy_nonoverlapping(text.as_ptr(), vfs.filedata[idx as usize] as *mut u8, text.len());
+                }
+                Ok(())
+            })();
+            if let Err(e) = added {
+                result = Err(load_error(e));
+                break;
+            }
         }
-        // SAFETY: mj_makeEmptyFileVFS allocated `len` bytes at filedata[idx] for our file.
-        unsafe {
-            let idx = sys::mj_findFileVFS(&*vfs, name.as_ptr());
-            debug_assert!(idx >= 0);
-            std::ptr::copy_nonoverlapping(xml.as_ptr(), vfs.filedata[idx as usize] as *mut u8, xml.len());
-        }
-        let result = Self::load("<string>".into(), |err, elen| {
-            // SAFETY: the VFS holds the file under `name`; the error buffer is valid for `elen`.
-            unsafe { sys::mj_loadXML(name.as_ptr(), &*vfs, err, elen) }
+        let result = result.and_then(|()| {
+            let cmain = CString::new(main).map_err(|_| load_error(format!("{main:?}: file name holds a NUL")))?;
+            Self::load(origin.clone(), |err, elen| {
+                // SAFETY: the VFS holds the files; the error buffer is valid for `elen` bytes.
+                unsafe { sys::mj_loadXML(cmain.as_ptr(), &*vfs, err, elen) }
+            })
         });
         // SAFETY: frees the buffers mj_makeEmptyFileVFS allocated; the box itself drops after.
         unsafe { sys::mj_deleteVFS(&mut *vfs) };
@@ -388,11 +433,18 @@ impl Model {
         }
     }
 
-    /// Type of joint `j` as MuJoCo's `mjtJoint` (0 free, 1 ball, 2 slide, 3 hinge).
-    pub fn joint_type(&self, j: usize) -> u32 {
+    /// Kind of joint `j`.
+    pub fn joint_kind(&self, j: usize) -> JointKind {
         assert!(j < self.njnt(), "joint {j} out of range");
         // SAFETY: jnt_type has njnt entries.
-        unsafe { *self.raw().jnt_type.add(j) as u32 }
+        let t = unsafe { *self.raw().jnt_type.add(j) } as u32;
+        match t {
+            sys::mjJNT_FREE => JointKind::Free,
+            sys::mjJNT_BALL => JointKind::Ball,
+            sys::mjJNT_SLIDE => JointKind::Slide,
+            sys::mjJNT_HINGE => JointKind::Hinge,
+            other => JointKind::Other(other as i32),
+        }
     }
 
     /// Address of joint `j`'s first coordinate in qpos.

@@ -12,9 +12,9 @@ mod plan;
 mod propagate;
 mod world;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use tread_systems::{builtin, load_robot, Robot};
+use tread_systems::{builtin, Robot};
 
 #[derive(Parser)]
 #[command(name = "tread", version, about = "Kinodynamic motion planning for vehicles, backed by MuJoCo")]
@@ -40,26 +40,58 @@ enum Command {
     World(world::Command),
 }
 
-/// A built-in robot name (`first-order`, `second-order`, `segway`) or a path to an MJCF file.
-pub(crate) fn resolve_robot(spec: &str) -> Result<Robot> {
-    match builtin::robot(spec) {
-        Some(r) => r.with_context(|| format!("built-in robot {spec}")),
-        None => load_robot(spec).with_context(|| {
-            let names: Vec<_> = builtin::ROBOTS.iter().map(|(n, _)| *n).collect();
-            format!("robot {spec:?} is neither a built-in ({}) nor a loadable MJCF file", names.join(", "))
-        }),
-    }
+/// The process's Ctrl-C flag: the first Ctrl-C sets it (a planner stops and keeps what it found;
+/// a sweep stops and keeps its finished runs), a second one ends the process at once.
+pub(crate) fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, OnceLock};
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        let installed = ctrlc::set_handler(move || {
+            if f.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\ninterrupted: stopping and keeping what was found (Ctrl-C again to quit at once)");
+        });
+        if let Err(e) = installed {
+            tracing::warn!("Ctrl-C will end the process without keeping results: {e}");
+        }
+        flag
+    })
+    .clone()
 }
 
-fn main() -> Result<()> {
+/// A built-in robot name (`first-order`, `second-order`, `segway`) or a path to an MJCF file.
+pub(crate) fn resolve_robot(spec: &str) -> Result<Robot> {
+    Ok(tread::load_robot(spec)?)
+}
+
+fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
-    match Cli::parse().command {
+    match run(Cli::parse().command) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // the headline first, then its causes, on one line each; no backtrace, no Debug dump
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  because: {cause}");
+            }
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<()> {
+    match command {
         Command::Robots => {
             for (name, _) in builtin::ROBOTS {
                 let r = resolve_robot(name)?;
@@ -83,5 +115,9 @@ fn main() -> Result<()> {
         Command::Plan(args) => plan::run(*args),
         Command::Bench(bench::Command::Run(args)) => bench::run(args),
         Command::Bench(bench::Command::Report(args)) => bench::report(&args),
+        Command::Bench(bench::Command::List) => {
+            bench::list();
+            Ok(())
+        }
     }
 }

@@ -1,28 +1,23 @@
 //! `tread plan`: one planning run, summarised, drawn and recorded.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use tread_core::{Cost, CostToGo, Pose2, Validity};
-use tread_plan::{
-    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
-    RandomExpansion, Rrt, Sst, SstParams, StopCondition, Tree,
-};
-use tread_policy::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, PolicyModel};
-use tread_systems::Robot;
-use tread_world::{
-    check_pose, lower_bound, lower_bound_on_cost_map, CollisionChecker, CostField, CostFieldCostToGo, CostMap,
-    CostMapCost, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, OccupancyGrid, ProblemSet,
+use tread::plan::{NodeId, Observer, Tree};
+use tread::systems::Robot;
+use tread::{
+    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
+    RunOutput, Setup, WorldSpec,
 };
 
 /// Arguments of `tread plan`.
 #[derive(clap::Args, Clone)]
 pub struct Args {
-    /// Robot: built-in (first-order, second-order, segway) or an MJCF file.
-    #[arg(long, default_value = "first-order")]
-    robot: String,
+    /// Robot: built-in (first-order, second-order, segway) or an MJCF file [default:
+    /// first-order; a scene's own robot with --scene].
+    #[arg(long)]
+    robot: Option<String>,
     /// Obstacle map: a `.map` file or `city:SEED[:SIZE]`.
     #[arg(long, default_value = "city:1")]
     map: String,
@@ -85,7 +80,7 @@ pub struct Args {
     #[arg(long)]
     iterations: Option<u64>,
     /// Wall-time budget (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     time: Option<f64>,
     /// Stop at the first solution.
     #[arg(long)]
@@ -93,9 +88,20 @@ pub struct Args {
     /// Planner seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Print the summary as JSON.
+    /// Print the summary as JSON (with the solution: plan, states, cost, config).
     #[arg(long)]
     json: bool,
+    /// Write the solution to this file: `.json` (robot, world, query, plan, the state at every
+    /// planner step, cost, lower bound, seed and config; `tread propagate --plan-file` replays
+    /// it) or `.csv` (the states).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A run configuration (TOML or JSON, as `tread::RunConfig`) instead of the flags above.
+    #[arg(long, conflicts_with_all = ["scene", "costmap", "start", "problems"])]
+    config: Option<PathBuf>,
+    /// Print the run configuration the flags make (TOML) and exit.
+    #[arg(long)]
+    print_config: bool,
     /// Draw the map, tree and solution to this PNG.
     #[arg(long)]
     png: Option<PathBuf>,
@@ -110,26 +116,6 @@ pub struct Args {
     /// projected on the floor) to this PNG.
     #[arg(long)]
     png_3d: Option<PathBuf>,
-}
-
-fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|t| t.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("{what}: {s:?}"))?;
-    if v.len() != n {
-        bail!("{what} takes {n} comma-separated numbers, got {s:?}");
-    }
-    Ok(v)
-}
-
-/// The world of a run: validity, cost, heuristics and what to draw.
-#[derive(Clone)]
-struct World {
-    checker: Arc<CollisionChecker>,
-    costmap: Option<Arc<CostMap>>,
-    name: String,
 }
 
 struct Progress<'a> {
@@ -150,7 +136,7 @@ impl Observer for Progress<'_> {
         }
     }
     fn iteration_done(&mut self, iteration: u64, nodes: usize) {
-        if iteration % 256 == 0 {
+        if iteration.is_multiple_of(256) {
             self.bar.set_position(iteration);
         }
         if let Some(r) = self.recorder.as_deref_mut() {
@@ -159,238 +145,159 @@ impl Observer for Progress<'_> {
     }
 }
 
-/// A planning problem ready to solve, as `tread plan` and `tread bench` build it.
-#[derive(Clone)]
-pub(crate) struct Prepared {
-    pub robot: Robot,
-    world: World,
-    pub problem: Problem,
-    /// Lower bound on any solution's cost.
-    pub lower: f64,
-    medial: Option<Arc<MedialAxisField>>,
-    pub preprocess_secs: f64,
-    /// The MuJoCo scene, when the world is one.
-    scene: Option<tread_systems::Scene>,
-}
-
-/// Builds the world, the query, the fields and the problem that `args` describe.
-pub(crate) fn prepare(args: &Args) -> Result<Prepared> {
-    let scene = args.scene.as_deref().map(load_scene_arg).transpose()?;
-    let robot = match &scene {
-        Some((r, _)) => r.clone(),
-        None => crate::resolve_robot(&args.robot)?,
-    };
-    let sys = robot.system.clone();
-    let fp = sys.footprint().clone();
-    let gap = 0.25 * args.resolution.min(1.0);
-    let world = if let Some((_, sc)) = &scene {
-        let res = sc.resolution_m;
-        let [x0, y0, x1, y1] = sc.workspace;
-        if x0 != 0.0 || y0 != 0.0 {
-            bail!("scene {}: tread:workspace must start at 0 0", sc.name);
-        }
-        let (w, h) = (((x1 / res).round() as usize).max(1), ((y1 / res).round() as usize).max(1));
-        let grid = OccupancyGrid::from_fn(w, h, res, |x, y| sc.blocks_cell(x, y, res));
-        World {
-            checker: Arc::new(CollisionChecker::new(grid, &fp, 0.25 * res)),
-            costmap: None,
-            name: format!("scene:{}", sc.name),
-        }
-    } else {
-        match &args.costmap {
-            Some(spec) => {
-                let m = Arc::new(crate::world::load_costmap(spec, args.resolution)?);
-                World {
-                    checker: Arc::new(CollisionChecker::new(m.impassable(), &fp, gap)),
-                    costmap: Some(m),
-                    name: spec.clone(),
-                }
-            }
-            None => {
-                let g = crate::world::load_map(&args.map, args.resolution)?;
-                World { checker: Arc::new(CollisionChecker::new(g, &fp, gap)), costmap: None, name: args.map.clone() }
-            }
-        }
-    };
-    let frame = *world.checker.grid().frame();
-    let (w, h) = frame.extent_m();
-    // the query
-    let scene_query = scene.as_ref().and_then(|(_, sc)| Some((sc.start?, sc.goal?)));
-    let (start, goal_xy) = match (&args.start, &args.goal, &args.problems) {
-        (None, None, None) if scene_query.is_some() => scene_query.expect("checked"),
-        (Some(s), Some(g), _) => {
-            let s = parse(s, 3, "--start")?;
-            let g = parse(g, 2, "--goal")?;
-            (Pose2::new(s[0], s[1], s[2]), (g[0], g[1]))
-        }
-        (_, _, Some(path)) => {
-            let set = ProblemSet::load(path)?;
-            let p = set
-                .problems
-                .get(args.index)
-                .with_context(|| format!("{} has {} problems", path.display(), set.problems.len()))?;
-            (p.start, (p.goal.x, p.goal.y))
-        }
-        _ => {
-            let set = ProblemSet::generate(
-                &world.checker,
-                &world.name,
-                args.index + 1,
-                0.4 * w.max(h),
-                fp.bounding_radius(),
-                args.problem_seed,
-            )?;
-            let p = set.problems[args.index];
-            (p.start, (p.goal.x, p.goal.y))
-        }
-    };
-    check_pose(&world.checker, "start", &start)?;
-    check_pose(&world.checker, "goal", &Pose2::new(goal_xy.0, goal_xy.1, 0.0))?;
-    let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
-    let validity: Arc<dyn Validity> = world.checker.clone();
-    let mut problem = Problem::new(sys.clone(), validity, start, goal, [0.0, 0.0, w, h]);
-    let v_max = sys.max_speed_mps();
-    let learned = expansion_config(args)?.is_some();
-    let t_pre = std::time::Instant::now();
-    let mut medial = None;
-    let lower;
-    match &world.costmap {
-        Some(m) => {
-            let k = tread_world::DEFAULT_K;
-            let cost: Arc<dyn Cost> = Arc::new(CostMapCost::new(m.clone(), k));
-            problem.cost = cost;
-            let c_min = m.costs().iter().copied().fold(1.0f32, f32::min);
-            // admissible: the Euclidean time at the cheapest rate
-            let rate_min = (k * f64::from(c_min)).exp();
-            problem.bound =
-                Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
-            if args.heuristic == "field" || learned {
-                let field = Arc::new(CostField::on_cost_map(m, goal_xy, k)?);
-                problem.local_goals = Some(field.clone());
-                if args.heuristic == "field" {
-                    problem.heuristic = Arc::new(CostFieldCostToGo { field, v_max_mps: v_max });
-                }
-            }
-            if args.heuristic != "field" {
-                problem.heuristic = problem.bound.clone();
-            }
-            lower = lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max);
-        }
-        None => {
-            if args.heuristic != "field" && args.heuristic != "euclidean" {
-                bail!("--heuristic is field or euclidean, not {:?}", args.heuristic);
-            }
-            if args.heuristic == "field" || learned {
-                let params = MedialAxisParams { clearance_m: fp.inscribed_radius(), ..MedialAxisParams::default() };
-                let field = Arc::new(MedialAxisField::with_clearance(
-                    world.checker.grid(),
-                    world.checker.clearance(),
-                    goal_xy,
-                    params,
-                )?);
-                if args.heuristic == "field" {
-                    problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: v_max });
-                }
-                problem.local_goals = Some(field.clone());
-                medial = Some(field);
-            }
-            lower = lower_bound(
-                world.checker.grid(),
-                world.checker.clearance(),
-                fp.inscribed_radius(),
-                (start.x, start.y),
-                goal_xy,
-                v_max,
-            )
-            .context("the goal cannot be reached from the start on this map")?;
-        }
+fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what}: {s:?}"))?;
+    if v.len() != n {
+        bail!("{what} takes {n} comma-separated numbers, got {s:?}");
     }
-    let preprocess_secs = t_pre.elapsed().as_secs_f64();
-    Ok(Prepared { robot, world, problem, lower, medial, preprocess_secs, scene: scene.map(|(_, sc)| sc) })
+    Ok(v)
 }
 
-/// A scene by built-in name (`mjcf/scenes/segway_<name>.xml`) or file.
-fn load_scene_arg(spec: &str) -> Result<(Robot, tread_systems::Scene)> {
-    let builtin = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../mjcf/scenes/segway_{spec}.xml"));
-    let path = if builtin.is_file() { builtin } else { PathBuf::from(spec) };
-    tread_systems::load_scene(&path)
-        .with_context(|| format!("scene {spec:?} (built-in: corridor, pillars, gap; or a scene MJCF file)"))
-}
-
-/// The stop condition of `args` (20 000 iterations when neither budget is given).
-pub(crate) fn stop_condition(args: &Args) -> StopCondition {
-    let mut stop = StopCondition {
-        max_iterations: args.iterations,
-        max_time: args.time.map(std::time::Duration::from_secs_f64),
-        first_solution: args.first_solution,
-        ..StopCondition::default()
-    };
-    if stop.max_iterations.is_none() && stop.max_time.is_none() {
-        stop.max_iterations = Some(20_000);
-    }
-    stop
-}
-
-/// The planner of `args` over its expansion (policies checked against the robot first).
-pub(crate) fn make_planner(args: &Args, robot: &Robot) -> Result<Box<dyn Planner>> {
-    let exp = expansion(args, robot)?;
-    Ok(match args.planner.as_str() {
-        "dirt" => Box::new(Dirt::new(DirtParams { blossom: args.blossom, prune: false }, exp)),
-        "rrt" => Box::new(Rrt::new(exp, 0.05)),
-        "sst" => Box::new(Sst::new(SstParams { delta_bn: 2.0 * args.resolution, delta_s: args.resolution }, exp)),
-        other => bail!("--planner is dirt, rrt or sst, not {other:?}"),
+fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> {
+    Ok(match s.as_deref() {
+        None => None,
+        Some("rlc") => Some(ControllerSpec::Rlc),
+        Some("slc") => Some(ControllerSpec::Slc),
+        Some("random") => Some(ControllerSpec::Random),
+        Some(other) => bail!("{flag} is rlc, slc or random, not {other:?}"),
     })
 }
 
+impl Args {
+    /// The run configuration the flags describe.
+    pub(crate) fn run_config(&self) -> Result<RunConfig> {
+        if let Some(path) = &self.config {
+            let text = std::fs::read_to_string(path).with_context(|| format!("--config {}", path.display()))?;
+            return RunConfig::parse(&text).with_context(|| format!("--config {}", path.display()));
+        }
+        let world = match (&self.scene, &self.costmap) {
+            (Some(sc), _) => WorldSpec::Scene { scene: sc.clone() },
+            (None, Some(spec)) => match WorldSpec::parse(spec, self.resolution)? {
+                w @ (WorldSpec::CostMap { .. } | WorldSpec::Terrain { .. }) => w,
+                _ => WorldSpec::CostMap { path: spec.into(), resolution_m: self.resolution },
+            },
+            (None, None) => match WorldSpec::parse(&self.map, self.resolution)? {
+                w @ (WorldSpec::Map { .. } | WorldSpec::City { .. }) => w,
+                _ => bail!(
+                    "--map takes a .map file or city:SEED[:SIZE], not {:?} (cost maps: --costmap, scenes: --scene)",
+                    self.map
+                ),
+            },
+        };
+        let query = match (&self.start, &self.goal, &self.problems) {
+            (Some(s), Some(g), _) => {
+                let s = parse(s, 3, "--start")?;
+                let g = parse(g, 2, "--goal")?;
+                Some(Query::Given { start: [s[0], s[1], s[2]], goal: [g[0], g[1]] })
+            }
+            (_, _, Some(path)) => Some(Query::File { path: path.clone(), index: self.index }),
+            _ if self.scene.is_some() && self.index == 0 => None,
+            _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
+        };
+        let mut planner = PlannerConfig::from_name(&self.planner)?;
+        if let PlannerConfig::Dirt { blossom, .. } = &mut planner {
+            *blossom = self.blossom;
+        } else if self.blossom != 5 {
+            bail!("--blossom is DIRT's; the {} planner has none", self.planner);
+        }
+        let first_goal = match self.first_goal.as_deref() {
+            None => None,
+            Some("informed") => Some(FirstGoal::Informed),
+            Some("random") => Some(FirstGoal::Random),
+            Some(other) => bail!("--first-goal is informed or random, not {other:?}"),
+        };
+        let expansion = ExpansionSpec {
+            kind: ExpansionKind::from_name(&self.expansion)?,
+            first_goal,
+            first: controller(&self.first, "--first")?,
+            later: controller(&self.later, "--later")?,
+            rlc_policy: self.rlc_policy.clone(),
+            slc_policy: self.slc_policy.clone(),
+            // what scripts/train writes, run from the source tree's root
+            policy_dirs: vec![PathBuf::from("training/policies")],
+        };
+        let mut budget =
+            Budget { iterations: self.iterations, time_secs: self.time, first_solution: self.first_solution };
+        if budget.iterations.is_none() && budget.time_secs.is_none() {
+            budget.iterations = Some(20_000);
+        }
+        Ok(RunConfig {
+            robot: self.robot.clone(),
+            world,
+            query,
+            planner,
+            expansion,
+            heuristic: Heuristic::from_name(&self.heuristic)?,
+            budget,
+            seed: self.seed,
+        })
+    }
+}
+
 pub(crate) fn run(args: Args) -> Result<()> {
-    let Prepared { robot, world, problem, lower, medial, preprocess_secs, scene } = prepare(&args)?;
+    let cfg = args.run_config()?;
+    if args.print_config {
+        print!("{}", toml::to_string(&cfg).context("the configuration as TOML")?);
+        return Ok(());
+    }
+    if let Some(out) = &args.out {
+        let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if ext != "json" && ext != "csv" {
+            bail!("--out {}: the solution is written as .json or .csv", out.display());
+        }
+    }
+    let setup = Setup::new(cfg)?;
+    let scene = setup.world().scene.clone();
     if args.png_3d.is_some() && scene.is_none() {
         bail!("--png-3d draws a MuJoCo scene: give --scene");
     }
+    let robot = setup.robot().clone();
     let sys = robot.system.clone();
     let fp = sys.footprint().clone();
-    let stop = stop_condition(&args);
-    let mut planner = make_planner(&args, &robot)?;
-    let start = sys.pose(&problem.start);
-    let goal = problem.goal;
+    let start = setup.start_pose();
+    let goal = setup.problem().goal;
+    let medial = setup.medial_axis();
     let mut recorder = match &args.record {
         Some(path) => {
             let mut r = tread_rerun::Recorder::create(path)?;
-            match &world.costmap {
+            match &setup.world().costmap {
                 Some(m) => r.log_cost_map(m)?,
-                None => r.log_map(world.checker.grid(), medial.as_deref())?,
+                None => r.log_map(setup.world().checker.grid(), medial.as_deref())?,
             }
             r.log_query(&fp, &start, &goal)?;
             Some(r)
         }
         None => None,
     };
-    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(stop.max_iterations.unwrap_or(0)) };
+    let stop = setup.config().budget;
+    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(stop.iterations.unwrap_or(0)) };
     bar.set_style(
         ProgressStyle::with_template("{spinner} {pos}/{len} iterations {per_sec} {msg} [{elapsed}]")
             .expect("valid template"),
     );
+    let cancel = crate::interrupt_flag();
     let out = {
         let mut obs = Progress { bar: bar.clone(), recorder: recorder.as_mut() };
-        planner.solve(&problem, &stop, args.seed, &mut obs)
+        setup.run_config(setup.config(), &mut obs, Some(cancel.clone()))?
     };
     bar.finish_and_clear();
-    let replay = match &out.solution {
-        Some(s) => Some(s.validate(&problem).context("internal error: the solution does not replay")?),
-        None => None,
-    };
-    let path_poses: Option<Vec<Pose2>> = replay.as_ref().map(|t| t.states().map(|s| sys.pose(s)).collect());
+    let replay = out.solution.as_ref().map(|s| &s.trajectory);
+    let path_poses: Option<Vec<tread::core::Pose2>> = replay.map(|t| t.states().map(|s| sys.pose(s)).collect());
     let views = match &scene {
-        Some(sc) if recorder.is_some() || args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay.as_ref())?),
+        Some(sc) if recorder.is_some() || args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay)?),
         _ => None,
     };
     if let Some(r) = recorder.as_mut() {
         if let Some(p) = &path_poses {
-            r.log_solution_path(p, out.iterations)?;
+            r.log_solution_path(p, out.outcome.iterations)?;
         }
         if let Some(v) = &views {
             r.log_obstacles_3d(v.workspace, &v.obstacles)?;
-            r.log_tree_3d(&out.tree, path_poses.as_deref())?;
+            r.log_tree_3d(&out.outcome.tree, path_poses.as_deref())?;
             if !v.frames.is_empty() {
                 r.log_robot_motion(&v.robot, &v.frames)?;
             }
@@ -401,7 +308,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         // the robot every ~1 s along the solution, and at its end
         let step = v.frames.get(1).map_or(1.0, |f| f.0 - v.frames[0].0);
         let every = ((1.0 / step).round() as usize).max(1);
-        let mut snapshots: Vec<Vec<tread_core::Pose3>> = v.frames.iter().step_by(every).map(|f| f.1.clone()).collect();
+        let mut snapshots: Vec<Vec<tread::core::Pose3>> = v.frames.iter().step_by(every).map(|f| f.1.clone()).collect();
         if let Some(last) = v.frames.last() {
             if (v.frames.len() - 1) % every != 0 {
                 snapshots.push(last.1.clone());
@@ -412,7 +319,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             obstacles: &v.obstacles,
             robot: &v.robot,
             snapshots: &snapshots,
-            tree: Some(&out.tree),
+            tree: Some(&out.outcome.tree),
             solution: path_poses.as_deref(),
             goal: Some((goal.x, goal.y, goal.radius_m)),
         };
@@ -420,15 +327,27 @@ pub(crate) fn run(args: Args) -> Result<()> {
         canvas.save(png)?;
     }
     if let Some(png) = &args.png {
-        let bg = match &world.costmap {
+        let bg = match &setup.world().costmap {
             Some(m) => tread_pictures::Background::Costs(m),
-            None => tread_pictures::Background::Obstacles(world.checker.grid(), medial.as_deref()),
+            None => tread_pictures::Background::Obstacles(setup.world().checker.grid(), medial.as_deref()),
         };
-        tread_pictures::plan_picture(bg, &out.tree, path_poses.as_deref(), &fp, &goal, args.png_size).save(png)?;
+        tread_pictures::plan_picture(bg, &out.outcome.tree, path_poses.as_deref(), &fp, &goal, args.png_size)
+            .save(png)?;
     }
-    report(&args, &world.name, sys.name(), &out, lower, preprocess_secs);
+    let file = out.solution_file(&setup);
+    if let (Some(path), Some(f)) = (&args.out, &file) {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("csv") => f.write_states_csv(path)?,
+            _ => f.write_json(path)?,
+        }
+    }
+    report(&args, &setup, &out, file.as_ref());
     if out.solution.is_none() && !args.json {
         eprintln!("no solution within the budget");
+    }
+    if cancel.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!("interrupted after {} iterations; the results above are what was found", out.outcome.iterations);
+        std::process::exit(130);
     }
     Ok(())
 }
@@ -437,14 +356,14 @@ pub(crate) fn run(args: Args) -> Result<()> {
 /// of the replayed solution.
 struct SceneViews {
     workspace: [f64; 4],
-    obstacles: Vec<(tread_core::Solid, tread_core::Pose3)>,
-    robot: Vec<tread_core::Solid>,
-    frames: Vec<(f64, Vec<tread_core::Pose3>)>,
+    obstacles: Vec<(tread::core::Solid, tread::core::Pose3)>,
+    robot: Vec<tread::core::Solid>,
+    frames: Vec<(f64, Vec<tread::core::Pose3>)>,
 }
 
 impl SceneViews {
-    fn new(robot: &Robot, scene: &tread_systems::Scene, replay: Option<&tread_core::Trajectory>) -> Result<Self> {
-        let mut solids = tread_systems::Solids::new(robot.model.clone())?;
+    fn new(robot: &Robot, scene: &tread::systems::Scene, replay: Option<&tread::core::Trajectory>) -> Result<Self> {
+        let mut solids = tread::systems::Solids::new(robot.model.clone())?;
         let obstacles = solids.obstacles()?;
         let mut frames = Vec::new();
         if let Some(t) = replay {
@@ -458,117 +377,29 @@ impl SceneViews {
     }
 }
 
-fn controller(s: &str, flag: &str) -> Result<Controller> {
-    Ok(match s {
-        "rlc" => Controller::Rlc,
-        "slc" => Controller::Slc,
-        "random" => Controller::Random,
-        other => bail!("{flag} is rlc, slc or random, not {other:?}"),
-    })
-}
-
-/// The expansion configuration the flags ask for; `None` for plain random controls.
-fn expansion_config(args: &Args) -> Result<Option<ExpansionConfig>> {
-    let mut cfg = match args.expansion.as_str() {
-        "random" => {
-            ExpansionConfig { first_goal: FirstGoal::Random, first: Controller::Random, later: Controller::Random }
-        }
-        "rlc" => ExpansionConfig::RLC,
-        "slc" => ExpansionConfig::SLC,
-        other => bail!("--expansion is random, rlc or slc, not {other:?}"),
-    };
-    if let Some(g) = &args.first_goal {
-        cfg.first_goal = match g.as_str() {
-            "informed" => FirstGoal::Informed,
-            "random" => FirstGoal::Random,
-            other => bail!("--first-goal is informed or random, not {other:?}"),
-        };
-    }
-    if let Some(c) = &args.first {
-        cfg.first = controller(c, "--first")?;
-    }
-    if let Some(c) = &args.later {
-        cfg.later = controller(c, "--later")?;
-    }
-    Ok((cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg))
-}
-
-/// A policy from a card file; else the shipped one trained on this robot's model (matched by
-/// its SHA-256: the built-in robots, and scenes that include them); else, for a robot from an
-/// MJCF file, `training/policies/<model name>/<algo>.card.json` in the source tree when
-/// `scripts/train` has written one there.
-fn policy_model(card: Option<&PathBuf>, robot: &Robot, algo: &str) -> Result<Option<PolicyModel>> {
-    if let Some(path) = card {
-        return Ok(Some(PolicyModel::load(path)?));
-    }
-    if let Some(m) = tread_policy::shipped::for_robot(robot, algo) {
-        return Ok(Some(m?));
-    }
-    let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../training/policies")
-        .join(robot.model.model_name())
-        .join(format!("{algo}.card.json"));
-    if local.is_file() {
-        return Ok(Some(PolicyModel::load(&local)?));
-    }
-    Ok(None)
-}
-
-/// The expansion of a run, with its policies checked against the robot before planning.
-fn expansion(args: &Args, robot: &Robot) -> Result<Box<dyn Expansion>> {
-    let Some(cfg) = expansion_config(args)? else {
-        return Ok(Box::new(RandomExpansion::new(robot.hold_steps)));
-    };
-    let uses = |c| cfg.first == c || cfg.later == c;
-    let rlc = if uses(Controller::Rlc) { policy_model(args.rlc_policy.as_ref(), robot, "sac")? } else { None };
-    let slc = if uses(Controller::Slc) { policy_model(args.slc_policy.as_ref(), robot, "slc")? } else { None };
-    if uses(Controller::Rlc) && rlc.is_none() {
-        bail!(
-            "--expansion {} needs an RL policy for {}: pass --rlc-policy CARD (train one with scripts/train)",
-            cfg.name(),
-            args.robot
-        );
-    }
-    if uses(Controller::Slc) && slc.is_none() {
-        bail!(
-            "--expansion {} needs an SLC for {}: pass --slc-policy CARD (train one with scripts/train)",
-            cfg.name(),
-            args.robot
-        );
-    }
-    Ok(Box::new(LearnedExpansion::new(robot, cfg, rlc.as_ref(), slc.as_ref())?))
-}
-
-/// A heuristic scaled by a constant (the cheapest cost rate on cost maps).
-struct ScaledCostToGo {
-    inner: EuclideanCostToGo,
-    scale: f64,
-}
-
-impl CostToGo for ScaledCostToGo {
-    fn cost_to_go(&self, p: &Pose2) -> f64 {
-        self.inner.cost_to_go(p) * self.scale
-    }
-}
-
-fn report(args: &Args, map: &str, robot: &str, out: &Outcome, lower: f64, preprocess_secs: f64) {
-    let first = out.first_solution();
+fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::SolutionFile>) {
+    let o = &out.outcome;
+    let first = o.first_solution();
     let cost = out.solution.as_ref().map(|s| s.cost);
-    let ips = out.iterations as f64 / out.elapsed_secs.max(1e-9);
+    let lower = out.lower_bound;
+    let ips = o.iterations as f64 / o.elapsed_secs.max(1e-9);
+    let cfg = &out.config;
+    let (map, robot) = (setup.world().label(), setup.robot().system.name());
+    let expansion = cfg.expansion.name();
     if args.json {
         let v = serde_json::json!({
-            "robot": robot, "map": map, "planner": args.planner, "expansion": args.expansion, "seed": args.seed,
+            "robot": robot, "map": map, "planner": cfg.planner.name(), "expansion": expansion, "seed": cfg.seed,
             "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
-            "iterations": out.iterations, "nodes": out.tree.len(), "propagations": out.propagations,
-            "plan_secs": out.elapsed_secs, "preprocess_secs": preprocess_secs, "iterations_per_sec": ips,
-            "trace": out.trace,
+            "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
+            "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
+            "trace": o.trace, "solution": file, "config": cfg,
         });
         println!("{v}");
         return;
     }
     println!("robot        {robot} on {map}");
-    println!("planner      {} with {} expansion, seed {}", args.planner, args.expansion, args.seed);
+    println!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed);
     match cost {
         Some(c) => {
             println!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);
@@ -581,9 +412,13 @@ fn report(args: &Args, map: &str, robot: &str, out: &Outcome, lower: f64, prepro
         }
         None => println!("solved       no (lower bound {lower:.2})"),
     }
-    println!("tree         {} nodes, {} propagations", out.tree.len(), out.propagations);
+    println!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
     println!(
-        "time         {:.3} s planning ({ips:.0} iterations/s), {preprocess_secs:.3} s preprocessing",
-        out.elapsed_secs
+        "time         {:.3} s planning ({ips:.0} iterations/s), {:.3} s preprocessing",
+        o.elapsed_secs,
+        setup.preprocess_secs()
     );
+    if let (Some(path), Some(_)) = (&args.out, file) {
+        println!("solution     written to {}", path.display());
+    }
 }

@@ -29,6 +29,10 @@ pub struct Args {
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
+    /// Replay a solution file (`tread plan --out FILE.json`) instead: its robot (checked by its
+    /// MJCF's SHA-256), world, start and plan; reports the end state, validity and cost.
+    #[arg(long, conflicts_with_all = ["plan", "start", "robot"])]
+    plan_file: Option<PathBuf>,
 }
 
 fn parse_numbers(s: &str, what: &str) -> Result<Vec<f64>> {
@@ -88,7 +92,58 @@ fn default_plan(system: &dyn System) -> Plan {
     plan
 }
 
+/// `tread propagate --plan-file`: an independent replay of a solution file.
+fn replay(path: &std::path::Path, args: &Args) -> Result<()> {
+    let file = tread::SolutionFile::load(path)?;
+    let r = file.replay()?;
+    let end = r.end_state();
+    let end_matches = file.states.last().is_some_and(|s| s.as_slice() == end);
+    let cost_matches = r.cost == file.cost;
+    if args.json {
+        let v = serde_json::json!({
+            "robot": file.robot.name, "world": file.world.label(), "valid": r.invalid.is_none(),
+            "invalid_reason": r.invalid, "in_goal": r.in_goal, "steps": r.trajectory.len().saturating_sub(1),
+            "cost": r.cost, "cost_in_file": file.cost, "end_state": end, "end_state_matches_file": end_matches,
+            "cost_matches_file": cost_matches,
+        });
+        println!("{v}");
+    } else {
+        println!("robot      {} on {}", file.robot.name, file.world.label());
+        println!(
+            "plan       {} segments, {} steps of {} s",
+            file.plan.len(),
+            r.trajectory.len().saturating_sub(1),
+            file.step_secs
+        );
+        match &r.invalid {
+            None => println!("valid      yes"),
+            Some(e) => println!("valid      no: {e}"),
+        }
+        println!("in goal    {}", if r.in_goal { "yes" } else { "no" });
+        println!(
+            "cost       {} (the file says {}: {})",
+            r.cost,
+            file.cost,
+            if cost_matches { "equal" } else { "DIFFERENT" }
+        );
+        println!(
+            "end state  {} the file's last state",
+            if end_matches { "bit for bit equal to" } else { "DIFFERENT from" }
+        );
+    }
+    if let Some(e) = r.invalid {
+        bail!("the replay is invalid: {e}");
+    }
+    if !r.in_goal {
+        bail!("the replay ends outside the goal");
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: Args) -> Result<()> {
+    if let Some(path) = &args.plan_file {
+        return replay(path, &args);
+    }
     let robot = crate::resolve_robot(&args.robot)?;
     let system = &*robot.system;
     let s = parse_numbers(&args.start, "--start")?;

@@ -82,31 +82,20 @@ pub enum Command {
 
 /// Loads `city:SEED[:SIZE]` or a `.map` file.
 pub(crate) fn load_map(spec: &str, resolution: f64) -> Result<OccupancyGrid> {
-    if let Some(rest) = spec.strip_prefix("city:") {
-        let mut parts = rest.split(':');
-        let seed: u64 = parts.next().unwrap_or("1").parse().with_context(|| format!("{spec}: bad seed"))?;
-        let size: usize = parts.next().map_or(Ok(128), str::parse).with_context(|| format!("{spec}: bad size"))?;
-        let params = citygen::CityParams { width: size, height: size, ..citygen::CityParams::default() };
-        return Ok(citygen::generate(&params, seed, resolution));
+    match tread::WorldSpec::parse(spec, resolution)? {
+        w @ (tread::WorldSpec::Map { .. } | tread::WorldSpec::City { .. }) => Ok(tread::load_grid(&w)?.0),
+        _ => bail!("--map takes a .map file or city:SEED[:SIZE], not {spec:?}"),
     }
-    Ok(movingai::load_map(spec, resolution)?)
 }
 
+/// Loads `terrain:SEED[:SIZE]`, a shipped cost map's name or a PGM/PNG file.
 pub(crate) fn load_costmap(spec: &str, resolution: f64) -> Result<CostMap> {
-    if let Some(rest) = spec.strip_prefix("terrain:") {
-        let mut parts = rest.split(':');
-        let seed: u64 = parts.next().unwrap_or("1").parse().with_context(|| format!("{spec}: bad seed"))?;
-        let size: usize = parts.next().map_or(Ok(128), str::parse).with_context(|| format!("{spec}: bad size"))?;
-        return Ok(CostMap::generate(
-            size,
-            size,
-            resolution,
-            tread_world::SHIPPED_HILLS,
-            tread_world::SHIPPED_MAX_COST,
-            seed,
-        ));
-    }
-    Ok(CostMap::load(spec, resolution)?)
+    let w = match tread::WorldSpec::parse(spec, resolution)? {
+        w @ (tread::WorldSpec::CostMap { .. } | tread::WorldSpec::Terrain { .. }) => w,
+        _ => tread::WorldSpec::CostMap { path: spec.into(), resolution_m: resolution },
+    };
+    let (_, m) = tread::load_grid(&w)?;
+    Ok(std::sync::Arc::unwrap_or_clone(m.context("a cost map")?))
 }
 
 fn parse_xy(s: &str) -> Result<(f64, f64)> {

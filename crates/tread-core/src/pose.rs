@@ -39,6 +39,13 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// Heading (yaw about the world's z axis) of a unit quaternion `(w, x, y, z)`, in (-π, π].
+#[inline]
+pub fn yaw_of_quat(q: &[f64]) -> f64 {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

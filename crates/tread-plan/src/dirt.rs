@@ -4,11 +4,11 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
-use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext};
+use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Start;
 use crate::stop::StopCondition;
 use crate::tree::{NodeId, Tree};
 use crate::{Outcome, Planner};
@@ -76,6 +76,15 @@ impl Pool {
     }
 }
 
+/// DIRT's own node data: the dominance-informed region radius of every node, by [`NodeId`].
+struct Regions(Vec<f64>);
+
+impl Regions {
+    fn of(&self, n: NodeId) -> f64 {
+        self.0[n.index()]
+    }
+}
+
 fn f_of(tree: &Tree, n: NodeId) -> f64 {
     let node = tree.node(n);
     node.g + node.h
@@ -92,6 +101,7 @@ impl<E: Expansion> Planner for Dirt<E> {
             Start::new(problem, seed);
         let root = NodeId(0);
         let mut expanded = vec![false];
+        let mut r_dir = Regions(vec![0.0]);
         let mut stored: Vec<Vec<u32>> = vec![Vec::new()];
         let mut pool = Pool { slots: Vec::new(), free: Vec::new() };
         let mut r_max = 0.0f64;
@@ -103,7 +113,7 @@ impl<E: Expansion> Planner for Dirt<E> {
             run.iterations += 1;
             let sel = match next.take() {
                 Some(n) => n,
-                None => select(problem, &tree, &nn, r_max, &mut rng, &mut near, &mut cands),
+                None => select(problem, &tree, &r_dir, &nn, r_max, &mut rng, &mut near, &mut cands),
             };
             state.clear();
             state.extend_from_slice(tree.state(sel));
@@ -146,7 +156,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                     let n = NodeId(n);
                     if f_of(&tree, n) < f_new {
                         r = r.min(d);
-                        dominated |= d <= tree.node(n).r_dir;
+                        dominated |= d <= r_dir.of(n);
                     }
                 }
                 if self.params.prune && dominated {
@@ -154,12 +164,12 @@ impl<E: Expansion> Planner for Dirt<E> {
                     continue;
                 }
                 let id = tree.add_candidate(sel, c, sys);
-                tree.node_mut(id).r_dir = r;
+                r_dir.0.push(r);
                 r_max = r_max.max(r);
                 for &(n, d) in near.iter() {
                     let n = NodeId(n);
-                    if f_new < f_of(&tree, n) && d < tree.node(n).r_dir {
-                        tree.node_mut(n).r_dir = d;
+                    if f_new < f_of(&tree, n) && d < r_dir.of(n) {
+                        r_dir.0[n.index()] = d;
                     }
                 }
                 nn.insert(end, id.0);
@@ -181,9 +191,11 @@ impl<E: Expansion> Planner for Dirt<E> {
     }
 }
 
+#[allow(clippy::too_many_arguments, reason = "the selection's inputs and its two reused buffers")]
 fn select(
     problem: &Problem,
     tree: &Tree,
+    r_dir: &Regions,
     nn: &NearestNeighbours,
     r_max: f64,
     rng: &mut ChaCha8Rng,
@@ -193,12 +205,12 @@ fn select(
     let s = sample_point(problem, rng);
     nn.within(s, r_max, near);
     cands.clear();
-    cands.extend(near.iter().filter(|(n, d)| *d <= tree.node(NodeId(*n)).r_dir).map(|(n, _)| *n));
+    cands.extend(near.iter().filter(|(n, d)| *d <= r_dir.of(NodeId(*n))).map(|(n, _)| *n));
     if cands.is_empty() {
         let (c, _) = nn.nearest(s).expect("the root is indexed");
         let cp: Pose2 = tree.node(NodeId(c)).pose;
         nn.within([cp.x, cp.y], r_max, near);
-        cands.extend(near.iter().filter(|(n, d)| *n == c || *d <= tree.node(NodeId(*n)).r_dir).map(|(n, _)| *n));
+        cands.extend(near.iter().filter(|(n, d)| *n == c || *d <= r_dir.of(NodeId(*n))).map(|(n, _)| *n));
         if cands.is_empty() {
             cands.push(c);
         }

@@ -1,9 +1,8 @@
-//! [`Expansion`]: where the controls of a new edge come from (the paper's EXPAND-NODE hook), and
-//! the shared edge builder.
+//! [`Expansion`]: where the controls of a new edge come from (the paper's EXPAND-NODE hook).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Plan, Pose2, Propagator, Trajectory};
+use tread_core::{Plan, Pose2};
 
 use crate::problem::Problem;
 
@@ -93,60 +92,6 @@ impl Expansion for RandomExpansion {
             p.push(&self.control, steps);
         }
     }
-}
-
-/// A propagated edge candidate, with the buffers reused between iterations.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Candidate {
-    pub plan: Plan,
-    pub traj: Trajectory,
-    pub cost: f64,
-    pub h: f64,
-    pub h_bound: f64,
-    pub in_goal: bool,
-    pub end_pose: Pose2,
-}
-
-/// Propagates a plan from a state into `c`: cuts it where it first enters the goal, and computes
-/// its cost and heuristics. Returns false when the propagation itself is invalid.
-pub(crate) fn build_candidate(
-    problem: &Problem,
-    propagator: &mut dyn Propagator,
-    state: &[f64],
-    plan: &Plan,
-    c: &mut Candidate,
-) -> bool {
-    c.plan.clone_from(plan);
-    if propagator.propagate(state, plan, &mut c.traj).is_err() {
-        return false;
-    }
-    let sys = &*problem.system;
-    let mut cut = None;
-    for i in 1..c.traj.len() {
-        if problem.goal.contains(&sys.pose(c.traj.state(i))) {
-            cut = Some(i);
-            break;
-        }
-    }
-    if let Some(i) = cut {
-        while c.traj.len() > i + 1 {
-            c.traj.pop();
-        }
-        c.plan.truncate_steps(i as u64);
-    }
-    c.in_goal = cut.is_some();
-    let end = c.traj.last().expect("a propagation records the start state");
-    c.end_pose = sys.pose(end);
-    c.cost = problem.cost.trajectory_cost(sys, &c.traj);
-    c.h = if c.in_goal { 0.0 } else { problem.heuristic.cost_to_go(&c.end_pose) };
-    c.h_bound = if c.in_goal { 0.0 } else { problem.bound.cost_to_go(&c.end_pose) };
-    true
-}
-
-/// Uniform sample of a workspace point.
-pub(crate) fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
-    let w = problem.workspace;
-    [rng.random_range(w[0]..w[2]), rng.random_range(w[1]..w[3])]
 }
 
 impl Expansion for Box<dyn Expansion> {

@@ -12,6 +12,8 @@
 //! - [`Tree`]: the search tree, nodes in an arena addressed by [`NodeId`].
 //! - [`Solution`] and [`Solution::validate`]: an independent replay of the plan from the start.
 //! - [`Observer`]: planner events for visualisation and logs. The planners know nothing of rerun.
+//! - [`kit`]: the pieces the three planners are built from (start, candidate edges, run
+//!   book-keeping), public so a [`Planner`] can be written in another crate.
 //!
 //! The same seed gives the same tree bit for bit, as long as the stop condition does not
 //! depend on wall time.
@@ -33,6 +35,7 @@
 
 mod dirt;
 mod expansion;
+pub mod kit;
 mod nn;
 mod observer;
 mod problem;

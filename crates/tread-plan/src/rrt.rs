@@ -2,10 +2,10 @@
 
 use tread_core::Plan;
 
-use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext};
+use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Start;
 use crate::stop::StopCondition;
 use crate::tree::NodeId;
 use crate::{Outcome, Planner};
@@ -50,14 +50,13 @@ impl<E: Expansion> Planner for Rrt<E> {
             let ctx = ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
-            if !build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)
-                || problem.validity.first_invalid(sys, &cand.traj).is_some()
+            if build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)
+                && problem.validity.first_invalid(sys, &cand.traj).is_none()
             {
-                continue;
+                let id = tree.add_candidate(near, &cand, sys);
+                nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
+                run.added(&tree, id, observer);
             }
-            let id = tree.add_candidate(near, &cand, sys);
-            nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
-            run.added(&tree, id, observer);
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

@@ -1,12 +1,9 @@
 //! [`Solution`]: the best path found, and its independent validation.
 
-use std::time::Instant;
-
 use tread_core::{Plan, Trajectory};
 
 use crate::problem::Problem;
 use crate::tree::{NodeId, Tree};
-use crate::{Outcome, TraceRow};
 
 /// A path from the start into the goal.
 #[derive(Debug, Clone)]
@@ -98,113 +95,5 @@ impl Solution {
             return Err(ValidationError::Cost { replayed: cost, stored: self.cost });
         }
         Ok(traj)
-    }
-}
-
-/// What every planner starts from: the generator, a tree holding the root, the neighbour index
-/// holding the root's position, a propagator and the book-keeping.
-pub(crate) struct Start {
-    pub rng: rand_chacha::ChaCha8Rng,
-    pub tree: Tree,
-    pub nn: crate::nn::NearestNeighbours,
-    pub root_stored_at: [f64; 2],
-    pub propagator: Box<dyn tread_core::Propagator>,
-    pub run: Run,
-    pub control_dim: usize,
-}
-
-impl Start {
-    pub fn new(problem: &Problem, seed: u64) -> Self {
-        use rand::SeedableRng;
-        let sys = &*problem.system;
-        let control_dim = sys.control_bounds().dim();
-        let mut tree = Tree::new(sys.state_dim(), control_dim);
-        let p0 = sys.pose(&problem.start);
-        let root = tree.add_root(
-            &problem.start,
-            p0,
-            problem.heuristic.cost_to_go(&p0),
-            problem.bound.cost_to_go(&p0),
-            problem.goal.contains(&p0),
-        );
-        let mut nn = crate::nn::NearestNeighbours::new();
-        let root_stored_at = nn.insert([p0.x, p0.y], root.0);
-        let mut run = Run::new();
-        run.offer(&tree, root);
-        Start {
-            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-            tree,
-            nn,
-            root_stored_at,
-            propagator: sys.propagator(),
-            run,
-            control_dim,
-        }
-    }
-}
-
-/// Book-keeping shared by the planners: time, iterations, best solution and the trace.
-pub(crate) struct Run {
-    start: Instant,
-    pub iterations: u64,
-    pub propagations: u64,
-    pub best: Option<(f64, NodeId)>,
-    pub trace: Vec<TraceRow>,
-}
-
-impl Run {
-    pub fn new() -> Self {
-        Run { start: Instant::now(), iterations: 0, propagations: 0, best: None, trace: Vec::new() }
-    }
-
-    pub fn best_cost(&self) -> f64 {
-        self.best.map_or(f64::INFINITY, |b| b.0)
-    }
-
-    pub fn done(&self, stop: &crate::StopCondition) -> bool {
-        stop.reached(self.iterations, self.start.elapsed(), self.best.is_some())
-    }
-
-    /// Records a node in the goal; returns whether it improved the best.
-    pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
-        let n = tree.node(node);
-        if n.in_goal && n.g < self.best_cost() {
-            self.best = Some((n.g, node));
-            self.trace.push(TraceRow {
-                time_secs: self.start.elapsed().as_secs_f64(),
-                iteration: self.iterations,
-                best_cost: n.g,
-                nodes: tree.len(),
-            });
-            return true;
-        }
-        false
-    }
-
-    /// Reports a new node to the observer and offers it as a solution.
-    pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn crate::Observer) {
-        observer.node_added(tree, id, self.iterations);
-        if self.offer(tree, id) {
-            observer.solution_improved(tree, id, tree.node(id).g, self.iterations);
-        }
-    }
-
-    pub fn finish(mut self, tree: Tree, control_dim: usize) -> Outcome {
-        let elapsed = self.start.elapsed().as_secs_f64();
-        self.trace.push(TraceRow {
-            time_secs: elapsed,
-            iteration: self.iterations,
-            best_cost: self.best_cost(),
-            nodes: tree.len(),
-        });
-        let solution = self.best.map(|(_, n)| Solution::from_tree(&tree, n, control_dim));
-        Outcome {
-            tree,
-            solution,
-            trace: self.trace,
-            iterations: self.iterations,
-            elapsed_secs: elapsed,
-            propagations: self.propagations,
-        }
     }
 }

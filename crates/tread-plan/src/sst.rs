@@ -2,11 +2,11 @@
 
 use tread_core::Plan;
 
-use crate::expansion::{build_candidate, sample_point, Candidate, Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext};
+use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
-use crate::solution::Start;
 use crate::stop::StopCondition;
 use crate::tree::NodeId;
 use crate::{Outcome, Planner};
@@ -57,6 +57,8 @@ impl<E: Expansion> Planner for Sst<E> {
         let mut witnesses = NearestNeighbours::new();
         witnesses.insert([p0.x, p0.y], 0);
         let mut rep: Vec<Option<NodeId>> = vec![Some(NodeId(0))];
+        // SST's own node data: whether each node is still selectable
+        let mut is_active: Vec<bool> = vec![true];
         let (mut plans, mut near): (Vec<Plan>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
         let mut cand = Candidate::default();
         let mut state = Vec::new();
@@ -96,14 +98,14 @@ impl<E: Expansion> Planner for Sst<E> {
             }
             let id = tree.add_candidate(sel, &cand, sys);
             stored_at.push(active.insert(end, id.0));
+            is_active.push(true);
             if let Some(old) = rep[w].replace(id) {
                 // the old representative is dominated: deactivate, and prune inactive leaves
                 let mut n = old;
                 loop {
-                    let node = tree.node(n);
-                    if node.active {
+                    if is_active[n.index()] {
                         active.remove(stored_at[n.index()], n.0);
-                        tree.node_mut(n).active = false;
+                        is_active[n.index()] = false;
                     }
                     let node = tree.node(n);
                     if node.children > 0 || node.parent.is_none() || node.in_goal {
@@ -111,7 +113,7 @@ impl<E: Expansion> Planner for Sst<E> {
                     }
                     let parent = node.parent.expect("checked");
                     tree.node_mut(parent).children -= 1;
-                    if tree.node(parent).active {
+                    if is_active[parent.index()] {
                         break;
                     }
                     n = parent;

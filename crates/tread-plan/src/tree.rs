@@ -24,7 +24,8 @@ pub struct Edge {
     pub cost: f64,
 }
 
-/// A tree node.
+/// A tree node: what every planner knows of it. A planner's own per-node data (DIRT's region
+/// radius, SST's active flag) lives with the planner, indexed by [`NodeId`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
     /// Parent (`None` for the root).
@@ -37,10 +38,6 @@ pub struct Node {
     pub h: f64,
     /// Admissible bound at the state.
     pub h_bound: f64,
-    /// Dominance-informed region radius (DIRT); 0 for other planners.
-    pub r_dir: f64,
-    /// Whether the node is still a candidate for selection (SST deactivates dominated ones).
-    pub active: bool,
     /// Whether the node lies in the goal region.
     pub in_goal: bool,
     /// Number of children.
@@ -128,28 +125,20 @@ impl Tree {
         path
     }
 
-    /// Adds the root.
-    pub(crate) fn add_root(&mut self, state: &[f64], pose: Pose2, h: f64, h_bound: f64, in_goal: bool) -> NodeId {
+    /// Adds the root (the tree must be empty): its state, pose, heuristics and whether it lies in
+    /// the goal.
+    pub fn add_root(&mut self, state: &[f64], pose: Pose2, h: f64, h_bound: f64, in_goal: bool) -> NodeId {
         debug_assert!(self.nodes.is_empty());
         self.states.extend_from_slice(state);
-        self.nodes.push(Node {
-            parent: None,
-            pose,
-            g: 0.0,
-            h,
-            h_bound,
-            r_dir: 0.0,
-            active: true,
-            in_goal,
-            children: 0,
-            edge: None,
-        });
+        self.nodes.push(Node { parent: None, pose, g: 0.0, h, h_bound, in_goal, children: 0, edge: None });
         NodeId(0)
     }
 
-    /// Adds a node reached from `parent` by `plan`, passing `poses`.
-    #[allow(clippy::too_many_arguments, reason = "one internal call site per planner")]
-    pub(crate) fn add(
+    /// Adds a node reached from `parent` by `plan`, passing `poses` (the parent's pose first):
+    /// its state, pose, edge cost, heuristics and whether it lies in the goal. Its cost-to-come
+    /// is the parent's plus `edge_cost`. Most planners call [`Tree::add_candidate`] instead.
+    #[allow(clippy::too_many_arguments, reason = "the node's data, all needed; add_candidate is the short form")]
+    pub fn add(
         &mut self,
         parent: NodeId,
         state: &[f64],
@@ -178,8 +167,6 @@ impl Tree {
             g,
             h,
             h_bound,
-            r_dir: 0.0,
-            active: true,
             in_goal,
             children: 0,
             edge: Some(Edge {
@@ -191,11 +178,12 @@ impl Tree {
         id
     }
 
-    /// Adds the node a propagated candidate edge reaches from `parent`.
-    pub(crate) fn add_candidate(
+    /// Adds the node a propagated candidate edge reaches from `parent` (see
+    /// [`crate::kit::build_candidate`]).
+    pub fn add_candidate(
         &mut self,
         parent: NodeId,
-        c: &crate::expansion::Candidate,
+        c: &crate::kit::Candidate,
         system: &dyn tread_core::System,
     ) -> NodeId {
         let end = c.traj.last().expect("a propagation records its start");

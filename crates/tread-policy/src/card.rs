@@ -168,20 +168,7 @@ pub struct Card {
 /// The input names tread computes for a robot, in order (the card's layout must match them).
 pub fn expected_layout(robot: &Robot) -> Vec<String> {
     let mut names = vec!["goal_x".to_owned(), "goal_y".to_owned()];
-    match robot.kind {
-        RobotKind::DiffDriveFirstOrder => {}
-        RobotKind::DiffDriveSecondOrder => names.extend(["v_left".to_owned(), "v_right".to_owned()]),
-        RobotKind::Mujoco => {
-            names.extend(["v_forward", "v_lateral", "yaw_rate"].map(String::from));
-            for i in 0..robot.model.nu() {
-                let n = robot
-                    .model
-                    .name(tread_mujoco::ObjectKind::Actuator, i)
-                    .map_or(format!("actuator{i}"), str::to_owned);
-                names.push(format!("{n}_velocity"));
-            }
-        }
-    }
+    names.extend(robot.velocity_feature_names());
     names
 }
 

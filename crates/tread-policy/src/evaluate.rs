@@ -47,36 +47,12 @@ fn initial_state(robot: &Robot, rng: &mut ChaCha8Rng, out: &mut Vec<f64>) -> Res
                 let mut traj = Trajectory::new(sys.state_dim(), sys.step_secs());
                 if sys.propagator().propagate(out, &plan, &mut traj).is_ok() {
                     out.copy_from_slice(traj.last().expect("states"));
-                    recentre(robot, out);
+                    robot.recentre_base(out);
                 }
             }
         }
     }
     Ok(())
-}
-
-/// Moves a MuJoCo robot's free base to the origin with heading 0, rotating its velocity along.
-fn recentre(robot: &Robot, s: &mut [f64]) {
-    let m = &robot.model;
-    let Some(free) = (0..m.njnt()).find(|&j| m.joint_type(j) == tread_mujoco::sys::mjJNT_FREE) else { return };
-    let layout = m.state_layout();
-    let qa = layout.qpos().start + m.joint_qpos_adr(free);
-    let va = layout.qvel().start + m.joint_dof_adr(free);
-    let q = [s[qa + 3], s[qa + 4], s[qa + 5], s[qa + 6]];
-    let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
-    let (sh, ch) = (-yaw / 2.0).sin_cos();
-    // r = (ch, 0, 0, sh) ⊗ q
-    let r = [ch * q[0] - sh * q[3], ch * q[1] - sh * q[2], ch * q[2] + sh * q[1], ch * q[3] + sh * q[0]];
-    let n = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-    for i in 0..4 {
-        s[qa + 3 + i] = r[i] / n;
-    }
-    s[qa] = 0.0;
-    s[qa + 1] = 0.0;
-    let (sy, cy) = (-yaw).sin_cos();
-    let (vx, vy) = (s[va], s[va + 1]);
-    s[va] = cy * vx - sy * vy;
-    s[va + 1] = sy * vx + cy * vy;
 }
 
 /// Runs `episodes` goal-reaching episodes of the card's length from training-like start states

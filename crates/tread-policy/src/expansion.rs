@@ -151,6 +151,7 @@ pub struct LearnedExpansion {
     step_plan: Plan,
     traj: Trajectory,
     failures: u64,
+    warned_no_field: bool,
 }
 
 /// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away: a local
@@ -227,6 +228,7 @@ impl LearnedExpansion {
             input: Vec::new(),
             outputs: Vec::new(),
             failures: 0,
+            warned_no_field: false,
         })
     }
 
@@ -347,6 +349,18 @@ impl Expansion for LearnedExpansion {
                 random_plan(&*self.system, self.hold_steps, rng, &mut self.control, plan);
                 continue;
             };
+            if informed_slot
+                && self.cfg.first_goal == FirstGoal::Informed
+                && ctx.problem.local_goals.is_none()
+                && !self.warned_no_field
+            {
+                tracing::warn!(
+                    "{}: the problem has no local-goal field (Problem::local_goals), so the first plan \
+                     goes toward random goals; tread::Setup sets the field up",
+                    self.name
+                );
+                self.warned_no_field = true;
+            }
             let informed = if informed_slot && self.cfg.first_goal == FirstGoal::Informed {
                 ctx.problem
                     .local_goals

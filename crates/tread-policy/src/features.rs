@@ -3,73 +3,43 @@
 //! (the card records the layout and scales; the parity tests compare with Python's numbers).
 
 use tread_core::{Pose2, System};
-use tread_mujoco::{Data, Model};
-use tread_systems::{Robot, RobotKind};
+use tread_systems::{Robot, VelocityFeatures};
 
 use crate::card::{Card, Saturation};
 use crate::PolicyError;
 
-/// Where the free joint's numbers sit in a MuJoCo robot's state vector.
-#[derive(Debug, Clone, Copy)]
-struct FreeBase {
-    /// Index of qpos\[adr\] (the base position) in the state vector.
-    qpos: usize,
-    /// Index of qvel\[adr\] (the base's linear velocity) in the state vector.
-    qvel: usize,
-}
-
-/// Writes the input vector of one policy for a robot.
+/// Writes the input vector of one policy for a robot: the goal in the robot's frame, then the
+/// robot's velocity features ([`VelocityFeatures`]), each over the card's scale.
 pub struct FeatureBuilder {
-    kind: RobotKind,
     goal_scale: f64,
     scales: Vec<f64>,
-    base: Option<FreeBase>,
-    data: Option<Data>,
-    nu: usize,
+    velocity: VelocityFeatures,
+    raw: Vec<f64>,
 }
 
 impl std::fmt::Debug for FeatureBuilder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FeatureBuilder").field("kind", &self.kind).field("scales", &self.scales).finish()
+        f.debug_struct("FeatureBuilder").field("velocity", &self.velocity).field("scales", &self.scales).finish()
     }
-}
-
-fn yaw_of(q: &[f64]) -> f64 {
-    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
 impl FeatureBuilder {
     /// A builder for `card`'s layout on `robot` (checked by [`Card::check_robot`] first).
     ///
     /// # Errors
-    /// [`PolicyError::Card`] if the card does not fit the robot; MuJoCo failing to allocate data.
+    /// [`PolicyError::Card`] if the card does not fit the robot or the robot has no velocity
+    /// features; MuJoCo failing to allocate data.
     pub fn new(card: &Card, robot: &Robot, label: &str) -> Result<FeatureBuilder, PolicyError> {
         card.check_robot(robot, label)?;
-        let scales = card.observation.layout.iter().skip(2).map(|e| e.scale).collect();
-        let (base, data) = if robot.kind == RobotKind::Mujoco {
-            let model: &Model = &robot.model;
-            let free = (0..model.njnt())
-                .find(|&j| model.joint_type(j) == tread_mujoco::sys::mjJNT_FREE)
-                .ok_or_else(|| PolicyError::card(label, "a MuJoCo robot's policy needs a free-joint base"))?;
-            let layout = model.state_layout();
-            let base = FreeBase {
-                qpos: layout.qpos().start + model.joint_qpos_adr(free),
-                qvel: layout.qvel().start + model.joint_dof_adr(free),
-            };
-            let data = Data::new(robot.model.clone()).map_err(|e| PolicyError::card(label, e.to_string()))?;
-            (Some(base), Some(data))
-        } else {
-            (None, None)
-        };
-        Ok(FeatureBuilder {
-            kind: robot.kind,
-            goal_scale: card.observation.goal_scale_m,
-            scales,
-            base,
-            data,
-            nu: robot.model.nu(),
-        })
+        let scales: Vec<f64> = card.observation.layout.iter().skip(2).map(|e| e.scale).collect();
+        let velocity = VelocityFeatures::new(robot).map_err(|e| PolicyError::card(label, e.to_string()))?;
+        if velocity.len() != scales.len() {
+            return Err(PolicyError::card(
+                label,
+                format!("the card scales {} velocity features, the robot has {}", scales.len(), velocity.len()),
+            ));
+        }
+        Ok(FeatureBuilder { goal_scale: card.observation.goal_scale_m, raw: vec![0.0; scales.len()], scales, velocity })
     }
 
     /// Number of inputs.
@@ -101,30 +71,9 @@ impl FeatureBuilder {
         let g = self.goal_in_robot_frame(pose, goal);
         out[0] = (g[0] / self.goal_scale) as f32;
         out[1] = (g[1] / self.goal_scale) as f32;
-        match self.kind {
-            RobotKind::DiffDriveFirstOrder => {}
-            RobotKind::DiffDriveSecondOrder => {
-                out[2] = (state[3] / self.scales[0]) as f32;
-                out[3] = (state[4] / self.scales[1]) as f32;
-            }
-            RobotKind::Mujoco => {
-                let base = self.base.expect("set for MuJoCo robots");
-                let q = &state[base.qpos + 3..base.qpos + 7];
-                let yaw = yaw_of(q);
-                let (s, c) = yaw.sin_cos();
-                let (vx, vy) = (state[base.qvel], state[base.qvel + 1]);
-                let (fwd, lat) = (c * vx + s * vy, -s * vx + c * vy);
-                let wz = state[base.qvel + 5];
-                out[2] = (fwd / self.scales[0]) as f32;
-                out[3] = (lat / self.scales[1]) as f32;
-                out[4] = (wz / self.scales[2]) as f32;
-                let data = self.data.as_mut().expect("set for MuJoCo robots");
-                data.restore_state(state).map_err(|e| e.to_string())?;
-                data.forward().map_err(|e| e.to_string())?;
-                for i in 0..self.nu {
-                    out[5 + i] = (data.actuator_velocity()[i] / self.scales[3 + i]) as f32;
-                }
-            }
+        self.velocity.write(state, &mut self.raw).map_err(|e| e.to_string())?;
+        for (i, (v, scale)) in self.raw.iter().zip(&self.scales).enumerate() {
+            out[2 + i] = (v / scale) as f32;
         }
         Ok(())
     }

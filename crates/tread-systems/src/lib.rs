@@ -31,6 +31,7 @@
 
 mod diff_drive;
 mod error;
+mod features;
 mod mujoco_system;
 mod robot;
 pub mod scene;
@@ -38,15 +39,16 @@ mod solids;
 
 pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 pub use error::RobotError;
+pub use features::VelocityFeatures;
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
 pub use robot::{load_robot, load_robot_str, Robot, RobotKind};
-pub use scene::{load_scene, Scene};
+pub use scene::{load_scene, load_scene_str, Scene};
 pub use solids::Solids;
 
 /// The robot models shipped in the repository's `mjcf/` folder, embedded in the binary so tread
 /// runs without the repository at hand.
 pub mod builtin {
-    use crate::{load_robot_str, Robot, RobotError};
+    use crate::{load_robot_str, Robot, RobotError, Scene};
 
     /// `(name, MJCF text)` of every built-in robot.
     pub const ROBOTS: [(&str, &str); 3] = [
@@ -62,5 +64,21 @@ pub mod builtin {
             r.origin = format!("built-in {name}");
             r
         }))
+    }
+
+    /// `(name, MJCF text)` of every built-in scene (`mjcf/scenes/segway_<name>.xml`); each
+    /// includes the Segway's file.
+    pub const SCENES: [(&str, &str); 3] = [
+        ("corridor", include_str!("../../../mjcf/scenes/segway_corridor.xml")),
+        ("pillars", include_str!("../../../mjcf/scenes/segway_pillars.xml")),
+        ("gap", include_str!("../../../mjcf/scenes/segway_gap.xml")),
+    ];
+
+    /// Loads a built-in scene by name (`corridor`, `pillars`, `gap`) from the embedded files: the
+    /// Segway simulated with the scene's obstacles, and the scene.
+    pub fn scene(name: &str) -> Option<Result<(Robot, Scene), RobotError>> {
+        let (name, xml) = SCENES.iter().find(|(n, _)| *n == name)?;
+        let segway = ROBOTS[2].1;
+        Some(crate::load_scene_str(&format!("segway_{name}"), xml, &[("segway_rmp440le.xml", segway)]))
     }
 }

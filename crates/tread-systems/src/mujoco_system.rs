@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use tread_core::{Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
-use tread_mujoco::{sys, Data, Model, MujocoError, StateLayout};
+use tread_mujoco::{Data, JointKind, Model, MujocoError, StateLayout};
 
 use crate::error::RobotError;
 use crate::robot::{base_body, control_bounds, footprint, scalar_or};
@@ -138,17 +138,17 @@ impl MujocoSystem {
 fn pose_map(model: &Model, base: usize) -> Result<PoseMap, RobotError> {
     let joints = model.body_joints(base);
     let first = joints.start;
-    if !joints.is_empty() && model.joint_type(first) == sys::mjJNT_FREE {
+    if !joints.is_empty() && model.joint_kind(first) == JointKind::Free {
         return Ok(PoseMap::Free { adr: model.joint_qpos_adr(first) });
     }
     let (mut x, mut y, mut yaw) = (None, None, None);
     for j in joints {
         let axis = model.joint_axis(j);
         let along = |k: usize| (axis[k].abs() - 1.0).abs() < 1e-9;
-        match model.joint_type(j) {
-            sys::mjJNT_SLIDE if along(0) => x = Some(model.joint_qpos_adr(j)),
-            sys::mjJNT_SLIDE if along(1) => y = Some(model.joint_qpos_adr(j)),
-            sys::mjJNT_HINGE if along(2) => yaw = Some(model.joint_qpos_adr(j)),
+        match model.joint_kind(j) {
+            JointKind::Slide if along(0) => x = Some(model.joint_qpos_adr(j)),
+            JointKind::Slide if along(1) => y = Some(model.joint_qpos_adr(j)),
+            JointKind::Hinge if along(2) => yaw = Some(model.joint_qpos_adr(j)),
             _ => {}
         }
     }
@@ -161,10 +161,6 @@ fn pose_map(model: &Model, base: usize) -> Result<PoseMap, RobotError> {
     }
 }
 
-fn yaw_of(q: &[f64]) -> f64 {
-    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
-}
-
 /// Tilt of the body's z axis from the world's vertical (rad).
 fn tilt_of(q: &[f64]) -> f64 {
     let zz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
@@ -174,7 +170,9 @@ fn tilt_of(q: &[f64]) -> f64 {
 impl PoseMap {
     fn pose(&self, qpos: &[f64]) -> Pose2 {
         match *self {
-            PoseMap::Free { adr } => Pose2::new(qpos[adr], qpos[adr + 1], yaw_of(&qpos[adr + 3..adr + 7])),
+            PoseMap::Free { adr } => {
+                Pose2::new(qpos[adr], qpos[adr + 1], tread_core::yaw_of_quat(&qpos[adr + 3..adr + 7]))
+            }
             PoseMap::Planar { x, y, yaw } => Pose2::new(qpos[x], qpos[y], qpos[yaw]),
         }
     }

@@ -204,8 +204,7 @@ pub(crate) fn footprint(model: &Arc<Model>) -> Result<Footprint, RobotError> {
     data.forward()?;
     let origin = data.body_xpos(base);
     let q = data.body_xquat(base);
-    let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
-    let (s, c) = yaw.sin_cos();
+    let (s, c) = tread_core::yaw_of_quat(&q).sin_cos();
     let mut pts = Vec::new();
     let m: &Model = model;
     for g in 0..m.ngeom() {

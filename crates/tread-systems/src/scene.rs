@@ -148,31 +148,52 @@ pub fn load_scene(path: impl AsRef<Path>) -> Result<(Robot, Scene), RobotError> 
         }
         None => xml.clone().into_bytes(),
     };
-    let mut robot = build(model.clone(), &robot_bytes)?;
-    robot.model_sha256 = sha256_hex(&robot_bytes);
+    scene_from_model(model, &robot_bytes, &origin)
+}
+
+/// Loads a scene held in memory: `scene_xml` with the files it includes given as
+/// `(file name, text)` (matched without folders, as MuJoCo's VFS does). The robot's
+/// `model_sha256` is that of the first included file (the robot's), or of the scene itself when
+/// it includes nothing.
+///
+/// # Errors
+/// As [`load_scene`].
+pub fn load_scene_str(name: &str, scene_xml: &str, includes: &[(&str, &str)]) -> Result<(Robot, Scene), RobotError> {
+    let main = format!("{name}.xml");
+    let mut files: Vec<(&str, &str)> = vec![(main.as_str(), scene_xml)];
+    files.extend_from_slice(includes);
+    let model = Arc::new(Model::from_xml_files(&main, &files)?);
+    let robot_bytes = includes.first().map_or(scene_xml, |(_, text)| *text).as_bytes();
+    scene_from_model(model, robot_bytes, &format!("built-in scene {name}"))
+}
+
+fn scene_from_model(model: Arc<Model>, robot_bytes: &[u8], origin: &str) -> Result<(Robot, Scene), RobotError> {
+    let mut robot = build(model.clone(), robot_bytes)?;
+    robot.model_sha256 = sha256_hex(robot_bytes);
+    robot.origin = origin.to_owned();
     let obstacles = obstacles(&model)?;
     let ws = match model.numeric("tread:workspace") {
         Some(&[x0, y0, x1, y1]) if x1 > x0 && y1 > y0 => [x0, y0, x1, y1],
         _ => {
             return Err(RobotError::model(
-                &origin,
+                origin,
                 "a scene needs tread:workspace = \"x0 y0 x1 y1\" with x1 > x0, y1 > y0",
             ))
         }
     };
     let resolution_m = match model.numeric("tread:resolution") {
         Some(&[r]) if r > 0.0 => r,
-        _ => return Err(RobotError::model(&origin, "a scene needs tread:resolution > 0 (m per cell)")),
+        _ => return Err(RobotError::model(origin, "a scene needs tread:resolution > 0 (m per cell)")),
     };
     let start = match model.numeric("tread:start") {
         Some(&[x, y, t]) => Some(Pose2::new(x, y, t)),
         None => None,
-        Some(_) => return Err(RobotError::model(&origin, "tread:start is \"x y theta\"")),
+        Some(_) => return Err(RobotError::model(origin, "tread:start is \"x y theta\"")),
     };
     let goal = match model.numeric("tread:goal") {
         Some(&[x, y]) => Some((x, y)),
         None => None,
-        Some(_) => return Err(RobotError::model(&origin, "tread:goal is \"x y\"")),
+        Some(_) => return Err(RobotError::model(origin, "tread:goal is \"x y\"")),
     };
     let name = model.model_name().to_owned();
     Ok((robot, Scene { name, obstacles, workspace: ws, resolution_m, start, goal }))

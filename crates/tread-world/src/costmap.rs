@@ -12,10 +12,17 @@ use crate::grid::{GridFrame, OccupancyGrid};
 /// The paper's exponent: cost(τ) = ∫ exp(K·c_tv(τ(t))) dt with K = 4.68.
 pub const DEFAULT_K: f64 = 4.68;
 
-/// Number of hills of the shipped cost maps (see [`CostMap::shipped`]).
+/// Number of hills of the shipped cost maps (see [`CostMap::shipped`] and [`SHIPPED_FILES`]).
 pub const SHIPPED_HILLS: usize = 18;
 /// Highest cost of the shipped cost maps.
 pub const SHIPPED_MAX_COST: f64 = 0.97;
+
+/// The shipped cost-map images, embedded: `(name, PGM bytes)`.
+pub const SHIPPED_FILES: [(&str, &[u8]); 3] = [
+    ("terrain_1", include_bytes!("../data/costmaps/terrain_1.pgm")),
+    ("terrain_2", include_bytes!("../data/costmaps/terrain_2.pgm")),
+    ("terrain_3", include_bytes!("../data/costmaps/terrain_3.pgm")),
+];
 
 /// Traversability cost per cell, in \[0, 1\]; 1 is impassable.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,11 +123,26 @@ impl CostMap {
     pub fn load(path: impl AsRef<Path>, resolution_m: f64) -> Result<Self, WorldError> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| WorldError::io(path, e))?;
-        let origin = path.display().to_string();
+        Self::from_image_bytes(&bytes, &path.display().to_string(), resolution_m)
+    }
+
+    /// The shipped cost map `name` (`terrain_1`, `terrain_2`, `terrain_3`: the files in
+    /// `crates/tread-world/data/costmaps/`, embedded), at `resolution_m`.
+    pub fn shipped_file(name: &str, resolution_m: f64) -> Option<Result<Self, WorldError>> {
+        let (n, bytes) = SHIPPED_FILES.iter().find(|(n, _)| *n == name)?;
+        Some(Self::from_image_bytes(bytes, &format!("shipped cost map {n}"), resolution_m))
+    }
+
+    /// Decodes an image held in memory as [`CostMap::load`] does; `origin` names it in errors.
+    ///
+    /// # Errors
+    /// [`WorldError::Image`] naming the problem.
+    pub fn from_image_bytes(bytes: &[u8], origin: &str, resolution_m: f64) -> Result<Self, WorldError> {
+        let origin = origin.to_owned();
         let (w, h, values) = if bytes.starts_with(b"\x89PNG") {
-            decode_png(&bytes, &origin)?
+            decode_png(bytes, &origin)?
         } else if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
-            decode_pgm(&bytes, &origin)?
+            decode_pgm(bytes, &origin)?
         } else {
             return Err(WorldError::Image { origin, message: "not a PGM (P2/P5) or PNG image".into() });
         };

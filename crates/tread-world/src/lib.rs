@@ -26,7 +26,7 @@ mod problems;
 mod thetastar;
 
 pub use collision::CollisionChecker;
-pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_HILLS, SHIPPED_MAX_COST};
+pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_FILES, SHIPPED_HILLS, SHIPPED_MAX_COST};
 pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid};

@@ -1,0 +1,223 @@
+//! The pieces every tree planner here is built from, public so that a [`crate::Planner`] can be
+//! written in another crate with the same guarantees (deterministic for a seed, the same edges,
+//! costs and goal cuts, the same trace and observer events):
+//!
+//! - [`Start`]: the seeded generator, a [`Tree`] holding the root, the neighbour index holding the
+//!   root's position, a propagator and the [`Run`] book-keeping;
+//! - [`build_candidate`] and [`Candidate`]: one edge propagated from a node, cut where it first
+//!   enters the goal, with its cost and heuristics; [`Tree::add_candidate`] adds it;
+//! - [`Run`]: iterations, propagations, the best solution, the anytime trace, and the stop
+//!   condition; [`Run::added`] reports a node, [`Run::finish`] makes the [`Outcome`];
+//! - [`sample_point`]: a uniform workspace sample.
+//!
+//! A planner's loop is then: `while !run.done(stop) { run.iterations += 1; … build_candidate …
+//! tree.add_candidate … run.added(…); observer.iteration_done(…) } run.finish(tree, control_dim)`.
+//! `crates/tread/examples/greedy_planner.rs` is one written outside this crate.
+
+use std::time::Instant;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use tread_core::{Plan, Pose2, Propagator, Trajectory};
+
+use crate::nn::NearestNeighbours;
+use crate::problem::Problem;
+use crate::solution::Solution;
+use crate::tree::{NodeId, Tree};
+use crate::{Observer, Outcome, StopCondition, TraceRow};
+
+/// A propagated edge candidate. Keep one and reuse it: its buffers grow once and are then
+/// reused, so building candidates allocates nothing per iteration.
+#[derive(Debug, Clone, Default)]
+pub struct Candidate {
+    /// The plan, cut at the step where the trajectory first enters the goal.
+    pub plan: Plan,
+    /// The trajectory from the node's state (the start state first), cut like the plan.
+    pub traj: Trajectory,
+    /// The edge's cost (the problem's [`tread_core::Cost`] of `traj`).
+    pub cost: f64,
+    /// The ordering heuristic at the end (0 in the goal).
+    pub h: f64,
+    /// The admissible bound at the end (0 in the goal).
+    pub h_bound: f64,
+    /// Whether the edge ends in the goal.
+    pub in_goal: bool,
+    /// The end's workspace pose.
+    pub end_pose: Pose2,
+}
+
+/// Propagates `plan` from `state` into `c`: cuts it where it first enters the goal, and computes
+/// its cost and heuristics. Returns false when the propagation itself is invalid (the system
+/// refused it: a state bound, a MuJoCo warning, a non-finite number). Validity in the world is
+/// not checked here: call `problem.validity.first_invalid(system, &c.traj)` when the edge is kept
+/// (DIRT checks only the edges it is about to add).
+pub fn build_candidate(
+    problem: &Problem,
+    propagator: &mut dyn Propagator,
+    state: &[f64],
+    plan: &Plan,
+    c: &mut Candidate,
+) -> bool {
+    c.plan.clone_from(plan);
+    if propagator.propagate(state, plan, &mut c.traj).is_err() {
+        return false;
+    }
+    let sys = &*problem.system;
+    let mut cut = None;
+    for i in 1..c.traj.len() {
+        if problem.goal.contains(&sys.pose(c.traj.state(i))) {
+            cut = Some(i);
+            break;
+        }
+    }
+    if let Some(i) = cut {
+        while c.traj.len() > i + 1 {
+            c.traj.pop();
+        }
+        c.plan.truncate_steps(i as u64);
+    }
+    c.in_goal = cut.is_some();
+    let end = c.traj.last().expect("a propagation records the start state");
+    c.end_pose = sys.pose(end);
+    c.cost = problem.cost.trajectory_cost(sys, &c.traj);
+    c.h = if c.in_goal { 0.0 } else { problem.heuristic.cost_to_go(&c.end_pose) };
+    c.h_bound = if c.in_goal { 0.0 } else { problem.bound.cost_to_go(&c.end_pose) };
+    true
+}
+
+/// A uniform sample of the problem's workspace rectangle, from the planner's generator.
+pub fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
+    let w = problem.workspace;
+    [rng.random_range(w[0]..w[2]), rng.random_range(w[1]..w[3])]
+}
+
+/// What every planner starts from.
+pub struct Start {
+    /// The planner's only source of randomness, seeded by `solve`'s seed.
+    pub rng: ChaCha8Rng,
+    /// The tree, holding the root (the problem's start).
+    pub tree: Tree,
+    /// The neighbour index over the nodes' (x, y), holding the root.
+    pub nn: NearestNeighbours,
+    /// Where the root is stored in `nn` (to remove it again, see [`NearestNeighbours::remove`]).
+    pub root_stored_at: [f64; 2],
+    /// A propagator of the problem's system, for this planner's thread.
+    pub propagator: Box<dyn Propagator>,
+    /// The book-keeping, with the root already offered as a solution.
+    pub run: Run,
+    /// The system's number of controls.
+    pub control_dim: usize,
+}
+
+impl Start {
+    /// The start of a run of `problem` with `seed`; the clock starts now.
+    pub fn new(problem: &Problem, seed: u64) -> Self {
+        use rand::SeedableRng;
+        let sys = &*problem.system;
+        let control_dim = sys.control_bounds().dim();
+        let mut tree = Tree::new(sys.state_dim(), control_dim);
+        let p0 = sys.pose(&problem.start);
+        let root = tree.add_root(
+            &problem.start,
+            p0,
+            problem.heuristic.cost_to_go(&p0),
+            problem.bound.cost_to_go(&p0),
+            problem.goal.contains(&p0),
+        );
+        let mut nn = NearestNeighbours::new();
+        let root_stored_at = nn.insert([p0.x, p0.y], root.0);
+        let mut run = Run::new();
+        run.offer(&tree, root);
+        Start {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            tree,
+            nn,
+            root_stored_at,
+            propagator: sys.propagator(),
+            run,
+            control_dim,
+        }
+    }
+}
+
+/// Book-keeping shared by the planners: time, iterations, propagations, the best solution and
+/// the anytime trace.
+#[derive(Debug)]
+pub struct Run {
+    start: Instant,
+    /// Iterations done (the planner counts them).
+    pub iterations: u64,
+    /// Propagations made (the planner counts them).
+    pub propagations: u64,
+    /// The best solution so far: its cost and goal node.
+    pub best: Option<(f64, NodeId)>,
+    /// A row at every improvement of the best cost.
+    pub trace: Vec<TraceRow>,
+}
+
+impl Default for Run {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Run {
+    /// Book-keeping whose clock starts now.
+    pub fn new() -> Self {
+        Run { start: Instant::now(), iterations: 0, propagations: 0, best: None, trace: Vec::new() }
+    }
+
+    /// The best solution's cost (∞ before the first).
+    pub fn best_cost(&self) -> f64 {
+        self.best.map_or(f64::INFINITY, |b| b.0)
+    }
+
+    /// Whether the stop condition holds now.
+    pub fn done(&self, stop: &StopCondition) -> bool {
+        stop.reached(self.iterations, self.start.elapsed(), self.best.is_some())
+    }
+
+    /// Records a node in the goal; returns whether it improved the best.
+    pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
+        let n = tree.node(node);
+        if n.in_goal && n.g < self.best_cost() {
+            self.best = Some((n.g, node));
+            self.trace.push(TraceRow {
+                time_secs: self.start.elapsed().as_secs_f64(),
+                iteration: self.iterations,
+                best_cost: n.g,
+                nodes: tree.len(),
+            });
+            return true;
+        }
+        false
+    }
+
+    /// Reports a new node to the observer and offers it as a solution.
+    pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn Observer) {
+        observer.node_added(tree, id, self.iterations);
+        if self.offer(tree, id) {
+            observer.solution_improved(tree, id, tree.node(id).g, self.iterations);
+        }
+    }
+
+    /// Ends the run: the last trace row, and the best solution read back from the tree.
+    pub fn finish(mut self, tree: Tree, control_dim: usize) -> Outcome {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        self.trace.push(TraceRow {
+            time_secs: elapsed,
+            iteration: self.iterations,
+            best_cost: self.best_cost(),
+            nodes: tree.len(),
+        });
+        let solution = self.best.map(|(_, n)| Solution::from_tree(&tree, n, control_dim));
+        Outcome {
+            tree,
+            solution,
+            trace: self.trace,
+            iterations: self.iterations,
+            elapsed_secs: elapsed,
+            propagations: self.propagations,
+        }
+    }
+}

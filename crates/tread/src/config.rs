@@ -1,0 +1,668 @@
+//! [`RunConfig`]: what a planning run is, as data. It (de)serialises with serde (JSON, TOML), and
+//! [`RunConfig::validate`] checks every number before anything is built from it.
+//!
+//! ```
+//! let cfg: tread::RunConfig = toml::from_str(r#"
+//!     robot = "first-order"
+//!     seed = 3
+//!     world = { kind = "city", seed = 1, size = 96 }
+//!     planner = { kind = "dirt", blossom = 5 }
+//!     expansion = { kind = "random" }
+//!     budget = { iterations = 500 }
+//! "#).unwrap();
+//! cfg.validate().unwrap();
+//! assert_eq!(cfg.world.resolution_m(), 1.0);
+//! ```
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+
+/// Largest side of a generated or loaded grid, in cells (a 16 384² grid of f64 fields is already
+/// several GB).
+pub const MAX_GRID_SIDE: usize = 16_384;
+/// Largest number of cells of a grid.
+pub const MAX_GRID_CELLS: usize = 1 << 26;
+
+/// A full planning run: robot, world, query, planner, expansion, heuristic, budget and seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The robot: a built-in name (`first-order`, `second-order`, `segway`) or an MJCF file.
+    /// `None`: the scene's robot for a scene, else `first-order`. A robot given with a scene
+    /// must be the scene's (its MJCF's SHA-256 is compared).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// The world.
+    pub world: WorldSpec,
+    /// Start and goal. `None`: the scene's own for a scene, else generated problem 0 of seed 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub query: Option<Query>,
+    /// The planner and its parameters.
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    /// Where the controls of new edges come from.
+    #[serde(default)]
+    pub expansion: ExpansionSpec,
+    /// The heuristic that orders the search.
+    #[serde(default)]
+    pub heuristic: Heuristic,
+    /// When to stop.
+    #[serde(default)]
+    pub budget: Budget,
+    /// The planner's seed.
+    #[serde(default = "one")]
+    pub seed: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+
+impl RunConfig {
+    /// A run of DIRT (Blossom 5) with random controls, the field heuristic, 20 000 iterations and
+    /// seed 1, of generated problem 0 on `world` for `robot`.
+    pub fn new(robot: impl Into<String>, world: WorldSpec) -> Self {
+        RunConfig {
+            robot: Some(robot.into()),
+            world,
+            query: None,
+            planner: PlannerConfig::default(),
+            expansion: ExpansionSpec::default(),
+            heuristic: Heuristic::default(),
+            budget: Budget::default(),
+            seed: 1,
+        }
+    }
+
+    /// Reads a configuration from JSON or TOML text (JSON when it starts with `{`).
+    ///
+    /// # Errors
+    /// [`Error::Config`] with the parser's message.
+    pub fn parse(text: &str) -> Result<Self, Error> {
+        let cfg: RunConfig = if text.trim_start().starts_with('{') {
+            serde_json::from_str(text).map_err(|e| Error::config("run configuration", e.to_string()))?
+        } else {
+            toml::from_str(text).map_err(|e| Error::config("run configuration", e.to_string()))?
+        };
+        Ok(cfg)
+    }
+
+    /// Checks every number and combination that can be checked without loading anything.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field, the value and the limit.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.world.validate()?;
+        if let Some(q) = &self.query {
+            q.validate()?;
+        }
+        self.planner.validate()?;
+        self.expansion.validate()?;
+        self.budget.validate()?;
+        Ok(())
+    }
+}
+
+/// The world: an obstacle map, a cost map or a MuJoCo scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WorldSpec {
+    /// A Moving AI `.map` file.
+    Map {
+        /// The file.
+        path: PathBuf,
+        /// Metres per cell.
+        #[serde(default = "one_m")]
+        resolution_m: f64,
+    },
+    /// A generated city map (seeded street grid).
+    City {
+        /// Generator seed.
+        seed: u64,
+        /// Cells per side.
+        #[serde(default = "city_size")]
+        size: usize,
+        /// Metres per cell.
+        #[serde(default = "one_m")]
+        resolution_m: f64,
+    },
+    /// A cost-map image (PGM/PNG: black easy, white impassable), or a shipped one by name
+    /// (`terrain_1`, `terrain_2`, `terrain_3`).
+    CostMap {
+        /// The file, or a shipped map's name.
+        path: PathBuf,
+        /// Metres per cell.
+        #[serde(default = "one_m")]
+        resolution_m: f64,
+    },
+    /// A generated terrain cost map.
+    Terrain {
+        /// Generator seed.
+        seed: u64,
+        /// Cells per side.
+        #[serde(default = "city_size")]
+        size: usize,
+        /// Metres per cell.
+        #[serde(default = "one_m")]
+        resolution_m: f64,
+    },
+    /// A MuJoCo scene: a built-in name (`corridor`, `pillars`, `gap`) or a scene MJCF file. Its
+    /// grid's resolution is the scene's own.
+    Scene {
+        /// Name or file.
+        scene: String,
+    },
+}
+
+fn one_m() -> f64 {
+    1.0
+}
+fn city_size() -> usize {
+    128
+}
+
+fn check_resolution(resolution_m: f64) -> Result<(), Error> {
+    if !(resolution_m.is_finite() && resolution_m > 0.0) {
+        return Err(Error::config(
+            "world.resolution_m",
+            format!("is {resolution_m}; metres per cell must be a finite number > 0"),
+        ));
+    }
+    if resolution_m < 1e-3 {
+        return Err(Error::config("world.resolution_m", format!("is {resolution_m}; the smallest cell is 1 mm")));
+    }
+    Ok(())
+}
+
+fn check_size(size: usize) -> Result<(), Error> {
+    if !(8..=MAX_GRID_SIDE).contains(&size) {
+        return Err(Error::config("world.size", format!("is {size} cells; it must be in 8..={MAX_GRID_SIDE}")));
+    }
+    Ok(())
+}
+
+impl WorldSpec {
+    /// Parses the command line's world strings: `city:SEED[:SIZE]`, `terrain:SEED[:SIZE]`,
+    /// `scene:NAME`, a shipped cost map's name (`terrain_1`…), or a file (`.pgm`/`.png` a cost
+    /// map, else a Moving AI `.map`), at `resolution_m` metres per cell.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a malformed seed or size.
+    pub fn parse(spec: &str, resolution_m: f64) -> Result<Self, Error> {
+        let seed_size = |rest: &str| -> Result<(u64, usize), Error> {
+            let mut parts = rest.split(':');
+            let seed = parts.next().filter(|s| !s.is_empty()).unwrap_or("1");
+            let seed: u64 = seed
+                .parse()
+                .map_err(|_| Error::config("world", format!("{spec:?}: the seed {seed:?} is not a number")))?;
+            let size = match parts.next() {
+                Some(s) => s
+                    .parse()
+                    .map_err(|_| Error::config("world", format!("{spec:?}: the size {s:?} is not a number")))?,
+                None => city_size(),
+            };
+            if parts.next().is_some() {
+                return Err(Error::config("world", format!("{spec:?}: expected KIND:SEED[:SIZE]")));
+            }
+            Ok((seed, size))
+        };
+        Ok(if let Some(rest) = spec.strip_prefix("city:") {
+            let (seed, size) = seed_size(rest)?;
+            WorldSpec::City { seed, size, resolution_m }
+        } else if let Some(rest) = spec.strip_prefix("terrain:") {
+            let (seed, size) = seed_size(rest)?;
+            WorldSpec::Terrain { seed, size, resolution_m }
+        } else if let Some(scene) = spec.strip_prefix("scene:") {
+            WorldSpec::Scene { scene: scene.to_owned() }
+        } else if let Some(path) = spec.strip_prefix("costmap:") {
+            WorldSpec::CostMap { path: path.into(), resolution_m }
+        } else if tread_world::SHIPPED_FILES.iter().any(|(n, _)| *n == spec)
+            || [".pgm", ".png"].iter().any(|e| spec.to_ascii_lowercase().ends_with(e))
+        {
+            WorldSpec::CostMap { path: spec.into(), resolution_m }
+        } else {
+            WorldSpec::Map { path: spec.into(), resolution_m }
+        })
+    }
+
+    /// Metres per cell (a scene's is known only once it is loaded: 0 here).
+    pub fn resolution_m(&self) -> f64 {
+        match self {
+            WorldSpec::Map { resolution_m, .. }
+            | WorldSpec::City { resolution_m, .. }
+            | WorldSpec::CostMap { resolution_m, .. }
+            | WorldSpec::Terrain { resolution_m, .. } => *resolution_m,
+            WorldSpec::Scene { .. } => 0.0,
+        }
+    }
+
+    /// Whether the world is a cost map (generated or from a file).
+    pub fn is_cost_map(&self) -> bool {
+        matches!(self, WorldSpec::CostMap { .. } | WorldSpec::Terrain { .. })
+    }
+
+    /// A short label, as the command line writes it (`city:1:128`, `scene:corridor`, a path).
+    pub fn label(&self) -> String {
+        match self {
+            WorldSpec::Map { path, .. } => path.display().to_string(),
+            WorldSpec::City { seed, size, .. } => format!("city:{seed}:{size}"),
+            WorldSpec::CostMap { path, .. } => path.display().to_string(),
+            WorldSpec::Terrain { seed, size, .. } => format!("terrain:{seed}:{size}"),
+            WorldSpec::Scene { scene } => format!("scene:{scene}"),
+        }
+    }
+
+    /// Checks the numbers.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field, the value and the limit.
+    pub fn validate(&self) -> Result<(), Error> {
+        match self {
+            WorldSpec::Map { resolution_m, .. } | WorldSpec::CostMap { resolution_m, .. } => {
+                check_resolution(*resolution_m)
+            }
+            WorldSpec::City { size, resolution_m, .. } | WorldSpec::Terrain { size, resolution_m, .. } => {
+                check_resolution(*resolution_m)?;
+                check_size(*size)
+            }
+            WorldSpec::Scene { scene } if scene.is_empty() => Err(Error::config("world.scene", "is empty")),
+            WorldSpec::Scene { .. } => Ok(()),
+        }
+    }
+}
+
+/// Where the start and the goal come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Query {
+    /// Given: the robot at rest at `start` (x, y, θ), the goal disk around `goal` (x, y) with the
+    /// robot's goal radius.
+    Given {
+        /// x (m), y (m), θ (rad).
+        start: [f64; 3],
+        /// x (m), y (m).
+        goal: [f64; 2],
+    },
+    /// Problem `index` of the problem set generated on the world for the robot with `seed`
+    /// (start and goal at least 0.4 × the world's longer side apart).
+    Generated {
+        /// Which problem (from 0).
+        #[serde(default)]
+        index: usize,
+        /// The problem set's seed.
+        #[serde(default = "one")]
+        seed: u64,
+    },
+    /// Problem `index` of a problem-set file (`tread world problems`).
+    File {
+        /// The JSON file.
+        path: PathBuf,
+        /// Which problem (from 0).
+        #[serde(default)]
+        index: usize,
+    },
+    /// The scene's own start and goal (`tread:start`, `tread:goal`).
+    Scene,
+}
+
+/// Most problems a generated set may hold (the index must be below this).
+pub const MAX_GENERATED_PROBLEMS: usize = 10_000;
+
+impl Query {
+    fn validate(&self) -> Result<(), Error> {
+        match self {
+            Query::Given { start, goal } => {
+                if let Some(v) = start.iter().find(|v| !v.is_finite()) {
+                    return Err(Error::config("start", format!("holds {v}; every number must be finite")));
+                }
+                if let Some(v) = goal.iter().find(|v| !v.is_finite()) {
+                    return Err(Error::config("goal", format!("holds {v}; every number must be finite")));
+                }
+                Ok(())
+            }
+            Query::Generated { index, .. } if *index >= MAX_GENERATED_PROBLEMS => Err(Error::config(
+                "query.index",
+                format!("is {index}; a generated problem set holds at most {MAX_GENERATED_PROBLEMS} problems"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The planner and its parameters (OMPL's declared parameters: every one typed, with its range
+/// checked by [`RunConfig::validate`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlannerConfig {
+    /// DIRT with Blossom expansion.
+    Dirt {
+        /// Edges propagated on a node's first expansion (≥ 1).
+        #[serde(default = "five")]
+        blossom: usize,
+        /// Drop edges that end inside a dominating node's region.
+        #[serde(default)]
+        prune: bool,
+    },
+    /// Kinodynamic RRT.
+    Rrt {
+        /// Chance that a sample is the goal's centre, in [0, 1].
+        #[serde(default = "goal_bias")]
+        goal_bias: f64,
+    },
+    /// Stable sparse RRT.
+    Sst {
+        /// Best-near selection radius (m); default twice the world's cell size.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        delta_bn: Option<f64>,
+        /// Witness radius (m); default the world's cell size.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        delta_s: Option<f64>,
+    },
+}
+
+fn five() -> usize {
+    5
+}
+fn goal_bias() -> f64 {
+    0.05
+}
+
+/// Largest Blossom number.
+pub const MAX_BLOSSOM: usize = 1024;
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig::Dirt { blossom: 5, prune: false }
+    }
+}
+
+impl PlannerConfig {
+    /// Parses a planner name (`dirt`, `rrt`, `sst`) with its default parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for another name.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        Ok(match name {
+            "dirt" => PlannerConfig::default(),
+            "rrt" => PlannerConfig::Rrt { goal_bias: goal_bias() },
+            "sst" => PlannerConfig::Sst { delta_bn: None, delta_s: None },
+            other => return Err(Error::config("planner", format!("is dirt, rrt or sst, not {other:?}"))),
+        })
+    }
+
+    /// `dirt`, `rrt` or `sst`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlannerConfig::Dirt { .. } => "dirt",
+            PlannerConfig::Rrt { .. } => "rrt",
+            PlannerConfig::Sst { .. } => "sst",
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        match *self {
+            PlannerConfig::Dirt { blossom, .. } if blossom == 0 || blossom > MAX_BLOSSOM => Err(Error::config(
+                "planner.blossom",
+                format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}"),
+            )),
+            PlannerConfig::Rrt { goal_bias } if !(0.0..=1.0).contains(&goal_bias) => {
+                Err(Error::config("planner.goal_bias", format!("is {goal_bias}; a probability is in [0, 1]")))
+            }
+            PlannerConfig::Sst { delta_bn, delta_s } => {
+                for (name, v) in [("planner.delta_bn", delta_bn), ("planner.delta_s", delta_s)] {
+                    if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                        return Err(Error::config(name, format!("is {v}; a radius is a finite number > 0 (m)")));
+                    }
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The heuristic that orders the search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Heuristic {
+    /// The field's cost-to-go h\* (medial axis among obstacles, Theta\* on cost maps): the paper's.
+    #[default]
+    Field,
+    /// Straight-line distance to the goal over the top speed (times the cheapest cost rate on
+    /// cost maps): admissible, uninformed.
+    Euclidean,
+}
+
+impl Heuristic {
+    /// Parses `field` or `euclidean`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for another name.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "field" => Ok(Heuristic::Field),
+            "euclidean" => Ok(Heuristic::Euclidean),
+            other => Err(Error::config("heuristic", format!("is field or euclidean, not {other:?}"))),
+        }
+    }
+}
+
+/// Where the first Blossom plan's local goal comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FirstGoal {
+    /// The informed local goal φ of the field.
+    Informed,
+    /// A random local goal (the ablation).
+    Random,
+}
+
+/// A controller of Blossom plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerSpec {
+    /// The RL policy, closed loop.
+    Rlc,
+    /// The supervised plan predictor.
+    Slc,
+    /// Random controls.
+    Random,
+}
+
+/// The expansion: the paper's `random`, `rlc` or `slc`, the ablation switches that override
+/// parts of it, and the policy cards.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpansionSpec {
+    /// The base expansion.
+    #[serde(default)]
+    pub kind: ExpansionKind,
+    /// Ablation: the first plan's local goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_goal: Option<FirstGoal>,
+    /// Ablation: the first plan's controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first: Option<ControllerSpec>,
+    /// Ablation: the later plans' controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub later: Option<ControllerSpec>,
+    /// The RL policy's card (default: the shipped one trained on this robot's model, then one in
+    /// `policy_dirs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rlc_policy: Option<PathBuf>,
+    /// The SLC's card (default as for `rlc_policy`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slc_policy: Option<PathBuf>,
+    /// Folders holding `<model name>/<algo>.card.json` (what `scripts/train` writes), searched for
+    /// a robot with no shipped policy.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub policy_dirs: Vec<PathBuf>,
+}
+
+/// The paper's expansions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpansionKind {
+    /// Random controls held for random durations.
+    #[default]
+    Random,
+    /// The learned RL controller: toward φ first, random local goals after.
+    Rlc,
+    /// The supervised learned controller, the same way.
+    Slc,
+}
+
+impl ExpansionKind {
+    /// Parses `random`, `rlc` or `slc`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for another name.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "random" => Ok(ExpansionKind::Random),
+            "rlc" => Ok(ExpansionKind::Rlc),
+            "slc" => Ok(ExpansionKind::Slc),
+            other => Err(Error::config("expansion", format!("is random, rlc or slc, not {other:?}"))),
+        }
+    }
+
+    /// `random`, `rlc` or `slc`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ExpansionKind::Random => "random",
+            ExpansionKind::Rlc => "rlc",
+            ExpansionKind::Slc => "slc",
+        }
+    }
+}
+
+impl ExpansionSpec {
+    /// The paper's expansion `kind` with no ablation and the default policies.
+    pub fn of(kind: ExpansionKind) -> Self {
+        ExpansionSpec { kind, ..Self::default() }
+    }
+
+    /// Which controller makes which plan, with the ablations applied; `None` for plain random
+    /// controls (no learned controller anywhere).
+    pub fn resolved(&self) -> Option<tread_policy::ExpansionConfig> {
+        use tread_policy::{Controller, ExpansionConfig};
+        let mut cfg = match self.kind {
+            ExpansionKind::Random => ExpansionConfig {
+                first_goal: tread_policy::FirstGoal::Random,
+                first: Controller::Random,
+                later: Controller::Random,
+            },
+            ExpansionKind::Rlc => ExpansionConfig::RLC,
+            ExpansionKind::Slc => ExpansionConfig::SLC,
+        };
+        let controller = |c: ControllerSpec| match c {
+            ControllerSpec::Rlc => Controller::Rlc,
+            ControllerSpec::Slc => Controller::Slc,
+            ControllerSpec::Random => Controller::Random,
+        };
+        if let Some(g) = self.first_goal {
+            cfg.first_goal = match g {
+                FirstGoal::Informed => tread_policy::FirstGoal::Informed,
+                FirstGoal::Random => tread_policy::FirstGoal::Random,
+            };
+        }
+        if let Some(c) = self.first {
+            cfg.first = controller(c);
+        }
+        if let Some(c) = self.later {
+            cfg.later = controller(c);
+        }
+        (cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg)
+    }
+
+    /// The expansion's name: `random`, `rlc`, `slc`, or the ablation's
+    /// `<first goal>-<first>-<later>`.
+    pub fn name(&self) -> String {
+        self.resolved().map_or_else(|| "random".to_owned(), |c| c.name())
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let learned = self.resolved();
+        let uses = |c| learned.is_some_and(|l| l.first == c || l.later == c);
+        if self.rlc_policy.is_some() && !uses(tread_policy::Controller::Rlc) {
+            return Err(Error::config("expansion.rlc_policy", "is given, but no plan of this expansion uses the RLC"));
+        }
+        if self.slc_policy.is_some() && !uses(tread_policy::Controller::Slc) {
+            return Err(Error::config("expansion.slc_policy", "is given, but no plan of this expansion uses the SLC"));
+        }
+        if self.first_goal.is_some() && learned.is_none_or(|l| l.first == tread_policy::Controller::Random) {
+            return Err(Error::config(
+                "expansion.first_goal",
+                "is given, but the first plan is random controls, which have no goal",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// When a run stops: whichever limit comes first. The default is 20 000 iterations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Budget {
+    /// Iteration budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
+    /// Wall-time budget (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_secs: Option<f64>,
+    /// Stop at the first solution.
+    #[serde(default)]
+    pub first_solution: bool,
+}
+
+/// Longest wall-time budget (s): a week.
+pub const MAX_TIME_SECS: f64 = 7.0 * 24.0 * 3600.0;
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget { iterations: Some(20_000), time_secs: None, first_solution: false }
+    }
+}
+
+impl Budget {
+    /// Stop after `n` iterations.
+    pub fn iterations(n: u64) -> Self {
+        Budget { iterations: Some(n), time_secs: None, first_solution: false }
+    }
+
+    /// Stop after `secs` seconds.
+    pub fn time_secs(secs: f64) -> Self {
+        Budget { iterations: None, time_secs: Some(secs), first_solution: false }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        if let Some(t) = self.time_secs {
+            if !(t.is_finite() && (0.0..=MAX_TIME_SECS).contains(&t)) {
+                return Err(Error::config(
+                    "budget.time_secs",
+                    format!("is {t}; a time budget is a finite number of seconds in [0, {MAX_TIME_SECS}]"),
+                ));
+            }
+        }
+        if self.iterations.is_none() && self.time_secs.is_none() && !self.first_solution {
+            return Err(Error::config(
+                "budget",
+                "sets no limit: give iterations, time_secs or first_solution (a run would never stop)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The planner's stop condition (checked by [`RunConfig::validate`] first).
+    pub fn stop_condition(&self) -> tread_plan::StopCondition {
+        tread_plan::StopCondition {
+            max_iterations: self.iterations,
+            max_time: self.time_secs.map(std::time::Duration::from_secs_f64),
+            first_solution: self.first_solution,
+            cancel: None,
+        }
+    }
+}

@@ -1,0 +1,501 @@
+//! Experiments: robots × maps × problems × seeds × planner variants, with time and iteration
+//! budgets, as TOML files ([`Experiment`]); each run is a [`RunConfig`]. [`run_sweep`] runs
+//! them in parallel, resumably and shardably, one JSON line per finished run
+//! ([`RunRecord`]), and [`read_records`] reads the lines of every shard back.
+//!
+//! The paper's experiments are embedded ([`BUILTIN`]), so a binary needs no source tree.
+
+use std::collections::{HashMap, HashSet};
+use std::io::{BufRead, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{
+    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, PlannerConfig, Query, RunConfig, WorldSpec,
+};
+use crate::metrics::RunRecord;
+use crate::{Error, Setup};
+
+/// The experiments shipped with tread: `(name, TOML text)`.
+pub const BUILTIN: [(&str, &str); 5] = [
+    ("city_first_order", include_str!("../experiments/city_first_order.toml")),
+    ("city_second_order", include_str!("../experiments/city_second_order.toml")),
+    ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
+    ("ablations_second_order", include_str!("../experiments/ablations_second_order.toml")),
+    ("segway_scenes", include_str!("../experiments/segway_scenes.toml")),
+];
+
+/// A planner variant of an experiment.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Label in tables and plots.
+    pub name: String,
+    /// `random`, `rlc` or `slc`.
+    #[serde(default)]
+    pub expansion: ExpansionKind,
+    /// Ablation: the first plan's local goal.
+    pub first_goal: Option<FirstGoal>,
+    /// Ablation: the first plan's controller.
+    pub first: Option<ControllerSpec>,
+    /// Ablation: the later plans' controller.
+    pub later: Option<ControllerSpec>,
+    /// Blossom number (default: the experiment's).
+    pub blossom: Option<usize>,
+}
+
+/// Overrides for the quick variant.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Quick {
+    /// Seeds.
+    pub seeds: Option<u64>,
+    /// Problems per map.
+    pub problems: Option<usize>,
+    /// Iteration budget.
+    pub iterations: Option<u64>,
+    /// Time budget (s).
+    pub time_secs: Option<f64>,
+    /// Maps.
+    pub maps: Option<Vec<String>>,
+}
+
+fn dirt() -> String {
+    "dirt".to_owned()
+}
+fn one() -> f64 {
+    1.0
+}
+fn five() -> usize {
+    5
+}
+fn seed_one() -> u64 {
+    1
+}
+
+/// An experiment file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Name.
+    pub name: String,
+    /// What it reproduces.
+    #[serde(default)]
+    pub description: String,
+    /// Robot (built-in name or MJCF file).
+    pub robot: String,
+    /// Planner (dirt, rrt, sst).
+    #[serde(default = "dirt")]
+    pub planner: String,
+    /// Blossom number.
+    #[serde(default = "five")]
+    pub blossom: usize,
+    /// Seeds per problem (1..=seeds).
+    pub seeds: u64,
+    /// Problems per map (generated with `problem_seed`).
+    pub problems: usize,
+    /// Seed of the generated problem sets.
+    #[serde(default = "seed_one")]
+    pub problem_seed: u64,
+    /// Iteration budget per run.
+    pub iterations: Option<u64>,
+    /// Time budget per run (s).
+    pub time_secs: Option<f64>,
+    /// Metres per cell.
+    #[serde(default = "one")]
+    pub resolution: f64,
+    /// Maps: `shared:FILE` (in the shared Moving AI folder, see [`shared_maps_dir`]),
+    /// `city:SEED:SIZE`, a `.map` file, `terrain:SEED[:SIZE]` or `costmap:FILE` (cost maps;
+    /// `costmap:terrain_1` is a shipped one), `scene:NAME` (a MuJoCo scene; its own start and goal
+    /// are problem 0, so use `problems = 1`).
+    pub maps: Vec<String>,
+    /// Used instead of `maps` when a `shared:` map is absent.
+    #[serde(default)]
+    pub fallback_maps: Vec<String>,
+    /// Planner variants.
+    #[serde(rename = "variant")]
+    pub variants: Vec<Variant>,
+    /// The quick variant's overrides.
+    #[serde(default)]
+    pub quick: Quick,
+    /// The folder relative files are looked up in (the experiment file's), besides the working
+    /// folder.
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+/// The folder of the shared Moving AI maps: `TREAD_SHARED_MAPS`, else the first
+/// `shared/data/maps` found in the working folder or one of its ancestors.
+pub fn shared_maps_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("TREAD_SHARED_MAPS") {
+        return PathBuf::from(d);
+    }
+    let cwd = std::env::current_dir().unwrap_or_default();
+    cwd.ancestors()
+        .map(|a| a.join("shared/data/maps"))
+        .find(|d| d.is_dir())
+        .unwrap_or_else(|| cwd.join("../shared/data/maps"))
+}
+
+/// Which run of an experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct RunKey {
+    /// Index into the maps.
+    pub map: usize,
+    /// Problem index.
+    pub problem: usize,
+    /// Index into the variants.
+    pub variant: usize,
+    /// Planner seed.
+    pub seed: u64,
+}
+
+impl Experiment {
+    /// Parses experiment TOML; `origin` names it in errors.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for TOML that is not an experiment.
+    pub fn parse(text: &str, origin: &str) -> Result<Experiment, Error> {
+        toml::from_str(text).map_err(|e| Error::config("experiment", format!("{origin}: not an experiment file: {e}")))
+    }
+
+    /// Reads an experiment: a built-in name ([`BUILTIN`]) or a TOML file; applies its quick
+    /// variant if asked, and falls back to its `fallback_maps` when a shared map is absent.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a malformed file, no budget, no variant, or absent shared maps
+    /// without fallbacks.
+    pub fn load(spec: &str, quick: bool) -> Result<Experiment, Error> {
+        let path = Path::new(spec);
+        let mut e = match BUILTIN.iter().find(|(n, _)| *n == spec) {
+            Some((n, text)) if !path.is_file() => Experiment::parse(text, &format!("built-in experiment {n}"))?,
+            _ => {
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    let names: Vec<_> = BUILTIN.iter().map(|(n, _)| *n).collect();
+                    Error::config(
+                        "experiment",
+                        format!(
+                            "{spec:?} is neither a built-in experiment ({}) nor a readable file: {e}",
+                            names.join(", ")
+                        ),
+                    )
+                })?;
+                let mut e = Experiment::parse(&text, spec)?;
+                e.base_dir = path.parent().map(Path::to_path_buf);
+                e
+            }
+        };
+        if quick {
+            let q = e.quick.clone();
+            e.seeds = q.seeds.unwrap_or(e.seeds);
+            e.problems = q.problems.unwrap_or(e.problems);
+            if q.iterations.is_some() || q.time_secs.is_some() {
+                e.iterations = q.iterations;
+                e.time_secs = q.time_secs;
+            }
+            if let Some(m) = q.maps {
+                e.maps = m;
+            }
+            e.name = format!("{} (quick)", e.name);
+        }
+        if e.iterations.is_none() && e.time_secs.is_none() {
+            return Err(Error::config("experiment", format!("{spec}: give iterations or time_secs (or both)")));
+        }
+        if e.variants.is_empty() {
+            return Err(Error::config("experiment", format!("{spec}: no [[variant]]")));
+        }
+        let shared = shared_maps_dir();
+        let missing: Vec<&String> =
+            e.maps.iter().filter(|m| m.strip_prefix("shared:").is_some_and(|f| !shared.join(f).is_file())).collect();
+        if !missing.is_empty() {
+            if e.fallback_maps.is_empty() {
+                return Err(Error::config(
+                    "experiment",
+                    format!("{spec}: shared maps {missing:?} are absent from {}", shared.display()),
+                ));
+            }
+            tracing::warn!(
+                "shared maps absent from {}; using the fallback maps {:?}",
+                shared.display(),
+                e.fallback_maps
+            );
+            e.maps = e.fallback_maps.clone();
+        }
+        Ok(e)
+    }
+
+    /// The world of map `map`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a malformed map spec.
+    pub fn world(&self, map: &str) -> Result<WorldSpec, Error> {
+        // a relative file is looked up from the working folder, then from the experiment's folder
+        let file = |f: &str| -> PathBuf {
+            let p = Path::new(f);
+            match &self.base_dir {
+                Some(base) if p.is_relative() && !p.exists() && base.join(p).exists() => base.join(p),
+                _ => p.to_path_buf(),
+            }
+        };
+        Ok(if let Some(f) = map.strip_prefix("shared:") {
+            WorldSpec::Map { path: shared_maps_dir().join(f), resolution_m: self.resolution }
+        } else if let Some(f) = map.strip_prefix("costmap:") {
+            let is_shipped = tread_world::SHIPPED_FILES.iter().any(|(n, _)| *n == f);
+            WorldSpec::CostMap { path: if is_shipped { f.into() } else { file(f) }, resolution_m: self.resolution }
+        } else if map.starts_with("city:") || map.starts_with("terrain:") || map.starts_with("scene:") {
+            WorldSpec::parse(map, self.resolution)?
+        } else {
+            WorldSpec::Map { path: file(map), resolution_m: self.resolution }
+        })
+    }
+
+    /// The configuration of one run.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a malformed map or planner name.
+    pub fn run_config(&self, run: &RunKey) -> Result<RunConfig, Error> {
+        let v = &self.variants[run.variant];
+        let world = self.world(&self.maps[run.map])?;
+        let query = match world {
+            WorldSpec::Scene { .. } if run.problem == 0 => None,
+            WorldSpec::Scene { .. } => {
+                return Err(Error::config("experiment.problems", "a scene has one problem (its own): use problems = 1"))
+            }
+            _ => Some(Query::Generated { index: run.problem, seed: self.problem_seed }),
+        };
+        let planner = match PlannerConfig::from_name(&self.planner)? {
+            PlannerConfig::Dirt { prune, .. } => {
+                PlannerConfig::Dirt { blossom: v.blossom.unwrap_or(self.blossom), prune }
+            }
+            other => other,
+        };
+        let robot = match world {
+            WorldSpec::Scene { .. } => None,
+            _ => Some(self.robot.clone()),
+        };
+        Ok(RunConfig {
+            robot,
+            world,
+            query,
+            planner,
+            expansion: ExpansionSpec {
+                kind: v.expansion,
+                first_goal: v.first_goal,
+                first: v.first,
+                later: v.later,
+                ..ExpansionSpec::default()
+            },
+            heuristic: crate::config::Heuristic::Field,
+            budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
+            seed: run.seed,
+        })
+    }
+
+    /// Every run, in a fixed order (map, problem, seed, variant).
+    pub fn runs(&self) -> Vec<RunKey> {
+        let mut out = Vec::new();
+        for map in 0..self.maps.len() {
+            for problem in 0..self.problems {
+                for seed in 1..=self.seeds {
+                    for variant in 0..self.variants.len() {
+                        out.push(RunKey { map, problem, variant, seed });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Which record a run writes.
+    fn record_key(&self, r: &RunKey) -> (String, usize, String, u64) {
+        (self.maps[r.map].clone(), r.problem, self.variants[r.variant].name.clone(), r.seed)
+    }
+}
+
+/// Reads every `runs*.jsonl` in `dir` (all shards). A line that does not parse (cut short by a
+/// kill) is skipped with a warning; its run is redone by the next `run_sweep`.
+///
+/// # Errors
+/// [`Error::Io`] for a file that cannot be read.
+pub fn read_records(dir: &Path) -> Result<Vec<RunRecord>, Error> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(out) };
+    let mut files: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("runs") && n.ends_with(".jsonl"))
+        })
+        .collect();
+    files.sort();
+    for f in files {
+        let file = std::fs::File::open(&f).map_err(|e| Error::io(&f, e))?;
+        for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+            let line = line.map_err(|e| Error::io(&f, e))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            match serde_json::from_str::<RunRecord>(&line) {
+                Ok(r) => out.push(r),
+                Err(e) => {
+                    tracing::warn!("{}:{}: skipping an unreadable result ({e}); its run is redone", f.display(), i + 1)
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// How to run a sweep.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Run only shard `(k, n)`: the runs whose index is k modulo n.
+    pub shard: Option<(usize, usize)>,
+    /// Runs in parallel (default: all cores).
+    pub jobs: Option<usize>,
+    /// Set to true to stop: runs under way stop at once and are not written (a resume redoes
+    /// them), no new one starts.
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepSummary {
+    /// Runs in the experiment (or the shard).
+    pub total: usize,
+    /// Runs already done before this sweep started.
+    pub already_done: usize,
+    /// Runs done by this sweep.
+    pub done_now: usize,
+}
+
+/// The results file of a sweep (or of one shard) in `dir`.
+pub fn records_file(dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
+    dir.join(match shard {
+        Some((k, n)) => format!("runs.shard-{k}-of-{n}.jsonl"),
+        None => "runs.jsonl".to_owned(),
+    })
+}
+
+/// Runs an experiment's runs that `dir` does not hold yet, `jobs` at a time, appending each
+/// result as one line to [`records_file`] as soon as it finishes (one `write` of the whole line;
+/// a torn last line from a kill is ended first, so it never glues onto the next record). The
+/// results file is locked: a second sweep on the same folder and shard fails at once instead of
+/// doing every run twice. `on_record` sees every new record (for progress bars). The problem's
+/// set-up is shared by all runs of one (map, problem).
+///
+/// # Errors
+/// [`Error::Io`]; the folder's lock held by another sweep; the first run that fails (finished
+/// runs are kept: run again to resume).
+pub fn run_sweep(
+    exp: &Experiment,
+    dir: &Path,
+    opts: &SweepOptions,
+    on_record: &(dyn Fn(&RunRecord, usize, usize) + Sync),
+) -> Result<SweepSummary, Error> {
+    if let Some((k, n)) = opts.shard {
+        if n == 0 || k >= n {
+            return Err(Error::config("shard", format!("is {k}/{n}; need 0 <= K < N")));
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = records_file(dir, opts.shard);
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .read(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(Error::io(
+                &path,
+                "another tread bench run is writing to this file; wait for it or use another --out",
+            ))
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+    }
+    // end a torn last line, so the next record starts on a line of its own
+    let len = file.metadata().map_err(|e| Error::io(&path, e))?.len();
+    if len > 0 {
+        let mut last = [0u8; 1];
+        file.seek(std::io::SeekFrom::Start(len - 1))
+            .and_then(|_| file.read_exact(&mut last))
+            .map_err(|e| Error::io(&path, e))?;
+        if last[0] != b'\n' {
+            file.write_all(b"\n").map_err(|e| Error::io(&path, e))?;
+        }
+    }
+    crate::solution::write_atomically(
+        &dir.join("experiment.json"),
+        serde_json::to_string_pretty(exp).expect("an experiment serialises").as_bytes(),
+    )?;
+    let done: HashSet<_> = read_records(dir)?.iter().map(RunRecord::key).collect();
+    let all = exp.runs();
+    let mine: Vec<RunKey> =
+        all.iter().enumerate().filter(|(i, _)| opts.shard.is_none_or(|(k, n)| i % n == k)).map(|(_, r)| *r).collect();
+    let todo: Vec<RunKey> = mine.iter().filter(|r| !done.contains(&exp.record_key(r))).copied().collect();
+    let summary = SweepSummary { total: mine.len(), already_done: mine.len() - todo.len(), done_now: 0 };
+    tracing::info!("{}: {} runs, {} to do, into {}", exp.name, summary.total, todo.len(), path.display());
+    let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let writer = Mutex::new(file);
+    type Cache = Mutex<HashMap<(usize, usize), Arc<Setup>>>;
+    let cache: Cache = Mutex::new(HashMap::new());
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let one = |key: &RunKey| -> Result<RunRecord, Error> {
+        let cfg = exp.run_config(key)?;
+        let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&(key.map, key.problem)).cloned();
+        let setup = match cached {
+            Some(s) => s,
+            None => {
+                let s = Arc::new(Setup::new(cfg.clone()).map_err(|e| {
+                    Error::config("experiment", format!("{} problem {}: {e}", exp.maps[key.map], key.problem))
+                })?);
+                cache.lock().unwrap_or_else(|p| p.into_inner()).insert((key.map, key.problem), s.clone());
+                s
+            }
+        };
+        let out = setup.run_config(&cfg, &mut (), opts.cancel.clone())?;
+        Ok(RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out))
+    };
+    std::thread::scope(|s| {
+        for _ in 0..jobs.min(todo.len().max(1)) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= todo.len() || cancelled() || failure.lock().unwrap_or_else(|p| p.into_inner()).is_some() {
+                    break;
+                }
+                match one(&todo[i]) {
+                    // a run cut short by the cancel flag is not a result: it is redone on resume
+                    Ok(_) if cancelled() => break,
+                    Ok(r) => {
+                        let mut line = serde_json::to_string(&r).expect("a record serialises");
+                        line.push('\n');
+                        let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
+                        if let Err(e) = w.write_all(line.as_bytes()).and_then(|()| w.flush()) {
+                            *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(Error::io(&path, e));
+                            break;
+                        }
+                        drop(w);
+                        let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                        on_record(&r, n, todo.len());
+                    }
+                    Err(e) => {
+                        *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    Ok(SweepSummary { done_now: finished.into_inner(), ..summary })
+}

@@ -1,0 +1,68 @@
+//! # tread
+//!
+//! Kinodynamic motion planning for vehicles that only forward-propagates controls, made fast
+//! by learned goal-reaching controllers (Sivaramakrishnan et al., *Improving Kinodynamic
+//! Planners for Vehicular Navigation with Learned Goal-Reaching Controllers*), with MuJoCo as
+//! the physics. This crate is the one entry point: describe a run as data ([`RunConfig`]), and
+//! [`Setup`] derives the rest: the collision checker, the local-goal field, the heuristic and
+//! the admissible bound, the lower bound, the policies (checked against the robot). A run gives
+//! back the replayed and checked solution, the anytime trace and the tree.
+//!
+//! ```
+//! use tread::{Budget, ExpansionKind, ExpansionSpec, Query, RunConfig, WorldSpec};
+//!
+//! let mut cfg = RunConfig::new("first-order", WorldSpec::City { seed: 1, size: 96, resolution_m: 1.0 });
+//! cfg.query = Some(Query::Given { start: [8.0, 8.0, 0.0], goal: [80.0, 80.0] });
+//! cfg.expansion = ExpansionSpec::of(ExpansionKind::Random);
+//! cfg.budget = Budget::iterations(3_000);
+//! let (setup, out) = tread::run(cfg)?;
+//! let solution = out.solution.as_ref().expect("solved");
+//! assert!(solution.cost_over_lower_bound >= 1.0);
+//! // the plan as data: controls and durations, and the state at every planner step
+//! let file = out.solution_file(&setup).unwrap();
+//! assert_eq!(file.states.len(), solution.trajectory.len());
+//! # Ok::<(), tread::Error>(())
+//! ```
+//!
+//! - [`config`]: [`RunConfig`] and its parts: [`WorldSpec`], [`Query`], [`PlannerConfig`],
+//!   [`ExpansionSpec`], [`Heuristic`], [`Budget`]; serde (JSON, TOML), validated.
+//! - [`Setup`] (OMPL's `SimpleSetup`): [`Setup::new`], [`Setup::run`], [`Setup::run_config`]
+//!   (with an observer and a cancel flag); [`run`] does both.
+//! - [`SolutionFile`]: the plan as data (`tread plan --out`), and its independent
+//!   [`SolutionFile::replay`].
+//! - [`experiment`]: experiment files, parallel resumable sweeps; [`metrics`]: the paper's
+//!   metrics as CSV tables.
+//! - The layers, re-exported: [`core`] (systems, plans, trajectories), [`systems`] (robots from
+//!   MJCF), [`world`] (maps, fields), [`plan`] (planners, and [`plan::kit`] to write your own),
+//!   [`policy`] (learned controllers).
+//!
+//! ONNX Runtime, for the learned controllers, is loaded at run time from `TREAD_ORT_DYLIB`, the
+//! project's venv, or next to the executable (see [`policy::runtime`]).
+
+pub mod config;
+mod error;
+pub mod experiment;
+mod load;
+pub mod metrics;
+mod setup;
+mod solution;
+
+pub use config::{
+    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
+    WorldSpec,
+};
+pub use error::Error;
+pub use load::{load_grid, load_robot, load_scene, World};
+pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup};
+pub use solution::{write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
+
+/// Systems, plans, trajectories, poses, footprints, costs (`tread-core`).
+pub use tread_core as core;
+/// Planners, problems, trees, observers, and the kit to write planners (`tread-plan`).
+pub use tread_plan as plan;
+/// Learned controllers: policy cards, ONNX sessions, the learned expansions (`tread-policy`).
+pub use tread_policy as policy;
+/// Robots from MJCF: analytic drives and MuJoCo systems, scenes (`tread-systems`).
+pub use tread_systems as systems;
+/// Maps, cost maps, collision checking, local-goal fields, lower bounds (`tread-world`).
+pub use tread_world as world;

@@ -1,0 +1,215 @@
+//! [`World`]: a [`WorldSpec`] loaded for a robot: the collision checker (with the robot's
+//! footprint), the cost map if any, the MuJoCo scene if any; and [`load_robot`] for robot specs.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use tread_core::{Cost, DurationCost};
+use tread_systems::{builtin, Robot, Scene};
+use tread_world::{citygen, movingai, CollisionChecker, CostMap, CostMapCost, OccupancyGrid};
+
+use crate::config::{WorldSpec, MAX_GRID_CELLS, MAX_GRID_SIDE};
+use crate::Error;
+
+/// Loads a robot: a built-in name (`first-order`, `second-order`, `segway`) or an MJCF file.
+///
+/// # Errors
+/// [`Error::Robot`] with MuJoCo's or tread's message; a name that is neither says so.
+pub fn load_robot(spec: &str) -> Result<Robot, Error> {
+    if let Some(r) = builtin::robot(spec) {
+        return Ok(r?);
+    }
+    if !Path::new(spec).is_file() {
+        let names: Vec<_> = builtin::ROBOTS.iter().map(|(n, _)| *n).collect();
+        return Err(Error::config(
+            "robot",
+            format!("{spec:?} is neither a built-in robot ({}) nor an MJCF file", names.join(", ")),
+        ));
+    }
+    Ok(tread_systems::load_robot(spec)?)
+}
+
+/// Loads a scene: a built-in name (`corridor`, `pillars`, `gap`, embedded in the binary) or a
+/// scene MJCF file.
+///
+/// # Errors
+/// [`Error::Robot`] with the loader's message; a name that is neither says so.
+pub fn load_scene(spec: &str) -> Result<(Robot, Scene), Error> {
+    if let Some(s) = builtin::scene(spec) {
+        return Ok(s?);
+    }
+    if !Path::new(spec).is_file() {
+        let names: Vec<_> = builtin::SCENES.iter().map(|(n, _)| *n).collect();
+        return Err(Error::config(
+            "world.scene",
+            format!("{spec:?} is neither a built-in scene ({}) nor a scene MJCF file", names.join(", ")),
+        ));
+    }
+    Ok(tread_systems::load_scene(spec)?)
+}
+
+/// The grid of a map or cost-map `spec` (and the cost map itself for cost maps); not for
+/// scenes, whose grid depends on the robot's scene (see [`World::load`]).
+///
+/// # Errors
+/// [`Error::Config`] for bad numbers (checked before anything is allocated); the loaders'
+/// errors.
+pub fn load_grid(spec: &WorldSpec) -> Result<(OccupancyGrid, Option<Arc<CostMap>>), Error> {
+    spec.validate()?;
+    Ok(match spec {
+        WorldSpec::Map { path, resolution_m } => (movingai::load_map(path, *resolution_m)?, None),
+        WorldSpec::City { seed, size, resolution_m } => {
+            check_grid("world.size", *size, *size)?;
+            let params = citygen::CityParams { width: *size, height: *size, ..citygen::CityParams::default() };
+            (citygen::generate(&params, *seed, *resolution_m), None)
+        }
+        WorldSpec::CostMap { path, resolution_m } => {
+            let name = path.to_string_lossy();
+            let m = match CostMap::shipped_file(&name, *resolution_m) {
+                Some(m) if !path.exists() => m?,
+                _ => CostMap::load(path, *resolution_m)?,
+            };
+            (m.impassable(), Some(Arc::new(m)))
+        }
+        WorldSpec::Terrain { seed, size, resolution_m } => {
+            check_grid("world.size", *size, *size)?;
+            let m = CostMap::generate(
+                *size,
+                *size,
+                *resolution_m,
+                tread_world::SHIPPED_HILLS,
+                tread_world::SHIPPED_MAX_COST,
+                *seed,
+            );
+            (m.impassable(), Some(Arc::new(m)))
+        }
+        WorldSpec::Scene { .. } => {
+            return Err(Error::config("world", "a scene's grid comes with its robot: load it with World::load"))
+        }
+    })
+}
+
+/// A world loaded for one robot.
+#[derive(Clone)]
+pub struct World {
+    /// What it was loaded from.
+    pub spec: WorldSpec,
+    /// The footprint check against the grid (also the planner's validity).
+    pub checker: Arc<CollisionChecker>,
+    /// The cost map, for cost-map worlds.
+    pub costmap: Option<Arc<CostMap>>,
+    /// The MuJoCo scene, for scenes.
+    pub scene: Option<Scene>,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World").field("spec", &self.spec).finish()
+    }
+}
+
+fn check_grid(what: &str, w: usize, h: usize) -> Result<(), Error> {
+    if w == 0 || h == 0 || w > MAX_GRID_SIDE || h > MAX_GRID_SIDE || w.saturating_mul(h) > MAX_GRID_CELLS {
+        return Err(Error::config(
+            what,
+            format!(
+                "makes a grid of {w} x {h} cells; each side must be in 1..={MAX_GRID_SIDE} and the grid at most {MAX_GRID_CELLS} cells"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl World {
+    /// Loads `spec` and, with `robot` (a spec as in [`load_robot`]; `None` for the default),
+    /// the robot it is for. A scene brings its own robot: a robot given with it must be the
+    /// same model (the Segway for the built-in scenes).
+    ///
+    /// The collision check interpolates trajectories to a quarter cell (at most 0.25 m), and a
+    /// scene's grid blocks a cell that an obstacle comes within half a cell diagonal of.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for bad numbers (checked before anything is allocated); the loaders'
+    /// errors.
+    pub fn load(spec: &WorldSpec, robot: Option<&str>) -> Result<(Robot, World), Error> {
+        spec.validate()?;
+        if let WorldSpec::Scene { scene } = spec {
+            let (scene_robot, sc) = load_scene(scene)?;
+            if let Some(r) = robot {
+                let given = load_robot(r)?;
+                if given.model_sha256 != scene_robot.model_sha256 {
+                    return Err(Error::config(
+                        "robot",
+                        format!(
+                            "{r:?} is not the robot of scene {scene:?} (a scene brings its own robot; leave it out)"
+                        ),
+                    ));
+                }
+            }
+            let res = sc.resolution_m;
+            let [x0, y0, x1, y1] = sc.workspace;
+            if x0 != 0.0 || y0 != 0.0 {
+                return Err(Error::config(
+                    "world.scene",
+                    format!("scene {}: tread:workspace must start at 0 0", sc.name),
+                ));
+            }
+            let (wf, hf) = (x1 / res, y1 / res);
+            if !(wf.is_finite() && hf.is_finite() && wf <= MAX_GRID_SIDE as f64 && hf <= MAX_GRID_SIDE as f64) {
+                return Err(Error::config(
+                    "world.scene",
+                    format!(
+                        "scene {}: a workspace of {x1} x {y1} m at {res} m per cell is more than {MAX_GRID_SIDE} cells a side",
+                        sc.name
+                    ),
+                ));
+            }
+            let (w, h) = ((wf.round() as usize).max(1), (hf.round() as usize).max(1));
+            check_grid("world.scene", w, h)?;
+            let grid = OccupancyGrid::from_fn(w, h, res, |x, y| sc.blocks_cell(x, y, res));
+            let fp = scene_robot.system.footprint().clone();
+            let world = World {
+                spec: spec.clone(),
+                checker: Arc::new(CollisionChecker::new(grid, &fp, 0.25 * res)),
+                costmap: None,
+                scene: Some(sc),
+            };
+            return Ok((scene_robot, world));
+        }
+        let robot = load_robot(robot.unwrap_or("first-order"))?;
+        let world = World::for_robot(spec, &robot)?;
+        Ok((robot, world))
+    }
+
+    /// Loads a map or cost-map `spec` for `robot` (not a scene: see [`World::load`]).
+    ///
+    /// # Errors
+    /// As [`World::load`].
+    pub fn for_robot(spec: &WorldSpec, robot: &Robot) -> Result<World, Error> {
+        let fp = robot.system.footprint().clone();
+        let res = spec.resolution_m();
+        let gap = 0.25 * res.min(1.0);
+        let (grid, costmap) = load_grid(spec)?;
+        Ok(World { spec: spec.clone(), checker: Arc::new(CollisionChecker::new(grid, &fp, gap)), costmap, scene: None })
+    }
+
+    /// The grid's extent as the planner's workspace `[0, 0, width, height]` (m).
+    pub fn workspace(&self) -> [f64; 4] {
+        let (w, h) = self.checker.grid().frame().extent_m();
+        [0.0, 0.0, w, h]
+    }
+
+    /// The cost of trajectories in this world: ∫ exp(K·c_tv) dt on cost maps (K =
+    /// [`tread_world::DEFAULT_K`]), the duration elsewhere.
+    pub fn cost(&self) -> Arc<dyn Cost> {
+        match &self.costmap {
+            Some(m) => Arc::new(CostMapCost::new(m.clone(), tread_world::DEFAULT_K)),
+            None => Arc::new(DurationCost),
+        }
+    }
+
+    /// A short label (`city:1:128`, a path, `scene:corridor`).
+    pub fn label(&self) -> String {
+        self.spec.label()
+    }
+}

@@ -1,0 +1,445 @@
+//! [`Setup`]: everything a run derives from its [`RunConfig`] (OMPL's `SimpleSetup`), and
+//! [`RunOutput`], what a run gives back.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, OnceLock};
+use std::time::Instant;
+
+use tread_core::{CostToGo, LocalGoals, Plan, Pose2, Trajectory};
+use tread_plan::{
+    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
+    RandomExpansion, Rrt, Sst, SstParams,
+};
+use tread_policy::{Controller, LearnedExpansion, PolicyModel};
+use tread_systems::Robot;
+use tread_world::{
+    check_pose, lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MedialAxisCostToGo,
+    MedialAxisField, MedialAxisParams, ProblemSet,
+};
+
+use crate::config::{ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
+use crate::load::World;
+use crate::solution::SolutionFile;
+use crate::Error;
+
+/// The local-goal field of a world: the medial-axis field among obstacles, Theta\* on cost maps.
+#[derive(Clone)]
+pub enum Field {
+    /// Among obstacles.
+    MedialAxis(Arc<MedialAxisField>),
+    /// On a cost map.
+    CostMap(Arc<CostField>),
+}
+
+impl Field {
+    /// As the planner's local goals φ.
+    pub fn local_goals(&self) -> Arc<dyn LocalGoals> {
+        match self {
+            Field::MedialAxis(f) => f.clone(),
+            Field::CostMap(f) => f.clone(),
+        }
+    }
+}
+
+/// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
+/// cost, heuristic, admissible bound and local goals, the lower bound, and (on demand) the
+/// planner with its expansion and checked policies. Build it once, run it many times (it is
+/// `Sync`: runs may share it across threads).
+pub struct Setup {
+    config: RunConfig,
+    robot: Robot,
+    world: World,
+    problem: Problem,
+    lower_bound: f64,
+    field: OnceLock<Result<Field, String>>,
+    preprocess_secs: f64,
+}
+
+impl std::fmt::Debug for Setup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Setup").field("config", &self.config).field("lower_bound", &self.lower_bound).finish()
+    }
+}
+
+/// A heuristic scaled by a constant (the cheapest cost rate on cost maps).
+struct ScaledCostToGo {
+    inner: EuclideanCostToGo,
+    scale: f64,
+}
+
+impl CostToGo for ScaledCostToGo {
+    fn cost_to_go(&self, p: &Pose2) -> f64 {
+        self.inner.cost_to_go(p) * self.scale
+    }
+}
+
+impl Setup {
+    /// Validates `config`, loads the robot and the world, takes the query, checks the start and
+    /// the goal, and derives the problem: the world's cost, the field (medial axis with the
+    /// robot's inscribed radius as clearance, or Theta\* on cost maps) when the heuristic or the
+    /// expansion needs it, the ordering heuristic, the admissible bound, the workspace and the
+    /// lower bound. Policies are loaded and checked against the robot too, so a policy for
+    /// another robot fails here, before any planning.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for bad values or combinations; the loaders' errors; a start or goal
+    /// off the map or in collision; a goal unreachable from the start.
+    pub fn new(config: RunConfig) -> Result<Setup, Error> {
+        config.validate()?;
+        let (robot, world) = World::load(&config.world, config.robot.as_deref())?;
+        let sys = robot.system.clone();
+        let fp = sys.footprint().clone();
+        let checker = &world.checker;
+        let [_, _, w, h] = world.workspace();
+        let query = config.query.clone().unwrap_or(match world.scene {
+            Some(_) => Query::Scene,
+            None => Query::Generated { index: 0, seed: 1 },
+        });
+        let (start, goal_xy) = match &query {
+            Query::Given { start, goal } => (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1])),
+            Query::Scene => {
+                let sc = world
+                    .scene
+                    .as_ref()
+                    .ok_or_else(|| Error::config("query", "is the scene's, but the world is not a scene"))?;
+                match (sc.start, sc.goal) {
+                    (Some(s), Some(g)) => (s, g),
+                    _ => {
+                        return Err(Error::config(
+                            "query",
+                            format!("scene {} sets no tread:start and tread:goal; give a start and a goal", sc.name),
+                        ))
+                    }
+                }
+            }
+            Query::File { path, index } => {
+                let set = ProblemSet::load(path)?;
+                let p = set.problems.get(*index).ok_or_else(|| {
+                    Error::config(
+                        "query.index",
+                        format!("is {index}; {} holds {} problems", path.display(), set.problems.len()),
+                    )
+                })?;
+                (p.start, (p.goal.x, p.goal.y))
+            }
+            Query::Generated { index, seed } => {
+                let set = ProblemSet::generate(
+                    checker,
+                    &world.label(),
+                    index + 1,
+                    0.4 * w.max(h),
+                    fp.bounding_radius(),
+                    *seed,
+                )?;
+                let p = set.problems[*index];
+                (p.start, (p.goal.x, p.goal.y))
+            }
+        };
+        check_pose(checker, "start", &start)?;
+        check_pose(checker, "goal", &Pose2::new(goal_xy.0, goal_xy.1, 0.0))?;
+        let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
+        let mut problem = Problem::new(sys.clone(), checker.clone(), start, goal, world.workspace());
+        problem.cost = world.cost();
+        let v_max = sys.max_speed_mps();
+        let t_pre = Instant::now();
+        let lower = match &world.costmap {
+            Some(m) => {
+                let k = tread_world::DEFAULT_K;
+                let c_min = m.costs().iter().copied().fold(1.0f32, f32::min);
+                // admissible: the Euclidean time at the cheapest rate
+                let rate_min = (k * f64::from(c_min)).exp();
+                problem.bound =
+                    Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
+                problem.heuristic = problem.bound.clone();
+                lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max)
+            }
+            None => lower_bound(
+                checker.grid(),
+                checker.clearance(),
+                fp.inscribed_radius(),
+                (start.x, start.y),
+                goal_xy,
+                v_max,
+            )
+            .ok_or_else(|| {
+                Error::config("goal", "cannot be reached from the start on this map (no path with room for the robot)")
+            })?,
+        };
+        let mut setup =
+            Setup { config, robot, world, problem, lower_bound: lower, field: OnceLock::new(), preprocess_secs: 0.0 };
+        if setup.config.heuristic == Heuristic::Field || setup.config.expansion.resolved().is_some() {
+            let field = setup.field()?;
+            setup.problem.local_goals = Some(field.local_goals());
+            if setup.config.heuristic == Heuristic::Field {
+                setup.problem.heuristic = match field {
+                    Field::MedialAxis(f) => Arc::new(MedialAxisCostToGo { field: f, v_max_mps: v_max }),
+                    Field::CostMap(f) => Arc::new(CostFieldCostToGo { field: f, v_max_mps: v_max }),
+                };
+            }
+        }
+        setup.preprocess_secs = t_pre.elapsed().as_secs_f64();
+        // policies fail here, not in the middle of a sweep
+        setup.expansion(&setup.config.expansion)?;
+        Ok(setup)
+    }
+
+    /// The field toward this problem's goal, computed on first use.
+    ///
+    /// # Errors
+    /// The field's construction failing (e.g. a goal no cell can see).
+    pub fn field(&self) -> Result<Field, Error> {
+        let r = self.field.get_or_init(|| {
+            let goal = (self.problem.goal.x, self.problem.goal.y);
+            let checker = &self.world.checker;
+            match &self.world.costmap {
+                Some(m) => CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostMap(Arc::new(f))),
+                None => {
+                    let params = MedialAxisParams {
+                        clearance_m: self.robot.system.footprint().inscribed_radius(),
+                        ..MedialAxisParams::default()
+                    };
+                    MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params)
+                        .map(|f| Field::MedialAxis(Arc::new(f)))
+                }
+            }
+            .map_err(|e| e.to_string())
+        });
+        r.clone().map_err(|e| Error::config("world", format!("the local-goal field: {e}")))
+    }
+
+    /// The configuration it was set up from.
+    pub fn config(&self) -> &RunConfig {
+        &self.config
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The problem the planners solve.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The lower bound on any solution's cost (the distance to the physical limit: the shortest
+    /// path with room for the robot at top speed, or the cheapest straight line on cost maps).
+    pub fn lower_bound(&self) -> f64 {
+        self.lower_bound
+    }
+
+    /// Seconds spent on the field and the lower bound.
+    pub fn preprocess_secs(&self) -> f64 {
+        self.preprocess_secs
+    }
+
+    /// The medial-axis field, when the world has obstacles and the field was computed.
+    pub fn medial_axis(&self) -> Option<Arc<MedialAxisField>> {
+        match self.field.get() {
+            Some(Ok(Field::MedialAxis(f))) => Some(f.clone()),
+            _ => None,
+        }
+    }
+
+    /// The start pose.
+    pub fn start_pose(&self) -> Pose2 {
+        self.robot.system.pose(&self.problem.start)
+    }
+
+    /// The expansion `spec` asks for, its policies loaded and checked against the robot.
+    ///
+    /// # Errors
+    /// [`Error::Policy`] for a policy that is missing or does not fit the robot.
+    pub fn expansion(&self, spec: &ExpansionSpec) -> Result<Box<dyn Expansion>, Error> {
+        let Some(cfg) = spec.resolved() else {
+            return Ok(Box::new(RandomExpansion::new(self.robot.hold_steps)));
+        };
+        let uses = |c| cfg.first == c || cfg.later == c;
+        let load = |card: &Option<PathBuf>, algo: &str, flag: &str| -> Result<Option<PolicyModel>, Error> {
+            let m = policy_model(card.as_deref(), &self.robot, algo, &spec.policy_dirs)?;
+            if m.is_none() {
+                return Err(Error::config(
+                    &format!("expansion.{flag}"),
+                    format!(
+                        "expansion {} needs a {} policy for robot {} and none is shipped or in the policy folders: give its card (train one with scripts/train)",
+                        cfg.name(),
+                        algo.to_uppercase(),
+                        self.robot.model.model_name()
+                    ),
+                ));
+            }
+            Ok(m)
+        };
+        let rlc = if uses(Controller::Rlc) { load(&spec.rlc_policy, "sac", "rlc_policy")? } else { None };
+        let slc = if uses(Controller::Slc) { load(&spec.slc_policy, "slc", "slc_policy")? } else { None };
+        if cfg.first_goal == tread_policy::FirstGoal::Informed
+            && cfg.first != Controller::Random
+            && self.problem.local_goals.is_none()
+            && self.field.get().is_none()
+        {
+            return Err(Error::config("expansion", "an informed first goal needs the local-goal field"));
+        }
+        Ok(Box::new(LearnedExpansion::new(&self.robot, cfg, rlc.as_ref(), slc.as_ref())?))
+    }
+
+    /// The planner `planner` over the expansion `expansion`.
+    ///
+    /// # Errors
+    /// As [`Setup::expansion`].
+    pub fn planner(&self, planner: &PlannerConfig, expansion: &ExpansionSpec) -> Result<Box<dyn Planner>, Error> {
+        let exp = self.expansion(expansion)?;
+        let res = match &self.world.scene {
+            Some(sc) => sc.resolution_m,
+            None => self.config.world.resolution_m(),
+        };
+        Ok(match *planner {
+            PlannerConfig::Dirt { blossom, prune } => Box::new(Dirt::new(DirtParams { blossom, prune }, exp)),
+            PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),
+            PlannerConfig::Sst { delta_bn, delta_s } => Box::new(Sst::new(
+                SstParams { delta_bn: delta_bn.unwrap_or(2.0 * res), delta_s: delta_s.unwrap_or(res) },
+                exp,
+            )),
+        })
+    }
+
+    /// Runs the configuration it was set up from.
+    ///
+    /// # Errors
+    /// As [`Setup::run_config`].
+    pub fn run(&self) -> Result<RunOutput, Error> {
+        self.run_config(&self.config, &mut (), None)
+    }
+
+    /// Runs `config` on this set-up: its planner, expansion, budget and seed (its robot, world,
+    /// query and heuristic must be this set-up's). `observer` sees the planner's events;
+    /// `cancel`, when set to true from elsewhere (a Ctrl-C handler, another thread), stops the
+    /// run, which then returns what it found. The solution is replayed from the start through a
+    /// fresh propagator and checked before it is returned.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a config of another problem; [`Error::Policy`]; [`Error::Replay`]
+    /// if the solution does not replay (a bug).
+    pub fn run_config(
+        &self,
+        config: &RunConfig,
+        observer: &mut dyn Observer,
+        cancel: Option<Arc<AtomicBool>>,
+    ) -> Result<RunOutput, Error> {
+        config.validate()?;
+        let same = config.robot == self.config.robot
+            && config.world == self.config.world
+            && config.query == self.config.query
+            && config.heuristic == self.config.heuristic;
+        if !same {
+            return Err(Error::config("run", "the configuration is of another problem than the set-up's"));
+        }
+        let mut planner = self.planner(&config.planner, &config.expansion)?;
+        let mut stop = config.budget.stop_condition();
+        stop.cancel = cancel;
+        let problem = if config.expansion.resolved().is_some() && self.problem.local_goals.is_none() {
+            let mut p = self.problem.clone();
+            p.local_goals = Some(self.field()?.local_goals());
+            std::borrow::Cow::Owned(p)
+        } else {
+            std::borrow::Cow::Borrowed(&self.problem)
+        };
+        let outcome = planner.solve(&problem, &stop, config.seed, observer);
+        let solution = match &outcome.solution {
+            Some(s) => {
+                let trajectory = s.validate(&problem)?;
+                // the replay's own cost: what a later replay of the plan gives, bit for bit (the
+                // tree's sum of edge costs agrees with it to 1e-9)
+                let cost = problem.cost.trajectory_cost(&*problem.system, &trajectory);
+                Some(CheckedSolution {
+                    nodes: s.nodes.clone(),
+                    plan: s.plan.clone(),
+                    trajectory,
+                    cost,
+                    cost_over_lower_bound: cost / self.lower_bound,
+                })
+            }
+            None => None,
+        };
+        Ok(RunOutput { config: config.clone(), outcome, solution, lower_bound: self.lower_bound })
+    }
+}
+
+/// A policy from a card file; else the shipped one trained on this robot's model (matched by its
+/// SHA-256: the built-in robots, and scenes that include them); else `<dir>/<model name>/<algo>.card.json`
+/// in one of `dirs` (what `scripts/train` writes).
+///
+/// # Errors
+/// A card that cannot be read or whose ONNX file does not match it.
+pub fn policy_model(
+    card: Option<&Path>,
+    robot: &Robot,
+    algo: &str,
+    dirs: &[PathBuf],
+) -> Result<Option<PolicyModel>, Error> {
+    if let Some(path) = card {
+        return Ok(Some(PolicyModel::load(path)?));
+    }
+    if let Some(m) = tread_policy::shipped::for_robot(robot, algo) {
+        return Ok(Some(m?));
+    }
+    for dir in dirs {
+        let local = dir.join(robot.model.model_name()).join(format!("{algo}.card.json"));
+        if local.is_file() {
+            return Ok(Some(PolicyModel::load(&local)?));
+        }
+    }
+    Ok(None)
+}
+
+/// A solution found by a run and checked by an independent replay.
+#[derive(Debug, Clone)]
+pub struct CheckedSolution {
+    /// The tree nodes from the root to the goal node.
+    pub nodes: Vec<NodeId>,
+    /// The plan from the start: controls held for numbers of planner steps.
+    pub plan: Plan,
+    /// The replayed trajectory: the state at every planner step, the start first.
+    pub trajectory: Trajectory,
+    /// The cost of the replayed trajectory (s on obstacle maps, ∫ exp(K·c_tv) dt on cost maps).
+    /// The tree's cost (`outcome.solution`'s, a sum of edge costs) agrees with it to 1e-9.
+    pub cost: f64,
+    /// Cost over the lower bound (≥ 1).
+    pub cost_over_lower_bound: f64,
+}
+
+/// What a run gives back.
+#[derive(Debug)]
+pub struct RunOutput {
+    /// The configuration that ran.
+    pub config: RunConfig,
+    /// The planner's outcome: the tree, the anytime trace, iterations, time, propagations.
+    pub outcome: Outcome,
+    /// The best solution, replayed and checked.
+    pub solution: Option<CheckedSolution>,
+    /// The problem's lower bound.
+    pub lower_bound: f64,
+}
+
+impl RunOutput {
+    /// The solution as data: what `tread plan --out` writes and `tread propagate --plan-file`
+    /// replays. `None` when the run found none.
+    pub fn solution_file(&self, setup: &Setup) -> Option<SolutionFile> {
+        self.solution.as_ref().map(|s| SolutionFile::new(setup, self, s))
+    }
+}
+
+/// Sets up and runs `config` in one call: `tread::run(config)?.solution`.
+///
+/// # Errors
+/// As [`Setup::new`] and [`Setup::run`].
+pub fn run(config: RunConfig) -> Result<(Setup, RunOutput), Error> {
+    let setup = Setup::new(config)?;
+    let out = setup.run()?;
+    Ok((setup, out))
+}

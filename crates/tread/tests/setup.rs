@@ -1,0 +1,174 @@
+//! The facade: configurations as data, what `Setup` derives, errors at set-up, solutions as data.
+
+use tread::{
+    Budget, ControllerSpec, Error, ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig, Setup,
+    SolutionFile, WorldSpec,
+};
+
+fn city(size: usize) -> WorldSpec {
+    WorldSpec::City { seed: 1, size, resolution_m: 1.0 }
+}
+
+fn config_error(cfg: RunConfig) -> (String, String) {
+    match Setup::new(cfg) {
+        Err(Error::Config { field, message }) => (field, message),
+        Err(e) => panic!("expected a configuration error, got {e}"),
+        Ok(_) => panic!("expected a configuration error, the set-up succeeded"),
+    }
+}
+
+#[test]
+fn a_configuration_reads_back_from_json_and_toml_unchanged() {
+    let mut cfg = RunConfig::new("second-order", WorldSpec::Terrain { seed: 2, size: 48, resolution_m: 0.5 });
+    cfg.query = Some(Query::Given { start: [3.0, 4.0, 0.5], goal: [20.0, 21.0] });
+    cfg.planner = PlannerConfig::Sst { delta_bn: Some(1.5), delta_s: None };
+    cfg.expansion = ExpansionSpec { later: Some(ControllerSpec::Random), ..ExpansionSpec::of(ExpansionKind::Rlc) };
+    cfg.heuristic = Heuristic::Euclidean;
+    cfg.budget = Budget { iterations: Some(10), time_secs: Some(0.25), first_solution: true };
+    cfg.seed = 9;
+    let json = serde_json::to_string(&cfg).unwrap();
+    assert_eq!(RunConfig::parse(&json).unwrap(), cfg);
+    let text = toml::to_string(&cfg).unwrap();
+    assert_eq!(RunConfig::parse(&text).unwrap(), cfg);
+    assert_eq!(cfg.expansion.name(), "informed-rlc-random");
+}
+
+#[test]
+fn unknown_fields_and_values_are_refused_by_name() {
+    let e = RunConfig::parse("world = { kind = \"city\", seed = 1 }\nblosom = 5").unwrap_err().to_string();
+    assert!(e.contains("blosom"), "{e}");
+    let e = RunConfig::parse("world = { kind = \"city\", seed = 1 }\nheuristic = \"bogus\"").unwrap_err().to_string();
+    assert!(e.contains("bogus"), "{e}");
+}
+
+#[test]
+fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
+    let mut cfg = RunConfig::new("first-order", WorldSpec::City { seed: 1, size: 96, resolution_m: f64::NAN });
+    let (field, msg) = config_error(cfg.clone());
+    assert_eq!(field, "world.resolution_m");
+    assert!(msg.contains("NaN") && msg.contains("> 0"), "{msg}");
+    cfg.world = WorldSpec::City { seed: 1, size: 200_000, resolution_m: 1.0 };
+    let (field, msg) = config_error(cfg.clone());
+    assert_eq!(field, "world.size");
+    assert!(msg.contains("200000") && msg.contains("16384"), "{msg}");
+    cfg.world = city(96);
+    cfg.planner = PlannerConfig::Dirt { blossom: 0, prune: false };
+    let (field, msg) = config_error(cfg.clone());
+    assert_eq!(field, "planner.blossom");
+    assert!(msg.contains("is 0") && msg.contains("1..="), "{msg}");
+    cfg.planner = PlannerConfig::default();
+    for t in [-1.0, f64::NAN, f64::INFINITY] {
+        cfg.budget = Budget::time_secs(t);
+        let (field, _) = config_error(cfg.clone());
+        assert_eq!(field, "budget.time_secs");
+    }
+    cfg.budget = Budget { iterations: None, time_secs: None, first_solution: false };
+    assert_eq!(config_error(cfg.clone()).0, "budget");
+    cfg.budget = Budget::iterations(10);
+    cfg.query = Some(Query::Given { start: [f64::INFINITY, 1.0, 0.0], goal: [5.0, 5.0] });
+    assert_eq!(config_error(cfg.clone()).0, "start");
+}
+
+#[test]
+fn a_policy_for_another_robot_and_a_scene_with_another_robot_fail_at_set_up() {
+    let card = concat!(env!("CARGO_MANIFEST_DIR"), "/../../training/policies/diff_drive_second_order/sac.card.json");
+    let mut cfg = RunConfig::new("first-order", city(96));
+    cfg.expansion = ExpansionSpec { rlc_policy: Some(card.into()), ..ExpansionSpec::of(ExpansionKind::Rlc) };
+    let e = Setup::new(cfg).unwrap_err().to_string();
+    assert!(e.contains("SHA-256"), "{e}");
+    let mut cfg = RunConfig::new("first-order", WorldSpec::Scene { scene: "corridor".into() });
+    cfg.budget = Budget::iterations(5);
+    let (field, msg) = config_error(cfg.clone());
+    assert_eq!(field, "robot");
+    assert!(msg.contains("not the robot of scene"), "{msg}");
+    cfg.robot = Some("segway".into());
+    Setup::new(cfg).expect("the Segway is the corridor's robot");
+}
+
+#[test]
+fn the_set_up_derives_the_field_heuristic_local_goals_and_lower_bound() {
+    let mut cfg = RunConfig::new("first-order", city(96));
+    cfg.expansion = ExpansionSpec::of(ExpansionKind::Random);
+    cfg.heuristic = Heuristic::Euclidean;
+    let plain = Setup::new(cfg.clone()).unwrap();
+    assert!(plain.problem().local_goals.is_none(), "random controls and the Euclidean heuristic need no field");
+    cfg.heuristic = Heuristic::Field;
+    let informed = Setup::new(cfg.clone()).unwrap();
+    assert!(informed.problem().local_goals.is_some());
+    let start = informed.start_pose();
+    let field = informed.medial_axis().expect("obstacle map: the medial-axis field");
+    // the ordering heuristic is h* of the field at top speed, the bound stays admissible
+    let v = informed.robot().system.max_speed_mps();
+    let h = informed.problem().heuristic.cost_to_go(&start);
+    let h_star = field.h(start.x, start.y);
+    assert!(h_star.is_finite(), "the start reaches the goal");
+    assert!((h - h_star / v).abs() < 1e-9, "{h} vs {}", h_star / v);
+    assert!(informed.problem().bound.cost_to_go(&start) <= informed.lower_bound() + 1e-9);
+    assert_eq!(informed.problem().workspace, [0.0, 0.0, 96.0, 96.0]);
+    // a learned expansion gets φ even with the Euclidean heuristic
+    cfg.heuristic = Heuristic::Euclidean;
+    cfg.expansion = ExpansionSpec::of(ExpansionKind::Rlc);
+    assert!(Setup::new(cfg).unwrap().problem().local_goals.is_some());
+}
+
+#[test]
+fn one_set_up_runs_like_a_fresh_one_for_every_variant() {
+    let mut cfg = RunConfig::new("first-order", city(96));
+    cfg.budget = Budget::iterations(800);
+    let shared = Setup::new(cfg.clone()).unwrap();
+    for kind in [ExpansionKind::Random, ExpansionKind::Slc] {
+        let run = RunConfig { expansion: ExpansionSpec::of(kind), seed: 4, ..cfg.clone() };
+        let a = shared.run_config(&run, &mut (), None).unwrap();
+        let (_, b) = tread::run(run).unwrap();
+        assert_eq!(a.outcome.tree.len(), b.outcome.tree.len());
+        for (id, n) in a.outcome.tree.nodes() {
+            assert_eq!(n.g.to_bits(), b.outcome.tree.node(id).g.to_bits());
+            assert_eq!(a.outcome.tree.state(id), b.outcome.tree.state(id));
+        }
+    }
+    let other = RunConfig { world: city(64), ..cfg };
+    assert_eq!(config_error_of_run(&shared, &other), "run");
+}
+
+fn config_error_of_run(setup: &Setup, cfg: &RunConfig) -> String {
+    match setup.run_config(cfg, &mut (), None) {
+        Err(Error::Config { field, .. }) => field,
+        other => panic!("expected a configuration error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_solution_file_replays_to_the_same_end_state_and_cost() {
+    for world in [city(96), WorldSpec::Terrain { seed: 1, size: 48, resolution_m: 0.5 }] {
+        let mut cfg = RunConfig::new("first-order", world);
+        cfg.budget = Budget::iterations(3000);
+        let (setup, out) = tread::run(cfg).unwrap();
+        let file = out.solution_file(&setup).expect("solved");
+        let back = SolutionFile::parse(&file.to_json(), "memory").unwrap();
+        assert_eq!(back, file, "the JSON reads back bit for bit");
+        let r = back.replay().unwrap();
+        assert!(r.invalid.is_none() && r.in_goal);
+        assert_eq!(r.end_state(), file.states.last().unwrap().as_slice());
+        assert_eq!(r.cost.to_bits(), file.cost.to_bits());
+        assert_eq!(r.trajectory.len(), file.states.len());
+    }
+}
+
+#[test]
+fn a_cancelled_run_returns_what_it_found() {
+    let mut cfg = RunConfig::new("first-order", city(96));
+    cfg.budget = Budget::iterations(1_000_000);
+    let setup = Setup::new(cfg.clone()).unwrap();
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    struct StopAt(std::sync::Arc<std::sync::atomic::AtomicBool>);
+    impl tread::plan::Observer for StopAt {
+        fn iteration_done(&mut self, iteration: u64, _: usize) {
+            if iteration == 5000 {
+                self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+            }
+        }
+    }
+    let out = setup.run_config(&cfg, &mut StopAt(flag.clone()), Some(flag)).unwrap();
+    assert!(out.outcome.iterations <= 5001, "{}", out.outcome.iterations);
+    assert!(out.solution.is_some(), "5000 iterations solve this problem; the solution is kept");
+}

@@ -514,3 +514,125 @@ fn a_binary_copied_out_of_the_source_tree_keeps_its_scenes_policies_and_experime
     assert_eq!(lines, 6, "2 maps x 1 problem x 1 seed x 3 variants");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Sends `signal` (a name `kill` knows) to a child process.
+fn signal(child: &std::process::Child, signal: &str) {
+    let ok = std::process::Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().unwrap();
+    assert!(ok.success());
+}
+
+#[test]
+fn ctrl_c_keeps_the_best_solution_and_a_valid_recording() {
+    let dir = scratch("sigint");
+    let (rrd, json) = (dir.join("run.rrd"), dir.join("plan.json"));
+    let child = std::process::Command::new(tread_e2e::tread_bin())
+        .args(["plan", "--map", "city:1:96", "--time", "20", "--record", rrd.to_str().unwrap()])
+        .args(["--out", json.to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // random controls solve this problem within ~1 s; let the run find a solution first
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let t0 = std::time::Instant::now();
+    signal(&child, "INT");
+    let o = child.wait_with_output().unwrap();
+    assert!(t0.elapsed().as_secs_f64() < 10.0, "stops soon after Ctrl-C, not at the 20 s budget");
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("solved       yes: cost"), "{text}");
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cost = saved["cost"].as_f64().unwrap();
+    assert!(text.contains(&format!("cost {cost:.2}")), "the printed cost is the saved solution's: {cost}\n{text}");
+    if let Some(rerun) = rerun_cli() {
+        let v = std::process::Command::new(rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+        assert!(v.status.success(), "rerun rrd verify: {}{}", stdout(&v), stderr(&v));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// An experiment whose runs each take about a second (time budgets), for the sweep tests.
+fn slow_experiment(dir: &std::path::Path) -> std::path::PathBuf {
+    let exp = dir.join("slow.toml");
+    std::fs::write(
+        &exp,
+        "name = \"slow\"\nrobot = \"first-order\"\nseeds = 4\nproblems = 2\ntime_secs = 0.8\n\
+         maps = [\"city:1:64\"]\n[[variant]]\nname = \"Random\"\n[[variant]]\nname = \"SLC\"\nexpansion = \"slc\"\n",
+    )
+    .unwrap();
+    exp
+}
+
+#[test]
+fn a_killed_sweep_with_a_torn_record_resumes_with_every_run_once() {
+    let dir = scratch("torn");
+    let exp = slow_experiment(&dir);
+    let out = dir.join("out");
+    let args = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2", "--no-plots"];
+    let child = std::process::Command::new(tread_e2e::tread_bin())
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let runs = out.join("runs.jsonl");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&runs).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(t0.elapsed().as_secs() < 60, "the sweep writes its first records");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    signal(&child, "KILL");
+    let mut child = child;
+    child.wait().unwrap();
+    // a record cut short, as a kill in the middle of a write leaves it
+    let mut f = std::fs::OpenOptions::new().append(true).open(&runs).unwrap();
+    std::io::Write::write_all(&mut f, b"{\"map\":\"city:1:64\",\"problem\":1,\"vari").unwrap();
+    drop(f);
+    // a report now refuses the folder rather than count a run fewer
+    let o = tread(&["bench", "report", out.to_str().unwrap(), "--no-plots"]);
+    assert!(!o.status.success() && stderr(&o).contains("not a run record"), "{}", stderr(&o));
+    let o = tread(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&runs).unwrap();
+    let mut keys: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).expect("every line is a record");
+            format!("{} {} {} {}", v["map"], v["problem"], v["variant"], v["seed"])
+        })
+        .collect();
+    assert_eq!(keys.len(), 16, "2 problems x 4 seeds x 2 variants:\n{text}");
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 16, "every run exactly once");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_second_sweep_on_the_same_folder_is_refused() {
+    let dir = scratch("two-writers");
+    let exp = slow_experiment(&dir);
+    let out = dir.join("out");
+    let args = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--no-plots"];
+    let mut first = std::process::Command::new(tread_e2e::tread_bin())
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("runs.jsonl").exists() {
+        assert!(t0.elapsed().as_secs() < 60);
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let second = tread(&args);
+    assert!(!second.status.success(), "the second writer is refused");
+    assert!(stderr(&second).contains("another tread bench run is writing to this file"), "{}", stderr(&second));
+    assert!(first.wait().unwrap().success());
+    let lines = std::fs::read_to_string(out.join("runs.jsonl")).unwrap().lines().count();
+    assert_eq!(lines, 16, "the first writer did every run once");
+    std::fs::remove_dir_all(&dir).ok();
+}

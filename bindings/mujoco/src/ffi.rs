@@ -28,7 +28,19 @@ pub(crate) fn last_error() -> String {
     let mut buf = [0 as c_char; MSG_LEN];
     // SAFETY: the buffer is valid for MSG_LEN bytes and the shim writes at most that many.
     unsafe { sys::tread_last_error(buf.as_mut_ptr(), MSG_LEN as i32) };
-    buffer_to_string(&buf)
+    with_hint(buffer_to_string(&buf))
+}
+
+/// MuJoCo's message, with what to do where MuJoCo does not say it.
+fn with_hint(message: String) -> String {
+    if message.to_ascii_lowercase().contains("stack") {
+        format!(
+            "{message}: the model's mjData arena is too small for this simulation; raise <size nstack=\"…\"/> \
+             (or <size memory=\"…\"/>) in the MJCF"
+        )
+    } else {
+        message
+    }
 }
 
 /// Takes the calling thread's MuJoCo warnings raised outside stepping and logs them.

@@ -75,8 +75,8 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 pub fn list() {
     for (name, text) in experiment::BUILTIN {
         match Experiment::parse(text, name) {
-            Ok(e) => println!("{name:24} {}: {}", e.name, e.description),
-            Err(e) => println!("{name:24} (malformed: {e})"),
+            Ok(e) => outln!("{name:24} {}: {}", e.name, e.description),
+            Err(e) => outln!("{name:24} (malformed: {e})"),
         }
     }
 }
@@ -137,7 +137,7 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     let variants: Option<Vec<String>> = exp.as_ref().map(|e| e.variants.iter().map(|v| v.name.clone()).collect());
     let report = Report::new(&results, variants.as_deref());
     report.write(&args.dir)?;
-    print!("{}", report.summary);
+    out!("{}", report.summary);
     if !args.no_plots {
         plots(&args.dir, exp.as_ref().map_or("experiment", |e| e.name.as_str()))?;
     }

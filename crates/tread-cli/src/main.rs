@@ -7,6 +7,17 @@
 //! - `tread plan`: plan on a map with DIRT, RRT or SST; summary, JSON, PNG, rerun recording.
 //! - `tread world ...`: generate city maps and cost maps, make problem sets, render fields.
 
+/// `println!` for results: a closed pipe (`tread … | head`) ends the process quietly, any other
+/// write error (a full disk) exits with a message; neither panics.
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::emit(format_args!("{}\n", format_args!($($t)*))) };
+}
+
+/// `print!` for results, as [`outln!`].
+macro_rules! out {
+    ($($t:tt)*) => { $crate::emit(format_args!($($t)*)) };
+}
+
 mod bench;
 mod plan;
 mod propagate;
@@ -38,6 +49,19 @@ enum Command {
     /// Maps, cost maps, problem sets and local-goal fields: generate, render, inspect.
     #[command(subcommand)]
     World(world::Command),
+}
+
+/// Writes results to stdout (see [`outln!`]).
+pub(crate) fn emit(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing the results to stdout: {e}");
+        std::process::exit(1);
+    }
 }
 
 /// The process's Ctrl-C flag: the first Ctrl-C sets it (a planner stops and keeps what it found;
@@ -96,7 +120,7 @@ fn run(command: Command) -> Result<()> {
             for (name, _) in builtin::ROBOTS {
                 let r = resolve_robot(name)?;
                 let s = &r.system;
-                println!(
+                outln!(
                     "{name:13} {:24} state {} controls [{:?} .. {:?}] step {} s, max speed {:.3} m/s, footprint {:.3} m² (radius {:.3} m)",
                     s.name(),
                     s.state_dim(),

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long)]
     costmap: Option<String>,
     /// Metres per cell.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     resolution: f64,
     /// Start "x,y,theta" (with --goal); default: a generated problem.
     #[arg(long, allow_hyphen_values = true, requires = "goal")]
@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "start")]
     problems: Option<PathBuf>,
     /// Index of the problem in the set (or in the generated set).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     index: usize,
     /// Seed of the generated problem set.
     #[arg(long, default_value_t = 1)]
@@ -71,13 +71,13 @@ pub struct Args {
     #[arg(long)]
     slc_policy: Option<PathBuf>,
     /// Blossom number (DIRT).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 5)]
     blossom: usize,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
     #[arg(long, default_value = "field")]
     heuristic: String,
     /// Iteration budget.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     iterations: Option<u64>,
     /// Wall-time budget (s).
     #[arg(long, allow_negative_numbers = true)]
@@ -106,7 +106,7 @@ pub struct Args {
     #[arg(long)]
     png: Option<PathBuf>,
     /// Longer side of the PNG in pixels.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=16_384))]
     png_size: u32,
     /// Record the map, field, growing tree and solution to this rerun file (.rrd). A scene adds a
     /// 3D view: the robot's bodies along the solution, the tree on the floor.
@@ -241,7 +241,7 @@ impl Args {
 pub(crate) fn run(args: Args) -> Result<()> {
     let cfg = args.run_config()?;
     if args.print_config {
-        print!("{}", toml::to_string(&cfg).context("the configuration as TOML")?);
+        out!("{}", toml::to_string(&cfg).context("the configuration as TOML")?);
         return Ok(());
     }
     if let Some(out) = &args.out {
@@ -263,7 +263,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let medial = setup.medial_axis();
     let mut recorder = match &args.record {
         Some(path) => {
-            let mut r = tread_rerun::Recorder::create(path)?;
+            let mut r =
+                tread_rerun::Recorder::create(path).with_context(|| format!("recording to {}", path.display()))?;
             match &setup.world().costmap {
                 Some(m) => r.log_cost_map(m)?,
                 None => r.log_map(setup.world().checker.grid(), medial.as_deref())?,
@@ -291,7 +292,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Some(sc) if recorder.is_some() || args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay)?),
         _ => None,
     };
-    if let Some(r) = recorder.as_mut() {
+    if let Some(mut r) = recorder.take() {
         if let Some(p) = &path_poses {
             r.log_solution_path(p, out.outcome.iterations)?;
         }
@@ -324,7 +325,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             goal: Some((goal.x, goal.y, goal.radius_m)),
         };
         let (canvas, _) = tread_pictures::scene_3d_picture(&view, &tread_pictures::Camera::default(), args.png_size);
-        canvas.save(png)?;
+        canvas.save(png).with_context(|| format!("writing {}", png.display()))?;
     }
     if let Some(png) = &args.png {
         let bg = match &setup.world().costmap {
@@ -332,7 +333,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
             None => tread_pictures::Background::Obstacles(setup.world().checker.grid(), medial.as_deref()),
         };
         tread_pictures::plan_picture(bg, &out.outcome.tree, path_poses.as_deref(), &fp, &goal, args.png_size)
-            .save(png)?;
+            .save(png)
+            .with_context(|| format!("writing {}", png.display()))?;
     }
     let file = out.solution_file(&setup);
     if let (Some(path), Some(f)) = (&args.out, &file) {
@@ -395,30 +397,27 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
             "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
             "trace": o.trace, "solution": file, "config": cfg,
         });
-        println!("{v}");
+        outln!("{v}");
         return;
     }
-    println!("robot        {robot} on {map}");
-    println!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed);
+    outln!("robot        {robot} on {map}");
+    outln!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed);
     match cost {
         Some(c) => {
-            println!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);
+            outln!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);
             if let Some(f) = first {
-                println!(
-                    "first        after {:.3} s, {} iterations (cost {:.2})",
-                    f.time_secs, f.iteration, f.best_cost
-                );
+                outln!("first        after {:.3} s, {} iterations (cost {:.2})", f.time_secs, f.iteration, f.best_cost);
             }
         }
-        None => println!("solved       no (lower bound {lower:.2})"),
+        None => outln!("solved       no (lower bound {lower:.2})"),
     }
-    println!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
-    println!(
+    outln!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
+    outln!(
         "time         {:.3} s planning ({ips:.0} iterations/s), {:.3} s preprocessing",
         o.elapsed_secs,
         setup.preprocess_secs()
     );
     if let (Some(path), Some(_)) = (&args.out, file) {
-        println!("solution     written to {}", path.display());
+        outln!("solution     written to {}", path.display());
     }
 }

@@ -35,8 +35,17 @@ pub struct Args {
     plan_file: Option<PathBuf>,
 }
 
+/// Most numbers a propagated trajectory may record (8 bytes each: 1 GB).
+const MAX_TRAJECTORY_NUMBERS: u64 = 125_000_000;
+
 fn parse_numbers(s: &str, what: &str) -> Result<Vec<f64>> {
-    s.split(',').map(|v| v.trim().parse::<f64>().with_context(|| format!("{what}: {v:?} is not a number"))).collect()
+    s.split(',')
+        .map(|v| match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            Ok(x) => bail!("{what}: {x} is not a finite number"),
+            Err(_) => bail!("{what}: {v:?} is not a number"),
+        })
+        .collect()
 }
 
 fn parse_plan(spec: &str, dim: usize) -> Result<Plan> {
@@ -106,27 +115,27 @@ fn replay(path: &std::path::Path, args: &Args) -> Result<()> {
             "cost": r.cost, "cost_in_file": file.cost, "end_state": end, "end_state_matches_file": end_matches,
             "cost_matches_file": cost_matches,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!("robot      {} on {}", file.robot.name, file.world.label());
-        println!(
+        outln!("robot      {} on {}", file.robot.name, file.world.label());
+        outln!(
             "plan       {} segments, {} steps of {} s",
             file.plan.len(),
             r.trajectory.len().saturating_sub(1),
             file.step_secs
         );
         match &r.invalid {
-            None => println!("valid      yes"),
-            Some(e) => println!("valid      no: {e}"),
+            None => outln!("valid      yes"),
+            Some(e) => outln!("valid      no: {e}"),
         }
-        println!("in goal    {}", if r.in_goal { "yes" } else { "no" });
-        println!(
+        outln!("in goal    {}", if r.in_goal { "yes" } else { "no" });
+        outln!(
             "cost       {} (the file says {}: {})",
             r.cost,
             file.cost,
             if cost_matches { "equal" } else { "DIFFERENT" }
         );
-        println!(
+        outln!(
             "end state  {} the file's last state",
             if end_matches { "bit for bit equal to" } else { "DIFFERENT from" }
         );
@@ -154,6 +163,17 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Some(spec) => parse_plan(spec, system.control_bounds().dim())?,
         None => default_plan(system),
     };
+    // the trajectory records every planner step: bound it before allocating
+    let numbers = plan.total_steps().saturating_add(1).saturating_mul(system.state_dim() as u64);
+    if numbers > MAX_TRAJECTORY_NUMBERS {
+        bail!(
+            "--plan: {} steps of a {}-number state would record {numbers} numbers ({:.1} GB); the limit is {MAX_TRAJECTORY_NUMBERS} ({} GB)",
+            plan.total_steps(),
+            system.state_dim(),
+            numbers as f64 * 8e-9,
+            MAX_TRAJECTORY_NUMBERS * 8 / 1_000_000_000
+        );
+    }
     let mut traj = Trajectory::default();
     let t0 = Instant::now();
     let result = system.propagator().propagate(&start, &plan, &mut traj);
@@ -172,10 +192,10 @@ pub(crate) fn run(args: Args) -> Result<()> {
             "end": {"x": end.x, "y": end.y, "theta": end.theta},
             "wall_secs": secs,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!("robot      {} ({})", system.name(), robot.origin);
-        println!(
+        outln!("robot      {} ({})", system.name(), robot.origin);
+        outln!(
             "plan       {} segments, {} steps of {} s = {:.2} s",
             plan.len(),
             plan.total_steps(),
@@ -183,12 +203,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
             plan.duration_secs(system.step_secs())
         );
         match &result {
-            Ok(()) => println!("valid      yes"),
-            Err(e) => println!("valid      no: {e}"),
+            Ok(()) => outln!("valid      yes"),
+            Err(e) => outln!("valid      no: {e}"),
         }
-        println!("end pose   x {:.4} m, y {:.4} m, theta {:.4} rad", end.x, end.y, end.theta);
-        println!("path       {path_m:.3} m in {:.2} s", traj.duration_secs());
-        println!(
+        outln!("end pose   x {:.4} m, y {:.4} m, theta {:.4} rad", end.x, end.y, end.theta);
+        outln!("path       {path_m:.3} m in {:.2} s", traj.duration_secs());
+        outln!(
             "speed      {:.0} steps/s ({:.1} µs for the whole plan)",
             traj.len().saturating_sub(1) as f64 / secs,
             secs * 1e6

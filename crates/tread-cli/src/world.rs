@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use tread_world::{
-    citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams,
-    OccupancyGrid, ProblemSet,
+    movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid,
+    ProblemSet,
 };
 
 /// `tread world` subcommands.
@@ -42,8 +42,8 @@ pub enum Command {
         #[arg(long, default_value = "first-order")]
         robot: String,
         /// Number of problems.
-        #[arg(long, default_value_t = 10)]
-        n: usize,
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+        n: u32,
         /// Minimum start-goal distance (m).
         #[arg(long, default_value_t = 50.0)]
         min_separation: f64,
@@ -69,10 +69,10 @@ pub enum Command {
         #[arg(long, allow_hyphen_values = true)]
         goal: Option<String>,
         /// Arrow spacing in cells.
-        #[arg(long, default_value_t = 6)]
-        stride: usize,
+        #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=4096))]
+        stride: u32,
         /// Longer side of the pictures in pixels.
-        #[arg(long, default_value_t = 1024)]
+        #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=16_384))]
         size: u32,
         /// Output folder.
         #[arg(long, default_value = "out")]
@@ -128,30 +128,29 @@ fn default_goal(grid: &OccupancyGrid, ft: &FeatureTransform) -> (f64, f64) {
 
 fn save(canvas: &tread_pictures::Canvas, dir: &Path, name: &str) -> Result<()> {
     let path = dir.join(name);
-    canvas.save(&path)?;
-    println!("wrote {}", path.display());
+    canvas.save(&path).with_context(|| format!("writing {}", path.display()))?;
+    outln!("wrote {}", path.display());
     Ok(())
 }
 
 pub(crate) fn run(cmd: Command) -> Result<()> {
     match cmd {
         Command::City { seed, size, out } => {
-            let p = citygen::CityParams { width: size, height: size, ..citygen::CityParams::default() };
-            let g = citygen::generate(&p, seed, 1.0);
-            std::fs::write(&out, movingai::write_map(&g)).with_context(|| format!("writing {}", out.display()))?;
-            println!(
+            let (g, _) = tread::load_grid(&tread::WorldSpec::City { seed, size, resolution_m: 1.0 })?;
+            tread::write_atomically(&out, movingai::write_map(&g).as_bytes())?;
+            outln!(
                 "wrote {} ({size}x{size}, {:.0}% blocked)",
                 out.display(),
                 100.0 * g.blocked_count() as f64 / g.frame().len() as f64
             );
         }
         Command::Costmaps { out_dir } => {
-            std::fs::create_dir_all(&out_dir)?;
+            std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
             for seed in 1..=3 {
                 let m = CostMap::shipped(seed);
                 let path = out_dir.join(format!("terrain_{seed}.pgm"));
                 m.save_pgm(&path)?;
-                println!("wrote {}", path.display());
+                outln!("wrote {}", path.display());
             }
         }
         Command::Problems { map, resolution, robot, n, min_separation, seed, out } => {
@@ -159,12 +158,12 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
             let robot = crate::resolve_robot(&robot)?;
             let fp = robot.system.footprint();
             let checker = CollisionChecker::new(grid, fp, 0.25 * resolution);
-            let set = ProblemSet::generate(&checker, &map, n, min_separation, fp.bounding_radius(), seed)?;
+            let set = ProblemSet::generate(&checker, &map, n as usize, min_separation, fp.bounding_radius(), seed)?;
             set.save(&out)?;
-            println!("wrote {} problems to {}", set.problems.len(), out.display());
+            outln!("wrote {} problems to {}", set.problems.len(), out.display());
         }
         Command::Render { map, costmap, resolution, goal, stride, size, out_dir } => {
-            std::fs::create_dir_all(&out_dir)?;
+            std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
             match (map, costmap) {
                 (Some(spec), None) => {
                     let grid = load_map(&spec, resolution)?;
@@ -175,7 +174,7 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                     };
                     let t = Instant::now();
                     let field = MedialAxisField::with_clearance(&grid, &ft, goal, MedialAxisParams::default())?;
-                    println!(
+                    outln!(
                         "medial-axis field for goal {:.1},{:.1} in {:.1} ms ({} reachable cells, {:.1}% fallback)",
                         goal.0,
                         goal.1,
@@ -184,7 +183,7 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                         100.0 * field.fallback_fraction()
                     );
                     save(
-                        &tread_pictures::medial_axis_picture(&grid, &field, stride, size),
+                        &tread_pictures::medial_axis_picture(&grid, &field, stride as usize, size),
                         &out_dir,
                         "medial_axis.png",
                     )?;
@@ -199,14 +198,14 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                     };
                     let t = Instant::now();
                     let field = CostField::on_cost_map(&map, goal, tread_world::DEFAULT_K)?;
-                    println!(
+                    outln!(
                         "Theta* cost field for goal {:.1},{:.1} in {:.1} ms",
                         goal.0,
                         goal.1,
                         t.elapsed().as_secs_f64() * 1e3
                     );
                     save(
-                        &tread_pictures::cost_map_picture(&map, Some(&field), stride, size),
+                        &tread_pictures::cost_map_picture(&map, Some(&field), stride as usize, size),
                         &out_dir,
                         "cost_map.png",
                     )?;

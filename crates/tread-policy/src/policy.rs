@@ -111,19 +111,22 @@ impl PolicyModel {
                     format!("the ONNX model has {} {what}s, expected one", outlets.len()),
                 ));
             };
-            let ok_shape = match o.dtype() {
-                ValueType::Tensor { ty: TensorElementType::Float32, shape, .. } => {
-                    shape.len() == 2 && shape[1] == dim as i64
+            let (ok_shape, found) = match o.dtype() {
+                ValueType::Tensor { ty, shape, .. } => {
+                    let dims: Vec<String> =
+                        shape.iter().map(|d| if *d < 0 { "batch".to_owned() } else { d.to_string() }).collect();
+                    let ok = *ty == TensorElementType::Float32 && shape.len() == 2 && shape[1] == dim as i64;
+                    (ok, format!("{ty} [{}]", dims.join(", ")))
                 }
-                _ => false,
+                _ => (false, "not a tensor".to_owned()),
             };
             if o.name() != name || !ok_shape {
                 return Err(PolicyError::card(
                     &self.label,
                     format!(
-                        "the ONNX {what} is {:?} {:?}; the card says {name:?} float32 [batch, {dim}]",
+                        "the ONNX model's {what} {:?} is {found}; the card says {name:?} float32 [batch, {dim}] \
+                         (is the ONNX file another robot's or another policy's?)",
                         o.name(),
-                        o.dtype()
                     ),
                 ));
             }

@@ -59,8 +59,14 @@ impl MujocoSystem {
         let pose_map = pose_map(&model, base)?;
         let footprint = footprint(&model)?;
         let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
-        if substeps < 1.0 || substeps.fract() != 0.0 {
-            return Err(RobotError::model(model.origin(), "tread:substeps must be a whole number >= 1"));
+        if !(1.0..=f64::from(crate::robot::MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
+            return Err(RobotError::model(
+                model.origin(),
+                format!(
+                    "tread:substeps is {substeps}; it must be a whole number in 1..={}",
+                    crate::robot::MAX_SUBSTEPS
+                ),
+            ));
         }
         let max_ctrl = controls.lo().iter().chain(controls.hi()).fold(0.0f64, |m, v| m.max(v.abs()));
         let max_speed = match (model.numeric("tread:max_speed"), model.numeric("tread:wheel_radius")) {
@@ -70,11 +76,16 @@ impl MujocoSystem {
                 return Err(RobotError::model(
                     model.origin(),
                     "set <numeric name=\"tread:max_speed\"> (m/s) or tread:wheel_radius: the planner's \
-                     time heuristic needs a speed bound",
+                     time heuristic needs a speed bound (this model has no <text name=\"tread:system\">, so \
+                     MuJoCo simulates it; an analytic drive names itself with tread:system = \
+                     diff_drive_first_order or diff_drive_second_order)",
                 ))
             }
         };
         let max_tilt = model.numeric("tread:max_tilt").map(|_| scalar_or(&model, "tread:max_tilt", 0.0)).transpose()?;
+        if let Some(t) = max_tilt.filter(|t| *t <= 0.0) {
+            return Err(RobotError::model(model.origin(), format!("tread:max_tilt is {t}; it must be > 0 (rad)")));
+        }
         let name = match model.model_name() {
             "" => "mujoco".to_owned(),
             n => n.to_owned(),

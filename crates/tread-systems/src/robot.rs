@@ -21,6 +21,11 @@ pub enum RobotKind {
     Mujoco,
 }
 
+/// Longest a random control may be held (`tread:hold_steps`), in planner steps.
+pub const MAX_HOLD_STEPS: u32 = 100_000;
+/// Most integration or MuJoCo steps per planner step (`tread:substeps`).
+pub const MAX_SUBSTEPS: u32 = 10_000;
+
 /// A robot built from its MJCF file, with the planner defaults the file carries.
 #[derive(Clone)]
 pub struct Robot {
@@ -92,27 +97,63 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
             ))
         }
     };
+    let dt = model.timestep_secs();
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(RobotError::model(
+            &origin,
+            format!("<option timestep=\"{dt}\">: the timestep must be a finite number of seconds > 0"),
+        ));
+    }
     let hold = numeric_or(&model, "tread:hold_steps", &[1.0, 50.0])?;
     let hold_steps = match hold.as_slice() {
-        [lo, hi] if *lo >= 1.0 && lo <= hi => (*lo as u32, *hi as u32),
+        [lo, hi]
+            if *lo >= 1.0 && lo <= hi && *hi <= f64::from(MAX_HOLD_STEPS) && lo.fract() == 0.0 && hi.fract() == 0.0 =>
+        {
+            (*lo as u32, *hi as u32)
+        }
         _ => {
             return Err(RobotError::model(
                 &origin,
-                format!("tread:hold_steps must be two numbers 1 <= lo <= hi, got {hold:?}"),
+                format!("tread:hold_steps must be two whole numbers 1 <= lo <= hi <= {MAX_HOLD_STEPS}, got {hold:?}"),
             ))
         }
     };
     let goal_radius_m = scalar_or(&model, "tread:goal_radius", 0.5)?;
+    if goal_radius_m <= 0.0 {
+        return Err(RobotError::model(
+            &origin,
+            format!("tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 (m)"),
+        ));
+    }
     let system: Arc<dyn System> = match kind {
         RobotKind::DiffDriveFirstOrder => Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?)),
         RobotKind::DiffDriveSecondOrder => {
             let p = diff_drive_params(&model)?;
             let limit = scalar(&model, "tread:track_speed_limit")?;
+            if limit <= 0.0 {
+                return Err(RobotError::model(
+                    &origin,
+                    format!("tread:track_speed_limit is {limit}; it must be > 0 (m/s)"),
+                ));
+            }
             let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
+            if !(1.0..=f64::from(MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
+                return Err(RobotError::model(
+                    &origin,
+                    format!("tread:substeps is {substeps}; it must be a whole number in 1..={MAX_SUBSTEPS}"),
+                ));
+            }
             Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
         }
         RobotKind::Mujoco => Arc::new(MujocoSystem::new(model.clone())?),
     };
+    let v = system.max_speed_mps();
+    if !(v.is_finite() && v > 0.0) {
+        return Err(RobotError::model(
+            &origin,
+            format!("the robot's top speed is {v} m/s; it must be a finite number > 0 (the planner's heuristics divide by it)"),
+        ));
+    }
     Ok(Robot { kind, system, hold_steps, goal_radius_m, origin, model, model_sha256: sha256_hex(bytes) })
 }
 

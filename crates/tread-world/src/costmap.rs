@@ -199,8 +199,16 @@ fn decode_pgm(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), Wo
         tokens.push(t.ok_or_else(|| bad("PGM header holds a non-number"))?);
     }
     let (w, h, maxval) = (tokens[0], tokens[1], tokens[2]);
-    if w == 0 || h == 0 || w * h > 1 << 26 || maxval == 0 || maxval > 65535 {
-        return Err(bad(&format!("PGM size {w}x{h} or maxval {maxval} unsupported")));
+    let cells = w.checked_mul(h).filter(|&n| n <= crate::MAX_CELLS);
+    if w == 0 || h == 0 || w > crate::MAX_SIDE_CELLS || h > crate::MAX_SIDE_CELLS || cells.is_none() {
+        return Err(bad(&format!(
+            "the PGM is {w} x {h} pixels; a cost map's sides must be in 1..={} and it may have at most {} cells",
+            crate::MAX_SIDE_CELLS,
+            crate::MAX_CELLS
+        )));
+    }
+    if maxval == 0 || maxval > 65535 {
+        return Err(bad(&format!("the PGM's maxval is {maxval}; it must be in 1..=65535")));
     }
     let n = w * h;
     let m = maxval as f32;
@@ -237,6 +245,14 @@ fn decode_png(bytes: &[u8], origin: &str) -> Result<(usize, usize, Vec<f32>), Wo
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().map_err(|e| bad(format!("PNG: {e}")))?;
+    let (pw, ph) = (reader.info().width as usize, reader.info().height as usize);
+    if pw > crate::MAX_SIDE_CELLS || ph > crate::MAX_SIDE_CELLS || pw * ph > crate::MAX_CELLS {
+        return Err(bad(format!(
+            "the PNG is {pw} x {ph} pixels; a cost map's sides must be at most {} and it may have at most {} cells",
+            crate::MAX_SIDE_CELLS,
+            crate::MAX_CELLS
+        )));
+    }
     let size = reader.output_buffer_size().ok_or_else(|| bad("PNG too large".into()))?;
     let mut buf = vec![0; size];
     let info = reader.next_frame(&mut buf).map_err(|e| bad(format!("PNG: {e}")))?;

@@ -2,6 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Largest side of a grid tread loads or generates, in cells (every grid carries several f64
+/// fields per cell: a 16 384² grid's fields already take gigabytes).
+pub const MAX_SIDE_CELLS: usize = 16_384;
+/// Most cells of a grid tread loads or generates.
+pub const MAX_CELLS: usize = 1 << 26;
+
 /// Placement of a grid in the world: cell `(ix, iy)` covers
 /// `[ix·res, (ix+1)·res) × [iy·res, (iy+1)·res)` metres; `iy` grows upward (y up), so row 0 of an
 /// image or a Moving AI file is the grid's top row `iy = height − 1`.

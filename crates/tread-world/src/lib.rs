@@ -29,7 +29,7 @@ pub use collision::CollisionChecker;
 pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_FILES, SHIPPED_HILLS, SHIPPED_MAX_COST};
 pub use edt::FeatureTransform;
 pub use error::WorldError;
-pub use grid::{GridFrame, OccupancyGrid};
+pub use grid::{GridFrame, OccupancyGrid, MAX_CELLS, MAX_SIDE_CELLS};
 pub use medial::{LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams};
 pub use problems::check_pose;
 pub use problems::{Problem, ProblemSet};

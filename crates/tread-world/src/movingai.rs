@@ -38,8 +38,8 @@ pub fn parse_map(text: &str, origin: &str, resolution_m: f64) -> Result<Occupanc
         let value = value.trim();
         let number = |v: &str| -> Result<usize, WorldError> {
             match v.parse::<usize>() {
-                Ok(x) if x > 0 && x <= 1 << 15 => Ok(x),
-                _ => Err(err(n, format!("{key} must be a whole number in 1..=32768, got {v:?}"))),
+                Ok(x) if x > 0 && x <= crate::MAX_SIDE_CELLS => Ok(x),
+                _ => Err(err(n, format!("{key} must be a whole number in 1..={}, got {v:?}", crate::MAX_SIDE_CELLS))),
             }
         };
         match key {
@@ -56,6 +56,12 @@ pub fn parse_map(text: &str, origin: &str, resolution_m: f64) -> Result<Occupanc
     }
     let width = width.ok_or_else(|| err(map_line, "header has no width".into()))?;
     let height = height.ok_or_else(|| err(map_line, "header has no height".into()))?;
+    if width * height > crate::MAX_CELLS {
+        return Err(err(
+            map_line,
+            format!("a map may have at most {} cells; this one would need {}", crate::MAX_CELLS, width * height),
+        ));
+    }
     if !(resolution_m > 0.0 && resolution_m.is_finite()) {
         return Err(WorldError::Invalid(format!("resolution {resolution_m} m per cell must be positive")));
     }

@@ -22,9 +22,9 @@ use crate::Error;
 
 /// Largest side of a generated or loaded grid, in cells (a 16 384² grid of f64 fields is already
 /// several GB).
-pub const MAX_GRID_SIDE: usize = 16_384;
+pub const MAX_GRID_SIDE: usize = tread_world::MAX_SIDE_CELLS;
 /// Largest number of cells of a grid.
-pub const MAX_GRID_CELLS: usize = 1 << 26;
+pub const MAX_GRID_CELLS: usize = tread_world::MAX_CELLS;
 
 /// A full planning run: robot, world, query, planner, expansion, heuristic, budget and seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,6 +157,15 @@ pub enum WorldSpec {
     },
 }
 
+/// A number as a message shows it: plain when of everyday size, else in scientific notation.
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn one_m() -> f64 {
     1.0
 }
@@ -168,11 +177,14 @@ fn check_resolution(resolution_m: f64) -> Result<(), Error> {
     if !(resolution_m.is_finite() && resolution_m > 0.0) {
         return Err(Error::config(
             "world.resolution_m",
-            format!("is {resolution_m}; metres per cell must be a finite number > 0"),
+            format!("is {}; metres per cell must be a finite number > 0", num(resolution_m)),
         ));
     }
     if resolution_m < 1e-3 {
-        return Err(Error::config("world.resolution_m", format!("is {resolution_m}; the smallest cell is 1 mm")));
+        return Err(Error::config(
+            "world.resolution_m",
+            format!("is {}; the smallest cell is 1 mm", num(resolution_m)),
+        ));
     }
     Ok(())
 }
@@ -409,12 +421,12 @@ impl PlannerConfig {
                 format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}"),
             )),
             PlannerConfig::Rrt { goal_bias } if !(0.0..=1.0).contains(&goal_bias) => {
-                Err(Error::config("planner.goal_bias", format!("is {goal_bias}; a probability is in [0, 1]")))
+                Err(Error::config("planner.goal_bias", format!("is {}; a probability is in [0, 1]", num(goal_bias))))
             }
             PlannerConfig::Sst { delta_bn, delta_s } => {
                 for (name, v) in [("planner.delta_bn", delta_bn), ("planner.delta_s", delta_s)] {
                     if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
-                        return Err(Error::config(name, format!("is {v}; a radius is a finite number > 0 (m)")));
+                        return Err(Error::config(name, format!("is {}; a radius is a finite number > 0 (m)", num(v))));
                     }
                 }
                 Ok(())
@@ -643,7 +655,7 @@ impl Budget {
             if !(t.is_finite() && (0.0..=MAX_TIME_SECS).contains(&t)) {
                 return Err(Error::config(
                     "budget.time_secs",
-                    format!("is {t}; a time budget is a finite number of seconds in [0, {MAX_TIME_SECS}]"),
+                    format!("is {}; a time budget is a finite number of seconds in [0, {MAX_TIME_SECS}]", num(t)),
                 ));
             }
         }

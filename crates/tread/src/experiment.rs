@@ -224,7 +224,62 @@ impl Experiment {
             );
             e.maps = e.fallback_maps.clone();
         }
+        e.validate(spec)?;
         Ok(e)
+    }
+
+    /// Checks the counts, and every map and variant's run configuration, before any run starts.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the experiment, the map or variant, and what is wrong.
+    pub fn validate(&self, origin: &str) -> Result<(), Error> {
+        const MAX: u64 = 100_000;
+        for (name, v) in [("seeds", self.seeds), ("problems", self.problems as u64)] {
+            if !(1..=MAX).contains(&v) {
+                return Err(Error::config(
+                    &format!("experiment.{name}"),
+                    format!("{origin}: is {v}; it must be in 1..={MAX}"),
+                ));
+            }
+        }
+        if self.maps.is_empty() {
+            return Err(Error::config("experiment.maps", format!("{origin}: no maps")));
+        }
+        let mut names = HashSet::new();
+        for v in &self.variants {
+            if !names.insert(&v.name) {
+                return Err(Error::config(
+                    "experiment.variant",
+                    format!("{origin}: two variants are named {:?}", v.name),
+                ));
+            }
+        }
+        for (m, map) in self.maps.iter().enumerate() {
+            for variant in 0..self.variants.len() {
+                let cfg = self.run_config(&RunKey { map: m, problem: 0, variant, seed: 1 }).map_err(|e| {
+                    Error::config(
+                        "experiment",
+                        format!("{origin}: map {map:?}, variant {:?}: {e}", self.variants[variant].name),
+                    )
+                })?;
+                cfg.validate().map_err(|e| {
+                    Error::config(
+                        "experiment",
+                        format!("{origin}: map {map:?}, variant {:?}: {e}", self.variants[variant].name),
+                    )
+                })?;
+                if let WorldSpec::Map { path, .. } | WorldSpec::CostMap { path, .. } = &cfg.world {
+                    let shipped = tread_world::SHIPPED_FILES.iter().any(|(n, _)| Path::new(n) == path);
+                    if !shipped && !path.is_file() {
+                        return Err(Error::config(
+                            "experiment.maps",
+                            format!("{origin}: map {map:?}: no such file {}", path.display()),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The world of map `map`.
@@ -315,11 +370,12 @@ impl Experiment {
     }
 }
 
-/// Reads every `runs*.jsonl` in `dir` (all shards). A line that does not parse (cut short by a
-/// kill) is skipped with a warning; its run is redone by the next `run_sweep`.
+/// Reads every `runs*.jsonl` in `dir` (all shards).
 ///
 /// # Errors
-/// [`Error::Io`] for a file that cannot be read.
+/// [`Error::Io`] for a file that cannot be read, and for a line that is not a record (cut short
+/// by a kill: `run_sweep` on the folder truncates it and redoes its run), naming the file and
+/// the line: a report never silently counts fewer runs.
 pub fn read_records(dir: &Path) -> Result<Vec<RunRecord>, Error> {
     let mut out = Vec::new();
     let Ok(entries) = std::fs::read_dir(dir) else { return Ok(out) };
@@ -341,7 +397,14 @@ pub fn read_records(dir: &Path) -> Result<Vec<RunRecord>, Error> {
             match serde_json::from_str::<RunRecord>(&line) {
                 Ok(r) => out.push(r),
                 Err(e) => {
-                    tracing::warn!("{}:{}: skipping an unreadable result ({e}); its run is redone", f.display(), i + 1)
+                    return Err(Error::io(
+                        &f,
+                        format!(
+                            "line {}: not a run record ({e}); a sweep killed while writing leaves one: \
+                             run the sweep again on this folder (it cuts the line off and redoes that run)",
+                            i + 1
+                        ),
+                    ))
                 }
             }
         }
@@ -382,7 +445,7 @@ pub fn records_file(dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
 
 /// Runs an experiment's runs that `dir` does not hold yet, `jobs` at a time, appending each
 /// result as one line to [`records_file`] as soon as it finishes (one `write` of the whole line;
-/// a torn last line from a kill is ended first, so it never glues onto the next record). The
+/// a torn last line from a kill is cut off first, and its run redone). The
 /// results file is locked: a second sweep on the same folder and shard fails at once instead of
 /// doing every run twice. `on_record` sees every new record (for progress bars). The problem's
 /// set-up is shared by all runs of one (map, problem).
@@ -419,16 +482,19 @@ pub fn run_sweep(
         }
         Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
     }
-    // end a torn last line, so the next record starts on a line of its own
-    let len = file.metadata().map_err(|e| Error::io(&path, e))?.len();
-    if len > 0 {
-        let mut last = [0u8; 1];
-        file.seek(std::io::SeekFrom::Start(len - 1))
-            .and_then(|_| file.read_exact(&mut last))
-            .map_err(|e| Error::io(&path, e))?;
-        if last[0] != b'\n' {
-            file.write_all(b"\n").map_err(|e| Error::io(&path, e))?;
-        }
+    // a torn last line (a kill while writing) is cut off: its run is redone
+    let mut text = Vec::new();
+    file.seek(std::io::SeekFrom::Start(0))
+        .and_then(|_| file.read_to_end(&mut text))
+        .map_err(|e| Error::io(&path, e))?;
+    let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if keep < text.len() {
+        tracing::warn!(
+            "{}: cutting off a torn last record ({} bytes); its run is redone",
+            path.display(),
+            text.len() - keep
+        );
+        file.set_len(keep as u64).map_err(|e| Error::io(&path, e))?;
     }
     crate::solution::write_atomically(
         &dir.join("experiment.json"),

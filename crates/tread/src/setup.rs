@@ -139,6 +139,7 @@ impl Setup {
         check_pose(checker, "start", &start)?;
         check_pose(checker, "goal", &Pose2::new(goal_xy.0, goal_xy.1, 0.0))?;
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
+        probe_propagation(&robot, start)?;
         let mut problem = Problem::new(sys.clone(), checker.clone(), start, goal, world.workspace());
         problem.cost = world.cost();
         let v_max = sys.max_speed_mps();
@@ -368,6 +369,32 @@ impl Setup {
         };
         Ok(RunOutput { config: config.clone(), outcome, solution, lower_bound: self.lower_bound })
     }
+}
+
+/// Propagates one planner step from the start with the middle, lowest and highest controls: a
+/// robot for which all three fail (MuJoCo rejects the model's dynamics, a state bound already
+/// broken) would otherwise plan "no solution" for its whole budget without saying why.
+fn probe_propagation(robot: &Robot, start: Pose2) -> Result<(), Error> {
+    let sys = &*robot.system;
+    let b = sys.control_bounds();
+    let mut s0 = vec![0.0; sys.state_dim()];
+    sys.rest_state(start, &mut s0);
+    let mid: Vec<f64> = b.lo().iter().zip(b.hi()).map(|(l, h)| 0.5 * (l + h)).collect();
+    let mut propagator = sys.propagator();
+    let mut traj = Trajectory::default();
+    let mut last = String::new();
+    for u in [&mid[..], b.lo(), b.hi()] {
+        let mut plan = Plan::new(b.dim());
+        plan.push(u, 1);
+        match propagator.propagate(&s0, &plan, &mut traj) {
+            Ok(()) => return Ok(()),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(Error::config(
+        "robot",
+        format!("{}: every propagation from the start fails, so no plan can be found: {last}", robot.origin),
+    ))
 }
 
 /// A policy from a card file; else the shipped one trained on this robot's model (matched by its

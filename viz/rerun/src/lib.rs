@@ -316,16 +316,20 @@ impl Recorder {
         Ok(())
     }
 
-    /// Flushes everything to the file.
+    /// Flushes everything to the file and closes it (with its footer).
     ///
     /// # Errors
     /// The first logging error of the run, or a failed flush.
-    pub fn finish(&mut self) -> Result<(), RecordError> {
+    pub fn finish(mut self) -> Result<(), RecordError> {
         self.flush_batch();
         if let Some(e) = self.error.take() {
             return Err(self.err(e));
         }
-        self.rec.flush_blocking().map_err(|e| self.err(e))
+        self.rec.flush_blocking().map_err(|e| self.err(e))?;
+        // dropping the stream closes the file sink, which writes the footer: a process that
+        // exits right after (Ctrl-C) still leaves a complete recording
+        drop(self.rec);
+        Ok(())
     }
 }
 

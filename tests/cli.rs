@@ -553,6 +553,26 @@ fn ctrl_c_keeps_the_best_solution_and_a_valid_recording() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Starts `tread bench run` on an experiment whose 16 runs each take about a second (time
+/// budgets), into `dir/out`, with `jobs` parallel runs; returns the process, its arguments and the
+/// output folder.
+fn start_slow_sweep(dir: &std::path::Path, jobs: &str) -> (std::process::Child, Vec<String>, std::path::PathBuf) {
+    let exp = slow_experiment(dir);
+    let out = dir.join("out");
+    let args: Vec<String> = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", jobs]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(["--no-plots".to_owned()])
+        .collect();
+    let child = std::process::Command::new(tread_e2e::tread_bin())
+        .args(&args)
+        .env("RUST_LOG", "warn")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    (child, args, out)
+}
+
 /// An experiment whose runs each take about a second (time budgets), for the sweep tests.
 fn slow_experiment(dir: &std::path::Path) -> std::path::PathBuf {
     let exp = dir.join("slow.toml");
@@ -568,15 +588,8 @@ fn slow_experiment(dir: &std::path::Path) -> std::path::PathBuf {
 #[test]
 fn a_killed_sweep_with_a_torn_record_resumes_with_every_run_once() {
     let dir = scratch("torn");
-    let exp = slow_experiment(&dir);
-    let out = dir.join("out");
-    let args = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2", "--no-plots"];
-    let child = std::process::Command::new(tread_e2e::tread_bin())
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let (child, args, out) = start_slow_sweep(&dir, "2");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let runs = out.join("runs.jsonl");
     let t0 = std::time::Instant::now();
     while std::fs::read_to_string(&runs).map_or(0, |t| t.lines().count()) < 3 {
@@ -613,15 +626,8 @@ fn a_killed_sweep_with_a_torn_record_resumes_with_every_run_once() {
 #[test]
 fn a_second_sweep_on_the_same_folder_is_refused() {
     let dir = scratch("two-writers");
-    let exp = slow_experiment(&dir);
-    let out = dir.join("out");
-    let args = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--no-plots"];
-    let mut first = std::process::Command::new(tread_e2e::tread_bin())
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let (mut first, args, out) = start_slow_sweep(&dir, "1");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let t0 = std::time::Instant::now();
     while !out.join("runs.jsonl").exists() {
         assert!(t0.elapsed().as_secs() < 60);

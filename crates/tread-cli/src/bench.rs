@@ -89,6 +89,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     if args.time.is_some() {
         exp.time_secs = args.time;
     }
+    exp.validate(&format!("{} (with the command line's overrides)", args.experiment))?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let bar = ProgressBar::new(0);
     bar.set_style(

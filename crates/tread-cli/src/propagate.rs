@@ -35,9 +35,6 @@ pub struct Args {
     plan_file: Option<PathBuf>,
 }
 
-/// Most numbers a propagated trajectory may record (8 bytes each: 1 GB).
-const MAX_TRAJECTORY_NUMBERS: u64 = 125_000_000;
-
 fn parse_numbers(s: &str, what: &str) -> Result<Vec<f64>> {
     s.split(',')
         .map(|v| match v.trim().parse::<f64>() {
@@ -164,16 +161,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         None => default_plan(system),
     };
     // the trajectory records every planner step: bound it before allocating
-    let numbers = plan.total_steps().saturating_add(1).saturating_mul(system.state_dim() as u64);
-    if numbers > MAX_TRAJECTORY_NUMBERS {
-        bail!(
-            "--plan: {} steps of a {}-number state would record {numbers} numbers ({:.1} GB); the limit is {MAX_TRAJECTORY_NUMBERS} ({} GB)",
-            plan.total_steps(),
-            system.state_dim(),
-            numbers as f64 * 8e-9,
-            MAX_TRAJECTORY_NUMBERS * 8 / 1_000_000_000
-        );
-    }
+    tread::check_trajectory_size("--plan", plan.total_steps(), system.state_dim())?;
     let mut traj = Trajectory::default();
     let t0 = Instant::now();
     let result = system.propagator().propagate(&start, &plan, &mut traj);

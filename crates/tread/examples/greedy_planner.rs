@@ -74,10 +74,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tread::RunConfig::new("first-order", tread::WorldSpec::City { seed: 1, size: 128, resolution_m: 1.0 });
     cfg.expansion = tread::ExpansionSpec::of(tread::ExpansionKind::Rlc);
     let setup = tread::Setup::new(cfg)?; // the field, φ, h*, the policy checked against the robot
-    let mut greedy = Greedy { expansion: setup.expansion(&setup.config().expansion)? };
-    let out = greedy.solve(setup.problem(), &StopCondition::iterations(5_000), 1, &mut ());
+    let spec = &setup.config().expansion;
+    let (mut greedy, problem) = (Greedy { expansion: setup.expansion(spec)? }, setup.problem_for(spec)?);
+    let out = greedy.solve(&problem, &StopCondition::iterations(5_000), 1, &mut ());
     let solution = out.solution.as_ref().ok_or("greedy search found no solution in 5000 iterations")?;
-    solution.validate(setup.problem())?; // an independent replay from the start
+    solution.validate(&problem)?; // an independent replay from the start
     println!(
         "greedy: {:.1} s ({:.2} x the lower bound) after {} iterations, {} nodes",
         solution.cost,

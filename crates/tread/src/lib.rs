@@ -52,7 +52,7 @@ pub use config::{
     WorldSpec,
 };
 pub use error::Error;
-pub use load::{load_grid, load_robot, load_scene, World};
+pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
 pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup};
 pub use solution::{write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
 

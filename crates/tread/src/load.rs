@@ -89,6 +89,31 @@ pub fn load_grid(spec: &WorldSpec) -> Result<(OccupancyGrid, Option<Arc<CostMap>
     })
 }
 
+/// Most numbers a propagated trajectory may record (8 bytes each: 1 GB).
+pub const MAX_TRAJECTORY_NUMBERS: u64 = 125_000_000;
+
+/// Checks, before propagating, that a plan of `steps` planner steps for a state of `state_dim`
+/// numbers records at most [`MAX_TRAJECTORY_NUMBERS`] numbers (a trajectory holds the state at
+/// every planner step).
+///
+/// # Errors
+/// [`Error::Config`] for `what` (the plan's name in the message) with the steps, the numbers and
+/// the limit.
+pub fn check_trajectory_size(what: &str, steps: u64, state_dim: usize) -> Result<(), Error> {
+    let numbers = steps.saturating_add(1).saturating_mul(state_dim as u64);
+    if numbers > MAX_TRAJECTORY_NUMBERS {
+        return Err(Error::config(
+            what,
+            format!(
+                "{steps} steps of a {state_dim}-number state would record {numbers} numbers ({:.1} GB); the limit is {MAX_TRAJECTORY_NUMBERS} ({} GB)",
+                numbers as f64 * 8e-9,
+                MAX_TRAJECTORY_NUMBERS * 8 / 1_000_000_000
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A world loaded for one robot.
 #[derive(Clone)]
 pub struct World {

@@ -253,7 +253,8 @@ impl Setup {
         self.robot.system.pose(&self.problem.start)
     }
 
-    /// The expansion `spec` asks for, its policies loaded and checked against the robot.
+    /// The expansion `spec` asks for, its policies loaded and checked against the robot. Plan
+    /// with it on [`Setup::problem_for`]`(spec)`, which carries the local goals it needs.
     ///
     /// # Errors
     /// [`Error::Policy`] for a policy that is missing or does not fit the robot.
@@ -279,13 +280,6 @@ impl Setup {
         };
         let rlc = if uses(Controller::Rlc) { load(&spec.rlc_policy, "sac", "rlc_policy")? } else { None };
         let slc = if uses(Controller::Slc) { load(&spec.slc_policy, "slc", "slc_policy")? } else { None };
-        if cfg.first_goal == tread_policy::FirstGoal::Informed
-            && cfg.first != Controller::Random
-            && self.problem.local_goals.is_none()
-            && self.field.get().is_none()
-        {
-            return Err(Error::config("expansion", "an informed first goal needs the local-goal field"));
-        }
         Ok(Box::new(LearnedExpansion::new(&self.robot, cfg, rlc.as_ref(), slc.as_ref())?))
     }
 
@@ -307,6 +301,21 @@ impl Setup {
                 exp,
             )),
         })
+    }
+
+    /// The problem an expansion `spec` plans on: [`Setup::problem`], with the local-goal field
+    /// computed and set when a learned controller needs it and the set-up's own configuration
+    /// did not (random controls with the Euclidean heuristic).
+    ///
+    /// # Errors
+    /// The field's construction failing.
+    pub fn problem_for(&self, spec: &ExpansionSpec) -> Result<std::borrow::Cow<'_, Problem>, Error> {
+        if spec.resolved().is_none() || self.problem.local_goals.is_some() {
+            return Ok(std::borrow::Cow::Borrowed(&self.problem));
+        }
+        let mut p = self.problem.clone();
+        p.local_goals = Some(self.field()?.local_goals());
+        Ok(std::borrow::Cow::Owned(p))
     }
 
     /// Runs the configuration it was set up from.
@@ -340,16 +349,10 @@ impl Setup {
         if !same {
             return Err(Error::config("run", "the configuration is of another problem than the set-up's"));
         }
+        let problem = self.problem_for(&config.expansion)?;
         let mut planner = self.planner(&config.planner, &config.expansion)?;
         let mut stop = config.budget.stop_condition();
         stop.cancel = cancel;
-        let problem = if config.expansion.resolved().is_some() && self.problem.local_goals.is_none() {
-            let mut p = self.problem.clone();
-            p.local_goals = Some(self.field()?.local_goals());
-            std::borrow::Cow::Owned(p)
-        } else {
-            std::borrow::Cow::Borrowed(&self.problem)
-        };
         let outcome = planner.solve(&problem, &stop, config.seed, observer);
         let solution = match &outcome.solution {
             Some(s) => {

@@ -173,6 +173,8 @@ impl SolutionFile {
         if f.plan.is_empty() || dim == 0 || f.plan.iter().any(|s| s.control.len() != dim || s.steps == 0) {
             return Err(bad("the plan must be non-empty segments of equal control length, each held ≥ 1 step".into()));
         }
+        let steps: u64 = f.plan.iter().map(|s| u64::from(s.steps)).sum();
+        crate::load::check_trajectory_size("plan", steps, n).map_err(|e| bad(e.to_string()))?;
         if f.plan.iter().flat_map(|s| &s.control).chain(&f.start).any(|v| !v.is_finite()) {
             return Err(bad("the plan or the start holds a non-finite number".into()));
         }

@@ -126,6 +126,16 @@ fn one_set_up_runs_like_a_fresh_one_for_every_variant() {
             assert_eq!(a.outcome.tree.state(id), b.outcome.tree.state(id));
         }
     }
+    // a set-up without the field (random controls, Euclidean heuristic) computes it for a
+    // learned run, which then matches a fresh set-up of that run
+    let plain = RunConfig { heuristic: Heuristic::Euclidean, ..cfg.clone() };
+    let lazy = Setup::new(plain.clone()).unwrap();
+    assert!(lazy.problem().local_goals.is_none());
+    let run = RunConfig { expansion: ExpansionSpec::of(ExpansionKind::Slc), seed: 4, ..plain };
+    let a = lazy.run_config(&run, &mut (), None).unwrap();
+    let (_, b) = tread::run(run).unwrap();
+    assert_eq!(a.outcome.tree.len(), b.outcome.tree.len());
+    assert_eq!(a.solution.map(|s| s.cost.to_bits()), b.solution.map(|s| s.cost.to_bits()));
     let other = RunConfig { world: city(64), ..cfg };
     assert_eq!(config_error_of_run(&shared, &other), "run");
 }

@@ -88,6 +88,10 @@ pub struct Args {
     /// Planner seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Clearance (m) the robot keeps from obstacles on top of its footprint (default: the
+    /// robot's tread:safety_margin, 0 unless its MJCF sets one).
+    #[arg(long, allow_negative_numbers = true)]
+    safety_margin: Option<f64>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).
     #[arg(long)]
     json: bool,
@@ -234,6 +238,7 @@ impl Args {
             heuristic: Heuristic::from_name(&self.heuristic)?,
             budget,
             seed: self.seed,
+            safety_margin_m: self.safety_margin,
         })
     }
 }
@@ -391,6 +396,8 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
     if args.json {
         let v = serde_json::json!({
             "robot": robot, "map": map, "planner": cfg.planner.name(), "expansion": expansion, "seed": cfg.seed,
+            "safety_margin_m": setup.world().checker.safety_margin_m(),
+            "collision_tolerance_m": setup.world().checker.tolerance_m(),
             "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
@@ -402,6 +409,12 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
     }
     outln!("robot        {robot} on {map}");
     outln!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed);
+    let checker = &setup.world().checker;
+    outln!(
+        "collision    exact along the motion, safety margin {} m, tolerance {} m",
+        checker.safety_margin_m(),
+        checker.tolerance_m()
+    );
     match cost {
         Some(c) => {
             outln!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);

@@ -157,7 +157,9 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
             let grid = load_map(&map, resolution)?;
             let robot = crate::resolve_robot(&robot)?;
             let fp = robot.system.footprint();
-            let checker = CollisionChecker::new(grid, fp, 0.25 * resolution);
+            let checker = CollisionChecker::new(grid, fp)
+                .with_safety_margin(robot.safety_margin_m)
+                .map_err(anyhow::Error::msg)?;
             let set = ProblemSet::generate(&checker, &map, n as usize, min_separation, fp.bounding_radius(), seed)?;
             set.save(&out)?;
             outln!("wrote {} problems to {}", set.problems.len(), out.display());

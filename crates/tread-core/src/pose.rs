@@ -22,10 +22,57 @@ impl Pose2 {
         (self.x - other.x).hypot(self.y - other.y)
     }
 
+    /// The pose at fraction `t` ∈ [0, 1] of the constant-twist motion from `self` to `to`: the
+    /// body turns at a constant rate by `wrap_angle(to.theta − self.theta)` while its origin
+    /// follows the circular arc (a straight line when the heading does not change) that this
+    /// turn takes it along. It is exactly the motion of a differential drive holding its track
+    /// speeds: a straight line, an arc or a turn in place.
+    #[inline]
+    pub fn screw(&self, to: &Pose2, t: f64) -> Pose2 {
+        let phi = wrap_angle(to.theta - self.theta);
+        let (cx, cy) = (to.x - self.x, to.y - self.y);
+        // p(t) − p(0) = (e^{itφ} − 1)/(e^{iφ} − 1) · chord = k · e^{i(t−1)φ/2} · chord
+        let half = 0.5 * phi;
+        let k = if half.abs() < 1e-9 { t } else { (t * half).sin() / half.sin() };
+        let (sb, cb) = ((t - 1.0) * half).sin_cos();
+        Pose2 { x: self.x + k * (cb * cx - sb * cy), y: self.y + k * (sb * cx + cb * cy), theta: self.theta + t * phi }
+    }
+
+    /// How fast the constant-twist motion [`Pose2::screw`] from `self` to `to` moves, per unit
+    /// of its fraction `t`: over a fraction Δt, a body point at distance `r` from the origin
+    /// moves at most `(linear + angular · r) · Δt`.
+    #[inline]
+    pub fn screw_rates(&self, to: &Pose2) -> MotionRates {
+        let phi = wrap_angle(to.theta - self.theta).abs();
+        let chord = self.distance(to);
+        // the origin's arc is longer than its chord by (φ/2) / sin(φ/2) (at most π/2)
+        let half = 0.5 * phi;
+        let stretch = if half < 1e-9 { 1.0 } else { half / half.sin() };
+        MotionRates { linear: chord * stretch, angular: phi }
+    }
+
     /// Maps a point from the body frame to the world frame.
     pub fn world_from_body(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.theta.sin_cos();
         [self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1]]
+    }
+}
+
+/// Bounds on how fast a body moves during one motion, per unit of the motion's fraction
+/// `t` ∈ [0, 1] (see [`System::motion_rates`](crate::System::motion_rates)).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MotionRates {
+    /// Upper bound on the speed of the body origin (m per unit of `t`).
+    pub linear: f64,
+    /// Upper bound on the turn rate (rad per unit of `t`).
+    pub angular: f64,
+}
+
+impl MotionRates {
+    /// Upper bound on the speed of any body point within `radius` of the origin.
+    #[inline]
+    pub fn point_speed(&self, radius: f64) -> f64 {
+        self.linear + self.angular * radius
     }
 }
 
@@ -50,6 +97,39 @@ pub fn yaw_of_quat(q: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn the_screw_motion_follows_the_circle_through_both_poses() {
+        // a quarter turn about (2, 1) with radius 3, starting at the circle's bottom
+        let (ox, oy, r) = (2.0, 1.0, 3.0);
+        let on = |a: f64| Pose2::new(ox + r * a.sin(), oy - r * a.cos(), a);
+        let (a, b) = (on(0.1), on(0.1 + FRAC_PI_2));
+        for i in 0..=10 {
+            let t = f64::from(i) / 10.0;
+            let p = a.screw(&b, t);
+            let q = on(0.1 + t * FRAC_PI_2);
+            assert!((p.x - q.x).abs() < 1e-12 && (p.y - q.y).abs() < 1e-12, "{t}: {p:?} vs {q:?}");
+            assert!((p.theta - q.theta).abs() < 1e-12);
+        }
+        let rates = a.screw_rates(&b);
+        assert!((rates.linear - r * FRAC_PI_2).abs() < 1e-12, "arc length {}", rates.linear);
+        assert!((rates.angular - FRAC_PI_2).abs() < 1e-12);
+        assert!((rates.point_speed(0.5) - (r + 0.5) * FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_screw_motion_is_a_line_without_turning_and_a_spin_without_moving() {
+        let (a, b) = (Pose2::new(1.0, 2.0, 0.3), Pose2::new(4.0, 6.0, 0.3));
+        let p = a.screw(&b, 0.25);
+        assert!((p.x - 1.75).abs() < 1e-12 && (p.y - 3.0).abs() < 1e-12 && (p.theta - 0.3).abs() < 1e-15);
+        assert_eq!(a.screw_rates(&b), MotionRates { linear: 5.0, angular: 0.0 });
+        // the shorter way round across ±π
+        let (a, b) = (Pose2::new(1.0, 1.0, PI - 0.1), Pose2::new(1.0, 1.0, -PI + 0.1));
+        let p = a.screw(&b, 0.5);
+        assert!((p.x - 1.0).abs() < 1e-15 && (p.y - 1.0).abs() < 1e-15);
+        assert!((wrap_angle(p.theta) - PI).abs() < 1e-12, "{}", p.theta);
+        assert!((a.screw_rates(&b).angular - 0.2).abs() < 1e-12);
+    }
 
     #[test]
     fn body_to_world_rotates_then_translates() {

@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use crate::{Bounds, Footprint, Plan, Pose2, Trajectory};
+use crate::{Bounds, Footprint, MotionRates, Plan, Pose2, Trajectory};
 
 /// A robot model for propagation-only planning.
 ///
@@ -31,6 +31,24 @@ pub trait System: Send + Sync {
 
     /// The robot's outline seen from above.
     fn footprint(&self) -> &Footprint;
+
+    /// The pose at fraction `t` ∈ [0, 1] of the motion from state `a` to the state `b` recorded
+    /// one step later: what continuous collision checking follows between recorded states.
+    ///
+    /// The default is the constant-twist motion between the two poses ([`Pose2::screw`]), exact
+    /// for a robot that holds its body velocity over a step (a first-order differential drive).
+    /// A system whose velocity changes within a step overrides it with its own motion.
+    fn pose_between(&self, a: &[f64], b: &[f64], t: f64) -> Pose2 {
+        self.pose(a).screw(&self.pose(b), t)
+    }
+
+    /// Bounds on the speed and turn rate of the motion [`System::pose_between`] describes, per
+    /// unit of its fraction `t`. Continuous collision checking advances along the motion by the
+    /// footprint's clearance divided by the speed these bounds give its farthest point, so they
+    /// must never be too small.
+    fn motion_rates(&self, a: &[f64], b: &[f64]) -> MotionRates {
+        self.pose(a).screw_rates(&self.pose(b))
+    }
 
     /// Upper bound on the planar speed (m/s), for admissible time heuristics.
     fn max_speed_mps(&self) -> f64;

@@ -25,7 +25,7 @@ fn planners(c: &mut Criterion) {
         g.set_blocked(40, iy, true);
         g.set_blocked(41, iy, true);
     }
-    let checker = Arc::new(CollisionChecker::new(g, robot.system.footprint(), 0.1));
+    let checker = Arc::new(CollisionChecker::new(g, robot.system.footprint()));
     let p = Problem::new(
         robot.system.clone(),
         checker,

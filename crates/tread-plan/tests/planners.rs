@@ -25,7 +25,7 @@ fn world(fp: &Footprint, wall: bool) -> (Arc<CollisionChecker>, [f64; 4]) {
             }
         }
     }
-    (Arc::new(CollisionChecker::new(g, fp, 0.1)), [0.0, 0.0, 20.0, 12.0])
+    (Arc::new(CollisionChecker::new(g, fp)), [0.0, 0.0, 20.0, 12.0])
 }
 
 fn problem(r: &Robot, wall: bool) -> Problem {
@@ -154,7 +154,7 @@ fn dirt_solves_nine_of_ten_problems_on_the_shared_boston_map() {
         return;
     };
     let r = robot("first-order");
-    let checker = Arc::new(CollisionChecker::new(grid, r.system.footprint(), 0.25));
+    let checker = Arc::new(CollisionChecker::new(grid, r.system.footprint()));
     let set = tread_world::ProblemSet::generate(&checker, "Boston_0_256", 10, 100.0, 0.6, 1).unwrap();
     let budget = 200_000;
     let mut solved = 0;

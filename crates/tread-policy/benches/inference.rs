@@ -43,7 +43,7 @@ fn dirt(c: &mut Criterion) {
     let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
     let params = citygen::CityParams { width: 128, height: 128, ..citygen::CityParams::default() };
     let grid = citygen::generate(&params, 3, 0.5);
-    let checker = Arc::new(CollisionChecker::new(grid, robot.system.footprint(), 0.1));
+    let checker = Arc::new(CollisionChecker::new(grid, robot.system.footprint()));
     let clearance = robot.system.footprint().inscribed_radius();
     let set = ProblemSet::generate(&checker, "bench", 1, 40.0, clearance, 3).unwrap();
     let q = &set.problems[0];

@@ -91,7 +91,7 @@ fn touching_an_obstacle_is_invalid_and_the_footprint_check_agrees() {
     let err = sys.propagator().propagate(&start, &plan, &mut traj).expect_err("it drives into the pillar");
     assert!(err.to_string().contains("touches obstacle \"pillar_1\""), "{err}");
     let contact = err.state_index;
-    let checker = CollisionChecker::new(grid(&s), sys.footprint(), 0.025);
+    let checker = CollisionChecker::new(grid(&s), sys.footprint());
     let foot = checker.first_invalid(&**sys, &traj).expect("the footprint meets the pillar's cells too");
     // the footprint check is conservative (inflated cells), and not by much: within 3 planner steps
     assert!(foot <= contact && contact - foot <= 3, "footprint at step {foot}, MuJoCo contact at step {contact}");
@@ -99,7 +99,7 @@ fn touching_an_obstacle_is_invalid_and_the_footprint_check_agrees() {
 
 fn rlc_solution_replays(name: &str) {
     let (robot, s) = scene(name);
-    let checker = Arc::new(CollisionChecker::new(grid(&s), robot.system.footprint(), 0.25 * s.resolution_m));
+    let checker = Arc::new(CollisionChecker::new(grid(&s), robot.system.footprint()));
     let (start, goal) = (s.start.unwrap(), s.goal.unwrap());
     let mut problem = Problem::new(
         robot.system.clone(),

@@ -1,6 +1,8 @@
 //! Analytic differential drives (ML4KP's "treaded vehicle" parameterisation).
 
-use tread_core::{wrap_angle, Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
+use tread_core::{
+    wrap_angle, Bounds, Footprint, Invalid, InvalidReason, MotionRates, Plan, Pose2, Propagator, System, Trajectory,
+};
 
 /// Parameters shared by both differential drives, read from the robot's MJCF.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,6 +198,23 @@ impl System for SecondOrderDiffDrive {
     }
     fn max_speed_mps(&self) -> f64 {
         self.speed_limit
+    }
+    /// The motion within a step: the accelerations are constant, so they follow from the two
+    /// states' track speeds, and one RK4 step of `t` times the step length from `a` gives the
+    /// pose (the heading exactly, the position to well below a micrometre).
+    fn pose_between(&self, a: &[f64], b: &[f64], t: f64) -> Pose2 {
+        let dt = self.p.step_secs;
+        let acc = [(b[3] - a[3]) / dt, (b[4] - a[4]) / dt];
+        let s = self.rk4(&[a[0], a[1], a[2], a[3], a[4]], acc, t * dt);
+        Pose2::new(s[0], s[1], s[2])
+    }
+    /// The speeds are linear in time within a step, so their largest magnitudes are at its ends.
+    fn motion_rates(&self, a: &[f64], b: &[f64]) -> MotionRates {
+        let dt = self.p.step_secs;
+        let bw = self.p.track_width_m;
+        let v = |s: &[f64]| (0.5 * (s[3] + s[4])).abs();
+        let w = |s: &[f64]| ((s[4] - s[3]) / bw).abs();
+        MotionRates { linear: dt * v(a).max(v(b)), angular: dt * w(a).max(w(b)) }
     }
     fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
         out.copy_from_slice(&[pose.x, pose.y, wrap_angle(pose.theta), 0.0, 0.0]);

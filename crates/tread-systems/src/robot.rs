@@ -25,6 +25,8 @@ pub enum RobotKind {
 pub const MAX_HOLD_STEPS: u32 = 100_000;
 /// Most integration or MuJoCo steps per planner step (`tread:substeps`).
 pub const MAX_SUBSTEPS: u32 = 10_000;
+/// Largest `tread:safety_margin` (m).
+pub const MAX_SAFETY_MARGIN_M: f64 = 100.0;
 
 /// A robot built from its MJCF file, with the planner defaults the file carries.
 #[derive(Clone)]
@@ -37,6 +39,9 @@ pub struct Robot {
     pub hold_steps: (u32, u32),
     /// Goal tolerance in x, y (m) (`tread:goal_radius`, default 0.5).
     pub goal_radius_m: f64,
+    /// Clearance (m) the robot keeps from obstacles on top of its footprint
+    /// (`tread:safety_margin`, default 0: the footprint is the robot).
+    pub safety_margin_m: f64,
     /// The file it came from.
     pub origin: String,
     /// The compiled MuJoCo model (every robot is an MJCF file, also the analytic ones).
@@ -125,6 +130,13 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
             format!("tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 (m)"),
         ));
     }
+    let safety_margin_m = scalar_or(&model, "tread:safety_margin", 0.0)?;
+    if !(0.0..=MAX_SAFETY_MARGIN_M).contains(&safety_margin_m) {
+        return Err(RobotError::model(
+            &origin,
+            format!("tread:safety_margin is {safety_margin_m}; it must be in [0, {MAX_SAFETY_MARGIN_M}] (m)"),
+        ));
+    }
     let system: Arc<dyn System> = match kind {
         RobotKind::DiffDriveFirstOrder => Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?)),
         RobotKind::DiffDriveSecondOrder => {
@@ -154,7 +166,16 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
             format!("the robot's top speed is {v} m/s; it must be a finite number > 0 (the planner's heuristics divide by it)"),
         ));
     }
-    Ok(Robot { kind, system, hold_steps, goal_radius_m, origin, model, model_sha256: sha256_hex(bytes) })
+    Ok(Robot {
+        kind,
+        system,
+        hold_steps,
+        goal_radius_m,
+        safety_margin_m,
+        origin,
+        model,
+        model_sha256: sha256_hex(bytes),
+    })
 }
 
 fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> {

@@ -196,3 +196,79 @@ fn rest_state_and_pose_round_trip() {
         assert!(s.iter().all(|v| v.is_finite()));
     }
 }
+
+fn params(step_secs: f64, control: f64) -> tread_systems::DiffDriveParams {
+    tread_systems::DiffDriveParams {
+        track_width_m: 0.6,
+        controls: tread_core::Bounds::new(vec![-control; 2], vec![control; 2]),
+        step_secs,
+        footprint: tread_core::Footprint::rectangle(0.45, 0.3),
+    }
+}
+
+/// The distance the footprint's farthest point moves from pose `p` to pose `q`.
+fn footprint_travel(p: &Pose2, q: &Pose2, radius: f64) -> f64 {
+    (0..64)
+        .map(|k| {
+            let a = f64::from(k) / 64.0 * std::f64::consts::TAU;
+            let b = [radius * a.cos(), radius * a.sin()];
+            let (u, v) = (p.world_from_body(b), q.world_from_body(b));
+            (u[0] - v[0]).hypot(u[1] - v[1])
+        })
+        .fold(0.0, f64::max)
+}
+
+/// `pose_between` is the motion a step 1/10 as long records, and `motion_rates` bounds it.
+fn check_motion_within_steps(coarse: &dyn System, fine: &dyn System, start: &[f64], plans: &[Plan], tol: f64) {
+    let n = 10;
+    for plan in plans {
+        let mut fine_plan = Plan::new(2);
+        for s in plan.segments() {
+            fine_plan.push(s.control, s.steps * n);
+        }
+        let (tc, tf) = (run(coarse, start, plan), run(fine, start, &fine_plan));
+        let r = coarse.footprint().bounding_radius();
+        for i in 0..tc.len() - 1 {
+            let (a, b) = (tc.state(i), tc.state(i + 1));
+            let rates = coarse.motion_rates(a, b);
+            let mut prev = coarse.pose(a);
+            for k in 1..=n {
+                let t = f64::from(k) / f64::from(n);
+                let p = coarse.pose_between(a, b, t);
+                let q = fine.pose(tf.state(i * n as usize + k as usize));
+                assert!(p.distance(&q) < tol, "step {i} at {t}: {p:?} vs {q:?}");
+                assert!((tread_core::wrap_angle(p.theta - q.theta)).abs() < tol);
+                // no footprint point moves faster than the rates say
+                let moved = footprint_travel(&prev, &p, r);
+                assert!(moved <= rates.point_speed(r) / f64::from(n) + 1e-12, "step {i}: {moved} {rates:?}");
+                prev = p;
+            }
+        }
+    }
+}
+
+fn some_plans() -> Vec<Plan> {
+    let mut plans = Vec::new();
+    for (l, r) in [(0.6, 0.6), (-0.2, 0.2), (0.7, 0.1), (-0.5, -0.3), (0.2, -0.2)] {
+        let mut p = Plan::new(2);
+        p.push(&[l, r], 7);
+        p.push(&[r * 0.3, -l * 0.2], 5);
+        plans.push(p);
+    }
+    plans
+}
+
+#[test]
+fn first_order_motion_between_states_is_the_arc() {
+    let coarse = tread_systems::FirstOrderDiffDrive::new(params(0.1, 0.7));
+    let fine = tread_systems::FirstOrderDiffDrive::new(params(0.01, 0.7));
+    check_motion_within_steps(&coarse, &fine, &[1.0, 2.0, 0.4], &some_plans(), 1e-12);
+}
+
+#[test]
+fn second_order_motion_between_states_is_the_integrated_motion() {
+    let coarse = SecondOrderDiffDrive::new(params(0.1, 0.7), 5.0, 1);
+    let fine = SecondOrderDiffDrive::new(params(0.01, 0.7), 5.0, 1);
+    // moving already, so speed and turn rate change within every step
+    check_motion_within_steps(&coarse, &fine, &[1.0, 2.0, 0.4, 0.3, 0.5], &some_plans(), 1e-6);
+}

@@ -1,5 +1,5 @@
-//! World benchmarks: collision checks per second (clearance fast path + exact, against exact
-//! alone, in one run), and preprocessing time of the medial-axis field and the Theta* cost field
+//! World benchmarks: pose checks per second (is the pose valid, and its exact clearance up to
+//! 1 m, in one run), and preprocessing time of the medial-axis field and the Theta* cost field
 //! on a 256² map and the same map scaled up 4x to 1024².
 //!
 //! Uses the shared Boston map when `../shared/data/maps` is present (and says so), a generated
@@ -44,17 +44,17 @@ fn roomy_cell(g: &OccupancyGrid) -> (f64, f64) {
 fn collision(c: &mut Criterion) {
     let (name, g) = map256();
     let (w, h) = g.frame().extent_m();
-    let checker = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    let checker = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let poses: Vec<Pose2> = (0..4096)
         .map(|_| Pose2::new(rng.random_range(0.0..w), rng.random_range(0.0..h), rng.random_range(-3.2..3.2)))
         .collect();
     let mut grp = c.benchmark_group(format!("collision_checks_{name}"));
     grp.throughput(Throughput::Elements(poses.len() as u64));
-    grp.bench_function("fast_then_exact", |b| {
-        b.iter(|| poses.iter().filter(|p| checker.collides(black_box(p), 0.1)).count())
+    grp.bench_function("valid", |b| b.iter(|| poses.iter().filter(|p| checker.collides(black_box(p))).count()));
+    grp.bench_function("exact_clearance", |b| {
+        b.iter(|| poses.iter().map(|p| checker.pose_clearance(black_box(p), 1.0)).sum::<f64>())
     });
-    grp.bench_function("exact_only", |b| b.iter(|| poses.iter().filter(|p| checker.exact(black_box(p), 0.1)).count()));
     grp.finish();
 }
 

@@ -1,4 +1,4 @@
-//! [`CollisionChecker`]: a robot footprint against an occupancy grid.
+//! [`CollisionChecker`]: a robot footprint against an occupancy grid, along continuous motion.
 
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query;
@@ -8,53 +8,110 @@ use tread_core::{Footprint, Pose2, System, Trajectory};
 use crate::edt::FeatureTransform;
 use crate::grid::OccupancyGrid;
 
-/// Collision test of one robot's footprint against one map.
+/// The default tolerance of the trajectory check (m): see [`CollisionChecker`].
+pub const DEFAULT_TOLERANCE_M: f64 = 1e-3;
+/// Largest tolerance or safety margin a checker takes (m).
+pub const MAX_CLEARANCE_SETTING_M: f64 = 100.0;
+
+/// Exact collision test of one robot's footprint against one map, for poses and for the
+/// continuous motion of a trajectory.
 ///
-/// A pose is tested in two stages. The clearance field (the distance from each cell to the nearest
-/// blocked cell or the outside) settles most poses at once:
-/// - free, when even the footprint's bounding circle cannot reach an obstacle;
-/// - in collision, when an obstacle lies inside the footprint's inscribed circle.
+/// **The clearance of a pose** is the distance from the footprint, placed at the pose, to the
+/// nearest blocked cell or to the outside of the map (0 when they touch or overlap). It is found
+/// in two stages. The clearance field (the distance from each cell to the nearest blocked cell)
+/// settles most poses at once, with bounds that allow for the cell size: clear by more than the
+/// question needs when even the footprint's bounding circle is far from every obstacle, or in
+/// collision when an obstacle lies inside the footprint's inscribed circle. Everything in
+/// between goes to parry2d: the exact distance from the rotated convex footprint to each blocked
+/// cell on the obstacles' boundary nearby, and to the map's edge.
 ///
-/// Both bounds allow for the cell size, so they never contradict the exact test. Everything in
-/// between goes to parry2d: the rotated convex footprint against each blocked cell nearby.
+/// **A pose is valid** when its clearance, less the [safety margin](Self::with_safety_margin)
+/// (0 unless set), is at least the [tolerance](Self::with_tolerance) (1 mm by default).
 ///
-/// A trajectory is checked at every recorded state and at poses interpolated between them,
-/// so that no point of the footprint moves more than `max_gap_m` between two tested poses. Each
-/// pose is tested with the footprint inflated by `max_gap_m / 2`. That makes the check
-/// conservative: a footprint moving at most δ between two tested poses stays within δ/2 of one of
-/// them, so nothing between the states can be missed.
+/// **A trajectory is valid** when every recorded state is, and so is the motion between them:
+/// the footprint moved along [`System::pose_between`] from each state to the next. The check
+/// uses conservative advancement: at a pose with clearance `d` (less the margin), no point of
+/// the footprint can touch anything before it has moved `d`, and [`System::motion_rates`] bound
+/// how fast its farthest point moves, so the motion is free up to the fraction `d / speed`
+/// further on, where the next pose is tested. The check rejects a motion once a tested pose
+/// has less than the tolerance, so it never accepts a motion that touches an obstacle, accepts
+/// every motion that stays clear by the tolerance, and only in between (clearance somewhere
+/// below the tolerance, everywhere above half of it) may it go either way. Nothing is added to
+/// the footprint beyond an explicit safety margin.
 #[derive(Debug, Clone)]
 pub struct CollisionChecker {
     grid: OccupancyGrid,
     clearance: FeatureTransform,
+    /// Blocked cells with a free 4-neighbour: the only ones a footprint can be nearest to.
+    edge_cell: Vec<bool>,
     polygon: ConvexPolygon,
     cell: Cuboid,
     r_out: f64,
     r_in: f64,
-    max_gap_m: f64,
+    tolerance_m: f64,
+    safety_margin_m: f64,
 }
 
 impl CollisionChecker {
-    /// A checker for `footprint` on `grid`. `max_gap_m` bounds how far any point of the
-    /// footprint may move between two tested poses of a trajectory (a quarter of a cell is a good
-    /// choice).
+    /// A checker for `footprint` on `grid`, with the default tolerance (1 mm) and no safety
+    /// margin.
     ///
     /// # Panics
     /// If the footprint is degenerate (it comes validated from the robot's model).
-    pub fn new(grid: OccupancyGrid, footprint: &Footprint, max_gap_m: f64) -> Self {
+    pub fn new(grid: OccupancyGrid, footprint: &Footprint) -> Self {
         let clearance = FeatureTransform::of_obstacles(&grid);
+        let f = *grid.frame();
+        let edge_cell = (0..f.len())
+            .map(|i| {
+                let (ix, iy) = f.coords(i);
+                grid.is_blocked(ix, iy)
+                    && f.neighbours8(ix, iy).any(|(nx, ny, step)| step == 1.0 && !grid.is_blocked(nx, ny))
+            })
+            .collect();
         let pts: Vec<Vector> = footprint.vertices().iter().map(|p| Vector::new(p[0], p[1])).collect();
         let polygon = ConvexPolygon::from_convex_polyline(pts).expect("footprint is a convex polygon");
-        let h = 0.5 * grid.frame().resolution_m;
+        let h = 0.5 * f.resolution_m;
         CollisionChecker {
             clearance,
+            edge_cell,
             polygon,
             cell: Cuboid::new(Vector::new(h, h)),
             r_out: footprint.bounding_radius(),
             r_in: footprint.inscribed_radius(),
-            max_gap_m: max_gap_m.max(1e-6),
+            tolerance_m: DEFAULT_TOLERANCE_M,
+            safety_margin_m: 0.0,
             grid,
         }
+    }
+
+    /// The same checker with another tolerance (m): how close to an obstacle a motion may come
+    /// before the check may reject it.
+    ///
+    /// # Errors
+    /// A message naming the value and the limits, when it is not finite or not in
+    /// (0, [`MAX_CLEARANCE_SETTING_M`]].
+    pub fn with_tolerance(mut self, tolerance_m: f64) -> Result<Self, String> {
+        if !(tolerance_m.is_finite() && tolerance_m > 0.0 && tolerance_m <= MAX_CLEARANCE_SETTING_M) {
+            return Err(format!(
+                "the collision tolerance is {tolerance_m} m; it must be in (0, {MAX_CLEARANCE_SETTING_M}] m"
+            ));
+        }
+        self.tolerance_m = tolerance_m;
+        Ok(self)
+    }
+
+    /// The same checker with a safety margin (m): the clearance every pose and motion must keep
+    /// on top of the tolerance, as if the footprint were that much larger all round.
+    ///
+    /// # Errors
+    /// A message naming the value and the limits, when it is not finite or not in
+    /// [0, [`MAX_CLEARANCE_SETTING_M`]].
+    pub fn with_safety_margin(mut self, margin_m: f64) -> Result<Self, String> {
+        if !(margin_m.is_finite() && (0.0..=MAX_CLEARANCE_SETTING_M).contains(&margin_m)) {
+            return Err(format!("the safety margin is {margin_m} m; it must be in [0, {MAX_CLEARANCE_SETTING_M}] m"));
+        }
+        self.safety_margin_m = margin_m;
+        Ok(self)
     }
 
     /// The checker's map.
@@ -67,9 +124,19 @@ impl CollisionChecker {
         &self.clearance
     }
 
-    /// Largest distance any point of the footprint moves between two tested poses.
-    pub fn max_gap_m(&self) -> f64 {
-        self.max_gap_m
+    /// The tolerance (m): see the type's documentation.
+    pub fn tolerance_m(&self) -> f64 {
+        self.tolerance_m
+    }
+
+    /// The safety margin (m), 0 unless set.
+    pub fn safety_margin_m(&self) -> f64 {
+        self.safety_margin_m
+    }
+
+    /// The clearance a pose needs to be valid: the safety margin plus the tolerance.
+    pub fn required_clearance_m(&self) -> f64 {
+        self.safety_margin_m + self.tolerance_m
     }
 
     /// Distance (m) from the centre of the cell holding `(x, y)` to the nearest obstacle cell's
@@ -82,47 +149,57 @@ impl CollisionChecker {
         }
     }
 
-    /// The margin the trajectory check ([`CollisionChecker::first_collision`], hence the
-    /// planners' validity) keeps from obstacles: half the largest gap between checked poses. A
-    /// start or goal must be free by this margin too, or no trajectory from it is ever valid.
-    pub fn margin_m(&self) -> f64 {
-        0.5 * self.max_gap_m
-    }
-
-    /// Whether the footprint at `pose`, inflated by `margin_m`, touches an obstacle or leaves the
-    /// map: the fast test first, the exact one only if it cannot decide.
+    /// Whether the footprint at `pose` is not valid: its clearance, less the safety margin, is
+    /// below the tolerance (it touches an obstacle, leaves the map or comes too close).
     #[inline]
-    pub fn collides(&self, pose: &Pose2, margin_m: f64) -> bool {
-        match self.fast(pose, margin_m) {
-            Some(answer) => answer,
-            None => self.exact(pose, margin_m),
-        }
+    pub fn collides(&self, pose: &Pose2) -> bool {
+        let need = self.required_clearance_m();
+        self.clearance_within(pose, need, need) < need
     }
 
-    /// The clearance-field test alone: `Some(answer)` when it can decide, `None` otherwise.
-    pub fn fast(&self, pose: &Pose2, margin_m: f64) -> Option<bool> {
+    /// The footprint's clearance at `pose` (m), exact: the distance to the nearest blocked cell
+    /// or the outside of the map, 0 when it touches or overlaps one. Values of `limit_m` or more
+    /// are reported as `limit_m`.
+    pub fn pose_clearance(&self, pose: &Pose2, limit_m: f64) -> f64 {
+        self.clearance_within(pose, 0.0, limit_m).min(limit_m)
+    }
+
+    /// What the clearance field alone says of the footprint's clearance at `pose`: bounds
+    /// `(lower, upper)` with `lower ≤ clearance ≤ upper` (`upper` may be infinite).
+    pub fn clearance_bounds(&self, pose: &Pose2) -> (f64, f64) {
         let f = self.grid.frame();
         let Some((ix, iy)) = f.cell_of(pose.x, pose.y) else {
-            return Some(true);
+            return (0.0, 0.0);
         };
+        if self.grid.is_blocked(ix, iy) {
+            return (0.0, 0.0);
+        }
         let res = f.resolution_m;
         let d = self.clearance.distance_cells(f.index(ix, iy)) * res;
-        // The pose is within res/√2 of its cell centre; an obstacle square is within res/√2 of
-        // its centre. See the type's documentation.
-        let slack = res * std::f64::consts::FRAC_1_SQRT_2;
-        const EPS: f64 = 1e-9;
-        if d - 2.0 * slack > self.r_out + margin_m + EPS {
-            Some(false)
-        } else if d + slack < self.r_in + margin_m - EPS {
-            Some(true)
-        } else {
-            None
-        }
+        let (cx, cy) = f.center(ix, iy);
+        let off = (pose.x - cx).hypot(pose.y - cy);
+        // Every obstacle square is at least d − res/√2 from the cell's centre (its centre is at
+        // least d away), so at least that less `off` from the pose and that less r_out from the
+        // footprint. The nearest obstacle's centre is at most d + off from the pose: inside the
+        // inscribed circle, it is inside the footprint; outside it, the footprint's point on
+        // the way to it is at least r_in out.
+        let lower = (d - res * std::f64::consts::FRAC_1_SQRT_2 - off - self.r_out).max(0.0);
+        let upper = (d + off - self.r_in).max(0.0);
+        (lower, upper.max(lower))
     }
 
-    /// The exact test: parry2d distance between the rotated footprint and every blocked cell
-    /// within reach, plus the map's boundary.
-    pub fn exact(&self, pose: &Pose2, margin_m: f64) -> bool {
+    /// The clearance at `pose`, exact where it is below `cap`, and cut short: any value at or
+    /// above `cap` may be reported for a larger clearance, and the search stops at the first
+    /// obstacle found closer than `floor`, whose distance (below `floor`) it reports.
+    /// Allocates nothing.
+    fn clearance_within(&self, pose: &Pose2, floor: f64, cap: f64) -> f64 {
+        let (lower, upper) = self.clearance_bounds(pose);
+        if upper < floor || upper == 0.0 {
+            return upper;
+        }
+        if lower >= cap {
+            return lower;
+        }
         let f = self.grid.frame();
         let res = f.resolution_m;
         let (s, c) = pose.theta.sin_cos();
@@ -135,55 +212,85 @@ impl CollisionChecker {
             x1 = x1.max(wx);
             y1 = y1.max(wy);
         }
+        // A convex footprint's distance to the map's edge is its vertices' smallest.
         let (w_m, h_m) = f.extent_m();
-        // Convex footprint: inside the map iff every vertex is at least `margin` inside.
-        if x0 < margin_m || y0 < margin_m || x1 > w_m - margin_m || y1 > h_m - margin_m {
-            return true;
+        let edge = x0.min(y0).min(w_m - x1).min(h_m - y1);
+        if edge <= 0.0 {
+            return 0.0;
         }
+        if edge < floor {
+            return edge;
+        }
+        let mut best = edge.min(cap.max(floor));
         let robot = Pose::new(Vector::new(pose.x, pose.y), pose.theta);
         let to_cell = |v: f64, n: usize| ((v / res).floor().max(0.0) as usize).min(n - 1);
-        let (cx0, cx1) = (to_cell(x0 - margin_m, f.width), to_cell(x1 + margin_m, f.width));
-        let (cy0, cy1) = (to_cell(y0 - margin_m, f.height), to_cell(y1 + margin_m, f.height));
+        let (cx0, cx1) = (to_cell(x0 - best, f.width), to_cell(x1 + best, f.width));
+        let (cy0, cy1) = (to_cell(y0 - best, f.height), to_cell(y1 + best, f.height));
         for iy in cy0..=cy1 {
+            // the footprint's bounding box to this row of cells
+            let ry = (iy as f64 * res - y1).max(y0 - (iy + 1) as f64 * res).max(0.0);
+            if ry >= best {
+                continue;
+            }
             for ix in cx0..=cx1 {
-                if !self.grid.is_blocked(ix, iy) {
+                if !self.edge_cell[f.index(ix, iy)] {
+                    continue;
+                }
+                let rx = (ix as f64 * res - x1).max(x0 - (ix + 1) as f64 * res).max(0.0);
+                if rx.hypot(ry) >= best {
                     continue;
                 }
                 let (cx, cy) = f.center(ix, iy);
-                let cell = Pose::translation(cx, cy);
-                let d = query::distance(&robot, &self.polygon, &cell, &self.cell).map(|r| r.distance).unwrap_or(0.0);
-                if d <= margin_m {
-                    return true;
-                }
-            }
-        }
-        false
-    }
-
-    /// Index of the first state of `traj` whose footprint (or the motion leading to it) touches
-    /// an obstacle, or `None` if the whole trajectory is free. Allocates nothing.
-    pub fn first_collision(&self, system: &dyn System, traj: &Trajectory) -> Option<usize> {
-        let margin = self.margin_m();
-        let mut prev: Option<Pose2> = None;
-        for (i, s) in traj.states().enumerate() {
-            let p = system.pose(s);
-            if let Some(q) = prev {
-                // how far a footprint point can move from q to p
-                let dth = tread_core::wrap_angle(p.theta - q.theta);
-                let travel = q.distance(&p) + dth.abs() * self.r_out;
-                let n = (travel / self.max_gap_m).ceil() as usize;
-                for k in 1..n {
-                    let t = k as f64 / n as f64;
-                    let mid = Pose2::new(q.x + t * (p.x - q.x), q.y + t * (p.y - q.y), q.theta + t * dth);
-                    if self.collides(&mid, margin) {
-                        return Some(i);
+                let d = query::distance(&robot, &self.polygon, &Pose::translation(cx, cy), &self.cell)
+                    .map(|r| r.distance)
+                    .unwrap_or(0.0);
+                if d < best {
+                    best = d;
+                    if best < floor {
+                        return best;
                     }
                 }
             }
-            if self.collides(&p, margin) {
+        }
+        best
+    }
+
+    /// Index of the first state of `traj` that is not valid, or that the motion from the state
+    /// before reaches only through a pose that is not valid; `None` when the whole trajectory is
+    /// valid. See the type's documentation. Allocates nothing.
+    pub fn first_collision(&self, system: &dyn System, traj: &Trajectory) -> Option<usize> {
+        let margin = self.safety_margin_m;
+        let need = self.required_clearance_m();
+        let r = self.r_out;
+        let n = traj.len();
+        for i in 0..n {
+            let a = traj.state(i);
+            let next = (i + 1 < n).then(|| traj.state(i + 1));
+            let speed = next.map_or(0.0, |b| system.motion_rates(a, b).point_speed(r));
+            let cap = if speed.is_finite() { need + speed } else { need };
+            let mut d = self.clearance_within(&system.pose(a), need, cap) - margin;
+            if d < self.tolerance_m {
                 return Some(i);
             }
-            prev = Some(p);
+            let Some(b) = next else { break };
+            if !speed.is_finite() {
+                return Some(i + 1);
+            }
+            if speed == 0.0 {
+                continue;
+            }
+            let mut t = 0.0;
+            loop {
+                t += d / speed;
+                if t >= 1.0 {
+                    break;
+                }
+                let p = system.pose_between(a, b, t);
+                d = self.clearance_within(&p, need, need + speed * (1.0 - t)) - margin;
+                if d < self.tolerance_m {
+                    return Some(i + 1);
+                }
+            }
         }
         None
     }

@@ -7,7 +7,8 @@
 //! - [`CostMap`] traversability maps, c_tv in \[0, 1\], from PGM/PNG files or a seeded terrain
 //!   generator, and the path cost ∫ exp(K·c_tv) dt ([`CostMapCost`]);
 //! - [`CollisionChecker`]: the robot footprint against a map, fast through a clearance field and
-//!   exact (parry2d) near obstacles, along whole trajectories;
+//!   exact (parry2d) near obstacles, along the continuous motion of whole trajectories
+//!   (conservative advancement, no inflation);
 //! - [`ProblemSet`]: seeded, saved start/goal pairs;
 //! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
 //! - [`lower_bound`]: the physical limit every planner result is compared against.
@@ -25,12 +26,12 @@ pub mod movingai;
 mod problems;
 mod thetastar;
 
-pub use collision::CollisionChecker;
+pub use collision::{CollisionChecker, DEFAULT_TOLERANCE_M, MAX_CLEARANCE_SETTING_M};
 pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_FILES, SHIPPED_HILLS, SHIPPED_MAX_COST};
 pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid, MAX_CELLS, MAX_SIDE_CELLS};
 pub use medial::{LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams};
-pub use problems::check_pose;
+pub use problems::{check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_STEP_M};
 pub use problems::{Problem, ProblemSet};
 pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MAX_LINE_CELLS};

@@ -35,28 +35,128 @@ pub struct ProblemSet {
     pub problems: Vec<Problem>,
 }
 
-/// Checks that a start or goal pose is inside the map and collision-free.
+/// Checks that a start pose is inside the map and valid for the checker: the footprint's
+/// clearance there is at least [`CollisionChecker::required_clearance_m`].
 ///
 /// # Errors
-/// [`WorldError::BadQuery`] saying which and why.
+/// [`WorldError::BadQuery`] saying which and why, with the pose's clearance and the clearance
+/// it needs.
 pub fn check_pose(checker: &CollisionChecker, which: &'static str, p: &Pose2) -> Result<(), WorldError> {
     let bad = |problem: String| WorldError::BadQuery { which, x: p.x, y: p.y, problem };
-    let f = checker.grid().frame();
-    if f.cell_of(p.x, p.y).is_none() {
-        let (w, h) = f.extent_m();
-        return Err(bad(format!("outside the map [0, {w}] x [0, {h}] m")));
-    }
+    check_inside(checker, p).map_err(bad)?;
     if !p.theta.is_finite() {
         return Err(bad("heading is not finite".into()));
     }
-    if checker.collides(p, checker.margin_m()) {
-        return Err(bad(format!(
-            "the robot's footprint there overlaps an obstacle or the map's edge (or comes within the \
-             collision check's margin of {} m)",
-            checker.margin_m()
-        )));
+    if checker.collides(p) {
+        return Err(bad(format!("the robot's footprint there {}", clearance_shortfall(checker, p))));
     }
     Ok(())
+}
+
+fn check_inside(checker: &CollisionChecker, p: &Pose2) -> Result<(), String> {
+    let f = checker.grid().frame();
+    if f.cell_of(p.x, p.y).is_none() {
+        let (w, h) = f.extent_m();
+        return Err(format!("outside the map [0, {w}] x [0, {h}] m"));
+    }
+    Ok(())
+}
+
+/// Why a pose is not valid: its clearance against what it needs.
+fn clearance_shortfall(checker: &CollisionChecker, p: &Pose2) -> String {
+    let need = checker.required_clearance_m();
+    let have = checker.pose_clearance(p, need);
+    let what = if have <= 0.0 {
+        "overlaps an obstacle or the map's edge".to_owned()
+    } else {
+        format!("has {have:.4} m of clearance")
+    };
+    let margin = checker.safety_margin_m();
+    let parts = if margin > 0.0 {
+        format!(" (the safety margin {margin} m and the tolerance {} m)", checker.tolerance_m())
+    } else {
+        " (the collision check's tolerance)".to_owned()
+    };
+    format!("{what}; it needs {need} m{parts}")
+}
+
+/// How finely [`check_goal_region`] searches a goal disc: positions this far apart (m) at most
+/// ([`GOAL_SEARCH_HEADINGS`] headings each), out to this far beyond the disc when it holds no
+/// valid pose.
+pub const GOAL_SEARCH_STEP_M: f64 = 0.05;
+/// Headings [`check_goal_region`] tries at each position.
+pub const GOAL_SEARCH_HEADINGS: usize = 32;
+/// How far beyond a goal disc [`check_goal_region`] looks for the nearest valid pose (m).
+pub const GOAL_SEARCH_BEYOND_M: f64 = 5.0;
+
+/// The first valid pose found searching outward from `(x, y)` in rings, up to `radius_m`.
+fn search_rings(
+    checker: &CollisionChecker,
+    x: f64,
+    y: f64,
+    from_m: f64,
+    radius_m: f64,
+    step: f64,
+) -> Option<(Pose2, f64)> {
+    let tau = std::f64::consts::TAU;
+    let first = (from_m / step).ceil() as usize;
+    let rings = (radius_m / step).floor() as usize;
+    for k in first..=rings {
+        let r = k as f64 * step;
+        let around = ((tau * r / step).ceil() as usize).max(1);
+        for j in 0..around {
+            let a = tau * j as f64 / around as f64;
+            let (px, py) = (x + r * a.cos(), y + r * a.sin());
+            if checker.grid().frame().cell_of(px, py).is_none() {
+                continue;
+            }
+            for h in 0..GOAL_SEARCH_HEADINGS {
+                let p = Pose2::new(px, py, tau * h as f64 / GOAL_SEARCH_HEADINGS as f64 - std::f64::consts::PI);
+                if !checker.collides(&p) {
+                    return Some((p, r));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Checks that a goal region, the disc of `radius_m` about `(x, y)` (the robot's goal radius;
+/// any heading), holds a pose valid for the checker, and returns one (the goal point itself at
+/// `heading` when that is valid). Positions are tried in rings at most
+/// [`GOAL_SEARCH_STEP_M`] apart, at [`GOAL_SEARCH_HEADINGS`] headings each.
+///
+/// # Errors
+/// [`WorldError::BadQuery`] when the point is outside the map or no valid pose is found in the
+/// disc; the message gives the distance to the nearest valid pose found within
+/// [`GOAL_SEARCH_BEYOND_M`] beyond it.
+pub fn check_goal_region(
+    checker: &CollisionChecker,
+    x: f64,
+    y: f64,
+    heading: f64,
+    radius_m: f64,
+) -> Result<Pose2, WorldError> {
+    let centre = Pose2::new(x, y, if heading.is_finite() { heading } else { 0.0 });
+    let bad = |problem: String| WorldError::BadQuery { which: "goal", x, y, problem };
+    check_inside(checker, &centre).map_err(bad)?;
+    if !checker.collides(&centre) {
+        return Ok(centre);
+    }
+    let step = GOAL_SEARCH_STEP_M.min(radius_m);
+    if let Some((p, _)) = search_rings(checker, x, y, 0.0, radius_m, step) {
+        return Ok(p);
+    }
+    let beyond = radius_m + GOAL_SEARCH_BEYOND_M;
+    let nearest = match search_rings(checker, x, y, radius_m, beyond, step) {
+        Some((p, r)) => format!("the nearest valid pose found is {r:.2} m from it, at ({:.2}, {:.2})", p.x, p.y),
+        None => format!("none was found within {beyond} m either"),
+    };
+    Err(bad(format!(
+        "no pose within the goal's {radius_m} m radius is valid for the robot's footprint (searched every \
+         {step} m at {GOAL_SEARCH_HEADINGS} headings; at the goal itself the footprint {}); {nearest}",
+        clearance_shortfall(checker, &centre)
+    )))
 }
 
 impl ProblemSet {
@@ -126,9 +226,8 @@ impl ProblemSet {
             if region[cs] != region[cg] || start.distance(&goal) < min_separation_m {
                 continue;
             }
-            // free by the trajectory check's margin, or no edge out of the start is ever valid
-            let m = checker.margin_m();
-            if checker.collides(&start, m) || checker.collides(&goal, m) {
+            // valid at their headings (the goal then holds a valid pose)
+            if checker.collides(&start) || checker.collides(&goal) {
                 continue;
             }
             problems.push(Problem { start, goal });
@@ -136,14 +235,15 @@ impl ProblemSet {
         Ok(ProblemSet { map: map.to_owned(), resolution_m: res, min_separation_m, seed, problems })
     }
 
-    /// Checks every problem against a map: inside, collision-free.
+    /// Checks every problem against a map: the start valid ([`check_pose`]), the goal region of
+    /// `goal_radius_m` holding a valid pose ([`check_goal_region`]).
     ///
     /// # Errors
     /// The first bad start or goal, with the problem's index in the message.
-    pub fn validate(&self, checker: &CollisionChecker) -> Result<(), WorldError> {
+    pub fn validate(&self, checker: &CollisionChecker, goal_radius_m: f64) -> Result<(), WorldError> {
         for (i, p) in self.problems.iter().enumerate() {
             check_pose(checker, "start", &p.start)
-                .and_then(|_| check_pose(checker, "goal", &p.goal))
+                .and_then(|_| check_goal_region(checker, p.goal.x, p.goal.y, p.goal.theta, goal_radius_m).map(|_| ()))
                 .map_err(|e| WorldError::Invalid(format!("problem {i} of {}: {e}", self.map)))?;
         }
         Ok(())

@@ -142,36 +142,62 @@ fn path_cost_is_the_integral_of_exp_k_c() {
 }
 
 #[test]
-fn a_start_inside_the_collision_checks_margin_is_refused() {
-    // a wall of cells at x in [10, 11) m; the footprint's front edge 0.05 m short of it: clear of
-    // the wall, but inside the 0.125 m margin every trajectory check keeps, so no edge out of
-    // it could ever be valid (generated city problems had such starts, and never grew a tree)
+fn starts_are_refused_with_their_clearance_and_goals_only_when_their_disc_holds_no_valid_pose() {
+    // a wall of cells at x in [10, 11) m
     let mut g = OccupancyGrid::free(20, 20, 1.0);
     for iy in 0..20 {
         g.set_blocked(10, iy, true);
     }
-    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
-    assert_eq!(c.margin_m(), 0.125);
-    let p = Pose2::new(10.0 - 0.45 - 0.05, 5.0, 0.0);
-    assert!(!c.collides(&p, 0.0) && c.collides(&p, c.margin_m()));
-    let err = tread_world::check_pose(&c, "start", &p).unwrap_err().to_string();
-    assert!(err.contains("margin of 0.125 m"), "{err}");
-    assert!(tread_world::check_pose(&c, "start", &Pose2::new(9.3, 5.0, 0.0)).is_ok());
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3));
+    // the front edge 5 cm short of the wall: valid, there is no margin
+    let near = Pose2::new(10.0 - 0.45 - 0.05, 5.0, 0.0);
+    assert!(tread_world::check_pose(&c, "start", &near).is_ok());
+    // ...unless one is asked for
+    let m = c.clone().with_safety_margin(0.1).unwrap();
+    let err = tread_world::check_pose(&m, "start", &near).unwrap_err().to_string();
+    assert!(
+        err.contains("has 0.0500 m of clearance; it needs 0.101 m") && err.contains("safety margin 0.1 m"),
+        "{err}"
+    );
+    // overlapping the wall by 5 cm
+    let err = tread_world::check_pose(&c, "start", &Pose2::new(9.6, 5.0, 0.0)).unwrap_err().to_string();
+    assert!(err.contains("start") && err.contains("overlaps an obstacle") && err.contains("needs 0.001 m"), "{err}");
+    // a goal point inside the wall: the nearest poses that fit are 0.5 m away (turned 90°,
+    // their sides at x = 10); rings are searched every 5 cm, and at 0.5 m the side touches
+    let goal = (10.2, 5.0);
+    let err = tread_world::check_goal_region(&c, goal.0, goal.1, 0.0, 0.3).unwrap_err().to_string();
+    assert!(
+        err.contains("no pose within the goal's 0.3 m radius") && err.contains("nearest valid pose found is 0.55 m"),
+        "{err}"
+    );
+    // with the robot's usual 0.5 m radius, the disc reaches poses that fit
+    let p = tread_world::check_goal_region(&c, goal.0, goal.1, 0.0, 0.7).unwrap();
+    assert!(!c.collides(&p) && p.distance(&Pose2::new(goal.0, goal.1, 0.0)) <= 0.7, "{p:?}");
+    // a goal that fits is returned as it is
+    let fits = tread_world::check_goal_region(&c, 5.0, 5.0, 0.3, 0.5).unwrap();
+    assert_eq!(fits, Pose2::new(5.0, 5.0, 0.3));
+    // beside the map's edge: 0.34 m from it, a 0.3 m half-width fits parallel to it
+    let p = tread_world::check_goal_region(&c, 5.0, 0.34, 0.0, 0.5).unwrap();
+    assert!(!c.collides(&p));
+    assert!(tread_world::check_goal_region(&c, 25.0, 5.0, 0.0, 0.5)
+        .unwrap_err()
+        .to_string()
+        .contains("outside the map"));
 }
 
 #[test]
 fn problem_sets_are_seeded_valid_saved_and_checked() {
     let g = citygen::generate(&citygen::CityParams::default(), 2, 1.0);
-    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3));
     let set = ProblemSet::generate(&c, "city-2", 10, 40.0, 0.9, 17).unwrap();
     assert_eq!(set, ProblemSet::generate(&c, "city-2", 10, 40.0, 0.9, 17).unwrap());
     assert_eq!(set.problems.len(), 10);
     for p in &set.problems {
         assert!(p.start.distance(&p.goal) >= 40.0);
-        // free by the trajectory check's margin, so a planner's first edge can be valid
-        assert!(!c.collides(&p.start, c.margin_m()) && !c.collides(&p.goal, c.margin_m()));
+        // valid poses, so a planner's first edge can be valid
+        assert!(!c.collides(&p.start) && !c.collides(&p.goal));
     }
-    set.validate(&c).unwrap();
+    set.validate(&c, 0.5).unwrap();
     let path = std::env::temp_dir().join(format!("tread-problems-{}.json", std::process::id()));
     set.save(&path).unwrap();
     assert_eq!(ProblemSet::load(&path).unwrap(), set);
@@ -182,10 +208,10 @@ fn problem_sets_are_seeded_valid_saved_and_checked() {
     let (bx, by) = f.coords(blocked);
     let (x, y) = f.center(bx, by);
     bad.problems[3].start = Pose2::new(x, y, 0.0);
-    let e = bad.validate(&c).unwrap_err().to_string();
+    let e = bad.validate(&c, 0.5).unwrap_err().to_string();
     assert!(e.contains("problem 3") && e.contains("start") && e.contains("overlaps"), "{e}");
     bad.problems[3].start = Pose2::new(-5.0, 10.0, 0.0);
-    let e = bad.validate(&c).unwrap_err().to_string();
+    let e = bad.validate(&c, 0.5).unwrap_err().to_string();
     assert!(e.contains("outside the map"), "{e}");
     std::fs::write(&path, "{\"map\": 3}").unwrap();
     assert!(matches!(ProblemSet::load(&path), Err(WorldError::Parse { .. })));
@@ -195,9 +221,9 @@ fn problem_sets_are_seeded_valid_saved_and_checked() {
 fn problem_sets_on_the_shared_boston_map() {
     let Some(dir) = common::shared_dir() else { return };
     let g = movingai::load_map(dir.join("Boston_0_256.map"), 1.0).unwrap();
-    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3), 0.25);
+    let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3));
     let set = ProblemSet::generate(&c, "Boston_0_256", 10, 100.0, 1.0, 1).unwrap();
-    set.validate(&c).unwrap();
+    set.validate(&c, 0.5).unwrap();
 }
 
 #[test]

@@ -55,6 +55,10 @@ pub struct RunConfig {
     /// The planner's seed.
     #[serde(default = "one")]
     pub seed: u64,
+    /// Clearance (m) the robot keeps from obstacles on top of its footprint. `None`: the
+    /// robot's `tread:safety_margin` (0 unless its MJCF sets one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety_margin_m: Option<f64>,
 }
 
 fn one() -> u64 {
@@ -74,6 +78,7 @@ impl RunConfig {
             heuristic: Heuristic::default(),
             budget: Budget::default(),
             seed: 1,
+            safety_margin_m: None,
         }
     }
 
@@ -102,6 +107,14 @@ impl RunConfig {
         self.planner.validate()?;
         self.expansion.validate()?;
         self.budget.validate()?;
+        if let Some(m) = self.safety_margin_m {
+            if !(m.is_finite() && (0.0..=tread_world::MAX_CLEARANCE_SETTING_M).contains(&m)) {
+                return Err(Error::config(
+                    "safety_margin_m",
+                    format!("is {}; it must be in [0, {}] m", num(m), tread_world::MAX_CLEARANCE_SETTING_M),
+                ));
+            }
+        }
         Ok(())
     }
 }

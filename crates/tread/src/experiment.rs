@@ -346,6 +346,7 @@ impl Experiment {
             heuristic: crate::config::Heuristic::Field,
             budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
             seed: run.seed,
+            safety_margin_m: None,
         })
     }
 

@@ -14,7 +14,7 @@
 //! let mut cfg = RunConfig::new("first-order", WorldSpec::City { seed: 1, size: 96, resolution_m: 1.0 });
 //! cfg.query = Some(Query::Given { start: [8.0, 8.0, 0.0], goal: [80.0, 80.0] });
 //! cfg.expansion = ExpansionSpec::of(ExpansionKind::Random);
-//! cfg.budget = Budget::iterations(3_000);
+//! cfg.budget = Budget::iterations(5_000);
 //! let (setup, out) = tread::run(cfg)?;
 //! let solution = out.solution.as_ref().expect("solved");
 //! assert!(solution.cost_over_lower_bound >= 1.0);

@@ -133,6 +133,13 @@ impl std::fmt::Debug for World {
     }
 }
 
+/// The robot's collision checker on `grid`, with its MJCF's safety margin.
+fn checker_for(grid: OccupancyGrid, robot: &Robot) -> Result<CollisionChecker, Error> {
+    CollisionChecker::new(grid, robot.system.footprint())
+        .with_safety_margin(robot.safety_margin_m)
+        .map_err(|e| Error::config("robot", format!("{}: {e}", robot.origin)))
+}
+
 fn check_grid(what: &str, w: usize, h: usize) -> Result<(), Error> {
     if w == 0 || h == 0 || w > MAX_GRID_SIDE || h > MAX_GRID_SIDE || w.saturating_mul(h) > MAX_GRID_CELLS {
         return Err(Error::config(
@@ -150,8 +157,10 @@ impl World {
     /// the robot it is for. A scene brings its own robot: a robot given with it must be the
     /// same model (the Segway for the built-in scenes).
     ///
-    /// The collision check interpolates trajectories to a quarter cell (at most 0.25 m), and a
-    /// scene's grid blocks a cell that an obstacle comes within half a cell diagonal of.
+    /// The collision check is exact along the motion (see [`CollisionChecker`]) and keeps the
+    /// robot's `tread:safety_margin` (0 unless its MJCF sets one; [`World::with_safety_margin`]
+    /// changes it). A scene's grid blocks a cell that an obstacle comes within half a cell
+    /// diagonal of.
     ///
     /// # Errors
     /// [`Error::Config`] for bad numbers (checked before anything is allocated); the loaders'
@@ -192,10 +201,9 @@ impl World {
             let (w, h) = ((wf.round() as usize).max(1), (hf.round() as usize).max(1));
             check_grid("world.scene", w, h)?;
             let grid = OccupancyGrid::from_fn(w, h, res, |x, y| sc.blocks_cell(x, y, res));
-            let fp = scene_robot.system.footprint().clone();
             let world = World {
                 spec: spec.clone(),
-                checker: Arc::new(CollisionChecker::new(grid, &fp, 0.25 * res)),
+                checker: Arc::new(checker_for(grid, &scene_robot)?),
                 costmap: None,
                 scene: Some(sc),
             };
@@ -211,11 +219,20 @@ impl World {
     /// # Errors
     /// As [`World::load`].
     pub fn for_robot(spec: &WorldSpec, robot: &Robot) -> Result<World, Error> {
-        let fp = robot.system.footprint().clone();
-        let res = spec.resolution_m();
-        let gap = 0.25 * res.min(1.0);
         let (grid, costmap) = load_grid(spec)?;
-        Ok(World { spec: spec.clone(), checker: Arc::new(CollisionChecker::new(grid, &fp, gap)), costmap, scene: None })
+        Ok(World { spec: spec.clone(), checker: Arc::new(checker_for(grid, robot)?), costmap, scene: None })
+    }
+
+    /// The same world with another safety margin (m) in its collision check, in place of the
+    /// robot's `tread:safety_margin`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] (`safety_margin_m`) when it is not finite or not in
+    /// [0, [`tread_world::MAX_CLEARANCE_SETTING_M`]] m.
+    pub fn with_safety_margin(mut self, margin_m: f64) -> Result<World, Error> {
+        let checker = Arc::unwrap_or_clone(self.checker);
+        self.checker = Arc::new(checker.with_safety_margin(margin_m).map_err(|e| Error::config("safety_margin_m", e))?);
+        Ok(self)
     }
 
     /// The grid's extent as the planner's workspace `[0, 0, width, height]` (m).

@@ -14,8 +14,8 @@ use tread_plan::{
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
 use tread_world::{
-    check_pose, lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MedialAxisCostToGo,
-    MedialAxisField, MedialAxisParams, ProblemSet,
+    check_goal_region, check_pose, lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo,
+    MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet,
 };
 
 use crate::config::{ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
@@ -88,6 +88,10 @@ impl Setup {
     pub fn new(config: RunConfig) -> Result<Setup, Error> {
         config.validate()?;
         let (robot, world) = World::load(&config.world, config.robot.as_deref())?;
+        let world = match config.safety_margin_m {
+            Some(m) => world.with_safety_margin(m)?,
+            None => world,
+        };
         let sys = robot.system.clone();
         let fp = sys.footprint().clone();
         let checker = &world.checker;
@@ -137,7 +141,7 @@ impl Setup {
             }
         };
         check_pose(checker, "start", &start)?;
-        check_pose(checker, "goal", &Pose2::new(goal_xy.0, goal_xy.1, 0.0))?;
+        check_goal_region(checker, goal_xy.0, goal_xy.1, 0.0, robot.goal_radius_m)?;
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
         probe_propagation(&robot, start)?;
         let mut problem = Problem::new(sys.clone(), checker.clone(), start, goal, world.workspace());

@@ -214,12 +214,17 @@ impl SolutionFile {
 
     /// Replays the plan independently: loads the robot and the world again, checks that the
     /// robot is the one the plan was made for (its MJCF's SHA-256), propagates the plan from the
-    /// robot at rest at the start through a fresh propagator, and checks every state in the world.
+    /// robot at rest at the start through a fresh propagator, and checks it in the world (with the
+    /// run's safety margin), motion between states included.
     ///
     /// # Errors
     /// [`Error::SolutionFile`] for another robot; the loaders' errors.
     pub fn replay(&self) -> Result<Replay, Error> {
         let (robot, world) = World::load(&self.world, self.robot.spec.as_deref())?;
+        let world = match self.config.safety_margin_m {
+            Some(m) => world.with_safety_margin(m)?,
+            None => world,
+        };
         if robot.model_sha256 != self.robot.model_sha256 {
             return Err(Error::SolutionFile {
                 path: "solution".into(),

@@ -29,7 +29,7 @@ impl Pose2 {
     /// speeds: a straight line, an arc or a turn in place.
     #[inline]
     pub fn screw(&self, to: &Pose2, t: f64) -> Pose2 {
-        let phi = wrap_angle(to.theta - self.theta);
+        let phi = wrap_fast(to.theta - self.theta);
         let (cx, cy) = (to.x - self.x, to.y - self.y);
         // p(t) − p(0) = (e^{itφ} − 1)/(e^{iφ} − 1) · chord = k · e^{i(t−1)φ/2} · chord
         let half = 0.5 * phi;
@@ -43,11 +43,13 @@ impl Pose2 {
     /// moves at most `(linear + angular · r) · Δt`.
     #[inline]
     pub fn screw_rates(&self, to: &Pose2) -> MotionRates {
-        let phi = wrap_angle(to.theta - self.theta).abs();
-        let chord = self.distance(to);
-        // the origin's arc is longer than its chord by (φ/2) / sin(φ/2) (at most π/2)
+        let phi = wrap_fast(to.theta - self.theta).abs();
+        let (dx, dy) = (to.x - self.x, to.y - self.y);
+        let chord = (dx * dx + dy * dy).sqrt();
+        // the origin's arc is longer than its chord by (φ/2) / sin(φ/2) (at most π/2); below
+        // φ/2 = 1, 1 + (φ/2)²/5 bounds that from above (x / sin x = 1 + x²/6 + 7x⁴/360 + …)
         let half = 0.5 * phi;
-        let stretch = if half < 1e-9 { 1.0 } else { half / half.sin() };
+        let stretch = if half <= 1.0 { 1.0 + 0.2 * half * half } else { half / half.sin() };
         MotionRates { linear: chord * stretch, angular: phi }
     }
 
@@ -73,6 +75,22 @@ impl MotionRates {
     #[inline]
     pub fn point_speed(&self, radius: f64) -> f64 {
         self.linear + self.angular * radius
+    }
+}
+
+/// [`wrap_angle`] without the division for angles already within a turn of the range (the
+/// result may differ from it in the last bit).
+#[inline]
+fn wrap_fast(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        a
+    } else if a > PI && a <= 3.0 * PI {
+        a - TAU
+    } else if a <= -PI && a > -3.0 * PI {
+        a + TAU
+    } else {
+        wrap_angle(a)
     }
 }
 
@@ -112,9 +130,18 @@ mod tests {
             assert!((p.theta - q.theta).abs() < 1e-12);
         }
         let rates = a.screw_rates(&b);
-        assert!((rates.linear - r * FRAC_PI_2).abs() < 1e-12, "arc length {}", rates.linear);
+        // the arc is r·π/2 long; the rate may exceed it, never fall short, and stays close
+        let arc = r * FRAC_PI_2;
+        assert!(rates.linear >= arc && rates.linear < 1.01 * arc, "arc length {} vs {arc}", rates.linear);
         assert!((rates.angular - FRAC_PI_2).abs() < 1e-12);
-        assert!((rates.point_speed(0.5) - (r + 0.5) * FRAC_PI_2).abs() < 1e-12);
+        assert!((rates.point_speed(0.5) - rates.linear - 0.5 * FRAC_PI_2).abs() < 1e-12);
+        for k in 0..=1000 {
+            let phi = f64::from(k) / 1000.0 * PI;
+            let (p, q) = (Pose2::new(0.0, 0.0, 0.0), Pose2::new((phi / 2.0).cos(), (phi / 2.0).sin(), phi));
+            // chord 1: the arc is (φ/2)/sin(φ/2)
+            let arc = if phi == 0.0 { 1.0 } else { (phi / 2.0) / (phi / 2.0).sin() };
+            assert!(p.screw_rates(&q).linear >= arc - 1e-12, "{phi}");
+        }
     }
 
     #[test]

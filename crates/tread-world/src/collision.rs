@@ -45,6 +45,9 @@ pub struct CollisionChecker {
     /// Blocked cells with a free 4-neighbour: the only ones a footprint can be nearest to.
     edge_cell: Vec<bool>,
     polygon: ConvexPolygon,
+    /// The footprint's edges in the body frame: outward unit normal and offset (`n · v ≤ offset`
+    /// inside), for separating-axis lower bounds.
+    edges: Vec<([f64; 2], f64)>,
     cell: Cuboid,
     r_out: f64,
     r_in: f64,
@@ -71,10 +74,21 @@ impl CollisionChecker {
         let pts: Vec<Vector> = footprint.vertices().iter().map(|p| Vector::new(p[0], p[1])).collect();
         let polygon = ConvexPolygon::from_convex_polyline(pts).expect("footprint is a convex polygon");
         let h = 0.5 * f.resolution_m;
+        let v = footprint.vertices();
+        let edges = (0..v.len())
+            .map(|k| {
+                let (a, b) = (v[k], v[(k + 1) % v.len()]);
+                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                let len = (ex * ex + ey * ey).sqrt();
+                let n = [ey / len, -ex / len];
+                (n, n[0] * a[0] + n[1] * a[1])
+            })
+            .collect();
         CollisionChecker {
             clearance,
             edge_cell,
             polygon,
+            edges,
             cell: Cuboid::new(Vector::new(h, h)),
             r_out: footprint.bounding_radius(),
             r_in: footprint.inscribed_radius(),
@@ -154,14 +168,14 @@ impl CollisionChecker {
     #[inline]
     pub fn collides(&self, pose: &Pose2) -> bool {
         let need = self.required_clearance_m();
-        self.clearance_within(pose, need, need) < need
+        self.clearance_within(pose, need, need, false) < need
     }
 
     /// The footprint's clearance at `pose` (m), exact: the distance to the nearest blocked cell
     /// or the outside of the map, 0 when it touches or overlaps one. Values of `limit_m` or more
     /// are reported as `limit_m`.
     pub fn pose_clearance(&self, pose: &Pose2, limit_m: f64) -> f64 {
-        self.clearance_within(pose, 0.0, limit_m).min(limit_m)
+        self.clearance_within(pose, 0.0, limit_m, true).min(limit_m)
     }
 
     /// What the clearance field alone says of the footprint's clearance at `pose`: bounds
@@ -177,7 +191,8 @@ impl CollisionChecker {
         let res = f.resolution_m;
         let d = self.clearance.distance_cells(f.index(ix, iy)) * res;
         let (cx, cy) = f.center(ix, iy);
-        let off = (pose.x - cx).hypot(pose.y - cy);
+        let (ox, oy) = (pose.x - cx, pose.y - cy);
+        let off = (ox * ox + oy * oy).sqrt();
         // Every obstacle square is at least d − res/√2 from the cell's centre (its centre is at
         // least d away), so at least that less `off` from the pose and that less r_out from the
         // footprint. The nearest obstacle's centre is at most d + off from the pose: inside the
@@ -188,11 +203,12 @@ impl CollisionChecker {
         (lower, upper.max(lower))
     }
 
-    /// The clearance at `pose`, exact where it is below `cap`, and cut short: any value at or
-    /// above `cap` may be reported for a larger clearance, and the search stops at the first
-    /// obstacle found closer than `floor`, whose distance (below `floor`) it reports.
-    /// Allocates nothing.
-    fn clearance_within(&self, pose: &Pose2, floor: f64, cap: f64) -> f64 {
+    /// A lower bound on the clearance at `pose`, cut short: any value at or above `cap` may be
+    /// reported for a larger clearance, and the search stops at the first obstacle found closer
+    /// than `floor`, whose distance (below `floor`) it reports. Below `floor` the value is exact
+    /// (parry2d's distance); at or above it, a separating-axis bound may stand in for a cell's
+    /// distance, unless `exact` asks for parry2d's below `cap` too. Allocates nothing.
+    fn clearance_within(&self, pose: &Pose2, floor: f64, cap: f64, exact: bool) -> f64 {
         let (lower, upper) = self.clearance_bounds(pose);
         if upper < floor || upper == 0.0 {
             return upper;
@@ -222,6 +238,17 @@ impl CollisionChecker {
             return edge;
         }
         let mut best = edge.min(cap.max(floor));
+        let half = 0.5 * res;
+        let half_diagonal = res * std::f64::consts::FRAC_1_SQRT_2;
+        // A cell's square seen from the body frame: its support along each footprint normal.
+        const MAX_SAT_EDGES: usize = 32;
+        let mut square_support = [0.0f64; MAX_SAT_EDGES];
+        let sat = self.edges.len() <= MAX_SAT_EDGES;
+        if sat {
+            for (w, (n, _)) in square_support.iter_mut().zip(&self.edges) {
+                *w = half * ((n[0] * c - n[1] * s).abs() + (n[0] * s + n[1] * c).abs());
+            }
+        }
         let robot = Pose::new(Vector::new(pose.x, pose.y), pose.theta);
         let to_cell = |v: f64, n: usize| ((v / res).floor().max(0.0) as usize).min(n - 1);
         let (cx0, cx1) = (to_cell(x0 - best, f.width), to_cell(x1 + best, f.width));
@@ -237,13 +264,34 @@ impl CollisionChecker {
                     continue;
                 }
                 let rx = (ix as f64 * res - x1).max(x0 - (ix + 1) as f64 * res).max(0.0);
-                if rx.hypot(ry) >= best {
+                if rx * rx + ry * ry >= best * best {
                     continue;
                 }
                 let (cx, cy) = f.center(ix, iy);
-                let d = query::distance(&robot, &self.polygon, &Pose::translation(cx, cy), &self.cell)
-                    .map(|r| r.distance)
-                    .unwrap_or(0.0);
+                // the footprint lies within r_out of the pose, the square within res/√2 of its centre
+                let (dx, dy) = (cx - pose.x, cy - pose.y);
+                let reach = best + half_diagonal + self.r_out;
+                if dx * dx + dy * dy >= reach * reach {
+                    continue;
+                }
+                // separating axes: the bounding boxes' gap, and each footprint edge's
+                let mut bound = (rx * rx + ry * ry).sqrt();
+                if sat {
+                    let (bx, by) = (c * dx + s * dy, c * dy - s * dx);
+                    for (w, (n, off)) in square_support.iter().zip(&self.edges) {
+                        bound = bound.max(n[0] * bx + n[1] * by - w - off);
+                    }
+                }
+                if bound >= best {
+                    continue;
+                }
+                let d = if bound >= floor && !exact {
+                    bound
+                } else {
+                    query::distance(&robot, &self.polygon, &Pose::translation(cx, cy), &self.cell)
+                        .map(|r| r.distance)
+                        .unwrap_or(0.0)
+                };
                 if d < best {
                     best = d;
                     if best < floor {
@@ -258,41 +306,66 @@ impl CollisionChecker {
     /// Index of the first state of `traj` that is not valid, or that the motion from the state
     /// before reaches only through a pose that is not valid; `None` when the whole trajectory is
     /// valid. See the type's documentation. Allocates nothing.
+    ///
+    /// The advancement runs along the whole trajectory, not step by step: a clearance measured
+    /// once covers as many steps as it reaches. A recorded state it passes is measured again
+    /// only when what the clearance guarantees there falls short of a valid pose's, so every
+    /// recorded state of an accepted trajectory is valid on its own.
     pub fn first_collision(&self, system: &dyn System, traj: &Trajectory) -> Option<usize> {
-        let margin = self.safety_margin_m;
-        let need = self.required_clearance_m();
-        let r = self.r_out;
         let n = traj.len();
-        for i in 0..n {
-            let a = traj.state(i);
-            let next = (i + 1 < n).then(|| traj.state(i + 1));
-            let speed = next.map_or(0.0, |b| system.motion_rates(a, b).point_speed(r));
-            let cap = if speed.is_finite() { need + speed } else { need };
-            let mut d = self.clearance_within(&system.pose(a), need, cap) - margin;
-            if d < self.tolerance_m {
-                return Some(i);
+        if n == 0 {
+            return None;
+        }
+        let margin = self.safety_margin_m;
+        let tol = self.tolerance_m;
+        let need = margin + tol;
+        let r = self.r_out;
+        // How far the farthest footprint point may move along the motion from state i.
+        let speed = |i: usize| system.motion_rates(traj.state(i), traj.state(i + 1)).point_speed(r);
+        // At state i (fraction t of the step to state i + 1), `budget` metres of footprint
+        // travel are known to be free of anything closer than `need − tol/2`.
+        let (mut i, mut t) = (0usize, 0.0f64);
+        let mut s_i = if n > 1 { speed(0) } else { 0.0 };
+        let probe = |pose: &Pose2, s: f64| {
+            let cap = if s.is_finite() { need + 4.0 * s } else { need };
+            self.clearance_within(pose, need, cap, false) - margin
+        };
+        let d = probe(&system.pose(traj.state(0)), s_i);
+        if d < tol {
+            return Some(0);
+        }
+        let mut budget = d - 0.5 * tol;
+        loop {
+            if i + 1 == n {
+                return None;
             }
-            let Some(b) = next else { break };
-            if !speed.is_finite() {
+            if !s_i.is_finite() {
                 return Some(i + 1);
             }
-            if speed == 0.0 {
+            let rest = (1.0 - t) * s_i;
+            if budget >= rest {
+                // the motion reaches state i + 1 within the budget
+                budget -= rest;
+                i += 1;
+                t = 0.0;
+                s_i = if i + 1 < n { speed(i) } else { 0.0 };
+                if budget < 0.5 * tol {
+                    // what is known of state i falls short of a valid pose: measure it
+                    let d = probe(&system.pose(traj.state(i)), s_i);
+                    if d < tol {
+                        return Some(i);
+                    }
+                    budget = d - 0.5 * tol;
+                }
                 continue;
             }
-            let mut t = 0.0;
-            loop {
-                t += d / speed;
-                if t >= 1.0 {
-                    break;
-                }
-                let p = system.pose_between(a, b, t);
-                d = self.clearance_within(&p, need, need + speed * (1.0 - t)) - margin;
-                if d < self.tolerance_m {
-                    return Some(i + 1);
-                }
+            t += budget / s_i;
+            let d = probe(&system.pose_between(traj.state(i), traj.state(i + 1), t), s_i);
+            if d < tol {
+                return Some(i + 1);
             }
+            budget = d - 0.5 * tol;
         }
-        None
     }
 }
 

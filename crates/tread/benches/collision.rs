@@ -148,9 +148,67 @@ fn trajectories(checker: &CollisionChecker, sys: &dyn System, n: usize) -> Vec<T
     out
 }
 
+/// Of the poses the problem generator draws (uniform in cells with room for the footprint to
+/// turn, any heading), how many each check accepts, on every shared map at 0.5 m per cell.
+fn count_generator_poses(sys: &dyn System) {
+    let dir = tread::experiment::shared_maps_dir();
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        eprintln!("note: {} is absent; no pose counts on the shared maps", dir.display());
+        return;
+    };
+    let mut files: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "map"))
+        .collect();
+    files.sort();
+    let (mut all, mut all_old, mut all_new) = (0, 0, 0);
+    for path in files {
+        let grid = movingai::load_map(&path, 0.5).unwrap();
+        let exact = CollisionChecker::new(grid, sys.footprint());
+        let old = Interpolating::new(&exact, sys);
+        let f = *exact.grid().frame();
+        let room = sys.footprint().bounding_radius();
+        let roomy: Vec<usize> =
+            (0..f.len()).filter(|&i| exact.clearance().distance_cells(i) * f.resolution_m >= room).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let n = 20_000;
+        let (mut ok_old, mut ok_new) = (0, 0);
+        for _ in 0..n {
+            let (ix, iy) = f.coords(roomy[rng.random_range(0..roomy.len())]);
+            let p = Pose2::new(
+                (ix as f64 + rng.random_range(0.0..1.0)) * f.resolution_m,
+                (iy as f64 + rng.random_range(0.0..1.0)) * f.resolution_m,
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+            );
+            ok_old += usize::from(!old.collides(&p, 0.5 * old.gap));
+            ok_new += usize::from(!exact.collides(&p));
+        }
+        eprintln!(
+            "{}: of {n} generator poses the interpolating check accepts {ok_old} ({:.1}%), the exact one {ok_new} ({:.1}%)",
+            path.file_stem().unwrap().to_string_lossy(),
+            100.0 * ok_old as f64 / n as f64,
+            100.0 * ok_new as f64 / n as f64
+        );
+        (all, all_old, all_new) = (all + n, all_old + ok_old, all_new + ok_new);
+    }
+    if all > 0 {
+        // a problem needs two accepted poses
+        let (po, pn) = (all_old as f64 / all as f64, all_new as f64 / all as f64);
+        eprintln!(
+            "all maps: poses accepted {:.1}% vs {:.1}%; start-goal pairs accepted {:.1}% vs {:.1}% (x {:.3})",
+            100.0 * po,
+            100.0 * pn,
+            100.0 * po * po,
+            100.0 * pn * pn,
+            (pn * pn) / (po * po)
+        );
+    }
+}
+
 fn trajectory_checks(c: &mut Criterion) {
     let robot = tread::systems::builtin::robot("first-order").unwrap().unwrap();
     let sys = &*robot.system;
+    count_generator_poses(sys);
     for (name, grid) in maps() {
         let exact = CollisionChecker::new(grid, sys.footprint());
         let old = Interpolating::new(&exact, sys);

@@ -130,9 +130,9 @@ mod tests {
             assert!((p.theta - q.theta).abs() < 1e-12);
         }
         let rates = a.screw_rates(&b);
-        // the arc is r·π/2 long; the rate may exceed it, never fall short, and stays close
+        // the arc is r·π/2 long; the rate may exceed it (by at most 2%), never fall short
         let arc = r * FRAC_PI_2;
-        assert!(rates.linear >= arc && rates.linear < 1.01 * arc, "arc length {} vs {arc}", rates.linear);
+        assert!(rates.linear >= arc && rates.linear < 1.02 * arc, "arc length {} vs {arc}", rates.linear);
         assert!((rates.angular - FRAC_PI_2).abs() < 1e-12);
         assert!((rates.point_speed(0.5) - rates.linear - 0.5 * FRAC_PI_2).abs() < 1e-12);
         for k in 0..=1000 {

@@ -22,8 +22,10 @@ pub const MAX_CLEARANCE_SETTING_M: f64 = 100.0;
 /// settles most poses at once, with bounds that allow for the cell size: clear by more than the
 /// question needs when even the footprint's bounding circle is far from every obstacle, or in
 /// collision when an obstacle lies inside the footprint's inscribed circle. Everything in
-/// between goes to parry2d: the exact distance from the rotated convex footprint to each blocked
-/// cell on the obstacles' boundary nearby, and to the map's edge.
+/// between is measured against each blocked cell on the obstacles' boundary nearby, and the
+/// map's edge: separating-axis bounds (the bounding boxes, the footprint's edge normals) where
+/// they show the cell is farther than the question needs, parry2d's exact distance from the
+/// rotated convex footprint to the cell's square otherwise.
 ///
 /// **A pose is valid** when its clearance, less the [safety margin](Self::with_safety_margin)
 /// (0 unless set), is at least the [tolerance](Self::with_tolerance) (1 mm by default).

@@ -182,3 +182,48 @@ fn a_cancelled_run_returns_what_it_found() {
     assert!(out.outcome.iterations <= 5001, "{}", out.outcome.iterations);
     assert!(out.solution.is_some(), "5000 iterations solve this problem; the solution is kept");
 }
+
+/// A 12 m x 6 m map at 6 cm per cell, a one-cell wall across it at x = 6 m with one gap of
+/// `gap_cells`, centred on y = 3 m.
+fn wall_with_gap(dir: &std::path::Path, gap_cells: usize) -> std::path::PathBuf {
+    let (w, h) = (200usize, 100usize);
+    let lo = h / 2 - gap_cells / 2;
+    let rows: Vec<String> = (0..h)
+        .rev()
+        .map(|y| (0..w).map(|x| if x == w / 2 && !(lo..lo + gap_cells).contains(&y) { '@' } else { '.' }).collect())
+        .collect();
+    let path = dir.join(format!("gap{gap_cells}.map"));
+    std::fs::write(&path, format!("type octile\nheight {h}\nwidth {w}\nmap\n{}\n", rows.join("\n"))).unwrap();
+    path
+}
+
+#[test]
+fn the_robot_drives_through_a_gap_ten_percent_wider_than_itself_and_a_safety_margin_closes_it() {
+    let dir = std::env::temp_dir().join(format!("tread-gap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 11 cells: 0.66 m, 1.1 x the first-order robot's 0.6 m width
+    let map = wall_with_gap(&dir, 11);
+    let mut cfg = RunConfig::new("first-order", WorldSpec::Map { path: map, resolution_m: 0.06 });
+    cfg.query = Some(Query::Given { start: [2.0, 3.0, 0.0], goal: [10.0, 3.0] });
+    cfg.expansion = ExpansionSpec::of(ExpansionKind::Rlc);
+    cfg.budget = Budget { iterations: Some(300), time_secs: None, first_solution: true };
+    let setup = Setup::new(cfg.clone()).unwrap();
+    assert_eq!(setup.world().checker.safety_margin_m(), 0.0);
+    let out = setup.run().unwrap();
+    let s = out.solution.as_ref().expect("through the gap");
+    // it went through: the wall is at x = 6 m, the goal beyond it
+    assert!(s.trajectory.states().any(|st| (st[0] - 6.03).abs() < 0.1 && (st[1] - 3.0).abs() < 0.1));
+    let file = out.solution_file(&setup).unwrap();
+    let replay = file.replay().unwrap();
+    assert!(replay.invalid.is_none() && replay.in_goal, "{:?}", replay.invalid);
+    // 4 cm kept on each side leaves 0.58 m: no way through, and the replay of the plan found
+    // without the margin says it collides
+    cfg.safety_margin_m = Some(0.04);
+    let setup = Setup::new(cfg.clone()).unwrap();
+    assert_eq!(setup.world().checker.safety_margin_m(), 0.04);
+    assert!(setup.run().unwrap().solution.is_none());
+    let mut with_margin = file.clone();
+    with_margin.config.safety_margin_m = Some(0.04);
+    assert!(with_margin.replay().unwrap().invalid.is_some());
+    std::fs::remove_dir_all(&dir).ok();
+}

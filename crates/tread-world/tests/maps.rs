@@ -218,8 +218,9 @@ fn problem_sets_are_seeded_valid_saved_and_checked() {
 }
 
 #[test]
+#[cfg_attr(not(shared_maps), ignore = "needs the shared Moving AI maps in ../shared/data/maps, absent here")]
 fn problem_sets_on_the_shared_boston_map() {
-    let Some(dir) = common::shared_dir() else { return };
+    let dir = common::shared_dir().expect("the shared maps (cfg shared_maps is set)");
     let g = movingai::load_map(dir.join("Boston_0_256.map"), 1.0).unwrap();
     let c = CollisionChecker::new(g, &Footprint::rectangle(0.45, 0.3));
     let set = ProblemSet::generate(&c, "Boston_0_256", 10, 100.0, 1.0, 1).unwrap();

@@ -8,6 +8,7 @@ use tread_world::movingai::{parse_map, parse_scen, write_map};
 use tread_world::WorldError;
 
 #[test]
+#[cfg_attr(not(shared_maps), ignore = "needs the shared Moving AI maps in ../shared/data/maps, absent here")]
 fn the_shared_maps_load() {
     let maps = common::shared_maps();
     for (name, g) in &maps {
@@ -16,14 +17,13 @@ fn the_shared_maps_load() {
         let blocked = g.blocked_count() as f64 / f.len() as f64;
         assert!((0.05..0.8).contains(&blocked), "{name}: {blocked}");
     }
-    if !maps.is_empty() {
-        assert!(maps.len() >= 6, "expected the six shared maps, found {}", maps.len());
-    }
+    assert!(maps.len() >= 6, "expected the six shared maps, found {}", maps.len());
 }
 
 #[test]
+#[cfg_attr(not(shared_maps), ignore = "needs the shared Moving AI maps in ../shared/data/maps, absent here")]
 fn the_shared_scenarios_load_and_point_at_free_cells() {
-    let Some(dir) = common::shared_dir() else { return };
+    let dir = common::shared_dir().expect("the shared maps (cfg shared_maps is set)");
     for name in ["Boston_0_256", "Berlin_0_256"] {
         let g = tread_world::movingai::load_map(dir.join(format!("{name}.map")), 1.0).unwrap();
         let text = std::fs::read_to_string(dir.join(format!("{name}.map.scen"))).unwrap();

@@ -45,6 +45,8 @@ pub struct Variant {
     pub later: Option<ControllerSpec>,
     /// Blossom number (default: the experiment's).
     pub blossom: Option<usize>,
+    /// Safety margin (m) kept around the footprint (default: the experiment's).
+    pub safety_margin_m: Option<f64>,
 }
 
 /// Overrides for the quick variant.
@@ -107,6 +109,9 @@ pub struct Experiment {
     /// Metres per cell.
     #[serde(default = "one")]
     pub resolution: f64,
+    /// Safety margin (m) kept around the footprint (default: the robot's
+    /// `tread:safety_margin`, 0 unless its MJCF sets one).
+    pub safety_margin_m: Option<f64>,
     /// Maps: `shared:FILE` (in the shared Moving AI folder, see [`shared_maps_dir`]),
     /// `city:SEED:SIZE`, a `.map` file, `terrain:SEED[:SIZE]` or `costmap:FILE` (cost maps;
     /// `costmap:terrain_1` is a shipped one), `scene:NAME` (a MuJoCo scene; its own start and goal
@@ -346,7 +351,7 @@ impl Experiment {
             heuristic: crate::config::Heuristic::Field,
             budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
             seed: run.seed,
-            safety_margin_m: None,
+            safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
         })
     }
 

@@ -227,3 +227,29 @@ fn the_robot_drives_through_a_gap_ten_percent_wider_than_itself_and_a_safety_mar
     assert!(with_margin.replay().unwrap().invalid.is_some());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_experiment_sets_a_safety_margin_for_all_runs_or_per_variant() {
+    use tread::experiment::{Experiment, RunKey};
+    let text = r#"
+name = "margins"
+robot = "first-order"
+seeds = 1
+problems = 1
+iterations = 10
+safety_margin_m = 0.05
+maps = ["city:1:64"]
+[[variant]]
+name = "kept"
+[[variant]]
+name = "none"
+safety_margin_m = 0.0
+"#;
+    let e = Experiment::parse(text, "margins.toml").unwrap();
+    let margin = |variant| e.run_config(&RunKey { map: 0, problem: 0, variant, seed: 1 }).unwrap().safety_margin_m;
+    assert_eq!((margin(0), margin(1)), (Some(0.05), Some(0.0)));
+    e.validate("margins.toml").unwrap();
+    let bad = Experiment::parse(&text.replace("0.05", "-0.05"), "bad.toml").unwrap();
+    let err = bad.validate("bad.toml").unwrap_err().to_string();
+    assert!(err.contains("safety_margin_m") && err.contains("-0.05"), "{err}");
+}

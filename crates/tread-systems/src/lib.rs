@@ -41,7 +41,9 @@ pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive}
 pub use error::RobotError;
 pub use features::VelocityFeatures;
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
-pub use robot::{load_robot, load_robot_str, Robot, RobotKind, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M, MAX_SUBSTEPS};
+pub use robot::{
+    load_robot, load_robot_str, Robot, RobotKind, MAX_GOAL_RADIUS_M, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M, MAX_SUBSTEPS,
+};
 pub use scene::{load_scene, load_scene_str, Scene};
 pub use solids::Solids;
 

@@ -25,6 +25,8 @@ pub enum RobotKind {
 pub const MAX_HOLD_STEPS: u32 = 100_000;
 /// Most integration or MuJoCo steps per planner step (`tread:substeps`).
 pub const MAX_SUBSTEPS: u32 = 10_000;
+/// Largest `tread:goal_radius` (m).
+pub const MAX_GOAL_RADIUS_M: f64 = 100.0;
 /// Largest `tread:safety_margin` (m).
 pub const MAX_SAFETY_MARGIN_M: f64 = 100.0;
 
@@ -124,10 +126,13 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
         }
     };
     let goal_radius_m = scalar_or(&model, "tread:goal_radius", 0.5)?;
-    if goal_radius_m <= 0.0 {
+    if goal_radius_m <= 0.0 || goal_radius_m > MAX_GOAL_RADIUS_M {
         return Err(RobotError::model(
             &origin,
-            format!("tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 (m)"),
+            format!(
+                "tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 and at most \
+                 {MAX_GOAL_RADIUS_M} (m)"
+            ),
         ));
     }
     let safety_margin_m = scalar_or(&model, "tread:safety_margin", 0.0)?;

@@ -32,6 +32,8 @@ pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid, MAX_CELLS, MAX_SIDE_CELLS};
 pub use medial::{LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams};
-pub use problems::{check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_STEP_M};
+pub use problems::{
+    check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
+};
 pub use problems::{Problem, ProblemSet};
 pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MAX_LINE_CELLS};

@@ -81,9 +81,11 @@ fn clearance_shortfall(checker: &CollisionChecker, p: &Pose2) -> String {
 }
 
 /// How finely [`check_goal_region`] searches a goal disc: positions this far apart (m) at most
-/// ([`GOAL_SEARCH_HEADINGS`] headings each), out to this far beyond the disc when it holds no
-/// valid pose.
+/// ([`GOAL_SEARCH_HEADINGS`] headings each), or a [`GOAL_SEARCH_RINGS`]th of the radius on a
+/// disc too large for that.
 pub const GOAL_SEARCH_STEP_M: f64 = 0.05;
+/// Most rings [`check_goal_region`] searches inside a goal disc.
+pub const GOAL_SEARCH_RINGS: f64 = 100.0;
 /// Headings [`check_goal_region`] tries at each position.
 pub const GOAL_SEARCH_HEADINGS: usize = 32;
 /// How far beyond a goal disc [`check_goal_region`] looks for the nearest valid pose (m).
@@ -124,11 +126,12 @@ fn search_rings(
 /// Checks that a goal region, the disc of `radius_m` about `(x, y)` (the robot's goal radius;
 /// any heading), holds a pose valid for the checker, and returns one (the goal point itself at
 /// `heading` when that is valid). Positions are tried in rings at most
-/// [`GOAL_SEARCH_STEP_M`] apart, at [`GOAL_SEARCH_HEADINGS`] headings each.
+/// [`GOAL_SEARCH_STEP_M`] apart (at most [`GOAL_SEARCH_RINGS`] rings), at
+/// [`GOAL_SEARCH_HEADINGS`] headings each.
 ///
 /// # Errors
-/// [`WorldError::BadQuery`] when the point is outside the map or no valid pose is found in the
-/// disc; the message gives the distance to the nearest valid pose found within
+/// [`WorldError::BadQuery`] when the point is outside the map, the radius is not finite, not
+/// positive or larger than the map, or no valid pose is found in the disc; the message gives the distance to the nearest valid pose found within
 /// [`GOAL_SEARCH_BEYOND_M`] beyond it.
 pub fn check_goal_region(
     checker: &CollisionChecker,
@@ -140,10 +143,17 @@ pub fn check_goal_region(
     let centre = Pose2::new(x, y, if heading.is_finite() { heading } else { 0.0 });
     let bad = |problem: String| WorldError::BadQuery { which: "goal", x, y, problem };
     check_inside(checker, &centre).map_err(bad)?;
+    let (w, h) = checker.grid().frame().extent_m();
+    if !(radius_m.is_finite() && radius_m > 0.0 && radius_m <= w.max(h)) {
+        return Err(bad(format!(
+            "the goal radius is {radius_m} m; it must be > 0 and at most the map's side, {} m",
+            w.max(h)
+        )));
+    }
     if !checker.collides(&centre) {
         return Ok(centre);
     }
-    let step = GOAL_SEARCH_STEP_M.min(radius_m);
+    let step = GOAL_SEARCH_STEP_M.min(radius_m).max(radius_m / GOAL_SEARCH_RINGS);
     if let Some((p, _)) = search_rings(checker, x, y, 0.0, radius_m, step) {
         return Ok(p);
     }

@@ -183,6 +183,10 @@ fn starts_are_refused_with_their_clearance_and_goals_only_when_their_disc_holds_
         .unwrap_err()
         .to_string()
         .contains("outside the map"));
+    for r in [f64::NAN, -1.0, 0.0, 1e9] {
+        let e = tread_world::check_goal_region(&c, goal.0, goal.1, 0.0, r).unwrap_err().to_string();
+        assert!(e.contains("the goal radius is") && e.contains("at most the map's side, 20 m"), "{r}: {e}");
+    }
 }
 
 #[test]

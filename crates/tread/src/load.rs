@@ -223,6 +223,23 @@ impl World {
         Ok(World { spec: spec.clone(), checker: Arc::new(checker_for(grid, robot)?), costmap, scene: None })
     }
 
+    /// [`World::load`], then the run's safety margin in place of the robot's when `margin_m` is
+    /// given (a run config's `safety_margin_m`).
+    ///
+    /// # Errors
+    /// As [`World::load`] and [`World::with_safety_margin`].
+    pub fn load_with_margin(
+        spec: &WorldSpec,
+        robot: Option<&str>,
+        margin_m: Option<f64>,
+    ) -> Result<(Robot, World), Error> {
+        let (robot, world) = World::load(spec, robot)?;
+        match margin_m {
+            Some(m) => Ok((robot, world.with_safety_margin(m)?)),
+            None => Ok((robot, world)),
+        }
+    }
+
     /// The same world with another safety margin (m) in its collision check, in place of the
     /// robot's `tread:safety_margin`.
     ///

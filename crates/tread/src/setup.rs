@@ -87,11 +87,7 @@ impl Setup {
     /// off the map or in collision; a goal unreachable from the start.
     pub fn new(config: RunConfig) -> Result<Setup, Error> {
         config.validate()?;
-        let (robot, world) = World::load(&config.world, config.robot.as_deref())?;
-        let world = match config.safety_margin_m {
-            Some(m) => world.with_safety_margin(m)?,
-            None => world,
-        };
+        let (robot, world) = World::load_with_margin(&config.world, config.robot.as_deref(), config.safety_margin_m)?;
         let sys = robot.system.clone();
         let fp = sys.footprint().clone();
         let checker = &world.checker;

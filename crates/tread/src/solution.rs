@@ -220,11 +220,8 @@ impl SolutionFile {
     /// # Errors
     /// [`Error::SolutionFile`] for another robot; the loaders' errors.
     pub fn replay(&self) -> Result<Replay, Error> {
-        let (robot, world) = World::load(&self.world, self.robot.spec.as_deref())?;
-        let world = match self.config.safety_margin_m {
-            Some(m) => world.with_safety_margin(m)?,
-            None => world,
-        };
+        let (robot, world) =
+            World::load_with_margin(&self.world, self.robot.spec.as_deref(), self.config.safety_margin_m)?;
         if robot.model_sha256 != self.robot.model_sha256 {
             return Err(Error::SolutionFile {
                 path: "solution".into(),

@@ -4,11 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use tread::plan::{NodeId, Observer, Tree};
-use tread::systems::Robot;
+use tread::plan::{EventLog, NodeId, Observer, Tree};
 use tread::{
     Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
-    RunOutput, Setup, WorldSpec,
+    RunOutput, SceneViews, Setup, WorldSpec,
 };
 
 /// Arguments of `tread plan`.
@@ -122,29 +121,27 @@ pub struct Args {
     png_3d: Option<PathBuf>,
 }
 
-struct Progress<'a> {
+struct Progress {
     bar: ProgressBar,
-    recorder: Option<&'a mut tread_rerun::Recorder>,
+    /// For the recording, when there is one.
+    events: Option<EventLog>,
 }
 
-impl Observer for Progress<'_> {
+impl Observer for Progress {
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
-        if let Some(r) = self.recorder.as_deref_mut() {
-            r.node_added(tree, node, iteration);
+        if let Some(e) = &mut self.events {
+            e.node_added(tree, node, iteration);
         }
     }
     fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
         self.bar.set_message(format!("best {cost:.1}"));
-        if let Some(r) = self.recorder.as_deref_mut() {
-            r.solution_improved(tree, node, cost, iteration);
+        if let Some(e) = &mut self.events {
+            e.solution_improved(tree, node, cost, iteration);
         }
     }
-    fn iteration_done(&mut self, iteration: u64, nodes: usize) {
+    fn iteration_done(&mut self, iteration: u64, _nodes: usize) {
         if iteration.is_multiple_of(256) {
             self.bar.set_position(iteration);
-        }
-        if let Some(r) = self.recorder.as_deref_mut() {
-            r.iteration_done(iteration, nodes);
         }
     }
 }
@@ -263,19 +260,13 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let robot = setup.robot().clone();
     let sys = robot.system.clone();
     let fp = sys.footprint().clone();
-    let start = setup.start_pose();
     let goal = setup.problem().goal;
     let medial = setup.medial_axis();
+    // created before planning, so that a path that cannot be written fails at once; the run is
+    // logged into it when it ends (from the events logged meanwhile), as `tread.record` does
     let mut recorder = match &args.record {
         Some(path) => {
-            let mut r =
-                tread_rerun::Recorder::create(path).with_context(|| format!("recording to {}", path.display()))?;
-            match &setup.world().costmap {
-                Some(m) => r.log_cost_map(m)?,
-                None => r.log_map(setup.world().checker.grid(), medial.as_deref())?,
-            }
-            r.log_query(&fp, &start, &goal)?;
-            Some(r)
+            Some(tread_rerun::Recorder::create(path).with_context(|| format!("recording to {}", path.display()))?)
         }
         None => None,
     };
@@ -286,30 +277,19 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .expect("valid template"),
     );
     let cancel = crate::interrupt_flag();
-    let out = {
-        let mut obs = Progress { bar: bar.clone(), recorder: recorder.as_mut() };
-        setup.run_config(setup.config(), &mut obs, Some(cancel.clone()))?
-    };
+    let mut obs = Progress { bar: bar.clone(), events: recorder.as_ref().map(|_| EventLog::default()) };
+    let out = setup.run_config(setup.config(), &mut obs, Some(cancel.clone()))?;
     bar.finish_and_clear();
+    if let (Some(mut r), Some(events)) = (recorder.take(), &obs.events) {
+        r.log_run(&setup, &out, events)?;
+        r.finish()?;
+    }
     let replay = out.solution.as_ref().map(|s| &s.trajectory);
     let path_poses: Option<Vec<tread::core::Pose2>> = replay.map(|t| t.states().map(|s| sys.pose(s)).collect());
     let views = match &scene {
-        Some(sc) if recorder.is_some() || args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay)?),
+        Some(sc) if args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay)?),
         _ => None,
     };
-    if let Some(mut r) = recorder.take() {
-        if let Some(p) = &path_poses {
-            r.log_solution_path(p, out.outcome.iterations)?;
-        }
-        if let Some(v) = &views {
-            r.log_obstacles_3d(v.workspace, &v.obstacles)?;
-            r.log_tree_3d(&out.outcome.tree, path_poses.as_deref())?;
-            if !v.frames.is_empty() {
-                r.log_robot_motion(&v.robot, &v.frames)?;
-            }
-        }
-        r.finish()?;
-    }
     if let (Some(png), Some(v)) = (&args.png_3d, &views) {
         // the robot every ~1 s along the solution, and at its end
         let step = v.frames.get(1).map_or(1.0, |f| f.0 - v.frames[0].0);
@@ -357,31 +337,6 @@ pub(crate) fn run(args: Args) -> Result<()> {
         std::process::exit(130);
     }
     Ok(())
-}
-
-/// What the 3D views of a scene show: its obstacles, and the robot's solids posed at every state
-/// of the replayed solution.
-struct SceneViews {
-    workspace: [f64; 4],
-    obstacles: Vec<(tread::core::Solid, tread::core::Pose3)>,
-    robot: Vec<tread::core::Solid>,
-    frames: Vec<(f64, Vec<tread::core::Pose3>)>,
-}
-
-impl SceneViews {
-    fn new(robot: &Robot, scene: &tread::systems::Scene, replay: Option<&tread::core::Trajectory>) -> Result<Self> {
-        let mut solids = tread::systems::Solids::new(robot.model.clone())?;
-        let obstacles = solids.obstacles()?;
-        let mut frames = Vec::new();
-        if let Some(t) = replay {
-            for (i, state) in t.states().enumerate() {
-                let mut poses = Vec::new();
-                solids.robot_poses(state, &mut poses).context("posing the robot along the solution")?;
-                frames.push((i as f64 * t.step_secs(), poses));
-            }
-        }
-        Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames })
-    }
 }
 
 fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::SolutionFile>) {

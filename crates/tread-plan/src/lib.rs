@@ -48,7 +48,7 @@ mod tree;
 pub use dirt::{Dirt, DirtParams};
 pub use expansion::{reset_plans, Expansion, ExpansionContext, RandomExpansion};
 pub use nn::NearestNeighbours;
-pub use observer::Observer;
+pub use observer::{EventLog, Observer};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::Rrt;
 pub use solution::{Solution, ValidationError};

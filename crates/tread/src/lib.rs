@@ -46,6 +46,7 @@ mod load;
 pub mod metrics;
 mod setup;
 mod solution;
+mod views;
 
 pub use config::{
     Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
@@ -54,7 +55,8 @@ pub use config::{
 pub use error::Error;
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
 pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup};
-pub use solution::{write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
+pub use solution::{propagate, write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
+pub use views::SceneViews;
 
 /// Systems, plans, trajectories, poses, footprints, costs (`tread-core`).
 pub use tread_core as core;

@@ -6,9 +6,13 @@ use std::sync::Arc;
 
 use tread_core::{Cost, DurationCost};
 use tread_systems::{builtin, Robot, Scene};
-use tread_world::{citygen, movingai, CollisionChecker, CostMap, CostMapCost, OccupancyGrid};
+use tread_world::{
+    citygen, movingai, CollisionChecker, CostField, CostMap, CostMapCost, MedialAxisField, MedialAxisParams,
+    OccupancyGrid,
+};
 
 use crate::config::{WorldSpec, MAX_GRID_CELLS, MAX_GRID_SIDE};
+use crate::setup::Field;
 use crate::Error;
 
 /// Loads a robot: a built-in name (`first-order`, `second-order`, `segway`) or an MJCF file.
@@ -270,5 +274,30 @@ impl World {
     /// A short label (`city:1:128`, a path, `scene:corridor`).
     pub fn label(&self) -> String {
         self.spec.label()
+    }
+
+    /// The local-goal field toward `goal` (x, y in m) that a run of `robot` in this world uses:
+    /// the medial-axis field with the robot's inscribed radius as clearance among obstacles,
+    /// modified Theta\* on cost maps. It holds h\* and φ for every cell.
+    ///
+    /// # Errors
+    /// [`Error::Config`] (`world`) when the field cannot be built (a goal off the map, a goal
+    /// no free cell can see).
+    pub fn field(&self, robot: &Robot, goal: (f64, f64)) -> Result<Field, Error> {
+        if !(goal.0.is_finite() && goal.1.is_finite()) {
+            return Err(Error::config("goal", format!("holds {} {}; every number must be finite", goal.0, goal.1)));
+        }
+        match &self.costmap {
+            Some(m) => CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostMap(Arc::new(f))),
+            None => {
+                let params = MedialAxisParams {
+                    clearance_m: robot.system.footprint().inscribed_radius(),
+                    ..MedialAxisParams::default()
+                };
+                MedialAxisField::with_clearance(self.checker.grid(), self.checker.clearance(), goal, params)
+                    .map(|f| Field::MedialAxis(Arc::new(f)))
+            }
+        }
+        .map_err(|e| Error::config("world", format!("the local-goal field: {e}")))
     }
 }

@@ -15,7 +15,7 @@ use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
 use tread_world::{
     check_goal_region, check_pose, lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo,
-    MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet,
+    MedialAxisCostToGo, MedialAxisField, ProblemSet,
 };
 
 use crate::config::{ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
@@ -33,6 +33,47 @@ pub enum Field {
 }
 
 impl Field {
+    /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
+    pub fn frame(&self) -> &tread_world::GridFrame {
+        match self {
+            Field::MedialAxis(f) => f.frame(),
+            Field::CostMap(f) => f.frame(),
+        }
+    }
+
+    /// The goal it leads to.
+    pub fn goal(&self) -> (f64, f64) {
+        match self {
+            Field::MedialAxis(f) => f.goal(),
+            Field::CostMap(f) => f.goal(),
+        }
+    }
+
+    /// h\* of cell `i`: the distance to the goal (m) along the field among obstacles, the
+    /// cost-weighted distance (m, times exp(K·c_tv)) on cost maps; ∞ where unreachable.
+    pub fn h_cell(&self, i: usize) -> f64 {
+        match self {
+            Field::MedialAxis(f) => f.h_cell(i),
+            Field::CostMap(f) => f.h_cell(i),
+        }
+    }
+
+    /// φ at a point: the informed local goal (x, y in m), `None` where the goal is unreachable.
+    pub fn local_goal(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+        match self {
+            Field::MedialAxis(f) => f.local_goal(x, y).map(|g| (g.x, g.y)),
+            Field::CostMap(f) => f.local_goal(x, y),
+        }
+    }
+
+    /// Whether cell `i` is on the medial axis (never on cost maps).
+    pub fn is_medial(&self, i: usize) -> bool {
+        match self {
+            Field::MedialAxis(f) => f.is_medial(i),
+            Field::CostMap(_) => false,
+        }
+    }
+
     /// As the planner's local goals φ.
     pub fn local_goals(&self) -> Arc<dyn LocalGoals> {
         match self {
@@ -191,22 +232,9 @@ impl Setup {
     /// The field's construction failing (e.g. a goal no cell can see).
     pub fn field(&self) -> Result<Field, Error> {
         let r = self.field.get_or_init(|| {
-            let goal = (self.problem.goal.x, self.problem.goal.y);
-            let checker = &self.world.checker;
-            match &self.world.costmap {
-                Some(m) => CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostMap(Arc::new(f))),
-                None => {
-                    let params = MedialAxisParams {
-                        clearance_m: self.robot.system.footprint().inscribed_radius(),
-                        ..MedialAxisParams::default()
-                    };
-                    MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params)
-                        .map(|f| Field::MedialAxis(Arc::new(f)))
-                }
-            }
-            .map_err(|e| e.to_string())
+            self.world.field(&self.robot, (self.problem.goal.x, self.problem.goal.y)).map_err(|e| e.to_string())
         });
-        r.clone().map_err(|e| Error::config("world", format!("the local-goal field: {e}")))
+        r.clone().map_err(|e| Error::config("world", e))
     }
 
     /// The configuration it was set up from.

@@ -234,7 +234,6 @@ impl SolutionFile {
         let sys = &*robot.system;
         let mut start = vec![0.0; sys.state_dim()];
         sys.rest_state(Pose2::new(self.start[0], self.start[1], self.start[2]), &mut start);
-        let mut trajectory = Trajectory::default();
         let plan = self.to_plan();
         if plan.control_dim() != sys.control_bounds().dim() {
             return Err(Error::SolutionFile {
@@ -246,16 +245,67 @@ impl SolutionFile {
                 ),
             });
         }
-        let mut invalid = sys.propagator().propagate(&start, &plan, &mut trajectory).err().map(|e| e.to_string());
-        if invalid.is_none() {
-            if let Some(i) = tread_core::Validity::first_invalid(&*world.checker, sys, &trajectory) {
-                invalid = Some(format!("state {i} collides with the world"));
-            }
-        }
+        let (trajectory, invalid) = propagate(&robot, Some(&world), &start, &plan)?;
         let in_goal = trajectory.last().is_some_and(|s| self.goal.contains(&sys.pose(s)));
         let cost = world.cost().trajectory_cost(sys, &trajectory);
         Ok(Replay { trajectory, invalid, in_goal, cost })
     }
+}
+
+/// Propagates `plan` from the state `start` through a fresh propagator of `robot` (the one the
+/// planners use) and, with a `world`, checks the trajectory in it as the planner does (the
+/// continuous motion between states included, with the world's safety margin). Gives the
+/// trajectory (the state at every planner step, `start` first; up to the failure when the
+/// propagation fails) and why it is invalid, if it is.
+///
+/// # Errors
+/// [`Error::Config`] (`start`, `plan`) for a start of the wrong length or with a non-finite
+/// number, a plan with another number of controls than the robot's, a non-finite control, or a
+/// trajectory over [`crate::MAX_TRAJECTORY_NUMBERS`] numbers; all checked before propagating.
+pub fn propagate(
+    robot: &tread_systems::Robot,
+    world: Option<&World>,
+    start: &[f64],
+    plan: &Plan,
+) -> Result<(Trajectory, Option<String>), Error> {
+    let sys = &*robot.system;
+    let n = sys.state_dim();
+    if start.len() != n {
+        return Err(Error::config(
+            "start",
+            format!(
+                "has {} numbers; a state of {} has {n} ({})",
+                start.len(),
+                sys.name(),
+                sys.state_names().join(", ")
+            ),
+        ));
+    }
+    if let Some(v) = start.iter().find(|v| !v.is_finite()) {
+        return Err(Error::config("start", format!("holds {v}; every number must be finite")));
+    }
+    let m = sys.control_bounds().dim();
+    if plan.control_dim() != m {
+        return Err(Error::config(
+            "plan",
+            format!("has {} controls per segment; {} has {m}", plan.control_dim(), sys.name()),
+        ));
+    }
+    if plan.is_empty() {
+        return Err(Error::config("plan", "is empty"));
+    }
+    if let Some(v) = plan.segments().flat_map(|s| s.control.iter()).find(|v| !v.is_finite()) {
+        return Err(Error::config("plan", format!("holds the control {v}; every control must be finite")));
+    }
+    crate::load::check_trajectory_size("plan", plan.total_steps(), n)?;
+    let mut trajectory = Trajectory::default();
+    let mut invalid = sys.propagator().propagate(start, plan, &mut trajectory).err().map(|e| e.to_string());
+    if let (None, Some(world)) = (&invalid, world) {
+        if let Some(i) = tread_core::Validity::first_invalid(&*world.checker, sys, &trajectory) {
+            invalid = Some(format!("state {i} collides with the world"));
+        }
+    }
+    Ok((trajectory, invalid))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a

@@ -22,13 +22,17 @@ use rerun::{
     Arrows2D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, FillMode, Image, LineStrips2D, LineStrips3D,
     Points2D, RecordingStream, RecordingStreamBuilder, Transform3D, ViewCoordinates,
 };
+use tread::{RunOutput, SceneViews, Setup};
 use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
-use tread_plan::{GoalRegion, NodeId, Observer, Tree};
+use tread_plan::{EventLog, GoalRegion, NodeId, Observer, Tree};
 use tread_world::{CostMap, GridFrame, MedialAxisField, OccupancyGrid};
 
 /// A recording could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
+    /// The run's scene cannot be posed for the 3D view.
+    #[error(transparent)]
+    Run(#[from] tread::Error),
     /// rerun refused to create or write the recording.
     #[error("rerun recording {path}: {message}")]
     Rerun {
@@ -313,6 +317,41 @@ impl Recorder {
             }
         }
         self.rec.disable_timeline("sim_time");
+        Ok(())
+    }
+
+    /// Logs a whole run after it ended, as a recording made while it ran would hold it: the map
+    /// (with the medial axis and φ when the run computed the field) or the cost map, the start
+    /// and the goal, the tree as it grew on the `iteration` timeline (`events`, logged by an
+    /// [`EventLog`] during the run), the final solution; for a scene, the 3D view (obstacles,
+    /// tree on the floor, the robot's bodies along the solution on `sim_time`). This is what
+    /// `tread plan --record` writes, and what the Python package's `tread.record` writes.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`]; [`RecordError::Run`] when MuJoCo cannot pose a scene's robot.
+    pub fn log_run(&mut self, setup: &Setup, out: &RunOutput, events: &EventLog) -> Result<(), RecordError> {
+        let world = setup.world();
+        match &world.costmap {
+            Some(m) => self.log_cost_map(m)?,
+            None => self.log_map(world.checker.grid(), setup.medial_axis().as_deref())?,
+        }
+        let sys = &*setup.robot().system;
+        self.log_query(sys.footprint(), &setup.start_pose(), &setup.problem().goal)?;
+        let tree = &out.outcome.tree;
+        events.replay(tree, self);
+        let replay = out.solution.as_ref().map(|s| &s.trajectory);
+        let path: Option<Vec<Pose2>> = replay.map(|t| t.states().map(|s| sys.pose(s)).collect());
+        if let Some(p) = &path {
+            self.log_solution_path(p, out.outcome.iterations)?;
+        }
+        if let Some(scene) = &world.scene {
+            let views = SceneViews::new(setup.robot(), scene, replay)?;
+            self.log_obstacles_3d(views.workspace, &views.obstacles)?;
+            self.log_tree_3d(tree, path.as_deref())?;
+            if !views.frames.is_empty() {
+                self.log_robot_motion(&views.robot, &views.frames)?;
+            }
+        }
         Ok(())
     }
 

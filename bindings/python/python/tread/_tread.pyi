@@ -1,0 +1,343 @@
+"""Type stubs of tread's native module (re-exported by ``tread``).
+
+Arrays are numpy arrays, fresh copies on every access. Grids are (height, width) with row ``iy``
+at y = (iy + 0.5) × resolution (y up: draw them with ``origin="lower"``).
+"""
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = str | PathLike[str]
+_Floats = Sequence[float] | npt.NDArray[np.floating[Any]]
+
+class Robot:
+    """A robot: a built-in one or an MJCF file (the MJCF defines bounds, step and footprint)."""
+
+    @staticmethod
+    def builtin(name: Literal["first-order", "second-order", "segway"] | str) -> Robot:
+        """A built-in robot. Raises ``tread.ConfigError`` for another name."""
+    @staticmethod
+    def from_mjcf(path: _Path) -> Robot:
+        """A robot from its MJCF file. Raises ``FileNotFoundError``, or ``tread.RobotError`` with
+        MuJoCo's message for a file that does not load or lacks what tread needs."""
+    @property
+    def spec(self) -> str:
+        """As a run configuration names it (a built-in name or the MJCF path)."""
+    @property
+    def name(self) -> str:
+        """The MJCF model's name."""
+    @property
+    def system(self) -> str:
+        """``diff_drive_first_order``, ``diff_drive_second_order``, or a MuJoCo robot's model name."""
+    @property
+    def model_sha256(self) -> str:
+        """Hex SHA-256 of the MJCF file (policy cards and solution files pin it)."""
+    @property
+    def state_names(self) -> list[str]:
+        """The names of a state's numbers."""
+    @property
+    def state_dim(self) -> int: ...
+    @property
+    def control_dim(self) -> int: ...
+    @property
+    def control_bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Lower and upper bounds of the controls."""
+    @property
+    def step_secs(self) -> float:
+        """Seconds per planner step."""
+    @property
+    def footprint(self) -> npt.NDArray[np.float64]:
+        """The footprint's outline in the robot's frame, (k, 2) metres."""
+    @property
+    def inscribed_radius_m(self) -> float: ...
+    @property
+    def bounding_radius_m(self) -> float: ...
+    @property
+    def max_speed_mps(self) -> float: ...
+    @property
+    def goal_radius_m(self) -> float:
+        """The goal disc's radius (``tread:goal_radius``)."""
+    @property
+    def safety_margin_m(self) -> float:
+        """Clearance kept from obstacles (``tread:safety_margin``, 0 by default)."""
+    @property
+    def hold_steps(self) -> tuple[int, int]:
+        """Planner steps a random control is held, inclusive."""
+    def rest_state(self, pose: _Floats) -> npt.NDArray[np.float64]:
+        """The state of the robot at rest at ``pose`` (x, y, θ)."""
+    def pose(self, state: _Floats) -> tuple[float, float, float]:
+        """The workspace pose (x, y, θ) of a state."""
+
+class World:
+    """A world: a description, loaded when it is used."""
+
+    @staticmethod
+    def moving_ai(path: _Path, resolution: float = 1.0) -> World:
+        """A Moving AI ``.map`` file at ``resolution`` metres per cell."""
+    @staticmethod
+    def city(seed: int = 1, size: int = 128, resolution: float = 1.0) -> World:
+        """A generated city (a seeded street grid), ``size`` × ``size`` cells."""
+    @staticmethod
+    def costmap(path_or_name: _Path, resolution: float = 1.0) -> World:
+        """A PGM/PNG cost map (black easy, white impassable) or a shipped one
+        (``terrain_1``, ``terrain_2``, ``terrain_3``)."""
+    @staticmethod
+    def terrain(seed: int = 1, size: int = 128, resolution: float = 1.0) -> World:
+        """A generated cost map."""
+    @staticmethod
+    def scene(name_or_path: str) -> World:
+        """A MuJoCo scene (``corridor``, ``pillars``, ``gap`` or a scene MJCF file); it brings its
+        robot, start and goal."""
+    @staticmethod
+    def parse(spec: str, resolution: float = 1.0) -> World:
+        """A world as the command line writes it (``city:1:128``, ``scene:corridor``, a file)."""
+    @property
+    def label(self) -> str: ...
+    @property
+    def spec(self) -> dict[str, Any]:
+        """The run configuration's ``world`` table."""
+    @property
+    def is_cost_map(self) -> bool: ...
+    def robot(self) -> Robot | None:
+        """A scene's robot; ``None`` for other worlds."""
+    def resolution_m(self) -> float: ...
+    def occupancy(self) -> npt.NDArray[np.bool_]:
+        """(height, width), True where blocked."""
+    def costs(self) -> npt.NDArray[np.float64] | None:
+        """A cost map's c_tv in [0, 1], (height, width); ``None`` for other worlds."""
+    def field(self, goal: _Floats, robot: Robot | None = None) -> Field:
+        """The local-goal field toward ``goal`` (x, y) that a run of ``robot`` here uses."""
+
+class Field:
+    """A world's local-goal field toward a goal: h* and φ of every cell."""
+
+    @property
+    def h_star(self) -> npt.NDArray[np.float64]:
+        """(height, width): distance to the goal along the field (m; cost-weighted on cost
+        maps); inf where unreachable."""
+    @property
+    def phi(self) -> npt.NDArray[np.float64]:
+        """(height, width, 2): the informed local goal (x, y) from each cell's centre; NaN where
+        unreachable."""
+    @property
+    def medial_axis(self) -> npt.NDArray[np.bool_]:
+        """(height, width); all False on cost maps."""
+    @property
+    def goal(self) -> tuple[float, float]: ...
+    @property
+    def resolution_m(self) -> float: ...
+    def h(self, x: float, y: float) -> float: ...
+    def local_goal(self, x: float, y: float) -> tuple[float, float] | None: ...
+
+class Plan:
+    """Controls, each held for a whole number of planner steps."""
+
+    def __init__(self, controls: npt.ArrayLike, steps: npt.ArrayLike) -> None:
+        """``controls`` (k, control_dim), ``steps`` (k,) whole numbers ≥ 1."""
+    @staticmethod
+    def from_durations(robot: Robot, controls: npt.ArrayLike, durations: npt.ArrayLike) -> Plan:
+        """Durations in seconds, each a whole number of the robot's steps."""
+    @property
+    def controls(self) -> npt.NDArray[np.float64]:
+        """(k, control_dim)."""
+    @property
+    def steps(self) -> npt.NDArray[np.uint32]:
+        """(k,)."""
+    @property
+    def durations(self) -> npt.NDArray[np.float64] | None:
+        """Seconds per segment, (k,); ``None`` when the step is unknown."""
+    @property
+    def step_secs(self) -> float | None: ...
+    @property
+    def total_steps(self) -> int: ...
+    def __len__(self) -> int: ...
+
+class Propagation:
+    """A propagated plan."""
+
+    @property
+    def states(self) -> npt.NDArray[np.float64]:
+        """(n, state_dim), the start first; up to the failing step when it failed."""
+    @property
+    def poses(self) -> npt.NDArray[np.float64]:
+        """(n, 3): x, y, θ."""
+    @property
+    def times(self) -> npt.NDArray[np.float64]:
+        """(n,) seconds."""
+    @property
+    def valid(self) -> bool: ...
+    @property
+    def reason(self) -> str | None:
+        """Why it is invalid."""
+    @property
+    def cost(self) -> float | None:
+        """Its cost in the world; ``None`` without a world."""
+
+class Tree:
+    """A search tree as arrays."""
+
+    @property
+    def states(self) -> npt.NDArray[np.float64]:
+        """(n, state_dim)."""
+    @property
+    def poses(self) -> npt.NDArray[np.float64]:
+        """(n, 3)."""
+    @property
+    def parents(self) -> npt.NDArray[np.int64]:
+        """(n,); -1 for the root."""
+    @property
+    def costs(self) -> npt.NDArray[np.float64]:
+        """Cost-to-come, (n,)."""
+    @property
+    def in_goal(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def edge_poses(self) -> npt.NDArray[np.float32]:
+        """The poses along every edge, one after another, (p, 3)."""
+    @property
+    def edge_offsets(self) -> npt.NDArray[np.int64]:
+        """(n + 1,): node i's edge is ``edge_poses[edge_offsets[i]:edge_offsets[i + 1]]``."""
+    def edge_paths(self) -> list[npt.NDArray[np.float32]]:
+        """The (x, y) polyline of every edge, (k, 2) each (for ``LineCollection``)."""
+    def __len__(self) -> int: ...
+
+class Result:
+    """What a run gave: the solution (replayed and checked), the anytime trace and the tree."""
+
+    @property
+    def solved(self) -> bool: ...
+    @property
+    def cost(self) -> float | None: ...
+    @property
+    def lower_bound(self) -> float: ...
+    @property
+    def cost_over_lower_bound(self) -> float | None: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def nodes(self) -> int: ...
+    @property
+    def propagations(self) -> int: ...
+    @property
+    def plan_secs(self) -> float: ...
+    @property
+    def iterations_per_sec(self) -> float: ...
+    @property
+    def preprocess_secs(self) -> float: ...
+    @property
+    def setup_secs(self) -> float: ...
+    @property
+    def first_solution_secs(self) -> float | None: ...
+    @property
+    def first_solution_iteration(self) -> int | None: ...
+    @property
+    def interrupted(self) -> bool:
+        """Whether Ctrl-C stopped the run."""
+    @property
+    def plan(self) -> Plan | None: ...
+    @property
+    def states(self) -> npt.NDArray[np.float64] | None:
+        """(n, state_dim): the replayed solution, the start first."""
+    @property
+    def poses(self) -> npt.NDArray[np.float64] | None:
+        """(n, 3)."""
+    @property
+    def times(self) -> npt.NDArray[np.float64] | None:
+        """(n,) seconds."""
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def trace(self) -> dict[str, npt.NDArray[Any]]:
+        """``time_secs``, ``iteration``, ``best_cost`` (inf before the first solution), ``nodes``."""
+    @property
+    def tree(self) -> Tree: ...
+    @property
+    def config(self) -> dict[str, Any]:
+        """The run configuration (``tread.plan(config=...)`` takes it back)."""
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def world(self) -> World: ...
+    @property
+    def start(self) -> tuple[float, float, float]: ...
+    @property
+    def goal(self) -> tuple[float, float, float]:
+        """x, y, radius."""
+    @property
+    def safety_margin_m(self) -> float: ...
+    @property
+    def collision_tolerance_m(self) -> float: ...
+    def to_json(self) -> str:
+        """The solution file (``tread plan --out FILE.json``). ``tread.ConfigError`` without a
+        solution."""
+    def write(self, path: _Path) -> None:
+        """``.json`` (the solution file) or ``.csv`` (the states), written atomically."""
+    def record(self, path: _Path) -> None:
+        """The rerun recording (``.rrd``), as ``tread plan --record`` writes it."""
+
+def plan(
+    robot: Robot | str | None = None,
+    world: World | str | None = None,
+    start: _Floats | None = None,
+    goal: _Floats | None = None,
+    *,
+    config: dict[str, Any] | str | None = None,
+    planner: Literal["dirt", "rrt", "sst"] | None = None,
+    expansion: Literal["rlc", "slc", "random"] | None = None,
+    blossom: int | None = None,
+    prune: bool | None = None,
+    goal_bias: float | None = None,
+    delta_bn: float | None = None,
+    delta_s: float | None = None,
+    heuristic: Literal["field", "euclidean"] | None = None,
+    time: float | None = None,
+    iterations: int | None = None,
+    first_solution: bool | None = None,
+    seed: int | None = None,
+    rlc_policy: _Path | None = None,
+    slc_policy: _Path | None = None,
+    policy_dirs: Sequence[_Path] | None = None,
+    first_goal: Literal["informed", "random"] | None = None,
+    first: Literal["rlc", "slc", "random"] | None = None,
+    later: Literal["rlc", "slc", "random"] | None = None,
+    safety_margin: float | None = None,
+    problem: int | None = None,
+    problem_seed: int | None = None,
+) -> Result:
+    """Plans on ``world`` for ``robot`` (default: the scene's robot, else ``first-order``) from
+    ``start`` (x, y, θ; at rest) to the goal disc around ``goal`` (x, y); without them, generated
+    problem ``problem`` (seed ``problem_seed``), or a scene's own start and goal.
+
+    Defaults, as ``tread plan``'s: DIRT with Blossom 5, the learned controller (``rlc``; the
+    shipped policy for built-in robots, else ``rlc_policy`` or one in ``policy_dirs``, default
+    ``training/policies``), the field heuristic, seed 1, and a budget of 1 s when neither
+    ``time`` nor ``iterations`` is given (both: whichever comes first).
+
+    Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
+    no other argument.
+
+    The GIL is released while planning. Ctrl-C stops the run and raises ``KeyboardInterrupt``
+    whose ``result`` attribute holds what was found. Raises ``tread.ConfigError`` (bad values),
+    ``FileNotFoundError``, ``tread.RobotError``, ``tread.WorldError`` (e.g. a start in
+    collision), ``tread.PolicyError`` (e.g. a card for another robot), with the command line's
+    messages.
+    """
+
+def propagate(
+    robot: Robot | str,
+    plan: Plan,
+    start: _Floats,
+    world: World | None = None,
+    safety_margin: float | None = None,
+) -> Propagation:
+    """Propagates ``plan`` from ``start`` (a pose x, y, θ with the robot at rest, or a whole
+    state) with the propagator the planner uses; with a ``world``, checks the motion in it as the
+    planner checks edges."""
+
+def record(result: Result, path: _Path) -> None:
+    """Writes ``result``'s rerun recording (``.rrd``), as ``tread plan --record`` does."""

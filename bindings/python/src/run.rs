@@ -1,0 +1,744 @@
+//! `plan`, `Result`, `Tree` and `record`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use tread::plan::{EventLog, NodeId, Observer, Tree};
+use tread::{
+    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
+    RunOutput, Setup, WorldSpec,
+};
+
+use crate::convert;
+use crate::errors;
+use crate::objects::{json_to_py, parse_world, pose3, require_file, robot_arg, PyPlan, PyRobot, PyWorld};
+
+/// How often the planner's thread lets Python handle signals (Ctrl-C).
+const SIGNAL_CHECK: Duration = Duration::from_millis(50);
+
+/// What a Python run observes: the events (for a recording made afterwards) and Python's
+/// signals, checked with the GIL taken back every [`SIGNAL_CHECK`].
+struct PyObserver {
+    events: EventLog,
+    cancel: Arc<AtomicBool>,
+    last_check: Instant,
+    interrupt: Option<PyErr>,
+}
+
+impl Observer for PyObserver {
+    fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
+        self.events.node_added(tree, node, iteration);
+    }
+    fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
+        self.events.solution_improved(tree, node, cost, iteration);
+    }
+    fn iteration_done(&mut self, _iteration: u64, _nodes: usize) {
+        if self.interrupt.is_some() || self.last_check.elapsed() < SIGNAL_CHECK {
+            return;
+        }
+        self.last_check = Instant::now();
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            self.interrupt = Some(e);
+            self.cancel.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+fn controller(py: Python<'_>, s: Option<&str>, what: &str) -> PyResult<Option<ControllerSpec>> {
+    Ok(match s {
+        None => None,
+        Some("rlc") => Some(ControllerSpec::Rlc),
+        Some("slc") => Some(ControllerSpec::Slc),
+        Some("random") => Some(ControllerSpec::Random),
+        Some(other) => return Err(errors::config(py, what, format!("is rlc, slc or random, not {other:?}"))),
+    })
+}
+
+/// The keyword arguments of `plan`, as given (`None`: not given).
+struct PlanArgs<'a, 'py> {
+    robot: Option<&'a Bound<'py, PyAny>>,
+    world: Option<&'a Bound<'py, PyAny>>,
+    start: Option<&'a Bound<'py, PyAny>>,
+    goal: Option<&'a Bound<'py, PyAny>>,
+    planner: Option<&'a str>,
+    expansion: Option<&'a str>,
+    blossom: Option<usize>,
+    prune: Option<bool>,
+    goal_bias: Option<f64>,
+    delta_bn: Option<f64>,
+    delta_s: Option<f64>,
+    heuristic: Option<&'a str>,
+    time: Option<f64>,
+    iterations: Option<u64>,
+    first_solution: Option<bool>,
+    seed: Option<u64>,
+    rlc_policy: Option<PathBuf>,
+    slc_policy: Option<PathBuf>,
+    policy_dirs: Option<Vec<PathBuf>>,
+    first_goal: Option<&'a str>,
+    first: Option<&'a str>,
+    later: Option<&'a str>,
+    safety_margin: Option<f64>,
+    problem: Option<usize>,
+    problem_seed: Option<u64>,
+}
+
+impl PlanArgs<'_, '_> {
+    /// Whether any argument besides `config` was given.
+    fn any(&self) -> bool {
+        self.robot.is_some()
+            || self.world.is_some()
+            || self.start.is_some()
+            || self.goal.is_some()
+            || self.planner.is_some()
+            || self.expansion.is_some()
+            || self.blossom.is_some()
+            || self.prune.is_some()
+            || self.goal_bias.is_some()
+            || self.delta_bn.is_some()
+            || self.delta_s.is_some()
+            || self.heuristic.is_some()
+            || self.time.is_some()
+            || self.iterations.is_some()
+            || self.first_solution.is_some()
+            || self.seed.is_some()
+            || self.rlc_policy.is_some()
+            || self.slc_policy.is_some()
+            || self.policy_dirs.is_some()
+            || self.first_goal.is_some()
+            || self.first.is_some()
+            || self.later.is_some()
+            || self.safety_margin.is_some()
+            || self.problem.is_some()
+            || self.problem_seed.is_some()
+    }
+
+    /// The run configuration they describe, as `tread plan`'s flags would make it.
+    fn run_config(&self, py: Python<'_>) -> PyResult<RunConfig> {
+        let robot = self.robot.map(|r| robot_arg(py, r)).transpose()?.filter(|r| !r.of_scene).map(|r| r.spec);
+        let world = match self.world {
+            None => return Err(errors::config(py, "world", "is missing: give a tread.World (or config=...)")),
+            Some(w) => match w.cast::<PyWorld>() {
+                Ok(w) => w.get().spec.clone(),
+                Err(_) => {
+                    let s: String = w.extract().map_err(|_| {
+                        errors::config(py, "world", "must be a tread.World or a world string such as \"city:1\"")
+                    })?;
+                    parse_world(py, &s, 1.0)?
+                }
+            },
+        };
+        let is_scene = matches!(world, WorldSpec::Scene { .. });
+        let problem = self.problem.unwrap_or(0);
+        let query = match (self.start, self.goal) {
+            (Some(s), Some(g)) => {
+                let s = pose3(py, s, "start")?;
+                let g = convert::vector(py, g, "goal")?;
+                if g.len() != 2 {
+                    return Err(errors::config(py, "goal", format!("has {} numbers; a goal is x, y", g.len())));
+                }
+                Some(Query::Given { start: [s.x, s.y, s.theta], goal: [g[0], g[1]] })
+            }
+            (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
+            (None, None) => Some(Query::Generated { index: problem, seed: self.problem_seed.unwrap_or(1) }),
+            _ => return Err(errors::config(py, "start", "and goal go together: give both or neither")),
+        };
+        let planner_name = self.planner.unwrap_or("dirt");
+        let mut planner = PlannerConfig::from_name(planner_name).map_err(|e| errors::to_py(py, e))?;
+        let misplaced =
+            |name: &str| errors::config(py, name, format!("is not a parameter of the {planner_name} planner"));
+        match &mut planner {
+            PlannerConfig::Dirt { blossom, prune } => {
+                if let Some(b) = self.blossom {
+                    *blossom = b;
+                }
+                if let Some(p) = self.prune {
+                    *prune = p;
+                }
+                for (name, given) in
+                    [("goal_bias", self.goal_bias), ("delta_bn", self.delta_bn), ("delta_s", self.delta_s)]
+                {
+                    if given.is_some() {
+                        return Err(misplaced(name));
+                    }
+                }
+            }
+            PlannerConfig::Rrt { goal_bias } => {
+                if let Some(g) = self.goal_bias {
+                    *goal_bias = g;
+                }
+                if self.blossom.is_some() || self.prune.is_some() || self.delta_bn.is_some() || self.delta_s.is_some() {
+                    return Err(misplaced("blossom, prune, delta_bn or delta_s"));
+                }
+            }
+            PlannerConfig::Sst { delta_bn, delta_s } => {
+                *delta_bn = self.delta_bn;
+                *delta_s = self.delta_s;
+                if self.blossom.is_some() || self.prune.is_some() || self.goal_bias.is_some() {
+                    return Err(misplaced("blossom, prune or goal_bias"));
+                }
+            }
+        }
+        let first_goal = match self.first_goal {
+            None => None,
+            Some("informed") => Some(FirstGoal::Informed),
+            Some("random") => Some(FirstGoal::Random),
+            Some(other) => {
+                return Err(errors::config(py, "first_goal", format!("is informed or random, not {other:?}")))
+            }
+        };
+        for card in [&self.rlc_policy, &self.slc_policy].into_iter().flatten() {
+            require_file("policy card", &card.to_string_lossy())?;
+        }
+        let expansion = ExpansionSpec {
+            kind: ExpansionKind::from_name(self.expansion.unwrap_or("rlc")).map_err(|e| errors::to_py(py, e))?,
+            first_goal,
+            first: controller(py, self.first, "first")?,
+            later: controller(py, self.later, "later")?,
+            rlc_policy: self.rlc_policy.clone(),
+            slc_policy: self.slc_policy.clone(),
+            // what scripts/train writes, as the command line searches it
+            policy_dirs: self.policy_dirs.clone().unwrap_or_else(|| vec![PathBuf::from("training/policies")]),
+        };
+        let mut budget = Budget {
+            iterations: self.iterations,
+            time_secs: self.time,
+            first_solution: self.first_solution.unwrap_or(false),
+        };
+        if budget.iterations.is_none() && budget.time_secs.is_none() {
+            budget.time_secs = Some(1.0);
+        }
+        Ok(RunConfig {
+            robot,
+            world,
+            query,
+            planner,
+            expansion,
+            heuristic: Heuristic::from_name(self.heuristic.unwrap_or("field")).map_err(|e| errors::to_py(py, e))?,
+            budget,
+            seed: self.seed.unwrap_or(1),
+            safety_margin_m: self.safety_margin,
+        })
+    }
+}
+
+/// A configuration given as a dict (a run configuration's tables), or TOML or JSON text.
+fn config_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<RunConfig> {
+    let text: String = if obj.is_instance_of::<PyDict>() {
+        py.import("json")?.call_method1("dumps", (obj,))?.extract()?
+    } else if obj.is_instance_of::<PyString>() {
+        obj.extract()?
+    } else {
+        return Err(errors::config(py, "config", "must be a dict or TOML/JSON text (a tread::RunConfig)"));
+    };
+    RunConfig::parse(&text).map_err(|e| errors::to_py(py, e))
+}
+
+/// Raises `FileNotFoundError` for a file the configuration names that is not there.
+fn check_files(cfg: &RunConfig) -> PyResult<()> {
+    match &cfg.world {
+        WorldSpec::Map { path, .. } => require_file("world", &path.to_string_lossy())?,
+        WorldSpec::CostMap { path, .. } => {
+            let name = path.to_string_lossy();
+            if !tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {
+                require_file("world", &name)?;
+            }
+        }
+        _ => {}
+    }
+    if let Some(r) = &cfg.robot {
+        if tread::systems::builtin::robot(r).is_none() {
+            require_file("robot", r)?;
+        }
+    }
+    if let Some(Query::File { path, .. }) = &cfg.query {
+        require_file("query", &path.to_string_lossy())?;
+    }
+    for card in [&cfg.expansion.rlc_policy, &cfg.expansion.slc_policy].into_iter().flatten() {
+        require_file("policy card", &card.to_string_lossy())?;
+    }
+    Ok(())
+}
+
+/// Plans: sets the run up (robot, world, query, field, bounds, policies) and runs it with the
+/// GIL released. See the stub (`tread/_tread.pyi`) for the arguments.
+#[pyfunction]
+#[pyo3(signature = (
+    robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
+    blossom=None, prune=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
+    iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
+    first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn plan<'py>(
+    py: Python<'py>,
+    robot: Option<&Bound<'py, PyAny>>,
+    world: Option<&Bound<'py, PyAny>>,
+    start: Option<&Bound<'py, PyAny>>,
+    goal: Option<&Bound<'py, PyAny>>,
+    config: Option<&Bound<'py, PyAny>>,
+    planner: Option<&str>,
+    expansion: Option<&str>,
+    blossom: Option<usize>,
+    prune: Option<bool>,
+    goal_bias: Option<f64>,
+    delta_bn: Option<f64>,
+    delta_s: Option<f64>,
+    heuristic: Option<&str>,
+    time: Option<f64>,
+    iterations: Option<u64>,
+    first_solution: Option<bool>,
+    seed: Option<u64>,
+    rlc_policy: Option<PathBuf>,
+    slc_policy: Option<PathBuf>,
+    policy_dirs: Option<Vec<PathBuf>>,
+    first_goal: Option<&str>,
+    first: Option<&str>,
+    later: Option<&str>,
+    safety_margin: Option<f64>,
+    problem: Option<usize>,
+    problem_seed: Option<u64>,
+) -> PyResult<PyResult_> {
+    let args = PlanArgs {
+        robot,
+        world,
+        start,
+        goal,
+        planner,
+        expansion,
+        blossom,
+        prune,
+        goal_bias,
+        delta_bn,
+        delta_s,
+        heuristic,
+        time,
+        iterations,
+        first_solution,
+        seed,
+        rlc_policy,
+        slc_policy,
+        policy_dirs,
+        first_goal,
+        first,
+        later,
+        safety_margin,
+        problem,
+        problem_seed,
+    };
+    let cfg = match config {
+        Some(c) if args.any() => {
+            let _ = c;
+            return Err(errors::config(py, "config", "is given with other arguments: give one or the other"));
+        }
+        Some(c) => config_arg(py, c)?,
+        None => args.run_config(py)?,
+    };
+    cfg.validate().map_err(|e| errors::to_py(py, e))?;
+    check_files(&cfg)?;
+    run_config(py, cfg)
+}
+
+/// Sets up and runs `cfg` with the GIL released.
+fn run_config(py: Python<'_>, cfg: RunConfig) -> PyResult<PyResult_> {
+    let t0 = Instant::now();
+    let setup = py.detach(|| Setup::new(cfg)).map_err(|e| errors::to_py(py, e))?;
+    let setup_secs = t0.elapsed().as_secs_f64();
+    let cancel = Arc::new(AtomicBool::new(false));
+    let mut obs =
+        PyObserver { events: EventLog::default(), cancel: cancel.clone(), last_check: Instant::now(), interrupt: None };
+    let out = py
+        .detach(|| setup.run_config(setup.config(), &mut obs, Some(cancel.clone())))
+        .map_err(|e| errors::to_py(py, e))?;
+    let result =
+        PyResult_ { setup: Arc::new(setup), out, events: obs.events, interrupted: obs.interrupt.is_some(), setup_secs };
+    match obs.interrupt {
+        None => Ok(result),
+        Some(e) => {
+            // the run stopped at the signal and kept what it found: hand it over with the
+            // exception
+            let r = Bound::new(py, result)?;
+            e.value(py).setattr("result", r)?;
+            Err(e)
+        }
+    }
+}
+
+/// What a run gave: the solution (replayed and checked), the anytime trace, the tree.
+#[pyclass(name = "Result", module = "tread", frozen)]
+pub struct PyResult_ {
+    setup: Arc<Setup>,
+    out: RunOutput,
+    events: EventLog,
+    interrupted: bool,
+    setup_secs: f64,
+}
+
+#[pymethods]
+impl PyResult_ {
+    /// Whether a solution was found.
+    #[getter]
+    fn solved(&self) -> bool {
+        self.out.solution.is_some()
+    }
+
+    /// The solution's cost (s on obstacle maps, ∫ exp(K·c_tv) dt on cost maps), or `None`.
+    #[getter]
+    fn cost(&self) -> Option<f64> {
+        self.out.solution.as_ref().map(|s| s.cost)
+    }
+
+    /// The problem's lower bound on any solution's cost.
+    #[getter]
+    fn lower_bound(&self) -> f64 {
+        self.out.lower_bound
+    }
+
+    /// Cost over the lower bound, or `None`.
+    #[getter]
+    fn cost_over_lower_bound(&self) -> Option<f64> {
+        self.out.solution.as_ref().map(|s| s.cost_over_lower_bound)
+    }
+
+    /// Iterations done.
+    #[getter]
+    fn iterations(&self) -> u64 {
+        self.out.outcome.iterations
+    }
+
+    /// Tree nodes.
+    #[getter]
+    fn nodes(&self) -> usize {
+        self.out.outcome.tree.len()
+    }
+
+    /// Propagations made (edges tried).
+    #[getter]
+    fn propagations(&self) -> u64 {
+        self.out.outcome.propagations
+    }
+
+    /// Seconds of planning.
+    #[getter]
+    fn plan_secs(&self) -> f64 {
+        self.out.outcome.elapsed_secs
+    }
+
+    /// Iterations per second of planning.
+    #[getter]
+    fn iterations_per_sec(&self) -> f64 {
+        self.out.outcome.iterations as f64 / self.out.outcome.elapsed_secs.max(1e-9)
+    }
+
+    /// Seconds spent on the field and the lower bound (part of `setup_secs`).
+    #[getter]
+    fn preprocess_secs(&self) -> f64 {
+        self.setup.preprocess_secs()
+    }
+
+    /// Seconds the set-up took (loading, field, bounds, policies).
+    #[getter]
+    fn setup_secs(&self) -> f64 {
+        self.setup_secs
+    }
+
+    /// Seconds to the first solution, or `None`.
+    #[getter]
+    fn first_solution_secs(&self) -> Option<f64> {
+        self.out.outcome.first_solution().map(|f| f.time_secs)
+    }
+
+    /// Iteration of the first solution, or `None`.
+    #[getter]
+    fn first_solution_iteration(&self) -> Option<u64> {
+        self.out.outcome.first_solution().map(|f| f.iteration)
+    }
+
+    /// Whether Ctrl-C stopped the run (the result then holds what it had found).
+    #[getter]
+    fn interrupted(&self) -> bool {
+        self.interrupted
+    }
+
+    /// The solution's plan (controls and durations), or `None`.
+    #[getter]
+    fn plan(&self) -> Option<PyPlan> {
+        let dt = self.setup.robot().system.step_secs();
+        self.out.solution.as_ref().map(|s| PyPlan { plan: s.plan.clone(), step_secs: Some(dt) })
+    }
+
+    /// The state at every planner step of the replayed solution, the start first,
+    /// (n, state_dim); `None` without a solution.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.out.solution.as_ref().map(|s| {
+            let t = &s.trajectory;
+            convert::array2(py, t.as_flat().to_vec(), t.len(), t.dim())
+        })
+    }
+
+    /// The workspace pose (x, y, θ) of every state of the solution, (n, 3); `None` without one.
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        let sys = &*self.setup.robot().system;
+        self.out.solution.as_ref().map(|s| {
+            let data: Vec<f64> = s
+                .trajectory
+                .states()
+                .flat_map(|st| {
+                    let p = sys.pose(st);
+                    [p.x, p.y, p.theta]
+                })
+                .collect();
+            convert::array2(py, data, s.trajectory.len(), 3)
+        })
+    }
+
+    /// The time (s) of every state of the solution, (n,); `None` without one.
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.out.solution.as_ref().map(|s| {
+            let dt = s.trajectory.step_secs();
+            convert::array1(py, (0..s.trajectory.len()).map(|i| i as f64 * dt).collect())
+        })
+    }
+
+    /// The names of a state's numbers.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.setup.robot().system.state_names()
+    }
+
+    /// The anytime trace: a dict of equal-length arrays `time_secs`, `iteration`, `best_cost`
+    /// (inf before the first solution) and `nodes`, a row per improvement and one at the end.
+    #[getter]
+    fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = &self.out.outcome.trace;
+        let d = PyDict::new(py);
+        d.set_item("time_secs", convert::array1(py, t.iter().map(|r| r.time_secs).collect()))?;
+        d.set_item("iteration", convert::array1(py, t.iter().map(|r| r.iteration).collect()))?;
+        d.set_item("best_cost", convert::array1(py, t.iter().map(|r| r.best_cost).collect()))?;
+        d.set_item("nodes", convert::array1(py, t.iter().map(|r| r.nodes as u64).collect()))?;
+        Ok(d)
+    }
+
+    /// The search tree, as arrays.
+    #[getter]
+    fn tree(&self, py: Python<'_>) -> PyResult<PyTree> {
+        PyTree::new(py, &self.out.outcome.tree)
+    }
+
+    /// The run configuration that ran, as a dict (`tread::RunConfig`; `tread.plan(config=...)`
+    /// takes it back).
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &serde_json::to_string(&self.out.config).expect("a run config serialises"))
+    }
+
+    /// The robot.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        let cfg = self.setup.config();
+        let r = self.setup.robot();
+        PyRobot {
+            spec: cfg.robot.clone().unwrap_or_else(|| r.origin.clone()),
+            robot: r.clone(),
+            of_scene: cfg.robot.is_none() && self.setup.world().scene.is_some(),
+        }
+    }
+
+    /// The world.
+    #[getter]
+    fn world(&self) -> PyWorld {
+        PyWorld { spec: self.setup.config().world.clone() }
+    }
+
+    /// The start pose (x, y, θ).
+    #[getter]
+    fn start(&self) -> (f64, f64, f64) {
+        let p = self.setup.start_pose();
+        (p.x, p.y, p.theta)
+    }
+
+    /// The goal disc (x, y, radius in m).
+    #[getter]
+    fn goal(&self) -> (f64, f64, f64) {
+        let g = self.setup.problem().goal;
+        (g.x, g.y, g.radius_m)
+    }
+
+    /// The safety margin (m) the collision check kept.
+    #[getter]
+    fn safety_margin_m(&self) -> f64 {
+        self.setup.world().checker.safety_margin_m()
+    }
+
+    /// The collision check's tolerance (m).
+    #[getter]
+    fn collision_tolerance_m(&self) -> f64 {
+        self.setup.world().checker.tolerance_m()
+    }
+
+    /// The solution as JSON, in the format of `tread plan --out FILE.json` (replayable with
+    /// `tread propagate --plan-file`). Raises `ValueError` without a solution.
+    fn to_json(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(self.solution_file(py)?.to_json())
+    }
+
+    /// Writes the solution as `tread plan --out` does: `.json` (the solution file) or `.csv`
+    /// (the states), atomically. Raises `ValueError` without a solution.
+    fn write(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let f = self.solution_file(py)?;
+        let r = match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => f.write_json(&path),
+            Some("csv") => f.write_states_csv(&path),
+            _ => {
+                return Err(errors::config(
+                    py,
+                    "path",
+                    format!("{}: the solution is written as .json or .csv", path.display()),
+                ))
+            }
+        };
+        r.map_err(|e| errors::to_py(py, e))
+    }
+
+    /// Writes the run's rerun recording (`.rrd`), as `tread plan --record` does.
+    fn record(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        record_result(py, self, &path)
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.out.solution {
+            Some(s) => format!(
+                "tread.Result(solved, cost {:.3}, {:.3} x the lower bound, {} iterations, {} nodes)",
+                s.cost,
+                s.cost_over_lower_bound,
+                self.out.outcome.iterations,
+                self.out.outcome.tree.len()
+            ),
+            None => format!(
+                "tread.Result(not solved, {} iterations, {} nodes)",
+                self.out.outcome.iterations,
+                self.out.outcome.tree.len()
+            ),
+        }
+    }
+}
+
+impl PyResult_ {
+    fn solution_file(&self, py: Python<'_>) -> PyResult<tread::SolutionFile> {
+        self.out
+            .solution_file(&self.setup)
+            .ok_or_else(|| errors::config(py, "result", "holds no solution (the run found none within its budget)"))
+    }
+}
+
+/// A search tree as arrays, for plotting and analysis.
+#[pyclass(name = "Tree", module = "tread", frozen)]
+pub struct PyTree {
+    #[pyo3(get)]
+    /// The state of every node, (n, state_dim).
+    states: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    /// The workspace pose (x, y, θ) of every node, (n, 3).
+    poses: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    /// The parent of every node, (n,) int64; -1 for the root.
+    parents: Py<PyArray1<i64>>,
+    #[pyo3(get)]
+    /// The cost-to-come of every node, (n,).
+    costs: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    /// Whether each node is in the goal region, (n,) bool.
+    in_goal: Py<PyArray1<bool>>,
+    #[pyo3(get)]
+    /// The poses (x, y, θ, float32) along every edge, one after another, (p, 3).
+    edge_poses: Py<PyArray2<f32>>,
+    #[pyo3(get)]
+    /// Where each node's edge lies in `edge_poses`: node i's edge is rows
+    /// `edge_offsets[i]:edge_offsets[i + 1]` (empty for the root), (n + 1,) int64.
+    edge_offsets: Py<PyArray1<i64>>,
+}
+
+impl PyTree {
+    fn new(py: Python<'_>, tree: &Tree) -> PyResult<PyTree> {
+        let n = tree.len();
+        let dim = tree.nodes().next().map_or(0, |(id, _)| tree.state(id).len());
+        let mut states = Vec::with_capacity(n * dim);
+        let mut poses = Vec::with_capacity(n * 3);
+        let mut parents = Vec::with_capacity(n);
+        let mut costs = Vec::with_capacity(n);
+        let mut in_goal = Vec::with_capacity(n);
+        let mut edge = Vec::new();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0i64);
+        for (id, node) in tree.nodes() {
+            states.extend_from_slice(tree.state(id));
+            poses.extend([node.pose.x, node.pose.y, node.pose.theta]);
+            parents.push(node.parent.map_or(-1, |p| i64::from(p.0)));
+            costs.push(node.g);
+            in_goal.push(node.in_goal);
+            for p in tree.edge_poses(id) {
+                edge.extend_from_slice(p);
+            }
+            offsets.push((edge.len() / 3) as i64);
+        }
+        let p = edge.len() / 3;
+        Ok(PyTree {
+            states: convert::array2(py, states, n, dim).unbind(),
+            poses: convert::array2(py, poses, n, 3).unbind(),
+            parents: convert::array1(py, parents).unbind(),
+            costs: convert::array1(py, costs).unbind(),
+            in_goal: convert::array1(py, in_goal).unbind(),
+            edge_poses: convert::array2_f32(py, edge, p, 3).unbind(),
+            edge_offsets: convert::array1(py, offsets).unbind(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyTree {
+    /// The (x, y) polyline of every edge, a list of (k, 2) float32 arrays (what
+    /// `matplotlib.collections.LineCollection` takes).
+    fn edge_paths<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let poses = self.edge_poses.bind(py).readonly();
+        let poses = poses.as_array();
+        let offsets = self.edge_offsets.bind(py).readonly();
+        let offsets = offsets.as_slice()?;
+        let list = PyList::empty(py);
+        for w in offsets.windows(2) {
+            let (a, b) = (w[0] as usize, w[1] as usize);
+            if b > a {
+                let xy: Vec<f32> = (a..b).flat_map(|i| [poses[[i, 0]], poses[[i, 1]]]).collect();
+                list.append(convert::array2_f32(py, xy, b - a, 2))?;
+            }
+        }
+        Ok(list)
+    }
+
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.parents.bind(py).len()
+    }
+}
+
+fn record_result(py: Python<'_>, r: &PyResult_, path: &std::path::Path) -> PyResult<()> {
+    py.detach(|| -> Result<(), tread_rerun::RecordError> {
+        let mut rec = tread_rerun::Recorder::create(path)?;
+        rec.log_run(&r.setup, &r.out, &r.events)?;
+        rec.finish()
+    })
+    .map_err(|e| errors::record_to_py(py, e))
+}
+
+/// Writes `result`'s rerun recording (`.rrd`) to `path`: the same recording as
+/// `tread plan --record` writes for the same run.
+#[pyfunction]
+pub fn record(py: Python<'_>, result: &PyResult_, path: PathBuf) -> PyResult<()> {
+    record_result(py, result, &path)
+}

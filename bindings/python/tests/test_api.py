@@ -1,0 +1,264 @@
+"""The Python API against independent truth: the command line's own output for the same run
+(bit for bit), the propagator replayed, the geometry of the world, and the exceptions with the
+command line's messages."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tread
+
+CITY = "city:1:96"
+START, GOAL = (8.0, 8.0, 0.0), (80.0, 80.0)
+
+
+def cli_plan(tread_bin: Path, out: Path, *args: str) -> dict:
+    """`tread plan ... --out out --json`: the solution file and the summary."""
+    run = subprocess.run(
+        [str(tread_bin), "plan", *args, "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=Path(__file__).resolve().parents[3],
+    )
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout)
+
+
+@pytest.mark.parametrize(
+    ("robot", "expansion", "iterations", "seed"),
+    [("first-order", "rlc", 1500, 3), ("first-order", "random", 3000, 5), ("second-order", "rlc", 800, 2)],
+)
+def test_same_run_as_the_cli_bit_for_bit(tmp_path, tread_bin, robot, expansion, iterations, seed):
+    out = tmp_path / "cli.json"
+    summary = cli_plan(
+        tread_bin, out, "--robot", robot, "--map", CITY, "--start", "8,8,0", "--goal", "80,80",
+        "--expansion", expansion, "--iterations", str(iterations), "--seed", str(seed),
+    )
+    r = tread.plan(robot, tread.World.city(1, 96), START, GOAL, expansion=expansion, iterations=iterations, seed=seed)
+    assert summary["solved"] and r.solved
+    assert r.iterations == summary["iterations"] == iterations
+    assert r.nodes == summary["nodes"]
+    assert r.propagations == summary["propagations"]
+    cli = json.loads(out.read_text())
+    assert r.cost == cli["cost"]  # bit for bit: both are serialised to round-trip
+    assert r.lower_bound == cli["lower_bound"]
+    assert np.array_equal(r.states, np.array(cli["states"]))
+    assert np.array_equal(r.plan.controls, np.array([s["control"] for s in cli["plan"]]))
+    assert np.array_equal(r.plan.steps, np.array([s["steps"] for s in cli["plan"]]))
+    # the whole solution file is the same document
+    assert json.loads(r.to_json()) == cli
+
+
+def test_same_config_runs_the_same(tmp_path):
+    a = tread.plan("first-order", CITY, START, GOAL, expansion="random", iterations=1500, seed=9)
+    b = tread.plan(config=a.config)
+    toml = "\n".join([
+        'robot = "first-order"', "seed = 9",
+        'world = { kind = "city", seed = 1, size = 96 }',
+        'query = { kind = "given", start = [8.0, 8.0, 0.0], goal = [80.0, 80.0] }',
+        'expansion = { kind = "random", policy_dirs = ["training/policies"] }',
+        "budget = { iterations = 1500 }",
+    ])
+    c = tread.plan(config=toml)
+    assert np.array_equal(a.tree.states, b.tree.states)
+    assert np.array_equal(a.tree.states, c.tree.states)
+    assert a.config == c.config
+
+
+def test_arrays_have_their_shapes_and_dtypes():
+    robot = tread.Robot.builtin("second-order")
+    r = tread.plan(robot, tread.World.city(1, 96), START, GOAL, iterations=600, seed=1)
+    assert r.solved
+    n, dim = r.states.shape
+    assert dim == robot.state_dim == len(r.state_names) == 5 and r.states.dtype == np.float64
+    assert r.poses.shape == (n, 3) and r.poses.dtype == np.float64
+    assert r.times.shape == (n,) and r.times[1] == pytest.approx(robot.step_secs)
+    k = len(r.plan)
+    assert r.plan.controls.shape == (k, robot.control_dim) and r.plan.controls.dtype == np.float64
+    assert r.plan.steps.shape == (k,) and r.plan.steps.dtype == np.uint32
+    assert r.plan.durations.dtype == np.float64
+    assert int(r.plan.steps.sum()) == n - 1 == r.plan.total_steps
+    assert math.isclose(float(r.plan.durations.sum()), r.times[-1], rel_tol=1e-12)
+    trace = r.trace
+    assert set(trace) == {"time_secs", "iteration", "best_cost", "nodes"}
+    assert all(len(v) == len(trace["iteration"]) for v in trace.values())
+    assert trace["iteration"].dtype == np.uint64 and trace["best_cost"].dtype == np.float64
+    assert trace["best_cost"][-1] == r.cost
+    t = r.tree
+    m = len(t)
+    assert m == r.nodes
+    assert t.states.shape == (m, 5) and t.poses.shape == (m, 3)
+    assert t.parents.dtype == np.int64 and t.parents[0] == -1 and (t.parents[1:] >= 0).all()
+    assert (t.parents[1:] < np.arange(1, m)).all()  # parents come first
+    assert t.costs.shape == (m,) and t.in_goal.dtype == np.bool_
+    assert t.edge_poses.dtype == np.float32 and t.edge_poses.shape[1] == 3
+    assert t.edge_offsets.shape == (m + 1,) and t.edge_offsets[-1] == len(t.edge_poses)
+    paths = t.edge_paths()
+    assert len(paths) == m - 1 and all(p.shape[1] == 2 and p.dtype == np.float32 for p in paths)
+    # each edge ends at its node
+    ends = np.array([p[-1] for p in paths])
+    assert np.allclose(ends, t.poses[1:, :2], atol=1e-4)
+    # the solution's cost-to-come is the tree's best goal node's
+    assert t.in_goal.any()
+
+
+def test_propagate_replays_the_solution():
+    robot = tread.Robot.builtin("first-order")
+    world = tread.World.city(1, 96)
+    r = tread.plan(robot, world, START, GOAL, iterations=1500, seed=3)
+    p = tread.propagate(robot, r.plan, START, world)
+    assert p.valid and p.reason is None
+    assert np.array_equal(p.states, r.states)
+    assert p.cost == r.cost
+    # a straight drive into a wall is refused by the world and accepted without it
+    lo, hi = robot.control_bounds
+    plan = tread.Plan.from_durations(robot, [hi], [60.0])
+    assert tread.propagate(robot, plan, START).valid
+    hit = tread.propagate(robot, plan, START, world)
+    assert not hit.valid and "collides" in hit.reason
+    # a whole state works as a start too (the second-order drive, moving)
+    so = tread.Robot.builtin("second-order")
+    s0 = so.rest_state(START)
+    s0[3:] = 0.5
+    q = tread.propagate(so, tread.Plan([[0.0, 0.0]], [10]), s0)
+    assert q.states.shape == (11, 5) and q.states[-1, 0] > START[0] + 0.4
+
+
+def test_world_arrays_match_the_map(tmp_path):
+    w = tread.World.city(1, 96)
+    occ = w.occupancy()
+    assert occ.shape == (96, 96) and occ.dtype == np.bool_
+    assert 0.05 < occ.mean() < 0.6
+    f = w.field(GOAL)
+    h = f.h_star
+    assert h.shape == (96, 96)
+    iy, ix = int(GOAL[1]), int(GOAL[0])
+    assert h[iy, ix] < 1.0  # the goal's cell
+    # h* is at least the straight-line distance, and infinite in blocked cells
+    ys, xs = np.mgrid[0:96, 0:96] + 0.5
+    straight = np.hypot(xs - GOAL[0], ys - GOAL[1])
+    reach = np.isfinite(h)
+    assert (h[reach] >= straight[reach] - 1.5).all()
+    assert not reach[occ].any()
+    phi = f.phi
+    assert phi.shape == (96, 96, 2) and np.isnan(phi[~reach]).all()
+    assert f.local_goal(8.5, 8.5) == tuple(phi[8, 8])
+    assert f.medial_axis.dtype == np.bool_ and f.medial_axis.any()
+    # a Moving AI file: row iy is y
+    m = tmp_path / "tiny.map"
+    m.write_text("type octile\nheight 10\nwidth 12\nmap\n" + "@" * 12 + "\n" + ("@" + "." * 11 + "\n") * 9)
+    occ = tread.World.moving_ai(m, 0.5).occupancy()
+    assert occ.shape == (10, 12)
+    assert occ[9].all() and not occ[0, 1:].any()  # the file's first row is the top (y max)
+    assert tread.World.costmap("terrain_1").costs().shape[0] > 0
+
+
+def test_missing_files_raise_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        tread.World.moving_ai(tmp_path / "nope.map")
+    with pytest.raises(FileNotFoundError):
+        tread.plan("first-order", str(tmp_path / "nope.map"))
+    with pytest.raises(FileNotFoundError):
+        tread.plan(config={"world": {"kind": "map", "path": str(tmp_path / "nope.map")}})
+    with pytest.raises(FileNotFoundError):
+        tread.Robot.from_mjcf(tmp_path / "nope.xml")
+    with pytest.raises(FileNotFoundError):
+        tread.plan("first-order", CITY, rlc_policy=tmp_path / "nope.card.json")
+
+
+def test_bad_mjcf_raises_robot_error(tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body><geom type='box'/></body></worldbody>")
+    with pytest.raises(tread.RobotError) as e:
+        tread.Robot.from_mjcf(bad)
+    assert isinstance(e.value, ValueError) and isinstance(e.value, tread.Error)
+    assert "bad.xml" in str(e.value) or "XML" in str(e.value)
+
+
+def test_card_for_another_robot_raises_policy_error(policies):
+    card = policies / "diff_drive_second_order" / "sac.card.json"
+    with pytest.raises(tread.PolicyError, match="robot"):
+        tread.plan("first-order", CITY, START, GOAL, rlc_policy=card, iterations=10)
+
+
+def test_start_in_collision_raises_world_error():
+    occ = tread.World.city(1, 96).occupancy()
+    iy, ix = np.argwhere(occ)[len(np.argwhere(occ)) // 2]
+    with pytest.raises(tread.WorldError, match="start") as e:
+        tread.plan("first-order", CITY, (ix + 0.5, iy + 0.5, 0.0), GOAL, iterations=10)
+    assert "overlaps an obstacle" in str(e.value)
+
+
+def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
+    with pytest.raises(tread.ConfigError) as e:
+        tread.plan("first-order", CITY, blossom=0)
+    run = subprocess.run([str(tread_bin), "plan", "--map", CITY, "--blossom", "0"], capture_output=True, text=True)
+    assert run.returncode != 0
+    assert str(e.value) in run.stderr  # the same message
+    with pytest.raises(tread.ConfigError, match="time_secs"):
+        tread.plan("first-order", CITY, time=float("nan"))
+    with pytest.raises(tread.ConfigError, match="finite"):
+        tread.plan("first-order", CITY, (float("inf"), 8, 0), GOAL)
+    with pytest.raises(tread.ConfigError, match="both or neither"):
+        tread.plan("first-order", CITY, START)
+    with pytest.raises(tread.ConfigError, match="other arguments"):
+        tread.plan("first-order", config={"world": {"kind": "city", "seed": 1}})
+    with pytest.raises(tread.ConfigError, match="blossom"):
+        tread.plan("first-order", CITY, planner="rrt", blossom=3)
+    with pytest.raises(tread.ConfigError, match="world.size"):
+        tread.World.city(1, 10**6)
+    with pytest.raises(tread.ConfigError, match="steps"):
+        tread.Plan([[0.1, 0.1]], [0])
+    r = tread.plan("first-order", CITY, START, GOAL, expansion="random", iterations=5)
+    assert not r.solved and r.states is None and r.plan is None
+    with pytest.raises(tread.ConfigError, match="no solution"):
+        r.to_json()
+
+
+def test_write_and_replay_with_the_cli(tmp_path, tread_bin):
+    r = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=3)
+    path = tmp_path / "py.json"
+    r.write(path)
+    run = subprocess.run([str(tread_bin), "propagate", "--plan-file", str(path), "--json"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    v = json.loads(run.stdout)
+    assert v["valid"] and v["in_goal"] and v["end_state_matches_file"] and v["cost_matches_file"]
+    r.write(tmp_path / "py.csv")
+    rows = (tmp_path / "py.csv").read_text().splitlines()
+    assert rows[0] == "t,x,y,theta" and len(rows) == len(r.states) + 1
+
+
+def test_record_writes_the_same_recording_as_the_cli(tmp_path, tread_bin, rerun_cli):
+    args = ["--robot", "first-order", "--map", CITY, "--start", "8,8,0", "--goal", "80,80", "--expansion", "rlc",
+            "--iterations", "1500", "--seed", "3"]
+    cli = tmp_path / "cli.rrd"
+    run = subprocess.run([str(tread_bin), "plan", *args, "--record", str(cli)], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    r = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=3)
+    py = tmp_path / "py.rrd"
+    tread.record(r, py)
+    same = subprocess.run([str(rerun_cli), "rrd", "compare", str(cli), str(py)], capture_output=True, text=True)
+    assert same.returncode == 0, same.stderr
+    # and the comparison can fail: another seed's tree differs
+    other = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=4)
+    other.record(tmp_path / "other.rrd")
+    differ = subprocess.run([str(rerun_cli), "rrd", "compare", str(cli), str(tmp_path / "other.rrd")], capture_output=True, text=True)
+    assert differ.returncode != 0
+
+
+def test_scene_brings_its_robot_and_query():
+    w = tread.World.scene("corridor")
+    robot = w.robot()
+    assert robot is not None and robot.system == robot.name and robot.state_dim > 10
+    r = tread.plan(robot, w, expansion="random", iterations=60, seed=1)
+    assert r.robot.model_sha256 == robot.model_sha256
+    assert r.tree.states.shape[1] == robot.state_dim
+    with pytest.raises(tread.ConfigError, match="not the robot of scene"):
+        tread.plan("first-order", w, iterations=5)

@@ -1,0 +1,112 @@
+"""What a Python user expects of a long computation: other threads keep running while it plans,
+Ctrl-C stops it and keeps what it found, and the training's `mujoco` wheel can be imported in
+the same process. Also the example, run as a user runs it."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import tread
+
+CITY = "city:1:96"
+START, GOAL = (8.0, 8.0, 0.0), (80.0, 80.0)
+
+
+def test_planning_releases_the_gil():
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.002)
+
+    t = threading.Thread(target=count)
+    t.start()
+    t0 = time.perf_counter()
+    r = tread.plan("first-order", CITY, START, GOAL, time=1.5)
+    elapsed = time.perf_counter() - t0
+    stop.set()
+    t.join()
+    assert r.plan_secs >= 1.4
+    # a thread sleeping 2 ms per tick ticks ~500 times a second when it can run at all; with the
+    # GIL held for the whole call it would not tick once
+    assert ticks > 0.3 * elapsed / 0.002, f"{ticks} ticks in {elapsed:.2f} s"
+
+
+def test_ctrl_c_stops_the_plan_and_keeps_what_was_found():
+    def interrupt() -> None:
+        time.sleep(1.0)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt) as e:
+        tread.plan("first-order", CITY, START, GOAL, time=120.0)
+    waited = time.perf_counter() - t0
+    assert waited < 10.0, f"the plan ran {waited:.1f} s after Ctrl-C"
+    r = e.value.result
+    assert isinstance(r, tread.Result)
+    assert r.interrupted
+    assert 0.9 < r.plan_secs < 10.0
+    assert r.solved and r.iterations > 0 and r.nodes > 1
+    # what was found is whole: it replays
+    assert tread.propagate(r.robot, r.plan, r.start, r.world).valid
+
+
+def _needs_mujoco() -> None:
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        if os.environ.get("CI") == "true":
+            pytest.fail("the mujoco wheel is missing; scripts/test installs the training's dependencies")
+        pytest.skip("the mujoco wheel is not installed (TREAD_WITH_TRAINING=1 scripts/bootstrap installs it)")
+
+
+@pytest.mark.parametrize("first", ["mujoco", "tread"])
+def test_mujoco_and_tread_in_one_process(first):
+    _needs_mujoco()
+    code = f"""
+import {first}
+import mujoco, tread
+m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>")
+d = mujoco.MjData(m)
+for _ in range(100):
+    mujoco.mj_step(m, d)
+assert d.qpos[2] < 0, d.qpos  # it falls
+r = tread.plan(world=tread.World.scene("corridor"), expansion="random", iterations=40, seed=1)
+assert r.nodes > 1
+print(mujoco.__version__, r.nodes)
+"""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    version, nodes = run.stdout.split()
+    assert version.startswith("3.") and int(nodes) > 1
+
+
+def test_the_example_draws_a_picture(tmp_path, repo):
+    png = tmp_path / "plan.png"
+    example = repo / "bindings" / "python" / "examples" / "plan_and_plot.py"
+    run = subprocess.run([sys.executable, str(example), "--out", str(png), "--time", "0.5"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    img = mpimg.imread(png)
+    assert img.shape[0] >= 600 and img.shape[1] >= 600
+    rgb = img[..., :3]
+    assert rgb.std() > 0.05  # not blank
+    # the solution's red is drawn
+    red = (rgb[..., 0] > 0.7) & (rgb[..., 1] < 0.25) & (rgb[..., 2] < 0.25)
+    assert red.sum() > 200
+    assert len(np.unique((rgb * 15).astype(int).reshape(-1, 3), axis=0)) > 20

@@ -1,0 +1,41 @@
+//! [`SceneViews`]: what the 3D views of a MuJoCo scene show (the rerun recording's `world3d` and
+//! `tread plan --png-3d`), as plain data.
+
+use tread_core::{Pose3, Solid, Trajectory};
+use tread_systems::{Robot, RobotError, Scene, Solids};
+
+use crate::Error;
+
+/// A scene's obstacles, and the robot's solids posed at every state of a trajectory.
+#[derive(Debug, Clone)]
+pub struct SceneViews {
+    /// The scene's workspace `[x0, y0, x1, y1]` (m).
+    pub workspace: [f64; 4],
+    /// The obstacles at their poses.
+    pub obstacles: Vec<(Solid, Pose3)>,
+    /// The robot's solids.
+    pub robot: Vec<Solid>,
+    /// Per state of the trajectory: its time (s) and the pose of each of `robot`'s solids.
+    pub frames: Vec<(f64, Vec<Pose3>)>,
+}
+
+impl SceneViews {
+    /// The views of `scene` (loaded with `robot`), with the robot posed along `replay` by MuJoCo's
+    /// kinematics (`mj_forward`) when given.
+    ///
+    /// # Errors
+    /// [`Error::Robot`] when MuJoCo cannot pose the model.
+    pub fn new(robot: &Robot, scene: &Scene, replay: Option<&Trajectory>) -> Result<Self, Error> {
+        let mut solids = Solids::new(robot.model.clone())?;
+        let obstacles = solids.obstacles().map_err(RobotError::from)?;
+        let mut frames = Vec::new();
+        if let Some(t) = replay {
+            for (i, state) in t.states().enumerate() {
+                let mut poses = Vec::new();
+                solids.robot_poses(state, &mut poses).map_err(RobotError::from)?;
+                frames.push((i as f64 * t.step_secs(), poses));
+            }
+        }
+        Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames })
+    }
+}

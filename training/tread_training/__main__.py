@@ -20,6 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--runs", type=Path, default=Path("training/runs"), help="where SB3 models and curves go (not committed)")
     t.add_argument("--out", type=Path, help="folder for <algo>.onnx and <algo>.card.json (default: training/policies/<model name>)")
     t.add_argument("--trials", type=int, default=30, help="evaluation trials of 100 goals for the card")
+    t.add_argument("--plan-problems", type=int, default=5, help="then plan with the new card on this many generated city problems (0: no)")
 
     e = sub.add_parser("export", help="export a finished run (ONNX + card) without training again")
     e.add_argument("--run", type=Path, required=True)
@@ -35,15 +36,28 @@ def main(argv: list[str] | None = None) -> int:
     pl.add_argument("--png", type=Path, required=True)
     pl.add_argument("--csv", type=Path, required=True)
 
+    pc = sub.add_parser("plan", help="plan with a policy card on generated problems (through the Python package tread)")
+    pc.add_argument("--card", type=Path, required=True)
+    pc.add_argument("--world", default="city:1", help="a world as `tread plan --map` takes it (default city:1)")
+    pc.add_argument("--resolution", type=float, default=1.0, help="metres per cell")
+    pc.add_argument("--problems", type=int, default=5)
+    pc.add_argument("--time", type=float, default=1.0, help="seconds per problem")
+    pc.add_argument("--seed", type=int, default=1)
+
     fx = sub.add_parser("fixtures", help="write the parity fixtures the Rust tests read")
     fx.add_argument("--out", type=Path, default=Path("tests/fixtures"))
 
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    from . import pipeline
+    if args.cmd in ("train", "export"):
+        from . import pipeline  # torch: only for the commands that need it
 
     if args.cmd == "train":
-        pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:])
+        card = pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:])
+        if args.plan_problems > 0 and args.algo in ("sac", "slc"):
+            _plan_check(card, "city:1", 1.0, args.plan_problems, 1.0, 1, required=False)
+    elif args.cmd == "plan":
+        _plan_check(args.card, args.world, args.resolution, args.problems, args.time, args.seed, required=True)
     elif args.cmd == "export":
         pipeline.export_run(args.run, args.out, args.trials)
     elif args.cmd == "validate":
@@ -60,6 +74,22 @@ def main(argv: list[str] | None = None) -> int:
 
         write_fixtures(args.out)
     return 0
+
+
+def _plan_check(card: Path, world: str, resolution: float, problems: int, secs: float, seed: int, *, required: bool) -> None:
+    """Plans with `card` and prints the report. Without the package tread: an error when asked
+    for (`plan`), a warning after training."""
+    try:
+        import tread  # noqa: F401
+    except ImportError:
+        msg = "the Python package tread is not installed (scripts/bootstrap builds it into the venv)"
+        if required:
+            raise SystemExit(f"error: {msg}")
+        logging.warning("%s: no planning check", msg)
+        return
+    from .plan_check import plan_with_card
+
+    print(plan_with_card(card, world=world, resolution=resolution, problems=problems, time=secs, seed=seed).summary())
 
 
 if __name__ == "__main__":

@@ -110,3 +110,41 @@ def test_the_example_draws_a_picture(tmp_path, repo):
     red = (rgb[..., 0] > 0.7) & (rgb[..., 1] < 0.25) & (rgb[..., 2] < 0.25)
     assert red.sum() > 200
     assert len(np.unique((rgb * 15).astype(int).reshape(-1, 3), axis=0)) > 20
+
+
+def test_the_benchmark_runs(tmp_path, repo, tread_bin):
+    """The benchmark of `docs/performance.md`, once with a short budget (its figures come from
+    release builds; here it only has to run and report both sides)."""
+    out = tmp_path / "bench.json"
+    bench = repo / "bindings" / "python" / "bench" / "bench_plan.py"
+    run = subprocess.run(
+        [sys.executable, str(bench), "--bin", str(tread_bin), "--rounds", "2", "--iterations", "200", "--map", "city:1:96", "--json", str(out)],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    import json
+
+    v = json.loads(out.read_text())
+    assert v["cli_iterations_per_sec"] > 0 and v["python_iterations_per_sec"] > 0
+    assert v["python_setup_ms"] > 0 and v["python_conversion_ms"] > 0
+
+
+def test_two_threads_plan_at_once_as_they_would_alone():
+    import numpy as np
+
+    kw = dict(robot="first-order", world=CITY, start=START, goal=GOAL, iterations=1200)
+    alone = [tread.plan(**kw, seed=s) for s in (1, 2)]
+    together: dict[int, tread.Result] = {}
+
+    def run(seed: int) -> None:
+        together[seed] = tread.plan(**kw, seed=seed)
+
+    threads = [threading.Thread(target=run, args=(s,)) for s in (1, 2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for a, s in zip(alone, (1, 2)):
+        b = together[s]
+        assert a.cost == b.cost
+        assert np.array_equal(a.tree.states, b.tree.states)

@@ -224,3 +224,51 @@ fn dirt_offers_the_informed_plan_only_on_a_nodes_first_expansion() {
     assert!(offers.values().all(|&(first, _)| first == 1), "a node got the informed slot more than once");
     assert!(offers.values().any(|&(_, all)| all > 1), "no node was expanded twice: the test shows nothing");
 }
+
+/// Every observer call, with what the tree showed of it then: a node's edge poses, and the
+/// solution path's nodes.
+#[derive(Default, PartialEq, Debug)]
+struct Calls(Vec<(u8, u32, u64, Vec<[u32; 3]>, Vec<u32>)>);
+
+impl tread_plan::Observer for Calls {
+    fn node_added(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, iteration: u64) {
+        let poses = tree.edge_poses(node).iter().map(|p| p.map(f32::to_bits)).collect();
+        self.0.push((0, node.0, iteration, poses, Vec::new()));
+    }
+    fn solution_improved(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, cost: f64, iteration: u64) {
+        let path = tree.path_to(node).iter().map(|n| n.0).collect();
+        self.0.push((1, node.0, iteration ^ cost.to_bits(), Vec::new(), path));
+    }
+}
+
+#[test]
+fn an_event_log_replays_what_an_observer_saw_during_the_run() {
+    struct Both<'a>(&'a mut Calls, &'a mut tread_plan::EventLog);
+    impl tread_plan::Observer for Both<'_> {
+        fn node_added(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, it: u64) {
+            self.0.node_added(tree, node, it);
+            self.1.node_added(tree, node, it);
+        }
+        fn solution_improved(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, cost: f64, it: u64) {
+            self.0.solution_improved(tree, node, cost, it);
+            self.1.solution_improved(tree, node, cost, it);
+        }
+    }
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    for make in 0..3 {
+        let (mut live, mut log) = (Calls::default(), tread_plan::EventLog::default());
+        let out = planners(&r).swap_remove(make).solve(
+            &p,
+            &StopCondition::iterations(4000),
+            3,
+            &mut Both(&mut live, &mut log),
+        );
+        assert!(out.solution.is_some(), "planner {make} should solve the corridor");
+        let improvements = live.0.iter().filter(|c| c.0 == 1).count();
+        assert!(improvements >= 1 && live.0.len() > 100);
+        let mut replayed = Calls::default();
+        log.replay(&out.tree, &mut replayed);
+        assert_eq!(live, replayed, "planner {make}");
+    }
+}

@@ -262,3 +262,61 @@ def test_scene_brings_its_robot_and_query():
     assert r.tree.states.shape[1] == robot.state_dim
     with pytest.raises(tread.ConfigError, match="not the robot of scene"):
         tread.plan("first-order", w, iterations=5)
+
+
+def test_hostile_inputs_are_refused_before_anything_runs():
+    robot = tread.Robot.builtin("first-order")
+    with pytest.raises(tread.ConfigError, match="resolution_m"):
+        tread.World.city(1, 128, float("nan"))
+    with pytest.raises(tread.ConfigError, match="resolution_m"):
+        tread.World.moving_ai(__file__, -1.0)
+    with pytest.raises(tread.ConfigError, match="a pose is x, y"):
+        tread.plan(robot, CITY, (1.0, 2.0), GOAL)
+    with pytest.raises(tread.ConfigError, match="a goal is x, y"):
+        tread.plan(robot, CITY, START, (1.0, 2.0, 3.0))
+    with pytest.raises(tread.ConfigError, match="planner.blossom"):
+        tread.plan(robot, CITY, blossom=10**6)
+    with pytest.raises(tread.ConfigError, match="start"):
+        tread.propagate(robot, tread.Plan([[0.1, 0.1]], [1]), [1.0, 2.0, 3.0, 4.0])
+    with pytest.raises(tread.ConfigError, match="finite"):
+        tread.propagate(robot, tread.Plan([[float("nan"), 0.0]], [1]), START)
+    with pytest.raises(tread.ConfigError, match="controls per segment"):
+        tread.propagate(robot, tread.Plan([[0.1, 0.1, 0.1]], [1]), START)
+    with pytest.raises(tread.ConfigError, match="1 GB|limit"):
+        tread.propagate(robot, tread.Plan([[0.1, 0.1]] * 20, [2**32 - 1] * 20), START)
+    with pytest.raises(tread.ConfigError, match="whole number"):
+        tread.Plan.from_durations(robot, [[0.0, 0.0]], [0.15])
+    with pytest.raises(tread.ConfigError, match="steps"):
+        tread.Plan([[0.0, 0.0]], [1.5])
+    with pytest.raises(tread.ConfigError, match="shape"):
+        tread.Plan([0.0, 0.0], [1])
+    with pytest.raises(tread.ConfigError, match="state"):
+        robot.pose([1.0, 2.0])
+    with pytest.raises(tread.ConfigError, match="expansion"):
+        tread.plan(robot, CITY, expansion="magic")
+    with pytest.raises(tread.ConfigError, match="safety_margin"):
+        tread.plan(robot, CITY, safety_margin=-0.1)
+    with pytest.raises(tread.ConfigError, match="run configuration"):
+        tread.plan(config="this is = not [a config")
+    with pytest.raises(tread.ConfigError, match="world"):
+        tread.plan(robot, 42)
+
+
+def test_the_stub_names_what_the_module_has_and_nothing_else():
+    import ast
+
+    import tread._tread as native
+
+    stub = ast.parse((Path(tread.__file__).parent / "_tread.pyi").read_text())
+    for node in stub.body:
+        if isinstance(node, ast.ClassDef):
+            cls = getattr(native, node.name)
+            stubbed = {n.name for n in node.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+            real = {n for n in dir(cls) if not n.startswith("_")}
+            assert stubbed == real, f"{node.name}: stub {sorted(stubbed ^ real)}"
+            assert cls.__module__ == "tread"
+        elif isinstance(node, ast.FunctionDef):
+            assert callable(getattr(native, node.name)), node.name
+    public = {n for n in dir(native) if not n.startswith("_")}
+    stubbed = {n.name for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    assert public == stubbed

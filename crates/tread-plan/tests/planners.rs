@@ -225,10 +225,14 @@ fn dirt_offers_the_informed_plan_only_on_a_nodes_first_expansion() {
     assert!(offers.values().any(|&(_, all)| all > 1), "no node was expanded twice: the test shows nothing");
 }
 
+/// One observer call: its kind (0 node added, 1 solution improved), the node, the iteration
+/// (mixed with the cost's bits for improvements), the edge's poses (bits) or the solution path.
+type Call = (u8, u32, u64, Vec<[u32; 3]>, Vec<u32>);
+
 /// Every observer call, with what the tree showed of it then: a node's edge poses, and the
 /// solution path's nodes.
 #[derive(Default, PartialEq, Debug)]
-struct Calls(Vec<(u8, u32, u64, Vec<[u32; 3]>, Vec<u32>)>);
+struct Calls(Vec<Call>);
 
 impl tread_plan::Observer for Calls {
     fn node_added(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, iteration: u64) {

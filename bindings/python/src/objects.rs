@@ -232,8 +232,9 @@ impl PyWorld {
     #[staticmethod]
     #[pyo3(signature = (path, resolution=1.0))]
     fn moving_ai(py: Python<'_>, path: std::path::PathBuf, resolution: f64) -> PyResult<PyWorld> {
-        require_file("world", &path.to_string_lossy())?;
-        PyWorld::new(py, WorldSpec::Map { path, resolution_m: resolution })
+        let spec = WorldSpec::Map { path, resolution_m: resolution };
+        require_world_files(&spec)?;
+        PyWorld::new(py, spec)
     }
 
     /// A generated city (a seeded street grid) of `size` × `size` cells.
@@ -248,11 +249,9 @@ impl PyWorld {
     #[staticmethod]
     #[pyo3(signature = (path_or_name, resolution=1.0))]
     fn costmap(py: Python<'_>, path_or_name: std::path::PathBuf, resolution: f64) -> PyResult<PyWorld> {
-        let name = path_or_name.to_string_lossy().into_owned();
-        if !tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {
-            require_file("world", &name)?;
-        }
-        PyWorld::new(py, WorldSpec::CostMap { path: path_or_name, resolution_m: resolution })
+        let spec = WorldSpec::CostMap { path: path_or_name, resolution_m: resolution };
+        require_world_files(&spec)?;
+        PyWorld::new(py, spec)
     }
 
     /// Generated terrain (a seeded cost map) of `size` × `size` cells.
@@ -373,17 +372,24 @@ impl PyWorld {
 /// A world string as the command line takes it, its files checked (`FileNotFoundError`).
 pub(crate) fn parse_world(py: Python<'_>, spec: &str, resolution: f64) -> PyResult<WorldSpec> {
     let w = WorldSpec::parse(spec, resolution).map_err(|e| errors::to_py(py, e))?;
-    match &w {
-        WorldSpec::Map { path, .. } => require_file("world", &path.to_string_lossy())?,
+    require_world_files(&w)?;
+    Ok(w)
+}
+
+/// Raises `FileNotFoundError` for a map or cost-map file of `spec` that is not there (a shipped
+/// cost map's name needs no file; scenes are checked by name or file where they are made).
+pub(crate) fn require_world_files(spec: &WorldSpec) -> PyResult<()> {
+    match spec {
+        WorldSpec::Map { path, .. } => require_file("world", &path.to_string_lossy()),
         WorldSpec::CostMap { path, .. } => {
             let name = path.to_string_lossy();
-            if !tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {
-                require_file("world", &name)?;
+            if tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {
+                return Ok(());
             }
+            require_file("world", &name)
         }
-        _ => {}
+        _ => Ok(()),
     }
-    Ok(w)
 }
 
 /// JSON text as Python objects (through the `json` module).

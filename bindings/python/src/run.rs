@@ -16,7 +16,9 @@ use tread::{
 
 use crate::convert;
 use crate::errors;
-use crate::objects::{json_to_py, parse_world, pose3, require_file, robot_arg, PyPlan, PyRobot, PyWorld};
+use crate::objects::{
+    json_to_py, parse_world, pose3, require_file, require_world_files, robot_arg, PyPlan, PyRobot, PyWorld,
+};
 
 /// How often the planner's thread lets Python handle signals (Ctrl-C).
 const SIGNAL_CHECK: Duration = Duration::from_millis(50);
@@ -241,16 +243,7 @@ fn config_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<RunConfig> {
 
 /// Raises `FileNotFoundError` for a file the configuration names that is not there.
 fn check_files(cfg: &RunConfig) -> PyResult<()> {
-    match &cfg.world {
-        WorldSpec::Map { path, .. } => require_file("world", &path.to_string_lossy())?,
-        WorldSpec::CostMap { path, .. } => {
-            let name = path.to_string_lossy();
-            if !tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {
-                require_file("world", &name)?;
-            }
-        }
-        _ => {}
-    }
+    require_world_files(&cfg.world)?;
     if let Some(r) = &cfg.robot {
         if tread::systems::builtin::robot(r).is_none() {
             require_file("robot", r)?;

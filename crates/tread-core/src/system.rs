@@ -53,6 +53,14 @@ pub trait System: Send + Sync {
     /// Upper bound on the planar speed (m/s), for admissible time heuristics.
     fn max_speed_mps(&self) -> f64;
 
+    /// Whether propagating is cheap next to checking a trajectory against the world (a closed
+    /// form or a few arithmetic operations per step). A planner may then propagate an edge again
+    /// when it needs the trajectory rather than keep it; propagation is deterministic, so this
+    /// changes memory and speed, never a result. Default: false (a simulator).
+    fn cheap_to_propagate(&self) -> bool {
+        false
+    }
+
     /// The state at rest at `pose` (zero velocities), written into `out` (`state_dim` long).
     fn rest_state(&self, pose: Pose2, out: &mut [f64]);
 

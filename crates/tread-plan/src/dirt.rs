@@ -40,7 +40,10 @@ impl Default for DirtParams {
 ///   The edges are stored and taken best-h first. An edge is dropped by branch-and-bound
 ///   (g + cost + h_bound > best), when it is invalid, or (with `prune`) when a dominating node's
 ///   region covers it. The first edge that survives is added; the rest wait for the node's next
-///   selection, with no new propagation.
+///   selection without their trajectories: a system that is cheap to propagate
+///   ([`tread_core::System::cheap_to_propagate`]) propagates a waiting edge again when it comes
+///   up, a simulator keeps its poses and end state (checked when stored) and needs no new
+///   propagation. The trees are the same either way.
 /// - **Regions**: a new node's radius starts at its distance to the parent. Every node within
 ///   max(r, r_max) that has a lower f = g + h shrinks it to that distance. Nodes the new node
 ///   dominates shrink their own radius to their distance to it.
@@ -61,19 +64,78 @@ impl<E: Expansion> Dirt<E> {
     }
 }
 
-/// Pool of candidate edges, reused across iterations.
-struct Pool {
-    slots: Vec<Candidate>,
+/// A Blossom edge kept for a node's later selections, without its trajectory. For a system that
+/// is cheap to propagate (the analytic drives) it keeps the plan, cost and heuristics, and is
+/// propagated again and checked when it is taken, as before. For a simulator it keeps what adding
+/// it needs (the plan, the end state, the poses along it), checked when it is stored, so taking it
+/// needs no propagation; for the Segway that is a tenth of the trajectory (12 bytes per step for
+/// the poses, against a 34-number MuJoCo snapshot).
+#[derive(Debug, Default)]
+struct StoredEdge {
+    /// Whether it must be propagated again (and checked) when it is taken.
+    again: bool,
+    /// False for an edge found invalid: it is dropped when it comes up, as if checked then.
+    valid: bool,
+    plan: Plan,
+    end_state: Vec<f64>,
+    poses: Vec<[f32; 3]>,
+    cost: f64,
+    h: f64,
+    h_bound: f64,
+    in_goal: bool,
+    end_pose: Pose2,
+}
+
+impl StoredEdge {
+    /// Keeps `c`'s plan, cost and heuristics (to propagate it again when it is taken).
+    fn keep_plan(&mut self, c: &Candidate) {
+        self.plan.clone_from(&c.plan);
+        self.end_state.clear();
+        self.poses.clear();
+        (self.cost, self.h, self.h_bound, self.in_goal, self.end_pose) =
+            (c.cost, c.h, c.h_bound, c.in_goal, c.end_pose);
+    }
+
+    /// Keeps what `c` (propagated from a node, valid) needs to be added later, in this slot's
+    /// buffers.
+    fn keep(&mut self, c: &Candidate, sys: &dyn tread_core::System) {
+        self.plan.clone_from(&c.plan);
+        self.end_state.clear();
+        self.end_state.extend_from_slice(c.traj.last().expect("a propagation records its start"));
+        self.poses.clear();
+        self.poses.extend(c.traj.states().map(|s| {
+            let p = sys.pose(s);
+            [p.x as f32, p.y as f32, p.theta as f32]
+        }));
+        (self.cost, self.h, self.h_bound, self.in_goal, self.end_pose) =
+            (c.cost, c.h, c.h_bound, c.in_goal, c.end_pose);
+    }
+}
+
+/// Stored edges, in slots reused across iterations. A slot is taken for every edge propagated
+/// (the slot's number breaks ties between equal h, in the order the slots were taken and freed),
+/// and filled only when the edge has to wait.
+#[derive(Default)]
+struct Store {
+    slots: Vec<StoredEdge>,
     free: Vec<u32>,
 }
 
-impl Pool {
+impl Store {
     fn take(&mut self) -> u32 {
         self.free.pop().unwrap_or_else(|| {
-            self.slots.push(Candidate::default());
+            self.slots.push(StoredEdge::default());
             (self.slots.len() - 1) as u32
         })
     }
+}
+
+/// What DIRT needs of an edge to decide whether to add it.
+struct EdgeView {
+    cost: f64,
+    h: f64,
+    h_bound: f64,
+    end_pose: Pose2,
 }
 
 /// DIRT's own node data: the dominance-informed region radius of every node, by [`NodeId`].
@@ -103,7 +165,13 @@ impl<E: Expansion> Planner for Dirt<E> {
         let mut expanded = vec![false];
         let mut r_dir = Regions(vec![0.0]);
         let mut stored: Vec<Vec<u32>> = vec![Vec::new()];
-        let mut pool = Pool { slots: Vec::new(), free: Vec::new() };
+        let mut store = Store::default();
+        // this iteration's Blossom, propagated into reused candidates; `fresh` holds (slot,
+        // candidate) of the successful propagations, best h last
+        let mut blossom: Vec<Candidate> = Vec::new();
+        let mut fresh: Vec<(u32, u32)> = Vec::new();
+        let again = sys.cheap_to_propagate();
+        let mut retaken = tread_core::Trajectory::default();
         let mut r_max = 0.0f64;
         let mut next: Option<NodeId> = Some(root);
         let (mut plans, mut near, mut cands): (Vec<Plan>, Vec<(u32, f64)>, Vec<u32>) =
@@ -117,39 +185,71 @@ impl<E: Expansion> Planner for Dirt<E> {
             };
             state.clear();
             state.extend_from_slice(tree.state(sel));
+            fresh.clear();
             if stored[sel.index()].is_empty() {
                 let k_first = !expanded[sel.index()];
                 let k = if k_first { self.params.blossom.max(1) } else { 1 };
                 expanded[sel.index()] = true;
                 let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: k_first };
                 self.expansion.propose(&ctx, &state, k, &mut rng, &mut plans);
-                for plan in &plans {
-                    let slot = pool.take();
+                if blossom.len() < plans.len() {
+                    blossom.resize_with(plans.len(), Candidate::default);
+                }
+                for (i, plan) in plans.iter().enumerate() {
+                    let slot = store.take();
                     run.propagations += 1;
-                    if build_candidate(problem, &mut *propagator, &state, plan, &mut pool.slots[slot as usize]) {
-                        stored[sel.index()].push(slot);
+                    if build_candidate(problem, &mut *propagator, &state, plan, &mut blossom[i]) {
+                        fresh.push((slot, i as u32));
                     } else {
-                        pool.free.push(slot);
+                        store.free.push(slot);
                     }
                 }
                 // best h last, so edges come off the end in order
-                let slots = &pool.slots;
-                stored[sel.index()]
-                    .sort_by(|a, b| slots[*b as usize].h.total_cmp(&slots[*a as usize].h).then(b.cmp(a)));
+                fresh.sort_by(|a, b| blossom[b.1 as usize].h.total_cmp(&blossom[a.1 as usize].h).then(b.0.cmp(&a.0)));
             }
             let g_sel = tree.node(sel).g;
             let best = run.best_cost();
             let mut added = None;
-            while let Some(slot) = stored[sel.index()].pop() {
-                let c = &pool.slots[slot as usize];
-                let keep = g_sel + c.cost + c.h_bound <= best && problem.validity.first_invalid(sys, &c.traj).is_none();
+            // the fresh Blossom first (checked here, only the edges about to be added), then the
+            // edges stored at earlier selections (checked when they were stored)
+            loop {
+                let (view, from_fresh) = if let Some(&(_, i)) = fresh.last() {
+                    let c = &blossom[i as usize];
+                    (EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }, true)
+                } else if let Some(&slot) = stored[sel.index()].last() {
+                    let e = &store.slots[slot as usize];
+                    if !e.valid {
+                        stored[sel.index()].pop();
+                        store.free.push(slot);
+                        continue;
+                    }
+                    (EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose }, false)
+                } else {
+                    break;
+                };
+                let bounded = g_sel + view.cost + view.h_bound <= best;
+                let keep = bounded
+                    && if from_fresh {
+                        let (_, i) = *fresh.last().expect("a fresh edge");
+                        problem.validity.first_invalid(sys, &blossom[i as usize].traj).is_none()
+                    } else {
+                        let slot = *stored[sel.index()].last().expect("a stored edge");
+                        let e = &store.slots[slot as usize];
+                        // the same propagation as when it was stored, bit for bit (its plan is
+                        // already cut at the goal; cost and heuristics are kept)
+                        !e.again || {
+                            propagator.propagate(&state, &e.plan, &mut retaken).is_ok()
+                                && problem.validity.first_invalid(sys, &retaken).is_none()
+                        }
+                    };
                 if !keep {
-                    pool.free.push(slot);
+                    let slot = if from_fresh { fresh.pop().map(|f| f.0) } else { stored[sel.index()].pop() };
+                    store.free.extend(slot);
                     continue;
                 }
-                let end = [c.end_pose.x, c.end_pose.y];
-                let f_new = g_sel + c.cost + c.h;
-                let mut r = c.end_pose.distance(&tree.node(sel).pose);
+                let end = [view.end_pose.x, view.end_pose.y];
+                let f_new = g_sel + view.cost + view.h;
+                let mut r = view.end_pose.distance(&tree.node(sel).pose);
                 nn.within(end, r.max(r_max), &mut near);
                 let mut dominated = false;
                 for &(n, d) in near.iter() {
@@ -160,10 +260,28 @@ impl<E: Expansion> Planner for Dirt<E> {
                     }
                 }
                 if self.params.prune && dominated {
-                    pool.free.push(slot);
+                    let slot = if from_fresh { fresh.pop().map(|f| f.0) } else { stored[sel.index()].pop() };
+                    store.free.extend(slot);
                     continue;
                 }
-                let id = tree.add_candidate(sel, c, sys);
+                let id = if from_fresh {
+                    let (slot, i) = fresh.pop().expect("a fresh edge");
+                    store.free.push(slot);
+                    tree.add_candidate(sel, &blossom[i as usize], sys)
+                } else {
+                    let slot = stored[sel.index()].pop().expect("stored");
+                    store.free.push(slot);
+                    let e = &store.slots[slot as usize];
+                    if e.again {
+                        let end = retaken.last().expect("a propagation records its start");
+                        let poses = retaken.states().map(|s| sys.pose(s));
+                        tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+                    } else {
+                        let poses =
+                            e.poses.iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
+                        tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+                    }
+                };
                 r_dir.0.push(r);
                 r_max = r_max.max(r);
                 for &(n, d) in near.iter() {
@@ -175,9 +293,27 @@ impl<E: Expansion> Planner for Dirt<E> {
                 nn.insert(end, id.0);
                 expanded.push(false);
                 stored.push(Vec::new());
-                pool.free.push(slot);
                 added = Some(id);
                 break;
+            }
+            // what is left of the fresh Blossom waits for the node's next selections, without its
+            // trajectory: checked now, kept as plan, end state and poses (an invalid edge keeps
+            // only its slot, and is dropped when it comes up)
+            for &(slot, i) in &fresh {
+                let c = &blossom[i as usize];
+                let e = &mut store.slots[slot as usize];
+                e.again = again;
+                if again {
+                    // checked when taken, after propagating it again
+                    e.valid = true;
+                    e.keep_plan(c);
+                } else {
+                    e.valid = problem.validity.first_invalid(sys, &c.traj).is_none();
+                    if e.valid {
+                        e.keep(c, sys);
+                    }
+                }
+                stored[sel.index()].push(slot);
             }
             if let Some(id) = added {
                 run.added(&tree, id, observer);

@@ -276,3 +276,78 @@ fn an_event_log_replays_what_an_observer_saw_during_the_run() {
         assert_eq!(live, replayed, "planner {make}");
     }
 }
+
+/// A system as another, but saying the opposite of whether it is cheap to propagate: DIRT then
+/// stores its waiting Blossom edges the other way.
+struct Flipped(Arc<dyn tread_core::System>);
+
+impl tread_core::System for Flipped {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn state_dim(&self) -> usize {
+        self.0.state_dim()
+    }
+    fn state_names(&self) -> Vec<String> {
+        self.0.state_names()
+    }
+    fn control_bounds(&self) -> &tread_core::Bounds {
+        self.0.control_bounds()
+    }
+    fn step_secs(&self) -> f64 {
+        self.0.step_secs()
+    }
+    fn pose(&self, state: &[f64]) -> Pose2 {
+        self.0.pose(state)
+    }
+    fn footprint(&self) -> &Footprint {
+        self.0.footprint()
+    }
+    fn pose_between(&self, a: &[f64], b: &[f64], t: f64) -> Pose2 {
+        self.0.pose_between(a, b, t)
+    }
+    fn motion_rates(&self, a: &[f64], b: &[f64]) -> tread_core::MotionRates {
+        self.0.motion_rates(a, b)
+    }
+    fn max_speed_mps(&self) -> f64 {
+        self.0.max_speed_mps()
+    }
+    fn cheap_to_propagate(&self) -> bool {
+        !self.0.cheap_to_propagate()
+    }
+    fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
+        self.0.rest_state(pose, out)
+    }
+    fn propagator(&self) -> Box<dyn tread_core::Propagator> {
+        self.0.propagator()
+    }
+}
+
+#[test]
+fn dirt_stores_waiting_edges_either_way_with_the_same_tree() {
+    for name in ["first-order", "second-order"] {
+        let r = robot(name);
+        let p = problem(&r, true);
+        let mut q = p.clone();
+        q.system = Arc::new(Flipped(r.system.clone()));
+        assert_ne!(p.system.cheap_to_propagate(), q.system.cheap_to_propagate());
+        let run = |p: &Problem| {
+            Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps)).solve(
+                p,
+                &StopCondition::iterations(4000),
+                7,
+                &mut (),
+            )
+        };
+        let (a, b) = (run(&p), run(&q));
+        assert!(a.tree.len() > 500, "{name}: {} nodes", a.tree.len());
+        assert_eq!(a.tree.len(), b.tree.len(), "{name}");
+        assert_eq!(a.propagations, b.propagations, "{name}");
+        for ((ia, na), (ib, nb)) in a.tree.nodes().zip(b.tree.nodes()) {
+            assert_eq!(na.parent, nb.parent, "{name}");
+            assert!(a.tree.state(ia).iter().zip(b.tree.state(ib)).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert_eq!(a.tree.edge_poses(ia), b.tree.edge_poses(ib), "{name}");
+            assert_eq!(na.g.to_bits(), nb.g.to_bits(), "{name}");
+        }
+    }
+}

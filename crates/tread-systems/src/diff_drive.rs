@@ -96,6 +96,9 @@ impl System for FirstOrderDiffDrive {
         let c = &self.p.controls;
         c.lo().iter().chain(c.hi()).fold(0.0, |m, v| m.max(v.abs()))
     }
+    fn cheap_to_propagate(&self) -> bool {
+        true
+    }
     fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
         out.copy_from_slice(&[pose.x, pose.y, wrap_angle(pose.theta)]);
     }
@@ -198,6 +201,9 @@ impl System for SecondOrderDiffDrive {
     }
     fn max_speed_mps(&self) -> f64 {
         self.speed_limit
+    }
+    fn cheap_to_propagate(&self) -> bool {
+        true
     }
     /// The motion within a step: the accelerations are constant, so they follow from the two
     /// states' track speeds, and one RK4 step of `t` times the step length from `a` gives the

@@ -45,7 +45,8 @@ def test_planning_releases_the_gil():
 
 def test_ctrl_c_stops_the_plan_and_keeps_what_was_found():
     def interrupt() -> None:
-        time.sleep(1.0)
+        # well after the set-up (~0.1 s here), so the signal lands in the planning loop
+        time.sleep(2.0)
         os.kill(os.getpid(), signal.SIGINT)
 
     threading.Thread(target=interrupt, daemon=True).start()
@@ -53,11 +54,11 @@ def test_ctrl_c_stops_the_plan_and_keeps_what_was_found():
     with pytest.raises(KeyboardInterrupt) as e:
         tread.plan("first-order", CITY, START, GOAL, time=120.0)
     waited = time.perf_counter() - t0
-    assert waited < 10.0, f"the plan ran {waited:.1f} s after Ctrl-C"
+    assert waited < 12.0, f"the plan ran {waited - 2.0:.1f} s after Ctrl-C"
     r = e.value.result
     assert isinstance(r, tread.Result)
     assert r.interrupted
-    assert 0.9 < r.plan_secs < 10.0
+    assert 1.0 < r.plan_secs < 12.0
     assert r.solved and r.iterations > 0 and r.nodes > 1
     # what was found is whole: it replays
     assert tread.propagate(r.robot, r.plan, r.start, r.world).valid

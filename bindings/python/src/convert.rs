@@ -28,13 +28,13 @@ pub(crate) fn vector(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyRe
     Ok(data)
 }
 
-/// A matrix of numbers (rows × cols); a 1-D sequence is one row per number when `cols` is 1.
-pub(crate) fn matrix(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str, cols: usize) -> PyResult<(Vec<f64>, usize)> {
+/// A matrix of numbers (any 2-D sequence with at least one column): its numbers row by row, its
+/// rows and its columns.
+pub(crate) fn matrix(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, usize, usize)> {
     let (data, shape) = as_f64(py, obj, what)?;
     match shape.as_slice() {
-        [rows, c] if *c == cols => Ok((data, *rows)),
-        [rows] if cols == 1 => Ok((data, *rows)),
-        _ => Err(errors::config(py, what, format!("has shape {shape:?}; it must be (n, {cols})"))),
+        [rows, cols] if *cols > 0 => Ok((data, *rows, *cols)),
+        _ => Err(errors::config(py, what, format!("has shape {shape:?}; it must be (k, columns), columns ≥ 1"))),
     }
 }
 

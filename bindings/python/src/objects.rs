@@ -472,8 +472,7 @@ impl PyPlan {
     /// `controls` (k × control_dim), each held for `steps[i]` planner steps (whole, ≥ 1).
     #[new]
     fn py_new(py: Python<'_>, controls: &Bound<'_, PyAny>, steps: &Bound<'_, PyAny>) -> PyResult<PyPlan> {
-        let c = numpy_shape_cols(py, controls)?;
-        let (data, rows) = convert::matrix(py, controls, "controls", c)?;
+        let (data, rows, c) = convert::matrix(py, controls, "controls")?;
         let st = convert::vector(py, steps, "steps")?;
         if st.len() != rows {
             return Err(errors::config(py, "steps", format!("has {} entries for {rows} controls", st.len())));
@@ -559,16 +558,6 @@ impl PyPlan {
 
     fn __repr__(&self) -> String {
         format!("tread.Plan({} segments, {} steps)", self.plan.len(), self.plan.total_steps())
-    }
-}
-
-/// The number of columns of a 2-D array-like (for a plan's controls).
-fn numpy_shape_cols(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    let arr = py.import("numpy")?.call_method1("asarray", (obj, "float64"))?;
-    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
-    match shape.as_slice() {
-        [_, c] if *c > 0 => Ok(*c),
-        _ => Err(errors::config(py, "controls", format!("has shape {shape:?}; it must be (k, control_dim)"))),
     }
 }
 

@@ -52,13 +52,11 @@ impl Observer for PyObserver {
 }
 
 fn controller(py: Python<'_>, s: Option<&str>, what: &str) -> PyResult<Option<ControllerSpec>> {
-    Ok(match s {
-        None => None,
-        Some("rlc") => Some(ControllerSpec::Rlc),
-        Some("slc") => Some(ControllerSpec::Slc),
-        Some("random") => Some(ControllerSpec::Random),
-        Some(other) => return Err(errors::config(py, what, format!("is rlc, slc or random, not {other:?}"))),
+    s.map(|name| {
+        ControllerSpec::from_name(name)
+            .ok_or_else(|| errors::config(py, what, format!("is rlc, slc or random, not {name:?}")))
     })
+    .transpose()
 }
 
 /// The keyword arguments of `plan`, as given (`None`: not given).
@@ -186,14 +184,13 @@ impl PlanArgs<'_, '_> {
                 }
             }
         }
-        let first_goal = match self.first_goal {
-            None => None,
-            Some("informed") => Some(FirstGoal::Informed),
-            Some("random") => Some(FirstGoal::Random),
-            Some(other) => {
-                return Err(errors::config(py, "first_goal", format!("is informed or random, not {other:?}")))
-            }
-        };
+        let first_goal = self
+            .first_goal
+            .map(|g| {
+                FirstGoal::from_name(g)
+                    .ok_or_else(|| errors::config(py, "first_goal", format!("is informed or random, not {g:?}")))
+            })
+            .transpose()?;
         for card in [&self.rlc_policy, &self.slc_policy].into_iter().flatten() {
             require_file("policy card", &card.to_string_lossy())?;
         }
@@ -205,7 +202,10 @@ impl PlanArgs<'_, '_> {
             rlc_policy: self.rlc_policy.clone(),
             slc_policy: self.slc_policy.clone(),
             // what scripts/train writes, as the command line searches it
-            policy_dirs: self.policy_dirs.clone().unwrap_or_else(|| vec![PathBuf::from("training/policies")]),
+            policy_dirs: self
+                .policy_dirs
+                .clone()
+                .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
         };
         let mut budget = Budget {
             iterations: self.iterations,
@@ -325,8 +325,7 @@ pub fn plan<'py>(
         problem_seed,
     };
     let cfg = match config {
-        Some(c) if args.any() => {
-            let _ = c;
+        Some(_) if args.any() => {
             return Err(errors::config(py, "config", "is given with other arguments: give one or the other"));
         }
         Some(c) => config_arg(py, c)?,

@@ -105,7 +105,7 @@ def test_arrays_have_their_shapes_and_dtypes():
     # each edge ends at its node
     ends = np.array([p[-1] for p in paths])
     assert np.allclose(ends, t.poses[1:, :2], atol=1e-4)
-    # the solution's cost-to-come is the tree's best goal node's
+    # the solution ends in a goal node of the tree
     assert t.in_goal.any()
 
 

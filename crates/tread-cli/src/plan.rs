@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use tread::plan::{EventLog, NodeId, Observer, Tree};
 use tread::{
@@ -159,13 +159,11 @@ fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
 }
 
 fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> {
-    Ok(match s.as_deref() {
-        None => None,
-        Some("rlc") => Some(ControllerSpec::Rlc),
-        Some("slc") => Some(ControllerSpec::Slc),
-        Some("random") => Some(ControllerSpec::Random),
-        Some(other) => bail!("{flag} is rlc, slc or random, not {other:?}"),
-    })
+    s.as_deref()
+        .map(|name| {
+            ControllerSpec::from_name(name).ok_or_else(|| anyhow!("{flag} is rlc, slc or random, not {name:?}"))
+        })
+        .transpose()
 }
 
 impl Args {
@@ -205,12 +203,11 @@ impl Args {
         } else if self.blossom != 5 {
             bail!("--blossom is DIRT's; the {} planner has none", self.planner);
         }
-        let first_goal = match self.first_goal.as_deref() {
-            None => None,
-            Some("informed") => Some(FirstGoal::Informed),
-            Some("random") => Some(FirstGoal::Random),
-            Some(other) => bail!("--first-goal is informed or random, not {other:?}"),
-        };
+        let first_goal = self
+            .first_goal
+            .as_deref()
+            .map(|g| FirstGoal::from_name(g).ok_or_else(|| anyhow!("--first-goal is informed or random, not {g:?}")))
+            .transpose()?;
         let expansion = ExpansionSpec {
             kind: ExpansionKind::from_name(&self.expansion)?,
             first_goal,
@@ -219,7 +216,7 @@ impl Args {
             rlc_policy: self.rlc_policy.clone(),
             slc_policy: self.slc_policy.clone(),
             // what scripts/train writes, run from the source tree's root
-            policy_dirs: vec![PathBuf::from("training/policies")],
+            policy_dirs: vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)],
         };
         let mut budget =
             Budget { iterations: self.iterations, time_secs: self.time, first_solution: self.first_solution };

@@ -87,26 +87,20 @@ struct StoredEdge {
 }
 
 impl StoredEdge {
-    /// Keeps `c`'s plan, cost and heuristics (to propagate it again when it is taken).
-    fn keep_plan(&mut self, c: &Candidate) {
+    /// Keeps `c`'s plan, cost and heuristics in this slot's buffers and, unless it will be
+    /// propagated again when taken (`again`), its end state and the poses along it.
+    fn keep(&mut self, c: &Candidate, sys: &dyn tread_core::System, again: bool) {
+        self.again = again;
         self.plan.clone_from(&c.plan);
         self.end_state.clear();
         self.poses.clear();
-        (self.cost, self.h, self.h_bound, self.in_goal, self.end_pose) =
-            (c.cost, c.h, c.h_bound, c.in_goal, c.end_pose);
-    }
-
-    /// Keeps what `c` (propagated from a node, valid) needs to be added later, in this slot's
-    /// buffers.
-    fn keep(&mut self, c: &Candidate, sys: &dyn tread_core::System) {
-        self.plan.clone_from(&c.plan);
-        self.end_state.clear();
-        self.end_state.extend_from_slice(c.traj.last().expect("a propagation records its start"));
-        self.poses.clear();
-        self.poses.extend(c.traj.states().map(|s| {
-            let p = sys.pose(s);
-            [p.x as f32, p.y as f32, p.theta as f32]
-        }));
+        if !again {
+            self.end_state.extend_from_slice(c.traj.last().expect("a propagation records its start"));
+            self.poses.extend(c.traj.states().map(|s| {
+                let p = sys.pose(s);
+                [p.x as f32, p.y as f32, p.theta as f32]
+            }));
+        }
         (self.cost, self.h, self.h_bound, self.in_goal, self.end_pose) =
             (c.cost, c.h, c.h_bound, c.in_goal, c.end_pose);
     }
@@ -211,40 +205,39 @@ impl<E: Expansion> Planner for Dirt<E> {
             let best = run.best_cost();
             let mut added = None;
             // the fresh Blossom first (checked here, only the edges about to be added), then the
-            // edges stored at earlier selections (checked when they were stored)
+            // edges stored at earlier selections (checked when they were stored, or propagated
+            // again and checked now). An edge's slot is freed as it comes off its list, whatever
+            // becomes of it: its data is read before any slot is taken again.
             loop {
-                let (view, from_fresh) = if let Some(&(_, i)) = fresh.last() {
-                    let c = &blossom[i as usize];
-                    (EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }, true)
-                } else if let Some(&slot) = stored[sel.index()].last() {
-                    let e = &store.slots[slot as usize];
-                    if !e.valid {
-                        stored[sel.index()].pop();
-                        store.free.push(slot);
-                        continue;
-                    }
-                    (EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose }, false)
+                let (slot, fresh_i) = if let Some((slot, i)) = fresh.pop() {
+                    (slot, Some(i as usize))
+                } else if let Some(slot) = stored[sel.index()].pop() {
+                    (slot, None)
                 } else {
                     break;
                 };
-                let bounded = g_sel + view.cost + view.h_bound <= best;
-                let keep = bounded
-                    && if from_fresh {
-                        let (_, i) = *fresh.last().expect("a fresh edge");
-                        problem.validity.first_invalid(sys, &blossom[i as usize].traj).is_none()
-                    } else {
-                        let slot = *stored[sel.index()].last().expect("a stored edge");
-                        let e = &store.slots[slot as usize];
+                store.free.push(slot);
+                let e = &store.slots[slot as usize];
+                let view = match fresh_i {
+                    Some(i) => {
+                        let c = &blossom[i];
+                        EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }
+                    }
+                    None if !e.valid => continue,
+                    None => EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose },
+                };
+                let keep = g_sel + view.cost + view.h_bound <= best
+                    && match fresh_i {
+                        Some(i) => problem.validity.first_invalid(sys, &blossom[i].traj).is_none(),
                         // the same propagation as when it was stored, bit for bit (its plan is
                         // already cut at the goal; cost and heuristics are kept)
-                        !e.again || {
-                            propagator.propagate(&state, &e.plan, &mut retaken).is_ok()
-                                && problem.validity.first_invalid(sys, &retaken).is_none()
+                        None => {
+                            !e.again
+                                || (propagator.propagate(&state, &e.plan, &mut retaken).is_ok()
+                                    && problem.validity.first_invalid(sys, &retaken).is_none())
                         }
                     };
                 if !keep {
-                    let slot = if from_fresh { fresh.pop().map(|f| f.0) } else { stored[sel.index()].pop() };
-                    store.free.extend(slot);
                     continue;
                 }
                 let end = [view.end_pose.x, view.end_pose.y];
@@ -260,23 +253,16 @@ impl<E: Expansion> Planner for Dirt<E> {
                     }
                 }
                 if self.params.prune && dominated {
-                    let slot = if from_fresh { fresh.pop().map(|f| f.0) } else { stored[sel.index()].pop() };
-                    store.free.extend(slot);
                     continue;
                 }
-                let id = if from_fresh {
-                    let (slot, i) = fresh.pop().expect("a fresh edge");
-                    store.free.push(slot);
-                    tree.add_candidate(sel, &blossom[i as usize], sys)
-                } else {
-                    let slot = stored[sel.index()].pop().expect("stored");
-                    store.free.push(slot);
-                    let e = &store.slots[slot as usize];
-                    if e.again {
+                let id = match fresh_i {
+                    Some(i) => tree.add_candidate(sel, &blossom[i], sys),
+                    None if e.again => {
                         let end = retaken.last().expect("a propagation records its start");
                         let poses = retaken.states().map(|s| sys.pose(s));
                         tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
-                    } else {
+                    }
+                    None => {
                         let poses =
                             e.poses.iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
                         tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
@@ -297,21 +283,15 @@ impl<E: Expansion> Planner for Dirt<E> {
                 break;
             }
             // what is left of the fresh Blossom waits for the node's next selections, without its
-            // trajectory: checked now, kept as plan, end state and poses (an invalid edge keeps
-            // only its slot, and is dropped when it comes up)
+            // trajectory: a simulator's edge is checked now and keeps its end state and poses, an
+            // edge propagated again is checked then (an invalid edge keeps only its slot, and is
+            // dropped when it comes up)
             for &(slot, i) in &fresh {
                 let c = &blossom[i as usize];
                 let e = &mut store.slots[slot as usize];
-                e.again = again;
-                if again {
-                    // checked when taken, after propagating it again
-                    e.valid = true;
-                    e.keep_plan(c);
-                } else {
-                    e.valid = problem.validity.first_invalid(sys, &c.traj).is_none();
-                    if e.valid {
-                        e.keep(c, sys);
-                    }
+                e.valid = again || problem.validity.first_invalid(sys, &c.traj).is_none();
+                if e.valid {
+                    e.keep(c, sys, again);
                 }
                 stored[sel.index()].push(slot);
             }

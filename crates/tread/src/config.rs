@@ -485,6 +485,17 @@ pub enum FirstGoal {
     Random,
 }
 
+impl FirstGoal {
+    /// `informed` or `random`; `None` for another name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "informed" => Some(FirstGoal::Informed),
+            "random" => Some(FirstGoal::Random),
+            _ => None,
+        }
+    }
+}
+
 /// A controller of Blossom plans.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -496,6 +507,23 @@ pub enum ControllerSpec {
     /// Random controls.
     Random,
 }
+
+impl ControllerSpec {
+    /// `rlc`, `slc` or `random`; `None` for another name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "rlc" => Some(ControllerSpec::Rlc),
+            "slc" => Some(ControllerSpec::Slc),
+            "random" => Some(ControllerSpec::Random),
+            _ => None,
+        }
+    }
+}
+
+/// Where `scripts/train` writes a robot's policies (`<model name>/<algo>.card.json`), relative to
+/// the source tree's root: the policy folder the command line and the Python package search by
+/// default.
+pub const TRAINED_POLICY_DIR: &str = "training/policies";
 
 /// The expansion: the paper's `random`, `rlc` or `slc`, the ablation switches that override
 /// parts of it, and the policy cards.

@@ -86,6 +86,7 @@ struct PlanArgs<'a, 'py> {
     safety_margin: Option<f64>,
     problem: Option<usize>,
     problem_seed: Option<u64>,
+    threads: Option<usize>,
 }
 
 impl PlanArgs<'_, '_> {
@@ -116,6 +117,7 @@ impl PlanArgs<'_, '_> {
             || self.safety_margin.is_some()
             || self.problem.is_some()
             || self.problem_seed.is_some()
+            || self.threads.is_some()
     }
 
     /// The run configuration they describe, as `tread plan`'s flags would make it.
@@ -225,6 +227,7 @@ impl PlanArgs<'_, '_> {
             budget,
             seed: self.seed.unwrap_or(1),
             safety_margin_m: self.safety_margin,
+            threads: self.threads,
         })
     }
 }
@@ -265,7 +268,8 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
     blossom=None, prune=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
-    first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None
+    first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
+    threads=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -296,6 +300,7 @@ pub fn plan<'py>(
     safety_margin: Option<f64>,
     problem: Option<usize>,
     problem_seed: Option<u64>,
+    threads: Option<usize>,
 ) -> PyResult<PyResult_> {
     let args = PlanArgs {
         robot,
@@ -323,6 +328,7 @@ pub fn plan<'py>(
         safety_margin,
         problem,
         problem_seed,
+        threads,
     };
     let cfg = match config {
         Some(_) if args.any() => {

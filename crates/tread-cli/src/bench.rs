@@ -37,6 +37,9 @@ pub struct RunArgs {
     /// Parallel runs (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Propagation threads of each run (default: one; the parallel runs fill the cores).
+    #[arg(long)]
+    threads: Option<usize>,
     /// Do not draw the plots at the end.
     #[arg(long)]
     no_plots: bool,
@@ -97,7 +100,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("valid template"),
     );
     let cancel = crate::interrupt_flag();
-    let opts = SweepOptions { shard, jobs: args.jobs, cancel: Some(cancel.clone()) };
+    let opts = SweepOptions { shard, jobs: args.jobs, threads_per_run: args.threads, cancel: Some(cancel.clone()) };
     let on_record = |r: &tread::metrics::RunRecord, done: usize, todo: usize| {
         bar.set_length(todo as u64);
         bar.set_position(done as u64);

@@ -91,6 +91,10 @@ pub struct Args {
     /// robot's tread:safety_margin, 0 unless its MJCF sets one).
     #[arg(long, allow_negative_numbers = true)]
     safety_margin: Option<f64>,
+    /// DIRT's propagation threads (default: every core). The tree is the same whatever the
+    /// number; the analytic drives propagate on one.
+    #[arg(long)]
+    threads: Option<usize>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).
     #[arg(long)]
     json: bool,
@@ -233,6 +237,7 @@ impl Args {
             budget,
             seed: self.seed,
             safety_margin_m: self.safety_margin,
+            threads: self.threads,
         })
     }
 }

@@ -45,6 +45,16 @@ impl Trajectory {
         write(&mut self.states[n..]);
     }
 
+    /// Appends the states of `next` after its first: `next` continues this trajectory (it was
+    /// propagated from this one's last state), which then holds both, the shared state once.
+    ///
+    /// # Panics
+    /// If the dimensions differ.
+    pub fn continue_with(&mut self, next: &Trajectory) {
+        assert_eq!(next.dim, self.dim, "trajectories of different dimension");
+        self.states.extend_from_slice(next.states.get(self.dim..).unwrap_or_default());
+    }
+
     /// Removes the last state.
     pub fn pop(&mut self) {
         let n = self.states.len().saturating_sub(self.dim);

@@ -4,7 +4,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
-use crate::expansion::{Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
@@ -47,15 +47,28 @@ impl Default for DirtParams {
 /// - **Regions**: a new node's radius starts at its distance to the parent. Every node within
 ///   max(r, r_max) that has a lower f = g + h shrinks it to that distance. Nodes the new node
 ///   dominates shrink their own radius to their distance to it.
+///
+/// **Threads**: a Blossom's plans are propagated on [`crate::Workers`] (see [`Dirt::threads`]),
+/// and an expansion that rolls plans out may use them too; the results are taken in the plans'
+/// order, so the tree is the same whatever the number of threads.
 pub struct Dirt<E: Expansion> {
     params: DirtParams,
     expansion: E,
+    threads: usize,
 }
 
 impl<E: Expansion> Dirt<E> {
-    /// DIRT over `expansion`.
+    /// DIRT over `expansion`, propagating on the calling thread.
     pub fn new(params: DirtParams, expansion: E) -> Self {
-        Dirt { params, expansion }
+        Dirt { params, expansion, threads: 1 }
+    }
+
+    /// Propagates on `threads` threads (0: every core; 1, the default: the calling thread). The
+    /// tree does not depend on it; systems that are cheap to propagate always use one.
+    #[must_use]
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
     }
 
     /// The expansion.
@@ -124,6 +137,15 @@ impl Store {
     }
 }
 
+/// One plan of this iteration's Blossom: the expansion's proposal, and the edge made of it.
+#[derive(Default)]
+struct BlossomEdge {
+    proposal: Proposal,
+    cand: Candidate,
+    /// Whether its propagation succeeded.
+    ok: bool,
+}
+
 /// What DIRT needs of an edge to decide whether to add it.
 struct EdgeView {
     cost: f64,
@@ -153,22 +175,22 @@ impl<E: Expansion> Planner for Dirt<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, mut run, control_dim: cdim } =
-            Start::new(problem, seed);
+        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
+            Start::with_threads(problem, seed, self.threads);
         let root = NodeId(0);
         let mut expanded = vec![false];
         let mut r_dir = Regions(vec![0.0]);
         let mut stored: Vec<Vec<u32>> = vec![Vec::new()];
         let mut store = Store::default();
-        // this iteration's Blossom, propagated into reused candidates; `fresh` holds (slot,
-        // candidate) of the successful propagations, best h last
-        let mut blossom: Vec<Candidate> = Vec::new();
+        // this iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
+        // holds (slot, candidate) of the successful propagations, best h last
+        let mut blossom: Vec<BlossomEdge> = Vec::new();
         let mut fresh: Vec<(u32, u32)> = Vec::new();
         let again = sys.cheap_to_propagate();
         let mut retaken = tread_core::Trajectory::default();
         let mut r_max = 0.0f64;
         let mut next: Option<NodeId> = Some(root);
-        let (mut plans, mut near, mut cands): (Vec<Plan>, Vec<(u32, f64)>, Vec<u32>) =
+        let (mut plans, mut near, mut cands): (Vec<Proposal>, Vec<(u32, f64)>, Vec<u32>) =
             (Vec::new(), Vec::new(), Vec::new());
         let mut state = Vec::with_capacity(sys.state_dim());
         while !run.done(stop) {
@@ -184,22 +206,37 @@ impl<E: Expansion> Planner for Dirt<E> {
                 let k_first = !expanded[sel.index()];
                 let k = if k_first { self.params.blossom.max(1) } else { 1 };
                 expanded[sel.index()] = true;
-                let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: k_first };
+                let ctx = ExpansionContext {
+                    problem,
+                    pose: tree.node(sel).pose,
+                    first_expansion: k_first,
+                    workers: &workers,
+                };
                 self.expansion.propose(&ctx, &state, k, &mut rng, &mut plans);
                 if blossom.len() < plans.len() {
-                    blossom.resize_with(plans.len(), Candidate::default);
+                    blossom.resize_with(plans.len(), BlossomEdge::default);
                 }
-                for (i, plan) in plans.iter().enumerate() {
+                let blossom_k = &mut blossom[..plans.len()];
+                for (b, p) in blossom_k.iter_mut().zip(plans.iter_mut()) {
+                    std::mem::swap(&mut b.proposal, p);
+                }
+                // the plans an expansion did not propagate are propagated here, on the threads
+                workers.for_each(blossom_k, |prop, b| {
+                    b.ok = build_candidate(problem, prop, &state, &mut b.proposal, &mut b.cand);
+                });
+                for (i, b) in blossom_k.iter().enumerate() {
                     let slot = store.take();
                     run.propagations += 1;
-                    if build_candidate(problem, &mut *propagator, &state, plan, &mut blossom[i]) {
+                    if b.ok {
                         fresh.push((slot, i as u32));
                     } else {
                         store.free.push(slot);
                     }
                 }
                 // best h last, so edges come off the end in order
-                fresh.sort_by(|a, b| blossom[b.1 as usize].h.total_cmp(&blossom[a.1 as usize].h).then(b.0.cmp(&a.0)));
+                fresh.sort_by(|a, b| {
+                    blossom[b.1 as usize].cand.h.total_cmp(&blossom[a.1 as usize].cand.h).then(b.0.cmp(&a.0))
+                });
             }
             let g_sel = tree.node(sel).g;
             let best = run.best_cost();
@@ -220,7 +257,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 let e = &store.slots[slot as usize];
                 let view = match fresh_i {
                     Some(i) => {
-                        let c = &blossom[i];
+                        let c = &blossom[i].cand;
                         EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }
                     }
                     None if !e.valid => continue,
@@ -228,7 +265,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 };
                 let keep = g_sel + view.cost + view.h_bound <= best
                     && match fresh_i {
-                        Some(i) => problem.validity.first_invalid(sys, &blossom[i].traj).is_none(),
+                        Some(i) => blossom[i].cand.is_valid(problem),
                         // the same propagation as when it was stored, bit for bit (its plan is
                         // already cut at the goal; cost and heuristics are kept)
                         None => {
@@ -256,7 +293,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                     continue;
                 }
                 let id = match fresh_i {
-                    Some(i) => tree.add_candidate(sel, &blossom[i], sys),
+                    Some(i) => tree.add_candidate(sel, &blossom[i].cand, sys),
                     None if e.again => {
                         let end = retaken.last().expect("a propagation records its start");
                         let poses = retaken.states().map(|s| sys.pose(s));
@@ -287,9 +324,9 @@ impl<E: Expansion> Planner for Dirt<E> {
             // edge propagated again is checked then (an invalid edge keeps only its slot, and is
             // dropped when it comes up)
             for &(slot, i) in &fresh {
-                let c = &blossom[i as usize];
+                let c = &blossom[i as usize].cand;
                 let e = &mut store.slots[slot as usize];
-                e.valid = again || problem.validity.first_invalid(sys, &c.traj).is_none();
+                e.valid = again || c.is_valid(problem);
                 if e.valid {
                     e.keep(c, sys, again);
                 }

@@ -2,9 +2,10 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Plan, Pose2};
+use tread_core::{Plan, Pose2, Trajectory};
 
 use crate::problem::Problem;
+use crate::workers::Workers;
 
 /// What an expansion may look at besides the node's state.
 #[derive(Clone, Copy)]
@@ -17,6 +18,52 @@ pub struct ExpansionContext<'a> {
     /// deterministic controller toward the same informed goal would repeat the same edge on
     /// every later expansion of the node. RRT and SST always pass `true`.
     pub first_expansion: bool,
+    /// The planner's propagation threads, for expansions that propagate as they decide (a
+    /// closed-loop rollout): each thread has its own propagator.
+    pub workers: &'a Workers,
+}
+
+/// One plan an expansion proposes, with its propagation when the expansion already made it.
+///
+/// A closed-loop controller propagates as it decides; handing that trajectory over saves the
+/// planner a second propagation of the same plan. Keep the proposals and reuse them: their
+/// buffers grow once.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Proposal {
+    /// The plan.
+    pub plan: Plan,
+    /// When `propagated`: the plan propagated from the node's state (the state first) by the
+    /// problem's system, as [`tread_core::Propagator::propagate`] gives it. It may stop early,
+    /// at the first state in the goal; the planner cuts the plan there anyway.
+    pub traj: Trajectory,
+    /// Whether `traj` holds the plan's propagation. If not, the planner propagates the plan.
+    pub propagated: bool,
+    /// Whether `traj` was found valid in the world (`problem.validity`) as it was propagated, so
+    /// the planner need not check it again.
+    pub checked: bool,
+}
+
+impl Proposal {
+    /// Empties the proposal for a new plan of `dim` controls, keeping its buffers.
+    pub fn clear(&mut self, dim: usize) {
+        if self.plan.control_dim() == dim {
+            self.plan.clear();
+        } else {
+            self.plan = Plan::new(dim);
+        }
+        self.propagated = false;
+        self.checked = false;
+    }
+}
+
+/// Resizes `out` to `k` empty proposals of `dim` controls, keeping their buffers (for
+/// [`Expansion`] implementations).
+pub fn reset_proposals(out: &mut Vec<Proposal>, k: usize, dim: usize) {
+    out.truncate(k);
+    for p in out.iter_mut() {
+        p.clear(dim);
+    }
+    out.resize_with(k, || Proposal { plan: Plan::new(dim), ..Proposal::default() });
 }
 
 /// Proposes the plans of new edges out of a node.
@@ -24,15 +71,16 @@ pub trait Expansion: Send {
     /// Short name (`random`, `rlc`, `slc`).
     fn name(&self) -> &str;
 
-    /// Fills `out` with `k` plans out of `state` (reusing the plans already in `out`). The first
-    /// plan is the informed one for expansions that have one (the paper's first Blossom control).
+    /// Fills `out` with `k` plans out of `state` (reusing the proposals already in `out`), each
+    /// with its propagation if the expansion made one. The first plan is the informed one for
+    /// expansions that have one (the paper's first Blossom control).
     fn propose(
         &mut self,
         ctx: &ExpansionContext<'_>,
         state: &[f64],
         k: usize,
         rng: &mut ChaCha8Rng,
-        out: &mut Vec<Plan>,
+        out: &mut Vec<Proposal>,
     );
 }
 
@@ -54,22 +102,6 @@ impl RandomExpansion {
     }
 }
 
-/// Resizes `out` to `k` cleared plans of `dim` controls, keeping their buffers (for
-/// [`Expansion`] implementations).
-pub fn reset_plans(out: &mut Vec<Plan>, k: usize, dim: usize) {
-    out.truncate(k);
-    for p in out.iter_mut() {
-        if p.control_dim() == dim {
-            p.clear();
-        } else {
-            *p = Plan::new(dim);
-        }
-    }
-    while out.len() < k {
-        out.push(Plan::new(dim));
-    }
-}
-
 impl Expansion for RandomExpansion {
     fn name(&self) -> &str {
         "random"
@@ -81,15 +113,15 @@ impl Expansion for RandomExpansion {
         _state: &[f64],
         k: usize,
         rng: &mut ChaCha8Rng,
-        out: &mut Vec<Plan>,
+        out: &mut Vec<Proposal>,
     ) {
         let b = ctx.problem.system.control_bounds();
-        reset_plans(out, k, b.dim());
+        reset_proposals(out, k, b.dim());
         self.control.resize(b.dim(), 0.0);
         for p in out.iter_mut() {
             b.sample_into(rng, &mut self.control);
             let steps = rng.random_range(self.hold_steps.0..=self.hold_steps.1);
-            p.push(&self.control, steps);
+            p.plan.push(&self.control, steps);
         }
     }
 }
@@ -105,7 +137,7 @@ impl Expansion for Box<dyn Expansion> {
         state: &[f64],
         k: usize,
         rng: &mut ChaCha8Rng,
-        out: &mut Vec<Plan>,
+        out: &mut Vec<Proposal>,
     ) {
         (**self).propose(ctx, state, k, rng, out);
     }

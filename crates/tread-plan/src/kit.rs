@@ -20,6 +20,9 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2, Propagator, Trajectory};
 
+use crate::workers::Workers;
+
+use crate::expansion::Proposal;
 use crate::nn::NearestNeighbours;
 use crate::problem::Problem;
 use crate::solution::Solution;
@@ -44,23 +47,42 @@ pub struct Candidate {
     pub in_goal: bool,
     /// The end's workspace pose.
     pub end_pose: Pose2,
+    /// Whether `traj` is known valid in the world (its expansion checked it as it went).
+    pub checked: bool,
 }
 
-/// Propagates `plan` from `state` into `c`: cuts it where it first enters the goal, and computes
-/// its cost and heuristics. Returns false when the propagation itself is invalid (the system
-/// refused it: a state bound, a MuJoCo warning, a non-finite number). Validity in the world is
-/// not checked here: call `problem.validity.first_invalid(system, &c.traj)` when the edge is kept
-/// (DIRT checks only the edges it is about to add).
+impl Candidate {
+    /// Whether the edge is valid in the problem's world: checked by its expansion, or checked
+    /// now by `problem.validity`.
+    pub fn is_valid(&self, problem: &Problem) -> bool {
+        self.checked || problem.validity.first_invalid(&*problem.system, &self.traj).is_none()
+    }
+}
+
+/// Makes the edge of `proposal` out of `state` into `c`: the proposal's own propagation when its
+/// expansion made one (moved out of the proposal, not copied), else `plan` propagated now. Cuts
+/// it where it first enters the goal, and computes its cost and heuristics. Returns false when
+/// the propagation itself is invalid (the system refused it: a state bound, a MuJoCo warning, a
+/// non-finite number). Validity in the world is not checked here unless the expansion did: call
+/// [`Candidate::is_valid`] when the edge is kept (DIRT checks only the edges it is about to add
+/// or store).
 pub fn build_candidate(
     problem: &Problem,
     propagator: &mut dyn Propagator,
     state: &[f64],
-    plan: &Plan,
+    proposal: &mut Proposal,
     c: &mut Candidate,
 ) -> bool {
-    c.plan.clone_from(plan);
-    if propagator.propagate(state, plan, &mut c.traj).is_err() {
-        return false;
+    c.plan.clone_from(&proposal.plan);
+    if proposal.propagated {
+        std::mem::swap(&mut c.traj, &mut proposal.traj);
+        proposal.propagated = false;
+        c.checked = proposal.checked;
+    } else {
+        if propagator.propagate(state, &proposal.plan, &mut c.traj).is_err() {
+            return false;
+        }
+        c.checked = false;
     }
     let sys = &*problem.system;
     let mut cut = None;
@@ -74,8 +96,9 @@ pub fn build_candidate(
         while c.traj.len() > i + 1 {
             c.traj.pop();
         }
-        c.plan.truncate_steps(i as u64);
     }
+    // a rollout may have stopped in the goal before its plan's end
+    c.plan.truncate_steps((c.traj.len() - 1) as u64);
     c.in_goal = cut.is_some();
     let end = c.traj.last().expect("a propagation records the start state");
     c.end_pose = sys.pose(end);
@@ -103,6 +126,9 @@ pub struct Start {
     pub root_stored_at: [f64; 2],
     /// A propagator of the problem's system, for this planner's thread.
     pub propagator: Box<dyn Propagator>,
+    /// The propagation threads (one, the calling thread, unless [`Start::with_threads`] asked for
+    /// more), for the expansion ([`crate::ExpansionContext::workers`]) and the planner.
+    pub workers: Workers,
     /// The book-keeping, with the root already offered as a solution.
     pub run: Run,
     /// The system's number of controls.
@@ -110,8 +136,15 @@ pub struct Start {
 }
 
 impl Start {
-    /// The start of a run of `problem` with `seed`; the clock starts now.
+    /// The start of a run of `problem` with `seed`, propagating on the calling thread; the clock
+    /// starts now.
     pub fn new(problem: &Problem, seed: u64) -> Self {
+        Self::with_threads(problem, seed, 1)
+    }
+
+    /// The start of a run of `problem` with `seed` and [`Workers`] on `threads` threads (0: every
+    /// core); the clock starts now. The tree does not depend on `threads`.
+    pub fn with_threads(problem: &Problem, seed: u64, threads: usize) -> Self {
         use rand::SeedableRng;
         let sys = &*problem.system;
         let control_dim = sys.control_bounds().dim();
@@ -134,6 +167,7 @@ impl Start {
             nn,
             root_stored_at,
             propagator: sys.propagator(),
+            workers: Workers::new(sys, threads),
             run,
             control_dim,
         }
@@ -147,7 +181,8 @@ pub struct Run {
     start: Instant,
     /// Iterations done (the planner counts them).
     pub iterations: u64,
-    /// Propagations made (the planner counts them).
+    /// Edges propagated: every plan an expansion proposes counts once, whether its expansion or
+    /// the planner propagated it (the planner counts them).
     pub propagations: u64,
     /// The best solution so far: its cost and goal node.
     pub best: Option<(f64, NodeId)>,

@@ -44,9 +44,10 @@ mod solution;
 mod sst;
 mod stop;
 mod tree;
+mod workers;
 
 pub use dirt::{Dirt, DirtParams};
-pub use expansion::{reset_plans, Expansion, ExpansionContext, RandomExpansion};
+pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion};
 pub use nn::NearestNeighbours;
 pub use observer::{EventLog, Observer};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
@@ -55,6 +56,7 @@ pub use solution::{Solution, ValidationError};
 pub use sst::{Sst, SstParams};
 pub use stop::StopCondition;
 pub use tree::{Edge, Node, NodeId, Tree};
+pub use workers::{resolve_threads, Workers};
 
 /// A planner: builds a tree from the problem's start until the stop condition holds.
 pub trait Planner {

@@ -1,8 +1,6 @@
 //! [`Rrt`]: kinodynamic RRT.
 
-use tread_core::Plan;
-
-use crate::expansion::{Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::observer::Observer;
 use crate::problem::Problem;
@@ -31,9 +29,9 @@ impl<E: Expansion> Planner for Rrt<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, mut run, control_dim: cdim } =
+        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
             Start::new(problem, seed);
-        let mut plans: Vec<Plan> = Vec::new();
+        let mut plans: Vec<Proposal> = Vec::new();
         let mut cand = Candidate::default();
         let mut state = Vec::new();
         while !run.done(stop) {
@@ -47,12 +45,11 @@ impl<E: Expansion> Planner for Rrt<E> {
             let near = NodeId(near);
             state.clear();
             state.extend_from_slice(tree.state(near));
-            let ctx = ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true };
+            let ctx =
+                ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true, workers: &workers };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
-            if build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)
-                && problem.validity.first_invalid(sys, &cand.traj).is_none()
-            {
+            if build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) && cand.is_valid(problem) {
                 let id = tree.add_candidate(near, &cand, sys);
                 nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
                 run.added(&tree, id, observer);

@@ -1,8 +1,6 @@
 //! [`Sst`]: Stable Sparse RRT (Li, Littlefield & Bekris, IJRR 2016).
 
-use tread_core::Plan;
-
-use crate::expansion::{Expansion, ExpansionContext};
+use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::kit::{build_candidate, sample_point, Candidate, Start};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
@@ -49,7 +47,7 @@ impl<E: Expansion> Planner for Sst<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let Start { mut rng, mut tree, nn, root_stored_at, mut propagator, mut run, control_dim: cdim } =
+        let Start { mut rng, mut tree, nn, root_stored_at, mut propagator, workers, mut run, control_dim: cdim } =
             Start::new(problem, seed);
         let mut active = nn;
         let mut stored_at: Vec<[f64; 2]> = vec![root_stored_at];
@@ -59,7 +57,7 @@ impl<E: Expansion> Planner for Sst<E> {
         let mut rep: Vec<Option<NodeId>> = vec![Some(NodeId(0))];
         // SST's own node data: whether each node is still selectable
         let mut is_active: Vec<bool> = vec![true];
-        let (mut plans, mut near): (Vec<Plan>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
+        let (mut plans, mut near): (Vec<Proposal>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
         let mut cand = Candidate::default();
         let mut state = Vec::new();
         while !run.done(stop) {
@@ -73,11 +71,10 @@ impl<E: Expansion> Planner for Sst<E> {
                 .unwrap_or_else(|| NodeId(active.nearest(s).expect("the root stays active").0));
             state.clear();
             state.extend_from_slice(tree.state(sel));
-            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true };
+            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true, workers: &workers };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
-            if !build_candidate(problem, &mut *propagator, &state, &plans[0], &mut cand)
-                || problem.validity.first_invalid(sys, &cand.traj).is_some()
+            if !build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) || !cand.is_valid(problem)
             {
                 observer.iteration_done(run.iterations, tree.len());
                 continue;

@@ -200,7 +200,7 @@ impl tread_plan::Expansion for Counting {
         state: &[f64],
         k: usize,
         rng: &mut rand_chacha::ChaCha8Rng,
-        out: &mut Vec<tread_core::Plan>,
+        out: &mut Vec<tread_plan::Proposal>,
     ) {
         let key = [ctx.pose.x.to_bits(), ctx.pose.y.to_bits(), ctx.pose.theta.to_bits()];
         let e = self.first_offers.entry(key).or_default();

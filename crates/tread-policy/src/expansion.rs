@@ -4,14 +4,24 @@
 //! closed-loop; SLC: the supervised plan predictor) or by random controls, as configured.
 //!
 //! Every query of one Blossom is batched: the SLC's plans in one inference call, the RLC's
-//! closed-loop rollouts in lockstep with one call per decision step.
+//! closed-loop rollouts in lockstep with one call per decision step. Between two calls the
+//! rollouts propagate on the planner's threads ([`tread_plan::Workers`]), each from its own
+//! state; the inference stays one call on the planner's thread, so the batches, and with them
+//! every float the policy returns, are the same whatever the number of threads.
+//!
+//! A rollout's trajectory is handed to the planner with its plan ([`Proposal::propagated`]), so
+//! a learned edge is propagated once. A rollout stops at the first state in the goal. For a
+//! system that is not cheap to propagate (the Segway), it is also checked in the world as it
+//! goes and stops before its first invalid decision step: the edge is the valid part, and it is
+//! not checked again ([`Proposal::checked`]). The analytic drives leave the check to the
+//! planner, which checks only the edges it keeps.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2, Propagator, System, Trajectory};
-use tread_plan::{reset_plans, Expansion, ExpansionContext};
+use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal};
 use tread_systems::Robot;
 
 use crate::card::PolicyKind;
@@ -97,6 +107,27 @@ struct Learned {
     goal_distance_m: [f64; 2],
     decision_steps: u32,
     plan_max_steps: u32,
+    /// One session per planner thread, for rollouts that run on the threads (simulators).
+    sessions: Vec<Mutex<Session>>,
+    /// The robot, for the sessions' feature builders.
+    robot: Robot,
+}
+
+/// An inference session of one planner thread, with its own feature scratch and input.
+struct Session {
+    policy: Policy,
+    features: FeatureBuilder,
+    input: Vec<f32>,
+}
+
+/// What a rollout on a thread needs to know of its controller.
+#[derive(Clone, Copy)]
+struct RolloutParams {
+    slc: bool,
+    tolerance_m: f64,
+    decision_steps: u32,
+    plan_max_steps: u32,
+    max_steps: u32,
 }
 
 impl Learned {
@@ -117,19 +148,150 @@ impl Learned {
             goal_distance_m: card.goal.distance_m,
             decision_steps: card.decision.steps.max(1),
             plan_max_steps: card.plan.as_ref().map_or(1, |p| p.duration_steps[1]),
+            sessions: Vec::new(),
+            robot: robot.clone(),
         })
+    }
+
+    /// Opens sessions until there is one for each of `threads` threads.
+    fn sessions_for(&mut self, threads: usize) -> Result<(), PolicyError> {
+        while self.sessions.len() < threads {
+            let model = self.policy.model();
+            let features = FeatureBuilder::new(model.card(), &self.robot, model.label())?;
+            self.sessions.push(Mutex::new(Session { policy: model.session()?, features, input: Vec::new() }));
+        }
+        Ok(())
+    }
+
+    fn rollout_params(&self, which: Controller, max_steps: u32) -> RolloutParams {
+        RolloutParams {
+            slc: which == Controller::Slc,
+            tolerance_m: self.tolerance_m,
+            decision_steps: self.decision_steps,
+            plan_max_steps: self.plan_max_steps,
+            max_steps,
+        }
     }
 }
 
-/// One plan under construction.
+/// One plan under construction: its rollout so far, this decision step's control, and the
+/// buffers of its propagation (a job runs on any of the planner's threads).
 #[derive(Debug, Clone, Default)]
 struct Job {
-    index: usize,
     goal: [f64; 2],
     state: Vec<f64>,
     steps: u32,
     active: bool,
     controller: Controller,
+    /// The plan and its trajectory so far.
+    proposal: Proposal,
+    /// Whether it takes part in this decision step, with which control and for how long.
+    deciding: bool,
+    raw: Vec<f64>,
+    decide_steps: u32,
+    /// Set by the step: whether the propagation (and the check) succeeded, and whether the
+    /// rollout entered the goal.
+    ok: bool,
+    in_goal: bool,
+    /// Inference failures of its rollout on a thread (it then stops).
+    failures: u64,
+    /// The first failure's message, for the warning.
+    failure: Option<String>,
+    step_plan: Plan,
+    chunk: Trajectory,
+    scratch: Vec<f64>,
+}
+
+impl Job {
+    /// The whole closed-loop rollout of the job on one thread, with that thread's session: one
+    /// inference of one row per decision step, so that its floats do not depend on the other
+    /// rollouts or on the number of threads.
+    #[allow(clippy::too_many_arguments, reason = "a rollout's inputs, all borrowed")]
+    fn rollout(
+        &mut self,
+        propagator: &mut dyn Propagator,
+        session: &mut Session,
+        r: RolloutParams,
+        map: &ActionMap,
+        problem: &Problem,
+        check: bool,
+    ) {
+        let sys = &*problem.system;
+        let dim = sys.control_bounds().dim();
+        self.raw.resize(dim, 0.0);
+        while self.steps < r.max_steps {
+            let n = session.features.len();
+            session.input.resize(n, 0.0);
+            let pose = sys.pose(&self.state);
+            if let Err(e) = session.features.write(&self.state, &pose, self.goal, &mut session.input) {
+                self.fail(format!("policy input: {e}"));
+                return;
+            }
+            let out = match session.policy.run(&session.input, 1) {
+                Ok(out) => out,
+                Err(e) => {
+                    self.fail(e.to_string());
+                    return;
+                }
+            };
+            map.control(&out[..dim], &mut self.raw);
+            self.decide_steps = if r.slc {
+                plan_steps(out[dim], r.plan_max_steps)
+            } else {
+                r.decision_steps.min(r.max_steps - self.steps)
+            };
+            self.step(propagator, map, problem, check);
+            let pose = sys.pose(&self.state);
+            let reached = (pose.x - self.goal[0]).hypot(pose.y - self.goal[1]) <= r.tolerance_m;
+            if r.slc || !self.ok || self.in_goal || reached {
+                return;
+            }
+        }
+    }
+
+    fn fail(&mut self, message: String) {
+        self.failures += 1;
+        self.failure.get_or_insert(message);
+    }
+
+    /// Holds the raw control for `decide_steps` planner steps from the job's state (re-saturated
+    /// every step when the action map saturates), appending to the plan and its trajectory.
+    /// With `check`, a chunk that is invalid in the world is not appended and ends the job.
+    fn step(&mut self, propagator: &mut dyn Propagator, map: &ActionMap, problem: &Problem, check: bool) {
+        let sys = &*problem.system;
+        let chunks = if map.saturates() { self.decide_steps } else { 1 };
+        let per = if map.saturates() { 1 } else { self.decide_steps };
+        self.ok = true;
+        for _ in 0..chunks {
+            self.scratch.clear();
+            self.scratch.extend_from_slice(&self.raw);
+            map.saturate(&self.state, &mut self.scratch);
+            self.step_plan.clear();
+            self.step_plan.push(&self.scratch, per);
+            if propagator.propagate(&self.state, &self.step_plan, &mut self.chunk).is_err() {
+                self.ok = false;
+                return;
+            }
+            let entry = (1..self.chunk.len()).find(|&i| problem.goal.contains(&sys.pose(self.chunk.state(i))));
+            if check {
+                if let Some(bad) = problem.validity.first_invalid(sys, &self.chunk) {
+                    if entry.is_none_or(|e| bad <= e) {
+                        self.ok = false;
+                        return;
+                    }
+                }
+            }
+            self.proposal.traj.continue_with(&self.chunk);
+            self.proposal.plan.push(&self.scratch, per);
+            self.steps += per;
+            self.state.clear();
+            self.state.extend_from_slice(self.chunk.last().expect("propagation records states"));
+            if entry.is_some() {
+                self.in_goal = true;
+                return;
+            }
+        }
+    }
 }
 
 /// The learned Blossom expansion. One per planner thread (it owns inference sessions).
@@ -139,7 +301,6 @@ pub struct LearnedExpansion {
     rlc: Option<Learned>,
     slc: Option<Learned>,
     system: Arc<dyn System>,
-    propagator: Box<dyn Propagator>,
     hold_steps: (u32, u32),
     max_steps: u32,
     jobs: Vec<Job>,
@@ -147,9 +308,6 @@ pub struct LearnedExpansion {
     input: Vec<f32>,
     outputs: Vec<f32>,
     control: Vec<f64>,
-    scratch: Vec<f64>,
-    step_plan: Plan,
-    traj: Trajectory,
     failures: u64,
     warned_no_field: bool,
 }
@@ -215,11 +373,7 @@ impl LearnedExpansion {
             cfg,
             rlc,
             slc,
-            propagator: sys.propagator(),
             control: vec![0.0; sys.control_bounds().dim()],
-            scratch: Vec::with_capacity(sys.control_bounds().dim()),
-            step_plan: Plan::new(sys.control_bounds().dim()),
-            traj: Trajectory::new(sys.state_dim(), sys.step_secs()),
             system: sys,
             hold_steps: robot.hold_steps,
             max_steps: robot.hold_steps.1.max(1),
@@ -279,39 +433,6 @@ impl LearnedExpansion {
             }
         }
     }
-
-    /// Holds the raw `control` for `steps` planner steps from the job's state, appending to
-    /// `plan` (re-saturated every step when the action map saturates). False if invalid.
-    #[allow(clippy::too_many_arguments)]
-    fn advance(
-        propagator: &mut dyn Propagator,
-        map: &ActionMap,
-        step_plan: &mut Plan,
-        traj: &mut Trajectory,
-        job: &mut Job,
-        raw: &[f64],
-        steps: u32,
-        plan: &mut Plan,
-        scratch: &mut Vec<f64>,
-    ) -> bool {
-        let chunks = if map.saturates() { steps } else { 1 };
-        let per = if map.saturates() { 1 } else { steps };
-        for _ in 0..chunks {
-            scratch.clear();
-            scratch.extend_from_slice(raw);
-            map.saturate(&job.state, scratch);
-            step_plan.clear();
-            step_plan.push(scratch, per);
-            if propagator.propagate(&job.state, step_plan, traj).is_err() {
-                return false;
-            }
-            job.state.clear();
-            job.state.extend_from_slice(traj.last().expect("propagation records states"));
-            plan.push(scratch, per);
-            job.steps += per;
-        }
-        true
-    }
 }
 
 impl Expansion for LearnedExpansion {
@@ -325,20 +446,26 @@ impl Expansion for LearnedExpansion {
         state: &[f64],
         k: usize,
         rng: &mut ChaCha8Rng,
-        out: &mut Vec<Plan>,
+        out: &mut Vec<Proposal>,
     ) {
         let dim = self.system.control_bounds().dim();
-        reset_plans(out, k, dim);
+        let (state_dim, step_secs) = (self.system.state_dim(), self.system.step_secs());
+        reset_proposals(out, k, dim);
         self.jobs.resize_with(k, Job::default);
-        for (i, plan) in out.iter_mut().enumerate() {
+        for (i, job) in self.jobs.iter_mut().enumerate() {
+            // the job works on the proposal's buffers; they go back to `out` at the end
+            std::mem::swap(&mut job.proposal, &mut out[i]);
             // the informed plan only on a node's first expansion: a deterministic controller toward
             // the same φ goal would repeat the same edge on every later one
             let informed_slot = i == 0 && ctx.first_expansion;
             let c = if informed_slot { self.cfg.first } else { self.cfg.later };
-            let job = &mut self.jobs[i];
+            if job.step_plan.control_dim() != dim {
+                job.step_plan = Plan::new(dim);
+            }
             job.controller = c;
-            job.index = i;
             job.active = false;
+            job.deciding = false;
+            job.in_goal = false;
             job.steps = 0;
             let learned = match c {
                 Controller::Rlc => self.rlc.as_ref(),
@@ -346,7 +473,7 @@ impl Expansion for LearnedExpansion {
                 Controller::Random => None,
             };
             let Some(learned) = learned else {
-                random_plan(&*self.system, self.hold_steps, rng, &mut self.control, plan);
+                random_plan(&*self.system, self.hold_steps, rng, &mut self.control, &mut job.proposal.plan);
                 continue;
             };
             if informed_slot
@@ -373,8 +500,73 @@ impl Expansion for LearnedExpansion {
                 informed.unwrap_or_else(|| LearnedExpansion::random_goal(&ctx.pose, learned.goal_distance_m, rng));
             job.state.clear();
             job.state.extend_from_slice(state);
+            job.proposal.traj.reset(state_dim, step_secs);
+            job.proposal.traj.push(state);
             job.active = true;
         }
+        // a simulator's rollouts are checked as they go, and run whole on the planner's threads
+        // (see the module's documentation)
+        let check = !self.system.cheap_to_propagate();
+        if check {
+            self.roll_out_on_threads(ctx);
+        } else {
+            self.roll_out_in_lockstep(ctx);
+        }
+        for (job, slot) in self.jobs.iter_mut().zip(out.iter_mut()) {
+            let p = &mut job.proposal;
+            if p.plan.is_empty() {
+                // inference failed, or invalid at once: random controls, for the planner to propagate
+                random_plan(&*self.system, self.hold_steps, rng, &mut self.control, &mut p.plan);
+            } else if job.controller != Controller::Random {
+                p.propagated = true;
+                p.checked = check;
+            }
+            std::mem::swap(p, slot);
+        }
+    }
+}
+
+impl LearnedExpansion {
+    /// Each active job's whole rollout on one of the planner's threads, with that thread's
+    /// session.
+    fn roll_out_on_threads(&mut self, ctx: &ExpansionContext<'_>) {
+        for which in [Controller::Slc, Controller::Rlc] {
+            let learned = match which {
+                Controller::Slc => self.slc.as_mut(),
+                _ => self.rlc.as_mut(),
+            };
+            let Some(learned) = learned else { continue };
+            if let Err(e) = learned.sessions_for(ctx.workers.threads()) {
+                if self.failures == 0 {
+                    tracing::warn!("{e}; falling back to random controls");
+                }
+                self.failures += 1;
+                continue;
+            }
+            let r = learned.rollout_params(which, self.max_steps);
+            let (map, sessions, problem) = (&learned.map, &learned.sessions, ctx.problem);
+            ctx.workers.for_each_on(&mut self.jobs, |thread, propagator, job| {
+                if job.active && job.controller == which {
+                    let mut session = sessions[thread].lock().unwrap_or_else(PoisonError::into_inner);
+                    job.rollout(propagator, &mut session, r, map, problem, true);
+                    job.active = false;
+                }
+            });
+            for job in &mut self.jobs {
+                if let Some(message) = job.failure.take() {
+                    if self.failures == 0 {
+                        tracing::warn!("{message}; falling back to random controls");
+                    }
+                }
+                self.failures += std::mem::take(&mut job.failures);
+            }
+        }
+    }
+
+    /// The rollouts in lockstep: one batched inference per decision step for all of them, then
+    /// each job's step (on the planner's threads, which for a cheap system is the calling one).
+    fn roll_out_in_lockstep(&mut self, ctx: &ExpansionContext<'_>) {
+        let dim = self.system.control_bounds().dim();
         for which in [Controller::Slc, Controller::Rlc] {
             let learned = match which {
                 Controller::Slc => self.slc.as_mut(),
@@ -409,34 +601,30 @@ impl Expansion for LearnedExpansion {
                         continue;
                     }
                     let o = &self.outputs[row * m..(row + 1) * m];
-                    learned.map.control(&o[..dim], &mut self.control);
-                    let steps = if which == Controller::Slc {
+                    job.raw.resize(dim, 0.0);
+                    learned.map.control(&o[..dim], &mut job.raw);
+                    job.decide_steps = if which == Controller::Slc {
                         plan_steps(o[dim], learned.plan_max_steps)
                     } else {
                         learned.decision_steps.min(self.max_steps - job.steps)
                     };
-                    let valid = LearnedExpansion::advance(
-                        &mut *self.propagator,
-                        &learned.map,
-                        &mut self.step_plan,
-                        &mut self.traj,
-                        job,
-                        &self.control,
-                        steps,
-                        &mut out[job.index],
-                        &mut self.scratch,
-                    );
+                    job.deciding = true;
+                }
+                let (map, problem) = (&learned.map, ctx.problem);
+                ctx.workers.for_each(&mut self.jobs, |propagator, job| {
+                    if job.deciding {
+                        job.step(propagator, map, problem, false);
+                    }
+                });
+                for job in self.jobs.iter_mut().filter(|j| j.deciding) {
+                    job.deciding = false;
                     let pose = self.system.pose(&job.state);
                     let reached = (pose.x - job.goal[0]).hypot(pose.y - job.goal[1]) <= learned.tolerance_m;
-                    if which == Controller::Slc || !valid || reached || job.steps >= self.max_steps {
+                    if which == Controller::Slc || !job.ok || job.in_goal || reached || job.steps >= self.max_steps {
                         job.active = false;
                     }
                 }
             }
-        }
-        // a plan left empty (inference failed, or invalid at once) gets random controls
-        for plan in out.iter_mut().filter(|p| p.is_empty()) {
-            random_plan(&*self.system, self.hold_steps, rng, &mut self.control, plan);
         }
     }
 }

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{AlwaysValid, LocalGoals, Plan, Pose2, Trajectory};
-use tread_plan::{Expansion, ExpansionContext, GoalRegion, Problem};
+use tread_core::{AlwaysValid, LocalGoals, Plan, Pose2, Trajectory, Validity};
+use tread_plan::{Expansion, ExpansionContext, GoalRegion, Problem, Proposal, Workers};
 use tread_policy::{shipped, Controller, ExpansionConfig, FirstGoal, LearnedExpansion};
 use tread_systems::{builtin, Robot};
 
@@ -45,9 +45,7 @@ fn rlc_first_plan_reaches_the_informed_goal_and_the_rest_scatter() {
     for name in ["first-order", "second-order"] {
         let goal = [1.5, -1.0];
         let (robot, problem, mut exp) = setup(name, ExpansionConfig::RLC, goal);
-        let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
-        let mut plans = Vec::new();
-        exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(3), &mut plans);
+        let plans = propose(&mut exp, &problem, 5, 3);
         assert_eq!(plans.len(), 5);
         let ends: Vec<Pose2> = plans.iter().map(|p| end_of(&robot, &problem.start, p)).collect();
         let d0 = (ends[0].x - goal[0]).hypot(ends[0].y - goal[1]);
@@ -70,9 +68,7 @@ fn rlc_first_plan_reaches_the_informed_goal_and_the_rest_scatter() {
 fn slc_first_plan_heads_for_the_informed_goal() {
     let goal = [2.0, 0.5];
     let (robot, problem, mut exp) = setup("first-order", ExpansionConfig::SLC, goal);
-    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
-    let mut plans = Vec::new();
-    exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(3), &mut plans);
+    let plans = propose(&mut exp, &problem, 5, 3);
     let e = end_of(&robot, &problem.start, &plans[0]);
     let before = goal[0].hypot(goal[1]);
     let after = (e.x - goal[0]).hypot(e.y - goal[1]);
@@ -84,29 +80,121 @@ fn slc_first_plan_heads_for_the_informed_goal() {
 fn same_seed_same_blossom_and_ablations_switch_the_parts() {
     let goal = [1.0, 1.0];
     let (_, problem, mut exp) = setup("second-order", ExpansionConfig::RLC, goal);
-    let ctx = ExpansionContext { problem: &problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true };
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut a);
-    exp.propose(&ctx, &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut b);
+    let (a, b) = (propose(&mut exp, &problem, 5, 9), propose(&mut exp, &problem, 5, 9));
     assert_eq!(a, b, "bit for bit");
     // random goal first: the first plan no longer heads for φ
     let cfg = ExpansionConfig { first_goal: FirstGoal::Random, ..ExpansionConfig::RLC };
     let (robot, problem, mut exp) = setup("second-order", cfg, goal);
-    let mut c = Vec::new();
-    exp.propose(&ctx_for(&problem), &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut c);
+    let c = propose(&mut exp, &problem, 5, 9);
     assert_ne!(a[0], c[0]);
     // later controls random: one segment each, within the hold range
     let cfg = ExpansionConfig { later: Controller::Random, ..ExpansionConfig::RLC };
     let (_, problem, mut exp) = setup("second-order", cfg, goal);
-    let mut d = Vec::new();
-    exp.propose(&ctx_for(&problem), &problem.start, 5, &mut ChaCha8Rng::seed_from_u64(9), &mut d);
+    let d = propose(&mut exp, &problem, 5, 9);
     assert_eq!(d[0], a[0], "the informed plan is the same");
     assert!(d[1..].iter().all(|p| p.len() == 1 && p.total_steps() >= u64::from(robot.hold_steps.0)));
     assert_eq!(cfg.name(), "informed-rlc-random");
 }
 
-fn ctx_for(problem: &Problem) -> ExpansionContext<'_> {
-    ExpansionContext { problem, pose: Pose2::new(0.0, 0.0, 0.0), first_expansion: true }
+/// The plans of a Blossom of `k` out of the problem's start, proposed with `seed`.
+fn propose(exp: &mut LearnedExpansion, problem: &Problem, k: usize, seed: u64) -> Vec<Plan> {
+    proposals(exp, problem, k, seed, &Workers::inline(&*problem.system)).into_iter().map(|p| p.plan).collect()
+}
+
+/// The proposals of a Blossom of `k` out of the problem's start, proposed with `seed` on `workers`.
+fn proposals(exp: &mut LearnedExpansion, problem: &Problem, k: usize, seed: u64, workers: &Workers) -> Vec<Proposal> {
+    let pose = problem.system.pose(&problem.start);
+    let ctx = ExpansionContext { problem, pose, first_expansion: true, workers };
+    let mut out = Vec::new();
+    exp.propose(&ctx, &problem.start, k, &mut ChaCha8Rng::seed_from_u64(seed), &mut out);
+    out
+}
+
+/// The propagation of `plan` from `start`.
+fn replay(robot: &Robot, start: &[f64], plan: &Plan) -> Trajectory {
+    let mut traj = Trajectory::new(robot.system.state_dim(), robot.system.step_secs());
+    robot.system.propagator().propagate(start, plan, &mut traj).expect("valid plan");
+    traj
+}
+
+#[test]
+fn a_learned_plan_comes_with_its_own_propagation_bit_for_bit() {
+    // the planner takes the rollout's trajectory instead of propagating the plan again: it must
+    // be what propagating the plan gives, state for state
+    for name in ["first-order", "second-order", "segway"] {
+        for cfg in [
+            ExpansionConfig::RLC,
+            ExpansionConfig::SLC,
+            ExpansionConfig { later: Controller::Random, ..ExpansionConfig::RLC },
+        ] {
+            let (robot, problem, mut exp) = setup(name, cfg, [1.5, -1.0]);
+            let out = proposals(&mut exp, &problem, 5, 4, &Workers::inline(&*robot.system));
+            for (i, p) in out.iter().enumerate() {
+                let learned = if i == 0 { cfg.first } else { cfg.later } != Controller::Random;
+                assert_eq!(p.propagated, learned, "{name} {} plan {i}", cfg.name());
+                assert_eq!(p.checked, learned && name == "segway", "{name}: only a simulator's rollouts are checked");
+                if p.propagated {
+                    assert_eq!(p.traj, replay(&robot, &problem.start, &p.plan), "{name} {} plan {i}", cfg.name());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_blossom_is_the_same_on_one_two_and_four_threads() {
+    for name in ["segway", "second-order"] {
+        let (robot, problem, mut exp) = setup(name, ExpansionConfig::RLC, [2.0, 1.0]);
+        let one = proposals(&mut exp, &problem, 5, 11, &Workers::new(&*robot.system, 1));
+        for threads in [2, 4] {
+            let workers = Workers::new(&*robot.system, threads);
+            // the analytic drives are cheap to propagate and always stay on the calling thread
+            assert_eq!(workers.threads(), if name == "segway" { threads } else { 1 });
+            assert_eq!(proposals(&mut exp, &problem, 5, 11, &workers), one, "{name} on {threads} threads");
+        }
+    }
+}
+
+/// Invalid beyond x = `wall` (a pose check, and so a motion check, of the end states).
+struct WallAt(f64);
+impl Validity for WallAt {
+    fn first_invalid(&self, system: &dyn tread_core::System, t: &Trajectory) -> Option<usize> {
+        t.states().position(|s| system.pose(s).x > self.0)
+    }
+}
+
+#[test]
+fn a_simulators_rollout_stops_before_the_wall_and_an_analytic_one_is_left_to_the_planner() {
+    for name in ["segway", "first-order"] {
+        let (robot, mut problem, mut exp) = setup(name, ExpansionConfig::RLC, [3.0, 0.0]);
+        problem.validity = Arc::new(WallAt(1.0));
+        let out = proposals(&mut exp, &problem, 1, 2, &Workers::inline(&*robot.system));
+        let p = &out[0];
+        assert!(p.propagated);
+        let end = robot.system.pose(p.traj.last().expect("states"));
+        if name == "segway" {
+            assert!(p.checked);
+            assert!(problem.validity.first_invalid(&*robot.system, &p.traj).is_none(), "the edge is the valid part");
+            assert!(end.x > 0.5 && end.x <= 1.0, "the rollout drove up to the wall ({} m)", end.x);
+        } else {
+            assert!(!p.checked);
+            assert!(end.x > 1.0, "the first-order rollout goes on through the wall ({} m)", end.x);
+        }
+    }
+}
+
+#[test]
+fn a_rollout_stops_at_the_first_state_in_the_goal() {
+    let (robot, mut problem, mut exp) = setup("first-order", ExpansionConfig::RLC, [3.0, 0.0]);
+    problem.goal = GoalRegion::new(1.5, 0.0, 0.5);
+    let p = proposals(&mut exp, &problem, 1, 2, &Workers::inline(&*robot.system)).remove(0);
+    let in_goal = |s: &[f64]| problem.goal.contains(&robot.system.pose(s));
+    let states: Vec<&[f64]> = p.traj.states().collect();
+    assert!(in_goal(states[states.len() - 1]), "it ends in the goal");
+    // it stops within the decision step that entered the goal (decisions of a few steps)
+    let first = states.iter().position(|s| in_goal(s)).expect("enters");
+    assert!(states.len() - 1 - first < 5, "{} states after entering the goal", states.len() - 1 - first);
+    assert_eq!(p.traj, replay(&robot, &problem.start, &p.plan));
 }
 
 #[test]

@@ -43,7 +43,7 @@ impl<E: Expansion> Planner for Greedy<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut propagator, mut run, control_dim, .. } = Start::new(problem, seed);
+        let Start { mut rng, mut tree, mut propagator, workers, mut run, control_dim, .. } = Start::new(problem, seed);
         let mut open = BinaryHeap::from([Open(tree.node(NodeId(0)).h, NodeId(0))]);
         let (mut plans, mut cand, mut state) = (Vec::new(), Candidate::default(), Vec::new());
         while !run.done(stop) && run.best.is_none() {
@@ -51,13 +51,11 @@ impl<E: Expansion> Planner for Greedy<E> {
             let Some(Open(_, sel)) = open.pop() else { break };
             state.clear();
             state.extend_from_slice(tree.state(sel));
-            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true };
+            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true, workers: &workers };
             self.expansion.propose(&ctx, &state, 3, &mut rng, &mut plans);
-            for plan in &plans {
+            for proposal in &mut plans {
                 run.propagations += 1;
-                if build_candidate(problem, &mut *propagator, &state, plan, &mut cand)
-                    && problem.validity.first_invalid(sys, &cand.traj).is_none()
-                {
+                if build_candidate(problem, &mut *propagator, &state, proposal, &mut cand) && cand.is_valid(problem) {
                     let id = tree.add_candidate(sel, &cand, sys);
                     open.push(Open(cand.h, id));
                     run.added(&tree, id, observer);

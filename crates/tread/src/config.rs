@@ -59,7 +59,15 @@ pub struct RunConfig {
     /// robot's `tread:safety_margin` (0 unless its MJCF sets one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety_margin_m: Option<f64>,
+    /// Propagation threads of DIRT's Blossom (`None`: every core). The tree is the same whatever
+    /// the number; the analytic drives always propagate on one thread, being cheaper to propagate
+    /// than to hand to another one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
 }
+
+/// The most propagation threads a run may ask for.
+pub const MAX_THREADS: usize = 256;
 
 fn one() -> u64 {
     1
@@ -79,6 +87,7 @@ impl RunConfig {
             budget: Budget::default(),
             seed: 1,
             safety_margin_m: None,
+            threads: None,
         }
     }
 
@@ -107,6 +116,11 @@ impl RunConfig {
         self.planner.validate()?;
         self.expansion.validate()?;
         self.budget.validate()?;
+        if let Some(t) = self.threads {
+            if !(1..=MAX_THREADS).contains(&t) {
+                return Err(Error::config("threads", format!("is {t}; it must be in [1, {MAX_THREADS}]")));
+            }
+        }
         if let Some(m) = self.safety_margin_m {
             if !(m.is_finite() && (0.0..=tread_world::MAX_CLEARANCE_SETTING_M).contains(&m)) {
                 return Err(Error::config(

@@ -352,6 +352,7 @@ impl Experiment {
             budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
             seed: run.seed,
             safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
+            threads: Some(1),
         })
     }
 
@@ -425,6 +426,8 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
     /// Runs in parallel (default: all cores).
     pub jobs: Option<usize>,
+    /// Propagation threads of each run (default: one; the runs themselves fill the cores).
+    pub threads_per_run: Option<usize>,
     /// Set to true to stop: runs under way stop at once and are not written (a resume redoes
     /// them), no new one starts.
     pub cancel: Option<Arc<AtomicBool>>,
@@ -522,7 +525,8 @@ pub fn run_sweep(
     let failure: Mutex<Option<Error>> = Mutex::new(None);
     let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let one = |key: &RunKey| -> Result<RunRecord, Error> {
-        let cfg = exp.run_config(key)?;
+        let mut cfg = exp.run_config(key)?;
+        cfg.threads = Some(opts.threads_per_run.unwrap_or(1));
         let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&(key.map, key.problem)).cloned();
         let setup = match cached {
             Some(s) => s,

@@ -311,18 +311,35 @@ impl Setup {
         Ok(Box::new(LearnedExpansion::new(&self.robot, cfg, rlc.as_ref(), slc.as_ref())?))
     }
 
-    /// The planner `planner` over the expansion `expansion`.
+    /// The planner `planner` over the expansion `expansion`, DIRT on the set-up configuration's
+    /// [`RunConfig::threads`].
     ///
     /// # Errors
     /// As [`Setup::expansion`].
     pub fn planner(&self, planner: &PlannerConfig, expansion: &ExpansionSpec) -> Result<Box<dyn Planner>, Error> {
+        self.planner_on(planner, expansion, self.config.threads)
+    }
+
+    /// The planner `planner` over the expansion `expansion`, DIRT propagating on `threads`
+    /// threads (`None`: every core). The tree does not depend on it.
+    ///
+    /// # Errors
+    /// As [`Setup::expansion`].
+    pub fn planner_on(
+        &self,
+        planner: &PlannerConfig,
+        expansion: &ExpansionSpec,
+        threads: Option<usize>,
+    ) -> Result<Box<dyn Planner>, Error> {
         let exp = self.expansion(expansion)?;
         let res = match &self.world.scene {
             Some(sc) => sc.resolution_m,
             None => self.config.world.resolution_m(),
         };
         Ok(match *planner {
-            PlannerConfig::Dirt { blossom, prune } => Box::new(Dirt::new(DirtParams { blossom, prune }, exp)),
+            PlannerConfig::Dirt { blossom, prune } => {
+                Box::new(Dirt::new(DirtParams { blossom, prune }, exp).threads(threads.unwrap_or(0)))
+            }
             PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),
             PlannerConfig::Sst { delta_bn, delta_s } => Box::new(Sst::new(
                 SstParams { delta_bn: delta_bn.unwrap_or(2.0 * res), delta_s: delta_s.unwrap_or(res) },
@@ -378,7 +395,7 @@ impl Setup {
             return Err(Error::config("run", "the configuration is of another problem than the set-up's"));
         }
         let problem = self.problem_for(&config.expansion)?;
-        let mut planner = self.planner(&config.planner, &config.expansion)?;
+        let mut planner = self.planner_on(&config.planner, &config.expansion, config.threads)?;
         let mut stop = config.budget.stop_condition();
         stop.cancel = cancel;
         let outcome = planner.solve(&problem, &stop, config.seed, observer);

@@ -67,6 +67,13 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
     cfg.budget = Budget::iterations(10);
     cfg.query = Some(Query::Given { start: [f64::INFINITY, 1.0, 0.0], goal: [5.0, 5.0] });
     assert_eq!(config_error(cfg.clone()).0, "start");
+    cfg.query = None;
+    for t in [0, 257, usize::MAX] {
+        cfg.threads = Some(t);
+        let (field, msg) = config_error(cfg.clone());
+        assert_eq!(field, "threads");
+        assert!(msg.contains(&format!("is {t}")) && msg.contains("[1, 256]"), "{msg}");
+    }
 }
 
 #[test]
@@ -252,4 +259,39 @@ safety_margin_m = 0.0
     let bad = Experiment::parse(&text.replace("0.05", "-0.05"), "bad.toml").unwrap();
     let err = bad.validate("bad.toml").unwrap_err().to_string();
     assert!(err.contains("safety_margin_m") && err.contains("-0.05"), "{err}");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_tree_on_one_two_and_four_threads() {
+    // the Segway's Blossom propagates on the threads (its learned rollouts too); the first-order
+    // drive is cheap to propagate and stays on one
+    for (robot, kind, iterations) in [
+        ("segway", ExpansionKind::Rlc, 25),
+        ("segway", ExpansionKind::Random, 40),
+        ("first-order", ExpansionKind::Rlc, 300),
+    ] {
+        let mut cfg = RunConfig::new(robot, city(64));
+        cfg.expansion = ExpansionSpec::of(kind);
+        cfg.budget = Budget::iterations(iterations);
+        cfg.seed = 3;
+        let setup = Setup::new(cfg.clone()).unwrap();
+        let runs: Vec<_> = [1, 2, 4]
+            .into_iter()
+            .map(|t| setup.run_config(&RunConfig { threads: Some(t), ..cfg.clone() }, &mut (), None).unwrap())
+            .collect();
+        let one = &runs[0].outcome;
+        assert!(one.tree.len() > 10, "{robot}: the tree grew ({} nodes)", one.tree.len());
+        for (t, run) in [2, 4].into_iter().zip(&runs[1..]) {
+            let other = &run.outcome;
+            let what = format!("{robot} {kind:?} on {t} threads");
+            assert_eq!(other.tree.len(), one.tree.len(), "{what}");
+            assert_eq!(other.propagations, one.propagations, "{what}");
+            for (id, n) in one.tree.nodes() {
+                let m = other.tree.node(id);
+                assert_eq!((n.parent, n.g.to_bits()), (m.parent, m.g.to_bits()), "{what}: node {id:?}");
+                assert_eq!(one.tree.state(id), other.tree.state(id), "{what}: node {id:?}");
+                assert_eq!(one.tree.edge_poses(id), other.tree.edge_poses(id), "{what}: node {id:?}");
+            }
+        }
+    }
 }

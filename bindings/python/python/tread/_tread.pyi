@@ -308,6 +308,7 @@ def plan(
     safety_margin: float | None = None,
     problem: int | None = None,
     problem_seed: int | None = None,
+    threads: int | None = None,
 ) -> Result:
     """Plans on ``world`` for ``robot`` (default: the scene's robot, else ``first-order``) from
     ``start`` (x, y, θ; at rest) to the goal disc around ``goal`` (x, y); without them, generated
@@ -316,7 +317,8 @@ def plan(
     Defaults, as ``tread plan``'s: DIRT with Blossom 5, the learned controller (``rlc``; the
     shipped policy for built-in robots, else ``rlc_policy`` or one in ``policy_dirs``, default
     ``training/policies``), the field heuristic, seed 1, and a budget of 1 s when neither
-    ``time`` nor ``iterations`` is given (both: whichever comes first).
+    ``time`` nor ``iterations`` is given (both: whichever comes first). ``threads``: DIRT's
+    propagation threads (default: every core; the tree is the same whatever the number).
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

@@ -392,6 +392,21 @@ impl Model {
         unsafe { *(self.raw().geom_rgba.add(4 * i) as *const [f32; 4]) }
     }
 
+    /// Collision type bits of geom `i` (`geom_contype`). Two geoms may collide when the type of
+    /// either meets the affinity of the other.
+    pub fn geom_contype(&self, i: usize) -> u32 {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_contype has ngeom entries.
+        unsafe { *self.raw().geom_contype.add(i) as u32 }
+    }
+
+    /// Collision affinity bits of geom `i` (`geom_conaffinity`).
+    pub fn geom_conaffinity(&self, i: usize) -> u32 {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_conaffinity has ngeom entries.
+        unsafe { *self.raw().geom_conaffinity.add(i) as u32 }
+    }
+
     /// Bounding-sphere radius of geom `i` (`geom_rbound`).
     pub fn geom_rbound(&self, i: usize) -> f64 {
         assert!(i < self.ngeom(), "geom {i} out of range");

@@ -149,3 +149,17 @@ def test_two_threads_plan_at_once_as_they_would_alone():
         b = together[s]
         assert a.cost == b.cost
         assert np.array_equal(a.tree.states, b.tree.states)
+
+
+def test_the_propagation_threads_do_not_change_the_tree():
+    import numpy as np
+
+    # the Segway's Blossom propagates on the threads; the tree must not depend on their number
+    kw = dict(robot="segway", world="city:1:64", expansion="random", iterations=60, seed=3)
+    one, two = tread.plan(**kw, threads=1), tread.plan(**kw, threads=2)
+    assert len(one.tree.states) > 20
+    assert np.array_equal(one.tree.states, two.tree.states)
+    assert np.array_equal(one.tree.parents, two.tree.parents)
+    assert one.config["threads"] == 1 and two.config["threads"] == 2
+    with pytest.raises(tread.ConfigError, match="threads: is 0"):
+        tread.plan(**kw, threads=0)

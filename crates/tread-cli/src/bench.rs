@@ -101,6 +101,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     );
     let cancel = crate::interrupt_flag();
     let opts = SweepOptions { shard, jobs: args.jobs, threads_per_run: args.threads, cancel: Some(cancel.clone()) };
+    opts.validate()?;
     let on_record = |r: &tread::metrics::RunRecord, done: usize, todo: usize| {
         bar.set_length(todo as u64);
         bar.set_position(done as u64);

@@ -264,6 +264,14 @@ pub(crate) fn base_body(model: &Model) -> Result<usize, RobotError> {
 
 /// Convex hull of the robot's geoms (every geom in the base body's subtree) projected on the
 /// ground plane, in the base frame at the reference configuration.
+/// Whether geom `g` can touch an obstacle with MuJoCo's default collision bits (contype and
+/// conaffinity 1), the bits scene obstacles have. A robot geom that cannot (a contact-only tyre
+/// that meets only the floor, a purely visual geom) is not part of the robot's outline: not in
+/// its footprint, not in the 3D views.
+pub(crate) fn meets_obstacles(model: &Model, g: usize) -> bool {
+    (model.geom_contype(g) & 1) != 0 || (model.geom_conaffinity(g) & 1) != 0
+}
+
 pub(crate) fn footprint(model: &Arc<Model>) -> Result<Footprint, RobotError> {
     let base = base_body(model)?;
     // Positions come from MuJoCo's own kinematics at qpos0.
@@ -275,7 +283,7 @@ pub(crate) fn footprint(model: &Arc<Model>) -> Result<Footprint, RobotError> {
     let mut pts = Vec::new();
     let m: &Model = model;
     for g in 0..m.ngeom() {
-        if m.body_root(m.geom_body(g)) != m.body_root(base) || m.geom_body(g) == 0 {
+        if m.body_root(m.geom_body(g)) != m.body_root(base) || m.geom_body(g) == 0 || !meets_obstacles(m, g) {
             continue;
         }
         let pos = data.geom_xpos(g);

@@ -1,6 +1,7 @@
 //! The 3D solids of a MuJoCo model, and the poses of the robot's solids along a trajectory: what
 //! the 3D views (rerun recordings and pictures) draw. Obstacles are the world body's geoms other
-//! than planes (as for [`crate::scene::obstacles`]); the robot's are the geoms of every other body.
+//! than planes (as for [`crate::scene::obstacles`]); the robot's are the geoms of every other body
+//! that can touch an obstacle (not a contact-only tyre that meets only the floor).
 
 use std::sync::Arc;
 
@@ -43,7 +44,10 @@ impl Solids {
     /// If MuJoCo cannot allocate the data.
     pub fn new(model: Arc<Model>) -> Result<Self, RobotError> {
         let keep = |g: &usize| solid(&model, *g).is_some();
-        let robot = (0..model.ngeom()).filter(|&g| model.geom_body(g) != 0).filter(keep).collect();
+        let robot = (0..model.ngeom())
+            .filter(|&g| model.geom_body(g) != 0 && crate::robot::meets_obstacles(&model, g))
+            .filter(keep)
+            .collect();
         let world = (0..model.ngeom()).filter(|&g| model.geom_body(g) == 0).filter(keep).collect();
         Ok(Solids { data: Data::new(model)?, robot, world })
     }

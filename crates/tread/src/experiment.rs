@@ -433,6 +433,29 @@ pub struct SweepOptions {
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
+impl SweepOptions {
+    /// Checks the shard and the threads per run.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the option, its value and its limit.
+    pub fn validate(&self) -> Result<(), Error> {
+        if let Some((k, n)) = self.shard {
+            if n == 0 || k >= n {
+                return Err(Error::config("shard", format!("is {k}/{n}; need 0 <= K < N")));
+            }
+        }
+        if let Some(t) = self.threads_per_run {
+            if !(1..=crate::config::MAX_THREADS).contains(&t) {
+                return Err(Error::config(
+                    "threads",
+                    format!("is {t}; it must be in [1, {}]", crate::config::MAX_THREADS),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What a sweep did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SweepSummary {
@@ -468,11 +491,7 @@ pub fn run_sweep(
     opts: &SweepOptions,
     on_record: &(dyn Fn(&RunRecord, usize, usize) + Sync),
 ) -> Result<SweepSummary, Error> {
-    if let Some((k, n)) = opts.shard {
-        if n == 0 || k >= n {
-            return Err(Error::config("shard", format!("is {k}/{n}; need 0 <= K < N")));
-        }
-    }
+    opts.validate()?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let path = records_file(dir, opts.shard);
     let mut file = std::fs::OpenOptions::new()

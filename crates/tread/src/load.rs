@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use tread_core::{Cost, DurationCost};
+use tread_core::{AlwaysValid, Cost, DurationCost, Validity};
 use tread_systems::{builtin, Robot, Scene};
 use tread_world::{
     citygen, movingai, CollisionChecker, CostField, CostMap, CostMapCost, MedialAxisField, MedialAxisParams,
@@ -123,7 +123,8 @@ pub fn check_trajectory_size(what: &str, steps: u64, state_dim: usize) -> Result
 pub struct World {
     /// What it was loaded from.
     pub spec: WorldSpec,
-    /// The footprint check against the grid (also the planner's validity).
+    /// The footprint check against the grid: the planner's validity outside scenes (see
+    /// [`World::validity`]), and the start and goal checks everywhere.
     pub checker: Arc<CollisionChecker>,
     /// The cost map, for cost-map worlds.
     pub costmap: Option<Arc<CostMap>>,
@@ -260,6 +261,19 @@ impl World {
     pub fn workspace(&self) -> [f64; 4] {
         let (w, h) = self.checker.grid().frame().extent_m();
         [0.0, 0.0, w, h]
+    }
+
+    /// What decides whether a trajectory is valid in this world. In a scene without a safety
+    /// margin it is MuJoCo: the robot is simulated with the obstacles' own geoms, and a contact
+    /// with one already invalidates the propagation, so the grid (derived from those geoms,
+    /// conservatively by up to a cell's diagonal) does not overrule it. Elsewhere, and in a scene
+    /// with a safety margin (which MuJoCo's contacts cannot keep), the grid's footprint check.
+    pub fn validity(&self) -> Arc<dyn Validity> {
+        if self.scene.is_some() && self.checker.safety_margin_m() == 0.0 {
+            Arc::new(AlwaysValid)
+        } else {
+            self.checker.clone()
+        }
     }
 
     /// The cost of trajectories in this world: ∫ exp(K·c_tv) dt on cost maps (K =

@@ -181,7 +181,7 @@ impl Setup {
         check_goal_region(checker, goal_xy.0, goal_xy.1, 0.0, robot.goal_radius_m)?;
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
         probe_propagation(&robot, start)?;
-        let mut problem = Problem::new(sys.clone(), checker.clone(), start, goal, world.workspace());
+        let mut problem = Problem::new(sys.clone(), world.validity(), start, goal, world.workspace());
         problem.cost = world.cost();
         let v_max = sys.max_speed_mps();
         let t_pre = Instant::now();

@@ -301,7 +301,7 @@ pub fn propagate(
     let mut trajectory = Trajectory::default();
     let mut invalid = sys.propagator().propagate(start, plan, &mut trajectory).err().map(|e| e.to_string());
     if let (None, Some(world)) = (&invalid, world) {
-        if let Some(i) = tread_core::Validity::first_invalid(&*world.checker, sys, &trajectory) {
+        if let Some(i) = world.validity().first_invalid(sys, &trajectory) {
             invalid = Some(format!("state {i} collides with the world"));
         }
     }

@@ -295,3 +295,36 @@ fn the_same_seed_gives_the_same_tree_on_one_two_and_four_threads() {
         }
     }
 }
+
+#[test]
+fn in_a_scene_mujoco_decides_validity_and_the_grid_only_with_a_safety_margin() {
+    use tread::core::{Plan, Pose2};
+    // drive straight past pillar_1 (centre (4, 4), radius 0.45 m) with the robot's side 5 cm from
+    // it: no contact, but closer than the 0.1 m grid's blocked cells reach around the pillar
+    let spec = WorldSpec::Scene { scene: "pillars".into() };
+    let (robot, world) = tread::World::load(&spec, None).unwrap();
+    let half_width = robot.system.footprint().vertices().iter().map(|v| v[1]).fold(f64::MIN, f64::max);
+    let y = 4.0 - 0.45 - half_width - 0.05;
+    let mut start = vec![0.0; robot.system.state_dim()];
+    robot.system.rest_state(Pose2::new(2.0, y, 0.0), &mut start);
+    let mut plan = Plan::new(2);
+    plan.push(&[3.0, 3.0], 100); // 5 s at about 0.8 m/s: past the pillar
+    let (traj, invalid) = tread::propagate(&robot, Some(&world), &start, &plan).unwrap();
+    assert_eq!(invalid, None, "no contact with the pillar");
+    let end = robot.system.pose(traj.last().unwrap());
+    assert!(end.x > 4.5 && (end.y - y).abs() < 0.03, "it drove past the pillar, straight: {end:?}");
+    assert!(
+        tread::core::Validity::first_invalid(&*world.checker, &*robot.system, &traj).is_some(),
+        "the grid's check alone refuses it: the test passes closer than the grid's conservatism"
+    );
+    // a safety margin is the grid's to keep
+    let (_, with_margin) = tread::World::load_with_margin(&spec, None, Some(0.01)).unwrap();
+    let (_, invalid) = tread::propagate(&robot, Some(&with_margin), &start, &plan).unwrap();
+    assert!(invalid.is_some(), "with a 1 cm margin the grid decides, and refuses it");
+    // and a plan into the pillar stays invalid through MuJoCo's contact
+    let mut into = Vec::new();
+    into.resize(robot.system.state_dim(), 0.0);
+    robot.system.rest_state(Pose2::new(2.0, 4.0, 0.0), &mut into);
+    let (_, invalid) = tread::propagate(&robot, Some(&world), &into, &plan).unwrap();
+    assert!(invalid.is_some_and(|m| m.contains("pillar")), "driving into the pillar is a contact");
+}

@@ -10,18 +10,26 @@
      armature of 2 kg m^2 (the reflected inertia of geared hub motors); without it the stiff servo
      and the contacts chatter and the robot barely turns in place. Known artefact: on hard turns
      MuJoCo's soft contacts let the chassis hop by a few millimetres (measured 3-5 mm).
+     Tuned for planning speed against the model before (kept in tests/fixtures/dynamics/
+     segway_rmp440le_before_tuning.xml; figures in docs/performance.md): the Euler integrator (the implicit one spent 42% of each step differentiating the forces), a
+     1/60 s step (3 per planner step; the velocity servos stay stable with the wheels off the
+     ground, which needs kv dt / wheel-pair inertia < 2), and one sphere "tyre" per wheel for the
+     floor contact (cylinder-plane contacts made 1 to 2 points per wheel). The cylinders still
+     meet obstacles: the floor only meets the tyres and the chassis, obstacles (MuJoCo's default
+     collision bits) the chassis and the cylinders. Its plans end within the old model's own time
+     step error of the old model's (crates/tread-systems/tests/segway.rs).
      The floor is part of the vehicle model (its friction shapes the turn); scenes include this
      file and add obstacles. -->
 <mujoco model="segway_rmp440le">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.01" integrator="implicit"/>
-  <!-- arena sized so mj_copyData stays cheap and snapshots small; contacts: 4 wheels, a few
-       points each, plus obstacle contacts in scenes -->
+  <option timestep="0.016666666666666666" integrator="Euler"/>
+  <!-- arena sized so mj_copyData stays cheap and snapshots small; contacts: one per tyre, the
+       chassis if it tips, plus obstacle contacts in scenes -->
   <size nstack="20000" nconmax="64" njmax="256"/>
   <custom>
     <text name="tread:system" data="mujoco"/>
     <!-- physics steps per planner step: the planner records a state every 0.05 s -->
-    <numeric name="tread:substeps" data="5"/>
+    <numeric name="tread:substeps" data="3"/>
     <numeric name="tread:hold_steps" data="2 40"/>
     <numeric name="tread:goal_radius" data="0.5"/>
     <!-- wheel radius (m), for the nominal speed = wheel speed x radius -->
@@ -30,32 +38,41 @@
     <numeric name="tread:max_tilt" data="0.6"/>
   </custom>
   <default>
+    <default class="tyre">
+      <geom type="sphere" size="0.2667" mass="0" friction="1.0 0.02 0.0001" condim="3" contype="2"
+            conaffinity="0" rgba="0 0 0 0" group="3"/>
+    </default>
     <default class="wheel">
       <geom type="cylinder" size="0.2667 0.08" euler="1.5707963267948966 0 0" mass="4"
-            friction="1.0 0.02 0.0001" condim="3" rgba="0.15 0.15 0.15 1"/>
+            friction="1.0 0.02 0.0001" condim="3" rgba="0.15 0.15 0.15 1" contype="4" conaffinity="1"/>
       <joint type="hinge" axis="0 1 0" damping="0.05" armature="2"/>
     </default>
   </default>
   <worldbody>
-    <geom name="floor" type="plane" size="0 0 0.1" friction="1.0 0.02 0.0001" rgba="0.8 0.8 0.8 1"/>
+    <geom name="floor" type="plane" size="0 0 0.1" friction="1.0 0.02 0.0001" rgba="0.8 0.8 0.8 1"
+          contype="0" conaffinity="3"/>
     <body name="base" pos="0 0 0.3493">
       <freejoint name="root"/>
       <geom name="chassis" type="box" size="0.52 0.38 0.14" mass="91" rgba="0.9 0.5 0.1 1"/>
       <body name="front_left" pos="0.28575 0.501211 -0.0826">
         <joint name="front_left" class="wheel"/>
         <geom name="front_left" class="wheel"/>
+        <geom name="front_left_tyre" class="tyre"/>
       </body>
       <body name="rear_left" pos="-0.28575 0.501211 -0.0826">
         <joint name="rear_left" class="wheel"/>
         <geom name="rear_left" class="wheel"/>
+        <geom name="rear_left_tyre" class="tyre"/>
       </body>
       <body name="front_right" pos="0.28575 -0.501211 -0.0826">
         <joint name="front_right" class="wheel"/>
         <geom name="front_right" class="wheel"/>
+        <geom name="front_right_tyre" class="tyre"/>
       </body>
       <body name="rear_right" pos="-0.28575 -0.501211 -0.0826">
         <joint name="rear_right" class="wheel"/>
         <geom name="rear_right" class="wheel"/>
+        <geom name="rear_right_tyre" class="tyre"/>
       </body>
     </body>
   </worldbody>

@@ -196,12 +196,17 @@ fn threads_stepping_one_model_match_sequential_bit_for_bit() {
 #[test]
 fn numerics_texts_and_names_are_read() {
     let m = Model::from_xml_file(mjcf("segway_rmp440le.xml")).unwrap();
-    assert_eq!(m.numeric("tread:substeps"), Some(&[5.0][..]));
+    assert_eq!(m.numeric("tread:substeps"), Some(&[3.0][..]));
     assert_eq!(m.text("tread:system"), Some("mujoco"));
     assert_eq!(m.numeric("nope"), None);
     assert_eq!(m.actuator_ctrlrange(0), Some((-2.5, 10.0)));
     assert_eq!(m.name(tread_mujoco::ObjectKind::Actuator, 1), Some("right_pair"));
-    assert_eq!(m.timestep_secs(), 0.01);
+    assert_eq!(m.timestep_secs(), 1.0 / 60.0);
+    // the tyres meet only the floor, the wheels' cylinders only obstacles
+    let geom = |n: &str| m.id(tread_mujoco::ObjectKind::Geom, n).unwrap();
+    assert_eq!((m.geom_contype(geom("front_left_tyre")), m.geom_conaffinity(geom("front_left_tyre"))), (2, 0));
+    assert_eq!((m.geom_contype(geom("front_left")), m.geom_conaffinity(geom("front_left"))), (4, 1));
+    assert_eq!((m.geom_contype(geom("floor")), m.geom_conaffinity(geom("floor"))), (0, 3));
 }
 
 #[test]

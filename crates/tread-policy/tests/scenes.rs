@@ -93,8 +93,18 @@ fn touching_an_obstacle_is_invalid_and_the_footprint_check_agrees() {
     let contact = err.state_index;
     let checker = CollisionChecker::new(grid(&s), sys.footprint());
     let foot = checker.first_invalid(&**sys, &traj).expect("the footprint meets the pillar's cells too");
-    // the footprint check is conservative (inflated cells), and not by much: within 3 planner steps
-    assert!(foot <= contact && contact - foot <= 3, "footprint at step {foot}, MuJoCo contact at step {contact}");
+    // the footprint check is conservative (blocked cells reach up to a cell's diagonal beyond the
+    // pillar), and not by more: the robot drives less than that diagonal plus one planner step's
+    // motion between the two
+    let (pf, pc) = (sys.pose(traj.state(foot)), sys.pose(traj.state(contact)));
+    let step = sys.pose(traj.state(contact - 1)).distance(&pc);
+    let diagonal = s.resolution_m * std::f64::consts::SQRT_2;
+    println!("footprint at step {foot}, MuJoCo contact at step {contact}: {:.3} m apart", pf.distance(&pc));
+    assert!(
+        foot <= contact && pf.distance(&pc) <= diagonal + step,
+        "footprint at step {foot}, MuJoCo contact at step {contact}: {:.3} m apart, more than {diagonal:.3} + {step:.3} m",
+        pf.distance(&pc)
+    );
 }
 
 fn rlc_solution_replays(name: &str) {

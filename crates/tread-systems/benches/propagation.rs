@@ -1,5 +1,7 @@
 //! Propagation throughput of each system: one 500-step plan of 10 segments per iteration.
-//! Criterion reports time per plan; steps/s = 500 / that time.
+//! Criterion reports time per plan; steps/s = 500 / that time. The Segway runs twice: as shipped
+//! and as it was before it was tuned for planning speed (`segway_rmp440le_before_tuning`, kept in
+//! `tests/fixtures/dynamics/`), so the ratio of the two comes from one run.
 //!
 //! Run: `cargo bench -p tread-systems --bench propagation`.
 
@@ -15,8 +17,14 @@ use tread_systems::load_robot;
 fn propagation(c: &mut Criterion) {
     let mut g = c.benchmark_group("propagate_500_steps");
     g.throughput(Throughput::Elements(500));
-    for file in ["diff_drive_first_order.xml", "diff_drive_second_order.xml", "segway_rmp440le.xml"] {
-        let robot = load_robot(format!("{}/../../mjcf/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let root = format!("{}/../..", env!("CARGO_MANIFEST_DIR"));
+    for file in [
+        "mjcf/diff_drive_first_order.xml",
+        "mjcf/diff_drive_second_order.xml",
+        "mjcf/segway_rmp440le.xml",
+        "tests/fixtures/dynamics/segway_rmp440le_before_tuning.xml",
+    ] {
+        let robot = load_robot(format!("{root}/{file}")).unwrap();
         let s = &robot.system;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut plan = Plan::new(2);
@@ -33,7 +41,9 @@ fn propagation(c: &mut Criterion) {
         let mut p = s.propagator();
         let mut t = Trajectory::default();
         p.propagate(&start, &plan, &mut t).expect("benchmark plan is valid");
-        g.bench_function(s.name().to_owned(), |b| {
+        let name =
+            if file.contains("before_tuning") { format!("{}_before_tuning", s.name()) } else { s.name().to_owned() };
+        g.bench_function(name, |b| {
             b.iter(|| {
                 p.propagate(black_box(&start), &plan, &mut t).unwrap();
                 black_box(t.len())

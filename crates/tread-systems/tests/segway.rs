@@ -40,7 +40,7 @@ fn yaw_change(r: &Robot, t: &Trajectory, i: usize, j: usize) -> f64 {
 fn parameters_and_footprint_come_from_the_mjcf() {
     let r = segway();
     let s = &r.system;
-    assert!((s.step_secs() - 0.05).abs() < 1e-12, "5 substeps of 0.01 s");
+    assert!((s.step_secs() - 0.05).abs() < 1e-12, "3 substeps of 1/60 s");
     assert_eq!(s.control_bounds().lo(), &[-2.5, -2.5]);
     assert_eq!(s.control_bounds().hi(), &[10.0, 10.0]);
     assert!((s.max_speed_mps() - 10.0 * R).abs() < 1e-12);
@@ -164,4 +164,97 @@ fn a_tipped_base_is_invalid() {
     let e = r.system.propagator().propagate(&start, &plan, &mut Trajectory::default()).unwrap_err();
     assert_eq!(e.state_index, 0);
     assert!(matches!(e.reason, InvalidReason::Rule(ref m) if m.contains("tilted")), "{e}");
+}
+
+/// The Segway as it was before it was tuned for planning speed (implicit integrator, cylinder
+/// wheels on the floor), kept to compare the shipped model against; with `fine`, the same model
+/// at half its time step (0.005 s, 10 substeps), which measures its own discretisation error.
+fn segway_before_tuning(fine: bool) -> Robot {
+    let path =
+        format!("{}/../../tests/fixtures/dynamics/segway_rmp440le_before_tuning.xml", env!("CARGO_MANIFEST_DIR"));
+    let xml = std::fs::read_to_string(path).unwrap();
+    if !fine {
+        return tread_systems::load_robot_str(&xml).unwrap();
+    }
+    let fine = xml
+        .replace(r#"timestep="0.01""#, r#"timestep="0.005""#)
+        .replace(r#"name="tread:substeps" data="5""#, r#"name="tread:substeps" data="10""#);
+    assert_ne!(fine, xml);
+    let r = tread_systems::load_robot_str(&fine).unwrap();
+    assert!((r.system.step_secs() - 0.05).abs() < 1e-12);
+    r
+}
+
+/// Propagates `plan` from rest at the origin; the poses at every planner step.
+fn poses_along(r: &Robot, plan: &Plan) -> Vec<Pose2> {
+    let mut start = vec![0.0; r.system.state_dim()];
+    r.system.rest_state(Pose2::default(), &mut start);
+    let mut t = Trajectory::default();
+    r.system.propagator().propagate(&start, plan, &mut t).unwrap();
+    t.states().map(|s| r.system.pose(s)).collect()
+}
+
+/// Position and heading errors of `a` against `b` at the end of each plan, sorted.
+fn end_errors(a: &Robot, b: &Robot, plans: &[Plan]) -> (Vec<f64>, Vec<f64>) {
+    let (mut pos, mut yaw): (Vec<f64>, Vec<f64>) = plans
+        .iter()
+        .map(|p| {
+            let (pa, pb) = (*poses_along(a, p).last().unwrap(), *poses_along(b, p).last().unwrap());
+            (pa.distance(&pb), tread_core::wrap_angle(pa.theta - pb.theta).abs())
+        })
+        .unzip();
+    pos.sort_by(f64::total_cmp);
+    yaw.sort_by(f64::total_cmp);
+    (pos, yaw)
+}
+
+#[test]
+fn the_tuned_model_drives_like_the_one_before_tuning_within_that_ones_own_time_step_error() {
+    // A skid-steer's path depends on how its wheels slip, and so on the integrator and the
+    // contacts: the model before tuning, at half its own time step, ends its plans tens of
+    // centimetres away from itself. The tuned model (Euler, one sphere contact per wheel) must
+    // stay as close to the old one as that, and the slip tests above still hold for it.
+    use rand::{Rng, SeedableRng};
+    let (new, old, fine) = (segway(), segway_before_tuning(false), segway_before_tuning(true));
+    let steps = |secs: f64| (secs / new.system.step_secs()).round() as u32;
+    // 100 random plans of 5 s: controls drawn from the whole range, held 0.5 to 2 s
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let bounds = new.system.control_bounds();
+    let plans: Vec<Plan> = (0..100)
+        .map(|_| {
+            let mut plan = Plan::new(2);
+            while plan.total_steps() < u64::from(steps(5.0)) {
+                let u: Vec<f64> = (0..2).map(|i| rng.random_range(bounds.lo()[i]..=bounds.hi()[i])).collect();
+                plan.push(&u, rng.random_range(steps(0.5)..=steps(2.0)));
+            }
+            plan.truncate_steps(u64::from(steps(5.0)));
+            plan
+        })
+        .collect();
+    let (pos, yaw) = end_errors(&new, &old, &plans);
+    let (pos_ref, yaw_ref) = end_errors(&fine, &old, &plans);
+    // `tread propagate`'s tour: straight, arc, turn in place, arc (14 s)
+    let mut tour = Plan::new(2);
+    for (u, secs) in [([6.0, 6.0], 4.0), ([2.0, 6.0], 4.0), ([-1.25, 5.0], 2.0), ([6.0, 3.0], 4.0)] {
+        tour.push(&u, steps(secs));
+    }
+    let five = steps(5.0) as usize;
+    let (a, b, c) = (poses_along(&new, &tour), poses_along(&old, &tour), poses_along(&fine, &tour));
+    let (tour_5s, tour_end) = (a[five].distance(&b[five]), a.last().unwrap().distance(b.last().unwrap()));
+    let (ref_5s, ref_end) = (c[five].distance(&b[five]), c.last().unwrap().distance(b.last().unwrap()));
+    println!(
+        "position after 5 s, tuned vs before tuning (before tuning at half its step vs itself): \
+         100 random plans median {:.3} ({:.3}) m, 90th percentile {:.3} ({:.3}) m, worst {:.3} ({:.3}) m; \
+         heading median {:.3} ({:.3}) rad, worst {:.3} ({:.3}) rad; tour {tour_5s:.3} ({ref_5s:.3}) m after 5 s, \
+         {tour_end:.3} ({ref_end:.3}) m after 14 s",
+        pos[50], pos_ref[50], pos[90], pos_ref[90], pos[99], pos_ref[99], yaw[50], yaw_ref[50], yaw[99], yaw_ref[99]
+    );
+    for (what, got, reference) in [
+        ("median position error", pos[50], pos_ref[50]),
+        ("90th percentile position error", pos[90], pos_ref[90]),
+        ("median heading error", yaw[50], yaw_ref[50]),
+    ] {
+        assert!(got <= 1.2 * reference, "{what}: {got:.3} against the model's own {reference:.3}");
+    }
+    assert!(tour_5s < 0.1, "the tour's first 5 s (straight, then an arc) end {tour_5s:.3} m apart");
 }

@@ -20,12 +20,13 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 5] = [
+pub const BUILTIN: [(&str, &str); 6] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
     ("ablations_second_order", include_str!("../experiments/ablations_second_order.toml")),
     ("segway_scenes", include_str!("../experiments/segway_scenes.toml")),
+    ("segway_city", include_str!("../experiments/segway_city.toml")),
 ];
 
 /// A planner variant of an experiment.

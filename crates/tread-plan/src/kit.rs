@@ -20,13 +20,12 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2, Propagator, Trajectory};
 
-use crate::workers::Workers;
-
 use crate::expansion::Proposal;
 use crate::nn::NearestNeighbours;
 use crate::problem::Problem;
 use crate::solution::Solution;
 use crate::tree::{NodeId, Tree};
+use crate::workers::Workers;
 use crate::{Observer, Outcome, StopCondition, TraceRow};
 
 /// A propagated edge candidate. Keep one and reuse it: its buffers grow once and are then

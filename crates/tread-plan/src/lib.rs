@@ -56,7 +56,7 @@ pub use solution::{Solution, ValidationError};
 pub use sst::{Sst, SstParams};
 pub use stop::StopCondition;
 pub use tree::{Edge, Node, NodeId, Tree};
-pub use workers::{resolve_threads, Workers};
+pub use workers::Workers;
 
 /// A planner: builds a tree from the problem's start until the stop condition holds.
 pub trait Planner {

@@ -234,19 +234,28 @@ impl Job {
                     return;
                 }
             };
-            map.control(&out[..dim], &mut self.raw);
-            self.decide_steps = if r.slc {
-                plan_steps(out[dim], r.plan_max_steps)
-            } else {
-                r.decision_steps.min(r.max_steps - self.steps)
-            };
+            self.decide(out, r, map);
             self.step(propagator, map, problem, check);
-            let pose = sys.pose(&self.state);
-            let reached = (pose.x - self.goal[0]).hypot(pose.y - self.goal[1]) <= r.tolerance_m;
-            if r.slc || !self.ok || self.in_goal || reached {
+            if self.finished(r, sys) {
                 return;
             }
         }
+    }
+
+    /// Takes the policy's output row as this decision's control and duration.
+    fn decide(&mut self, out: &[f32], r: RolloutParams, map: &ActionMap) {
+        let dim = self.raw.len();
+        map.control(&out[..dim], &mut self.raw);
+        self.decide_steps =
+            if r.slc { plan_steps(out[dim], r.plan_max_steps) } else { r.decision_steps.min(r.max_steps - self.steps) };
+    }
+
+    /// Whether the rollout ends after the step just taken: an SLC plan is one decision; a
+    /// controller's ends when invalid, in the goal, at its local goal or at its step budget.
+    fn finished(&self, r: RolloutParams, sys: &dyn System) -> bool {
+        let pose = sys.pose(&self.state);
+        let reached = (pose.x - self.goal[0]).hypot(pose.y - self.goal[1]) <= r.tolerance_m;
+        r.slc || !self.ok || self.in_goal || reached || self.steps >= r.max_steps
     }
 
     fn fail(&mut self, message: String) {
@@ -574,6 +583,7 @@ impl LearnedExpansion {
             };
             let Some(learned) = learned else { continue };
             let m = learned.policy.card().onnx.output_dim;
+            let r = learned.rollout_params(which, self.max_steps);
             // one inference per decision step for the whole Blossom; at most max_steps of them
             for _ in 0..=self.max_steps {
                 self.batch.clear();
@@ -600,14 +610,8 @@ impl LearnedExpansion {
                         job.active = false;
                         continue;
                     }
-                    let o = &self.outputs[row * m..(row + 1) * m];
                     job.raw.resize(dim, 0.0);
-                    learned.map.control(&o[..dim], &mut job.raw);
-                    job.decide_steps = if which == Controller::Slc {
-                        plan_steps(o[dim], learned.plan_max_steps)
-                    } else {
-                        learned.decision_steps.min(self.max_steps - job.steps)
-                    };
+                    job.decide(&self.outputs[row * m..(row + 1) * m], r, &learned.map);
                     job.deciding = true;
                 }
                 let (map, problem) = (&learned.map, ctx.problem);
@@ -618,9 +622,7 @@ impl LearnedExpansion {
                 });
                 for job in self.jobs.iter_mut().filter(|j| j.deciding) {
                     job.deciding = false;
-                    let pose = self.system.pose(&job.state);
-                    let reached = (pose.x - job.goal[0]).hypot(pose.y - job.goal[1]) <= learned.tolerance_m;
-                    if which == Controller::Slc || !job.ok || job.in_goal || reached || job.steps >= self.max_steps {
+                    if job.finished(r, &*self.system) {
                         job.active = false;
                     }
                 }

@@ -69,6 +69,18 @@ pub struct RunConfig {
 /// The most propagation threads a run may ask for.
 pub const MAX_THREADS: usize = 256;
 
+/// Checks a number of propagation threads against `1..=`[`MAX_THREADS`].
+///
+/// # Errors
+/// [`Error::Config`] (`threads`) with the value and the range.
+pub fn check_threads(threads: usize) -> Result<(), Error> {
+    if (1..=MAX_THREADS).contains(&threads) {
+        Ok(())
+    } else {
+        Err(Error::config("threads", format!("is {threads}; it must be in [1, {MAX_THREADS}]")))
+    }
+}
+
 fn one() -> u64 {
     1
 }
@@ -117,9 +129,7 @@ impl RunConfig {
         self.expansion.validate()?;
         self.budget.validate()?;
         if let Some(t) = self.threads {
-            if !(1..=MAX_THREADS).contains(&t) {
-                return Err(Error::config("threads", format!("is {t}; it must be in [1, {MAX_THREADS}]")));
-            }
+            check_threads(t)?;
         }
         if let Some(m) = self.safety_margin_m {
             if !(m.is_finite() && (0.0..=tread_world::MAX_CLEARANCE_SETTING_M).contains(&m)) {

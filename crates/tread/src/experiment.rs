@@ -446,12 +446,7 @@ impl SweepOptions {
             }
         }
         if let Some(t) = self.threads_per_run {
-            if !(1..=crate::config::MAX_THREADS).contains(&t) {
-                return Err(Error::config(
-                    "threads",
-                    format!("is {t}; it must be in [1, {}]", crate::config::MAX_THREADS),
-                ));
-            }
+            crate::config::check_threads(t)?;
         }
         Ok(())
     }

@@ -44,6 +44,11 @@ def main(argv: list[str] | None = None) -> int:
     pc.add_argument("--time", type=float, default=1.0, help="seconds per problem")
     pc.add_argument("--seed", type=int, default=1)
 
+    wv = sub.add_parser("weave", help="drive a card's controller down a straight empty lane: swings, speed, lateral error")
+    wv.add_argument("--card", type=Path, required=True)
+    wv.add_argument("--spacing", type=float, nargs="+", default=[0.5, 1.0, 2.0, 3.0, 5.0], help="goal spacing / look-ahead (m)")
+    wv.add_argument("--lane", type=float, default=60.0, help="lane length (m)")
+
     fx = sub.add_parser("fixtures", help="write the parity fixtures the Rust tests read")
     fx.add_argument("--out", type=Path, default=Path("tests/fixtures"))
 
@@ -69,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
         from .plots import training_comparison
 
         training_comparison(args.robot, args.runs, args.png, args.csv)
+    elif args.cmd == "weave":
+        from .weave import main as weave_main
+
+        return weave_main(str(args.card), args.spacing, args.lane)
     elif args.cmd == "fixtures":
         from .fixtures import write_fixtures
 

@@ -33,6 +33,9 @@ struct PyObserver {
 }
 
 impl Observer for PyObserver {
+    fn reads_edge_poses(&self) -> bool {
+        false
+    }
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
         self.events.node_added(tree, node, iteration);
     }
@@ -69,6 +72,7 @@ struct PlanArgs<'a, 'py> {
     expansion: Option<&'a str>,
     blossom: Option<usize>,
     prune: Option<bool>,
+    store_mib: Option<usize>,
     goal_bias: Option<f64>,
     delta_bn: Option<f64>,
     delta_s: Option<f64>,
@@ -100,6 +104,7 @@ impl PlanArgs<'_, '_> {
             || self.expansion.is_some()
             || self.blossom.is_some()
             || self.prune.is_some()
+            || self.store_mib.is_some()
             || self.goal_bias.is_some()
             || self.delta_bn.is_some()
             || self.delta_s.is_some()
@@ -155,12 +160,15 @@ impl PlanArgs<'_, '_> {
         let misplaced =
             |name: &str| errors::config(py, name, format!("is not a parameter of the {planner_name} planner"));
         match &mut planner {
-            PlannerConfig::Dirt { blossom, prune } => {
+            PlannerConfig::Dirt { blossom, prune, store_mib } => {
                 if let Some(b) = self.blossom {
                     *blossom = b;
                 }
                 if let Some(p) = self.prune {
                     *prune = p;
+                }
+                if let Some(m) = self.store_mib {
+                    *store_mib = m;
                 }
                 for (name, given) in
                     [("goal_bias", self.goal_bias), ("delta_bn", self.delta_bn), ("delta_s", self.delta_s)]
@@ -174,15 +182,24 @@ impl PlanArgs<'_, '_> {
                 if let Some(g) = self.goal_bias {
                     *goal_bias = g;
                 }
-                if self.blossom.is_some() || self.prune.is_some() || self.delta_bn.is_some() || self.delta_s.is_some() {
-                    return Err(misplaced("blossom, prune, delta_bn or delta_s"));
+                if self.blossom.is_some()
+                    || self.prune.is_some()
+                    || self.store_mib.is_some()
+                    || self.delta_bn.is_some()
+                    || self.delta_s.is_some()
+                {
+                    return Err(misplaced("blossom, prune, store_mib, delta_bn or delta_s"));
                 }
             }
             PlannerConfig::Sst { delta_bn, delta_s } => {
                 *delta_bn = self.delta_bn;
                 *delta_s = self.delta_s;
-                if self.blossom.is_some() || self.prune.is_some() || self.goal_bias.is_some() {
-                    return Err(misplaced("blossom, prune or goal_bias"));
+                if self.blossom.is_some()
+                    || self.prune.is_some()
+                    || self.store_mib.is_some()
+                    || self.goal_bias.is_some()
+                {
+                    return Err(misplaced("blossom, prune, store_mib or goal_bias"));
                 }
             }
         }
@@ -266,7 +283,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
 #[pyfunction]
 #[pyo3(signature = (
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
-    blossom=None, prune=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
+    blossom=None, prune=None, store_mib=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
     threads=None
@@ -283,6 +300,7 @@ pub fn plan<'py>(
     expansion: Option<&str>,
     blossom: Option<usize>,
     prune: Option<bool>,
+    store_mib: Option<usize>,
     goal_bias: Option<f64>,
     delta_bn: Option<f64>,
     delta_s: Option<f64>,
@@ -311,6 +329,7 @@ pub fn plan<'py>(
         expansion,
         blossom,
         prune,
+        store_mib,
         goal_bias,
         delta_bn,
         delta_s,

@@ -212,6 +212,12 @@ def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
         tread.plan("first-order", config={"world": {"kind": "city", "seed": 1}})
     with pytest.raises(tread.ConfigError, match="blossom"):
         tread.plan("first-order", CITY, planner="rrt", blossom=3)
+    with pytest.raises(tread.ConfigError, match="store_mib"):
+        tread.plan("first-order", CITY, planner="sst", store_mib=3)
+    with pytest.raises(tread.ConfigError, match="planner.store_mib: is 2000000"):
+        tread.plan("first-order", CITY, store_mib=2_000_000)
+    with pytest.raises(OverflowError):
+        tread.plan("first-order", CITY, store_mib=-1)
     with pytest.raises(tread.ConfigError, match="world.size"):
         tread.World.city(1, 10**6)
     with pytest.raises(tread.ConfigError, match="steps"):

@@ -163,3 +163,16 @@ def test_the_propagation_threads_do_not_change_the_tree():
     assert one.config["threads"] == 1 and two.config["threads"] == 2
     with pytest.raises(tread.ConfigError, match="threads: is 0"):
         tread.plan(**kw, threads=0)
+
+
+def test_a_store_of_waiting_edges_changes_the_run_only_once_it_is_full():
+    import numpy as np
+
+    kw = dict(robot="first-order", world=CITY, expansion="random", iterations=3000, seed=2)
+    default, large, none = tread.plan(**kw), tread.plan(**kw, store_mib=1024), tread.plan(**kw, store_mib=0)
+    assert default.config["planner"]["store_mib"] == 4 and none.config["planner"]["store_mib"] == 0
+    # 3 000 iterations stay far below 4 MiB: the same tree as an unbounded store's
+    assert np.array_equal(default.tree.states, large.tree.states)
+    # with no store every re-selected node propagates anew: another tree, still a valid run
+    assert none.propagations != default.propagations
+    assert none.tree.edge_offsets[-1] == len(none.tree.edge_poses)

@@ -72,6 +72,10 @@ pub struct Args {
     /// Blossom number (DIRT).
     #[arg(long, allow_negative_numbers = true, default_value_t = 5)]
     blossom: usize,
+    /// MiB the edges waiting at DIRT's nodes may hold; beyond it the waiting edge of highest
+    /// f = g + cost + h is dropped (default 4).
+    #[arg(long, allow_negative_numbers = true)]
+    store_mib: Option<usize>,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
     #[arg(long, default_value = "field")]
     heuristic: String,
@@ -132,6 +136,9 @@ struct Progress {
 }
 
 impl Observer for Progress {
+    fn reads_edge_poses(&self) -> bool {
+        false
+    }
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
         if let Some(e) = &mut self.events {
             e.node_added(tree, node, iteration);
@@ -202,10 +209,15 @@ impl Args {
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
         let mut planner = PlannerConfig::from_name(&self.planner)?;
-        if let PlannerConfig::Dirt { blossom, .. } = &mut planner {
+        if let PlannerConfig::Dirt { blossom, store_mib, .. } = &mut planner {
             *blossom = self.blossom;
+            if let Some(m) = self.store_mib {
+                *store_mib = m;
+            }
         } else if self.blossom != 5 {
             bail!("--blossom is DIRT's; the {} planner has none", self.planner);
+        } else if self.store_mib.is_some() {
+            bail!("--store-mib is DIRT's; the {} planner has none", self.planner);
         }
         let first_goal = self
             .first_goal

@@ -67,6 +67,11 @@ impl Plan {
         }
     }
 
+    /// Bytes the plan's buffers hold (their capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.controls.capacity() * std::mem::size_of::<f64>() + self.steps.capacity() * std::mem::size_of::<u32>()
+    }
+
     /// Removes every segment, keeping the buffers.
     pub fn clear(&mut self) {
         self.controls.clear();

@@ -21,11 +21,27 @@ pub struct DirtParams {
     pub blossom: usize,
     /// Drop an edge whose end lies inside the region of a node that dominates it (lower f).
     pub prune: bool,
+    /// Bytes the edges waiting at nodes for their later selections may hold, all told (their
+    /// plans, and a simulator's end states and poses). Beyond it the waiting edge with the highest
+    /// f = g + cost + h is dropped (its node propagates a new edge when it is next selected), so
+    /// a long run's memory grows with its tree only. A run that stays below it is not affected.
+    #[serde(default = "DirtParams::default_store_bytes")]
+    pub store_bytes: usize,
+}
+
+impl DirtParams {
+    /// The default [`DirtParams::store_bytes`]: 4 MiB (about 8 000 waiting first-order learned
+    /// edges; a larger store did not lower the cost of 20 s runs on a 1024² city).
+    pub const DEFAULT_STORE_BYTES: usize = 4 << 20;
+
+    fn default_store_bytes() -> usize {
+        Self::DEFAULT_STORE_BYTES
+    }
 }
 
 impl Default for DirtParams {
     fn default() -> Self {
-        DirtParams { blossom: 5, prune: false }
+        DirtParams { blossom: 5, prune: false, store_bytes: Self::DEFAULT_STORE_BYTES }
     }
 }
 
@@ -43,7 +59,8 @@ impl Default for DirtParams {
 ///   selection without their trajectories: a system that is cheap to propagate
 ///   ([`tread_core::System::cheap_to_propagate`]) propagates a waiting edge again when it comes
 ///   up, a simulator keeps its poses and end state (checked when stored) and needs no new
-///   propagation. The trees are the same either way.
+///   propagation. The trees are the same either way. The waiting edges hold at most
+///   [`DirtParams::store_bytes`]: beyond it the one with the highest f = g + cost + h goes.
 /// - **Regions**: a new node's radius starts at its distance to the parent. Every node within
 ///   max(r, r_max) that has a lower f = g + h shrinks it to that distance. Nodes the new node
 ///   dominates shrink their own radius to their distance to it.
@@ -97,7 +114,19 @@ struct StoredEdge {
     h_bound: f64,
     in_goal: bool,
     end_pose: Pose2,
+    /// The next edge waiting at the same node ([`NONE`]: none).
+    next: u32,
+    /// The node it waits at.
+    node: u32,
+    /// Bumped whenever the slot is freed, so that an eviction entry of its earlier edges is
+    /// recognised as stale.
+    generation: u32,
+    /// What it counts against the store's budget while it waits.
+    bytes: usize,
 }
+
+/// No slot.
+const NONE: u32 = u32::MAX;
 
 impl StoredEdge {
     /// Keeps `c`'s plan, cost and heuristics in this slot's buffers and, unless it will be
@@ -117,23 +146,141 @@ impl StoredEdge {
         (self.cost, self.h, self.h_bound, self.in_goal, self.end_pose) =
             (c.cost, c.h, c.h_bound, c.in_goal, c.end_pose);
     }
+
+    /// Bytes it holds: the slot and its buffers' capacity.
+    fn held_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.plan.heap_bytes()
+            + self.end_state.capacity() * std::mem::size_of::<f64>()
+            + self.poses.capacity() * std::mem::size_of::<[f32; 3]>()
+    }
+}
+
+/// A waiting edge in the eviction order: the highest f first, then the highest slot.
+#[derive(Debug, Clone, Copy)]
+struct Evict {
+    f: f64,
+    slot: u32,
+    generation: u32,
+}
+
+impl PartialEq for Evict {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Evict {}
+impl PartialOrd for Evict {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Evict {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.f.total_cmp(&o.f).then(self.slot.cmp(&o.slot)).then(self.generation.cmp(&o.generation))
+    }
 }
 
 /// Stored edges, in slots reused across iterations. A slot is taken for every edge propagated
 /// (the slot's number breaks ties between equal h, in the order the slots were taken and freed),
-/// and filled only when the edge has to wait.
-#[derive(Default)]
+/// and filled only when the edge has to wait. The edges waiting at a node form a list through
+/// their slots, best h first; all of them hold at most `budget` bytes.
 struct Store {
     slots: Vec<StoredEdge>,
     free: Vec<u32>,
+    /// Per node, its first waiting edge ([`NONE`]: none).
+    head: Vec<u32>,
+    /// Bytes the waiting edges hold.
+    bytes: usize,
+    budget: usize,
+    /// The waiting edges, highest f on top; entries of freed slots are skipped (and swept out
+    /// when they outnumber the waiting edges).
+    evict: std::collections::BinaryHeap<Evict>,
+    waiting: usize,
 }
 
 impl Store {
+    fn new(budget: usize) -> Self {
+        Store {
+            slots: Vec::new(),
+            free: Vec::new(),
+            head: vec![NONE],
+            bytes: 0,
+            budget,
+            evict: std::collections::BinaryHeap::new(),
+            waiting: 0,
+        }
+    }
+
     fn take(&mut self) -> u32 {
         self.free.pop().unwrap_or_else(|| {
             self.slots.push(StoredEdge::default());
             (self.slots.len() - 1) as u32
         })
+    }
+
+    fn release(&mut self, slot: u32) {
+        let e = &mut self.slots[slot as usize];
+        e.generation = e.generation.wrapping_add(1);
+        self.free.push(slot);
+    }
+
+    fn has_waiting(&self, node: NodeId) -> bool {
+        self.head[node.index()] != NONE
+    }
+
+    /// Takes the best waiting edge of `node` off its list (its slot stays filled until taken
+    /// again).
+    fn pop(&mut self, node: NodeId) -> Option<u32> {
+        let slot = self.head[node.index()];
+        if slot == NONE {
+            return None;
+        }
+        self.head[node.index()] = self.slots[slot as usize].next;
+        self.unwait(slot);
+        Some(slot)
+    }
+
+    fn unwait(&mut self, slot: u32) {
+        self.bytes -= self.slots[slot as usize].bytes;
+        self.waiting -= 1;
+    }
+
+    /// Puts `slot` (filled) first on `node`'s list, its f being `f`, and drops the waiting edges
+    /// of highest f while the store holds more than its budget.
+    fn wait(&mut self, node: NodeId, slot: u32, f: f64) {
+        let e = &mut self.slots[slot as usize];
+        e.node = node.0;
+        e.next = self.head[node.index()];
+        e.bytes = e.held_bytes();
+        self.head[node.index()] = slot;
+        self.bytes += e.bytes;
+        self.waiting += 1;
+        self.evict.push(Evict { f, slot, generation: e.generation });
+        while self.bytes > self.budget {
+            let Some(top) = self.evict.pop() else { break };
+            let e = &self.slots[top.slot as usize];
+            if e.generation != top.generation {
+                continue;
+            }
+            // unlink it from its node's list
+            let (node, next) = (e.node as usize, e.next);
+            if self.head[node] == top.slot {
+                self.head[node] = next;
+            } else {
+                let mut at = self.head[node];
+                while self.slots[at as usize].next != top.slot {
+                    at = self.slots[at as usize].next;
+                }
+                self.slots[at as usize].next = next;
+            }
+            self.unwait(top.slot);
+            self.release(top.slot);
+        }
+        if self.evict.len() > 2 * self.waiting + 64 {
+            let slots = &self.slots;
+            self.evict.retain(|x| slots[x.slot as usize].generation == x.generation);
+        }
     }
 }
 
@@ -176,12 +323,11 @@ impl<E: Expansion> Planner for Dirt<E> {
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
         let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::with_threads(problem, seed, self.threads);
+            Start::with_threads(problem, seed, self.threads, observer);
         let root = NodeId(0);
         let mut expanded = vec![false];
         let mut r_dir = Regions(vec![0.0]);
-        let mut stored: Vec<Vec<u32>> = vec![Vec::new()];
-        let mut store = Store::default();
+        let mut store = Store::new(self.params.store_bytes);
         // this iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
         // holds (slot, candidate) of the successful propagations, best h last
         let mut blossom: Vec<BlossomEdge> = Vec::new();
@@ -202,7 +348,7 @@ impl<E: Expansion> Planner for Dirt<E> {
             state.clear();
             state.extend_from_slice(tree.state(sel));
             fresh.clear();
-            if stored[sel.index()].is_empty() {
+            if !store.has_waiting(sel) {
                 let k_first = !expanded[sel.index()];
                 let k = if k_first { self.params.blossom.max(1) } else { 1 };
                 expanded[sel.index()] = true;
@@ -230,7 +376,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                     if b.ok {
                         fresh.push((slot, i as u32));
                     } else {
-                        store.free.push(slot);
+                        store.release(slot);
                     }
                 }
                 // best h last, so edges come off the end in order
@@ -248,12 +394,12 @@ impl<E: Expansion> Planner for Dirt<E> {
             loop {
                 let (slot, fresh_i) = if let Some((slot, i)) = fresh.pop() {
                     (slot, Some(i as usize))
-                } else if let Some(slot) = stored[sel.index()].pop() {
+                } else if let Some(slot) = store.pop(sel) {
                     (slot, None)
                 } else {
                     break;
                 };
-                store.free.push(slot);
+                store.release(slot);
                 let e = &store.slots[slot as usize];
                 let view = match fresh_i {
                     Some(i) => {
@@ -315,7 +461,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 }
                 nn.insert(end, id.0);
                 expanded.push(false);
-                stored.push(Vec::new());
+                store.head.push(NONE);
                 added = Some(id);
                 break;
             }
@@ -323,6 +469,7 @@ impl<E: Expansion> Planner for Dirt<E> {
             // trajectory: a simulator's edge is checked now and keeps its end state and poses, an
             // edge propagated again is checked then (an invalid edge keeps only its slot, and is
             // dropped when it comes up)
+            // (`fresh` holds the best h last, and each goes first on the list)
             for &(slot, i) in &fresh {
                 let c = &blossom[i as usize].cand;
                 let e = &mut store.slots[slot as usize];
@@ -330,7 +477,9 @@ impl<E: Expansion> Planner for Dirt<E> {
                 if e.valid {
                     e.keep(c, sys, again);
                 }
-                stored[sel.index()].push(slot);
+                // an invalid edge goes first when the store is full
+                let f = if e.valid { g_sel + c.cost + c.h } else { f64::INFINITY };
+                store.wait(sel, slot, f);
             }
             if let Some(id) = added {
                 run.added(&tree, id, observer);
@@ -369,4 +518,95 @@ fn select(
         }
     }
     NodeId(cands[rng.random_range(0..cands.len())])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fills `slot` with a plan of `segments` one-step segments.
+    fn fill(store: &mut Store, slot: u32, segments: usize) {
+        let e = &mut store.slots[slot as usize];
+        e.valid = true;
+        e.plan = Plan::new(2);
+        for _ in 0..segments {
+            e.plan.push(&[0.5, -0.5], 1);
+        }
+    }
+
+    fn list(store: &Store, node: u32) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut at = store.head[node as usize];
+        while at != NONE {
+            out.push(at);
+            at = store.slots[at as usize].next;
+        }
+        out
+    }
+
+    #[test]
+    fn the_store_drops_the_waiting_edges_of_highest_f_and_keeps_its_lists_whole() {
+        // five nodes, four waiting edges each, f = 10 node + k; the budget holds about ten
+        let one = {
+            let mut s = Store::new(usize::MAX);
+            let slot = s.take();
+            fill(&mut s, slot, 8);
+            s.slots[0].held_bytes()
+        };
+        let mut store = Store::new(10 * one + one / 2);
+        store.head = vec![NONE; 5];
+        let mut f_of = std::collections::HashMap::new();
+        for node in 0..5u32 {
+            for k in 0..4u32 {
+                let slot = store.take();
+                fill(&mut store, slot, 8);
+                let f = f64::from(10 * ((node * 3) % 5) + k);
+                f_of.insert(slot, (node, f));
+                store.wait(NodeId(node), slot, f);
+                assert!(store.bytes <= store.budget, "over budget: {} > {}", store.bytes, store.budget);
+            }
+        }
+        // what waits: each list well formed, its slots waiting at that node, and exactly the ten
+        // edges of lowest f
+        let mut waiting: Vec<(f64, u32)> = Vec::new();
+        for node in 0..5u32 {
+            for slot in list(&store, node) {
+                assert_eq!(store.slots[slot as usize].node, node);
+                assert_eq!(f_of[&slot].0, node);
+                waiting.push((f_of[&slot].1, slot));
+            }
+        }
+        assert_eq!(waiting.len(), 10);
+        assert_eq!(store.waiting, 10);
+        let mut all: Vec<f64> = f_of.values().map(|v| v.1).collect();
+        all.sort_by(f64::total_cmp);
+        let mut kept: Vec<f64> = waiting.iter().map(|w| w.0).collect();
+        kept.sort_by(f64::total_cmp);
+        assert_eq!(kept, all[..10]);
+        // the last put on a node's list comes off first, and popping empties the count
+        for node in 0..5u32 {
+            let before = list(&store, node);
+            let mut popped = Vec::new();
+            while let Some(slot) = store.pop(NodeId(node)) {
+                popped.push(slot);
+                store.release(slot);
+            }
+            assert_eq!(popped, before);
+        }
+        assert_eq!((store.waiting, store.bytes), (0, 0));
+    }
+
+    #[test]
+    fn a_store_of_no_bytes_keeps_no_edge_waiting() {
+        let mut store = Store::new(0);
+        for _ in 0..3 {
+            let slot = store.take();
+            fill(&mut store, slot, 4);
+            store.wait(NodeId(0), slot, 1.0);
+            assert!(!store.has_waiting(NodeId(0)));
+        }
+        // freed slots are reused
+        assert_eq!(store.slots.len(), 1);
+        assert!(store.evict.len() <= 64);
+    }
 }

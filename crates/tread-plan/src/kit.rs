@@ -135,19 +135,26 @@ pub struct Start {
 }
 
 impl Start {
-    /// The start of a run of `problem` with `seed`, propagating on the calling thread; the clock
-    /// starts now.
-    pub fn new(problem: &Problem, seed: u64) -> Self {
-        Self::with_threads(problem, seed, 1)
+    /// The start of a run of `problem` with `seed`, propagating on the calling thread, reported
+    /// to `observer`; the clock starts now.
+    pub fn new(problem: &Problem, seed: u64, observer: &dyn Observer) -> Self {
+        Self::with_threads(problem, seed, 1, observer)
     }
 
     /// The start of a run of `problem` with `seed` and [`Workers`] on `threads` threads (0: every
-    /// core); the clock starts now. The tree does not depend on `threads`.
-    pub fn with_threads(problem: &Problem, seed: u64, threads: usize) -> Self {
+    /// core), reported to `observer`; the clock starts now. The tree does not depend on
+    /// `threads`. It records its edge poses unless the system is cheap to propagate and the
+    /// observer does not read them while the tree grows ([`Observer::reads_edge_poses`]); then
+    /// they are propagated again when first read ([`Tree::with_poses_on_demand`]).
+    pub fn with_threads(problem: &Problem, seed: u64, threads: usize, observer: &dyn Observer) -> Self {
         use rand::SeedableRng;
         let sys = &*problem.system;
         let control_dim = sys.control_bounds().dim();
-        let mut tree = Tree::new(sys.state_dim(), control_dim);
+        let mut tree = if sys.cheap_to_propagate() && !observer.reads_edge_poses() {
+            Tree::with_poses_on_demand(problem.system.clone())
+        } else {
+            Tree::new(sys.state_dim(), control_dim)
+        };
         let p0 = sys.pose(&problem.start);
         let root = tree.add_root(
             &problem.start,

@@ -4,15 +4,28 @@ use crate::tree::{NodeId, Tree};
 
 /// Planner events. Every method has an empty default; `()` observes nothing.
 pub trait Observer {
-    /// A node was added (its edge's poses are in `tree`).
+    /// A node was added (its edge's poses are in `tree`, see [`Observer::reads_edge_poses`]).
     fn node_added(&mut self, _tree: &Tree, _node: NodeId, _iteration: u64) {}
     /// A better solution was found, ending at `node`.
     fn solution_improved(&mut self, _tree: &Tree, _node: NodeId, _cost: f64, _iteration: u64) {}
     /// An iteration finished.
     fn iteration_done(&mut self, _iteration: u64, _nodes: usize) {}
+    /// Whether [`Observer::node_added`] or [`Observer::solution_improved`] read the tree's edge
+    /// poses ([`Tree::edge_poses`]) while the tree grows. If not, a planner may leave them out of
+    /// the tree of a system that is cheap to propagate and propagate them again when they are
+    /// first read after the run ([`Tree::with_poses_on_demand`]). The default, true, is always
+    /// correct; an observer that answers false and reads them anyway gets the right poses at the
+    /// price of propagating the tree again at each read.
+    fn reads_edge_poses(&self) -> bool {
+        true
+    }
 }
 
-impl Observer for () {}
+impl Observer for () {
+    fn reads_edge_poses(&self) -> bool {
+        false
+    }
+}
 
 /// Records a run's events (which iteration added each node, and each improved solution) so that
 /// they can be replayed into another [`Observer`] once the run is over: a recording written after
@@ -48,6 +61,9 @@ impl EventLog {
 }
 
 impl Observer for EventLog {
+    fn reads_edge_poses(&self) -> bool {
+        false
+    }
     fn node_added(&mut self, _tree: &Tree, node: NodeId, iteration: u64) {
         self.nodes.push((node, iteration));
     }

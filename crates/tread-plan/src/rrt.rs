@@ -30,7 +30,7 @@ impl<E: Expansion> Planner for Rrt<E> {
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
         let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::new(problem, seed);
+            Start::new(problem, seed, observer);
         let mut plans: Vec<Proposal> = Vec::new();
         let mut cand = Candidate::default();
         let mut state = Vec::new();

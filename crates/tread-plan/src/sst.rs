@@ -48,7 +48,7 @@ impl<E: Expansion> Planner for Sst<E> {
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
         let Start { mut rng, mut tree, nn, root_stored_at, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::new(problem, seed);
+            Start::new(problem, seed, observer);
         let mut active = nn;
         let mut stored_at: Vec<[f64; 2]> = vec![root_stored_at];
         let p0 = sys.pose(&problem.start);

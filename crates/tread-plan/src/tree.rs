@@ -1,6 +1,8 @@
 //! [`Tree`]: the search tree, nodes in an arena.
 
-use tread_core::{Plan, Pose2};
+use std::sync::{Arc, OnceLock};
+
+use tread_core::{Plan, Pose2, System, Trajectory};
 
 /// Index of a node in its [`Tree`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -13,13 +15,12 @@ impl NodeId {
     }
 }
 
-/// The edge into a node: the plan from the parent and the poses it passes (for pictures).
+/// The edge into a node: the plan from the parent (the poses it passes are in
+/// [`Tree::edge_poses`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Edge {
     /// Range of the edge's segments in the tree's segment arrays.
     pub segments: (u32, u32),
-    /// Range of the edge's poses in the tree's pose array.
-    pub poses: (u32, u32),
     /// Cost of the edge.
     pub cost: f64,
 }
@@ -46,7 +47,66 @@ pub struct Node {
     pub edge: Option<Edge>,
 }
 
+/// The poses along every edge, as f32 (x, y, θ): `poses[start[i]..start[i + 1]]` are node `i`'s
+/// (empty for the root).
+#[derive(Debug, Clone, Default)]
+struct PoseArena {
+    poses: Vec<[f32; 3]>,
+    start: Vec<u32>,
+}
+
+impl PoseArena {
+    fn of(&self, i: usize) -> &[[f32; 3]] {
+        &self.poses[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    fn push_node(&mut self, poses: impl Iterator<Item = Pose2>) {
+        if self.start.is_empty() {
+            self.start.push(0);
+        }
+        self.poses.extend(poses.map(|p| [p.x as f32, p.y as f32, p.theta as f32]));
+        self.start.push(self.poses.len() as u32);
+    }
+}
+
+/// Where a tree's edge poses come from.
+#[derive(Clone)]
+enum EdgePoses {
+    /// Recorded as the edges are added.
+    Kept(PoseArena),
+    /// Propagated again from the edges' plans the first time they are asked for after the last
+    /// node was added (the system's propagation is deterministic, so they are the recorded ones).
+    OnDemand { system: Arc<dyn System>, cache: OnceLock<PoseArena> },
+}
+
+impl std::fmt::Debug for EdgePoses {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EdgePoses::Kept(a) => write!(f, "Kept({} poses)", a.poses.len()),
+            EdgePoses::OnDemand { system, cache } => {
+                write!(
+                    f,
+                    "OnDemand({}, {})",
+                    system.name(),
+                    if cache.get().is_some() { "propagated" } else { "not yet" }
+                )
+            }
+        }
+    }
+}
+
+impl Default for EdgePoses {
+    fn default() -> Self {
+        EdgePoses::Kept(PoseArena::default())
+    }
+}
+
 /// The search tree: node data, states and edges in flat arenas.
+///
+/// The poses along the edges (for pictures and recordings) are recorded as edges are added
+/// ([`Tree::new`]), or, for a system that is cheap to propagate, propagated again from the
+/// edges' plans when they are first asked for ([`Tree::with_poses_on_demand`]): for a learned
+/// first-order drive they are a third of what a tree would hold.
 #[derive(Debug, Clone, Default)]
 pub struct Tree {
     nodes: Vec<Node>,
@@ -55,13 +115,72 @@ pub struct Tree {
     controls: Vec<f64>,
     steps: Vec<u32>,
     control_dim: usize,
-    poses: Vec<[f32; 3]>,
+    poses: EdgePoses,
 }
 
 impl Tree {
-    /// An empty tree for states of `state_dim` and controls of `control_dim` numbers.
+    /// An empty tree for states of `state_dim` and controls of `control_dim` numbers, recording
+    /// the poses along each edge as it is added.
     pub fn new(state_dim: usize, control_dim: usize) -> Self {
         Tree { state_dim, control_dim, ..Self::default() }
+    }
+
+    /// An empty tree of `system`'s states and controls that does not record the poses along its
+    /// edges: [`Tree::edge_poses`] propagates every edge's plan from its parent's state again the
+    /// first time it is called after a node was added (one pass over the tree, then cached).
+    /// Meant for systems that are cheap to propagate
+    /// ([`tread_core::System::cheap_to_propagate`]) and runs whose poses are read after the run.
+    pub fn with_poses_on_demand(system: Arc<dyn System>) -> Self {
+        Tree {
+            state_dim: system.state_dim(),
+            control_dim: system.control_bounds().dim(),
+            poses: EdgePoses::OnDemand { system, cache: OnceLock::new() },
+            ..Self::default()
+        }
+    }
+
+    /// Records the poses along every edge added from now on, and those of the edges already in
+    /// the tree (for an observer that reads them while the tree grows).
+    pub fn keep_edge_poses(&mut self) {
+        if let EdgePoses::OnDemand { .. } = self.poses {
+            let arena = self.pose_arena().clone();
+            self.poses = EdgePoses::Kept(arena);
+        }
+    }
+
+    /// Whether the poses along the edges are recorded as edges are added.
+    pub fn keeps_edge_poses(&self) -> bool {
+        matches!(self.poses, EdgePoses::Kept(_))
+    }
+
+    fn pose_arena(&self) -> &PoseArena {
+        match &self.poses {
+            EdgePoses::Kept(a) => a,
+            EdgePoses::OnDemand { system, cache } => cache.get_or_init(|| self.propagate_poses(&**system)),
+        }
+    }
+
+    /// Every edge's poses, propagated from its parent's state.
+    fn propagate_poses(&self, system: &dyn System) -> PoseArena {
+        let mut arena = PoseArena::default();
+        let mut propagator = system.propagator();
+        let (mut plan, mut traj) = (Plan::new(self.control_dim), Trajectory::default());
+        for (id, node) in self.nodes() {
+            match node.parent {
+                None => arena.push_node(std::iter::empty()),
+                Some(parent) => {
+                    plan.clear();
+                    self.append_edge_plan(id, &mut plan);
+                    // the edge was propagated from this state with this plan when it was added
+                    if propagator.propagate(self.state(parent), &plan, &mut traj).is_ok() {
+                        arena.push_node(traj.states().map(|s| system.pose(s)));
+                    } else {
+                        arena.push_node(std::iter::empty());
+                    }
+                }
+            }
+        }
+        arena
     }
 
     /// Number of nodes.
@@ -95,12 +214,11 @@ impl Tree {
         &self.states[id.index() * d..(id.index() + 1) * d]
     }
 
-    /// The poses along a node's incoming edge (parent's pose first), as f32 (x, y, θ).
+    /// The poses along a node's incoming edge (parent's pose first), as f32 (x, y, θ); empty for
+    /// the root. On a tree made by [`Tree::with_poses_on_demand`] the first call after a node was
+    /// added propagates the whole tree's edges again.
     pub fn edge_poses(&self, id: NodeId) -> &[[f32; 3]] {
-        match self.nodes[id.index()].edge {
-            Some(e) => &self.poses[e.poses.0 as usize..e.poses.1 as usize],
-            None => &[],
-        }
+        self.pose_arena().of(id.index())
     }
 
     /// Appends the plan of a node's incoming edge to `out`.
@@ -131,11 +249,13 @@ impl Tree {
         debug_assert!(self.nodes.is_empty());
         self.states.extend_from_slice(state);
         self.nodes.push(Node { parent: None, pose, g: 0.0, h, h_bound, in_goal, children: 0, edge: None });
+        self.record_poses(std::iter::empty());
         NodeId(0)
     }
 
-    /// Adds a node reached from `parent` by `plan`, passing `poses` (the parent's pose first):
-    /// its state, pose, edge cost, heuristics and whether it lies in the goal. Its cost-to-come
+    /// Adds a node reached from `parent` by `plan`, passing `poses` (the parent's pose first; not
+    /// evaluated by a tree whose poses are propagated on demand): its state, pose, edge cost,
+    /// heuristics and whether it lies in the goal. Its cost-to-come
     /// is the parent's plus `edge_cost`. Most planners call [`Tree::add_candidate`] instead.
     #[allow(clippy::too_many_arguments, reason = "the node's data, all needed; add_candidate is the short form")]
     pub fn add(
@@ -157,8 +277,7 @@ impl Tree {
             self.controls.extend_from_slice(seg.control);
             self.steps.push(seg.steps);
         }
-        let p0 = self.poses.len() as u32;
-        self.poses.extend(poses.map(|p| [p.x as f32, p.y as f32, p.theta as f32]));
+        self.record_poses(poses);
         let g = self.nodes[parent.index()].g + edge_cost;
         self.nodes[parent.index()].children += 1;
         self.nodes.push(Node {
@@ -169,13 +288,19 @@ impl Tree {
             h_bound,
             in_goal,
             children: 0,
-            edge: Some(Edge {
-                segments: (s0, self.steps.len() as u32),
-                poses: (p0, self.poses.len() as u32),
-                cost: edge_cost,
-            }),
+            edge: Some(Edge { segments: (s0, self.steps.len() as u32), cost: edge_cost }),
         });
         id
+    }
+
+    /// Records a new node's edge poses, or forgets the poses propagated on demand so far.
+    fn record_poses(&mut self, poses: impl Iterator<Item = Pose2>) {
+        match &mut self.poses {
+            EdgePoses::Kept(a) => a.push_node(poses),
+            EdgePoses::OnDemand { cache, .. } => {
+                cache.take();
+            }
+        }
     }
 
     /// Adds the node a propagated candidate edge reaches from `parent` (see
@@ -200,12 +325,17 @@ impl Tree {
         )
     }
 
-    /// Bytes held by the tree's arenas (capacity), for memory benchmarks.
+    /// Bytes held by the tree's arenas (capacity), for memory benchmarks; recorded poses count,
+    /// poses propagated on demand do not.
     pub fn heap_bytes(&self) -> usize {
+        let poses = match &self.poses {
+            EdgePoses::Kept(a) => a.poses.capacity() * 12 + a.start.capacity() * 4,
+            EdgePoses::OnDemand { .. } => 0,
+        };
         self.nodes.capacity() * std::mem::size_of::<Node>()
             + self.states.capacity() * 8
             + self.controls.capacity() * 8
             + self.steps.capacity() * 4
-            + self.poses.capacity() * 12
+            + poses
     }
 }

@@ -217,7 +217,7 @@ fn dirt_offers_the_informed_plan_only_on_a_nodes_first_expansion() {
     let r = robot("first-order");
     let p = problem(&r, true);
     let exp = Counting { inner: RandomExpansion::new(r.hold_steps), first_offers: Default::default() };
-    let mut dirt = Dirt::new(DirtParams { blossom: 3, prune: false }, exp);
+    let mut dirt = Dirt::new(DirtParams { blossom: 3, ..DirtParams::default() }, exp);
     dirt.solve(&p, &StopCondition::iterations(3000), 5, &mut ());
     let offers = &dirt.expansion().first_offers;
     assert!(offers.len() > 100);
@@ -274,6 +274,15 @@ fn an_event_log_replays_what_an_observer_saw_during_the_run() {
         let mut replayed = Calls::default();
         log.replay(&out.tree, &mut replayed);
         assert_eq!(live, replayed, "planner {make}");
+        // an event log alone does not read edge poses during the run, so the first-order drive's
+        // tree propagates them when they are read: the same poses, bit for bit
+        assert!(out.tree.keeps_edge_poses());
+        let mut alone = tread_plan::EventLog::default();
+        let out = planners(&r).swap_remove(make).solve(&p, &StopCondition::iterations(4000), 3, &mut alone);
+        assert!(!out.tree.keeps_edge_poses(), "planner {make}");
+        let mut replayed = Calls::default();
+        alone.replay(&out.tree, &mut replayed);
+        assert_eq!(live, replayed, "planner {make}, poses on demand");
     }
 }
 
@@ -331,16 +340,16 @@ fn dirt_stores_waiting_edges_either_way_with_the_same_tree() {
         let mut q = p.clone();
         q.system = Arc::new(Flipped(r.system.clone()));
         assert_ne!(p.system.cheap_to_propagate(), q.system.cheap_to_propagate());
+        // (an unbounded store: the two ways hold different bytes per edge, so a budget would fill
+        // at different points)
+        let params = DirtParams { store_bytes: usize::MAX, ..DirtParams::default() };
         let run = |p: &Problem| {
-            Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps)).solve(
-                p,
-                &StopCondition::iterations(4000),
-                7,
-                &mut (),
-            )
+            Dirt::new(params, RandomExpansion::new(r.hold_steps)).solve(p, &StopCondition::iterations(4000), 7, &mut ())
         };
         let (a, b) = (run(&p), run(&q));
         assert!(a.tree.len() > 500, "{name}: {} nodes", a.tree.len());
+        // and the poses: propagated on demand from the plans, or recorded along the way
+        assert!(!a.tree.keeps_edge_poses() && b.tree.keeps_edge_poses(), "{name}");
         assert_eq!(a.tree.len(), b.tree.len(), "{name}");
         assert_eq!(a.propagations, b.propagations, "{name}");
         for ((ia, na), (ib, nb)) in a.tree.nodes().zip(b.tree.nodes()) {
@@ -349,5 +358,30 @@ fn dirt_stores_waiting_edges_either_way_with_the_same_tree() {
             assert_eq!(a.tree.edge_poses(ia), b.tree.edge_poses(ib), "{name}");
             assert_eq!(na.g.to_bits(), nb.g.to_bits(), "{name}");
         }
+    }
+}
+
+#[test]
+fn a_full_store_drops_waiting_edges_and_dirt_still_solves_deterministically() {
+    // 64 KiB hold about a hundred waiting first-order edges: the run fills it many times over
+    for name in ["first-order", "second-order"] {
+        let r = robot(name);
+        let p = problem(&r, true);
+        let run =
+            |store_bytes: usize| {
+                Dirt::new(DirtParams { store_bytes, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+                    .solve(&p, &StopCondition::iterations(6000), 11, &mut ())
+            };
+        let (small, again, unbounded) = (run(64 << 10), run(64 << 10), run(usize::MAX));
+        check(&small, &p, name);
+        check(&unbounded, &p, name);
+        assert_eq!(small.tree.len(), again.tree.len(), "{name}");
+        assert!(small
+            .tree
+            .nodes()
+            .zip(again.tree.nodes())
+            .all(|((ia, _), (ib, _))| small.tree.state(ia) == again.tree.state(ib)));
+        // the budget was reached: dropped edges make later selections propagate anew
+        assert_ne!(small.propagations, unbounded.propagations, "{name}: the store never filled");
     }
 }

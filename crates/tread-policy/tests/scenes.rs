@@ -124,7 +124,7 @@ fn rlc_solution_replays(name: &str) {
         Some(Arc::new(MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params).unwrap()));
     let sac = shipped::for_robot(&robot, "sac").expect("the Segway's policy").unwrap();
     let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&sac), None).unwrap();
-    let mut dirt = Dirt::new(DirtParams { blossom: 1, prune: false }, exp);
+    let mut dirt = Dirt::new(DirtParams { blossom: 1, ..DirtParams::default() }, exp);
     let stop = StopCondition { first_solution: true, ..StopCondition::iterations(400) };
     let out = dirt.solve(&problem, &stop, 1, &mut ());
     let sol = out.solution.unwrap_or_else(|| panic!("{name}: DIRT+RLC finds a solution within 400 iterations"));

@@ -43,7 +43,8 @@ impl<E: Expansion> Planner for Greedy<E> {
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
         let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut propagator, workers, mut run, control_dim, .. } = Start::new(problem, seed);
+        let Start { mut rng, mut tree, mut propagator, workers, mut run, control_dim, .. } =
+            Start::new(problem, seed, observer);
         let mut open = BinaryHeap::from([Open(tree.node(NodeId(0)).h, NodeId(0))]);
         let (mut plans, mut cand, mut state) = (Vec::new(), Candidate::default(), Vec::new());
         while !run.done(stop) && run.best.is_none() {

@@ -394,6 +394,10 @@ pub enum PlannerConfig {
         /// Drop edges that end inside a dominating node's region.
         #[serde(default)]
         prune: bool,
+        /// MiB the edges waiting at nodes for their later selections may hold (0..=1 048 576);
+        /// beyond it the one of highest f goes (see [`tread_plan::DirtParams::store_bytes`]).
+        #[serde(default = "store_mib")]
+        store_mib: usize,
     },
     /// Kinodynamic RRT.
     Rrt {
@@ -415,6 +419,14 @@ pub enum PlannerConfig {
 fn five() -> usize {
     5
 }
+fn store_mib() -> usize {
+    DEFAULT_STORE_MIB
+}
+
+/// The default [`PlannerConfig::Dirt`] `store_mib`.
+pub const DEFAULT_STORE_MIB: usize = tread_plan::DirtParams::DEFAULT_STORE_BYTES >> 20;
+/// Largest `store_mib` (1 TiB).
+pub const MAX_STORE_MIB: usize = 1 << 20;
 fn goal_bias() -> f64 {
     0.05
 }
@@ -424,7 +436,7 @@ pub const MAX_BLOSSOM: usize = 1024;
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        PlannerConfig::Dirt { blossom: 5, prune: false }
+        PlannerConfig::Dirt { blossom: 5, prune: false, store_mib: DEFAULT_STORE_MIB }
     }
 }
 
@@ -456,6 +468,10 @@ impl PlannerConfig {
             PlannerConfig::Dirt { blossom, .. } if blossom == 0 || blossom > MAX_BLOSSOM => Err(Error::config(
                 "planner.blossom",
                 format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}"),
+            )),
+            PlannerConfig::Dirt { store_mib, .. } if store_mib > MAX_STORE_MIB => Err(Error::config(
+                "planner.store_mib",
+                format!("is {store_mib}; the waiting edges' store is 0..={MAX_STORE_MIB} MiB"),
             )),
             PlannerConfig::Rrt { goal_bias } if !(0.0..=1.0).contains(&goal_bias) => {
                 Err(Error::config("planner.goal_bias", format!("is {}; a probability is in [0, 1]", num(goal_bias))))

@@ -328,8 +328,8 @@ impl Experiment {
             _ => Some(Query::Generated { index: run.problem, seed: self.problem_seed }),
         };
         let planner = match PlannerConfig::from_name(&self.planner)? {
-            PlannerConfig::Dirt { prune, .. } => {
-                PlannerConfig::Dirt { blossom: v.blossom.unwrap_or(self.blossom), prune }
+            PlannerConfig::Dirt { prune, store_mib, .. } => {
+                PlannerConfig::Dirt { blossom: v.blossom.unwrap_or(self.blossom), prune, store_mib }
             }
             other => other,
         };

@@ -337,9 +337,10 @@ impl Setup {
             None => self.config.world.resolution_m(),
         };
         Ok(match *planner {
-            PlannerConfig::Dirt { blossom, prune } => {
-                Box::new(Dirt::new(DirtParams { blossom, prune }, exp).threads(threads.unwrap_or(0)))
-            }
+            PlannerConfig::Dirt { blossom, prune, store_mib } => Box::new(
+                Dirt::new(DirtParams { blossom, prune, store_bytes: store_mib << 20 }, exp)
+                    .threads(threads.unwrap_or(0)),
+            ),
             PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),
             PlannerConfig::Sst { delta_bn, delta_s } => Box::new(Sst::new(
                 SstParams { delta_bn: delta_bn.unwrap_or(2.0 * res), delta_s: delta_s.unwrap_or(res) },

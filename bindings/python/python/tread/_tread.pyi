@@ -291,6 +291,7 @@ def plan(
     expansion: Literal["rlc", "slc", "random"] | None = None,
     blossom: int | None = None,
     prune: bool | None = None,
+    store_mib: int | None = None,
     goal_bias: float | None = None,
     delta_bn: float | None = None,
     delta_s: float | None = None,
@@ -319,6 +320,8 @@ def plan(
     ``training/policies``), the field heuristic, seed 1, and a budget of 1 s when neither
     ``time`` nor ``iterations`` is given (both: whichever comes first). ``threads``: DIRT's
     propagation threads (default: every core; the tree is the same whatever the number).
+    ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
+    highest f = g + cost + h is dropped).
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

@@ -279,9 +279,9 @@ fn learned_expansions_plan_and_beat_random_controls() {
     let ratio = |v: &serde_json::Value| v["cost_over_lower_bound"].as_f64().unwrap_or(f64::INFINITY);
     assert!(ratio(&rlc) < ratio(&random), "RLC {} vs Random {}", ratio(&rlc), ratio(&random));
     assert!(ratio(&rlc) < 1.6, "RLC within 1.6x of the lower bound: {}", ratio(&rlc));
-    // an ablation: random later controls keep the informed first plan
+    // an ablation: random later controls keep the pursued first plan
     let abl = plan_json(&["--expansion", "rlc", "--later", "random"]);
-    assert_eq!(abl["expansion"], "informed-rlc-random", "{abl}");
+    assert_eq!(abl["expansion"], "pursued-rlc-random", "{abl}");
     assert_eq!(abl["solved"], true, "{abl}");
 }
 

@@ -206,8 +206,9 @@ impl PlanArgs<'_, '_> {
         let first_goal = self
             .first_goal
             .map(|g| {
-                FirstGoal::from_name(g)
-                    .ok_or_else(|| errors::config(py, "first_goal", format!("is informed or random, not {g:?}")))
+                FirstGoal::from_name(g).ok_or_else(|| {
+                    errors::config(py, "first_goal", format!("is pursued, informed or random, not {g:?}"))
+                })
             })
             .transpose()?;
         for card in [&self.rlc_policy, &self.slc_policy].into_iter().flatten() {

@@ -54,7 +54,8 @@ pub struct Args {
     /// ablation flags below override parts of it.
     #[arg(long, default_value = "random")]
     expansion: String,
-    /// Ablation: the first Blossom plan's local goal, informed (φ) or random.
+    /// Ablation: the first Blossom plan's local goal: pursued (φ read again at every decision,
+    /// RLC's default), informed (φ at the node, fixed: the paper's) or random.
     #[arg(long)]
     first_goal: Option<String>,
     /// Ablation: the first plan's controller, rlc, slc or random.
@@ -222,7 +223,9 @@ impl Args {
         let first_goal = self
             .first_goal
             .as_deref()
-            .map(|g| FirstGoal::from_name(g).ok_or_else(|| anyhow!("--first-goal is informed or random, not {g:?}")))
+            .map(|g| {
+                FirstGoal::from_name(g).ok_or_else(|| anyhow!("--first-goal is pursued, informed or random, not {g:?}"))
+            })
             .transpose()?;
         let expansion = ExpansionSpec {
             kind: ExpansionKind::from_name(&self.expansion)?,

@@ -31,7 +31,16 @@ use crate::{Policy, PolicyError, PolicyModel};
 /// Where the first Blossom plan's local goal comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FirstGoal {
-    /// The informed local goal φ (the problem's local-goal field); a random goal where it has none.
+    /// φ pursued (the default of [`ExpansionConfig::RLC`]): a closed-loop rollout's goal is φ
+    /// followed from the robot's pose until it is at least the card's longest training goal
+    /// distance away, read again at every decision, so a controller with inertia is never asked
+    /// to arrive at a point it will pass (the second-order drive keeps 0.98 of its top speed
+    /// toward a goal held ahead, 0.68 when it must reach goals 3 m apart). An SLC plan (one
+    /// decision) goes toward φ as with [`FirstGoal::Informed`].
+    Pursued,
+    /// The informed local goal φ at the node (followed until it is at least the card's shortest
+    /// training goal distance away), fixed for the plan: the paper's. A random goal where the
+    /// problem has no field.
     Informed,
     /// A random local goal (the ablation's "Random Goal").
     Random,
@@ -63,7 +72,7 @@ pub struct ExpansionConfig {
 impl ExpansionConfig {
     /// The paper's RLC: SAC toward φ first, toward random local goals after.
     pub const RLC: ExpansionConfig =
-        ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Rlc, later: Controller::Rlc };
+        ExpansionConfig { first_goal: FirstGoal::Pursued, first: Controller::Rlc, later: Controller::Rlc };
     /// The paper's SLC: the supervised controller toward φ first, random local goals after.
     pub const SLC: ExpansionConfig =
         ExpansionConfig { first_goal: FirstGoal::Informed, first: Controller::Slc, later: Controller::Slc };
@@ -76,6 +85,7 @@ impl ExpansionConfig {
             c => format!(
                 "{}-{}-{}",
                 match c.first_goal {
+                    FirstGoal::Pursued => "pursued",
                     FirstGoal::Informed => "informed",
                     FirstGoal::Random => "randgoal",
                 },
@@ -124,6 +134,8 @@ struct Session {
 #[derive(Clone, Copy)]
 struct RolloutParams {
     slc: bool,
+    /// How far (m) a pursued goal is followed along φ: the card's longest training distance.
+    lookahead_m: f64,
     tolerance_m: f64,
     decision_steps: u32,
     plan_max_steps: u32,
@@ -166,6 +178,7 @@ impl Learned {
     fn rollout_params(&self, which: Controller, max_steps: u32) -> RolloutParams {
         RolloutParams {
             slc: which == Controller::Slc,
+            lookahead_m: self.goal_distance_m[1],
             tolerance_m: self.tolerance_m,
             decision_steps: self.decision_steps,
             plan_max_steps: self.plan_max_steps,
@@ -179,6 +192,8 @@ impl Learned {
 #[derive(Debug, Clone, Default)]
 struct Job {
     goal: [f64; 2],
+    /// Whether its goal is φ pursued (read again at each decision).
+    pursued: bool,
     state: Vec<f64>,
     steps: u32,
     active: bool,
@@ -220,6 +235,7 @@ impl Job {
         let dim = sys.control_bounds().dim();
         self.raw.resize(dim, 0.0);
         while self.steps < r.max_steps {
+            self.pursue(r, problem);
             let n = session.features.len();
             session.input.resize(n, 0.0);
             let pose = sys.pose(&self.state);
@@ -238,6 +254,19 @@ impl Job {
             self.step(propagator, map, problem, check);
             if self.finished(r, sys) {
                 return;
+            }
+        }
+    }
+
+    /// A pursued job's goal, read again from φ at its pose (after its first decision, whose goal
+    /// was read at the node).
+    fn pursue(&mut self, r: RolloutParams, problem: &Problem) {
+        if self.pursued && self.steps > 0 {
+            if let Some(f) = problem.local_goals.as_ref() {
+                let pose = problem.system.pose(&self.state);
+                if let Some(g) = informed_goal(&**f, &pose, r.lookahead_m) {
+                    self.goal = g;
+                }
             }
         }
     }
@@ -323,7 +352,8 @@ pub struct LearnedExpansion {
 
 /// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away: a local
 /// goal closer than the controller's shortest training goal would be reached at once (on fine
-/// grids φ can point to a neighbouring cell). At most 64 hops.
+/// grids φ can point to a neighbouring cell), and a pursued one is held at the longest. At most
+/// 64 hops.
 fn informed_goal(field: &dyn tread_core::LocalGoals, pose: &Pose2, min_m: f64) -> Option<[f64; 2]> {
     let mut g = field.local_goal(pose)?;
     for _ in 0..64 {
@@ -485,10 +515,12 @@ impl Expansion for LearnedExpansion {
                 random_plan(&*self.system, self.hold_steps, rng, &mut self.control, &mut job.proposal.plan);
                 continue;
             };
-            if informed_slot
-                && self.cfg.first_goal == FirstGoal::Informed
-                && ctx.problem.local_goals.is_none()
-                && !self.warned_no_field
+            // an SLC plan is one decision: toward φ, as the paper's
+            let goal = match self.cfg.first_goal {
+                FirstGoal::Pursued if c == Controller::Slc => FirstGoal::Informed,
+                g => g,
+            };
+            if informed_slot && goal != FirstGoal::Random && ctx.problem.local_goals.is_none() && !self.warned_no_field
             {
                 tracing::warn!(
                     "{}: the problem has no local-goal field (Problem::local_goals), so the first plan \
@@ -497,14 +529,16 @@ impl Expansion for LearnedExpansion {
                 );
                 self.warned_no_field = true;
             }
-            let informed = if informed_slot && self.cfg.first_goal == FirstGoal::Informed {
-                ctx.problem
-                    .local_goals
-                    .as_ref()
-                    .and_then(|f| informed_goal(&**f, &ctx.pose, learned.goal_distance_m[0]))
+            let reach = match goal {
+                FirstGoal::Pursued => learned.goal_distance_m[1],
+                _ => learned.goal_distance_m[0],
+            };
+            let informed = if informed_slot && goal != FirstGoal::Random {
+                ctx.problem.local_goals.as_ref().and_then(|f| informed_goal(&**f, &ctx.pose, reach))
             } else {
                 None
             };
+            job.pursued = informed.is_some() && goal == FirstGoal::Pursued;
             job.goal =
                 informed.unwrap_or_else(|| LearnedExpansion::random_goal(&ctx.pose, learned.goal_distance_m, rng));
             job.state.clear();
@@ -587,8 +621,9 @@ impl LearnedExpansion {
             // one inference per decision step for the whole Blossom; at most max_steps of them
             for _ in 0..=self.max_steps {
                 self.batch.clear();
-                for (i, job) in self.jobs.iter().enumerate() {
+                for (i, job) in self.jobs.iter_mut().enumerate() {
                     if job.active && job.controller == which {
+                        job.pursue(r, ctx.problem);
                         self.batch.push(i);
                     }
                 }

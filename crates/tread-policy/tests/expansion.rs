@@ -93,7 +93,38 @@ fn same_seed_same_blossom_and_ablations_switch_the_parts() {
     let d = propose(&mut exp, &problem, 5, 9);
     assert_eq!(d[0], a[0], "the informed plan is the same");
     assert!(d[1..].iter().all(|p| p.len() == 1 && p.total_steps() >= u64::from(robot.hold_steps.0)));
-    assert_eq!(cfg.name(), "informed-rlc-random");
+    assert_eq!(cfg.name(), "pursued-rlc-random");
+}
+
+/// A straight street's φ: the point one metre further down the x axis.
+struct Lane;
+impl LocalGoals for Lane {
+    fn local_goal(&self, pose: &Pose2) -> Option<[f64; 2]> {
+        Some([pose.x + 1.0, 0.0])
+    }
+}
+
+#[test]
+fn a_pursued_goal_keeps_the_second_order_drive_at_speed_where_the_papers_stops_it() {
+    // from rest, at 0.2 m/s^2 up to 0.7 m/s, the most a 5 s edge can cover is 1.225 m while
+    // accelerating (3.5 s) and 1.05 m after: 2.275 m, ending at 0.7 m/s
+    let (fastest, top) = (1.225 + 1.5 * 0.7, 0.7);
+    let run = |first_goal| {
+        let cfg = ExpansionConfig { first_goal, ..ExpansionConfig::RLC };
+        let (robot, mut problem, mut exp) = setup("second-order", cfg, [0.0, 0.0]);
+        problem.local_goals = Some(Arc::new(Lane));
+        let plan = propose(&mut exp, &problem, 1, 3).swap_remove(0);
+        let traj = replay(&robot, &problem.start, &plan);
+        let end = traj.last().expect("states").to_vec();
+        (end[0], 0.5 * (end[3] + end[4]), plan.total_steps())
+    };
+    let (x, v, steps) = run(FirstGoal::Pursued);
+    assert_eq!(steps, 50, "a pursued goal is never reached: the rollout uses its whole budget");
+    assert!(x >= 0.85 * fastest && v >= 0.85 * top, "pursued: {x:.2} m at {v:.2} m/s (at best {fastest} m, {top} m/s)");
+    // the paper's goal: φ at the start followed to 0.3 m, i.e. one metre ahead, reached and
+    // stopped at
+    let (x, _, steps) = run(FirstGoal::Informed);
+    assert!((x - 1.0).abs() <= 0.2 + 1e-9 && steps < 50, "informed: ends at {x:.2} m after {steps} steps");
 }
 
 /// The plans of a Blossom of `k` out of the problem's start, proposed with `seed`.

@@ -519,16 +519,20 @@ impl Heuristic {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FirstGoal {
-    /// The informed local goal φ of the field.
+    /// φ pursued: read again at every decision of the rollout, held at the card's longest
+    /// training goal distance (RLC's default; see [`tread_policy::FirstGoal::Pursued`]).
+    Pursued,
+    /// The informed local goal φ at the node, fixed for the plan (the paper's).
     Informed,
     /// A random local goal (the ablation).
     Random,
 }
 
 impl FirstGoal {
-    /// `informed` or `random`; `None` for another name.
+    /// `pursued`, `informed` or `random`; `None` for another name.
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
+            "pursued" => Some(FirstGoal::Pursued),
             "informed" => Some(FirstGoal::Informed),
             "random" => Some(FirstGoal::Random),
             _ => None,
@@ -658,6 +662,7 @@ impl ExpansionSpec {
         };
         if let Some(g) = self.first_goal {
             cfg.first_goal = match g {
+                FirstGoal::Pursued => tread_policy::FirstGoal::Pursued,
                 FirstGoal::Informed => tread_policy::FirstGoal::Informed,
                 FirstGoal::Random => tread_policy::FirstGoal::Random,
             };

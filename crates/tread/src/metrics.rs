@@ -108,6 +108,16 @@ fn metric(
     (runs.len(), solved, mean(norm), mean(lb))
 }
 
+/// A CSV text field (RFC 4180): quoted, with its quotes doubled, when it holds a comma, a quote
+/// or a line break (a variant named "RLC, the paper's goal" stays one field).
+fn csv_text(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
 /// A CSV number: six decimals, or empty when undefined (no solved run).
 fn csv_num(x: f64) -> String {
     if x.is_finite() {
@@ -162,12 +172,12 @@ impl Report {
                 let g = g.round() as u64;
                 let (n, solved, c, l) = metric(&of_variant(v), &best, |r| r.cost_at_iteration(g));
                 let s = solved as f64 / n.max(1) as f64;
-                by_it.push_str(&format!("{v},{g},{n},{},{},{}\n", csv_num(s), csv_num(c), csv_num(l)));
+                by_it.push_str(&format!("{},{g},{n},{},{},{}\n", csv_text(v), csv_num(s), csv_num(c), csv_num(l)));
             }
             for &g in &t_grid {
                 let (n, solved, c, l) = metric(&of_variant(v), &best, |r| r.cost_at_time(g));
                 let s = solved as f64 / n.max(1) as f64;
-                by_t.push_str(&format!("{v},{g:.6},{n},{},{},{}\n", csv_num(s), csv_num(c), csv_num(l)));
+                by_t.push_str(&format!("{},{g:.6},{n},{},{},{}\n", csv_text(v), csv_num(s), csv_num(c), csv_num(l)));
             }
         }
         let header = "runs,solved,median_first_solution_iteration,median_first_solution_secs,normalised_cost,cost_over_lower_bound,iterations_per_sec";
@@ -175,12 +185,12 @@ impl Report {
         let mut by_map = format!("map,variant,{header}\n");
         let maps: Vec<String> = results.iter().map(|r| r.map.clone()).collect::<BTreeSet<_>>().into_iter().collect();
         for v in &variants {
-            summary.push_str(&format!("{v},{}\n", summary_row(&of_variant(v), &best)));
+            summary.push_str(&format!("{},{}\n", csv_text(v), summary_row(&of_variant(v), &best)));
         }
         for m in &maps {
             for v in &variants {
                 let runs: Vec<&RunRecord> = results.iter().filter(|r| &r.variant == v && &r.map == m).collect();
-                by_map.push_str(&format!("{m},{v},{}\n", summary_row(&runs, &best)));
+                by_map.push_str(&format!("{},{},{}\n", csv_text(m), csv_text(v), summary_row(&runs, &best)));
             }
         }
         Report { by_iterations: by_it, by_time: by_t, summary, summary_by_map: by_map }
@@ -201,5 +211,17 @@ impl Report {
             crate::solution::write_atomically(&dir.join(name), text.as_bytes())?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn csv_text_keeps_a_field_with_commas_or_quotes_whole() {
+        use super::csv_text;
+        assert_eq!(csv_text("RLC"), "RLC");
+        assert_eq!(csv_text("RLC, the paper's goal"), "\"RLC, the paper's goal\"");
+        assert_eq!(csv_text("a \"b\""), "\"a \"\"b\"\"\"");
+        assert_eq!(csv_text("two\nlines"), "\"two\nlines\"");
     }
 }

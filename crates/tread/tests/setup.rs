@@ -30,7 +30,7 @@ fn a_configuration_reads_back_from_json_and_toml_unchanged() {
     assert_eq!(RunConfig::parse(&json).unwrap(), cfg);
     let text = toml::to_string(&cfg).unwrap();
     assert_eq!(RunConfig::parse(&text).unwrap(), cfg);
-    assert_eq!(cfg.expansion.name(), "informed-rlc-random");
+    assert_eq!(cfg.expansion.name(), "pursued-rlc-random");
 }
 
 #[test]

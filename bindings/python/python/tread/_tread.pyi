@@ -303,7 +303,7 @@ def plan(
     rlc_policy: _Path | None = None,
     slc_policy: _Path | None = None,
     policy_dirs: Sequence[_Path] | None = None,
-    first_goal: Literal["informed", "random"] | None = None,
+    first_goal: Literal["pursued", "informed", "random"] | None = None,
     first: Literal["rlc", "slc", "random"] | None = None,
     later: Literal["rlc", "slc", "random"] | None = None,
     safety_margin: float | None = None,

@@ -423,6 +423,12 @@ impl PyResult_ {
         self.out.solution.as_ref().map(|s| s.cost_over_lower_bound)
     }
 
+    /// The lower bound that knows the robot's acceleration (`tread::Setup::dynamic_lower_bound`).
+    #[getter]
+    fn dynamic_lower_bound(&self) -> f64 {
+        self.setup.dynamic_lower_bound()
+    }
+
     /// Iterations done.
     #[getter]
     fn iterations(&self) -> u64 {

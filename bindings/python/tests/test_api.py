@@ -326,3 +326,12 @@ def test_the_stub_names_what_the_module_has_and_nothing_else():
     public = {n for n in dir(native) if not n.startswith("_")}
     stubbed = {n.name for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
     assert public == stubbed
+
+
+def test_the_dynamic_lower_bound_adds_the_second_order_drives_run_up():
+    so = tread.plan("second-order", CITY, iterations=10)
+    fo = tread.plan("first-order", CITY, iterations=10)
+    # from rest at 0.2 m/s^2 up to 0.7 m/s: 0.7 / (2 * 0.2) = 1.75 s more on a long way
+    assert so.lower_bound > 10
+    assert abs(so.dynamic_lower_bound - (so.lower_bound + 1.75)) < 1e-9
+    assert fo.dynamic_lower_bound == fo.lower_bound

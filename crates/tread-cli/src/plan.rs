@@ -371,6 +371,8 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
             "safety_margin_m": setup.world().checker.safety_margin_m(),
             "collision_tolerance_m": setup.world().checker.tolerance_m(),
             "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
+            "dynamic_lower_bound": setup.dynamic_lower_bound(),
+            "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
             "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
@@ -390,6 +392,10 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
     match cost {
         Some(c) => {
             outln!("solved       yes: cost {c:.2}, {:.2} x the lower bound {lower:.2}", c / lower);
+            let dynamic = setup.dynamic_lower_bound();
+            if dynamic > lower {
+                outln!("             {:.2} x the bound with the robot's acceleration, {dynamic:.2}", c / dynamic);
+            }
             if let Some(f) = first {
                 outln!("first        after {:.3} s, {} iterations (cost {:.2})", f.time_secs, f.iteration, f.best_cost);
             }

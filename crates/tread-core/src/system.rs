@@ -53,6 +53,14 @@ pub trait System: Send + Sync {
     /// Upper bound on the planar speed (m/s), for admissible time heuristics.
     fn max_speed_mps(&self) -> f64;
 
+    /// A lower bound on the time (s) to travel `metres` from `state`: no trajectory from it
+    /// covers that distance sooner. The default, `metres / max_speed_mps()`, holds for any
+    /// system; one whose speed builds up at a bounded acceleration (the second-order drive) adds
+    /// what reaching top speed from its state takes.
+    fn min_secs_to_travel(&self, _state: &[f64], metres: f64) -> f64 {
+        metres.max(0.0) / self.max_speed_mps()
+    }
+
     /// Whether propagating is cheap next to checking a trajectory against the world (a closed
     /// form or a few arithmetic operations per step). A planner may then propagate an edge again
     /// when it needs the trajectory rather than keep it; propagation is deterministic, so this

@@ -202,6 +202,26 @@ impl System for SecondOrderDiffDrive {
     fn max_speed_mps(&self) -> f64 {
         self.speed_limit
     }
+    /// The forward speed v = (v_l + v_r) / 2 changes at most at the largest track acceleration
+    /// a and never exceeds the track-speed limit v_max, and the path is at least `metres` long:
+    /// so at best v rises at a from the state's (a backward speed counts as 0, which only lowers
+    /// the bound) to v_max, then holds it.
+    fn min_secs_to_travel(&self, state: &[f64], metres: f64) -> f64 {
+        let d = metres.max(0.0);
+        let c = &self.p.controls;
+        let a = (0..c.dim()).map(|i| c.lo()[i].abs().max(c.hi()[i].abs())).fold(0.0, f64::max);
+        let v_max = self.speed_limit;
+        let v0 = state.get(3..5).map_or(0.0, |v| (0.5 * (v[0] + v[1])).clamp(0.0, v_max));
+        if a <= 0.0 || !a.is_finite() {
+            return d / v_max;
+        }
+        let ramp = (v_max * v_max - v0 * v0) / (2.0 * a);
+        if d >= ramp {
+            (v_max - v0) / a + (d - ramp) / v_max
+        } else {
+            ((v0 * v0 + 2.0 * a * d).sqrt() - v0) / a
+        }
+    }
     fn cheap_to_propagate(&self) -> bool {
         true
     }

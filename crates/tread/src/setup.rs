@@ -263,6 +263,19 @@ impl Setup {
         self.lower_bound
     }
 
+    /// The lower bound that also knows the robot's dynamics: the same shortest path, travelled
+    /// as fast as the system can from the start state ([`tread_core::System::min_secs_to_travel`];
+    /// for the second-order drive, from rest, 1.75 s more). The same as
+    /// [`Setup::lower_bound`] for a system without an acceleration limit, and on cost maps.
+    pub fn dynamic_lower_bound(&self) -> f64 {
+        if self.world.costmap.is_some() {
+            return self.lower_bound;
+        }
+        let sys = &*self.problem.system;
+        let metres = self.lower_bound * sys.max_speed_mps();
+        sys.min_secs_to_travel(&self.problem.start, metres).max(self.lower_bound)
+    }
+
     /// Seconds spent on the field and the lower bound.
     pub fn preprocess_secs(&self) -> f64 {
         self.preprocess_secs

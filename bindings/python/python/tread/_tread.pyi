@@ -218,6 +218,10 @@ class Result:
     @property
     def cost_over_lower_bound(self) -> float | None: ...
     @property
+    def dynamic_lower_bound(self) -> float:
+        """The same shortest path travelled as fast as the robot's acceleration allows from the
+        start (the second-order drive: 1.75 s more from rest); ``lower_bound`` otherwise."""
+    @property
     def iterations(self) -> int: ...
     @property
     def nodes(self) -> int: ...

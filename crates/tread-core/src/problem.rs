@@ -24,6 +24,13 @@ impl Validity for AlwaysValid {
 pub trait CostToGo: Send + Sync {
     /// The estimate at `pose` (∞ where the goal is unreachable).
     fn cost_to_go(&self, pose: &Pose2) -> f64;
+
+    /// The estimate at a state of `system` whose pose is `pose`. An admissible bound may tighten
+    /// with what the state holds beyond the pose (its speed: the time to reach top speed); the
+    /// default is [`CostToGo::cost_to_go`].
+    fn cost_to_go_from(&self, _system: &dyn crate::System, _state: &[f64], pose: &Pose2) -> f64 {
+        self.cost_to_go(pose)
+    }
 }
 
 /// The informed local goal function φ(p, p_G) of the paper (Section IV-B/C): from a workspace

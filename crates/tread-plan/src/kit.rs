@@ -103,7 +103,7 @@ pub fn build_candidate(
     c.end_pose = sys.pose(end);
     c.cost = problem.cost.trajectory_cost(sys, &c.traj);
     c.h = if c.in_goal { 0.0 } else { problem.heuristic.cost_to_go(&c.end_pose) };
-    c.h_bound = if c.in_goal { 0.0 } else { problem.bound.cost_to_go(&c.end_pose) };
+    c.h_bound = if c.in_goal { 0.0 } else { problem.bound.cost_to_go_from(sys, end, &c.end_pose) };
     true
 }
 
@@ -160,7 +160,7 @@ impl Start {
             &problem.start,
             p0,
             problem.heuristic.cost_to_go(&p0),
-            problem.bound.cost_to_go(&p0),
+            problem.bound.cost_to_go_from(sys, &problem.start, &p0),
             problem.goal.contains(&p0),
         );
         let mut nn = NearestNeighbours::new();

@@ -47,6 +47,13 @@ impl CostToGo for EuclideanCostToGo {
     fn cost_to_go(&self, p: &Pose2) -> f64 {
         self.goal.distance(p) / self.v_max_mps
     }
+
+    /// The straight line at top speed, or the system's own bound for that distance from the
+    /// state ([`tread_core::System::min_secs_to_travel`]) when it is larger: both are admissible.
+    fn cost_to_go_from(&self, system: &dyn tread_core::System, state: &[f64], p: &Pose2) -> f64 {
+        let d = self.goal.distance(p);
+        (d / self.v_max_mps).max(system.min_secs_to_travel(state, d))
+    }
 }
 
 /// A planning problem.

@@ -321,6 +321,9 @@ impl tread_core::System for Flipped {
     fn max_speed_mps(&self) -> f64 {
         self.0.max_speed_mps()
     }
+    fn min_secs_to_travel(&self, state: &[f64], metres: f64) -> f64 {
+        self.0.min_secs_to_travel(state, metres)
+    }
     fn cheap_to_propagate(&self) -> bool {
         !self.0.cheap_to_propagate()
     }

@@ -250,12 +250,13 @@ def test_record_writes_the_same_recording_as_the_cli(tmp_path, tread_bin, rerun_
     r = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=3)
     py = tmp_path / "py.rrd"
     tread.record(r, py)
-    same = subprocess.run([str(rerun_cli), "rrd", "compare", str(cli), str(py)], capture_output=True, text=True)
+    compare = [str(rerun_cli), "rrd", "compare"]
+    same = subprocess.run([*compare, str(cli), str(py)], capture_output=True, text=True)
     assert same.returncode == 0, same.stderr
     # and the comparison can fail: another seed's tree differs
     other = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=4)
     other.record(tmp_path / "other.rrd")
-    differ = subprocess.run([str(rerun_cli), "rrd", "compare", str(cli), str(tmp_path / "other.rrd")], capture_output=True, text=True)
+    differ = subprocess.run([*compare, str(cli), str(tmp_path / "other.rrd")], capture_output=True, text=True)
     assert differ.returncode != 0
 
 

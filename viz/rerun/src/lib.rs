@@ -65,7 +65,11 @@ impl Recorder {
     /// [`RecordError::Rerun`] if the file cannot be created.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, RecordError> {
         let p = path.as_ref();
+        // chunks cut by size and by our own flushes only, not by the SDK's 200 ms tick: the
+        // same run gives the same chunks, so two recordings of it compare equal
+        let batching = rerun::log::ChunkBatcherConfig { flush_tick: std::time::Duration::MAX, ..Default::default() };
         let rec = RecordingStreamBuilder::new("tread")
+            .batcher_config(batching)
             .save(p)
             .map_err(|e| RecordError::Rerun { path: p.display().to_string(), message: e.to_string() })?;
         Ok(Recorder {

@@ -30,7 +30,7 @@ import numpy as np
 from .dynamics import make_dynamics
 from .evaluate import features_of_states
 from .plan_check import card_robot
-from .robots import load_robot
+from .robots import MUJOCO, load_robot
 
 #: In `chain` mode, the distance to a goal at which the next one is given (m).
 CHAIN_ADVANCE_M = 1.0
@@ -99,7 +99,7 @@ def drive(card_path: Path, mode: str, spacing: float, lane_m: float = 60.0, max_
             break
         t += dt
         poses.append(dyn.pose(state)[0].copy())
-        if state.shape[1] >= 5 and spec.kind != "mujoco":
+        if state.shape[1] >= 5 and spec.kind != MUJOCO:
             track_diff.append(state[0, 4] - state[0, 3])
     p = np.array(poses)
     heading = (p[:, 2] + math.pi) % (2 * math.pi) - math.pi

@@ -225,6 +225,11 @@ impl Store {
         self.free.push(slot);
     }
 
+    /// Makes room for a new node (with no waiting edge).
+    fn add_node(&mut self) {
+        self.head.push(NONE);
+    }
+
     fn has_waiting(&self, node: NodeId) -> bool {
         self.head[node.index()] != NONE
     }
@@ -461,7 +466,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 }
                 nn.insert(end, id.0);
                 expanded.push(false);
-                store.head.push(NONE);
+                store.add_node();
                 added = Some(id);
                 break;
             }

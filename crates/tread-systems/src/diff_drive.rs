@@ -140,12 +140,16 @@ pub struct SecondOrderDiffDrive {
     p: DiffDriveParams,
     speed_limit: f64,
     substeps: u32,
+    /// The largest track acceleration the controls allow (m/s²), for `min_secs_to_travel`.
+    max_accel: f64,
 }
 
 impl SecondOrderDiffDrive {
     /// The system with these parameters, a track-speed limit (m/s) and RK4 substeps per step.
     pub fn new(p: DiffDriveParams, track_speed_limit_mps: f64, substeps: u32) -> Self {
-        SecondOrderDiffDrive { p, speed_limit: track_speed_limit_mps, substeps: substeps.max(1) }
+        let c = &p.controls;
+        let max_accel = (0..c.dim()).map(|i| c.lo()[i].abs().max(c.hi()[i].abs())).fold(0.0, f64::max);
+        SecondOrderDiffDrive { p, speed_limit: track_speed_limit_mps, substeps: substeps.max(1), max_accel }
     }
 
     /// Its parameters.
@@ -207,10 +211,7 @@ impl System for SecondOrderDiffDrive {
     /// so at best v rises at a from the state's (a backward speed counts as 0, which only lowers
     /// the bound) to v_max, then holds it.
     fn min_secs_to_travel(&self, state: &[f64], metres: f64) -> f64 {
-        let d = metres.max(0.0);
-        let c = &self.p.controls;
-        let a = (0..c.dim()).map(|i| c.lo()[i].abs().max(c.hi()[i].abs())).fold(0.0, f64::max);
-        let v_max = self.speed_limit;
+        let (d, a, v_max) = (metres.max(0.0), self.max_accel, self.speed_limit);
         let v0 = state.get(3..5).map_or(0.0, |v| (0.5 * (v[0] + v[1])).clamp(0.0, v_max));
         if a <= 0.0 || !a.is_finite() {
             return d / v_max;

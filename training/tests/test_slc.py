@@ -25,3 +25,74 @@ def test_dataset_plans_reach_their_goals_and_are_the_cheapest_nearby():
     d = np.linalg.norm(ends[:, None, :] - ends[None, :, :], axis=2) + np.eye(len(ends)) * 1e9
     assert d.min() > cfg.radius_m - 1e-9
     assert data.propagated == 7 * 7 * 30
+
+
+def test_the_lookup_reaches_goals_the_regression_averages_away():
+    """First order, the same 200 protocol goals: the lookup (index) reaches nearly all of them,
+    the paper's MSE regression misses some (it averages plans that reach nearby points in
+    different ways), and the lookup is no slower where both reach."""
+    import torch
+
+    from tread_training.evaluate import evaluate
+    from tread_training.policies import as_policy
+    from tread_training.slc import train_slc
+
+    torch.set_num_threads(1)
+    spec = load_robot("first-order")
+    task = TaskParams.default_for(spec)
+    scores = {}
+    for model in ("index", "mse"):
+        cfg = SlcConfig.for_robot(spec, quick=True, model=model)
+        net, _ = train_slc(spec, task, cfg)
+        scores[model] = evaluate(spec, task, as_policy(net), trials=2, goals=100, seed=99, plans_max_steps=cfg.max_steps)
+    assert scores["index"].success_rate >= 0.97, scores
+    assert scores["index"].success_rate > scores["mse"].success_rate, scores
+    assert scores["index"].mean_cost_s < scores["mse"].mean_cost_s, scores
+
+
+def test_the_lookahead_turns_back_for_a_goal_behind_its_motion(tmp_path):
+    """Second order reversing at top speed, goal 1 m ahead: no single constant-acceleration plan
+    of at most 5 s gets there (braking from -0.7 m/s at 0.2 m/s^2 alone takes 3.5 s and 1.2 m
+    backwards). Chaining the plan whose end is nearest the goal (a plain nearest-neighbour lookup
+    in the same dataset) never gets there; the two-plan lookahead does, in the episode. Its ONNX
+    export gives the same plans as torch."""
+    import onnxruntime as ort
+    import torch
+    from scipy.spatial import cKDTree
+
+    from tread_training.export import INPUT, export_onnx
+    from tread_training.slc import rollout_plans, train_slc
+
+    torch.set_num_threads(1)
+    spec = load_robot("second-order")
+    task = TaskParams.default_for(spec)
+    cfg = SlcConfig(levels=7, max_steps=50, initial_states=5)
+    net, _ = train_slc(spec, task, cfg)
+    dyn = make_dynamics(spec)
+    start = np.array([[0.0, 0.0, 0.0, -dyn.lim, -dyn.lim]])
+    goal = np.array([[1.0, 0.0]])
+
+    def lookahead(f):
+        with torch.no_grad():
+            return net(torch.tensor(np.asarray(f, dtype=np.float32))).numpy()
+
+    data = build_dataset(spec, task, cfg)
+    starts, reached = cKDTree(data.starts), [cKDTree(data.x[data.start == i, :2]) for i in range(len(data.starts))]
+
+    def nearest(f):
+        f = np.asarray(f)
+        out = []
+        for row in f:
+            i = starts.query(row[2:])[1]
+            out.append(data.y[data.start == i][reached[i].query(row[:2])[1]])
+        return np.array(out)
+
+    assert np.isinf(rollout_plans(spec, task, nearest, start, goal, cfg.max_steps)[0])
+    t = rollout_plans(spec, task, lookahead, start, goal, cfg.max_steps)[0]
+    assert np.isfinite(t), "the lookahead reaches the goal within the episode"
+    # the exported graph picks the same plans (ArgMin over the same float32 scores)
+    path = tmp_path / "slc.onnx"
+    export_onnx(net, net.n_in, path, "plan")
+    x = np.random.default_rng(5).uniform(-1.0, 1.0, size=(300, net.n_in)).astype(np.float32)
+    got = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"]).run(None, {INPUT: x})[0]
+    assert np.mean(np.all(got == lookahead(x), axis=1)) >= 0.99, "at most a near-tie or two may differ"

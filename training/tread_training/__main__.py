@@ -20,6 +20,12 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--runs", type=Path, default=Path("training/runs"), help="where SB3 models and curves go (not committed)")
     t.add_argument("--out", type=Path, help="folder for <algo>.onnx and <algo>.card.json (default: training/policies/<model name>)")
     t.add_argument("--trials", type=int, default=30, help="evaluation trials of 100 goals for the card")
+    t.add_argument(
+        "--slc-model",
+        default="index",
+        choices=["index", "mse"],
+        help="the SLC's model: index (the lookup; slc.*) or mse (the paper's regression; slc_mse.*)",
+    )
     t.add_argument("--plan-problems", type=int, default=5, help="then plan with the new card on this many generated city problems (0: no)")
 
     e = sub.add_parser("export", help="export a finished run (ONNX + card) without training again")
@@ -58,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         from . import pipeline  # torch: only for the commands that need it
 
     if args.cmd == "train":
-        card = pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:])
+        card = pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:], args.slc_model)
         if args.plan_problems > 0 and args.algo in ("sac", "slc"):
             _plan_check(card, "city:1", 1.0, args.plan_problems, 1.0, 1, required=False)
     elif args.cmd == "plan":

@@ -38,13 +38,17 @@ def command_line(argv: list[str]) -> str:
     return "scripts/train " + " ".join(shlex.quote(a) for a in args)
 
 
-def train_and_export(robot, algo: str, config: str, seed: int, runs: Path, out: Path | None, trials: int, argv: list[str]) -> Path:
-    """Train `algo` on `robot`, evaluate it with the paper's protocol, write ONNX + card."""
+def train_and_export(
+    robot, algo: str, config: str, seed: int, runs: Path, out: Path | None, trials: int, argv: list[str], slc_model: str = "index"
+) -> Path:
+    """Train `algo` on `robot`, evaluate it with the paper's protocol, write ONNX + card. An SLC
+    is `slc_model` (`index`, the default, written as `slc.*`; `mse`, the paper's, as `slc_mse.*`)."""
     out = out or default_out(robot)
     spec = load_robot(robot)
-    run = runs / spec.name / algo
     if algo == "slc":
-        return _train_export_slc(robot, config, seed, run, out, trials, argv)
+        stem = slc_stem(slc_model)
+        return _train_export_slc(robot, config, seed, runs / spec.name / stem, out, trials, argv, slc_model, stem)
+    run = runs / spec.name / algo
     log.info("training %s on %s (%s configuration, %d steps)", algo, spec.name, config, CONFIGS[config].steps)
     train_rl(robot, algo, config, seed, run)
     meta = json.loads((run / "run.json").read_text())
@@ -92,15 +96,20 @@ def export_run(run: Path, out: Path, trials: int) -> Path:
     return card
 
 
-def _train_export_slc(robot, config: str, seed: int, run: Path, out: Path, trials: int, argv: list[str]) -> Path:
+def slc_stem(model: str) -> str:
+    """The file stem of an SLC card: `slc` for the default model, `slc_<model>` for another."""
+    return "slc" if model == "index" else f"slc_{model}"
+
+
+def _train_export_slc(robot, config: str, seed: int, run: Path, out: Path, trials: int, argv: list[str], model: str, stem: str) -> Path:
     torch.set_num_threads(1)
     spec = load_robot(robot)
     task = TaskParams.default_for(spec)
-    cfg = SlcConfig.for_robot(spec, quick=(config == "quick"))
+    cfg = SlcConfig.for_robot(spec, quick=(config == "quick"), model=model)
     log.info("training the SLC on %s (%s)", spec.name, cfg)
     net, info = train_slc(spec, task, cfg, seed)
-    n_in = net.net[0].in_features
-    onnx_path = out / "slc.onnx"
+    n_in = net.n_in
+    onnx_path = out / f"{stem}.onnx"
     export_onnx(net, n_in, onnx_path, "plan")
     err = check_onnx_matches(net, onnx_path, n_in)
     score = evaluate(spec, task, as_policy(net), trials=trials, goals=100, plans_max_steps=cfg.max_steps)
@@ -117,7 +126,7 @@ def _train_export_slc(robot, config: str, seed: int, run: Path, out: Path, trial
     }
     evaluation = {**score.to_dict(), "protocol": "paper, Section V-A; plans chained open-loop", "onnx_vs_torch_max_abs": err}
     run.mkdir(parents=True, exist_ok=True)
-    torch.save(net.state_dict(), run / "slc.pt")
-    card = write_card(out, "slc", "slc", "plan", spec, task, onnx_path, n_in, training, evaluation, plan_steps=cfg.max_steps)
+    torch.save(net.state_dict(), run / f"{stem}.pt")
+    card = write_card(out, stem, "slc", "plan", spec, task, onnx_path, n_in, training, evaluation, plan_steps=cfg.max_steps)
     validate_card_file(card)
     return card

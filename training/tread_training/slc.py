@@ -5,8 +5,17 @@ set of plans (one constant control held for a number of planner steps); every pl
 from a set of fixed initial states (the robot at the origin, heading 0, velocities on a grid; for a
 MuJoCo robot, moving states from `sample_initial`). For every initial state, a k-d tree over the
 reached positions keeps the cheapest plan per neighbourhood (radius `radius_m`): plans are taken
-in order of duration and one is kept only if no kept plan reached within the radius. An MLP is then
-trained with mean squared error from the state difference to the plan.
+in order of duration and one is kept only if no kept plan reached within the radius.
+
+Two models map a state difference to a plan with those (state difference, plan) pairs:
+- `index` (the default): the dataset itself, looked up. The initial state nearest the robot's
+  velocity is found first, then, among that state's kept plans, the one whose reached point is
+  nearest the goal. Several plans reach points close to one δx in different ways (turn left
+  briefly, or drive a long arc); a lookup keeps each where it belongs.
+- `mse` (the paper's, kept for the record): an MLP regressing the plan with mean squared error,
+  which averages such plans into one that reaches neither point.
+Both export the same ONNX contract (features -> plan); the lookup is inside the graph (ArgMin,
+Gather over the index's tables), so the planner runs either through the same expansion.
 
 Input: the same feature vector as the RL policies (the goal in the robot's frame over the goal
 scale, then the velocity features). Output: the plan as (action in [-1, 1]^m, duration in [-1, 1]),
@@ -39,40 +48,175 @@ class SlcConfig:
     max_steps: int = 50
     #: Initial velocity states: grid points per velocity dimension (analytic), or sampled states (MuJoCo).
     initial_states: int = 9
+    #: Second order: propagate the plans as the planner and the evaluation run them, the track
+    #: accelerations saturated at the speed bound every step. Off (the recipe before), a plan
+    #: that would cross the bound is dropped there, and no plan reaches beyond top speed.
+    saturate: bool = True
+    #: `index`: seconds added per metre a single plan stays short of the goal in the lookahead's
+    #: table (about 7 times the time a metre takes at the drives' top speeds).
+    residual_s_per_m: float = 10.0
+    #: `index`: the table's lattice points per goal-feature axis (41: 0.15 m at a 3 m goal scale).
+    lookahead_grid: int = 41
     #: Neighbourhood radius for "best plan per neighbourhood" (m).
     radius_m: float = 0.1
+    #: `index` (the lookup) or `mse` (the paper's regression); see the module's text.
+    model: str = "index"
+    #: The `mse` network's hidden layers.
     net_arch: tuple[int, ...] = (64, 64)
     epochs: int = 300
     batch_size: int = 512
     learning_rate: float = 1e-3
 
     @staticmethod
-    def for_robot(spec: RobotSpec, quick: bool = False) -> "SlcConfig":
+    def for_robot(spec: RobotSpec, quick: bool = False, model: str = "index") -> "SlcConfig":
         """Defaults per robot; `quick` shrinks the dataset and the training for the test suite."""
+        if model not in MODELS:
+            raise ValueError(f"SLC model {model!r}: one of {', '.join(MODELS)}")
+        paper = model == "mse"  # the recipe as the paper's SLC had it, for the record
         if spec.kind == MUJOCO:
-            c = SlcConfig(levels=7, max_steps=spec.hold_steps[1], initial_states=24, epochs=300)
+            c = SlcConfig(levels=7, max_steps=spec.hold_steps[1], initial_states=24, epochs=300, model=model)
+        elif spec.kind == "diff_drive_first_order":
+            c = SlcConfig(max_steps=spec.hold_steps[1], initial_states=1, model=model)
         else:
-            c = SlcConfig(max_steps=spec.hold_steps[1], initial_states=1 if spec.kind == "diff_drive_first_order" else 9)
+            # a lookup wants initial speeds closer together than a regression could use
+            c = SlcConfig(max_steps=spec.hold_steps[1], initial_states=9 if paper else 15, model=model, saturate=not paper)
         if quick:
             c = SlcConfig(**{**asdict(c), "epochs": 150, "initial_states": min(c.initial_states, 3)})
         return c
 
 
+#: The SLC's models (see the module's text).
+MODELS = ("index", "mse")
+
+
+def _trunk(n_in: int, arch: tuple[int, ...]) -> tuple[list[nn.Module], int]:
+    layers: list[nn.Module] = []
+    last = n_in
+    for h in arch:
+        layers += [nn.Linear(last, h), nn.ReLU()]
+        last = h
+    return layers, last
+
+
 class SlcNet(nn.Module):
-    """features -> (action, duration), all in [-1, 1]."""
+    """The paper's SLC: features -> (action, duration), all in [-1, 1], by regression."""
 
     def __init__(self, n_in: int, n_out: int, arch: tuple[int, ...]):
         super().__init__()
-        layers: list[nn.Module] = []
-        last = n_in
-        for h in arch:
-            layers += [nn.Linear(last, h), nn.ReLU()]
-            last = h
-        layers += [nn.Linear(last, n_out), nn.Tanh()]
-        self.net = nn.Sequential(*layers)
+        layers, last = _trunk(n_in, arch)
+        self.n_in = n_in
+        self.net = nn.Sequential(*layers, nn.Linear(last, n_out), nn.Tanh())
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.net(features)
+
+
+class SlcIndexNet(nn.Module):
+    """The SLC as a lookup in its dataset, two plans deep.
+
+    For features (goal, velocity): the initial state nearest in velocity features is found, and
+    each of its kept plans is scored by its duration plus what the rest would cost from where it
+    ends: a table, per initial state, of the best single plan toward a goal (its duration plus
+    `residual_s_per_m` per metre it stays short), read at the goal seen from the plan's end state, from the initial state nearest that end's velocity. The plan with
+    the lowest score is given out. A plan that reaches the goal scores its duration alone, so
+    where one plan does it, the fastest such plan wins; where none does (a goal behind a robot
+    moving forward fast), a plan that sets up a second one wins instead of the plan ending
+    nearest the goal, which may be one that barely moves.
+
+    Tables (float32): `starts` (S, velocity features); per kept plan, flat over the initial states
+    in order with `offsets`/`counts` per state: the plan (action, duration), its end pose (x, y,
+    theta, m and rad, in the initial state's frame), its duration (s) and the initial state
+    nearest its end velocity; `rest` (S, G * G): the single-plan table on a G x G grid over the
+    goal features [-1, 1]^2."""
+
+    #: A score no real plan reaches (rows past a state's own plans).
+    NEVER = 1.0e9
+
+    def __init__(self, n_in: int, data: "SlcDataset", spec: RobotSpec, task: TaskParams, cfg: "SlcConfig"):
+        super().__init__()
+        self.n_in = n_in
+        self.scale = float(task.goal_scale)
+        self.grid = int(cfg.lookahead_grid)
+        n_starts = len(data.starts)
+        counts = np.bincount(data.start, minlength=n_starts)
+        if counts.min() == 0:
+            raise ValueError("an initial state kept no plan")
+        order = np.argsort(data.start, kind="stable")
+        if not np.array_equal(order, np.arange(len(order))):
+            raise ValueError("the dataset's pairs must be grouped by initial state")
+        offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        p = int(counts.max())
+        secs = duration_of(data.y[:, -1], cfg.max_steps) * spec.step_secs
+        if n_starts > 1:
+            nxt = cKDTree(data.starts).query(data.end_velocity)[1]
+        else:
+            nxt = np.zeros(len(data.y), dtype=int)
+        # rows: action..., duration, end x, end y, end theta, secs, next start; p rows of padding
+        rows = np.concatenate([data.y, data.end_pose, secs[:, None], nxt[:, None]], axis=1).astype(np.float32)
+        pad = np.zeros((p, rows.shape[1]), dtype=np.float32)
+        pad[:, -2] = self.NEVER
+        self.register_buffer("starts", torch.tensor(np.asarray(data.starts, dtype=np.float32)))
+        self.register_buffer("offsets", torch.tensor(offsets, dtype=torch.long))
+        self.register_buffer("counts", torch.tensor(counts, dtype=torch.long))
+        self.register_buffer("window", torch.arange(p, dtype=torch.long))
+        self.register_buffer("rows", torch.tensor(np.concatenate([rows, pad])))
+        self.register_buffer("rest", torch.tensor(rest_table(data, secs, task, self.grid, cfg.residual_s_per_m)))
+        self.m1 = data.y.shape[1]
+        self.residual = float(cfg.residual_s_per_m)
+        self.hit = 0.5 * float(task.tolerance_m)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        g = features[:, :2] * self.scale
+        if self.starts.shape[0] == 1:
+            i = torch.zeros_like(features[:, 0], dtype=torch.long)
+        else:
+            dv = features[:, None, 2:] - self.starts[None, :, :]
+            i = torch.argmin(torch.sum(dv * dv, dim=2), dim=1)
+        idx = self.offsets[i][:, None] + self.window[None, :]  # (n, P)
+        r = self.rows[idx]  # (n, P, columns)
+        m1 = self.m1
+        ex, ey, th, secs, nxt = r[..., m1], r[..., m1 + 1], r[..., m1 + 2], r[..., m1 + 3], r[..., m1 + 4]
+        secs = torch.where(self.window[None, :] < self.counts[i][:, None], secs, torch.full_like(secs, self.NEVER))
+        dx, dy = g[:, 0:1] - ex, g[:, 1:2] - ey
+        c, s = torch.cos(th), torch.sin(th)
+        gx, gy = c * dx + s * dy, c * dy - s * dx
+        dist = torch.sqrt(gx * gx + gy * gy + 1e-12)
+        shrink = torch.clamp(self.scale / dist, max=1.0) / self.scale
+        cell = lambda v: torch.clamp(torch.round((v * shrink + 1.0) * 0.5 * (self.grid - 1)), 0, self.grid - 1).long()  # noqa: E731
+        flat = nxt.long() * (self.grid * self.grid) + cell(gx) * self.grid + cell(gy)
+        # a goal beyond the goal scale is read at the scale, and the metres beyond it are short too
+        beyond = torch.clamp(dist - self.scale, min=0.0) * self.residual
+        score = secs + self.rest.reshape(-1)[flat] + beyond
+        # a plan that ends at the goal (within half the tolerance) needs no second one
+        reach = torch.sqrt(dx * dx + dy * dy)
+        score = torch.where(reach <= self.hit, torch.minimum(score, secs + self.residual * reach), score)
+        j = torch.argmin(score, dim=1)
+        return torch.gather(r[..., :m1], 1, j[:, None, None].expand(-1, 1, m1))[:, 0, :]
+
+
+def rest_table(data: "SlcDataset", secs: np.ndarray, task: TaskParams, grid: int, residual_s_per_m: float) -> np.ndarray:
+    """Per initial state, on a `grid` x `grid` lattice over the goal features [-1, 1]^2: the best
+    single plan's duration plus `residual_s_per_m` per metre its end stays from the goal. Shape
+    (S, grid * grid), float32."""
+    lattice = np.linspace(-1.0, 1.0, grid)
+    gx, gy = np.meshgrid(lattice, lattice, indexing="ij")
+    goals = np.stack([gx.ravel(), gy.ravel()], axis=1) * task.goal_scale  # metres, (G*G, 2)
+    out = np.zeros((len(data.starts), len(goals)), dtype=np.float32)
+    for i in range(len(data.starts)):
+        rows = np.flatnonzero(data.start == i)
+        ends = data.end_pose[rows, :2]
+        best = np.full(len(goals), np.inf)
+        for b in range(0, len(rows), 256):
+            d = np.linalg.norm(goals[:, None, :] - ends[None, b : b + 256, :], axis=2)
+            best = np.minimum(best, np.min(secs[rows[b : b + 256]][None, :] + residual_s_per_m * d, axis=1))
+        out[i] = best
+    return out
+
+
+def control_grid(levels: int, dims: int) -> np.ndarray:
+    """The discretised actions in [-1, 1]^dims, `levels` per dimension, first dimension major."""
+    grids = np.meshgrid(*[np.linspace(-1.0, 1.0, levels)] * dims, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)
 
 
 @dataclass
@@ -81,6 +225,13 @@ class SlcDataset:
 
     x: np.ndarray
     y: np.ndarray
+    #: The initial state (row of `starts`) each pair was propagated from.
+    start: np.ndarray
+    #: The initial states' velocity features, one row per initial state.
+    starts: np.ndarray
+    #: Where each plan ends: pose (x, y, theta) in its initial state's frame, and velocity features.
+    end_pose: np.ndarray
+    end_velocity: np.ndarray
     #: Plans propagated, and how many were valid.
     propagated: int
     valid: int
@@ -110,18 +261,17 @@ def build_dataset(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int =
     rng = np.random.default_rng(seed)
     x0 = initial_states(spec, cfg, rng, dyn)
     m = spec.control_dim
-    grids = np.meshgrid(*[np.linspace(-1.0, 1.0, cfg.levels)] * m, indexing="ij")
-    actions = np.stack([g.ravel() for g in grids], axis=1)
+    actions = control_grid(cfg.levels, m)
     controls = spec.control_of_action(actions)
-    xs, ys = [], []
+    xs, ys, start, end_pose, end_velocity = [], [], [], [], []
     propagated = valid_count = 0
-    for s0 in x0:
+    for n0, s0 in enumerate(x0):
         states = np.repeat(s0[None, :], len(controls), axis=0)
         alive = np.ones(len(controls), dtype=bool)
-        ends, plans = [], []
+        ends, vels, plans = [], [], []
         for k in range(1, cfg.max_steps + 1):
-            if isinstance(dyn, SecondOrderDrive):
-                nxt = dyn.step_raw(states, controls, 1)  # the plan's raw control, as the planner applies it
+            if isinstance(dyn, SecondOrderDrive) and not cfg.saturate:
+                nxt = dyn.step_raw(states, controls, 1)  # the raw control; a plan ends at the speed bound
                 ok = np.all(np.isfinite(nxt), axis=1) & np.all(np.abs(nxt[:, 3:5]) <= dyn.lim, axis=1)
             else:
                 nxt, ok = dyn.step(states, controls, 1)
@@ -130,14 +280,16 @@ def build_dataset(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int =
             propagated += len(controls)
             idx = np.flatnonzero(alive)
             valid_count += len(idx)
-            pos = dyn.pose(states[idx])[:, :2]
-            ends.append(pos)
+            pose = dyn.pose(states[idx])
+            ends.append(pose)
+            vels.append(dyn.velocity_features(states[idx]))
             dur = np.full(len(idx), 2.0 * (k - 1) / max(cfg.max_steps - 1, 1) - 1.0)
             plans.append(np.concatenate([actions[idx], dur[:, None]], axis=1))
-        ends_a, plans_a = np.concatenate(ends), np.concatenate(plans)
+        poses_a, vels_a, plans_a = np.concatenate(ends), np.concatenate(vels), np.concatenate(plans)
+        ends_a = poses_a[:, :2]
         # the initial state's frame is the world frame (origin, heading 0): reached points are δx
         near = np.linalg.norm(ends_a, axis=1) >= task.tolerance_m
-        ends_a, plans_a = ends_a[near], plans_a[near]
+        ends_a, poses_a, vels_a, plans_a = ends_a[near], poses_a[near], vels_a[near], plans_a[near]
         order = np.argsort(plans_a[:, -1], kind="stable")
         tree = cKDTree(ends_a)
         covered = np.zeros(len(ends_a), dtype=bool)
@@ -149,40 +301,59 @@ def build_dataset(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int =
             covered[tree.query_ball_point(ends_a[i], cfg.radius_m)] = True
         keep_a = np.array(keep)
         feats = features_of_states(dyn, np.repeat(s0[None, :], len(keep_a), axis=0), ends_a[keep_a], task.goal_scale)
+        end_pose.append(poses_a[keep_a])
+        end_velocity.append(vels_a[keep_a])
         xs.append(feats)
         ys.append(plans_a[keep_a])
-    return SlcDataset(np.concatenate(xs).astype(np.float32), np.concatenate(ys).astype(np.float32), propagated, valid_count)
+        start.append(np.full(len(keep_a), n0))
+    starts = dyn.velocity_features(x0).astype(np.float32)
+    return SlcDataset(
+        np.concatenate(xs).astype(np.float32),
+        np.concatenate(ys).astype(np.float32),
+        np.concatenate(start),
+        starts,
+        np.concatenate(end_pose),
+        np.concatenate(end_velocity).astype(np.float32),
+        propagated,
+        valid_count,
+    )
 
 
-def train_slc(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int = 0) -> tuple[SlcNet, dict[str, float]]:
-    """Build the dataset and fit the network; returns it and training figures."""
+def train_slc(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int = 0) -> tuple[nn.Module, dict[str, float]]:
+    """Build the dataset and fit the model (`cfg.model`); returns it and training figures."""
+    if cfg.model not in MODELS:
+        raise ValueError(f"SLC model {cfg.model!r}: one of {', '.join(MODELS)}")
     torch.manual_seed(seed)
     t0 = time.time()
     data = build_dataset(spec, task, cfg, seed)
     t_data = time.time() - t0
-    net = SlcNet(data.x.shape[1], data.y.shape[1], cfg.net_arch)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
     x, y = torch.tensor(data.x), torch.tensor(data.y)
-    gen = torch.Generator().manual_seed(seed)
-    loss_v = float("nan")
-    for _ in range(cfg.epochs):
-        perm = torch.randperm(len(x), generator=gen)
-        for b in range(0, len(x), cfg.batch_size):
-            i = perm[b : b + cfg.batch_size]
-            opt.zero_grad()
-            loss = torch.mean((net(x[i]) - y[i]) ** 2)
-            loss.backward()
-            opt.step()
-    with torch.no_grad():
-        loss_v = float(torch.mean((net(x) - y) ** 2))
+    net: nn.Module
+    if cfg.model == "index":
+        net = SlcIndexNet(data.x.shape[1], data, spec, task, cfg)
+    else:
+        net = SlcNet(data.x.shape[1], data.y.shape[1], cfg.net_arch)
+        opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
+        gen = torch.Generator().manual_seed(seed)
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(len(x), generator=gen)
+            for b in range(0, len(x), cfg.batch_size):
+                i = perm[b : b + cfg.batch_size]
+                opt.zero_grad()
+                loss = torch.mean((net(x[i]) - y[i]) ** 2)
+                loss.backward()
+                opt.step()
     net.eval()
+    with torch.no_grad():
+        # the lookup gives every dataset pair its own plan back; the regression averages
+        mse = float(torch.mean((net(x) - y) ** 2))
     return net, {
         "dataset_size": int(len(x)),
         "plans_propagated": int(data.propagated),
         "plans_valid": int(data.valid),
         "dataset_secs": t_data,
         "train_secs": time.time() - t0 - t_data,
-        "final_mse": loss_v,
+        "final_mse": mse,
     }
 
 

@@ -16,6 +16,9 @@ pub enum Command {
     Run(RunArgs),
     /// Merge the results in a folder (all shards) into CSVs and plots.
     Report(ReportArgs),
+    /// Lay an experiment out on a SLURM cluster: a job array (task K runs shard K/N) and a merge
+    /// job that runs when every task has succeeded; writes the scripts, and submits with --submit.
+    Slurm(SlurmArgs),
     /// List the built-in experiments.
     List,
 }
@@ -52,6 +55,76 @@ pub struct RunArgs {
     /// Override the time budget per run (s).
     #[arg(long)]
     time: Option<f64>,
+}
+
+/// `tread bench slurm`.
+#[derive(clap::Args)]
+pub struct SlurmArgs {
+    /// The experiment: a built-in name (`tread bench list`) or a TOML file.
+    experiment: String,
+    /// Results folder, on a file system every node sees; the scripts go to its `slurm/` folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Array tasks: the experiment's runs are split into this many shards.
+    #[arg(long)]
+    array: usize,
+    /// SLURM partition (default: the cluster's).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Wall-time limit of each task and of the merge, HH:MM:SS or D-HH:MM:SS.
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task; each task runs that many runs at a time.
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// Propagation threads of each run (default: one).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The experiment's quick variant (its `[quick]` table).
+    #[arg(long)]
+    quick: bool,
+    /// Override the experiment's number of seeds.
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Override the experiment's problems per map.
+    #[arg(long)]
+    problems: Option<usize>,
+    /// Override the time budget per run (s).
+    #[arg(long)]
+    run_time: Option<f64>,
+    /// The merge job draws no plots (it needs the project's venv otherwise).
+    #[arg(long)]
+    no_plots: bool,
+    /// Submit with sbatch after writing the scripts.
+    #[arg(long)]
+    submit: bool,
+}
+
+/// `tread bench slurm`.
+pub fn slurm(args: SlurmArgs) -> Result<()> {
+    use tread::slurm::{self, SlurmOptions};
+    let opts = SlurmOptions {
+        quick: args.quick,
+        seeds: args.seeds,
+        problems: args.problems,
+        time_secs: args.run_time,
+        cpus_per_task: args.cpus_per_task,
+        threads_per_run: args.threads,
+        partition: args.partition,
+        time_limit: args.time,
+        plots: !args.no_plots,
+        ..SlurmOptions::new(args.experiment, args.out, args.array)
+    };
+    let scripts = slurm::write_scripts(&opts)?;
+    if args.submit {
+        let jobs = slurm::submit(&scripts)?;
+        outln!("submitted: array job {} ({} tasks), merge job {}", jobs.array, opts.array, jobs.merge);
+        outln!("watch with: squeue -j {},{}", jobs.array, jobs.merge);
+    } else {
+        outln!("wrote {}, {} and {}", scripts.array.display(), scripts.merge.display(), scripts.submit.display());
+        outln!("submit with: bash {}", scripts.submit.display());
+    }
+    Ok(())
 }
 
 /// `tread bench report`.

@@ -139,6 +139,7 @@ fn run(command: Command) -> Result<()> {
         Command::Plan(args) => plan::run(*args),
         Command::Bench(bench::Command::Run(args)) => bench::run(args),
         Command::Bench(bench::Command::Report(args)) => bench::report(&args),
+        Command::Bench(bench::Command::Slurm(args)) => bench::slurm(args),
         Command::Bench(bench::Command::List) => {
             bench::list();
             Ok(())

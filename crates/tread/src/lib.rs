@@ -45,6 +45,7 @@ pub mod experiment;
 mod load;
 pub mod metrics;
 mod setup;
+pub mod slurm;
 mod solution;
 mod views;
 

@@ -1,0 +1,162 @@
+//! `tread bench slurm` on a real single-node SLURM cluster (Debian's slurm-wlm 22.05 with munge)
+//! that the test starts itself with `tests/slurm/cluster.sh`: a quick experiment submitted as a
+//! 4-task array and merged by the dependent job gives the CSVs of a local run with the same seeds.
+//!
+//! Starting the daemons needs root (or passwordless sudo). Without it the test says so on stderr
+//! and returns, except under `CI=true`, where it fails: CI must run it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use tread_e2e::{repo, tread_bin};
+
+/// Stops the cluster when the test ends, passed or not.
+struct Cluster {
+    dir: PathBuf,
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = Command::new("bash").arg(repo().join("tests/slurm/cluster.sh")).arg("stop").arg(&self.dir).status();
+    }
+}
+
+fn job_state(conf: &Path, id: &str) -> String {
+    let o = Command::new("scontrol")
+        .env("SLURM_CONF", conf)
+        .args(["show", "job", "-o", id])
+        .output()
+        .expect("scontrol runs");
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    // an array job shows one line per task: all must have completed
+    let states: Vec<&str> = text.split_whitespace().filter_map(|w| w.strip_prefix("JobState=")).collect();
+    if states.is_empty() {
+        return "UNKNOWN".into();
+    }
+    if states.iter().all(|s| *s == "COMPLETED") {
+        "COMPLETED".into()
+    } else if let Some(bad) =
+        states.iter().find(|s| !matches!(**s, "COMPLETED" | "PENDING" | "RUNNING" | "CONFIGURING" | "COMPLETING"))
+    {
+        (*bad).to_owned()
+    } else {
+        "RUNNING".into()
+    }
+}
+
+fn logs(dir: &Path) -> String {
+    let mut out = String::new();
+    for sub in ["cluster/slurm/logs", "slurm-cluster/log"] {
+        if let Ok(entries) = std::fs::read_dir(dir.join(sub)) {
+            for e in entries.flatten() {
+                let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+                let tail: Vec<&str> = text.lines().rev().take(15).collect();
+                out +=
+                    &format!("--- {}\n{}\n", e.path().display(), tail.into_iter().rev().collect::<Vec<_>>().join("\n"));
+            }
+        }
+    }
+    out
+}
+
+/// The CSV with the columns that measure wall time blanked (they differ between any two runs).
+fn without_wall_time(csv: &str) -> String {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let wall: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| matches!(**h, "median_first_solution_secs" | "iterations_per_sec"))
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(wall.len(), 2, "the summary names its wall-time columns: {header:?}");
+    let mut out = header.join(",") + "\n";
+    for line in lines {
+        // no field of these CSVs holds a comma except a quoted variant name, which the
+        // experiment here does not have
+        let f: Vec<&str> = line.split(',').enumerate().map(|(i, v)| if wall.contains(&i) { "-" } else { v }).collect();
+        out += &(f.join(",") + "\n");
+    }
+    out
+}
+
+#[test]
+fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_run() {
+    let base = std::env::temp_dir().join(format!("tread-slurm-{}", std::process::id()));
+    let cluster_dir = base.join("slurm-cluster");
+    std::fs::create_dir_all(&base).unwrap();
+    let started = Command::new("bash")
+        .arg(repo().join("tests/slurm/cluster.sh"))
+        .arg("start")
+        .arg(&cluster_dir)
+        .status()
+        .expect("bash runs");
+    let _cluster = Cluster { dir: cluster_dir.clone() };
+    if started.code() == Some(77) {
+        let msg = "the SLURM test needs root or passwordless sudo to start slurmctld, slurmd and munged";
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}, and CI must run it");
+        eprintln!("\n*** SKIPPED: {msg}; run it as root (scripts/test under CI=true does) ***\n");
+        return;
+    }
+    assert!(started.success(), "the cluster did not start: {}", logs(&base));
+    let conf = cluster_dir.join("slurm.conf");
+
+    // one seed of the first-order city experiment's quick variant: 12 runs of 600 iterations
+    let exp = repo().join("crates/tread/experiments/city_first_order.toml");
+    let (local, remote) = (base.join("local"), base.join("cluster"));
+    let args = |out: &Path| -> Vec<String> {
+        vec![
+            exp.display().to_string(),
+            "--quick".into(),
+            "--seeds".into(),
+            "1".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ]
+    };
+    let mut run = vec!["bench".to_owned(), "run".into()];
+    run.extend(args(&local));
+    run.extend(["--jobs".into(), "2".into(), "--no-plots".into()]);
+    let o = Command::new(tread_bin()).args(&run).env("RUST_LOG", "warn").output().unwrap();
+    assert!(o.status.success(), "local run: {}", String::from_utf8_lossy(&o.stderr));
+
+    let mut slurm = vec!["bench".to_owned(), "slurm".into()];
+    slurm.extend(args(&remote));
+    slurm.extend(
+        ["--array", "4", "--partition", "tread", "--time", "00:30:00", "--no-plots", "--submit"].map(String::from),
+    );
+    let o = Command::new(tread_bin()).args(&slurm).env("SLURM_CONF", &conf).env("RUST_LOG", "warn").output().unwrap();
+    let said = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "submit: {}{}", said, String::from_utf8_lossy(&o.stderr));
+    let ids = std::fs::read_to_string(remote.join("slurm/jobs")).unwrap();
+    let ids: Vec<&str> = ids.split_whitespace().collect();
+    assert_eq!(ids.len(), 2, "{ids:?}");
+    assert!(said.contains(&format!("array job {} (4 tasks), merge job {}", ids[0], ids[1])), "{said}");
+
+    let start = Instant::now();
+    loop {
+        match job_state(&conf, ids[1]).as_str() {
+            "COMPLETED" => break,
+            "RUNNING" | "PENDING" | "UNKNOWN" if start.elapsed() < Duration::from_secs(900) => {
+                std::thread::sleep(Duration::from_millis(500))
+            }
+            s => panic!("merge job {}: {s} after {:?}\n{}", ids[1], start.elapsed(), logs(&base)),
+        }
+    }
+    assert_eq!(job_state(&conf, ids[0]), "COMPLETED", "every array task completed");
+    // four shards, each with its share of the 12 runs, and the merged CSVs
+    for k in 0..4 {
+        let shard = std::fs::read_to_string(remote.join(format!("runs.shard-{k}-of-4.jsonl"))).unwrap();
+        assert_eq!(shard.lines().count(), 3, "shard {k}: runs k, k + 4, k + 8");
+    }
+    let read = |d: &Path, f: &str| {
+        std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{}: {e}", d.join(f).display()))
+    };
+    assert_eq!(read(&remote, "by_iterations.csv"), read(&local, "by_iterations.csv"), "byte-identical");
+    assert!(read(&local, "by_iterations.csv").lines().count() > 3);
+    for f in ["summary.csv", "summary_by_map.csv"] {
+        assert_eq!(without_wall_time(&read(&remote, f)), without_wall_time(&read(&local, f)), "{f}");
+    }
+    std::fs::remove_dir_all(&base).ok();
+}

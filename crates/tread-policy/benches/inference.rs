@@ -1,6 +1,8 @@
 //! Policy inference and the learned expansion, side by side in one run:
 //! - one query, a batched Blossom of 5 queries, and 5 single queries one after the other
 //!   (the shipped first-order SAC policy, one ONNX Runtime thread);
+//! - the SLC's Blossom of 5 queries, batched, for each built-in robot: the shipped lookup SLC
+//!   (`slc.card.json`) against the paper's MSE regression (`slc_mse.card.json`) beside it;
 //! - DIRT iterations per second with the RLC, SLC and Random expansions on one problem
 //!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field).
 //!
@@ -34,6 +36,25 @@ fn inference(c: &mut Criterion) {
             s
         })
     });
+    g.finish();
+}
+
+fn slc_inference(c: &mut Criterion) {
+    let mut g = c.benchmark_group("slc_blossom_5_batched");
+    for (robot, folder) in [
+        ("first-order", "diff_drive_first_order"),
+        ("second-order", "diff_drive_second_order"),
+        ("segway", "segway_rmp440le"),
+    ] {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../training/policies").join(folder);
+        for stem in ["slc", "slc_mse"] {
+            let model = tread_policy::PolicyModel::load(&root.join(format!("{stem}.card.json"))).unwrap();
+            let mut policy = model.session().unwrap();
+            let n = model.card().onnx.input_dim;
+            let five: Vec<f32> = (0..5 * n).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
+            g.bench_function(format!("{robot}/{stem}"), |b| b.iter(|| policy.run(black_box(&five), 5).unwrap()[0]));
+        }
+    }
     g.finish();
 }
 
@@ -83,5 +104,5 @@ fn dirt(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, inference, dirt);
+criterion_group!(benches, inference, slc_inference, dirt);
 criterion_main!(benches);

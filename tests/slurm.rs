@@ -92,7 +92,7 @@ fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_ru
         .arg(&cluster_dir)
         .status()
         .expect("bash runs");
-    let _cluster = Cluster { dir: cluster_dir.clone() };
+    let cluster = Cluster { dir: cluster_dir.clone() };
     if started.code() == Some(77) {
         let msg = "the SLURM test needs root or passwordless sudo to start slurmctld, slurmd and munged";
         assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}, and CI must run it");
@@ -158,5 +158,7 @@ fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_ru
     for f in ["summary.csv", "summary_by_map.csv"] {
         assert_eq!(without_wall_time(&read(&remote, f)), without_wall_time(&read(&local, f)), "{f}");
     }
+    // the daemons go before their folder (their pid files are in it)
+    drop(cluster);
     std::fs::remove_dir_all(&base).ok();
 }

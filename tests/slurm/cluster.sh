@@ -36,6 +36,8 @@ stop() {
       for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
       rm -f "$dir/$d.pid"
     fi
+    # without its pid file (a folder removed under it), the daemon is found by its config
+    $SUDO pkill -f "^$d -f $conf\$" 2>/dev/null || true
   done
 }
 

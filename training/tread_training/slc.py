@@ -8,10 +8,11 @@ reached positions keeps the cheapest plan per neighbourhood (radius `radius_m`):
 in order of duration and one is kept only if no kept plan reached within the radius.
 
 Two models map a state difference to a plan with those (state difference, plan) pairs:
-- `index` (the default): the dataset itself, looked up. The initial state nearest the robot's
-  velocity is found first, then, among that state's kept plans, the one whose reached point is
-  nearest the goal. Several plans reach points close to one δx in different ways (turn left
-  briefly, or drive a long arc); a lookup keeps each where it belongs.
+- `index` (the default): the dataset itself, looked up two plans deep (`SlcIndexNet`). The
+  initial state nearest the robot's velocity is found first; each of its kept plans is scored
+  by its duration plus what a second plan would still cost from where it ends, and the lowest
+  score wins. Several plans reach points close to one δx in different ways (turn left briefly,
+  or drive a long arc); a lookup keeps each where it belongs.
 - `mse` (the paper's, kept for the record): an MLP regressing the plan with mean squared error,
   which averages such plans into one that reaches neither point.
 Both export the same ONNX contract (features -> plan); the lookup is inside the graph (ArgMin,
@@ -89,21 +90,16 @@ class SlcConfig:
 MODELS = ("index", "mse")
 
 
-def _trunk(n_in: int, arch: tuple[int, ...]) -> tuple[list[nn.Module], int]:
-    layers: list[nn.Module] = []
-    last = n_in
-    for h in arch:
-        layers += [nn.Linear(last, h), nn.ReLU()]
-        last = h
-    return layers, last
-
-
 class SlcNet(nn.Module):
     """The paper's SLC: features -> (action, duration), all in [-1, 1], by regression."""
 
     def __init__(self, n_in: int, n_out: int, arch: tuple[int, ...]):
         super().__init__()
-        layers, last = _trunk(n_in, arch)
+        layers: list[nn.Module] = []
+        last = n_in
+        for h in arch:
+            layers += [nn.Linear(last, h), nn.ReLU()]
+            last = h
         self.n_in = n_in
         self.net = nn.Sequential(*layers, nn.Linear(last, n_out), nn.Tanh())
 
@@ -117,11 +113,14 @@ class SlcIndexNet(nn.Module):
     For features (goal, velocity): the initial state nearest in velocity features is found, and
     each of its kept plans is scored by its duration plus what the rest would cost from where it
     ends: a table, per initial state, of the best single plan toward a goal (its duration plus
-    `residual_s_per_m` per metre it stays short), read at the goal seen from the plan's end state, from the initial state nearest that end's velocity. The plan with
-    the lowest score is given out. A plan that reaches the goal scores its duration alone, so
-    where one plan does it, the fastest such plan wins; where none does (a goal behind a robot
-    moving forward fast), a plan that sets up a second one wins instead of the plan ending
-    nearest the goal, which may be one that barely moves.
+    `residual_s_per_m` per metre it stays short), read at the goal seen from the plan's end
+    state, from the initial state nearest that end's velocity (a goal beyond the goal scale is
+    read at the scale, and the metres beyond it count as short). A plan that ends within half
+    the tolerance of the goal scores its duration plus its own residual instead, when that is
+    lower. The plan with the lowest score is given out. So where one plan reaches the goal, the
+    fastest such plan wins; where none does (a goal behind a robot moving forward fast), a plan
+    that sets up a second one wins instead of the plan ending nearest the goal, which may be one
+    that barely moves.
 
     Tables (float32): `starts` (S, velocity features); per kept plan, flat over the initial states
     in order with `offsets`/`counts` per state: the plan (action, duration), its end pose (x, y,
@@ -213,12 +212,6 @@ def rest_table(data: "SlcDataset", secs: np.ndarray, task: TaskParams, grid: int
     return out
 
 
-def control_grid(levels: int, dims: int) -> np.ndarray:
-    """The discretised actions in [-1, 1]^dims, `levels` per dimension, first dimension major."""
-    grids = np.meshgrid(*[np.linspace(-1.0, 1.0, levels)] * dims, indexing="ij")
-    return np.stack([g.ravel() for g in grids], axis=1)
-
-
 @dataclass
 class SlcDataset:
     """Inputs (features) and targets (plans) of the SLC, with how they were made."""
@@ -261,7 +254,8 @@ def build_dataset(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int =
     rng = np.random.default_rng(seed)
     x0 = initial_states(spec, cfg, rng, dyn)
     m = spec.control_dim
-    actions = control_grid(cfg.levels, m)
+    grids = np.meshgrid(*[np.linspace(-1.0, 1.0, cfg.levels)] * m, indexing="ij")
+    actions = np.stack([g.ravel() for g in grids], axis=1)
     controls = spec.control_of_action(actions)
     xs, ys, start, end_pose, end_velocity = [], [], [], [], []
     propagated = valid_count = 0
@@ -345,7 +339,8 @@ def train_slc(spec: RobotSpec, task: TaskParams, cfg: SlcConfig, seed: int = 0) 
                 opt.step()
     net.eval()
     with torch.no_grad():
-        # the lookup gives every dataset pair its own plan back; the regression averages
+        # how far the plan given out is from each pair's own plan: the regression averages
+        # plans, the two-plan lookup may prefer another plan where it is faster
         mse = float(torch.mean((net(x) - y) ** 2))
     return net, {
         "dataset_size": int(len(x)),

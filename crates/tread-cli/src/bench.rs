@@ -159,13 +159,12 @@ pub fn list() {
 
 /// `tread bench run`.
 pub fn run(args: RunArgs) -> Result<()> {
-    let mut exp = Experiment::load(&args.experiment, args.quick)?;
-    exp.seeds = args.seeds.unwrap_or(exp.seeds);
-    exp.problems = args.problems.unwrap_or(exp.problems);
-    if args.time.is_some() {
-        exp.time_secs = args.time;
-    }
-    exp.validate(&format!("{} (with the command line's overrides)", args.experiment))?;
+    let exp = Experiment::load(&args.experiment, args.quick)?.with_overrides(
+        args.seeds,
+        args.problems,
+        args.time,
+        &format!("{} (with the command line's overrides)", args.experiment),
+    )?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let bar = ProgressBar::new(0);
     bar.set_style(

@@ -234,6 +234,24 @@ impl Experiment {
         Ok(e)
     }
 
+    /// Overrides the seeds, problems per map and time budget (s) where given, then validates
+    /// the result; `origin` names where the overrides came from in the error.
+    pub fn with_overrides(
+        mut self,
+        seeds: Option<u64>,
+        problems: Option<usize>,
+        time_secs: Option<f64>,
+        origin: &str,
+    ) -> Result<Experiment, Error> {
+        self.seeds = seeds.unwrap_or(self.seeds);
+        self.problems = problems.unwrap_or(self.problems);
+        if time_secs.is_some() {
+            self.time_secs = time_secs;
+        }
+        self.validate(origin)?;
+        Ok(self)
+    }
+
     /// Checks the counts, and every map and variant's run configuration, before any run starts.
     ///
     /// # Errors

@@ -84,14 +84,12 @@ impl SlurmOptions {
 
     /// The experiment with the quick variant and the overrides applied, validated.
     pub fn experiment(&self) -> Result<Experiment, Error> {
-        let mut exp = Experiment::load(&self.experiment, self.quick)?;
-        exp.seeds = self.seeds.unwrap_or(exp.seeds);
-        exp.problems = self.problems.unwrap_or(exp.problems);
-        if self.time_secs.is_some() {
-            exp.time_secs = self.time_secs;
-        }
-        exp.validate(&format!("{} (with the overrides)", self.experiment))?;
-        Ok(exp)
+        Experiment::load(&self.experiment, self.quick)?.with_overrides(
+            self.seeds,
+            self.problems,
+            self.time_secs,
+            &format!("{} (with the overrides)", self.experiment),
+        )
     }
 
     /// Checks every option against its limit (and the array against the experiment's runs).

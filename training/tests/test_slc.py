@@ -90,9 +90,35 @@ def test_the_lookahead_turns_back_for_a_goal_behind_its_motion(tmp_path):
     assert np.isinf(rollout_plans(spec, task, nearest, start, goal, cfg.max_steps)[0])
     t = rollout_plans(spec, task, lookahead, start, goal, cfg.max_steps)[0]
     assert np.isfinite(t), "the lookahead reaches the goal within the episode"
-    # the exported graph picks the same plans (ArgMin over the same float32 scores)
+    # the exported graph picks the same plans (the same table cells and initial states)
     path = tmp_path / "slc.onnx"
     export_onnx(net, net.n_in, path, "plan")
     x = np.random.default_rng(5).uniform(-1.0, 1.0, size=(300, net.n_in)).astype(np.float32)
     got = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"]).run(None, {INPUT: x})[0]
-    assert np.mean(np.all(got == lookahead(x), axis=1)) >= 0.99, "at most a near-tie or two may differ"
+    np.testing.assert_array_equal(got, lookahead(x))
+
+
+def test_the_decision_table_gives_the_lookup_at_the_nearest_lattice_goal():
+    """The graph reads the decision the offline lookup (`choose`) makes at the lattice goal
+    nearest the query, from the initial state nearest its velocity: checked against `choose`
+    run afresh at those goals, and against a brute-force nearest initial state."""
+    import torch
+
+    from tread_training.slc import train_slc
+
+    torch.set_num_threads(1)
+    spec = load_robot("second-order")
+    task = TaskParams.default_for(spec)
+    cfg = SlcConfig(levels=7, max_steps=50, initial_states=3, decision_grid=31)
+    net, _ = train_slc(spec, task, cfg)
+    data = build_dataset(spec, task, cfg)
+    rng = np.random.default_rng(11)
+    x = np.concatenate([rng.uniform(-1.0, 1.0, (400, 2)), rng.uniform(-1.2, 1.2, (400, net.n_in - 2))], axis=1).astype(np.float32)
+    with torch.no_grad():
+        got = net(torch.tensor(x)).numpy()
+    lattice = np.linspace(-1.0, 1.0, 31)
+    for row, plan in zip(x, got):
+        i = int(np.argmin(np.sum((data.starts - row[2:]) ** 2, axis=1)))
+        snapped = lattice[np.argmin(np.abs(lattice[None, :] - row[:2, None]), axis=1)]
+        slot = int(net.choose(i, torch.tensor(snapped[None, :], dtype=torch.float32))[0])
+        np.testing.assert_array_equal(plan, data.y[data.start == i][slot])

@@ -15,8 +15,10 @@ Two models map a state difference to a plan with those (state difference, plan) 
   or drive a long arc); a lookup keeps each where it belongs.
 - `mse` (the paper's, kept for the record): an MLP regressing the plan with mean squared error,
   which averages such plans into one that reaches neither point.
-Both export the same ONNX contract (features -> plan); the lookup is inside the graph (ArgMin,
-Gather over the index's tables), so the planner runs either through the same expansion.
+Both export the same ONNX contract (features -> plan), so the planner runs either through the
+same expansion. The lookup is made offline at a lattice of goals per initial state; the graph
+finds the nearest initial state and lattice point and reads the decision (ArgMin, Round, Gather),
+about as fast as the regression's network.
 
 Input: the same feature vector as the RL policies (the goal in the robot's frame over the goal
 scale, then the velocity features). Output: the plan as (action in [-1, 1]^m, duration in [-1, 1]),
@@ -56,8 +58,12 @@ class SlcConfig:
     #: `index`: seconds added per metre a single plan stays short of the goal in the lookahead's
     #: table (about 7 times the time a metre takes at the drives' top speeds).
     residual_s_per_m: float = 10.0
-    #: `index`: the table's lattice points per goal-feature axis (41: 0.15 m at a 3 m goal scale).
+    #: `index`: the lookahead table's lattice points per goal-feature axis (41: 0.15 m at a 3 m
+    #: goal scale).
     lookahead_grid: int = 41
+    #: `index`: the decision table's lattice points per goal-feature axis: the lookup is made
+    #: offline at these goals, and the planner reads the nearest (121: 5 cm at a 3 m goal scale).
+    decision_grid: int = 121
     #: Neighbourhood radius for "best plan per neighbourhood" (m).
     radius_m: float = 0.1
     #: `index` (the lookup) or `mse` (the paper's regression); see the module's text.
@@ -74,13 +80,17 @@ class SlcConfig:
         if model not in MODELS:
             raise ValueError(f"SLC model {model!r}: one of {', '.join(MODELS)}")
         paper = model == "mse"  # the recipe as the paper's SLC had it, for the record
+        # decision tables at a third to a half of the goal tolerance per cell (0.3 m and 0.2 m)
         if spec.kind == MUJOCO:
-            c = SlcConfig(levels=7, max_steps=spec.hold_steps[1], initial_states=24, epochs=300, model=model)
+            c = SlcConfig(levels=7, max_steps=spec.hold_steps[1], initial_states=24, epochs=300, model=model, decision_grid=81)
         elif spec.kind == "diff_drive_first_order":
             c = SlcConfig(max_steps=spec.hold_steps[1], initial_states=1, model=model)
         else:
-            # a lookup wants initial speeds closer together than a regression could use
-            c = SlcConfig(max_steps=spec.hold_steps[1], initial_states=9 if paper else 15, model=model, saturate=not paper)
+            # a lookup wants initial speeds closer together than a regression could use; 225
+            # initial states: a 10 cm table keeps the file under 2 MB
+            c = SlcConfig(
+                max_steps=spec.hold_steps[1], initial_states=9 if paper else 15, model=model, saturate=not paper, decision_grid=61
+            )
         if quick:
             c = SlcConfig(**{**asdict(c), "epochs": 150, "initial_states": min(c.initial_states, 3)})
         return c
@@ -108,7 +118,7 @@ class SlcNet(nn.Module):
 
 
 class SlcIndexNet(nn.Module):
-    """The SLC as a lookup in its dataset, two plans deep.
+    """The SLC as a lookup in its dataset, two plans deep, tabulated.
 
     For features (goal, velocity): the initial state nearest in velocity features is found, and
     each of its kept plans is scored by its duration plus what the rest would cost from where it
@@ -122,13 +132,15 @@ class SlcIndexNet(nn.Module):
     that sets up a second one wins instead of the plan ending nearest the goal, which may be one
     that barely moves.
 
-    Tables (float32): `starts` (S, velocity features); per kept plan, flat over the initial states
-    in order with `offsets`/`counts` per state: the plan (action, duration), its end pose (x, y,
-    theta, m and rad, in the initial state's frame), its duration (s) and the initial state
-    nearest its end velocity; `rest` (S, G * G): the single-plan table on a G x G grid over the
-    goal features [-1, 1]^2."""
+    That lookup (`choose`) is made offline for every initial state at the goals of a D x D
+    lattice over the goal features [-1, 1]^2 (`decision_grid`), and the graph reads the
+    decision at the lattice point nearest the goal: a few small operations per query, not a
+    scan of the state's plans. Tables: `starts` (S, velocity features, float32; with
+    `starts_t2` and `starts_sq` for the nearest one); `decision`
+    (S * D * D, int16), the winning plan's slot in its state's block of P; `plans`
+    (S * P, action + duration, float32), padded per state to the most plans any state kept."""
 
-    #: A score no real plan reaches (rows past a state's own plans).
+    #: A score no real plan reaches (padding slots).
     NEVER = 1.0e9
 
     def __init__(self, n_in: int, data: "SlcDataset", spec: RobotSpec, task: TaskParams, cfg: "SlcConfig"):
@@ -136,6 +148,7 @@ class SlcIndexNet(nn.Module):
         self.n_in = n_in
         self.scale = float(task.goal_scale)
         self.grid = int(cfg.lookahead_grid)
+        self.d = int(cfg.decision_grid)
         n_starts = len(data.starts)
         counts = np.bincount(data.start, minlength=n_starts)
         if counts.min() == 0:
@@ -143,54 +156,82 @@ class SlcIndexNet(nn.Module):
         order = np.argsort(data.start, kind="stable")
         if not np.array_equal(order, np.arange(len(order))):
             raise ValueError("the dataset's pairs must be grouped by initial state")
-        offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
         p = int(counts.max())
+        if p > np.iinfo(np.int16).max:
+            raise ValueError(f"an initial state kept {p} plans; the decision table holds at most {np.iinfo(np.int16).max}")
         secs = duration_of(data.y[:, -1], cfg.max_steps) * spec.step_secs
         if n_starts > 1:
             nxt = cKDTree(data.starts).query(data.end_velocity)[1]
         else:
             nxt = np.zeros(len(data.y), dtype=int)
-        # rows: action..., duration, end x, end y, end theta, secs, next start; p rows of padding
-        rows = np.concatenate([data.y, data.end_pose, secs[:, None], nxt[:, None]], axis=1).astype(np.float32)
-        pad = np.zeros((p, rows.shape[1]), dtype=np.float32)
-        pad[:, -2] = self.NEVER
-        self.register_buffer("starts", torch.tensor(np.asarray(data.starts, dtype=np.float32)))
-        self.register_buffer("offsets", torch.tensor(offsets, dtype=torch.long))
-        self.register_buffer("counts", torch.tensor(counts, dtype=torch.long))
-        self.register_buffer("window", torch.arange(p, dtype=torch.long))
-        self.register_buffer("rows", torch.tensor(np.concatenate([rows, pad])))
-        self.register_buffer("rest", torch.tensor(rest_table(data, secs, task, self.grid, cfg.residual_s_per_m)))
-        self.m1 = data.y.shape[1]
+        # slot of each pair in its state's padded block
+        slot = np.arange(len(data.y)) - np.concatenate([[0], np.cumsum(counts)[:-1]])[data.start]
+        ex, ey, th = (np.asarray(data.end_pose[:, k], dtype=np.float64) for k in range(3))
+        c, s = np.cos(th), np.sin(th)
+        # the goal seen from each end pose, affine in the goal features (g = scale * f):
+        # gx = c (g0 - ex) + s (g1 - ey), gy = c (g1 - ey) - s (g0 - ex); x in the first P columns
+        frame = np.zeros((n_starts, 2, 2 * p))
+        origin = np.zeros((n_starts, 2 * p))
+        frame[data.start, 0, slot], frame[data.start, 1, slot] = self.scale * c, self.scale * s
+        frame[data.start, 0, p + slot], frame[data.start, 1, p + slot] = -self.scale * s, self.scale * c
+        origin[data.start, slot] = -(c * ex + s * ey)
+        origin[data.start, p + slot] = s * ex - c * ey
+        secs_t = np.full((n_starts, p), self.NEVER)
+        secs_t[data.start, slot] = secs
+        base = np.zeros((n_starts, p))
+        base[data.start, slot] = nxt * (self.grid * self.grid)
+        plans = np.zeros((n_starts * p, data.y.shape[1]))
+        plans[data.start * p + slot] = data.y
+        f32 = lambda a: torch.tensor(np.asarray(a, dtype=np.float32))  # noqa: E731
+        # the scorer's tables, for `choose` (not exported)
+        self.p = p
+        self.frame, self.origin, self.secs = f32(frame), f32(origin), f32(secs_t)
+        self.base = f32(base)  # integers below 2^24: exact in float32
+        self.rest = f32(rest_table(data, secs, task, self.grid, cfg.residual_s_per_m).reshape(-1))
         self.residual = float(cfg.residual_s_per_m)
         self.hit = 0.5 * float(task.tolerance_m)
+        lattice = np.linspace(-1.0, 1.0, self.d)
+        gx, gy = np.meshgrid(lattice, lattice, indexing="ij")
+        goals = torch.tensor(np.stack([gx.ravel(), gy.ravel()], axis=1), dtype=torch.float32)
+        decision = np.stack([self.choose(i, goals).numpy() for i in range(n_starts)]).astype(np.int16)
+        self.register_buffer("starts", f32(data.starts))
+        self.register_buffer("decision", torch.tensor(decision.reshape(-1)))
+        self.register_buffer("plans", f32(plans))
+        self.register_buffer("cell_weight", f32([[self.d], [1.0]]))
+        self.register_buffer("starts_t2", 2.0 * self.starts.T.contiguous())
+        self.register_buffer("starts_sq", torch.sum(self.starts * self.starts, dim=1)[None, :])
+
+    @torch.no_grad()
+    def choose(self, state: int, goals: torch.Tensor, batch: int = 4096) -> torch.Tensor:
+        """The lookup itself: for initial state `state` and goal features `goals` (n, 2), the slot
+        of the winning plan in the state's block (n,), by the score of the class text."""
+        half = 0.5 * (self.grid - 1)
+        frame, origin, secs, base = self.frame[state], self.origin[state], self.secs[state], self.base[state]
+        out = []
+        for b in range(0, len(goals), batch):
+            xy = (goals[b : b + batch] @ frame + origin).reshape(-1, 2, self.p)
+            dist = torch.sqrt(torch.sum(xy * xy, dim=1) + 1e-12)  # (n, P): the rotation keeps lengths
+            # the goal read at the scale when beyond it, on the lattice over [-scale, scale]^2
+            cells = torch.round(xy * (half / torch.clamp(dist, min=self.scale))[:, None, :] + half)
+            flat = base + cells[:, 0, :] * self.grid + cells[:, 1, :]
+            # a goal beyond the goal scale: the metres beyond it are short too
+            score = secs + self.rest[flat.long()] + torch.clamp(dist - self.scale, min=0.0) * self.residual
+            # a plan that ends at the goal (within half the tolerance) needs no second one
+            score = torch.where(dist <= self.hit, torch.minimum(score, secs + self.residual * dist), score)
+            out.append(torch.argmin(score, dim=1))
+        return torch.cat(out)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
-        g = features[:, :2] * self.scale
+        d, half = self.d, 0.5 * (self.d - 1)
+        # the nearest lattice point's cell, as a float key (below 2^24: exact)
+        cells = torch.clamp(torch.round(features[:, :2] * half + half), 0, d - 1)
+        key = (cells @ self.cell_weight)[:, 0]
         if self.starts.shape[0] == 1:
-            i = torch.zeros_like(features[:, 0], dtype=torch.long)
-        else:
-            dv = features[:, None, 2:] - self.starts[None, :, :]
-            i = torch.argmin(torch.sum(dv * dv, dim=2), dim=1)
-        idx = self.offsets[i][:, None] + self.window[None, :]  # (n, P)
-        r = self.rows[idx]  # (n, P, columns)
-        m1 = self.m1
-        ex, ey, th, secs, nxt = r[..., m1], r[..., m1 + 1], r[..., m1 + 2], r[..., m1 + 3], r[..., m1 + 4]
-        secs = torch.where(self.window[None, :] < self.counts[i][:, None], secs, torch.full_like(secs, self.NEVER))
-        dx, dy = g[:, 0:1] - ex, g[:, 1:2] - ey
-        c, s = torch.cos(th), torch.sin(th)
-        gx, gy = c * dx + s * dy, c * dy - s * dx
-        dist = torch.sqrt(gx * gx + gy * gy + 1e-12)
-        shrink = torch.clamp(self.scale / dist, max=1.0) / self.scale
-        cell = lambda v: torch.clamp(torch.round((v * shrink + 1.0) * 0.5 * (self.grid - 1)), 0, self.grid - 1).long()  # noqa: E731
-        flat = nxt.long() * (self.grid * self.grid) + cell(gx) * self.grid + cell(gy)
-        # a goal beyond the goal scale is read at the scale, and the metres beyond it are short too
-        beyond = torch.clamp(dist - self.scale, min=0.0) * self.residual
-        score = secs + self.rest.reshape(-1)[flat] + beyond
-        # a plan that ends at the goal (within half the tolerance) needs no second one
-        reach = torch.sqrt(dx * dx + dy * dy)
-        score = torch.where(reach <= self.hit, torch.minimum(score, secs + self.residual * reach), score)
-        j = torch.argmin(score, dim=1)
-        return torch.gather(r[..., :m1], 1, j[:, None, None].expand(-1, 1, m1))[:, 0, :]
+            return self.plans[self.decision[key.long()].long()]
+        # the nearest initial state: argmin of |s|^2 - 2 v.s, one matrix product
+        i = torch.argmin(self.starts_sq - features[:, 2:] @ self.starts_t2, dim=1)
+        slot = self.decision[(key + i * (d * d)).long()]
+        return self.plans[i * self.p + slot.long()]
 
 
 def rest_table(data: "SlcDataset", secs: np.ndarray, task: TaskParams, grid: int, residual_s_per_m: float) -> np.ndarray:

@@ -48,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     pc.add_argument("--resolution", type=float, default=1.0, help="metres per cell")
     pc.add_argument("--problems", type=int, default=5)
     pc.add_argument("--time", type=float, default=1.0, help="seconds per problem")
+    pc.add_argument("--iterations", type=int, help="iterations per problem instead of --time (the same trees on any machine)")
     pc.add_argument("--seed", type=int, default=1)
 
     wv = sub.add_parser("weave", help="drive a card's controller down a straight empty lane: swings, speed, lateral error")
@@ -68,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.plan_problems > 0 and args.algo in ("sac", "slc"):
             _plan_check(card, "city:1", 1.0, args.plan_problems, 1.0, 1, required=False)
     elif args.cmd == "plan":
-        _plan_check(args.card, args.world, args.resolution, args.problems, args.time, args.seed, required=True)
+        _plan_check(args.card, args.world, args.resolution, args.problems, args.time, args.seed, required=True, iterations=args.iterations)
     elif args.cmd == "export":
         pipeline.export_run(args.run, args.out, args.trials)
     elif args.cmd == "validate":
@@ -91,9 +92,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _plan_check(card: Path, world: str, resolution: float, problems: int, secs: float, seed: int, *, required: bool) -> None:
-    """Plans with `card` and prints the report. Without the package tread: an error when asked
-    for (`plan`), a warning after training."""
+def _plan_check(
+    card: Path, world: str, resolution: float, problems: int, secs: float, seed: int, *, required: bool, iterations: int | None = None
+) -> None:
+    """Plans with `card` and prints the report (`iterations` per problem instead of `secs` when
+    given). Without the package tread: an error when asked for (`plan`), a warning after training."""
     try:
         import tread  # noqa: F401
     except ImportError:
@@ -104,7 +107,7 @@ def _plan_check(card: Path, world: str, resolution: float, problems: int, secs: 
         return
     from .plan_check import plan_with_card
 
-    print(plan_with_card(card, world=world, resolution=resolution, problems=problems, time=secs, seed=seed).summary())
+    print(plan_with_card(card, world=world, resolution=resolution, problems=problems, time=secs, seed=seed, iterations=iterations).summary())
 
 
 if __name__ == "__main__":

@@ -41,8 +41,10 @@ class PlanCheck:
     robot: str
     world: str
     expansion: str
-    time_secs: float
+    time_secs: float | None
     rows: list[ProblemRow] = field(default_factory=list)
+    #: The iteration budget per problem instead of `time_secs`, when one was given.
+    iterations: int | None = None
 
     @property
     def success_rate(self) -> float:
@@ -53,10 +55,14 @@ class PlanCheck:
         costs = [r.cost_over_lower_bound for r in self.rows if r.cost_over_lower_bound is not None]
         return statistics.median(costs) if costs else None
 
+    def budget(self) -> str:
+        """The budget per problem, as the summary says it."""
+        return f"{self.iterations} iterations" if self.iterations is not None else f"{self.time_secs:g} s"
+
     def summary(self) -> str:
         med = self.median_cost_over_lower_bound
         lines = [
-            f"DIRT + {self.expansion.upper()} with {self.card} for {self.robot} on {self.world}, {self.time_secs:g} s each:",
+            f"DIRT + {self.expansion.upper()} with {self.card} for {self.robot} on {self.world}, {self.budget()} each:",
             f"  solved {sum(r.solved for r in self.rows)}/{len(self.rows)}"
             + (f", median cost {med:.2f} x the lower bound" if med is not None else ""),
         ]
@@ -82,11 +88,13 @@ def plan_with_card(
     problems: int = 5,
     time: float = 1.0,
     seed: int = 1,
+    iterations: int | None = None,
 ) -> PlanCheck:
     """Plans with DIRT and the card's controller (RLC for SAC/TD3/DQN cards, SLC for SLC cards)
     for the card's robot on generated problems 0..`problems` of `world` (a world string as the
-    command line takes it), `time` seconds each. Raises `tread.PolicyError` for a card that does
-    not fit its robot."""
+    command line takes it), `time` seconds each, or `iterations` each when given (the same tree
+    on any machine, however loaded). Raises `tread.PolicyError` for a card that does not fit its
+    robot."""
     import tread
 
     card_path = Path(card_path)
@@ -94,8 +102,10 @@ def plan_with_card(
     expansion, arg = EXPANSIONS.get(card.get("algorithm", ""), ("rlc", "rlc_policy"))
     robot = tread.Robot.from_mjcf(card_robot(card_path))
     w = tread.World.parse(world, resolution)
-    check = PlanCheck(card=str(card_path), robot=robot.name, world=w.label, expansion=expansion, time_secs=time)
+    budget = {"iterations": iterations} if iterations is not None else {"time": time}
+    secs = None if iterations is not None else time
+    check = PlanCheck(card=str(card_path), robot=robot.name, world=w.label, expansion=expansion, time_secs=secs, iterations=iterations)
     for i in range(problems):
-        r = tread.plan(robot, w, expansion=expansion, time=time, seed=seed, problem=i, **{arg: card_path})
+        r = tread.plan(robot, w, expansion=expansion, seed=seed, problem=i, **budget, **{arg: card_path})
         check.rows.append(ProblemRow(i, r.solved, r.cost_over_lower_bound, r.first_solution_secs, r.iterations))
     return check

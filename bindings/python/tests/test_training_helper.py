@@ -22,21 +22,23 @@ def _plan_check():
 
 def test_plan_with_the_shipped_card(policies):
     pc = _plan_check()
-    check = pc.plan_with_card(policies / "diff_drive_first_order" / "sac.card.json", world="city:1:96", problems=3, time=0.4)
+    # an iteration budget: the same trees however loaded the machine is
+    check = pc.plan_with_card(policies / "diff_drive_first_order" / "sac.card.json", world="city:1:96", problems=3, iterations=600)
     assert check.robot == "diff_drive_first_order" and check.expansion == "rlc"
     assert len(check.rows) == 3
     assert check.success_rate == 1.0
     assert 1.0 <= check.median_cost_over_lower_bound < 2.0
-    assert "solved 3/3" in check.summary()
+    assert "solved 3/3" in check.summary() and "600 iterations each" in check.summary()
+    assert all(r.iterations == 600 for r in check.rows)
     slc = pc.plan_with_card(policies / "diff_drive_first_order" / "slc.card.json", world="city:1:96", problems=1, time=0.4)
-    assert slc.expansion == "slc" and slc.rows[0].iterations > 0
+    assert slc.expansion == "slc" and slc.rows[0].iterations > 0 and "0.4 s each" in slc.summary()
 
 
 def test_plan_command(policies, repo):
     _plan_check()
     card = policies / "diff_drive_second_order" / "sac.card.json"
     run = subprocess.run(
-        [sys.executable, "-m", "tread_training", "plan", "--card", str(card), "--world", "city:2:96", "--problems", "2", "--time", "0.4"],
+        [sys.executable, "-m", "tread_training", "plan", "--card", str(card), "--world", "city:2:96", "--problems", "2", "--iterations", "600"],
         capture_output=True, text=True, timeout=600, cwd=repo,
     )
     assert run.returncode == 0, run.stderr

@@ -122,3 +122,20 @@ def test_the_decision_table_gives_the_lookup_at_the_nearest_lattice_goal():
         snapped = lattice[np.argmin(np.abs(lattice[None, :] - row[:2, None]), axis=1)]
         slot = int(net.choose(i, torch.tensor(snapped[None, :], dtype=torch.float32))[0])
         np.testing.assert_array_equal(plan, data.y[data.start == i][slot])
+
+
+def test_lattices_outside_their_limits_are_refused_before_the_tables_are_built():
+    """A lattice of fewer than 2 points, or one whose keys would pass float32's exact integers,
+    is an error naming the setting, its value and the limit."""
+    import pytest
+
+    from tread_training.slc import KEY_LIMIT, SlcIndexNet
+
+    spec = load_robot("first-order")
+    task = TaskParams.default_for(spec)
+    cfg = SlcConfig(levels=5, max_steps=10, initial_states=1)
+    data = build_dataset(spec, task, cfg)
+    for field, value in (("decision_grid", 1), ("lookahead_grid", 0), ("decision_grid", 4097)):
+        bad = SlcConfig(**{**cfg.__dict__, field: value})
+        with pytest.raises(ValueError, match=rf"{field} {value}: at least 2, and 1 initial states x {field}\^2 at most {KEY_LIMIT}"):
+            SlcIndexNet(data.x.shape[1], data, spec, task, bad)

@@ -117,6 +117,11 @@ class SlcNet(nn.Module):
         return self.net(features)
 
 
+#: The most cells (initial states x lattice points) a lookup table may have: its keys are
+#: float32 sums of cell indices, exact below 2^24.
+KEY_LIMIT = 2**24
+
+
 class SlcIndexNet(nn.Module):
     """The SLC as a lookup in its dataset, two plans deep, tabulated.
 
@@ -150,6 +155,13 @@ class SlcIndexNet(nn.Module):
         self.grid = int(cfg.lookahead_grid)
         self.d = int(cfg.decision_grid)
         n_starts = len(data.starts)
+        # table keys are float32 sums of cell indices: exact below 2^24 (and tables that size
+        # are already 33 MB of int16), so both lattices are checked before anything is built
+        for name, g in (("lookahead_grid", self.grid), ("decision_grid", self.d)):
+            if not 2 <= g or n_starts * g * g > KEY_LIMIT:
+                raise ValueError(
+                    f"SLC {name} {g}: at least 2, and {n_starts} initial states x {name}^2 at most {KEY_LIMIT} cells"
+                )
         counts = np.bincount(data.start, minlength=n_starts)
         if counts.min() == 0:
             raise ValueError("an initial state kept no plan")

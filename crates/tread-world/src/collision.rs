@@ -309,10 +309,12 @@ impl CollisionChecker {
     /// before reaches only through a pose that is not valid; `None` when the whole trajectory is
     /// valid. See the type's documentation. Allocates nothing.
     ///
-    /// The advancement runs along the whole trajectory, not step by step: a clearance measured
-    /// once covers as many steps as it reaches. A recorded state it passes is measured again
-    /// only when what the clearance guarantees there falls short of a valid pose's, so every
-    /// recorded state of an accepted trajectory is valid on its own.
+    /// The advancement starts afresh at every recorded state: each state is measured, and the
+    /// motion to the next one is advanced from there. So what the check decides of a step
+    /// depends on its two states alone, and a trajectory is valid exactly when its pieces are
+    /// (cut at any recorded state): the planner, which checks a solution edge by edge, and a
+    /// replay of the whole solution agree, also on motions that come within the tolerance.
+    /// Every recorded state of an accepted trajectory is valid on its own.
     pub fn first_collision(&self, system: &dyn System, traj: &Trajectory) -> Option<usize> {
         let n = traj.len();
         if n == 0 {
@@ -344,21 +346,18 @@ impl CollisionChecker {
             if !s_i.is_finite() {
                 return Some(i + 1);
             }
-            let rest = (1.0 - t) * s_i;
-            if budget >= rest {
+            if budget >= (1.0 - t) * s_i {
                 // the motion reaches state i + 1 within the budget
-                budget -= rest;
                 i += 1;
                 t = 0.0;
                 s_i = if i + 1 < n { speed(i) } else { 0.0 };
-                if budget < 0.5 * tol {
-                    // what is known of state i falls short of a valid pose: measure it
-                    let d = probe(&system.pose(traj.state(i)), s_i);
-                    if d < tol {
-                        return Some(i);
-                    }
-                    budget = d - 0.5 * tol;
+                // every recorded state is measured afresh, whatever is known of it: what the
+                // check decides of a step then depends on its two states alone
+                let d = probe(&system.pose(traj.state(i)), s_i);
+                if d < tol {
+                    return Some(i);
                 }
+                budget = d - 0.5 * tol;
                 continue;
             }
             t += budget / s_i;

@@ -242,3 +242,52 @@ fn a_safety_margin_closes_a_gap_the_footprint_fits() {
     assert!(c.clone().with_safety_margin(f64::NAN).is_err());
     assert!(c.clone().with_tolerance(0.0).unwrap_err().contains("(0, 100]"));
 }
+
+/// The check of a trajectory is the check of its pieces: the planner checks a solution edge by
+/// edge, and its replay (`Solution::validate`, `tread propagate`) checks it whole, so both must
+/// agree on every trajectory, the ones that graze an obstacle within the tolerance included.
+#[test]
+fn a_trajectory_is_valid_exactly_when_its_pieces_are() {
+    let c = one_cell_world();
+    let fp = Footprint::rectangle(0.45, 0.3);
+    let sys = common::Planar(fp);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (mut grazes, mut accepted, mut rejected) = (0, 0, 0);
+    for _ in 0..2000 {
+        // the footprint's top-right corner runs down a 45° line past the cell's bottom-left
+        // corner (5, 5), `gap` from it at the closest: a minimum of clearance that lasts under a
+        // millimetre of travel, with gap around the tolerance, where the outcome may go either
+        // way but must not depend on where the trajectory is cut
+        let gap = rng.random_range(0.3e-3..1.2e-3);
+        let n = rng.random_range(3..10);
+        let mut ts: Vec<f64> = (0..n).map(|_| rng.random_range(-0.6..0.6)).collect();
+        ts.sort_by(f64::total_cmp);
+        let mut t = Trajectory::new(3, 1.0);
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        for &u in &ts {
+            let corner = [5.0 - gap * s + u * s, 5.0 - gap * s - u * s];
+            t.push(&[corner[0] - 0.45, corner[1] - 0.3, 0.0]);
+        }
+        let whole = c.first_collision(&sys, &t);
+        grazes += usize::from(ts[0] < 0.0 && ts[n - 1] > 0.0);
+        if whole.is_some() {
+            rejected += 1;
+        } else {
+            accepted += 1;
+        }
+        for k in 1..n - 1 {
+            let piece = |range: std::ops::Range<usize>| {
+                let mut p = Trajectory::new(3, 1.0);
+                for i in range {
+                    p.push(t.state(i));
+                }
+                p
+            };
+            let (head, tail) = (piece(0..k + 1), piece(k..n));
+            let joined = c.first_collision(&sys, &head).or_else(|| c.first_collision(&sys, &tail).map(|i| i + k));
+            assert_eq!(whole, joined, "gap {gap}, recorded at {ts:?}, cut at state {k}");
+        }
+    }
+    // both outcomes occur, so the agreement says something
+    assert!(grazes > 500 && accepted > 200 && rejected > 200, "{grazes} {accepted} {rejected}");
+}

@@ -64,6 +64,10 @@ class SlcConfig:
     #: `index`: the decision table's lattice points per goal-feature axis: the lookup is made
     #: offline at these goals, and the planner reads the nearest (121: 5 cm at a 3 m goal scale).
     decision_grid: int = 121
+    #: `index`: plans whose score is within this many planner steps of the best count as equal,
+    #: and the longest of them is given out (the planner keeps only the first plan; 0: the best
+    #: score alone, the lookup of before).
+    commit_steps: int = 5
     #: Neighbourhood radius for "best plan per neighbourhood" (m).
     radius_m: float = 0.1
     #: `index` (the lookup) or `mse` (the paper's regression); see the module's text.
@@ -132,7 +136,9 @@ class SlcIndexNet(nn.Module):
     state, from the initial state nearest that end's velocity (a goal beyond the goal scale is
     read at the scale, and the metres beyond it count as short). A plan that ends within half
     the tolerance of the goal scores its duration plus its own residual instead, when that is
-    lower. The plan with the lowest score is given out. So where one plan reaches the goal, the
+    lower. Of the plans within `commit_steps` planner steps of the lowest score, the longest is
+    given out: the planner keeps only the first plan, and two splits of one motion score alike
+    (before, the first plan toward a goal 2 m ahead went 0.9 m of it). So where one plan reaches the goal, the
     fastest such plan wins; where none does (a goal behind a robot moving forward fast), a plan
     that sets up a second one wins instead of the plan ending nearest the goal, which may be one
     that barely moves.
@@ -202,6 +208,7 @@ class SlcIndexNet(nn.Module):
         self.rest = f32(rest_table(data, secs, task, self.grid, cfg.residual_s_per_m).reshape(-1))
         self.residual = float(cfg.residual_s_per_m)
         self.hit = 0.5 * float(task.tolerance_m)
+        self.window = float(cfg.commit_steps) * spec.step_secs
         lattice = np.linspace(-1.0, 1.0, self.d)
         gx, gy = np.meshgrid(lattice, lattice, indexing="ij")
         goals = torch.tensor(np.stack([gx.ravel(), gy.ravel()], axis=1), dtype=torch.float32)
@@ -230,7 +237,11 @@ class SlcIndexNet(nn.Module):
             score = secs + self.rest[flat.long()] + torch.clamp(dist - self.scale, min=0.0) * self.residual
             # a plan that ends at the goal (within half the tolerance) needs no second one
             score = torch.where(dist <= self.hit, torch.minimum(score, secs + self.residual * dist), score)
-            out.append(torch.argmin(score, dim=1))
+            # the planner keeps only the first plan, so of the plans within the window of the best
+            # score, the longest: splits of one motion into two plans score alike (the tables'
+            # lattices decide between them), and the first plan should carry most of it
+            near = score <= torch.min(score, dim=1, keepdim=True).values + self.window
+            out.append(torch.argmax(torch.where(near, secs, torch.full_like(secs, -1.0)), dim=1))
         return torch.cat(out)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:

@@ -139,3 +139,7 @@ def test_lattices_outside_their_limits_are_refused_before_the_tables_are_built()
         bad = SlcConfig(**{**cfg.__dict__, field: value})
         with pytest.raises(ValueError, match=rf"{field} {value}: at least 2, and 1 initial states x {field}\^2 at most {KEY_LIMIT}"):
             SlcIndexNet(data.x.shape[1], data, spec, task, bad)
+    for value in (-1, 11, 2.5, float("nan")):
+        bad = SlcConfig(**{**cfg.__dict__, "commit_steps": value})
+        with pytest.raises(ValueError, match=rf"commit_steps {value!r}: a whole number of planner steps in \[0, max_steps = 10\]"):
+            SlcIndexNet(data.x.shape[1], data, spec, task, bad)

@@ -66,7 +66,7 @@ class SlcConfig:
     decision_grid: int = 121
     #: `index`: plans whose score is within this many planner steps of the best count as equal,
     #: and the longest of them is given out (the planner keeps only the first plan; 0: the best
-    #: score alone, the lookup of before).
+    #: score alone, the lookup of before; at most `max_steps`).
     commit_steps: int = 5
     #: Neighbourhood radius for "best plan per neighbourhood" (m).
     radius_m: float = 0.1
@@ -168,6 +168,9 @@ class SlcIndexNet(nn.Module):
                 raise ValueError(
                     f"SLC {name} {g}: at least 2, and {n_starts} initial states x {name}^2 at most {KEY_LIMIT} cells"
                 )
+        steps = cfg.commit_steps
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 0 <= steps <= cfg.max_steps:
+            raise ValueError(f"SLC commit_steps {steps!r}: a whole number of planner steps in [0, max_steps = {cfg.max_steps}]")
         counts = np.bincount(data.start, minlength=n_starts)
         if counts.min() == 0:
             raise ValueError("an initial state kept no plan")

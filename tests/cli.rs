@@ -642,3 +642,58 @@ fn a_second_sweep_on_the_same_folder_is_refused() {
     assert_eq!(lines, 16, "the first writer did every run once");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_failing_run_does_not_stop_the_sweep_and_is_tried_again_on_resume() {
+    let dir = scratch("failing-run");
+    // a map file that exists (so the experiment is accepted) but is not a map: its runs fail
+    // when their problem is set up, the city map's runs go on
+    let bad = dir.join("broken.map");
+    std::fs::write(&bad, "this is not a Moving AI map\n").unwrap();
+    let exp = dir.join("exp.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"failing\"\nrobot = \"first-order\"\nseeds = 2\nproblems = 1\niterations = 200\n\
+             maps = [\"city:1:64\", {:?}]\n[[variant]]\nname = \"Random\"\n",
+            bad.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let args = ["bench", "run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--no-plots"];
+    let o = tread(&args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "a sweep with failed runs exits non-zero:\n{err}");
+    assert!(err.contains("2 of 4 runs failed"), "{err}");
+    for seed in [1, 2] {
+        assert!(err.contains(&format!("failed: {} problem 0, Random, seed {seed}:", bad.display())), "{err}");
+    }
+    let records = |out: &std::path::Path| -> Vec<String> {
+        let text = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+        let mut keys: Vec<String> = text
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).expect("every line is a record");
+                format!("{} {}", v["map"].as_str().unwrap(), v["seed"])
+            })
+            .collect();
+        keys.sort();
+        keys
+    };
+    assert_eq!(records(&out), ["city:1:64 1", "city:1:64 2"], "the city map's runs are kept");
+    // mended, the same command does the two failed runs and nothing twice
+    let mut map = String::from("type octile\nheight 64\nwidth 64\nmap\n");
+    for _ in 0..64 {
+        map.push_str(&".".repeat(64));
+        map.push('\n');
+    }
+    std::fs::write(&bad, map).unwrap();
+    let o = tread(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = bad.to_str().unwrap();
+    let mut want = vec!["city:1:64 1".to_owned(), "city:1:64 2".into(), format!("{b} 1"), format!("{b} 2")];
+    want.sort();
+    assert_eq!(records(&out), want);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -187,13 +187,27 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let result = experiment::run_sweep(&exp, &args.out, &opts, &on_record);
     bar.finish_and_clear();
-    let summary = result.context("a run failed (finished runs are kept; run again to resume)")?;
+    let summary = result.context("the sweep stopped (finished runs are kept; run again to resume)")?;
+    for f in &summary.failed {
+        eprintln!("failed: {f}");
+    }
     if cancel.load(std::sync::atomic::Ordering::SeqCst) {
         eprintln!(
             "interrupted: {} runs finished and kept ({} before); run the same command again to resume",
             summary.done_now, summary.already_done
         );
         std::process::exit(130);
+    }
+    if !summary.failed.is_empty() {
+        bail!(
+            "{} of {} runs failed (listed above); the runs that finished ({}) are kept in {}: `tread bench \
+             report {}` reports them, and running the same command again tries the failed runs again",
+            summary.failed.len(),
+            summary.total - summary.already_done,
+            summary.done_now,
+            args.out.display(),
+            args.out.display()
+        );
     }
     if shard.is_none() {
         report(&ReportArgs { dir: args.out.clone(), no_plots: args.no_plots })?;

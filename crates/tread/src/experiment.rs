@@ -471,7 +471,7 @@ impl SweepOptions {
 }
 
 /// What a sweep did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug)]
 pub struct SweepSummary {
     /// Runs in the experiment (or the shard).
     pub total: usize,
@@ -479,6 +479,30 @@ pub struct SweepSummary {
     pub already_done: usize,
     /// Runs done by this sweep.
     pub done_now: usize,
+    /// Runs that failed, in the experiment's run order. Their results are not written, so the
+    /// next sweep on the folder tries them again.
+    pub failed: Vec<RunFailure>,
+}
+
+/// A run of a sweep that failed.
+#[derive(Debug)]
+pub struct RunFailure {
+    /// The map as the experiment names it.
+    pub map: String,
+    /// Problem index.
+    pub problem: usize,
+    /// Variant name.
+    pub variant: String,
+    /// Planner seed.
+    pub seed: u64,
+    /// Why it failed.
+    pub error: Error,
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} problem {}, {}, seed {}: {}", self.map, self.problem, self.variant, self.seed, self.error)
+    }
 }
 
 /// The results file of a sweep (or of one shard) in `dir`.
@@ -496,9 +520,13 @@ pub fn records_file(dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
 /// doing every run twice. `on_record` sees every new record (for progress bars). The problem's
 /// set-up is shared by all runs of one (map, problem).
 ///
+/// A run that fails (its map cannot be read, its problem cannot be set up, an internal error)
+/// does not stop the others: it is logged when it happens, listed in
+/// [`SweepSummary::failed`], and not written, so the next sweep on the folder tries it again.
+///
 /// # Errors
-/// [`Error::Io`]; the folder's lock held by another sweep; the first run that fails (finished
-/// runs are kept: run again to resume).
+/// [`Error::Io`] for the results file (writing stops at once: nothing more could be kept); the
+/// folder's lock held by another sweep.
 pub fn run_sweep(
     exp: &Experiment,
     dir: &Path,
@@ -547,8 +575,8 @@ pub fn run_sweep(
     let mine: Vec<RunKey> =
         all.iter().enumerate().filter(|(i, _)| opts.shard.is_none_or(|(k, n)| i % n == k)).map(|(_, r)| *r).collect();
     let todo: Vec<RunKey> = mine.iter().filter(|r| !done.contains(&exp.record_key(r))).copied().collect();
-    let summary = SweepSummary { total: mine.len(), already_done: mine.len() - todo.len(), done_now: 0 };
-    tracing::info!("{}: {} runs, {} to do, into {}", exp.name, summary.total, todo.len(), path.display());
+    let (total, already_done) = (mine.len(), mine.len() - todo.len());
+    tracing::info!("{}: {} runs, {} to do, into {}", exp.name, total, todo.len(), path.display());
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let writer = Mutex::new(file);
     type Cache = Mutex<HashMap<(usize, usize), Arc<Setup>>>;
@@ -556,6 +584,7 @@ pub fn run_sweep(
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let failed: Mutex<Vec<(usize, Error)>> = Mutex::new(Vec::new());
     let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let one = |key: &RunKey| -> Result<RunRecord, Error> {
         let mut cfg = exp.run_config(key)?;
@@ -596,8 +625,17 @@ pub fn run_sweep(
                         let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
                         on_record(&r, n, todo.len());
                     }
+                    Err(_) if cancelled() => break,
                     Err(e) => {
-                        *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                        let k = &todo[i];
+                        tracing::error!(
+                            "{} problem {}, {}, seed {}: {e} (the sweep goes on; this run is not written)",
+                            exp.maps[k.map],
+                            k.problem,
+                            exp.variants[k.variant].name,
+                            k.seed
+                        );
+                        failed.lock().unwrap_or_else(|p| p.into_inner()).push((i, e));
                     }
                 }
             });
@@ -606,5 +644,20 @@ pub fn run_sweep(
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
-    Ok(SweepSummary { done_now: finished.into_inner(), ..summary })
+    let mut failed = failed.into_inner().unwrap_or_else(|p| p.into_inner());
+    failed.sort_by_key(|(i, _)| *i);
+    let failed = failed
+        .into_iter()
+        .map(|(i, error)| {
+            let k = &todo[i];
+            RunFailure {
+                map: exp.maps[k.map].clone(),
+                problem: k.problem,
+                variant: exp.variants[k.variant].name.clone(),
+                seed: k.seed,
+                error,
+            }
+        })
+        .collect();
+    Ok(SweepSummary { total, already_done, done_now: finished.into_inner(), failed })
 }

@@ -206,6 +206,10 @@ def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
         tread.plan("first-order", CITY, time=float("nan"))
     with pytest.raises(tread.ConfigError, match="finite"):
         tread.plan("first-order", CITY, (float("inf"), 8, 0), GOAL)
+    with pytest.raises(tread.ConfigError, match="budget.iterations: is 0"):
+        tread.plan("first-order", CITY, iterations=0)
+    with pytest.raises(tread.ConfigError, match="budget.time_secs: is 0"):
+        tread.plan("first-order", CITY, time=0.0)
     with pytest.raises(tread.ConfigError, match="both or neither"):
         tread.plan("first-order", CITY, START)
     with pytest.raises(tread.ConfigError, match="other arguments"):

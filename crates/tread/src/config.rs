@@ -738,12 +738,21 @@ impl Budget {
 
     fn validate(&self) -> Result<(), Error> {
         if let Some(t) = self.time_secs {
-            if !(t.is_finite() && (0.0..=MAX_TIME_SECS).contains(&t)) {
+            if !(t.is_finite() && t > 0.0 && t <= MAX_TIME_SECS) {
                 return Err(Error::config(
                     "budget.time_secs",
-                    format!("is {}; a time budget is a finite number of seconds in [0, {MAX_TIME_SECS}]", num(t)),
+                    format!(
+                        "is {}; a time budget is a finite number of seconds in (0, {MAX_TIME_SECS}] (0 would plan nothing)",
+                        num(t)
+                    ),
                 ));
             }
+        }
+        if self.iterations == Some(0) {
+            return Err(Error::config(
+                "budget.iterations",
+                "is 0; an iteration budget is at least 1 (0 would plan nothing)",
+            ));
         }
         if self.iterations.is_none() && self.time_secs.is_none() && !self.first_solution {
             return Err(Error::config(

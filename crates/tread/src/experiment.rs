@@ -584,7 +584,7 @@ pub fn run_sweep(
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
-    let failed: Mutex<Vec<(usize, Error)>> = Mutex::new(Vec::new());
+    let failed: Mutex<Vec<(usize, RunFailure)>> = Mutex::new(Vec::new());
     let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let one = |key: &RunKey| -> Result<RunRecord, Error> {
         let mut cfg = exp.run_config(key)?;
@@ -626,16 +626,17 @@ pub fn run_sweep(
                         on_record(&r, n, todo.len());
                     }
                     Err(_) if cancelled() => break,
-                    Err(e) => {
+                    Err(error) => {
                         let k = &todo[i];
-                        tracing::error!(
-                            "{} problem {}, {}, seed {}: {e} (the sweep goes on; this run is not written)",
-                            exp.maps[k.map],
-                            k.problem,
-                            exp.variants[k.variant].name,
-                            k.seed
-                        );
-                        failed.lock().unwrap_or_else(|p| p.into_inner()).push((i, e));
+                        let f = RunFailure {
+                            map: exp.maps[k.map].clone(),
+                            problem: k.problem,
+                            variant: exp.variants[k.variant].name.clone(),
+                            seed: k.seed,
+                            error,
+                        };
+                        tracing::error!("{f} (the sweep goes on; this run is not written)");
+                        failed.lock().unwrap_or_else(|p| p.into_inner()).push((i, f));
                     }
                 }
             });
@@ -646,18 +647,6 @@ pub fn run_sweep(
     }
     let mut failed = failed.into_inner().unwrap_or_else(|p| p.into_inner());
     failed.sort_by_key(|(i, _)| *i);
-    let failed = failed
-        .into_iter()
-        .map(|(i, error)| {
-            let k = &todo[i];
-            RunFailure {
-                map: exp.maps[k.map].clone(),
-                problem: k.problem,
-                variant: exp.variants[k.variant].name.clone(),
-                seed: k.seed,
-                error,
-            }
-        })
-        .collect();
+    let failed = failed.into_iter().map(|(_, f)| f).collect();
     Ok(SweepSummary { total, already_done, done_now: finished.into_inner(), failed })
 }

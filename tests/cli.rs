@@ -682,6 +682,12 @@ fn a_failing_run_does_not_stop_the_sweep_and_is_tried_again_on_resume() {
         keys
     };
     assert_eq!(records(&out), ["city:1:64 1", "city:1:64 2"], "the city map's runs are kept");
+    // a report over the folder says that it covers two runs of four
+    let o = tread(&["bench", "report", out.to_str().unwrap(), "--no-plots"]);
+    let report = stderr(&o);
+    assert!(o.status.success(), "{report}");
+    let first = format!("(the first: {} problem 0, Random, seed 1)", bad.display());
+    assert!(report.contains("2 of the experiment's 4 runs have no result") && report.contains(&first), "{report}");
     // mended, the same command does the two failed runs and nothing twice
     let mut map = String::from("type octile\nheight 64\nwidth 64\nmap\n");
     for _ in 0..64 {
@@ -691,6 +697,7 @@ fn a_failing_run_does_not_stop_the_sweep_and_is_tried_again_on_resume() {
     std::fs::write(&bad, map).unwrap();
     let o = tread(&args);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("have no result"), "the report at the end of a whole sweep: {}", stderr(&o));
     let b = bad.to_str().unwrap();
     let mut want = vec!["city:1:64 1".to_owned(), "city:1:64 2".into(), format!("{b} 1"), format!("{b} 2")];
     want.sort();

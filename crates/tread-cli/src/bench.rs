@@ -225,6 +225,20 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     }
     let exp: Option<Experiment> =
         std::fs::read_to_string(args.dir.join("experiment.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    if let Some(e) = &exp {
+        let missing = e.missing_runs(&results);
+        if let Some(first) = missing.first() {
+            eprintln!(
+                "warning: {} of the experiment's {} runs have no result in {} (the first: {}); the tables \
+                 cover the {} runs there are. `tread bench run` on the folder does the missing ones",
+                missing.len(),
+                e.runs().len(),
+                args.dir.display(),
+                e.describe(first),
+                results.len()
+            );
+        }
+    }
     let variants: Option<Vec<String>> = exp.as_ref().map(|e| e.variants.iter().map(|v| v.name.clone()).collect());
     let report = Report::new(&results, variants.as_deref());
     report.write(&args.dir)?;

@@ -394,6 +394,18 @@ impl Experiment {
     fn record_key(&self, r: &RunKey) -> (String, usize, String, u64) {
         (self.maps[r.map].clone(), r.problem, self.variants[r.variant].name.clone(), r.seed)
     }
+
+    /// The experiment's runs that `records` hold no result of, in run order (a report over
+    /// them covers fewer runs than the experiment has: failed runs, unfinished shards).
+    pub fn missing_runs(&self, records: &[RunRecord]) -> Vec<RunKey> {
+        let have: HashSet<_> = records.iter().map(RunRecord::key).collect();
+        self.runs().into_iter().filter(|r| !have.contains(&self.record_key(r))).collect()
+    }
+
+    /// `run` as its record names it: map, problem, variant and seed.
+    pub fn describe(&self, run: &RunKey) -> String {
+        run_label(&self.maps[run.map], run.problem, &self.variants[run.variant].name, run.seed)
+    }
 }
 
 /// Reads every `runs*.jsonl` in `dir` (all shards).
@@ -501,8 +513,13 @@ pub struct RunFailure {
 
 impl std::fmt::Display for RunFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} problem {}, {}, seed {}: {}", self.map, self.problem, self.variant, self.seed, self.error)
+        write!(f, "{}: {}", run_label(&self.map, self.problem, &self.variant, self.seed), self.error)
     }
+}
+
+/// A run in messages: `map problem P, variant, seed S`.
+fn run_label(map: &str, problem: usize, variant: &str, seed: u64) -> String {
+    format!("{map} problem {problem}, {variant}, seed {seed}")
 }
 
 /// The results file of a sweep (or of one shard) in `dir`.

@@ -610,9 +610,8 @@ pub fn run_sweep(
         let setup = match cached {
             Some(s) => s,
             None => {
-                let s = Arc::new(Setup::new(cfg.clone()).map_err(|e| {
-                    Error::config("experiment", format!("{} problem {}: {e}", exp.maps[key.map], key.problem))
-                })?);
+                // its error goes out as the run's (RunFailure names the map and problem)
+                let s = Arc::new(Setup::new(cfg.clone())?);
                 cache.lock().unwrap_or_else(|p| p.into_inner()).insert((key.map, key.problem), s.clone());
                 s
             }

@@ -160,6 +160,22 @@ def test_world_arrays_match_the_map(tmp_path):
     assert tread.World.costmap("terrain_1").costs().shape[0] > 0
 
 
+def test_a_pursuit_keeps_to_the_middle_of_a_narrow_street(tmp_path):
+    # a street 2 cells (2 m) wide, its middle at y = 3: φ's goals run half a cell off it, the
+    # Segway's pursuit goal (the medial axis in a narrow street) on it
+    m = tmp_path / "street.map"
+    rows = ["@" * 40] * 2 + ["@" + "." * 38 + "@"] * 2 + ["@" * 40] * 2
+    m.write_text("type octile\nheight 6\nwidth 40\nmap\n" + "\n".join(rows) + "\n")
+    f = tread.World.moving_ai(m, 1.0).field((36.5, 2.5), tread.Robot.builtin("segway"))
+    x, y = f.pursuit_goal(10.5, 2.5, 4.0)
+    assert abs(y - 3.0) < 0.02 and abs(x - 14.5) < 0.5
+    assert abs(f.local_goal(10.5, 2.5)[1] - 3.0) > 0.4
+    assert f.pursuit_goal(0.5, 0.5, 4.0) is None  # in the wall
+    for bad in [0.0, -1.0, float("nan"), float("inf"), 1e6]:
+        with pytest.raises(ValueError, match="lookahead_m"):
+            f.pursuit_goal(10.5, 2.5, bad)
+
+
 def test_missing_files_raise_file_not_found(tmp_path):
     with pytest.raises(FileNotFoundError, match="no such file"):
         tread.World.moving_ai(tmp_path / "nope.map")

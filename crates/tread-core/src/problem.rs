@@ -40,4 +40,30 @@ pub trait LocalGoals: Send + Sync {
     /// The local goal `[x, y]` for a robot at `pose`, or `None` where the field has none (outside
     /// the map, in an obstacle, or cut off from the goal).
     fn local_goal(&self, pose: &Pose2) -> Option<[f64; 2]>;
+
+    /// The goal a pursuit steers to from `pose`: a point on the way to the goal at least
+    /// `lookahead_m` away where there is one, read again at every decision of a closed-loop
+    /// rollout. By default φ followed from `pose` (φ of φ, …) until it is that far away
+    /// ([`follow_local_goals`]). A field may do better: the medial-axis field keeps a pursuit to
+    /// the middle of a narrow street, where φ's goals run along one side of it.
+    fn pursuit_goal(&self, pose: &Pose2, lookahead_m: f64) -> Option<[f64; 2]> {
+        follow_local_goals(self, pose, lookahead_m)
+    }
+}
+
+/// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away (at most
+/// 64 hops; fewer where φ stops changing): on a fine grid φ can name a neighbouring cell, which a
+/// controller would reach at once. `None` where the field has no local goal at `pose`.
+pub fn follow_local_goals<F: LocalGoals + ?Sized>(field: &F, pose: &Pose2, min_m: f64) -> Option<[f64; 2]> {
+    let mut g = field.local_goal(pose)?;
+    for _ in 0..64 {
+        if (g[0] - pose.x).hypot(g[1] - pose.y) >= min_m {
+            break;
+        }
+        match field.local_goal(&Pose2::new(g[0], g[1], pose.theta)) {
+            Some(n) if n != g => g = n,
+            _ => break,
+        }
+    }
+    Some(g)
 }

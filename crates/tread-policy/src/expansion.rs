@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Plan, Pose2, Propagator, System, Trajectory};
+use tread_core::{follow_local_goals, Plan, Pose2, Propagator, System, Trajectory};
 use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal};
 use tread_systems::Robot;
 
@@ -31,12 +31,14 @@ use crate::{Policy, PolicyError, PolicyModel};
 /// Where the first Blossom plan's local goal comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FirstGoal {
-    /// φ pursued (the default of [`ExpansionConfig::RLC`]): a closed-loop rollout's goal is φ
-    /// followed from the robot's pose until it is at least the card's longest training goal
-    /// distance away, read again at every decision, so a controller with inertia is never asked
-    /// to arrive at a point it will pass (the second-order drive keeps 0.98 of its top speed
-    /// toward a goal held ahead, 0.68 when it must reach goals 3 m apart). An SLC plan (one
-    /// decision) goes toward φ as with [`FirstGoal::Informed`].
+    /// φ pursued (the default of [`ExpansionConfig::RLC`]): a closed-loop rollout's goal is the
+    /// field's pursuit goal ([`tread_core::LocalGoals::pursuit_goal`]) at the card's longest
+    /// training goal distance, read again at every decision: φ followed from the robot's pose
+    /// until it is that far away (kept to the middle of a narrow street by the medial-axis
+    /// field). So a controller with inertia is never asked to arrive at a point it will pass
+    /// (the second-order drive keeps 0.98 of its top speed toward a goal held ahead, 0.68 when
+    /// it must reach goals 3 m apart). An SLC plan (one decision) goes toward φ as with
+    /// [`FirstGoal::Informed`].
     Pursued,
     /// The informed local goal φ at the node (followed until it is at least the card's shortest
     /// training goal distance away), fixed for the plan: the paper's. A random goal where the
@@ -264,7 +266,7 @@ impl Job {
         if self.pursued && self.steps > 0 {
             if let Some(f) = problem.local_goals.as_ref() {
                 let pose = problem.system.pose(&self.state);
-                if let Some(g) = informed_goal(&**f, &pose, r.lookahead_m) {
+                if let Some(g) = f.pursuit_goal(&pose, r.lookahead_m) {
                     self.goal = g;
                 }
             }
@@ -348,24 +350,6 @@ pub struct LearnedExpansion {
     control: Vec<f64>,
     failures: u64,
     warned_no_field: bool,
-}
-
-/// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away: a local
-/// goal closer than the controller's shortest training goal would be reached at once (on fine
-/// grids φ can point to a neighbouring cell), and a pursued one is held at the longest. At most
-/// 64 hops.
-fn informed_goal(field: &dyn tread_core::LocalGoals, pose: &Pose2, min_m: f64) -> Option<[f64; 2]> {
-    let mut g = field.local_goal(pose)?;
-    for _ in 0..64 {
-        if (g[0] - pose.x).hypot(g[1] - pose.y) >= min_m {
-            break;
-        }
-        match field.local_goal(&Pose2::new(g[0], g[1], pose.theta)) {
-            Some(n) if n != g => g = n,
-            _ => break,
-        }
-    }
-    Some(g)
 }
 
 /// A random control held for a random number of steps in `hold` (inclusive).
@@ -534,7 +518,10 @@ impl Expansion for LearnedExpansion {
                 _ => learned.goal_distance_m[0],
             };
             let informed = if informed_slot && goal != FirstGoal::Random {
-                ctx.problem.local_goals.as_ref().and_then(|f| informed_goal(&**f, &ctx.pose, reach))
+                ctx.problem.local_goals.as_ref().and_then(|f| match goal {
+                    FirstGoal::Pursued => f.pursuit_goal(&ctx.pose, reach),
+                    _ => follow_local_goals(&**f, &ctx.pose, reach),
+                })
             } else {
                 None
             };

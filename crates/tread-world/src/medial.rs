@@ -23,11 +23,22 @@ pub struct MedialAxisParams {
     pub max_sight_m: f64,
     /// Range of the local goal's distance |U| (m).
     pub goal_distance_m: (f64, f64),
+    /// A street is narrow where its medial axis is less than this many times `clearance_m` from
+    /// the nearest obstacle (3: less than about three robot widths wide between the obstacle
+    /// cells' centres); there a pursuit keeps to the axis ([`MedialAxisField::pursuit_goal`]).
+    /// 0: never.
+    pub narrow_clearances: f64,
 }
 
 impl Default for MedialAxisParams {
     fn default() -> Self {
-        MedialAxisParams { clearance_m: 0.3, split_cells: 2.0, max_sight_m: 20.0, goal_distance_m: (1.0, 5.0) }
+        MedialAxisParams {
+            clearance_m: 0.3,
+            split_cells: 2.0,
+            max_sight_m: 20.0,
+            goal_distance_m: (1.0, 5.0),
+            narrow_clearances: 3.0,
+        }
     }
 }
 
@@ -70,11 +81,23 @@ pub struct MedialAxisField {
     ma: Vec<bool>,
     h: Vec<f64>,
     local: Vec<[f32; 3]>,
+    /// Whether a medial cell lies in a narrow street (`narrow_clearances`).
+    narrow: Vec<bool>,
+    /// The medial path: for a medial cell the next medial cell toward the goal (or `GOAL`), for
+    /// another cell its nearest medial cell; `NONE` where the goal is not reachable that way.
+    axis: Vec<u32>,
+    /// Where each medial cell stands on the axis: its offset from the cell's centre, in
+    /// 1/`OFFSET_UNITS` of a cell (see `medial_axis`).
+    offset: Vec<[i8; 2]>,
     fallback: usize,
     reachable: usize,
 }
 
 const GOAL: u32 = u32::MAX - 1;
+/// Medial cells an axis goal's walk visits at most.
+const AXIS_TRAIL: usize = 256;
+/// A medial point's offset is stored in 1/`OFFSET_UNITS` of a cell (|offset| ≤ 0.49 cell).
+const OFFSET_UNITS: f32 = 127.0 / MEDIAL_OFFSET_MAX;
 const NONE: u32 = u32::MAX;
 
 impl MedialAxisField {
@@ -109,7 +132,7 @@ impl MedialAxisField {
         if !usable[goal_cell] {
             return Err(bad_goal(&format!("less than {} m from an obstacle", params.clearance_m)));
         }
-        let ma = medial_axis(&f, ft, &usable, params.split_cells);
+        let (ma, offsets) = medial_axis(&f, ft, &usable, params.split_cells);
         let centre = |i: usize| {
             let (x, y) = f.coords(i);
             f.center(x, y)
@@ -277,6 +300,43 @@ impl MedialAxisField {
 
         // Nearest MA cell of every cell, for U_rep.
         let ma_ft = FeatureTransform::new(f, |x, y| ma[f.index(x, y)], false);
+        // The medial path steps along the axis: to the medial cell within two cells (in sight)
+        // with the least h*, while that is less than the cell's own, and to the cell's parent
+        // (another medial cell, or the goal in sight) after. A parent can be the goal seen from
+        // far down a street, and the line to it need not keep to the street's middle.
+        let axis_step = |p: usize| -> u32 {
+            let (px, py) = f.coords(p);
+            let mut best = (h_ma[p], parent[p]);
+            for dy in -2i64..=2 {
+                for dx in -2i64..=2 {
+                    let (x, y) = (px as i64 + dx, py as i64 + dy);
+                    if (dx == 0 && dy == 0) || x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
+                        continue;
+                    }
+                    let j = f.index(x as usize, y as usize);
+                    if ma[j] && h_ma[j] < best.0 && sees(centre(j), centre(p)) {
+                        best = (h_ma[j], j as u32);
+                    }
+                }
+            }
+            best.1
+        };
+        let axis = (0..n)
+            .map(|p| {
+                if ma[p] {
+                    return if h_ma[p].is_finite() { axis_step(p) } else { NONE };
+                }
+                let (sx, sy) = ma_ft.site(p);
+                if ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0 {
+                    let m = f.index(sx as usize, sy as usize);
+                    if h_ma[m].is_finite() {
+                        return m as u32;
+                    }
+                }
+                NONE
+            })
+            .collect();
+        let offset = offsets.iter().map(|o| o.map(|v| (v * OFFSET_UNITS).round().clamp(-127.0, 127.0) as i8)).collect();
         let mut local = vec![[f32::NAN; 3]; n];
         let (lmin, lmax) = params.goal_distance_m;
         let mut fallback = 0usize;
@@ -330,7 +390,10 @@ impl MedialAxisField {
             };
             local[p] = [g.0 as f32, g.1 as f32, th as f32];
         }
-        Ok(MedialAxisField { frame: f, goal, params, ma, h, local, fallback, reachable })
+        let narrow = (0..n)
+            .map(|i| ma[i] && ft.distance_cells(i) * res < params.narrow_clearances * params.clearance_m)
+            .collect();
+        Ok(MedialAxisField { frame: f, goal, params, ma, h, local, narrow, axis, offset, fallback, reachable })
     }
 
     /// The grid's frame.
@@ -378,6 +441,94 @@ impl MedialAxisField {
         self.fallback as f64 / self.reachable.max(1) as f64
     }
 
+    /// A point of the medial path to the goal (the medial axis, each medial cell where it stands
+    /// on the axis, then the goal) about `lookahead_m` from (x, y) and in sight of it: the first
+    /// point of the path from the nearest medial cell that is at least `lookahead_m` away, or the
+    /// farthest point before it in sight (with the field's clearance). This is the point a pure
+    /// pursuit of the path steers to; unlike φ it lies on the axis, so a robot steered to it
+    /// keeps to the middle of a narrow street. `None` where the path cannot be found or no
+    /// point of it is in sight.
+    pub fn axis_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Option<(f64, f64)> {
+        let f = &self.frame;
+        let (ix, iy) = f.cell_of(x, y)?;
+        let start = f.index(ix, iy);
+        let mut p = self.nearest_medial(start);
+        let mut trail = [NONE; AXIS_TRAIL];
+        let mut n = 0;
+        while p != NONE && n < AXIS_TRAIL {
+            trail[n] = p;
+            n += 1;
+            let q = self.axis_point(p);
+            if p == GOAL || (q.0 - x).hypot(q.1 - y) >= lookahead_m {
+                break;
+            }
+            p = self.axis[p as usize];
+        }
+        let free = |cx: usize, cy: usize| (cx, cy) == (ix, iy) || self.h[f.index(cx, cy)].is_finite();
+        // as φ's: in sight, and nearer the goal than (x, y) (the path from a medial cell beside
+        // the goal can lead around an obstacle)
+        let h0 = self.h[start];
+        trail[..n]
+            .iter()
+            .rev()
+            .filter(|&&t| t == GOAL || self.h[t as usize] < h0)
+            .map(|&t| self.axis_point(t))
+            .find(|&q| traverse(f, (x, y), q, free))
+    }
+
+    /// The goal a pursuit from (x, y) steers to (see [`tread_core::LocalGoals::pursuit_goal`]): in
+    /// a narrow street ([`MedialAxisField::in_narrow_street`]) the axis goal at `lookahead_m`
+    /// ([`MedialAxisField::axis_goal`]), elsewhere (or where there is no axis goal) φ followed
+    /// until it is that far away. φ's goals in a street run parallel to its sides: a cell's local
+    /// goal blends the way to the axis with the way along it, and the way along is long, so they
+    /// come to the axis only slowly; and on a street an even number of cells wide the axis runs
+    /// between two cells, so the medial cells φ aims at are half a cell to one side. In a wide
+    /// street that costs nothing, and φ's goals cut corners the axis would go round.
+    pub fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Option<(f64, f64)> {
+        if self.in_narrow_street(x, y) {
+            if let Some(g) = self.axis_goal(x, y, lookahead_m) {
+                return Some(g);
+            }
+        }
+        tread_core::follow_local_goals(self, &tread_core::Pose2::new(x, y, 0.0), lookahead_m).map(|g| (g[0], g[1]))
+    }
+
+    /// Whether (x, y) is in a narrow street: its nearest medial cell is less than
+    /// `narrow_clearances` times `clearance_m` from the nearest obstacle.
+    pub fn in_narrow_street(&self, x: f64, y: f64) -> bool {
+        self.frame
+            .cell_of(x, y)
+            .map(|(ix, iy)| self.nearest_medial(self.frame.index(ix, iy)))
+            .is_some_and(|m| m != NONE && self.narrow[m as usize])
+    }
+
+    /// The medial cell a medial path from cell `i` starts at: `i` itself on the axis, else its
+    /// nearest medial cell; `NONE` where no path to the goal starts there.
+    fn nearest_medial(&self, i: usize) -> u32 {
+        if self.ma[i] {
+            if self.axis[i] == NONE {
+                NONE
+            } else {
+                i as u32
+            }
+        } else {
+            self.axis[i]
+        }
+    }
+
+    /// The point of the medial path that `t` (a medial cell or `GOAL`) stands for.
+    fn axis_point(&self, t: u32) -> (f64, f64) {
+        if t == GOAL {
+            return self.goal;
+        }
+        let i = t as usize;
+        let (ix, iy) = self.frame.coords(i);
+        let (cx, cy) = self.frame.center(ix, iy);
+        let [ox, oy] = self.offset[i];
+        let unit = self.frame.resolution_m / f64::from(OFFSET_UNITS);
+        (cx + f64::from(ox) * unit, cy + f64::from(oy) * unit)
+    }
+
     /// Number of cells from which the goal is reachable.
     pub fn reachable_cells(&self) -> usize {
         self.reachable
@@ -385,9 +536,17 @@ impl MedialAxisField {
 }
 
 /// Cells whose 4-neighbour's nearest obstacle is more than `split` cells from their own,
-/// keeping the one of each such pair that is farther from its obstacle (ties: the lower index).
-fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64) -> Vec<bool> {
+/// keeping the one of each such pair that is farther from its obstacle (ties: the lower index),
+/// with each kept cell's medial point: where the axis crosses the segment between the pair's
+/// centres (equidistant from their two obstacles), as an offset from the cell's centre in cells,
+/// averaged over the cell's pairs on each axis and kept inside the cell. On a corridor an even
+/// number of cells wide the axis runs between two cells, and the kept one's centre is half a cell
+/// off it.
+fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64) -> (Vec<bool>, Vec<[f32; 2]>) {
     let mut ma = vec![false; f.len()];
+    // per cell and axis: the sum of the offsets of its pairs along that axis, and their number
+    let mut sum = vec![[0.0f32; 2]; f.len()];
+    let mut count = vec![[0u8; 2]; f.len()];
     let s2 = split * split;
     for iy in 0..f.height {
         for ix in 0..f.width {
@@ -396,7 +555,7 @@ fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64
                 continue;
             }
             let sp = ft.site(p);
-            for (nx, ny) in [(ix + 1, iy), (ix, iy + 1)] {
+            for (axis, (nx, ny)) in [(ix + 1, iy), (ix, iy + 1)].into_iter().enumerate() {
                 if nx >= f.width || ny >= f.height {
                     continue;
                 }
@@ -408,17 +567,45 @@ fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64
                 let d = ((sp.0 - sq.0) as f64).powi(2) + ((sp.1 - sq.1) as f64).powi(2);
                 if d > s2 {
                     let (dp, dq) = (ft.distance2_cells(p), ft.distance2_cells(q));
-                    if dp >= dq {
-                        ma[p] = true;
-                    } else {
-                        ma[q] = true;
+                    let keep = if dp >= dq { p } else { q };
+                    ma[keep] = true;
+                    // the point x = p + t·(q − p), t along `axis`, with |x − sp| = |x − sq|
+                    let (pc, sp, sq) = ([ix as f64, iy as f64], [sp.0 as f64, sp.1 as f64], [sq.0 as f64, sq.1 as f64]);
+                    let dsite = [sq[0] - sp[0], sq[1] - sp[1]];
+                    let denom = 2.0 * dsite[axis];
+                    if denom.abs() > 1e-9 {
+                        let rhs = (sq[0] * sq[0] + sq[1] * sq[1])
+                            - (sp[0] * sp[0] + sp[1] * sp[1])
+                            - 2.0 * (pc[0] * dsite[0] + pc[1] * dsite[1]);
+                        let t = (rhs / denom).clamp(0.0, 1.0);
+                        // offset from the kept cell's centre along the axis
+                        let off = if keep == p { t } else { t - 1.0 };
+                        sum[keep][axis] += off as f32;
+                        count[keep][axis] = count[keep][axis].saturating_add(1);
                     }
                 }
             }
         }
     }
-    ma
+    let offsets = sum
+        .iter()
+        .zip(&count)
+        .map(|(s, c)| {
+            let mut o = [0.0f32; 2];
+            for a in 0..2 {
+                if c[a] > 0 {
+                    o[a] = (s[a] / f32::from(c[a])).clamp(-MEDIAL_OFFSET_MAX, MEDIAL_OFFSET_MAX);
+                }
+            }
+            o
+        })
+        .collect();
+    (ma, offsets)
 }
+
+/// Largest offset (cells) of a medial point from its cell's centre: inside the cell, so the point
+/// is in the cell it stands for.
+const MEDIAL_OFFSET_MAX: f32 = 0.49;
 
 /// h\* of a [`MedialAxisField`] as a time: metres over the robot's top speed.
 #[derive(Debug, Clone)]
@@ -438,5 +625,9 @@ impl tread_core::CostToGo for MedialAxisCostToGo {
 impl tread_core::LocalGoals for MedialAxisField {
     fn local_goal(&self, pose: &tread_core::Pose2) -> Option<[f64; 2]> {
         MedialAxisField::local_goal(self, pose.x, pose.y).map(|g| [g.x, g.y])
+    }
+
+    fn pursuit_goal(&self, pose: &tread_core::Pose2, lookahead_m: f64) -> Option<[f64; 2]> {
+        MedialAxisField::pursuit_goal(self, pose.x, pose.y, lookahead_m).map(|(x, y)| [x, y])
     }
 }

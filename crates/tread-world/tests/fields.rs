@@ -4,6 +4,7 @@
 mod common;
 
 use rand::{Rng, SeedableRng};
+use tread_core::{follow_local_goals, LocalGoals, Pose2};
 use tread_world::{
     citygen, lower_bound, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid,
 };
@@ -119,6 +120,35 @@ fn follow(field: &MedialAxisField, g: &OccupancyGrid, from: (f64, f64)) -> usize
     panic!("did not arrive from {from:?}");
 }
 
+/// Follows the pursuit goals at 4 m from `from` until within 4 m of the goal: h* falls at every
+/// hop, and a hop to an axis goal is a straight line through free cells (φ followed is a chain
+/// of such lines, whose end may lie round a corner).
+fn follow_pursuit(field: &MedialAxisField, g: &OccupancyGrid, from: (f64, f64), axis_hops: &mut usize) {
+    let goal = field.goal();
+    let mut p = from;
+    for hop in 0..10_000 {
+        if (p.0 - goal.0).hypot(p.1 - goal.1) <= 4.0 {
+            return;
+        }
+        let q = field.pursuit_goal(p.0, p.1, 4.0).unwrap_or_else(|| panic!("no pursuit goal at {p:?}"));
+        let n = ((q.0 - p.0).hypot(q.1 - p.1) / 0.05).ceil() as usize + 1;
+        let on_axis = field.in_narrow_street(p.0, p.1) && field.axis_goal(p.0, p.1, 4.0) == Some(q);
+        *axis_hops += usize::from(on_axis);
+        for k in (0..=n).filter(|_| on_axis) {
+            let t = k as f64 / n as f64;
+            let (x, y) = (p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1));
+            assert!(
+                !g.point_blocked(x, y),
+                "pursuit hop {hop} from {p:?} to {q:?} enters an obstacle at {x:.2},{y:.2}"
+            );
+        }
+        let (h, hn) = (field.h(p.0, p.1), field.h(q.0, q.1));
+        assert!(hn < h, "pursuit hop {hop}: h* rose from {h} to {hn} at {q:?}");
+        p = q;
+    }
+    panic!("the pursuit did not arrive from {from:?}");
+}
+
 fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
     let ft = FeatureTransform::of_obstacles(g);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -149,6 +179,7 @@ fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
     }
     assert!(connected > f.len() / 10, "{name}: goal region of {connected} cells");
     let mut followed = 0;
+    let mut axis_hops = 0;
     let mut attempts = 0;
     while followed < 200 {
         attempts += 1;
@@ -159,10 +190,11 @@ fn check_following(name: &str, g: &OccupancyGrid, seed: u64) {
             continue; // another connected region
         }
         follow(&field, g, f.center(x, y));
+        follow_pursuit(&field, g, f.center(x, y), &mut axis_hops);
         followed += 1;
     }
     eprintln!(
-        "{name}: fallback {:.1}% of {} reachable cells",
+        "{name}: fallback {:.1}% of {} reachable cells; {axis_hops} pursuit hops to axis goals",
         100.0 * field.fallback_fraction(),
         field.reachable_cells()
     );
@@ -259,5 +291,86 @@ fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
         assert!(lb >= euclid - 1e-9, "bound {lb} below the straight line {euclid}");
         assert!(lb <= path / 0.7 + 1e-9, "bound {lb} above a feasible path's time {}", path / 0.7);
         checked += 1;
+    }
+}
+
+/// A corridor `width` cells wide and 60 long (1 m cells) with its goal at the far end on the
+/// centre line, the field made for a robot of clearance 0.5 m; and the centre line's y.
+fn corridor(width: usize) -> (OccupancyGrid, MedialAxisField, f64) {
+    let g = room(60, width);
+    let centre = 1.0 + width as f64 / 2.0;
+    let field = MedialAxisField::new(&g, (55.5, centre), params()).unwrap();
+    (g, field, centre)
+}
+
+#[test]
+fn axis_goals_keep_to_the_middle_of_a_corridor_where_phi_keeps_to_one_side() {
+    for width in 2..=6usize {
+        let (_, field, centre) = corridor(width);
+        for iy in 1..=width {
+            let (x, y) = (20.5, iy as f64 + 0.5);
+            let (ax, ay) = field.axis_goal(x, y, 4.0).expect("an axis goal");
+            // on the centre line (a medial point is kept 0.01 cell inside its cell), 4 m on
+            assert!(
+                (ay - centre).abs() <= 0.011,
+                "width {width}, row {iy}: axis goal {ay} off the centre line {centre}"
+            );
+            assert!((ax - x - 4.0).abs() <= 0.5, "width {width}, row {iy}: axis goal {ax:.2} from {x}");
+        }
+    }
+    // φ followed as far runs along the side it starts on: in a corridor two cells wide, its goals
+    // are half a cell off the middle, where a robot 1.16 m wide leaves 0.08 m to the wall
+    let (_, field, centre) = corridor(2);
+    for iy in 1..=2 {
+        let g = follow_local_goals(&field, &Pose2::new(20.5, iy as f64 + 0.5, 0.0), 4.0).unwrap();
+        assert!((g[1] - centre).abs() > 0.4, "row {iy}: φ's goal {g:?}");
+    }
+}
+
+#[test]
+fn a_pursuit_keeps_to_the_axis_in_narrow_streets_and_follows_phi_elsewhere() {
+    // clearance 0.5 m and the default 3 clearances: a street is narrow where its axis is less than
+    // 1.5 m from the obstacle cells' centres, so 2 cells wide (1 m) and 3 cells, not 4 (2 m) or more
+    for (width, narrow) in [(2, true), (3, false), (4, false), (6, false)] {
+        let (_, field, _) = corridor(width);
+        for iy in 1..=width {
+            let (x, y) = (20.5, iy as f64 + 0.5);
+            assert_eq!(field.in_narrow_street(x, y), narrow, "width {width}, row {iy}");
+            let p = field.pursuit_goal(x, y, 4.0).unwrap();
+            let want = if narrow {
+                field.axis_goal(x, y, 4.0).unwrap()
+            } else {
+                let g = follow_local_goals(&field, &Pose2::new(x, y, 0.0), 4.0).unwrap();
+                (g[0], g[1])
+            };
+            assert_eq!(p, want, "width {width}, row {iy}");
+            // and through the trait, as the planner asks
+            let t = LocalGoals::pursuit_goal(&field, &Pose2::new(x, y, 1.0), 4.0).unwrap();
+            assert_eq!((t[0], t[1]), p);
+        }
+    }
+}
+
+#[test]
+fn no_street_is_narrow_for_the_analytic_drives_on_1_m_grids() {
+    // their inscribed radius is 0.3 m, and on a 1 m grid a free cell is at least a cell from an
+    // obstacle cell's centre, above 3 x 0.3 m: their pursuit is φ followed, as before
+    let mut maps = common::shared_maps();
+    maps.extend((0..3).map(|seed| (format!("city {seed}"), citygen::generate(&citygen::CityParams::default(), seed, 1.0))));
+    for (name, g) in &maps {
+        let ft = FeatureTransform::of_obstacles(g);
+        let f = *g.frame();
+        let goal = (0..f.len()).find(|&i| !g.cells()[i] && ft.distance_cells(i) >= 2.0).unwrap();
+        let (gx, gy) = f.coords(goal);
+        let p = MedialAxisParams { clearance_m: 0.3, ..MedialAxisParams::default() };
+        let field = MedialAxisField::with_clearance(g, &ft, f.center(gx, gy), p).unwrap();
+        let narrow = (0..f.len())
+            .filter(|&i| {
+                let (x, y) = f.coords(i);
+                let c = f.center(x, y);
+                field.in_narrow_street(c.0, c.1)
+            })
+            .count();
+        assert_eq!(narrow, 0, "{name}: {narrow} cells in narrow streets");
     }
 }

@@ -66,6 +66,18 @@ impl Field {
         }
     }
 
+    /// The goal RLC's pursuit steers to from a point, `lookahead_m` ahead (the card's longest
+    /// training goal distance): φ followed that far, on the medial axis in a narrow street
+    /// ([`tread_core::LocalGoals::pursuit_goal`]); `None` where the goal is unreachable.
+    pub fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Option<(f64, f64)> {
+        let pose = Pose2::new(x, y, 0.0);
+        let g = match self {
+            Field::MedialAxis(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
+            Field::CostMap(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
+        };
+        g.map(|g| (g[0], g[1]))
+    }
+
     /// Whether cell `i` is on the medial axis (never on cost maps).
     pub fn is_medial(&self, i: usize) -> bool {
         match self {

@@ -134,6 +134,9 @@ class Field:
     def resolution_m(self) -> float: ...
     def h(self, x: float, y: float) -> float: ...
     def local_goal(self, x: float, y: float) -> tuple[float, float] | None: ...
+    def pursuit_goal(self, x: float, y: float, lookahead_m: float) -> tuple[float, float] | None:
+        """The goal RLC's pursuit steers to, ``lookahead_m`` ahead (0 < it ≤ 1000): φ followed
+        that far, on the medial axis in a narrow street; None where the goal is unreachable."""
 
 class Plan:
     """Controls, each held for a whole number of planner steps."""

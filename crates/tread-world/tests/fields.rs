@@ -356,7 +356,9 @@ fn no_street_is_narrow_for_the_analytic_drives_on_1_m_grids() {
     // their inscribed radius is 0.3 m, and on a 1 m grid a free cell is at least a cell from an
     // obstacle cell's centre, above 3 x 0.3 m: their pursuit is φ followed, as before
     let mut maps = common::shared_maps();
-    maps.extend((0..3).map(|seed| (format!("city {seed}"), citygen::generate(&citygen::CityParams::default(), seed, 1.0))));
+    maps.extend(
+        (0..3).map(|seed| (format!("city {seed}"), citygen::generate(&citygen::CityParams::default(), seed, 1.0))),
+    );
     for (name, g) in &maps {
         let ft = FeatureTransform::of_obstacles(g);
         let f = *g.frame();

@@ -127,6 +127,33 @@ fn a_pursued_goal_keeps_the_second_order_drive_at_speed_where_the_papers_stops_i
     assert!((x - 1.0).abs() <= 0.2 + 1e-9 && steps < 50, "informed: ends at {x:.2} m after {steps} steps");
 }
 
+/// A field whose φ runs down the x axis but whose pursuit goal is off to its left (as the
+/// medial-axis field's is where a narrow street's middle is not where φ runs).
+struct Veer;
+impl LocalGoals for Veer {
+    fn local_goal(&self, pose: &Pose2) -> Option<[f64; 2]> {
+        Some([pose.x + 1.0, 0.0])
+    }
+    fn pursuit_goal(&self, pose: &Pose2, lookahead_m: f64) -> Option<[f64; 2]> {
+        Some([pose.x + lookahead_m, 2.0])
+    }
+}
+
+#[test]
+fn a_pursued_rollout_steers_to_the_fields_pursuit_goal_and_the_papers_to_phi() {
+    let run = |first_goal| {
+        let cfg = ExpansionConfig { first_goal, ..ExpansionConfig::RLC };
+        let (robot, mut problem, mut exp) = setup("first-order", cfg, [0.0, 0.0]);
+        problem.local_goals = Some(Arc::new(Veer));
+        let plan = propose(&mut exp, &problem, 1, 3).swap_remove(0);
+        end_of(&robot, &problem.start, &plan)
+    };
+    let e = run(FirstGoal::Pursued);
+    assert!(e.y > 1.0, "pursued: ends at {:.2}, {:.2}, not toward the pursuit goal", e.x, e.y);
+    let e = run(FirstGoal::Informed);
+    assert!(e.y.abs() < 0.2 && (e.x - 1.0).abs() <= 0.2 + 1e-9, "informed: ends at {:.2}, {:.2}", e.x, e.y);
+}
+
 /// The plans of a Blossom of `k` out of the problem's start, proposed with `seed`.
 fn propose(exp: &mut LearnedExpansion, problem: &Problem, k: usize, seed: u64) -> Vec<Plan> {
     proposals(exp, problem, k, seed, &Workers::inline(&*problem.system)).into_iter().map(|p| p.plan).collect()

@@ -397,9 +397,6 @@ pub(crate) fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Longest lookahead `Field.pursuit_goal` takes (m).
-const MAX_LOOKAHEAD_M: f64 = 1000.0;
-
 /// The local-goal field of a world toward a goal.
 #[pyclass(name = "Field", module = "tread", frozen)]
 pub struct PyField {
@@ -463,13 +460,8 @@ impl PyField {
 
     /// The goal RLC's pursuit steers to from a point, `lookahead_m` ahead: φ followed that far,
     /// on the medial axis in a narrow street; `None` where the goal is unreachable.
-    fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> PyResult<Option<(f64, f64)>> {
-        if !(lookahead_m.is_finite() && lookahead_m > 0.0 && lookahead_m <= MAX_LOOKAHEAD_M) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "lookahead_m: is {lookahead_m}; it must be in (0, {MAX_LOOKAHEAD_M}] m"
-            )));
-        }
-        Ok(self.field.pursuit_goal(x, y, lookahead_m))
+    fn pursuit_goal(&self, py: Python<'_>, x: f64, y: f64, lookahead_m: f64) -> PyResult<Option<(f64, f64)>> {
+        self.field.pursuit_goal(x, y, lookahead_m).map_err(|e| errors::to_py(py, e))
     }
 }
 

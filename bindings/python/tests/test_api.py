@@ -174,6 +174,8 @@ def test_a_pursuit_keeps_to_the_middle_of_a_narrow_street(tmp_path):
     for bad in [0.0, -1.0, float("nan"), float("inf"), 1e6]:
         with pytest.raises(ValueError, match="lookahead_m"):
             f.pursuit_goal(10.5, 2.5, bad)
+    with pytest.raises(ValueError, match="point"):
+        f.pursuit_goal(float("nan"), 2.5, 4.0)
 
 
 def test_missing_files_raise_file_not_found(tmp_path):

@@ -89,6 +89,17 @@ impl GridFrame {
             ))
         })
     }
+
+    /// The cells up to two cells away from `(ix, iy)` on each axis (the 5 × 5 square without its
+    /// centre) inside the grid, as `(nx, ny, dx, dy)`, rows (dy) from −2 and each row's dx from
+    /// −2.
+    pub fn within_two(&self, ix: usize, iy: usize) -> impl Iterator<Item = (usize, usize, i64, i64)> + '_ {
+        (-2i64..=2).flat_map(|dy| (-2i64..=2).map(move |dx| (dx, dy))).filter_map(move |(dx, dy)| {
+            let (nx, ny) = (ix as i64 + dx, iy as i64 + dy);
+            ((dx, dy) != (0, 0) && nx >= 0 && ny >= 0 && (nx as usize) < self.width && (ny as usize) < self.height)
+                .then_some((nx as usize, ny as usize, dx, dy))
+        })
+    }
 }
 
 /// An obstacle map: which cells are blocked.

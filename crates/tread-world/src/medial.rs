@@ -167,22 +167,16 @@ impl MedialAxisField {
                 continue;
             }
             let (sx, sy) = f.coords(s);
-            for dy in -2i64..=2 {
-                for dx in -2i64..=2 {
-                    let (x, y) = (sx as i64 + dx, sy as i64 + dy);
-                    if (dx == 0 && dy == 0) || x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
-                        continue;
-                    }
-                    let j = f.index(x as usize, y as usize);
-                    if !ma[j] {
-                        continue;
-                    }
-                    let c = g + res * ((dx * dx + dy * dy) as f64).sqrt();
-                    if c < h_ma[j] && sees(centre(j), centre(s)) {
-                        h_ma[j] = c;
-                        parent[j] = s as u32;
-                        heap.push(Entry(c, j as u32));
-                    }
+            for (x, y, dx, dy) in f.within_two(sx, sy) {
+                let j = f.index(x, y);
+                if !ma[j] {
+                    continue;
+                }
+                let c = g + res * ((dx * dx + dy * dy) as f64).sqrt();
+                if c < h_ma[j] && sees(centre(j), centre(s)) {
+                    h_ma[j] = c;
+                    parent[j] = s as u32;
+                    heap.push(Entry(c, j as u32));
                 }
             }
         }
@@ -300,6 +294,10 @@ impl MedialAxisField {
 
         // Nearest MA cell of every cell, for U_rep.
         let ma_ft = FeatureTransform::new(f, |x, y| ma[f.index(x, y)], false);
+        let nearest_ma = |p: usize| {
+            let (sx, sy) = ma_ft.site(p);
+            (ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0).then(|| f.index(sx as usize, sy as usize))
+        };
         // The medial path steps along the axis: to the medial cell within two cells (in sight)
         // with the least h*, while that is less than the cell's own, and to the cell's parent
         // (another medial cell, or the goal in sight) after. A parent can be the goal seen from
@@ -307,16 +305,10 @@ impl MedialAxisField {
         let axis_step = |p: usize| -> u32 {
             let (px, py) = f.coords(p);
             let mut best = (h_ma[p], parent[p]);
-            for dy in -2i64..=2 {
-                for dx in -2i64..=2 {
-                    let (x, y) = (px as i64 + dx, py as i64 + dy);
-                    if (dx == 0 && dy == 0) || x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
-                        continue;
-                    }
-                    let j = f.index(x as usize, y as usize);
-                    if ma[j] && h_ma[j] < best.0 && sees(centre(j), centre(p)) {
-                        best = (h_ma[j], j as u32);
-                    }
+            for (x, y, _, _) in f.within_two(px, py) {
+                let j = f.index(x, y);
+                if ma[j] && h_ma[j] < best.0 && sees(centre(j), centre(p)) {
+                    best = (h_ma[j], j as u32);
                 }
             }
             best.1
@@ -326,14 +318,10 @@ impl MedialAxisField {
                 if ma[p] {
                     return if h_ma[p].is_finite() { axis_step(p) } else { NONE };
                 }
-                let (sx, sy) = ma_ft.site(p);
-                if ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0 {
-                    let m = f.index(sx as usize, sy as usize);
-                    if h_ma[m].is_finite() {
-                        return m as u32;
-                    }
+                match nearest_ma(p) {
+                    Some(m) if h_ma[m].is_finite() => m as u32,
+                    _ => NONE,
                 }
-                NONE
             })
             .collect();
         let offset = offsets.iter().map(|o| o.map(|v| (v * OFFSET_UNITS).round().clamp(-127.0, 127.0) as i8)).collect();
@@ -356,13 +344,10 @@ impl MedialAxisField {
             let cp = centre(p);
             let tp = target_pos(target[p]);
             let att = (tp.0 - cp.0, tp.1 - cp.1);
-            let (sx, sy) = ma_ft.site(p);
-            let rep = if ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0 {
-                let m = f.center(sx as usize, sy as usize);
+            let rep = nearest_ma(p).map_or((0.0, 0.0), |m| {
+                let m = centre(m);
                 (m.0 - cp.0, m.1 - cp.1)
-            } else {
-                (0.0, 0.0)
-            };
+            });
             let (nr, na) = (rep.0.hypot(rep.1), att.0.hypot(att.1));
             let w = if nr + na > 0.0 { nr / (nr + na) } else { 0.0 };
             let u = (w * rep.0 + (1.0 - w) * att.0, w * rep.1 + (1.0 - w) * att.1);

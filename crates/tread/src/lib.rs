@@ -55,7 +55,7 @@ pub use config::{
 };
 pub use error::Error;
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
-pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup};
+pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup, MAX_LOOKAHEAD_M};
 pub use solution::{propagate, write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
 pub use views::SceneViews;
 

@@ -32,6 +32,9 @@ pub enum Field {
     CostMap(Arc<CostField>),
 }
 
+/// Longest lookahead [`Field::pursuit_goal`] takes (m).
+pub const MAX_LOOKAHEAD_M: f64 = 1000.0;
+
 impl Field {
     /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
     pub fn frame(&self) -> &tread_world::GridFrame {
@@ -69,13 +72,26 @@ impl Field {
     /// The goal RLC's pursuit steers to from a point, `lookahead_m` ahead (the card's longest
     /// training goal distance): φ followed that far, on the medial axis in a narrow street
     /// ([`tread_core::LocalGoals::pursuit_goal`]); `None` where the goal is unreachable.
-    pub fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Option<(f64, f64)> {
+    ///
+    /// # Errors
+    /// [`Error::Config`] when the point is not finite, or `lookahead_m` is not in
+    /// (0, [`MAX_LOOKAHEAD_M`]].
+    pub fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Result<Option<(f64, f64)>, Error> {
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(Error::config("point", format!("is {x} {y}; every number must be finite")));
+        }
+        if !(lookahead_m.is_finite() && lookahead_m > 0.0 && lookahead_m <= MAX_LOOKAHEAD_M) {
+            return Err(Error::config(
+                "lookahead_m",
+                format!("is {lookahead_m}; it must be in (0, {MAX_LOOKAHEAD_M}] m"),
+            ));
+        }
         let pose = Pose2::new(x, y, 0.0);
         let g = match self {
             Field::MedialAxis(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
             Field::CostMap(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
         };
-        g.map(|g| (g[0], g[1]))
+        Ok(g.map(|g| (g[0], g[1])))
     }
 
     /// Whether cell `i` is on the medial axis (never on cost maps).

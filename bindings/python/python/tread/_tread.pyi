@@ -136,7 +136,8 @@ class Field:
     def local_goal(self, x: float, y: float) -> tuple[float, float] | None: ...
     def pursuit_goal(self, x: float, y: float, lookahead_m: float) -> tuple[float, float] | None:
         """The goal RLC's pursuit steers to, ``lookahead_m`` ahead (0 < it ≤ 1000): φ followed
-        that far, on the medial axis in a narrow street; None where the goal is unreachable."""
+        that far, on the medial axis in a narrow street; None where the goal is unreachable.
+        Raises ``tread.ConfigError`` for a point that is not finite or a lookahead out of range."""
 
 class Plan:
     """Controls, each held for a whole number of planner steps."""

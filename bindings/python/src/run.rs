@@ -73,6 +73,7 @@ struct PlanArgs<'a, 'py> {
     blossom: Option<usize>,
     prune: Option<bool>,
     store_mib: Option<usize>,
+    give_up_after: Option<u32>,
     goal_bias: Option<f64>,
     delta_bn: Option<f64>,
     delta_s: Option<f64>,
@@ -105,6 +106,7 @@ impl PlanArgs<'_, '_> {
             || self.blossom.is_some()
             || self.prune.is_some()
             || self.store_mib.is_some()
+            || self.give_up_after.is_some()
             || self.goal_bias.is_some()
             || self.delta_bn.is_some()
             || self.delta_s.is_some()
@@ -160,7 +162,7 @@ impl PlanArgs<'_, '_> {
         let misplaced =
             |name: &str| errors::config(py, name, format!("is not a parameter of the {planner_name} planner"));
         match &mut planner {
-            PlannerConfig::Dirt { blossom, prune, store_mib } => {
+            PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => {
                 if let Some(b) = self.blossom {
                     *blossom = b;
                 }
@@ -169,6 +171,9 @@ impl PlanArgs<'_, '_> {
                 }
                 if let Some(m) = self.store_mib {
                     *store_mib = m;
+                }
+                if let Some(n) = self.give_up_after {
+                    *give_up_after = n;
                 }
                 for (name, given) in
                     [("goal_bias", self.goal_bias), ("delta_bn", self.delta_bn), ("delta_s", self.delta_s)]
@@ -185,10 +190,11 @@ impl PlanArgs<'_, '_> {
                 if self.blossom.is_some()
                     || self.prune.is_some()
                     || self.store_mib.is_some()
+                    || self.give_up_after.is_some()
                     || self.delta_bn.is_some()
                     || self.delta_s.is_some()
                 {
-                    return Err(misplaced("blossom, prune, store_mib, delta_bn or delta_s"));
+                    return Err(misplaced("blossom, prune, store_mib, give_up_after, delta_bn or delta_s"));
                 }
             }
             PlannerConfig::Sst { delta_bn, delta_s } => {
@@ -197,9 +203,10 @@ impl PlanArgs<'_, '_> {
                 if self.blossom.is_some()
                     || self.prune.is_some()
                     || self.store_mib.is_some()
+                    || self.give_up_after.is_some()
                     || self.goal_bias.is_some()
                 {
-                    return Err(misplaced("blossom, prune, store_mib or goal_bias"));
+                    return Err(misplaced("blossom, prune, store_mib, give_up_after or goal_bias"));
                 }
             }
         }
@@ -284,7 +291,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
 #[pyfunction]
 #[pyo3(signature = (
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
-    blossom=None, prune=None, store_mib=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
+    blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
     threads=None
@@ -302,6 +309,7 @@ pub fn plan<'py>(
     blossom: Option<usize>,
     prune: Option<bool>,
     store_mib: Option<usize>,
+    give_up_after: Option<u32>,
     goal_bias: Option<f64>,
     delta_bn: Option<f64>,
     delta_s: Option<f64>,
@@ -331,6 +339,7 @@ pub fn plan<'py>(
         blossom,
         prune,
         store_mib,
+        give_up_after,
         goal_bias,
         delta_bn,
         delta_s,

@@ -33,7 +33,7 @@ def cli_plan(tread_bin: Path, out: Path, *args: str) -> dict:
 
 @pytest.mark.parametrize(
     ("robot", "expansion", "iterations", "seed"),
-    [("first-order", "rlc", 1500, 3), ("first-order", "random", 3000, 5), ("second-order", "rlc", 800, 2)],
+    [("first-order", "rlc", 1500, 3), ("first-order", "random", 3000, 6), ("second-order", "rlc", 800, 2)],
 )
 def test_same_run_as_the_cli_bit_for_bit(tmp_path, tread_bin, robot, expansion, iterations, seed):
     out = tmp_path / "cli.json"
@@ -240,6 +240,10 @@ def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
         tread.plan("first-order", CITY, store_mib=2_000_000)
     with pytest.raises(OverflowError):
         tread.plan("first-order", CITY, store_mib=-1)
+    with pytest.raises(tread.ConfigError, match="give_up_after"):
+        tread.plan("first-order", CITY, planner="rrt", give_up_after=0)
+    with pytest.raises(OverflowError):
+        tread.plan("first-order", CITY, give_up_after=2**32)
     with pytest.raises(tread.ConfigError, match="world.size"):
         tread.World.city(1, 10**6)
     with pytest.raises(tread.ConfigError, match="steps"):

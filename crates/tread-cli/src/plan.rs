@@ -77,6 +77,10 @@ pub struct Args {
     /// f = g + cost + h is dropped (default 4).
     #[arg(long, allow_negative_numbers = true)]
     store_mib: Option<usize>,
+    /// DIRT: selections in a row that add no edge after which a node gives up its
+    /// dominance-informed region (0: never; default 3).
+    #[arg(long, allow_negative_numbers = true)]
+    give_up_after: Option<u32>,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
     #[arg(long, default_value = "field")]
     heuristic: String,
@@ -210,15 +214,20 @@ impl Args {
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
         let mut planner = PlannerConfig::from_name(&self.planner)?;
-        if let PlannerConfig::Dirt { blossom, store_mib, .. } = &mut planner {
+        if let PlannerConfig::Dirt { blossom, store_mib, give_up_after, .. } = &mut planner {
             *blossom = self.blossom;
             if let Some(m) = self.store_mib {
                 *store_mib = m;
+            }
+            if let Some(n) = self.give_up_after {
+                *give_up_after = n;
             }
         } else if self.blossom != 5 {
             bail!("--blossom is DIRT's; the {} planner has none", self.planner);
         } else if self.store_mib.is_some() {
             bail!("--store-mib is DIRT's; the {} planner has none", self.planner);
+        } else if self.give_up_after.is_some() {
+            bail!("--give-up-after is DIRT's; the {} planner has none", self.planner);
         }
         let first_goal = self
             .first_goal

@@ -27,6 +27,13 @@ pub struct DirtParams {
     /// a long run's memory grows with its tree only. A run that stays below it is not affected.
     #[serde(default = "DirtParams::default_store_bytes")]
     pub store_bytes: usize,
+    /// Selections in a row that add no edge (none valid, none waiting) after which a node gives
+    /// up its dominance-informed region (radius 0; 0: never). A dead end nearest the goal
+    /// otherwise keeps dominating its neighbourhood, and the nodes it covers, often the root, are
+    /// hardly selected again. With a region of radius 0 it is still chosen when it is the node
+    /// nearest a sample (regions only shrink, so it keeps radius 0 even if it adds an edge later).
+    #[serde(default = "DirtParams::default_give_up_after")]
+    pub give_up_after: u32,
 }
 
 impl DirtParams {
@@ -34,14 +41,28 @@ impl DirtParams {
     /// edges; a larger store did not lower the cost of 20 s runs on a 1024² city).
     pub const DEFAULT_STORE_BYTES: usize = 4 << 20;
 
+    /// The default [`DirtParams::give_up_after`]: 3 failed selections (in the Segway's pillar
+    /// room the median cost fell from 1.34x to 1.26x the lower bound; 8 gave 1.23x there, but
+    /// was not measured on the city maps).
+    pub const DEFAULT_GIVE_UP_AFTER: u32 = 3;
+
     fn default_store_bytes() -> usize {
         Self::DEFAULT_STORE_BYTES
+    }
+
+    fn default_give_up_after() -> u32 {
+        Self::DEFAULT_GIVE_UP_AFTER
     }
 }
 
 impl Default for DirtParams {
     fn default() -> Self {
-        DirtParams { blossom: 5, prune: false, store_bytes: Self::DEFAULT_STORE_BYTES }
+        DirtParams {
+            blossom: 5,
+            prune: false,
+            store_bytes: Self::DEFAULT_STORE_BYTES,
+            give_up_after: Self::DEFAULT_GIVE_UP_AFTER,
+        }
     }
 }
 
@@ -63,7 +84,9 @@ impl Default for DirtParams {
 ///   [`DirtParams::store_bytes`]: beyond it the one with the highest f = g + cost + h goes.
 /// - **Regions**: a new node's radius starts at its distance to the parent. Every node within
 ///   max(r, r_max) that has a lower f = g + h shrinks it to that distance. Nodes the new node
-///   dominates shrink their own radius to their distance to it.
+///   dominates shrink their own radius to their distance to it. A node whose last
+///   [`DirtParams::give_up_after`] selections added nothing (a dead end) gives up its region
+///   (radius 0), so that it stops starving the nodes it dominates.
 ///
 /// **Threads**: a Blossom's plans are propagated on [`crate::Workers`] (see [`Dirt::threads`]),
 /// and an expansion that rolls plans out may use them too; the results are taken in the plans'
@@ -331,6 +354,8 @@ impl<E: Expansion> Planner for Dirt<E> {
             Start::with_threads(problem, seed, self.threads, observer);
         let root = NodeId(0);
         let mut expanded = vec![false];
+        // selections in a row that added no edge, by node
+        let mut fails: Vec<u32> = vec![0];
         let mut r_dir = Regions(vec![0.0]);
         let mut store = Store::new(self.params.store_bytes);
         // this iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
@@ -466,6 +491,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                 }
                 nn.insert(end, id.0);
                 expanded.push(false);
+                fails.push(0);
                 store.add_node();
                 added = Some(id);
                 break;
@@ -485,6 +511,12 @@ impl<E: Expansion> Planner for Dirt<E> {
                 // an invalid edge goes first when the store is full
                 let f = if e.valid { g_sel + c.cost + c.h } else { f64::INFINITY };
                 store.wait(sel, slot, f);
+            }
+            // (no edge added means none waits either: the loop above took them all)
+            let failed = &mut fails[sel.index()];
+            *failed = if added.is_some() { 0 } else { failed.saturating_add(1) };
+            if *failed == self.params.give_up_after && *failed > 0 {
+                r_dir.0[sel.index()] = 0.0;
             }
             if let Some(id) = added {
                 run.added(&tree, id, observer);

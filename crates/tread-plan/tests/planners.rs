@@ -388,3 +388,91 @@ fn a_full_store_drops_waiting_edges_and_dirt_still_solves_deterministically() {
         assert_ne!(small.propagations, unbounded.propagations, "{name}: the store never filled");
     }
 }
+
+/// Random controls, except at the start and at one dead end. The root's first Blossom leads
+/// with a straight run at full speed toward the goal that stops 1 m before the wall, so its end
+/// is the node nearest the goal and its region (its distance to the root) covers the root. Every
+/// plan from that node runs on into the wall. The expansion counts how often DIRT asked it for
+/// plans at the dead end.
+struct DeadEnd {
+    inner: RandomExpansion,
+    start: Pose2,
+    asked_at_dead_end: u32,
+}
+
+impl DeadEnd {
+    /// Full speed straight ahead for `metres`.
+    fn straight(ctx: &tread_plan::ExpansionContext<'_>, metres: f64, p: &mut tread_plan::Proposal) {
+        let sys = &ctx.problem.system;
+        let v = sys.control_bounds().hi().to_vec();
+        p.clear(v.len());
+        let steps = (metres / (v[0] * sys.step_secs())).round() as u32;
+        p.plan.push(&v, steps);
+    }
+}
+
+impl tread_plan::Expansion for DeadEnd {
+    fn name(&self) -> &str {
+        "dead-end"
+    }
+    fn propose(
+        &mut self,
+        ctx: &tread_plan::ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut rand_chacha::ChaCha8Rng,
+        out: &mut Vec<tread_plan::Proposal>,
+    ) {
+        self.inner.propose(ctx, state, k, rng, out);
+        // a straight run along y = 3 keeps y and θ exactly
+        let on_the_line = ctx.pose.y == self.start.y && ctx.pose.theta == self.start.theta;
+        if on_the_line && ctx.pose.x > self.start.x + 1.0 {
+            self.asked_at_dead_end += 1;
+            for p in out.iter_mut() {
+                DeadEnd::straight(ctx, 2.0, p);
+            }
+        } else if on_the_line && ctx.pose.x == self.start.x && ctx.first_expansion {
+            DeadEnd::straight(ctx, 7.0, &mut out[0]);
+        }
+    }
+}
+
+#[test]
+fn a_dead_end_nearest_the_goal_gives_up_its_region_and_stops_starving_the_tree() {
+    // the dead end dominates a disc reaching back to the root; keeping it, most selections land
+    // on it and fail (the Segway's pillar room kept a first loop that way)
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let start_pose = r.system.pose(&p.start);
+    let (mut nodes_kept, mut nodes_given) = (0usize, 0usize);
+    for seed in 1..=5 {
+        let run = |give_up_after: u32| {
+            let exp = DeadEnd { inner: RandomExpansion::new(r.hold_steps), start: start_pose, asked_at_dead_end: 0 };
+            let mut dirt = Dirt::new(DirtParams { blossom: 1, give_up_after, ..DirtParams::default() }, exp);
+            let out = dirt.solve(&p, &StopCondition::iterations(400), seed, &mut ());
+            let t = &out.tree;
+            let dead_end = (1..t.len() as u32)
+                .map(tread_plan::NodeId)
+                .find(|&n| t.node(n).pose.y == 3.0 && t.node(n).pose.x > 8.9)
+                .expect("the straight run is the root's first edge");
+            assert_eq!(t.node(dead_end).parent, Some(tread_plan::NodeId(0)));
+            assert_eq!(t.node(dead_end).children, 0, "seed {seed}: a plan into the wall was added");
+            (t.len(), dirt.expansion().asked_at_dead_end)
+        };
+        let (kept, asked_kept) = run(0);
+        let (given, asked_given) = run(3);
+        // (measured: asked 225-248 times keeping its region, 86-153 giving it up; the dead end
+        // is still chosen as the node nearest a sample)
+        assert!(
+            3 * asked_given <= 2 * asked_kept,
+            "seed {seed}: the dead end was asked {asked_given} times giving up its region, {asked_kept} keeping it"
+        );
+        nodes_kept += kept;
+        nodes_given += given;
+    }
+    // (measured: 1 415 nodes against 779)
+    assert!(
+        10 * nodes_given >= 14 * nodes_kept,
+        "5 seeds of 400 iterations grew {nodes_given} nodes, {nodes_kept} when the dead end kept its region"
+    );
+}

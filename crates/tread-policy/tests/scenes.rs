@@ -10,7 +10,7 @@ use tread_core::{Plan, Pose2, Trajectory, Validity};
 use tread_plan::{Dirt, DirtParams, GoalRegion, Planner, Problem, StopCondition};
 use tread_policy::{shipped, ExpansionConfig, LearnedExpansion};
 use tread_systems::{load_scene, Robot, Scene};
-use tread_world::{CollisionChecker, MedialAxisField, MedialAxisParams, OccupancyGrid};
+use tread_world::{CollisionChecker, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, OccupancyGrid};
 
 fn scene(name: &str) -> (Robot, Scene) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../mjcf/scenes/segway_{name}.xml"));
@@ -120,8 +120,11 @@ fn rlc_solution_replays(name: &str) {
     );
     let params =
         MedialAxisParams { clearance_m: robot.system.footprint().inscribed_radius(), ..MedialAxisParams::default() };
-    problem.local_goals =
-        Some(Arc::new(MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params).unwrap()));
+    let field = Arc::new(MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params).unwrap());
+    // ordered by the field's h*, as tread's runs are (with the Euclidean heuristic the first
+    // solution took 230 to 2 900 iterations over seeds 1 to 6, and depended on DIRT's details)
+    problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: robot.system.max_speed_mps() });
+    problem.local_goals = Some(field);
     let sac = shipped::for_robot(&robot, "sac").expect("the Segway's policy").unwrap();
     let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&sac), None).unwrap();
     let mut dirt = Dirt::new(DirtParams { blossom: 1, ..DirtParams::default() }, exp);

@@ -398,6 +398,10 @@ pub enum PlannerConfig {
         /// beyond it the one of highest f goes (see [`tread_plan::DirtParams::store_bytes`]).
         #[serde(default = "store_mib")]
         store_mib: usize,
+        /// Selections in a row that add no edge after which a node gives up its region (0:
+        /// never; see [`tread_plan::DirtParams::give_up_after`]).
+        #[serde(default = "give_up_after")]
+        give_up_after: u32,
     },
     /// Kinodynamic RRT.
     Rrt {
@@ -422,6 +426,9 @@ fn five() -> usize {
 fn store_mib() -> usize {
     DEFAULT_STORE_MIB
 }
+fn give_up_after() -> u32 {
+    tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER
+}
 
 /// The default [`PlannerConfig::Dirt`] `store_mib`.
 pub const DEFAULT_STORE_MIB: usize = tread_plan::DirtParams::DEFAULT_STORE_BYTES >> 20;
@@ -436,7 +443,12 @@ pub const MAX_BLOSSOM: usize = 1024;
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        PlannerConfig::Dirt { blossom: 5, prune: false, store_mib: DEFAULT_STORE_MIB }
+        PlannerConfig::Dirt {
+            blossom: 5,
+            prune: false,
+            store_mib: DEFAULT_STORE_MIB,
+            give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,
+        }
     }
 }
 

@@ -48,6 +48,9 @@ pub struct Variant {
     pub blossom: Option<usize>,
     /// Safety margin (m) kept around the footprint (default: the experiment's).
     pub safety_margin_m: Option<f64>,
+    /// Ablation: DIRT's [`tread_plan::DirtParams::give_up_after`] (0: a dead end keeps its
+    /// region; default tread's).
+    pub give_up_after: Option<u32>,
 }
 
 /// Overrides for the quick variant.
@@ -346,9 +349,12 @@ impl Experiment {
             _ => Some(Query::Generated { index: run.problem, seed: self.problem_seed }),
         };
         let planner = match PlannerConfig::from_name(&self.planner)? {
-            PlannerConfig::Dirt { prune, store_mib, .. } => {
-                PlannerConfig::Dirt { blossom: v.blossom.unwrap_or(self.blossom), prune, store_mib }
-            }
+            PlannerConfig::Dirt { prune, store_mib, give_up_after, .. } => PlannerConfig::Dirt {
+                blossom: v.blossom.unwrap_or(self.blossom),
+                prune,
+                store_mib,
+                give_up_after: v.give_up_after.unwrap_or(give_up_after),
+            },
             other => other,
         };
         let robot = match world {

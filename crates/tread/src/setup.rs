@@ -378,8 +378,8 @@ impl Setup {
             None => self.config.world.resolution_m(),
         };
         Ok(match *planner {
-            PlannerConfig::Dirt { blossom, prune, store_mib } => Box::new(
-                Dirt::new(DirtParams { blossom, prune, store_bytes: store_mib << 20 }, exp)
+            PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => Box::new(
+                Dirt::new(DirtParams { blossom, prune, store_bytes: store_mib << 20, give_up_after }, exp)
                     .threads(threads.unwrap_or(0)),
             ),
             PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),

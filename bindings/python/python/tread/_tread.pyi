@@ -300,6 +300,7 @@ def plan(
     blossom: int | None = None,
     prune: bool | None = None,
     store_mib: int | None = None,
+    give_up_after: int | None = None,
     goal_bias: float | None = None,
     delta_bn: float | None = None,
     delta_s: float | None = None,
@@ -329,7 +330,8 @@ def plan(
     ``time`` nor ``iterations`` is given (both: whichever comes first). ``threads``: DIRT's
     propagation threads (default: every core; the tree is the same whatever the number).
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
-    highest f = g + cost + h is dropped).
+    highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
+    no edge after which a node gives up its dominance-informed region (default 3; 0: never).
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

@@ -169,13 +169,11 @@ def test_dead_ends_give_up_their_regions_unless_told_not_to():
     import numpy as np
 
     kw = dict(robot="first-order", world=CITY, expansion="random", iterations=3000, seed=2)
-    default, never = tread.plan(**kw), tread.plan(**kw, give_up_after=0)
-    assert default.config["planner"]["give_up_after"] == 3 and never.config["planner"]["give_up_after"] == 0
-    # random controls meet dead ends in a city within 3 000 iterations: the trees part
-    assert default.tree.states.shape != never.tree.states.shape or not np.array_equal(
-        default.tree.states, never.tree.states
-    )
-    assert tread.plan(**kw, give_up_after=3).tree.states.tobytes() == default.tree.states.tobytes()
+    default, never, soon = tread.plan(**kw), tread.plan(**kw, give_up_after=0), tread.plan(**kw, give_up_after=1)
+    assert default.config["planner"]["give_up_after"] == 8 and never.config["planner"]["give_up_after"] == 0
+    # a node that fails once gives up its region: random controls in a city fail often, the trees part
+    assert soon.tree.states.shape != never.tree.states.shape or not np.array_equal(soon.tree.states, never.tree.states)
+    assert tread.plan(**kw, give_up_after=8).tree.states.tobytes() == default.tree.states.tobytes()
 
 
 def test_a_store_of_waiting_edges_changes_the_run_only_once_it_is_full():

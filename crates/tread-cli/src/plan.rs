@@ -78,7 +78,7 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     store_mib: Option<usize>,
     /// DIRT: selections in a row that add no edge after which a node gives up its
-    /// dominance-informed region (0: never; default 3).
+    /// dominance-informed region (0: never; default 8).
     #[arg(long, allow_negative_numbers = true)]
     give_up_after: Option<u32>,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.

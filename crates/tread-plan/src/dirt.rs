@@ -41,10 +41,12 @@ impl DirtParams {
     /// edges; a larger store did not lower the cost of 20 s runs on a 1024² city).
     pub const DEFAULT_STORE_BYTES: usize = 4 << 20;
 
-    /// The default [`DirtParams::give_up_after`]: 3 failed selections (in the Segway's pillar
-    /// room the median cost fell from 1.34x to 1.26x the lower bound; 8 gave 1.23x there, but
-    /// was not measured on the city maps).
-    pub const DEFAULT_GIVE_UP_AFTER: u32 = 3;
+    /// The default [`DirtParams::give_up_after`]: 8 failed selections. Side by side on the
+    /// Segway (RLC, 10 s), the pillar room's median cost fell from 1.34x to 1.26x the lower bound
+    /// (3 failures: 1.23x), and the city maps were solved in 86 of 90 runs (3 failures: 84;
+    /// never: 85): the entrance of a narrow street fails often before an edge gets in, and
+    /// giving up sooner took those tries away.
+    pub const DEFAULT_GIVE_UP_AFTER: u32 = 8;
 
     fn default_store_bytes() -> usize {
         Self::DEFAULT_STORE_BYTES

@@ -460,8 +460,8 @@ fn a_dead_end_nearest_the_goal_gives_up_its_region_and_stops_starving_the_tree()
             (t.len(), dirt.expansion().asked_at_dead_end)
         };
         let (kept, asked_kept) = run(0);
-        let (given, asked_given) = run(3);
-        // (measured: asked 225-248 times keeping its region, 86-153 giving it up; the dead end
+        let (given, asked_given) = run(DirtParams::DEFAULT_GIVE_UP_AFTER);
+        // (measured: asked 225-248 times keeping its region, 90-159 giving it up; the dead end
         // is still chosen as the node nearest a sample)
         assert!(
             3 * asked_given <= 2 * asked_kept,
@@ -470,7 +470,7 @@ fn a_dead_end_nearest_the_goal_gives_up_its_region_and_stops_starving_the_tree()
         nodes_kept += kept;
         nodes_given += given;
     }
-    // (measured: 1 415 nodes against 779)
+    // (measured: 1 366 nodes against 779)
     assert!(
         10 * nodes_given >= 14 * nodes_kept,
         "5 seeds of 400 iterations grew {nodes_given} nodes, {nodes_kept} when the dead end kept its region"

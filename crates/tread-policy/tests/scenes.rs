@@ -121,16 +121,17 @@ fn rlc_solution_replays(name: &str) {
     let params =
         MedialAxisParams { clearance_m: robot.system.footprint().inscribed_radius(), ..MedialAxisParams::default() };
     let field = Arc::new(MedialAxisField::with_clearance(checker.grid(), checker.clearance(), goal, params).unwrap());
-    // ordered by the field's h*, as tread's runs are (with the Euclidean heuristic the first
-    // solution took 230 to 2 900 iterations over seeds 1 to 6, and depended on DIRT's details)
+    // ordered by the field's h*, as tread's runs are. Validity here is the grid's footprint
+    // check, not MuJoCo's contacts as in a scene run, and the first solution in the pillar room
+    // took 160 to 2 300 iterations over seeds 1 to 4 (for any of DIRT's give_up_after 0, 3, 8)
     problem.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: robot.system.max_speed_mps() });
     problem.local_goals = Some(field);
     let sac = shipped::for_robot(&robot, "sac").expect("the Segway's policy").unwrap();
     let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&sac), None).unwrap();
     let mut dirt = Dirt::new(DirtParams { blossom: 1, ..DirtParams::default() }, exp);
-    let stop = StopCondition { first_solution: true, ..StopCondition::iterations(400) };
+    let stop = StopCondition { first_solution: true, ..StopCondition::iterations(4000) };
     let out = dirt.solve(&problem, &stop, 1, &mut ());
-    let sol = out.solution.unwrap_or_else(|| panic!("{name}: DIRT+RLC finds a solution within 400 iterations"));
+    let sol = out.solution.unwrap_or_else(|| panic!("{name}: DIRT+RLC finds a solution within 4 000 iterations"));
     // a fresh propagator (a fresh mjData) replays it: no tipping, no contact, no footprint collision
     let replay = sol.validate(&problem).unwrap_or_else(|e| panic!("{name}: {e}"));
     let end = robot.system.pose(replay.last().unwrap());

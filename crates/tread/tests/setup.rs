@@ -52,8 +52,12 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
     assert_eq!(field, "world.size");
     assert!(msg.contains("200000") && msg.contains("16384"), "{msg}");
     cfg.world = city(96);
-    cfg.planner =
-        PlannerConfig::Dirt { blossom: 0, prune: false, store_mib: tread::config::DEFAULT_STORE_MIB, give_up_after: 3 };
+    cfg.planner = PlannerConfig::Dirt {
+        blossom: 0,
+        prune: false,
+        store_mib: tread::config::DEFAULT_STORE_MIB,
+        give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,
+    };
     let (field, msg) = config_error(cfg.clone());
     assert_eq!(field, "planner.blossom");
     assert!(msg.contains("is 0") && msg.contains("1..="), "{msg}");

@@ -331,7 +331,7 @@ def plan(
     propagation threads (default: every core; the tree is the same whatever the number).
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
-    no edge after which a node gives up its dominance-informed region (default 3; 0: never).
+    no edge after which a node gives up its dominance-informed region (default 8; 0: never).
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

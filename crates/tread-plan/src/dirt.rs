@@ -44,8 +44,8 @@ impl DirtParams {
     /// The default [`DirtParams::give_up_after`]: 8 failed selections. Side by side on the
     /// Segway (RLC, 10 s), the pillar room's median cost fell from 1.34x to 1.26x the lower bound
     /// (3 failures: 1.23x), and the city maps were solved in 86 of 90 runs (3 failures: 84;
-    /// never: 85), likely because the entrance of a narrow street fails often before an edge
-    /// gets in, and giving up sooner took those tries away.
+    /// never: 85). Giving up after 3 likely took its tries from the entrance of a narrow street,
+    /// which fails often before an edge gets in.
     pub const DEFAULT_GIVE_UP_AFTER: u32 = 8;
 
     fn default_store_bytes() -> usize {

@@ -81,6 +81,62 @@ fn without_wall_time(csv: &str) -> String {
     out
 }
 
+/// The commands of the README's ```` ```sh cluster ```` block, comment lines left out.
+fn readme_cluster_block() -> Vec<String> {
+    let text = std::fs::read_to_string(repo().join("README.md")).expect("the README");
+    let fence = "```sh cluster\n";
+    let start = text.find(fence).expect("the README has a ```sh cluster block") + fence.len();
+    let end = start + text[start..].find("```").expect("the block ends");
+    text[start..end].lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).map(String::from).collect()
+}
+
+/// Runs one command of the README as a user of the cluster would: `tread` on the PATH, the shared
+/// folder in `$SHARED`, `$USER` set.
+fn user_sh(cmd: &str, shared: &Path, conf: &Path) -> std::process::Output {
+    let bin_dir = tread_bin().parent().expect("target/<profile>").to_path_buf();
+    let path = format!("{}:{}", bin_dir.display(), std::env::var("PATH").unwrap_or_default());
+    let user = Command::new("id").arg("-un").output().expect("id runs");
+    Command::new("bash")
+        .args(["-eo", "pipefail", "-c", cmd])
+        .env("SHARED", shared)
+        .env("SLURM_CONF", conf)
+        .env("PATH", path)
+        .env("USER", String::from_utf8_lossy(&user.stdout).trim())
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("bash runs")
+}
+
+/// The README's cluster example, verbatim: submit, look at the queue, read the merged CSV.
+fn readme_example(base: &Path, conf: &Path) {
+    let cmds = readme_cluster_block();
+    assert_eq!(cmds.len(), 3, "submit, squeue, the merged CSV: {cmds:?}");
+    let shared = base.join("readme-shared");
+    std::fs::create_dir_all(&shared).unwrap();
+    let o = user_sh(&cmds[0], &shared, conf);
+    assert!(o.status.success(), "{}: {}{}", cmds[0], String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let o = user_sh(&cmds[1], &shared, conf);
+    assert!(o.status.success(), "{}: {}", cmds[1], String::from_utf8_lossy(&o.stderr));
+    let ids = std::fs::read_to_string(shared.join("city-fo/slurm/jobs")).expect("the job ids");
+    let ids: Vec<&str> = ids.split_whitespace().collect();
+    assert_eq!(ids.len(), 2, "{ids:?}");
+    let start = Instant::now();
+    loop {
+        match job_state(conf, ids[1]).as_str() {
+            "COMPLETED" => break,
+            "RUNNING" | "PENDING" | "UNKNOWN" if start.elapsed() < Duration::from_secs(900) => {
+                std::thread::sleep(Duration::from_millis(500))
+            }
+            s => panic!("README example's merge job {}: {s} after {:?}\n{}", ids[1], start.elapsed(), logs(base)),
+        }
+    }
+    let o = user_sh(&cmds[2], &shared, conf);
+    assert!(o.status.success(), "{}: {}", cmds[2], String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("median_first_solution_secs") && table.lines().count() > 2, "{table}");
+    assert!(shared.join("city-fo/plots.png").is_file(), "the merge drew the plots");
+}
+
 #[test]
 fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_run() {
     let base = std::env::temp_dir().join(format!("tread-slurm-{}", std::process::id()));
@@ -158,6 +214,7 @@ fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_ru
     for f in ["summary.csv", "summary_by_map.csv"] {
         assert_eq!(without_wall_time(&read(&remote, f)), without_wall_time(&read(&local, f)), "{f}");
     }
+    readme_example(&base, &conf);
     // the daemons go before their folder (their pid files are in it)
     drop(cluster);
     std::fs::remove_dir_all(&base).ok();

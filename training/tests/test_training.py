@@ -1,5 +1,7 @@
 """A short training run measurably beats a random policy (marked `training`: about a minute)."""
 
+import logging
+
 import pytest
 
 from tread_training.envs import TaskParams
@@ -11,10 +13,20 @@ from tread_training.train import train_rl
 
 
 @pytest.mark.training
-def test_quick_sac_beats_random(tmp_path):
+def test_quick_sac_beats_random(tmp_path, monkeypatch, caplog):
     spec = load_robot("first-order")
     task = TaskParams.default_for(spec)
-    run = train_rl("first-order", "sac", "quick", 0, tmp_path / "run")
+    monkeypatch.setenv("TREAD_PROGRESS_SECS", "2")
+    with caplog.at_level(logging.INFO, logger="tread_training"):
+        run = train_rl("first-order", "sac", "quick", 0, tmp_path / "run")
+    # not a terminal: plain progress lines, never more than 30 s apart, the last one at the end
+    lines = [r for r in caplog.records if r.getMessage().startswith("training sac on diff_drive_first_order:")]
+    assert len(lines) >= 3, [r.getMessage() for r in caplog.records]
+    gaps = [b.created - a.created for a, b in zip(lines, lines[1:])]
+    assert max(gaps) <= 30.0, gaps
+    assert all("steps/s" in r.getMessage() and "left" in r.getMessage() for r in lines)
+    assert "6000/6000 steps (100%)" in lines[-1].getMessage()
+    assert "success" in lines[-1].getMessage() and "cost_s" in lines[-1].getMessage()
     from stable_baselines3 import SAC
 
     from tread_training.envs import GoalReachEnv

@@ -53,9 +53,11 @@ class Score:
         return asdict(self)
 
 
-def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarray, goals: np.ndarray, dyn=None) -> np.ndarray:
+def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarray, goals: np.ndarray, dyn=None,
+            progress=None) -> np.ndarray:
     """Run a controller closed-loop, one decision per period, from each initial state (at the
-    origin, heading 0) toward its goal; the time (s) each reaches its goal, inf if it does not."""
+    origin, heading 0) toward its goal; the time (s) each reaches its goal, inf if it does not.
+    `progress` (a `Progress` over `task.episode_decisions`) is told each decision."""
     dyn = dyn or make_dynamics(spec)
     n = len(initial)
     states = initial.copy()
@@ -63,6 +65,8 @@ def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarr
     active = np.ones(n, dtype=bool)
     period = task.decision_steps * spec.step_secs
     for k in range(task.episode_decisions):
+        if progress is not None:
+            progress.update(k)
         idx = np.flatnonzero(active)
         if len(idx) == 0:
             break
@@ -148,13 +152,20 @@ def evaluate(
     goals: int = 100,
     seed: int = 2024,
     plans_max_steps: int | None = None,
+    report: str | None = None,
 ) -> Score:
     """The protocol: `trials` x `goals` goal-reaching episodes, with the two reference lines.
-    With `plans_max_steps`, `policy` is an SLC (features -> plans) run as the planner runs it."""
+    With `plans_max_steps`, `policy` is an SLC (features -> plans) run as the planner runs it.
+    With `report` (a label), the controller's rollout shows its progress (see `progress`)."""
     dyn = make_dynamics(spec)
     initial, g = protocol_goals(spec, task, trials, goals, seed, dyn)
     episode = task.episode_decisions * task.decision_steps * spec.step_secs
-    if plans_max_steps is None:
+    if plans_max_steps is None and report is not None:
+        from .progress import Progress
+
+        with Progress(f"{report} ({trials} x {goals} goals)", task.episode_decisions, "decisions") as progress:
+            times = rollout(spec, task, policy, initial, g, dyn, progress)
+    elif plans_max_steps is None:
         times = rollout(spec, task, policy, initial, g, dyn)
     else:
         from .slc import rollout_plans

@@ -75,7 +75,7 @@ def export_run(run: Path, out: Path, trials: int) -> Path:
     err = check_onnx_matches(actor, onnx_path, n_in)
     log.info("exported %s (ONNX Runtime vs torch: %.2e)", onnx_path, err)
     t = time.time()
-    score = evaluate(spec, task, as_policy(actor), trials=trials, goals=100)
+    score = evaluate(spec, task, as_policy(actor), trials=trials, goals=100, report=f"evaluating {algo}")
     rnd = evaluate(spec, task, random_policy(spec.control_dim), trials=min(trials, 3), goals=100)
     log.info("evaluated in %.0f s: success %.3f, cost %.2f s (baseline %.2f s)", time.time() - t, score.success_rate, score.mean_cost_s, score.baseline_cost_s)
     training = {

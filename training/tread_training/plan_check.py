@@ -105,7 +105,12 @@ def plan_with_card(
     budget = {"iterations": iterations} if iterations is not None else {"time": time}
     secs = None if iterations is not None else time
     check = PlanCheck(card=str(card_path), robot=robot.name, world=w.label, expansion=expansion, time_secs=secs, iterations=iterations)
-    for i in range(problems):
-        r = tread.plan(robot, w, expansion=expansion, seed=seed, problem=i, **budget, **{arg: card_path})
-        check.rows.append(ProblemRow(i, r.solved, r.cost_over_lower_bound, r.first_solution_secs, r.iterations))
+    from .progress import Progress
+
+    with Progress(f"planning with {card_path.name} on {w.label}", problems, "problems") as progress:
+        for i in range(problems):
+            r = tread.plan(robot, w, expansion=expansion, seed=seed, problem=i, **budget, **{arg: card_path})
+            check.rows.append(ProblemRow(i, r.solved, r.cost_over_lower_bound, r.first_solution_secs, r.iterations))
+            progress.update(i + 1)
+            progress.note(solved=f"{sum(row.solved for row in check.rows)}/{i + 1}")
     return check

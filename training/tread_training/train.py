@@ -24,6 +24,7 @@ from .envs import GoalReachEnv, TaskParams
 from .evaluate import evaluate
 from .features import RelativeGoalExtractor
 from .policies import actor_of, as_policy
+from .progress import Progress
 from .robots import RobotSpec, load_robot
 
 ALGORITHMS = ("sac", "td3", "dqn")
@@ -95,11 +96,13 @@ def make_model(algo: str, env: GoalReachEnv, cfg: Config, seed: int):
 
 
 class CurveCallback(BaseCallback):
-    """Scores the deterministic policy every `every` steps on fixed goals."""
+    """Scores the deterministic policy every `every` steps on fixed goals, and reports progress
+    (steps, steps/s, time left, the latest score) to `progress`."""
 
-    def __init__(self, spec: RobotSpec, task: TaskParams, algo: str, every: int, trials: int):
+    def __init__(self, spec: RobotSpec, task: TaskParams, algo: str, every: int, trials: int, progress: Progress | None = None):
         super().__init__()
         self.spec, self.task, self.algo, self.every, self.trials = spec, task, algo, every, trials
+        self.progress = progress
         self.rows: list[dict[str, float]] = []
         self.t0 = time.time()
         self.eval_secs = 0.0
@@ -110,6 +113,8 @@ class CurveCallback(BaseCallback):
         s = evaluate(self.spec, self.task, as_policy(actor), trials=self.trials, goals=100, seed=7)
         self.eval_secs += time.time() - t
         self.rows.append({"step": step, "wall_s": time.time() - self.t0 - self.eval_secs, **s.to_dict()})
+        if self.progress is not None:
+            self.progress.note(success=s.success_rate, cost_s=s.mean_cost_s)
 
     def _on_training_start(self) -> None:
         self.t0 = time.time()
@@ -118,6 +123,8 @@ class CurveCallback(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps % self.every == 0:
             self.score(self.num_timesteps)
+        if self.progress is not None:
+            self.progress.update(self.num_timesteps)
         return True
 
 
@@ -128,9 +135,10 @@ def train_rl(robot: str | Path, algo: str, config: str, seed: int, out: Path) ->
     spec = load_robot(robot)
     env = GoalReachEnv(spec, discrete=(algo == "dqn"))
     model = make_model(algo, env, cfg, seed)
-    cb = CurveCallback(spec, env.task, algo, cfg.eval_every, cfg.eval_trials)
     t = time.time()
-    model.learn(total_timesteps=cfg.steps, callback=cb)
+    with Progress(f"training {algo} on {spec.name}", cfg.steps, "steps") as progress:
+        cb = CurveCallback(spec, env.task, algo, cfg.eval_every, cfg.eval_trials, progress)
+        model.learn(total_timesteps=cfg.steps, callback=cb)
     wall = time.time() - t - cb.eval_secs
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")

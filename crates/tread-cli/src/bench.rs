@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use tread::experiment::{self, Experiment, SweepOptions};
 use tread::metrics::Report;
 
@@ -166,27 +165,32 @@ pub fn run(args: RunArgs) -> Result<()> {
         &format!("{} (with the command line's overrides)", args.experiment),
     )?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} runs [{elapsed} elapsed, ETA {eta}] {msg}")
-            .expect("valid template"),
-    );
+    let reporter = std::sync::Mutex::new(crate::progress::Reporter::new(
+        "sweep",
+        "runs",
+        0,
+        "{bar:30} {pos}/{len} runs [{elapsed} elapsed, ETA {eta}] {msg}",
+        false,
+    )?);
     let cancel = crate::interrupt_flag();
     let opts = SweepOptions { shard, jobs: args.jobs, threads_per_run: args.threads, cancel: Some(cancel.clone()) };
     opts.validate()?;
     let on_record = |r: &tread::metrics::RunRecord, done: usize, todo: usize| {
-        bar.set_length(todo as u64);
-        bar.set_position(done as u64);
-        bar.set_message(format!(
-            "{} p{} s{}: {}",
+        let message = format!(
+            "last: {} p{} s{}: {}",
             r.variant,
             r.problem,
             r.seed,
-            r.cost.map_or("-".into(), |c| format!("{c:.1}"))
-        ));
+            r.cost.map_or("no solution".into(), |c| format!("cost {c:.1}"))
+        );
+        if let Ok(mut rep) = reporter.lock() {
+            rep.set(done as u64, todo as u64, Some(message));
+        }
     };
     let result = experiment::run_sweep(&exp, &args.out, &opts, &on_record);
-    bar.finish_and_clear();
+    if let Ok(mut rep) = reporter.lock() {
+        rep.finish();
+    }
     let summary = result.context("the sweep stopped (finished runs are kept; run again to resume)")?;
     for f in &summary.failed {
         eprintln!("failed: {f}");

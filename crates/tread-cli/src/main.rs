@@ -20,6 +20,7 @@ macro_rules! out {
 
 mod bench;
 mod plan;
+mod progress;
 mod propagate;
 mod world;
 

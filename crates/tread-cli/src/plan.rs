@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use tread::plan::{EventLog, NodeId, Observer, Tree};
 use tread::{
     Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
@@ -135,7 +134,8 @@ pub struct Args {
 }
 
 struct Progress {
-    bar: ProgressBar,
+    bar: crate::progress::Reporter,
+    total: u64,
     /// For the recording, when there is one.
     events: Option<EventLog>,
 }
@@ -150,14 +150,14 @@ impl Observer for Progress {
         }
     }
     fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
-        self.bar.set_message(format!("best {cost:.1}"));
+        self.bar.set(iteration, self.total, Some(format!("best {cost:.1}")));
         if let Some(e) = &mut self.events {
             e.solution_improved(tree, node, cost, iteration);
         }
     }
     fn iteration_done(&mut self, iteration: u64, _nodes: usize) {
         if iteration.is_multiple_of(256) {
-            self.bar.set_position(iteration);
+            self.bar.set(iteration, self.total, None);
         }
     }
 }
@@ -297,15 +297,18 @@ pub(crate) fn run(args: Args) -> Result<()> {
         None => None,
     };
     let stop = setup.config().budget;
-    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(stop.iterations.unwrap_or(0)) };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {pos}/{len} iterations {per_sec} {msg} [{elapsed}]")
-            .expect("valid template"),
-    );
+    let total = stop.iterations.unwrap_or(0);
+    let bar = crate::progress::Reporter::new(
+        "planning",
+        "iterations",
+        total,
+        "{spinner} {pos}/{len} iterations {per_sec} {msg} [{elapsed}]",
+        args.json,
+    )?;
     let cancel = crate::interrupt_flag();
-    let mut obs = Progress { bar: bar.clone(), events: recorder.as_ref().map(|_| EventLog::default()) };
+    let mut obs = Progress { bar, total, events: recorder.as_ref().map(|_| EventLog::default()) };
     let out = setup.run_config(setup.config(), &mut obs, Some(cancel.clone()))?;
-    bar.finish_and_clear();
+    obs.bar.finish();
     if let (Some(mut r), Some(events)) = (recorder.take(), &obs.events) {
         r.log_run(&setup, &out, events)?;
         r.finish()?;

@@ -39,6 +39,12 @@
 //! ONNX Runtime, for the learned controllers, is loaded at run time from `TREAD_ORT_DYLIB`, the
 //! project's venv, or next to the executable (see [`policy::runtime`]).
 
+/// The README's Rust examples, compiled and run as doctests (`cargo test --doc -p tread`), so the
+/// text a newcomer copies is the code the suite runs.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeExamples;
+
 pub mod config;
 mod error;
 pub mod experiment;
@@ -55,7 +61,7 @@ pub use config::{
 };
 pub use error::Error;
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
-pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup, MAX_LOOKAHEAD_M};
+pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup, LARGE_FIELD_CELLS, MAX_LOOKAHEAD_M};
 pub use solution::{propagate, write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
 pub use views::SceneViews;
 

@@ -35,6 +35,10 @@ pub enum Field {
 /// Longest lookahead [`Field::pursuit_goal`] takes (m).
 pub const MAX_LOOKAHEAD_M: f64 = 1000.0;
 
+/// Maps of at least this many cells (512 x 512) log the computation of their local-goal field,
+/// which takes seconds there (see [`Setup::field`]).
+pub const LARGE_FIELD_CELLS: usize = 512 * 512;
+
 impl Field {
     /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
     pub fn frame(&self) -> &tread_world::GridFrame {
@@ -254,13 +258,27 @@ impl Setup {
         Ok(setup)
     }
 
-    /// The field toward this problem's goal, computed on first use.
+    /// The field toward this problem's goal, computed on first use. On maps of at least
+    /// [`LARGE_FIELD_CELLS`] cells it logs (`tracing`, info) a line before and one after, with
+    /// the time it took.
     ///
     /// # Errors
     /// The field's construction failing (e.g. a goal no cell can see).
     pub fn field(&self) -> Result<Field, Error> {
         let r = self.field.get_or_init(|| {
-            self.world.field(&self.robot, (self.problem.goal.x, self.problem.goal.y)).map_err(|e| e.to_string())
+            // a large map's field takes seconds: say so before, and how long after
+            let (w, h) = self.world.grid_size();
+            let large = w * h >= LARGE_FIELD_CELLS;
+            let t = Instant::now();
+            if large {
+                tracing::info!("computing the local-goal field of the {w} x {h} map");
+            }
+            let field =
+                self.world.field(&self.robot, (self.problem.goal.x, self.problem.goal.y)).map_err(|e| e.to_string());
+            if large {
+                tracing::info!("the local-goal field of the {w} x {h} map took {:.1} s", t.elapsed().as_secs_f64());
+            }
+            field
         });
         r.clone().map_err(|e| Error::config("world", e))
     }

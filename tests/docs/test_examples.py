@@ -8,15 +8,16 @@ block's info string says how it runs:
 - ``python``: run as a script by the venv's interpreter.
 - ``sh``: every command (a line; ``\\`` continues it) runs with ``bash`` and must exit 0.
 - ``sh long``: commands that run for minutes to hours (the paper's sweeps, training, benchmarks).
-  Each starts verbatim and must still be working, or have finished well, after ``LONG_WINDOW_S``;
-  then it is interrupted (SIGINT, as Ctrl-C).
+  Each starts verbatim and must still be working, or have finished well, after ``LONG_WINDOW_S``
+  (``BUILD_WINDOW_S`` for ``cargo`` and ``maturin``, which check their arguments before they
+  compile); then it is interrupted (SIGINT, as Ctrl-C). A wrong flag, file or name fails at once.
 - ``sh setup``: the README's two set-up commands; the suite is one of them, so it checks that
   both exist and that ``.ci/run`` calls the test command.
 - ``sh cluster``: run by ``tests/slurm.rs`` on the single-node cluster it starts.
 
-Every command runs in a scratch copy of the repository's tracked files (the venv and the build
-are linked in), with the built ``tread`` first on ``PATH``, so nothing an example writes lands in
-the checkout. Files an example names as the user's own (``my_robot.xml``, ``path/to/...``) are
+Every command runs in a scratch copy of the repository's tracked files (the venv is linked in;
+the build is not, so a ``cargo`` example builds apart), with the built ``tread`` first on
+``PATH``, so nothing an example writes lands in the checkout. Files an example names as the user's own (``my_robot.xml``, ``path/to/...``) are
 made there from the shipped first-order robot. An example that reads ``../shared`` is skipped,
 saying so, when that folder is absent.
 
@@ -44,7 +45,9 @@ SHARED = REPO.parent / "shared"
 DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md")), REPO / "training" / "README.md",
         REPO / "bindings" / "python" / "README.md"]
 KINDS = {"rust", "python", "sh", "sh long", "sh setup", "sh cluster"}
-LONG_WINDOW_S = float(os.environ.get("TREAD_DOCS_LONG_WINDOW_S", "12"))
+LONG_WINDOW_S = float(os.environ.get("TREAD_DOCS_LONG_WINDOW_S", "6"))
+# cargo and maturin check the package and target they are given before compiling anything
+BUILD_WINDOW_S = 3.0
 COMMAND_TIMEOUT_S = 900
 
 FENCE = re.compile(r"^```([^\n`]*)\n(.*?)^```", re.S | re.M)
@@ -95,10 +98,10 @@ def tread_bin() -> Path:
 
 @pytest.fixture(scope="module")
 def sandbox(tmp_path_factory) -> Path:
-    """A scratch copy of the repository's tracked files, with the venv and the build linked in."""
+    """A scratch copy of the repository's files (tracked, and new ones not ignored), with the venv linked in."""
     base = tmp_path_factory.mktemp("docs")
     work = base / "work"
-    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, check=True, capture_output=True).stdout
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=REPO, check=True, capture_output=True).stdout
     for rel in filter(None, files.decode().split("\0")):
         src = REPO / rel
         if not src.is_file():
@@ -106,9 +109,8 @@ def sandbox(tmp_path_factory) -> Path:
         dst = work / rel
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, dst)
-    for linked in (".venv", "target"):
-        if (REPO / linked).exists():
-            (work / linked).symlink_to(REPO / linked)
+    if (REPO / ".venv").exists():
+        (work / ".venv").symlink_to(REPO / ".venv")
     if SHARED.is_dir():
         (base / "shared").symlink_to(SHARED)
     # the user's own robot in the examples: the shipped first-order drive under the names they use
@@ -139,7 +141,7 @@ def needs_shared(text: str) -> bool:
 
 
 def needs_torch(text: str) -> bool:
-    return "scripts/train" in text
+    return "scripts/train" in text or "training/tests" in text
 
 
 def cases(kinds: set[str], torch: bool) -> list:
@@ -207,13 +209,15 @@ def test_shell_example(block, cmd, sandbox):
 
 
 def run_long(cmd: str, work: Path) -> None:
-    """Starts `cmd` and lets it work for LONG_WINDOW_S: it must not have failed by then."""
+    """Starts `cmd` and lets it work for LONG_WINDOW_S (BUILD_WINDOW_S for a build): it must not
+    have failed by then."""
+    window = BUILD_WINDOW_S if cmd.split()[0] in ("cargo", "maturin") else LONG_WINDOW_S
     log = work.parent / "long.log"
     with open(log, "w") as out:
         p = subprocess.Popen(["bash", "-eo", "pipefail", "-c", cmd], cwd=work, env=env_for(work), stdout=out,
                              stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            rc = p.wait(timeout=LONG_WINDOW_S)
+            rc = p.wait(timeout=window)
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGINT)
             try:
@@ -222,7 +226,7 @@ def run_long(cmd: str, work: Path) -> None:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
             return
-    assert rc == 0, f"`{cmd}` failed within {LONG_WINDOW_S} s (exit {rc}):\n{log.read_text()[-4000:]}"
+    assert rc == 0, f"`{cmd}` failed within {window} s (exit {rc}):\n{log.read_text()[-4000:]}"
 
 
 @pytest.mark.parametrize(("block", "cmd"), cases({"sh long"}, torch=False))

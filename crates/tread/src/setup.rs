@@ -267,7 +267,8 @@ impl Setup {
     pub fn field(&self) -> Result<Field, Error> {
         let r = self.field.get_or_init(|| {
             // a large map's field takes seconds: say so before, and how long after
-            let (w, h) = self.world.grid_size();
+            let grid = self.world.checker.grid();
+            let (w, h) = (grid.width, grid.height);
             let large = w * h >= LARGE_FIELD_CELLS;
             let t = Instant::now();
             if large {

@@ -704,3 +704,57 @@ fn a_failing_run_does_not_stop_the_sweep_and_is_tried_again_on_resume() {
     assert_eq!(records(&out), want);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `tread` with the progress interval set and the default log level (info), stderr a pipe.
+fn tread_with_progress(args: &[&str], every: &str) -> std::process::Output {
+    std::process::Command::new(tread_e2e::tread_bin())
+        .args(args)
+        .env_remove("RUST_LOG")
+        .env("TREAD_PROGRESS_SECS", every)
+        .output()
+        .expect("tread runs")
+}
+
+#[test]
+fn progress_goes_to_the_log_when_stderr_is_not_a_terminal() {
+    let dir = scratch("progress");
+    // a sweep: lines with runs done, the rate and the time left, and the last run
+    let o = tread_with_progress(
+        &[
+            "bench",
+            "run",
+            "city_first_order",
+            "--quick",
+            "--seeds",
+            "1",
+            "--jobs",
+            "1",
+            "--no-plots",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        "0.2",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("sweep: ")).collect();
+    assert!(lines.len() >= 2, "progress lines every 0.2 s over a sweep of 12 runs:\n{err}");
+    assert!(
+        lines.iter().all(|l| l.contains("/12 runs (") && l.contains("runs/s") && l.contains(" left; last: ")),
+        "{err}"
+    );
+    // a plan: iterations, the rate and the best cost so far
+    let o = tread_with_progress(&["plan", "--map", "city:1:96", "--iterations", "6000", "--seed", "2"], "0.05");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.lines().any(|l| l.contains("planning: ") && l.contains("/6000 iterations (") && l.contains("iterations/s")),
+        "{err}"
+    );
+    // no bar drawn into a pipe
+    assert!(!err.contains('\r'), "{err}");
+    // the interval is checked, and named
+    let o = tread_with_progress(&["plan", "--map", "city:1:96", "--iterations", "100"], "soon");
+    assert!(!o.status.success() && stderr(&o).contains("TREAD_PROGRESS_SECS: \"soon\""), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -114,7 +114,13 @@ fn readme_example(base: &Path, conf: &Path) {
     let shared = base.join("readme-shared");
     std::fs::create_dir_all(&shared).unwrap();
     let o = user_sh(&cmds[0], &shared, conf);
-    assert!(o.status.success(), "{}: {}{}", cmds[0], String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{}: {}{}",
+        cmds[0],
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = user_sh(&cmds[1], &shared, conf);
     assert!(o.status.success(), "{}: {}", cmds[1], String::from_utf8_lossy(&o.stderr));
     let ids = std::fs::read_to_string(shared.join("city-fo/slurm/jobs")).expect("the job ids");

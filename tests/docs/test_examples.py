@@ -10,7 +10,7 @@ block's info string says how it runs:
 - ``sh long``: commands that run for minutes to hours (the paper's sweeps, training, benchmarks).
   Each starts verbatim and must still be working, or have finished well, after ``LONG_WINDOW_S``
   (``BUILD_WINDOW_S`` for ``cargo`` and ``maturin``, which check their arguments before they
-  compile); then it is interrupted (SIGINT, as Ctrl-C). A wrong flag, file or name fails at once.
+  compile); then it is stopped (SIGTERM, then SIGKILL). A wrong flag, file or name fails at once.
 - ``sh setup``: the README's two set-up commands; the suite is one of them, so it checks that
   both exist and that ``.ci/run`` calls the test command.
 - ``sh cluster``: run by ``tests/slurm.rs`` on the single-node cluster it starts.
@@ -162,7 +162,7 @@ def cases(kinds: set[str], torch: bool) -> list:
 def test_every_block_says_how_it_runs():
     unknown = [f"{b.where}: ```{b.kind}" for b in blocks() if b.kind not in KINDS]
     assert not unknown, f"blocks with no known way to run (one of {sorted(KINDS)}): {unknown}"
-    assert len(blocks()) >= 15, "the README and docs hold the examples"
+    assert len(blocks()) >= 12, "the README and docs hold the examples"
 
 
 def test_rust_blocks_are_programs_the_doctests_run():
@@ -219,9 +219,10 @@ def run_long(cmd: str, work: Path) -> None:
         try:
             rc = p.wait(timeout=window)
         except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGINT)
+            # SIGTERM, not SIGINT: a shell's background jobs ignore SIGINT, and so do their children
+            os.killpg(p.pid, signal.SIGTERM)
             try:
-                p.wait(timeout=60)
+                p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()

@@ -43,7 +43,16 @@ def test_planning_releases_the_gil():
     assert ticks > 0.3 * elapsed / 0.002, f"{ticks} ticks in {elapsed:.2f} s"
 
 
-def test_ctrl_c_stops_the_plan_and_keeps_what_was_found():
+@pytest.fixture
+def sigint_raises():
+    """Python turns SIGINT into KeyboardInterrupt only if SIGINT was not ignored when it started
+    (a shell's background jobs start with it ignored): the handler a terminal gives, for the test."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_stops_the_plan_and_keeps_what_was_found(sigint_raises):
     def interrupt() -> None:
         # well after the set-up (~0.1 s here), so the signal lands in the planning loop
         time.sleep(2.0)

@@ -113,7 +113,15 @@ impl Reporter {
                 duration(left)
             )
         } else {
-            format!("{}: {} {}, {} {}/s, {} elapsed", self.what, self.done, self.unit, rate_text(rate), self.unit, duration(elapsed))
+            format!(
+                "{}: {} {}, {} {}/s, {} elapsed",
+                self.what,
+                self.done,
+                self.unit,
+                rate_text(rate),
+                self.unit,
+                duration(elapsed)
+            )
         };
         if !self.message.is_empty() {
             s += "; ";

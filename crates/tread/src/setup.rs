@@ -35,9 +35,10 @@ pub enum Field {
 /// Longest lookahead [`Field::pursuit_goal`] takes (m).
 pub const MAX_LOOKAHEAD_M: f64 = 1000.0;
 
-/// Maps of at least this many cells (512 x 512) log the computation of their local-goal field,
-/// which takes seconds there (see [`Setup::field`]).
-pub const LARGE_FIELD_CELLS: usize = 512 * 512;
+/// Maps of at least this many cells (1024 x 1024) log the computation of their local-goal
+/// field, which takes a second or more there (0.9 s for the medial-axis field of a 1024² street
+/// map in release; see [`Setup::field`]).
+pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 
 impl Field {
     /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
@@ -267,8 +268,8 @@ impl Setup {
     pub fn field(&self) -> Result<Field, Error> {
         let r = self.field.get_or_init(|| {
             // a large map's field takes seconds: say so before, and how long after
-            let grid = self.world.checker.grid();
-            let (w, h) = (grid.width, grid.height);
+            let frame = self.world.checker.grid().frame();
+            let (w, h) = (frame.width, frame.height);
             let large = w * h >= LARGE_FIELD_CELLS;
             let t = Instant::now();
             if large {

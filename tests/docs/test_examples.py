@@ -184,28 +184,22 @@ def test_setup_commands_exist():
     assert "scripts/test" in (REPO / ".ci" / "run").read_text(), ".ci/run calls the test command"
 
 
-def run_python(block_text: str, work: Path) -> None:
-    script = work.parent / "example.py"
-    script.write_text(block_text)
-    r = subprocess.run([sys.executable, str(script)], cwd=work, env=env_for(work), capture_output=True,
-                       text=True, timeout=COMMAND_TIMEOUT_S)
-    assert r.returncode == 0, f"exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+def run_to_the_end(argv: list[str], what: str, work: Path) -> None:
+    """Runs `argv` in the sandbox to its end: it must exit 0."""
+    r = subprocess.run(argv, cwd=work, env=env_for(work), capture_output=True, text=True, timeout=COMMAND_TIMEOUT_S)
+    assert r.returncode == 0, f"{what} exited {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
 
 
 @pytest.mark.parametrize(("block", "code"), cases({"python"}, torch=False))
 def test_python_example(block, code, sandbox):
-    run_python(code, sandbox)
-
-
-def run_sh(cmd: str, work: Path) -> None:
-    r = subprocess.run(["bash", "-eo", "pipefail", "-c", cmd], cwd=work, env=env_for(work), capture_output=True,
-                       text=True, timeout=COMMAND_TIMEOUT_S)
-    assert r.returncode == 0, f"`{cmd}` exited {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    script = sandbox.parent / "example.py"
+    script.write_text(code)
+    run_to_the_end([sys.executable, str(script)], f"the example of {block.where}", sandbox)
 
 
 @pytest.mark.parametrize(("block", "cmd"), cases({"sh"}, torch=False))
 def test_shell_example(block, cmd, sandbox):
-    run_sh(cmd, sandbox)
+    run_to_the_end(["bash", "-eo", "pipefail", "-c", cmd], f"`{cmd}`", sandbox)
 
 
 def run_long(cmd: str, work: Path) -> None:

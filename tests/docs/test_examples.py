@@ -15,11 +15,11 @@ block's info string says how it runs:
   both exist and that ``.ci/run`` calls the test command.
 - ``sh cluster``: run by ``tests/slurm.rs`` on the single-node cluster it starts.
 
-Every command runs in a scratch copy of the repository's tracked files (the venv is linked in;
-the build is not, so a ``cargo`` example builds apart), with the built ``tread`` first on
-``PATH``, so nothing an example writes lands in the checkout. Files an example names as the user's own (``my_robot.xml``, ``path/to/...``) are
-made there from the shipped first-order robot. An example that reads ``../shared`` is skipped,
-saying so, when that folder is absent.
+Every command runs in a scratch copy of the repository's files (the venv is linked in; the build
+is not, so a ``cargo`` example builds apart), with the built ``tread`` first on ``PATH``, so
+nothing an example writes lands in the checkout. Files an example names as the user's own
+(``my_robot.xml``, ``path/to/...``) are made there from the shipped first-order robot. An
+example that reads ``../shared`` is skipped, saying so, when that folder is absent.
 
 Phases: the commands that train (``scripts/train``) need torch, which CI removes after the
 training tests, so ``scripts/test`` runs them in its training phase (``-k needs_torch``) and the

@@ -81,6 +81,20 @@ fn without_wall_time(csv: &str) -> String {
     out
 }
 
+/// Waits (up to 15 min) until job `id` has completed; any other end fails with the cluster's logs.
+fn wait_until_completed(conf: &Path, id: &str, base: &Path, what: &str) {
+    let start = Instant::now();
+    loop {
+        match job_state(conf, id).as_str() {
+            "COMPLETED" => return,
+            "RUNNING" | "PENDING" | "UNKNOWN" if start.elapsed() < Duration::from_secs(900) => {
+                std::thread::sleep(Duration::from_millis(500))
+            }
+            s => panic!("{what} {id}: {s} after {:?}\n{}", start.elapsed(), logs(base)),
+        }
+    }
+}
+
 /// The commands of the README's ```` ```sh cluster ```` block, comment lines left out.
 fn readme_cluster_block() -> Vec<String> {
     let text = std::fs::read_to_string(repo().join("README.md")).expect("the README");
@@ -126,16 +140,7 @@ fn readme_example(base: &Path, conf: &Path) {
     let ids = std::fs::read_to_string(shared.join("city-fo/slurm/jobs")).expect("the job ids");
     let ids: Vec<&str> = ids.split_whitespace().collect();
     assert_eq!(ids.len(), 2, "{ids:?}");
-    let start = Instant::now();
-    loop {
-        match job_state(conf, ids[1]).as_str() {
-            "COMPLETED" => break,
-            "RUNNING" | "PENDING" | "UNKNOWN" if start.elapsed() < Duration::from_secs(900) => {
-                std::thread::sleep(Duration::from_millis(500))
-            }
-            s => panic!("README example's merge job {}: {s} after {:?}\n{}", ids[1], start.elapsed(), logs(base)),
-        }
-    }
+    wait_until_completed(conf, ids[1], base, "the README example's merge job");
     let o = user_sh(&cmds[2], &shared, conf);
     assert!(o.status.success(), "{}: {}", cmds[2], String::from_utf8_lossy(&o.stderr));
     let table = String::from_utf8_lossy(&o.stdout);
@@ -196,16 +201,7 @@ fn a_quick_sweep_on_a_single_node_slurm_cluster_merges_to_the_csvs_of_a_local_ru
     assert_eq!(ids.len(), 2, "{ids:?}");
     assert!(said.contains(&format!("array job {} (4 tasks), merge job {}", ids[0], ids[1])), "{said}");
 
-    let start = Instant::now();
-    loop {
-        match job_state(&conf, ids[1]).as_str() {
-            "COMPLETED" => break,
-            "RUNNING" | "PENDING" | "UNKNOWN" if start.elapsed() < Duration::from_secs(900) => {
-                std::thread::sleep(Duration::from_millis(500))
-            }
-            s => panic!("merge job {}: {s} after {:?}\n{}", ids[1], start.elapsed(), logs(&base)),
-        }
-    }
+    wait_until_completed(&conf, ids[1], &base, "merge job");
     assert_eq!(job_state(&conf, ids[0]), "COMPLETED", "every array task completed");
     // four shards, each with its share of the 12 runs, and the merged CSVs
     for k in 0..4 {

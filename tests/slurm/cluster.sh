@@ -55,7 +55,8 @@ if [ "$cmd" != "start" ]; then
   exit 2
 fi
 
-packages=(slurmctld slurmd slurm-client munge)
+# bsdextrautils: `column`, which the README's cluster example reads the merged CSV with
+packages=(slurmctld slurmd slurm-client munge bsdextrautils)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

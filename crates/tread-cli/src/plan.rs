@@ -135,7 +135,6 @@ pub struct Args {
 
 struct Progress {
     bar: crate::progress::Reporter,
-    total: u64,
     /// For the recording, when there is one.
     events: Option<EventLog>,
 }
@@ -150,14 +149,14 @@ impl Observer for Progress {
         }
     }
     fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
-        self.bar.set(iteration, self.total, Some(format!("best {cost:.1}")));
+        self.bar.advance(iteration, Some(format!("best {cost:.1}")));
         if let Some(e) = &mut self.events {
             e.solution_improved(tree, node, cost, iteration);
         }
     }
     fn iteration_done(&mut self, iteration: u64, _nodes: usize) {
         if iteration.is_multiple_of(256) {
-            self.bar.set(iteration, self.total, None);
+            self.bar.advance(iteration, None);
         }
     }
 }
@@ -297,16 +296,15 @@ pub(crate) fn run(args: Args) -> Result<()> {
         None => None,
     };
     let stop = setup.config().budget;
-    let total = stop.iterations.unwrap_or(0);
     let bar = crate::progress::Reporter::new(
         "planning",
         "iterations",
-        total,
+        stop.iterations.unwrap_or(0),
         "{spinner} {pos}/{len} iterations {per_sec} {msg} [{elapsed}]",
         args.json,
     )?;
     let cancel = crate::interrupt_flag();
-    let mut obs = Progress { bar, total, events: recorder.as_ref().map(|_| EventLog::default()) };
+    let mut obs = Progress { bar, events: recorder.as_ref().map(|_| EventLog::default()) };
     let out = setup.run_config(setup.config(), &mut obs, Some(cancel.clone()))?;
     obs.bar.finish();
     if let (Some(mut r), Some(events)) = (recorder.take(), &obs.events) {

@@ -94,6 +94,11 @@ impl Reporter {
         }
     }
 
+    /// Sets the count and, when given, the message; the total stays as it was.
+    pub fn advance(&mut self, done: u64, message: Option<String>) {
+        self.set(done, self.total, message);
+    }
+
     /// The plain line: count, total, rate, elapsed, time left (when the total is known), message.
     pub fn line(&self) -> String {
         let elapsed = self.start.elapsed().as_secs_f64();

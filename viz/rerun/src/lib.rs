@@ -18,10 +18,12 @@
 
 use std::path::Path;
 
-use rerun::{
-    Arrows2D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, FillMode, Image, LineStrips2D, LineStrips3D,
-    Points2D, RecordingStream, RecordingStreamBuilder, Transform3D, ViewCoordinates,
+use re_sdk::{RecordingStream, RecordingStreamBuilder};
+use re_sdk_types::archetypes::{
+    Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D,
+    Transform3D, ViewCoordinates,
 };
+use re_sdk_types::components::{Color, FillMode};
 use tread::{RunOutput, SceneViews, Setup};
 use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
 use tread_plan::{EventLog, GoalRegion, NodeId, Observer, Tree};
@@ -67,7 +69,7 @@ impl Recorder {
         let p = path.as_ref();
         // chunks cut by size and by our own flushes only, not by the SDK's 200 ms tick: the
         // same run gives the same chunks, so two recordings of it compare equal
-        let batching = rerun::log::ChunkBatcherConfig { flush_tick: std::time::Duration::MAX, ..Default::default() };
+        let batching = re_sdk::log::ChunkBatcherConfig { flush_tick: std::time::Duration::MAX, ..Default::default() };
         let rec = RecordingStreamBuilder::new("tread")
             .batcher_config(batching)
             .save(p)

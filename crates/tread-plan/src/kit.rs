@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2, Propagator, Trajectory};
 
 use crate::expansion::Proposal;
+use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
 use crate::nn::NearestNeighbours;
 use crate::problem::Problem;
 use crate::solution::Solution;
@@ -166,6 +167,13 @@ impl Start {
         let mut nn = NearestNeighbours::new();
         let root_stored_at = nn.insert([p0.x, p0.y], root.0);
         let mut run = Run::new();
+        if let Some(goal) = &problem.pose_goal {
+            run.finishing = Some(Finishing {
+                finisher: Finisher::new(problem, FinisherParams::default()),
+                problem: problem.clone(),
+                goal: goal.clone(),
+            });
+        }
         run.offer(&tree, root);
         Start {
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -178,6 +186,17 @@ impl Start {
             control_dim,
         }
     }
+}
+
+/// What a run with a goal pose finishes its region nodes with.
+#[derive(Debug)]
+pub struct Finishing {
+    /// The finisher.
+    pub finisher: Finisher,
+    /// The problem (for its system, validity and cost).
+    pub problem: Problem,
+    /// The pose.
+    pub goal: GoalPose,
 }
 
 /// Book-keeping shared by the planners: time, iterations, propagations, the best solution and
@@ -194,6 +213,11 @@ pub struct Run {
     pub best: Option<(f64, NodeId)>,
     /// A row at every improvement of the best cost.
     pub trace: Vec<TraceRow>,
+    /// With a goal pose: the finisher, and the finished tail of the best solution.
+    pub finishing: Option<Finishing>,
+    /// The best solution's finished tail (with a goal pose), replacing its path after
+    /// [`Finish::from`].
+    pub best_finish: Option<Finish>,
 }
 
 impl Default for Run {
@@ -205,7 +229,15 @@ impl Default for Run {
 impl Run {
     /// Book-keeping whose clock starts now.
     pub fn new() -> Self {
-        Run { start: Instant::now(), iterations: 0, propagations: 0, best: None, trace: Vec::new() }
+        Run {
+            start: Instant::now(),
+            iterations: 0,
+            propagations: 0,
+            best: None,
+            trace: Vec::new(),
+            finishing: None,
+            best_finish: None,
+        }
     }
 
     /// The best solution's cost (∞ before the first).
@@ -218,27 +250,39 @@ impl Run {
         stop.reached(self.iterations, self.start.elapsed(), self.best.is_some())
     }
 
-    /// Records a node in the goal; returns whether it improved the best.
+    /// Records a node in the goal; returns whether it improved the best. With a goal pose the
+    /// node is in the goal region, and the finisher must reach the pose from its path first.
     pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
         let n = tree.node(node);
-        if n.in_goal && n.g < self.best_cost() {
-            self.best = Some((n.g, node));
+        if !n.in_goal || n.g >= self.best_cost() {
+            return false;
+        }
+        let mut cost = n.g;
+        if let Some(f) = &mut self.finishing {
+            let Some(finish) = f.finisher.finish(&f.problem, &f.goal, tree, node) else { return false };
+            cost = tree.node(finish.from).g + finish.cost;
+            if cost >= self.best_cost() {
+                return false;
+            }
+            self.best_finish = Some(finish);
+        }
+        {
+            self.best = Some((cost, node));
             self.trace.push(TraceRow {
                 time_secs: self.start.elapsed().as_secs_f64(),
                 iteration: self.iterations,
-                best_cost: n.g,
+                best_cost: cost,
                 nodes: tree.len(),
             });
-            return true;
+            true
         }
-        false
     }
 
     /// Reports a new node to the observer and offers it as a solution.
     pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn Observer) {
         observer.node_added(tree, id, self.iterations);
         if self.offer(tree, id) {
-            observer.solution_improved(tree, id, tree.node(id).g, self.iterations);
+            observer.solution_improved(tree, id, self.best_cost(), self.iterations);
         }
     }
 
@@ -251,7 +295,11 @@ impl Run {
             best_cost: self.best_cost(),
             nodes: tree.len(),
         });
-        let solution = self.best.map(|(_, n)| Solution::from_tree(&tree, n, control_dim));
+        let solution = match (&self.best, &self.best_finish) {
+            (Some(_), Some(f)) => Some(Solution::finished(&tree, f, control_dim)),
+            (Some((_, n)), None) => Some(Solution::from_tree(&tree, *n, control_dim)),
+            (None, _) => None,
+        };
         Outcome {
             tree,
             solution,

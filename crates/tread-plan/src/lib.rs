@@ -35,6 +35,7 @@
 
 mod dirt;
 mod expansion;
+mod finish;
 pub mod kit;
 mod nn;
 mod observer;
@@ -48,6 +49,7 @@ mod workers;
 
 pub use dirt::{Dirt, DirtParams};
 pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion};
+pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use nn::NearestNeighbours;
 pub use observer::{EventLog, Observer};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};

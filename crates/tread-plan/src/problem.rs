@@ -78,6 +78,10 @@ pub struct Problem {
     pub workspace: [f64; 4],
     /// The informed local goals φ for learned expansions (none by default).
     pub local_goals: Option<Arc<dyn LocalGoals>>,
+    /// A goal pose to reach to a tolerance (none by default: the goal region is the goal). With
+    /// one, a node in the region counts as a solution only when the [`crate::Finisher`] drives
+    /// its path onto the pose.
+    pub pose_goal: Option<crate::GoalPose>,
 }
 
 impl std::fmt::Debug for Problem {
@@ -109,6 +113,7 @@ impl Problem {
             bound: h,
             workspace,
             local_goals: None,
+            pose_goal: None,
         }
     }
 

@@ -2,6 +2,7 @@
 
 use tread_core::{Plan, Trajectory};
 
+use crate::finish::Finish;
 use crate::problem::Problem;
 use crate::tree::{NodeId, Tree};
 
@@ -32,6 +33,14 @@ pub enum ValidationError {
     NotInGoal {
         /// Distance to the goal disk.
         distance_m: f64,
+    },
+    /// The replay ends farther from the goal pose than its tolerance.
+    #[error("replay ends {distance:.4} from the goal pose (tolerance {tolerance})")]
+    PoseNotReached {
+        /// Weighted distance ([`crate::GoalPose::distance`]).
+        distance: f64,
+        /// The tolerance.
+        tolerance: f64,
     },
     /// The replay's end state differs from the tree's.
     #[error("replay ends at a different state: number {index} is {replayed}, the tree has {stored}")]
@@ -64,6 +73,18 @@ impl Solution {
         Solution { nodes, plan, cost: tree.node(node).g, end_state: tree.state(node).to_vec() }
     }
 
+    /// The solution that follows the tree to `finish.from`, then the finisher's controls.
+    pub fn finished(tree: &Tree, finish: &Finish, control_dim: usize) -> Self {
+        let nodes = tree.path_to(finish.from);
+        let mut plan = Plan::new(control_dim);
+        for &n in &nodes[1..] {
+            tree.append_edge_plan(n, &mut plan);
+        }
+        plan.extend(&finish.plan);
+        let end_state = finish.traj.last().expect("a finished path has states").to_vec();
+        Solution { nodes, plan, cost: tree.node(finish.from).g + finish.cost, end_state }
+    }
+
     /// Replays the plan from the problem's start through a fresh propagator and checks the
     /// result against the tree: every state valid in the world, the end in the goal, the same
     /// end state (to 1e-9, relative) and the same cost (to 1e-9, relative). Returns the replayed
@@ -82,7 +103,14 @@ impl Solution {
         }
         let end = traj.last().expect("replay has a start state");
         let pose = sys.pose(end);
-        if !problem.goal.contains(&pose) {
+        if let Some(goal) = &problem.pose_goal {
+            if !goal.reached(sys, end) {
+                return Err(ValidationError::PoseNotReached {
+                    distance: goal.distance(sys, end),
+                    tolerance: goal.tolerance,
+                });
+            }
+        } else if !problem.goal.contains(&pose) {
             return Err(ValidationError::NotInGoal { distance_m: problem.goal.distance(&pose) });
         }
         for (i, (&r, &s)) in end.iter().zip(&self.end_state).enumerate() {

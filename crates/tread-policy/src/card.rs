@@ -176,6 +176,8 @@ fn kind_name(kind: RobotKind) -> &'static str {
     match kind {
         RobotKind::DiffDriveFirstOrder => "diff_drive_first_order",
         RobotKind::DiffDriveSecondOrder => "diff_drive_second_order",
+        RobotKind::Unicycle1 => "unicycle1",
+        RobotKind::Unicycle2 => "unicycle2",
         RobotKind::Mujoco => "mujoco",
     }
 }

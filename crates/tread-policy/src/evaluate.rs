@@ -30,7 +30,13 @@ fn initial_state(robot: &Robot, rng: &mut ChaCha8Rng, out: &mut Vec<f64>) -> Res
     out.resize(sys.state_dim(), 0.0);
     sys.rest_state(Pose2::new(0.0, 0.0, 0.0), out);
     match robot.kind {
-        RobotKind::DiffDriveFirstOrder => {}
+        RobotKind::DiffDriveFirstOrder | RobotKind::Unicycle1 => {}
+        RobotKind::Unicycle2 => {
+            // speeds within their state bounds (dynobench's starts are at rest; training is not)
+            let lim = sys.max_speed_mps();
+            out[3] = rng.random_range(-lim..lim);
+            out[4] = rng.random_range(-lim..lim);
+        }
         RobotKind::DiffDriveSecondOrder => {
             let lim = sys.max_speed_mps();
             out[3] = rng.random_range(-lim..lim);

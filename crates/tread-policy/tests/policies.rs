@@ -58,7 +58,8 @@ fn onnx_outputs_match_onnx_runtime_in_python() {
 
 #[test]
 fn policy_inputs_match_python() {
-    for (robot_name, _) in builtin::ROBOTS {
+    // the paper's three robots, which ship policies (dynobench's unicycles do not yet)
+    for (robot_name, _) in &builtin::ROBOTS[..3] {
         let fx = json(&repo().join(format!("tests/fixtures/features/{robot_name}.json")));
         let robot = builtin::robot(robot_name).expect("built in").expect("loads");
         let model = shipped::policy(robot_name, "sac").expect("shipped").expect("valid");

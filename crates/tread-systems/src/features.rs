@@ -37,8 +37,9 @@ impl Robot {
     /// writes them (a policy card's input layout lists them after `goal_x`, `goal_y`).
     pub fn velocity_feature_names(&self) -> Vec<String> {
         match self.kind {
-            RobotKind::DiffDriveFirstOrder => Vec::new(),
+            RobotKind::DiffDriveFirstOrder | RobotKind::Unicycle1 => Vec::new(),
             RobotKind::DiffDriveSecondOrder => vec!["v_left".to_owned(), "v_right".to_owned()],
+            RobotKind::Unicycle2 => vec!["v".to_owned(), "omega".to_owned()],
             RobotKind::Mujoco => {
                 let mut names: Vec<String> = ["v_forward", "v_lateral", "yaw_rate"].map(String::from).to_vec();
                 for i in 0..self.model.nu() {
@@ -129,8 +130,8 @@ impl VelocityFeatures {
     /// For a MuJoCo robot, a state MuJoCo cannot evaluate.
     pub fn write(&mut self, state: &[f64], out: &mut [f64]) -> Result<(), RobotError> {
         match self.kind {
-            RobotKind::DiffDriveFirstOrder => {}
-            RobotKind::DiffDriveSecondOrder => {
+            RobotKind::DiffDriveFirstOrder | RobotKind::Unicycle1 => {}
+            RobotKind::DiffDriveSecondOrder | RobotKind::Unicycle2 => {
                 out[0] = state[3];
                 out[1] = state[4];
             }

@@ -36,6 +36,7 @@ mod mujoco_system;
 mod robot;
 pub mod scene;
 mod solids;
+mod unicycle;
 
 pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 pub use error::RobotError;
@@ -46,6 +47,7 @@ pub use robot::{
 };
 pub use scene::{load_scene, load_scene_str, Scene};
 pub use solids::Solids;
+pub use unicycle::{Unicycle1, Unicycle2};
 
 /// The robot models shipped in the repository's `mjcf/` folder, embedded in the binary so tread
 /// runs without the repository at hand.
@@ -53,13 +55,20 @@ pub mod builtin {
     use crate::{load_robot_str, Robot, RobotError, Scene};
 
     /// `(name, MJCF text)` of every built-in robot.
-    pub const ROBOTS: [(&str, &str); 3] = [
+    /// The first three are the paper's; the unicycles are dynobench's models, named as its
+    /// problem files name them.
+    pub const ROBOTS: [(&str, &str); 7] = [
         ("first-order", include_str!("../../../mjcf/diff_drive_first_order.xml")),
         ("second-order", include_str!("../../../mjcf/diff_drive_second_order.xml")),
         ("segway", include_str!("../../../mjcf/segway_rmp440le.xml")),
+        ("unicycle1_v0", include_str!("../../../mjcf/unicycle1_v0.xml")),
+        ("unicycle1_v1", include_str!("../../../mjcf/unicycle1_v1.xml")),
+        ("unicycle1_v2", include_str!("../../../mjcf/unicycle1_v2.xml")),
+        ("unicycle2_v0", include_str!("../../../mjcf/unicycle2_v0.xml")),
     ];
 
-    /// Loads a built-in robot by name (`first-order`, `second-order`, `segway`).
+    /// Loads a built-in robot by name (`first-order`, `second-order`, `segway`, or one of
+    /// dynobench's `unicycle1_v0`, `unicycle1_v1`, `unicycle1_v2`, `unicycle2_v0`).
     pub fn robot(name: &str) -> Option<Result<Robot, RobotError>> {
         let (name, xml) = ROBOTS.iter().find(|(n, _)| *n == name)?;
         Some(load_robot_str(xml).map(|mut r| {

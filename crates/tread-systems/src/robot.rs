@@ -9,6 +9,7 @@ use tread_mujoco::{Data, GeomKind, Model, ObjectKind};
 use crate::diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 use crate::error::RobotError;
 use crate::mujoco_system::MujocoSystem;
+use crate::unicycle::{Unicycle1, Unicycle2};
 
 /// Which propagator a robot file asks for (`<custom><text name="tread:system">`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,6 +18,10 @@ pub enum RobotKind {
     DiffDriveFirstOrder,
     /// `diff_drive_second_order`: analytic, RK4.
     DiffDriveSecondOrder,
+    /// `unicycle1`: dynobench's first-order unicycle, explicit Euler.
+    Unicycle1,
+    /// `unicycle2`: dynobench's second-order unicycle, explicit Euler.
+    Unicycle2,
     /// `mujoco` (or no `tread:system` text): stepped by MuJoCo.
     Mujoco,
 }
@@ -41,6 +46,10 @@ pub struct Robot {
     pub hold_steps: (u32, u32),
     /// Goal tolerance in x, y (m) (`tread:goal_radius`, default 0.5).
     pub goal_radius_m: f64,
+    /// Weights of a goal pose's distance (`tread:goal_weights`, default 1 0.5): position (per m),
+    /// heading (per rad), then the state's numbers from index 3 on (dynobench's
+    /// `distance_weights`; the second-order unicycle weighs v and ω by 0.25).
+    pub goal_weights: Vec<f64>,
     /// Clearance (m) the robot keeps from obstacles on top of its footprint
     /// (`tread:safety_margin`, default 0: the footprint is the robot).
     pub safety_margin_m: f64,
@@ -93,13 +102,15 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
     let kind = match model.text("tread:system") {
         Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,
         Some("diff_drive_second_order") => RobotKind::DiffDriveSecondOrder,
+        Some("unicycle1") => RobotKind::Unicycle1,
+        Some("unicycle2") => RobotKind::Unicycle2,
         Some("mujoco") | None => RobotKind::Mujoco,
         Some(other) => {
             return Err(RobotError::model(
                 &origin,
                 format!(
                     "tread:system is {other:?}; expected diff_drive_first_order, \
-                     diff_drive_second_order or mujoco"
+                     diff_drive_second_order, unicycle1, unicycle2 or mujoco"
                 ),
             ))
         }
@@ -162,8 +173,46 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
             }
             Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
         }
+        RobotKind::Unicycle1 => {
+            let controls = two_controls(&model, "unicycle1", "(v, omega)")?;
+            Arc::new(Unicycle1::new(controls, dt, footprint(&model)?))
+        }
+        RobotKind::Unicycle2 => {
+            let controls = two_controls(&model, "unicycle2", "(a, omega_dot)")?;
+            let lim = model.numeric("tread:speed_bounds").map(<[f64]>::to_vec).unwrap_or_default();
+            let speeds = match lim.as_slice() {
+                [vlo, vhi, wlo, whi] if vlo < vhi && wlo < whi && *vhi > 0.0 => {
+                    Bounds::new(vec![*vlo, *wlo], vec![*vhi, *whi])
+                }
+                _ => {
+                    return Err(RobotError::model(
+                        &origin,
+                        format!(
+                            "tread:speed_bounds is {lim:?}; it must be four numbers v_lo < v_hi (v_hi > 0, m/s), \
+                             omega_lo < omega_hi (rad/s)"
+                        ),
+                    ))
+                }
+            };
+            Arc::new(Unicycle2::new(controls, speeds, dt, footprint(&model)?))
+        }
         RobotKind::Mujoco => Arc::new(MujocoSystem::new(model.clone())?),
     };
+    let goal_weights = numeric_or(&model, "tread:goal_weights", &[1.0, 0.5])?;
+    if goal_weights.len() < 2
+        || goal_weights.len() > system.state_dim().saturating_sub(1).max(2)
+        || goal_weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
+        || goal_weights[0] <= 0.0
+    {
+        return Err(RobotError::model(
+            &origin,
+            format!(
+                "tread:goal_weights is {goal_weights:?}; it must be finite weights >= 0: position (> 0), heading, \
+                 then at most one per state number from index 3 on ({} here)",
+                system.state_dim().saturating_sub(3)
+            ),
+        ));
+    }
     let v = system.max_speed_mps();
     if !(v.is_finite() && v > 0.0) {
         return Err(RobotError::model(
@@ -176,11 +225,23 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
         system,
         hold_steps,
         goal_radius_m,
+        goal_weights,
         safety_margin_m,
         origin,
         model,
         model_sha256: sha256_hex(bytes),
     })
+}
+
+fn two_controls(model: &Arc<Model>, what: &str, names: &str) -> Result<Bounds, RobotError> {
+    let controls = control_bounds(model)?;
+    if controls.dim() != 2 {
+        return Err(RobotError::model(
+            model.origin(),
+            format!("a {what} has 2 actuators {names}, this model has {}", controls.dim()),
+        ));
+    }
+    Ok(controls)
 }
 
 fn diff_drive_params(model: &Arc<Model>) -> Result<DiffDriveParams, RobotError> {

@@ -42,6 +42,16 @@ pub enum WorldError {
         /// Out of the map, or in collision.
         problem: String,
     },
+    /// A key of a structured file (a dynobench problem) holds a bad value.
+    #[error("{origin}: {key}: {message}")]
+    Key {
+        /// The file.
+        origin: String,
+        /// The key's path, e.g. `environment.obstacles[2].size`.
+        key: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// Something else about the inputs is inconsistent.
     #[error("{0}")]
     Invalid(String),

@@ -9,6 +9,7 @@
 //! - [`CollisionChecker`]: the robot footprint against a map, fast through a clearance field and
 //!   exact (parry2d) near obstacles, along the continuous motion of whole trajectories
 //!   (conservative advancement, no inflation);
+//! - [`dynobench`] problem files (box worlds, exact on the grid);
 //! - [`ProblemSet`]: seeded, saved start/goal pairs;
 //! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
 //! - [`lower_bound`]: the physical limit every planner result is compared against.
@@ -16,6 +17,7 @@
 pub mod citygen;
 mod collision;
 mod costmap;
+pub mod dynobench;
 mod edt;
 mod error;
 mod grid;

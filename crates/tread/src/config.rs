@@ -59,12 +59,26 @@ pub struct RunConfig {
     /// robot's `tread:safety_margin` (0 unless its MJCF sets one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety_margin_m: Option<f64>,
+    /// The goal pose's tolerance, in the robot's weighted distance (‖Δp‖ + w_θ·|Δθ| + …, m):
+    /// `None` is dynobench's 0.03 ([`DEFAULT_GOAL_TOLERANCE`]). Used when the goal is a pose (a
+    /// dynobench problem, or a given goal with a heading).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_tolerance: Option<f64>,
+    /// Plan to the paper's goal disc (the robot's `tread:goal_radius`, any heading) even where the
+    /// query's goal is a pose (to compare the two).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub disc_goal: bool,
     /// Propagation threads of DIRT's Blossom (`None`: every core). The tree is the same whatever
     /// the number; the analytic drives always propagate on one thread, being cheaper to propagate
     /// than to hand to another one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
 }
+
+/// dynobench's goal tolerance in its weighted distance.
+pub const DEFAULT_GOAL_TOLERANCE: f64 = 0.03;
+/// The largest goal tolerance a run may ask for.
+pub const MAX_GOAL_TOLERANCE: f64 = 100.0;
 
 /// The most propagation threads a run may ask for.
 pub const MAX_THREADS: usize = 256;
@@ -99,6 +113,8 @@ impl RunConfig {
             budget: Budget::default(),
             seed: 1,
             safety_margin_m: None,
+            goal_tolerance: None,
+            disc_goal: false,
             threads: None,
         }
     }
@@ -130,6 +146,14 @@ impl RunConfig {
         self.budget.validate()?;
         if let Some(t) = self.threads {
             check_threads(t)?;
+        }
+        if let Some(t) = self.goal_tolerance {
+            if !(t.is_finite() && t > 0.0 && t <= MAX_GOAL_TOLERANCE) {
+                return Err(Error::config(
+                    "goal_tolerance",
+                    format!("is {}; it must be in (0, {MAX_GOAL_TOLERANCE}]", num(t)),
+                ));
+            }
         }
         if let Some(m) = self.safety_margin_m {
             if !(m.is_finite() && (0.0..=tread_world::MAX_CLEARANCE_SETTING_M).contains(&m)) {
@@ -191,6 +215,14 @@ pub enum WorldSpec {
     Scene {
         /// Name or file.
         scene: String,
+    },
+    /// A dynobench problem file (`envs/<model>/<name>.yaml`): its box and sphere obstacles on a
+    /// grid on which the boxes are exact ([`tread_world::dynobench`]), `min`/`max` bounding the
+    /// robot's centre; its robot type selects the robot, and its start and goal are the query
+    /// ([`Query::Problem`]), the goal a pose reached to `goal_tolerance`.
+    Dynobench {
+        /// The problem file.
+        path: PathBuf,
     },
 }
 
@@ -284,7 +316,7 @@ impl WorldSpec {
             | WorldSpec::City { resolution_m, .. }
             | WorldSpec::CostMap { resolution_m, .. }
             | WorldSpec::Terrain { resolution_m, .. } => *resolution_m,
-            WorldSpec::Scene { .. } => 0.0,
+            WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } => 0.0,
         }
     }
 
@@ -301,6 +333,7 @@ impl WorldSpec {
             WorldSpec::CostMap { path, .. } => path.display().to_string(),
             WorldSpec::Terrain { seed, size, .. } => format!("terrain:{seed}:{size}"),
             WorldSpec::Scene { scene } => format!("scene:{scene}"),
+            WorldSpec::Dynobench { path } => path.display().to_string(),
         }
     }
 
@@ -319,6 +352,10 @@ impl WorldSpec {
             }
             WorldSpec::Scene { scene } if scene.is_empty() => Err(Error::config("world.scene", "is empty")),
             WorldSpec::Scene { .. } => Ok(()),
+            WorldSpec::Dynobench { path } if path.as_os_str().is_empty() => {
+                Err(Error::config("world.path", "is empty"))
+            }
+            WorldSpec::Dynobench { .. } => Ok(()),
         }
     }
 }
@@ -334,6 +371,11 @@ pub enum Query {
         start: [f64; 3],
         /// x (m), y (m).
         goal: [f64; 2],
+        /// The goal's heading (rad): the goal is then a pose, reached to the run's
+        /// `goal_tolerance` in the robot's weighted distance (`tread:goal_weights`). `None`: a
+        /// disc of any heading (the paper's goal).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        goal_heading: Option<f64>,
     },
     /// Problem `index` of the problem set generated on the world for the robot with `seed`
     /// (start and goal at least 0.4 × the world's longer side apart).
@@ -355,6 +397,8 @@ pub enum Query {
     },
     /// The scene's own start and goal (`tread:start`, `tread:goal`).
     Scene,
+    /// The dynobench problem's own start and goal state (its goal a pose).
+    Problem,
 }
 
 /// Most problems a generated set may hold (the index must be below this).
@@ -363,11 +407,11 @@ pub const MAX_GENERATED_PROBLEMS: usize = 10_000;
 impl Query {
     fn validate(&self) -> Result<(), Error> {
         match self {
-            Query::Given { start, goal } => {
+            Query::Given { start, goal, goal_heading } => {
                 if let Some(v) = start.iter().find(|v| !v.is_finite()) {
                     return Err(Error::config("start", format!("holds {v}; every number must be finite")));
                 }
-                if let Some(v) = goal.iter().find(|v| !v.is_finite()) {
+                if let Some(v) = goal.iter().chain(goal_heading).find(|v| !v.is_finite()) {
                     return Err(Error::config("goal", format!("holds {v}; every number must be finite")));
                 }
                 Ok(())

@@ -377,6 +377,8 @@ impl Experiment {
             budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
             seed: run.seed,
             safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
+            goal_tolerance: None,
+            disc_goal: false,
             threads: Some(1),
         })
     }

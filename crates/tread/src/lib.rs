@@ -28,6 +28,7 @@
 //!   [`ExpansionSpec`], [`Heuristic`], [`Budget`]; serde (JSON, TOML), validated.
 //! - [`Setup`] (OMPL's `SimpleSetup`): [`Setup::new`], [`Setup::run`], [`Setup::run_config`]
 //!   (with an observer and a cancel flag); [`run`] does both.
+//! - [`dynobench`]: dynobench's problems and solution files, and its feasibility check.
 //! - [`SolutionFile`]: the plan as data (`tread plan --out`), and its independent
 //!   [`SolutionFile::replay`].
 //! - [`experiment`]: experiment files, parallel resumable sweeps; [`metrics`]: the paper's
@@ -46,6 +47,7 @@
 pub struct ReadmeExamples;
 
 pub mod config;
+pub mod dynobench;
 mod error;
 pub mod experiment;
 mod load;

@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use tread_core::{AlwaysValid, Cost, DurationCost, Validity};
 use tread_systems::{builtin, Robot, Scene};
+use tread_world::dynobench::{DynobenchProblem, DynobenchWorld};
 use tread_world::{
     citygen, movingai, CollisionChecker, CostField, CostMap, CostMapCost, MedialAxisField, MedialAxisParams,
     OccupancyGrid,
@@ -90,6 +91,11 @@ pub fn load_grid(spec: &WorldSpec) -> Result<(OccupancyGrid, Option<Arc<CostMap>
         WorldSpec::Scene { .. } => {
             return Err(Error::config("world", "a scene's grid comes with its robot: load it with World::load"))
         }
+        WorldSpec::Dynobench { path } => {
+            // padded for the default robot's reach; World::load pads for the robot's own
+            let p = DynobenchProblem::load(path)?;
+            (p.world(DYNOBENCH_PAD_M)?.grid, None)
+        }
     })
 }
 
@@ -130,6 +136,44 @@ pub struct World {
     pub costmap: Option<Arc<CostMap>>,
     /// The MuJoCo scene, for scenes.
     pub scene: Option<Scene>,
+    /// The dynobench problem and its grid, for dynobench worlds.
+    pub dynobench: Option<Arc<Dynobench>>,
+}
+
+/// A dynobench problem loaded as a world.
+#[derive(Debug, Clone)]
+pub struct Dynobench {
+    /// The problem as its file says.
+    pub problem: DynobenchProblem,
+    /// Its grid and the shift into the grid's frame.
+    pub world: DynobenchWorld,
+}
+
+/// The padding (m) around a dynobench environment when no robot is known: dynobench's box's
+/// reach (half its 0.5 m × 0.25 m diagonal) and a margin.
+pub const DYNOBENCH_PAD_M: f64 = 0.35;
+
+/// The world's validity in a dynobench problem: the robot's centre inside `min`/`max` at every
+/// state (the centre moves on straight lines between Euler states, and the region is convex, so
+/// the states decide), and the footprint check along the motion.
+struct CentreBounded {
+    checker: Arc<CollisionChecker>,
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+impl Validity for CentreBounded {
+    fn first_invalid(&self, system: &dyn tread_core::System, trajectory: &tread_core::Trajectory) -> Option<usize> {
+        let outside = (0..trajectory.len()).find(|&i| {
+            let p = system.pose(trajectory.state(i));
+            !(self.min[0]..=self.max[0]).contains(&p.x) || !(self.min[1]..=self.max[1]).contains(&p.y)
+        });
+        let hit = self.checker.first_invalid(system, trajectory);
+        match (outside, hit) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
 }
 
 impl std::fmt::Debug for World {
@@ -172,6 +216,35 @@ impl World {
     /// errors.
     pub fn load(spec: &WorldSpec, robot: Option<&str>) -> Result<(Robot, World), Error> {
         spec.validate()?;
+        if let WorldSpec::Dynobench { path } = spec {
+            let problem = DynobenchProblem::load(path)?;
+            let robot = match robot {
+                Some(r) => load_robot(r)?,
+                None => match builtin::robot(&problem.robot_type) {
+                    Some(r) => r?,
+                    None => {
+                        return Err(Error::config(
+                            "robots[0].type",
+                            format!(
+                                "{}: is {:?}; tread knows dynobench's unicycle1_v0, unicycle1_v1, unicycle1_v2 and unicycle2_v0 (or give a robot)",
+                                problem.origin, problem.robot_type
+                            ),
+                        ))
+                    }
+                },
+            };
+            let pad = robot.system.footprint().bounding_radius() + 0.05;
+            let dw = problem.world(pad)?;
+            let checker = Arc::new(checker_for(dw.grid.clone(), &robot)?);
+            let world = World {
+                spec: spec.clone(),
+                checker,
+                costmap: None,
+                scene: None,
+                dynobench: Some(Arc::new(Dynobench { problem, world: dw })),
+            };
+            return Ok((robot, world));
+        }
         if let WorldSpec::Scene { scene } = spec {
             let (scene_robot, sc) = load_scene(scene)?;
             if let Some(r) = robot {
@@ -211,6 +284,7 @@ impl World {
                 checker: Arc::new(checker_for(grid, &scene_robot)?),
                 costmap: None,
                 scene: Some(sc),
+                dynobench: None,
             };
             return Ok((scene_robot, world));
         }
@@ -225,7 +299,18 @@ impl World {
     /// As [`World::load`].
     pub fn for_robot(spec: &WorldSpec, robot: &Robot) -> Result<World, Error> {
         let (grid, costmap) = load_grid(spec)?;
-        Ok(World { spec: spec.clone(), checker: Arc::new(checker_for(grid, robot)?), costmap, scene: None })
+        if matches!(spec, WorldSpec::Dynobench { .. }) {
+            let (_, w) = World::load(spec, None)?;
+            let checker = Arc::new(checker_for(w.checker.grid().clone(), robot)?);
+            return Ok(World { checker, ..w });
+        }
+        Ok(World {
+            spec: spec.clone(),
+            checker: Arc::new(checker_for(grid, robot)?),
+            costmap,
+            scene: None,
+            dynobench: None,
+        })
     }
 
     /// [`World::load`], then the run's safety margin in place of the robot's when `margin_m` is
@@ -269,7 +354,9 @@ impl World {
     /// conservatively by up to a cell's diagonal) does not overrule it. Elsewhere, and in a scene
     /// with a safety margin (which MuJoCo's contacts cannot keep), the grid's footprint check.
     pub fn validity(&self) -> Arc<dyn Validity> {
-        if self.scene.is_some() && self.checker.safety_margin_m() == 0.0 {
+        if let Some(d) = &self.dynobench {
+            Arc::new(CentreBounded { checker: self.checker.clone(), min: d.world.centre_min, max: d.world.centre_max })
+        } else if self.scene.is_some() && self.checker.safety_margin_m() == 0.0 {
             Arc::new(AlwaysValid)
         } else {
             self.checker.clone()

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use tread_core::{CostToGo, LocalGoals, Plan, Pose2, Trajectory};
 use tread_plan::{
-    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
+    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
     RandomExpansion, Rrt, Sst, SstParams,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
@@ -166,12 +166,49 @@ impl Setup {
         let fp = sys.footprint().clone();
         let checker = &world.checker;
         let [_, _, w, h] = world.workspace();
-        let query = config.query.clone().unwrap_or(match world.scene {
-            Some(_) => Query::Scene,
-            None => Query::Generated { index: 0, seed: 1 },
+        let query = config.query.clone().unwrap_or(match (&world.scene, &world.dynobench) {
+            (Some(_), _) => Query::Scene,
+            (_, Some(_)) => Query::Problem,
+            _ => Query::Generated { index: 0, seed: 1 },
         });
+        // a full start state (a dynobench problem's), and the goal state a pose goal aims at
+        let mut start_state: Option<Vec<f64>> = None;
+        let mut goal_state: Option<Vec<f64>> = None;
         let (start, goal_xy) = match &query {
-            Query::Given { start, goal } => (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1])),
+            Query::Given { start, goal, goal_heading } => {
+                if let Some(th) = goal_heading {
+                    let mut g = vec![0.0; sys.state_dim()];
+                    sys.rest_state(Pose2::new(goal[0], goal[1], *th), &mut g);
+                    goal_state = Some(g);
+                }
+                (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1]))
+            }
+            Query::Problem => {
+                let d = world.dynobench.as_ref().ok_or_else(|| {
+                    Error::config("query", "is the problem file's, but the world is not a dynobench problem")
+                })?;
+                let n = sys.state_dim();
+                for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
+                    if v.len() != n {
+                        return Err(Error::config(
+                            key,
+                            format!(
+                                "{}: has {} numbers; robot {} has a state of {n} ({})",
+                                d.problem.origin,
+                                v.len(),
+                                robot.model.model_name(),
+                                sys.state_names().join(", ")
+                            ),
+                        ));
+                    }
+                }
+                let s = d.world.to_world(&d.problem.start);
+                let g = d.world.to_world(&d.problem.goal);
+                let (ps, pg) = (sys.pose(&s), sys.pose(&g));
+                start_state = Some(s);
+                goal_state = Some(g);
+                (ps, (pg.x, pg.y))
+            }
             Query::Scene => {
                 let sc = world
                     .scene
@@ -215,6 +252,29 @@ impl Setup {
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
         probe_propagation(&robot, start)?;
         let mut problem = Problem::new(sys.clone(), world.validity(), start, goal, world.workspace());
+        if let Some(s) = start_state {
+            if let Some(i) = sys
+                .propagator()
+                .propagate(&s, &tread_core::Plan::new(sys.control_bounds().dim()), &mut Default::default())
+                .err()
+            {
+                return Err(Error::config("start", format!("the start state is not one the robot can be in: {i}")));
+            }
+            problem.start = s;
+        }
+        if let (Some(g), false) = (goal_state, config.disc_goal) {
+            let pg = sys.pose(&g);
+            check_pose(checker, "goal", &pg)?;
+            let w = &robot.goal_weights;
+            problem.pose_goal = Some(GoalPose {
+                x: pg.x,
+                y: pg.y,
+                theta: pg.theta,
+                heading_weight: w[1],
+                extra: w[2..].iter().enumerate().map(|(i, &wi)| (3 + i, g[3 + i], wi)).collect(),
+                tolerance: config.goal_tolerance.unwrap_or(crate::config::DEFAULT_GOAL_TOLERANCE),
+            });
+        }
         problem.cost = world.cost();
         let v_max = sys.max_speed_mps();
         let t_pre = Instant::now();
@@ -393,10 +453,8 @@ impl Setup {
         threads: Option<usize>,
     ) -> Result<Box<dyn Planner>, Error> {
         let exp = self.expansion(expansion)?;
-        let res = match &self.world.scene {
-            Some(sc) => sc.resolution_m,
-            None => self.config.world.resolution_m(),
-        };
+        // the grid's own (a scene's, a dynobench problem's exact one, or the configuration's)
+        let res = self.world.checker.grid().frame().resolution_m;
         Ok(match *planner {
             PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => Box::new(
                 Dirt::new(DirtParams { blossom, prune, store_bytes: store_mib << 20, give_up_after }, exp)

@@ -20,8 +20,8 @@ use std::path::Path;
 
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::archetypes::{
-    Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D,
-    Transform3D, ViewCoordinates,
+    Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D, Transform3D,
+    ViewCoordinates,
 };
 use re_sdk_types::components::{Color, FillMode};
 use tread::{RunOutput, SceneViews, Setup};

@@ -1,0 +1,324 @@
+//! Goals that are poses, and the propagation-only finisher that reaches them.
+//!
+//! A sampling planner stops in a region; a benchmark such as dynobench asks for the goal pose to
+//! 3 cm in its weighted distance. [`GoalPose`] is that goal: a pose (and, for a robot with speeds
+//! in its state, target speeds), each term weighted, and a tolerance. The tree still grows toward
+//! the problem's goal region (the disc around the goal's x, y), and every node that reaches the
+//! region is handed to the [`Finisher`]: it takes the controls of the last edges into that node
+//! (at least [`FinisherParams::min_steps`] steps, from an ancestor `A`) as its first guess and
+//! moves them, step by step, by **Levenberg–Marquardt** on the weighted end-state error, with
+//! the Jacobian by finite differences of forward propagation (so it needs no derivatives of the
+//! system, and works for a simulator as for the analytic models), inside the control bounds
+//! (each step projected onto them). Several horizons are tried (the guess's length, then longer
+//! and shorter), and a result counts only when the whole finished trajectory from `A` is valid
+//! by the problem's exact check and ends within the tolerance. The solution is then the tree's
+//! path to `A` followed by the finished controls.
+
+use tread_core::{wrap_angle, Plan, Propagator, System, Trajectory};
+
+use crate::problem::Problem;
+use crate::tree::{NodeId, Tree};
+
+/// The longest horizon the finisher optimises (steps).
+pub const MAX_FINISH_STEPS: usize = 400;
+
+/// A goal pose with its tolerance, in dynobench's weighted distance:
+/// `‖(x, y) − goal‖ + w_θ·|θ − θ_goal| + Σ w_i·|s_i − target_i|` (θ's difference wrapped).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GoalPose {
+    /// x (m).
+    pub x: f64,
+    /// y (m).
+    pub y: f64,
+    /// Heading (rad).
+    pub theta: f64,
+    /// Weight of the heading error (dynobench: 0.5 per radian).
+    pub heading_weight: f64,
+    /// Further state numbers: `(index in the state, target, weight)` (dynobench's second-order
+    /// unicycle: v and ω at 0, weight 0.25 each).
+    pub extra: Vec<(usize, f64, f64)>,
+    /// The largest distance that counts as reached (dynobench: 0.03).
+    pub tolerance: f64,
+}
+
+impl GoalPose {
+    /// The weighted distance of a state (its pose by `system`) from the goal.
+    pub fn distance(&self, system: &dyn System, state: &[f64]) -> f64 {
+        let p = system.pose(state);
+        let mut d = (p.x - self.x).hypot(p.y - self.y) + self.heading_weight * wrap_angle(p.theta - self.theta).abs();
+        for &(i, target, w) in &self.extra {
+            d += w * (state[i] - target).abs();
+        }
+        d
+    }
+
+    /// Whether a state is within the tolerance.
+    pub fn reached(&self, system: &dyn System, state: &[f64]) -> bool {
+        self.distance(system, state) <= self.tolerance
+    }
+
+    /// The residual vector Levenberg–Marquardt drives to zero (its terms are the distance's).
+    fn residual(&self, system: &dyn System, state: &[f64], out: &mut Vec<f64>) {
+        let p = system.pose(state);
+        out.clear();
+        out.extend([p.x - self.x, p.y - self.y, self.heading_weight * wrap_angle(p.theta - self.theta)]);
+        for &(i, target, w) in &self.extra {
+            out.push(w * (state[i] - target));
+        }
+    }
+}
+
+/// The finisher's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinisherParams {
+    /// The fewest steps it re-optimises before the region node (from an ancestor, or the root).
+    pub min_steps: usize,
+    /// Levenberg–Marquardt iterations per horizon.
+    pub iterations: usize,
+    /// Horizons tried, as offsets in steps from the guess's length, in order.
+    pub horizon_offsets: [i32; 5],
+}
+
+impl Default for FinisherParams {
+    fn default() -> Self {
+        FinisherParams { min_steps: 20, iterations: 30, horizon_offsets: [0, 5, 10, -3, 20] }
+    }
+}
+
+/// A finished path: the ancestor it leaves the tree at, and the controls from there.
+#[derive(Debug, Clone)]
+pub struct Finish {
+    /// The tree node the finished controls start from.
+    pub from: NodeId,
+    /// The controls, one segment per step.
+    pub plan: Plan,
+    /// The trajectory from `from`'s state.
+    pub traj: Trajectory,
+    /// Its cost (the problem's cost of `traj`).
+    pub cost: f64,
+}
+
+/// Levenberg–Marquardt over a path's last controls, by forward propagation only. Keep one per
+/// planner run: its buffers are reused.
+pub struct Finisher {
+    params: FinisherParams,
+    propagator: Box<dyn Propagator>,
+    controls: Vec<f64>,
+    trial: Vec<f64>,
+    jac: Vec<f64>,
+    r: Vec<f64>,
+    r_trial: Vec<f64>,
+    plan: Plan,
+    traj: Trajectory,
+    /// Attempts made (region nodes handed to it).
+    pub attempts: u64,
+    /// Attempts that gave a finished path.
+    pub successes: u64,
+}
+
+impl std::fmt::Debug for Finisher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Finisher").field("attempts", &self.attempts).field("successes", &self.successes).finish()
+    }
+}
+
+impl Finisher {
+    /// A finisher for `problem`'s system.
+    pub fn new(problem: &Problem, params: FinisherParams) -> Self {
+        Finisher {
+            params,
+            propagator: problem.system.propagator(),
+            controls: Vec::new(),
+            trial: Vec::new(),
+            jac: Vec::new(),
+            r: Vec::new(),
+            r_trial: Vec::new(),
+            plan: Plan::new(problem.system.control_bounds().dim()),
+            traj: Trajectory::default(),
+            attempts: 0,
+            successes: 0,
+        }
+    }
+
+    /// Tries to finish the path to `node` onto `goal`; returns the finished path when its
+    /// trajectory is valid and ends within the tolerance.
+    pub fn finish(&mut self, problem: &Problem, goal: &GoalPose, tree: &Tree, node: NodeId) -> Option<Finish> {
+        self.attempts += 1;
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        // walk back to an ancestor at least min_steps before the node
+        let path = tree.path_to(node);
+        let mut guess = Plan::new(m);
+        let mut from = node;
+        let mut k = path.len() - 1;
+        let mut steps = 0usize;
+        while k > 0 && steps < self.params.min_steps {
+            let mut edge = Plan::new(m);
+            tree.append_edge_plan(path[k], &mut edge);
+            steps += edge.total_steps() as usize;
+            edge.extend(&guess);
+            guess = edge;
+            k -= 1;
+            from = path[k];
+        }
+        let mut base = Vec::with_capacity(steps * m);
+        for seg in guess.segments() {
+            for _ in 0..seg.steps {
+                base.extend_from_slice(seg.control);
+            }
+        }
+        if base.is_empty() {
+            // the root is in the region: start from holding still (or the middle of the bounds)
+            let b = sys.control_bounds();
+            let mid: Vec<f64> = (0..m).map(|i| (0.0f64).clamp(b.lo()[i], b.hi()[i])).collect();
+            for _ in 0..self.params.min_steps {
+                base.extend_from_slice(&mid);
+            }
+        }
+        let start = tree.state(from).to_vec();
+        let t0 = base.len() / m;
+        let mut best: Option<Finish> = None;
+        for off in self.params.horizon_offsets {
+            let t = t0 as i64 + i64::from(off);
+            if t < 1 || t as usize > MAX_FINISH_STEPS {
+                continue;
+            }
+            let t = t as usize;
+            self.controls.clear();
+            for s in 0..t {
+                let src = s.min(t0 - 1);
+                self.controls.extend_from_slice(&base[src * m..(src + 1) * m]);
+            }
+            if let Some(f) = self.optimise(problem, goal, &start, t, from) {
+                if best.as_ref().is_none_or(|b| f.cost < b.cost) {
+                    best = Some(f);
+                }
+                // the guess's own length worked: longer horizons cost more
+                if off <= 0 {
+                    break;
+                }
+            }
+        }
+        if best.is_some() {
+            self.successes += 1;
+        }
+        best
+    }
+
+    fn propagate(&mut self, problem: &Problem, start: &[f64], controls: &[f64], steps: usize) -> bool {
+        let m = problem.system.control_bounds().dim();
+        self.plan.clear();
+        for s in 0..steps {
+            self.plan.push(&controls[s * m..(s + 1) * m], 1);
+        }
+        self.propagator.propagate(start, &self.plan, &mut self.traj).is_ok()
+    }
+
+    fn end_residual(&mut self, problem: &Problem, goal: &GoalPose, start: &[f64], trial: bool, steps: usize) -> bool {
+        let controls = if trial { std::mem::take(&mut self.trial) } else { std::mem::take(&mut self.controls) };
+        let ok = self.propagate(problem, start, &controls, steps);
+        if trial {
+            self.trial = controls;
+        } else {
+            self.controls = controls;
+        }
+        if !ok {
+            return false;
+        }
+        let end = self.traj.last().expect("the start is recorded");
+        let out = if trial { &mut self.r_trial } else { &mut self.r };
+        goal.residual(&*problem.system, end, out);
+        true
+    }
+
+    fn optimise(
+        &mut self,
+        problem: &Problem,
+        goal: &GoalPose,
+        start: &[f64],
+        steps: usize,
+        from: NodeId,
+    ) -> Option<Finish> {
+        let sys = &*problem.system;
+        let b = sys.control_bounds().clone();
+        let m = b.dim();
+        let n = steps * m;
+        if !self.end_residual(problem, goal, start, false, steps) {
+            return None;
+        }
+        let mut lambda = 1e-3;
+        let norm2 = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
+        for _ in 0..self.params.iterations {
+            let end = self.traj.last().expect("recorded").to_vec();
+            if goal.reached(sys, &end) {
+                break;
+            }
+            let nr = self.r.len();
+            // Jacobian of the residual by forward differences, one propagation per control
+            self.jac.clear();
+            self.jac.resize(nr * n, 0.0);
+            let r0 = self.r.clone();
+            for j in 0..n {
+                let (lo, hi) = (b.lo()[j % m], b.hi()[j % m]);
+                let h = 1e-6 * (hi - lo).max(1e-9);
+                self.trial.clone_from(&self.controls);
+                // step inward from a bound
+                let hj = if self.trial[j] + h <= hi { h } else { -h };
+                self.trial[j] += hj;
+                if !self.end_residual(problem, goal, start, true, steps) {
+                    continue;
+                }
+                for i in 0..nr {
+                    self.jac[i * n + j] = (self.r_trial[i] - r0[i]) / hj;
+                }
+            }
+            // (JᵀJ + λ diag) δ = −Jᵀr, solved in the residual's small space: δ = −Jᵀ (JJᵀ + λI)⁻¹ r
+            let mut improved = false;
+            for _ in 0..8 {
+                let jjt = nalgebra::DMatrix::from_fn(nr, nr, |a, c| {
+                    (0..n).map(|k| self.jac[a * n + k] * self.jac[c * n + k]).sum::<f64>()
+                        + if a == c { lambda } else { 0.0 }
+                });
+                let rhs = nalgebra::DVector::from_column_slice(&r0);
+                let Some(y) = jjt.cholesky().map(|c| c.solve(&rhs)) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                self.trial.clone_from(&self.controls);
+                for k in 0..n {
+                    let d: f64 = (0..nr).map(|a| self.jac[a * n + k] * y[a]).sum();
+                    let (lo, hi) = (b.lo()[k % m], b.hi()[k % m]);
+                    self.trial[k] = (self.trial[k] - d).clamp(lo, hi);
+                }
+                if self.end_residual(problem, goal, start, true, steps) && norm2(&self.r_trial) < norm2(&r0) {
+                    std::mem::swap(&mut self.controls, &mut self.trial);
+                    std::mem::swap(&mut self.r, &mut self.r_trial);
+                    lambda = (lambda * 0.3).max(1e-9);
+                    improved = true;
+                    break;
+                }
+                lambda *= 10.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        // the accepted controls' trajectory, checked
+        let controls = std::mem::take(&mut self.controls);
+        let ok = self.propagate(problem, start, &controls, steps);
+        self.controls = controls;
+        if !ok {
+            return None;
+        }
+        let end = self.traj.last().expect("recorded");
+        if !goal.reached(sys, end) || problem.validity.first_invalid(sys, &self.traj).is_some() {
+            return None;
+        }
+        let mut plan = Plan::new(m);
+        for s in 0..steps {
+            plan.push(&self.controls[s * m..(s + 1) * m], 1);
+        }
+        let cost = problem.cost.trajectory_cost(sys, &self.traj);
+        Some(Finish { from, plan, traj: self.traj.clone(), cost })
+    }
+}

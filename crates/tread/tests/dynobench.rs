@@ -1,0 +1,67 @@
+//! dynobench's problems, read as written and solved by its rules (`../shared/data/dynobench`).
+
+use std::path::{Path, PathBuf};
+
+use tread::dynobench::DynobenchSolution;
+use tread::world::dynobench::DynobenchProblem;
+use tread::{Budget, ExpansionKind, ExpansionSpec, RunConfig, WorldSpec};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/dynobench")
+}
+
+const PROBLEMS: [&str; 8] = [
+    "unicycle1_v0/bugtrap_0",
+    "unicycle1_v0/kink_0",
+    "unicycle1_v0/parallelpark_0",
+    "unicycle1_v1/kink_0",
+    "unicycle1_v2/wall_0",
+    "unicycle2_v0/bugtrap_0",
+    "unicycle2_v0/kink_0",
+    "unicycle2_v0/parallelpark_0",
+];
+
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn dynobenchs_reference_solutions_pass_treads_checker() {
+    for name in PROBLEMS {
+        let problem = DynobenchProblem::load(root().join(format!("envs/{name}.yaml"))).unwrap();
+        let robot = tread::systems::builtin::robot(&problem.robot_type).unwrap().unwrap();
+        let sol = DynobenchSolution::load(&root().join(format!("envs/{name}/idbastar_v0_solution_v0.yaml"))).unwrap();
+        let f = sol.check(&problem, &robot).unwrap();
+        assert!(f.feasible(), "{name}: {:?} ({f:?})", f.first_failure());
+        // the published cost is 0.1 s per action
+        let text = std::fs::read_to_string(root().join(format!("envs/{name}/idbastar_v0_solution_v0.yaml"))).unwrap();
+        let published: f64 = text.lines().find_map(|l| l.strip_prefix("cost: ")).unwrap().trim().parse().unwrap();
+        assert!((sol.cost(&robot) - published).abs() < 1e-9, "{name}: {} vs {published}", sol.cost(&robot));
+        // a state moved by 5 cm breaks the dynamics where it was moved
+        let mut bad = sol.clone();
+        let k = bad.states.len() / 2;
+        bad.states[k][0] += 0.05;
+        let f = bad.check(&problem, &robot).unwrap();
+        assert!(!f.feasible() && f.max_jump >= 0.04, "{name}: {f:?}");
+    }
+}
+
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn every_problem_is_solved_to_dynobenchs_rules() {
+    for name in PROBLEMS {
+        let path = root().join(format!("envs/{name}.yaml"));
+        let mut cfg = RunConfig::new("unused", WorldSpec::Dynobench { path: path.clone() });
+        cfg.robot = None;
+        cfg.expansion = ExpansionSpec::of(ExpansionKind::Random);
+        cfg.budget = Budget::iterations(20_000);
+        cfg.budget.first_solution = true;
+        let (setup, out) = tread::run(cfg).unwrap();
+        let sol = DynobenchSolution::from_run(&setup, &out).unwrap_or_else(|| panic!("{name}: no solution"));
+        let problem = DynobenchProblem::load(&path).unwrap();
+        let f = sol.check(&problem, setup.robot()).unwrap();
+        assert!(f.feasible(), "{name}: {:?} ({f:?})", f.first_failure());
+        // the written file reads back to the same trajectory and the same verdict
+        let yaml = sol.to_yaml(setup.robot(), &f).unwrap();
+        let back = DynobenchSolution::parse(&yaml, "written").unwrap();
+        assert_eq!(back, sol);
+        eprintln!("{name}: cost {:.1} s, goal distance {:.4}", sol.cost(setup.robot()), f.goal_distance);
+    }
+}

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
+use tread::dynobench::DynobenchSolution;
 use tread::plan::{EventLog, NodeId, Observer, Tree};
 use tread::{
     Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
@@ -24,6 +25,19 @@ pub struct Args {
     /// grid is derived from the scene's geoms, and the start and goal default to the scene's.
     #[arg(long, conflicts_with_all = ["costmap"])]
     scene: Option<String>,
+    /// A dynobench problem file (`envs/<model>/<name>.yaml`) instead of a map: its boxes and
+    /// spheres, `min`/`max` bounding the robot's centre, its robot type (the robot, unless
+    /// --robot gives one) and its start and goal pose (reached to --goal-tolerance).
+    #[arg(long, conflicts_with_all = ["scene", "costmap", "start", "problems"])]
+    problem: Option<PathBuf>,
+    /// The goal pose's tolerance in the robot's weighted distance (‖Δp‖ + 0.5·|Δθ| …) [default:
+    /// dynobench's 0.03]; for a dynobench problem or a --goal with a heading.
+    #[arg(long, allow_negative_numbers = true)]
+    goal_tolerance: Option<f64>,
+    /// Plan to the paper's goal disc (the robot's tread:goal_radius, any heading) even where the
+    /// goal is a pose.
+    #[arg(long)]
+    disc_goal: bool,
     /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
     #[arg(long)]
     costmap: Option<String>,
@@ -189,6 +203,7 @@ impl Args {
             return RunConfig::parse(&text).with_context(|| format!("--config {}", path.display()));
         }
         let world = match (&self.scene, &self.costmap) {
+            _ if self.problem.is_some() => WorldSpec::Dynobench { path: self.problem.clone().expect("checked") },
             (Some(sc), _) => WorldSpec::Scene { scene: sc.clone() },
             (None, Some(spec)) => match WorldSpec::parse(spec, self.resolution)? {
                 w @ (WorldSpec::CostMap { .. } | WorldSpec::Terrain { .. }) => w,
@@ -205,11 +220,14 @@ impl Args {
         let query = match (&self.start, &self.goal, &self.problems) {
             (Some(s), Some(g), _) => {
                 let s = parse(s, 3, "--start")?;
-                let g = parse(g, 2, "--goal")?;
-                Some(Query::Given { start: [s[0], s[1], s[2]], goal: [g[0], g[1]] })
+                let g = match parse(g, 3, "--goal") {
+                    Ok(g) => g,
+                    Err(_) => parse(g, 2, "--goal").context("--goal takes x,y (a disc) or x,y,theta (a pose)")?,
+                };
+                Some(Query::Given { start: [s[0], s[1], s[2]], goal: [g[0], g[1]], goal_heading: g.get(2).copied() })
             }
             (_, _, Some(path)) => Some(Query::File { path: path.clone(), index: self.index }),
-            _ if self.scene.is_some() && self.index == 0 => None,
+            _ if (self.scene.is_some() || self.problem.is_some()) && self.index == 0 => None,
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
         let mut planner = PlannerConfig::from_name(&self.planner)?;
@@ -260,6 +278,8 @@ impl Args {
             budget,
             seed: self.seed,
             safety_margin_m: self.safety_margin,
+            goal_tolerance: self.goal_tolerance,
+            disc_goal: self.disc_goal,
             threads: self.threads,
         })
     }
@@ -273,8 +293,14 @@ pub(crate) fn run(args: Args) -> Result<()> {
     }
     if let Some(out) = &args.out {
         let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
-        if ext != "json" && ext != "csv" {
-            bail!("--out {}: the solution is written as .json or .csv", out.display());
+        if ext == "yaml" && args.problem.is_none() {
+            bail!("--out {}: dynobench's .yaml solution format is for --problem runs", out.display());
+        }
+        if ext != "json" && ext != "csv" && ext != "yaml" {
+            bail!(
+                "--out {}: the solution is written as .json, .csv or (with --problem) dynobench's .yaml",
+                out.display()
+            );
         }
     }
     let setup = Setup::new(cfg)?;
@@ -349,13 +375,36 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .with_context(|| format!("writing {}", png.display()))?;
     }
     let file = out.solution_file(&setup);
+    let dyno = DynobenchSolution::from_run(&setup, &out);
+    let feasibility = match (&dyno, &setup.world().dynobench) {
+        (Some(sol), Some(d)) => Some(sol.check(&d.problem, setup.robot())?),
+        _ => None,
+    };
     if let (Some(path), Some(f)) = (&args.out, &file) {
         match path.extension().and_then(|e| e.to_str()) {
             Some("csv") => f.write_states_csv(path)?,
+            Some("yaml") => {
+                let (sol, feas) = (dyno.as_ref().expect("a dynobench run"), feasibility.as_ref().expect("checked"));
+                tread::write_atomically(path, sol.to_yaml(setup.robot(), feas)?.as_bytes())?;
+            }
             _ => f.write_json(path)?,
         }
     }
-    report(&args, &setup, &out, file.as_ref());
+    if let Some(f) = &feasibility {
+        if !args.json {
+            outln!(
+                "dynobench    {}: start {:.4}, goal {:.4}, jump {:.2e}, collision {:.4}, bounds {:.2e} / {:.2e}",
+                if f.feasible() { "feasible" } else { "NOT feasible" },
+                f.start_distance,
+                f.goal_distance,
+                f.max_jump,
+                f.max_collision,
+                f.x_bound_distance,
+                f.u_bound_distance
+            );
+        }
+    }
+    report(&args, &setup, &out, file.as_ref(), feasibility.as_ref());
     if out.solution.is_none() && !args.json {
         eprintln!("no solution within the budget");
     }
@@ -366,7 +415,13 @@ pub(crate) fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::SolutionFile>) {
+fn report(
+    args: &Args,
+    setup: &Setup,
+    out: &RunOutput,
+    file: Option<&tread::SolutionFile>,
+    feasibility: Option<&tread::world::dynobench::Feasibility>,
+) {
     let o = &out.outcome;
     let first = o.first_solution();
     let cost = out.solution.as_ref().map(|s| s.cost);
@@ -385,8 +440,10 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
             "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
+            "finisher_attempts": o.finishes.0, "finisher_successes": o.finishes.1,
             "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
             "trace": o.trace, "solution": file, "config": cfg,
+            "dynobench": feasibility.map(|f| serde_json::json!({"feasible": f.feasible(), "figures": f})),
         });
         outln!("{v}");
         return;
@@ -413,6 +470,9 @@ fn report(args: &Args, setup: &Setup, out: &RunOutput, file: Option<&tread::Solu
         None => outln!("solved       no (lower bound {lower:.2})"),
     }
     outln!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
+    if o.finishes.0 > 0 {
+        outln!("finisher     reached the goal pose from {} of {} region nodes", o.finishes.1, o.finishes.0);
+    }
     outln!(
         "time         {:.3} s planning ({ips:.0} iterations/s), {:.3} s preprocessing",
         o.elapsed_secs,

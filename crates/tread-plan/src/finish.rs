@@ -81,7 +81,7 @@ pub struct FinisherParams {
 
 impl Default for FinisherParams {
     fn default() -> Self {
-        FinisherParams { min_steps: 20, iterations: 30, horizon_offsets: [0, 5, 10, -3, 20] }
+        FinisherParams { min_steps: 30, iterations: 40, horizon_offsets: [0, 10, 20, -5, 40] }
     }
 }
 
@@ -178,24 +178,39 @@ impl Finisher {
         let start = tree.state(from).to_vec();
         let t0 = base.len() / m;
         let mut best: Option<Finish> = None;
-        for off in self.params.horizon_offsets {
+        // a longer horizon is padded by holding the last control, or the control nearest zero
+        // (holding still, or the slowest a robot that cannot stop may go)
+        let b = sys.control_bounds();
+        let still: Vec<f64> = (0..m).map(|i| 0.0f64.clamp(b.lo()[i], b.hi()[i])).collect();
+        'horizons: for off in self.params.horizon_offsets {
             let t = t0 as i64 + i64::from(off);
             if t < 1 || t as usize > MAX_FINISH_STEPS {
                 continue;
             }
             let t = t as usize;
-            self.controls.clear();
-            for s in 0..t {
-                let src = s.min(t0 - 1);
-                self.controls.extend_from_slice(&base[src * m..(src + 1) * m]);
-            }
-            if let Some(f) = self.optimise(problem, goal, &start, t, from) {
-                if best.as_ref().is_none_or(|b| f.cost < b.cost) {
-                    best = Some(f);
+            for pad_still in [false, true] {
+                if pad_still && t <= t0 {
+                    continue;
                 }
-                // the guess's own length worked: longer horizons cost more
-                if off <= 0 {
-                    break;
+                self.controls.clear();
+                for s in 0..t {
+                    if s < t0 {
+                        self.controls.extend_from_slice(&base[s * m..(s + 1) * m]);
+                    } else if pad_still {
+                        self.controls.extend_from_slice(&still);
+                    } else {
+                        self.controls.extend_from_slice(&base[(t0 - 1) * m..t0 * m]);
+                    }
+                }
+                if let Some(f) = self.optimise(problem, goal, &start, t, from) {
+                    if best.as_ref().is_none_or(|b| f.cost < b.cost) {
+                        best = Some(f);
+                    }
+                    // the guess's own length worked: longer horizons cost more
+                    if off <= 0 {
+                        break 'horizons;
+                    }
+                    continue 'horizons;
                 }
             }
         }
@@ -250,7 +265,9 @@ impl Finisher {
         let norm2 = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
         for _ in 0..self.params.iterations {
             let end = self.traj.last().expect("recorded").to_vec();
-            if goal.reached(sys, &end) {
+            // aim below the tolerance, so that rounding elsewhere (a checker's own arithmetic)
+            // cannot tip the result over it
+            if goal.distance(sys, &end) <= 0.5 * goal.tolerance {
                 break;
             }
             let nr = self.r.len();

@@ -86,7 +86,9 @@ pub fn build_candidate(
     }
     let sys = &*problem.system;
     let mut cut = None;
-    for i in 1..c.traj.len() {
+    // with a goal pose the region is where finishing is tried, not a goal: edges are not cut
+    // there, and its nodes stay open for expansion (see `Run::offer`)
+    for i in (1..c.traj.len()).filter(|_| problem.pose_goal.is_none()) {
         if problem.goal.contains(&sys.pose(c.traj.state(i))) {
             cut = Some(i);
             break;
@@ -162,7 +164,7 @@ impl Start {
             p0,
             problem.heuristic.cost_to_go(&p0),
             problem.bound.cost_to_go_from(sys, &problem.start, &p0),
-            problem.goal.contains(&p0),
+            problem.pose_goal.is_none() && problem.goal.contains(&p0),
         );
         let mut nn = NearestNeighbours::new();
         let root_stored_at = nn.insert([p0.x, p0.y], root.0);
@@ -254,7 +256,11 @@ impl Run {
     /// node is in the goal region, and the finisher must reach the pose from its path first.
     pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
         let n = tree.node(node);
-        if !n.in_goal || n.g >= self.best_cost() {
+        let in_region = match &self.finishing {
+            Some(f) => f.problem.goal.contains(&n.pose),
+            None => n.in_goal,
+        };
+        if !in_region || n.g >= self.best_cost() {
             return false;
         }
         let mut cost = n.g;
@@ -307,6 +313,7 @@ impl Run {
             iterations: self.iterations,
             elapsed_secs: elapsed,
             propagations: self.propagations,
+            finishes: self.finishing.as_ref().map_or((0, 0), |f| (f.finisher.attempts, f.finisher.successes)),
         }
     }
 }

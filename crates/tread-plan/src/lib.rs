@@ -97,6 +97,8 @@ pub struct Outcome {
     pub elapsed_secs: f64,
     /// Propagations made (edges tried).
     pub propagations: u64,
+    /// With a goal pose: region nodes handed to the finisher, and how many it finished.
+    pub finishes: (u64, u64),
 }
 
 impl Outcome {

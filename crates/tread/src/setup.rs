@@ -202,6 +202,20 @@ impl Setup {
                         ));
                     }
                 }
+                // the footprint against the file's own shapes, in the file's coordinates
+                let fp_v = sys.footprint().vertices();
+                for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
+                    let depth = d.problem.penetration(fp_v, v[0], v[1], v[2]);
+                    if depth > 0.0 {
+                        return Err(Error::config(
+                            key,
+                            format!(
+                                "{}: the robot's footprint at ({}, {}, {}) overlaps an obstacle by {depth:.3} m",
+                                d.problem.origin, v[0], v[1], v[2]
+                            ),
+                        ));
+                    }
+                }
                 let s = d.world.to_world(&d.problem.start);
                 let g = d.world.to_world(&d.problem.goal);
                 let (ps, pg) = (sys.pose(&s), sys.pose(&g));

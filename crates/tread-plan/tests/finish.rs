@@ -1,0 +1,110 @@
+//! Goal poses reached by the finisher: every planner, both unicycles, with the end measured
+//! independently of the planner, bounds kept, and the same seed giving the same solution.
+
+use std::sync::Arc;
+
+use tread_core::{wrap_angle, Pose2, Trajectory, Validity};
+use tread_plan::{
+    Dirt, DirtParams, GoalPose, GoalRegion, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams, StopCondition,
+};
+use tread_systems::{builtin, Robot};
+use tread_world::{CollisionChecker, OccupancyGrid};
+
+fn robot(name: &str) -> Robot {
+    builtin::robot(name).unwrap().unwrap()
+}
+
+/// A 6 m x 4 m field with a 0.5 m x 2 m wall in its middle (0.05 m cells).
+fn problem(r: &Robot, goal_theta: f64) -> Problem {
+    let mut g = OccupancyGrid::free(120, 80, 0.05);
+    for iy in 0..40 {
+        for ix in 55..65 {
+            g.set_blocked(ix, iy, true);
+        }
+    }
+    let validity: Arc<dyn Validity> = Arc::new(CollisionChecker::new(g, r.system.footprint()));
+    let mut p = Problem::new(
+        r.system.clone(),
+        validity,
+        Pose2::new(1.0, 1.0, 0.0),
+        GoalRegion::new(5.0, 1.0, r.goal_radius_m),
+        [0.0, 0.0, 6.0, 4.0],
+    );
+    let w = &r.goal_weights;
+    p.pose_goal = Some(GoalPose {
+        x: 5.0,
+        y: 1.0,
+        theta: goal_theta,
+        heading_weight: w[1],
+        extra: w[2..].iter().enumerate().map(|(i, &wi)| (3 + i, 0.0, wi)).collect(),
+        tolerance: 0.03,
+    });
+    p
+}
+
+/// dynobench's distance, written out again: ‖Δp‖ + w_θ |Δθ| + Σ w_i |Δs_i|.
+fn distance(r: &Robot, s: &[f64], goal: [f64; 3]) -> f64 {
+    let w = &r.goal_weights;
+    let mut d = (s[0] - goal[0]).hypot(s[1] - goal[1]) + w[1] * wrap_angle(s[2] - goal[2]).abs();
+    for (i, wi) in w[2..].iter().enumerate() {
+        d += wi * s[3 + i].abs();
+    }
+    d
+}
+
+#[test]
+fn every_planner_reaches_the_goal_pose_to_3_cm_for_both_unicycles() {
+    for name in ["unicycle1_v0", "unicycle2_v0"] {
+        let r = robot(name);
+        let theta = std::f64::consts::FRAC_PI_2;
+        let p = problem(&r, theta);
+        let planners: Vec<Box<dyn Planner>> = vec![
+            Box::new(Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps))),
+            Box::new(Rrt::new(RandomExpansion::new(r.hold_steps), 0.05)),
+            Box::new(Sst::new(SstParams { delta_bn: 0.2, delta_s: 0.1 }, RandomExpansion::new(r.hold_steps))),
+        ];
+        for mut planner in planners {
+            let what = format!("{name} {}", planner.name());
+            let out = planner.solve(&p, &StopCondition::iterations(30_000).or_first_solution(), 1, &mut ());
+            let s = out.solution.as_ref().unwrap_or_else(|| {
+                panic!("{what}: no solution in {} iterations (finisher {:?})", out.iterations, out.finishes)
+            });
+            let replay: Trajectory = s.validate(&p).unwrap_or_else(|e| panic!("{what}: {e}"));
+            let end = replay.last().unwrap();
+            let d = distance(&r, end, [5.0, 1.0, theta]);
+            assert!(d <= 0.03, "{what}: ends {d} from the goal pose");
+            // a finished tail is one segment per step, inside the control bounds
+            let b = r.system.control_bounds();
+            assert!(s.plan.segments().all(|seg| b.contains(seg.control)), "{what}");
+            assert!(out.finishes.1 >= 1 && out.finishes.0 >= out.finishes.1, "{what}: {:?}", out.finishes);
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_finished_solution() {
+    let r = robot("unicycle1_v0");
+    let p = problem(&r, 0.0);
+    let run = || {
+        let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+        let out = d.solve(&p, &StopCondition::iterations(3_000), 7, &mut ());
+        let s = out.solution.expect("solved");
+        let controls: Vec<u64> = s.plan.segments().flat_map(|g| g.control.iter().map(|v| v.to_bits())).collect();
+        (controls, s.cost.to_bits(), out.tree.len())
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn without_a_goal_pose_the_region_is_the_goal_as_before() {
+    let r = robot("unicycle1_v0");
+    let mut p = problem(&r, 0.0);
+    p.pose_goal = None;
+    let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+    let out = d.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 1, &mut ());
+    let s = out.solution.expect("solved");
+    s.validate(&p).unwrap();
+    assert_eq!(out.finishes, (0, 0));
+    let end = Pose2::new(s.end_state[0], s.end_state[1], s.end_state[2]);
+    assert!(p.goal.contains(&end));
+}

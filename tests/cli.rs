@@ -343,7 +343,8 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
     files.sort();
     assert!(files.len() >= 4, "city (two vehicles), cost maps, ablations");
-    for f in files {
+    // the dynobench experiment reads ../shared: its own test below
+    for f in files.into_iter().filter(|f| !f.ends_with("dynobench_unicycles.toml")) {
         let out = std::env::temp_dir().join(format!(
             "tread-quick-{}-{}",
             std::process::id(),
@@ -358,6 +359,35 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
         assert!(out.join("plots.png").is_file(), "{}: plots.png", f.display());
         std::fs::remove_dir_all(&out).ok();
     }
+}
+
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn the_dynobench_experiments_quick_variant_runs_and_checks_every_solution() {
+    let f = repo().join("crates/tread/experiments/dynobench_unicycles.toml");
+    let out = scratch("dynobench-quick");
+    let o = tread(&["bench", "run", f.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let records: Vec<serde_json::Value> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "jsonl"))
+        .flat_map(|e| {
+            std::fs::read_to_string(e.path())
+                .unwrap()
+                .lines()
+                .map(|l| serde_json::from_str(l).unwrap())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert_eq!(records.len(), 2, "{records:?}");
+    // the pose-goal run was checked by dynobench's rules and solved; the disc run is not checked
+    let pose = records.iter().find(|r| r["variant"] == "Random, pose").expect("the pose variant");
+    assert_eq!(pose["dynobench_feasible"], serde_json::json!(true), "{pose}");
+    assert!(pose["cost"].as_f64().is_some(), "{pose}");
+    let disc = records.iter().find(|r| r["variant"] == "Random, disc").expect("the disc variant");
+    assert!(disc.get("dynobench_feasible").is_none(), "{disc}");
+    assert!(out.join("summary.csv").is_file());
 }
 
 #[test]

@@ -29,6 +29,7 @@ fn _tread(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::PyTree>()?;
     m.add_function(wrap_pyfunction!(run::plan, m)?)?;
     m.add_function(wrap_pyfunction!(run::record, m)?)?;
+    m.add_function(wrap_pyfunction!(run::check_dynobench, m)?)?;
     m.add_function(wrap_pyfunction!(objects::propagate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

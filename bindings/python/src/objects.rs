@@ -280,6 +280,16 @@ impl PyWorld {
         PyWorld::new(py, WorldSpec::Scene { scene: name_or_path.to_owned() })
     }
 
+    /// A dynobench problem file (`envs/<model>/<name>.yaml`): its box and sphere obstacles
+    /// (exact on the grid), `min`/`max` bounding the robot's centre, its robot (the file's
+    /// `type`), start and goal pose. `tread.plan(world=tread.World.dynobench(path))` plans it.
+    #[staticmethod]
+    fn dynobench(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyWorld> {
+        let spec = WorldSpec::Dynobench { path };
+        require_world_files(&spec)?;
+        PyWorld::new(py, spec)
+    }
+
     /// A world as the command line writes it: `city:SEED[:SIZE]`, `terrain:SEED[:SIZE]`,
     /// `scene:NAME`, a shipped cost map's name, a `.pgm`/`.png` cost map or a `.map` file.
     #[staticmethod]
@@ -380,7 +390,7 @@ pub(crate) fn parse_world(py: Python<'_>, spec: &str, resolution: f64) -> PyResu
 /// cost map's name needs no file; scenes are checked by name or file where they are made).
 pub(crate) fn require_world_files(spec: &WorldSpec) -> PyResult<()> {
     match spec {
-        WorldSpec::Map { path, .. } => require_file("world", &path.to_string_lossy()),
+        WorldSpec::Map { path, .. } | WorldSpec::Dynobench { path } => require_file("world", &path.to_string_lossy()),
         WorldSpec::CostMap { path, .. } => {
             let name = path.to_string_lossy();
             if tread::world::SHIPPED_FILES.iter().any(|(n, _)| *n == name) {

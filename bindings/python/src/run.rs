@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
+use tread::dynobench::DynobenchSolution;
 use tread::plan::{EventLog, NodeId, Observer, Tree};
 use tread::{
     Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
@@ -92,6 +93,8 @@ struct PlanArgs<'a, 'py> {
     problem: Option<usize>,
     problem_seed: Option<u64>,
     threads: Option<usize>,
+    goal_tolerance: Option<f64>,
+    disc_goal: Option<bool>,
 }
 
 impl PlanArgs<'_, '_> {
@@ -125,6 +128,8 @@ impl PlanArgs<'_, '_> {
             || self.problem.is_some()
             || self.problem_seed.is_some()
             || self.threads.is_some()
+            || self.goal_tolerance.is_some()
+            || self.disc_goal.is_some()
     }
 
     /// The run configuration they describe, as `tread plan`'s flags would make it.
@@ -142,16 +147,20 @@ impl PlanArgs<'_, '_> {
                 }
             },
         };
-        let is_scene = matches!(world, WorldSpec::Scene { .. });
+        let is_scene = matches!(world, WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. });
         let problem = self.problem.unwrap_or(0);
         let query = match (self.start, self.goal) {
             (Some(s), Some(g)) => {
                 let s = pose3(py, s, "start")?;
                 let g = convert::vector(py, g, "goal")?;
-                if g.len() != 2 {
-                    return Err(errors::config(py, "goal", format!("has {} numbers; a goal is x, y", g.len())));
+                if g.len() != 2 && g.len() != 3 {
+                    return Err(errors::config(
+                        py,
+                        "goal",
+                        format!("has {} numbers; a goal is x, y (a disc) or x, y, theta (a pose)", g.len()),
+                    ));
                 }
-                Some(Query::Given { start: [s.x, s.y, s.theta], goal: [g[0], g[1]] })
+                Some(Query::Given { start: [s.x, s.y, s.theta], goal: [g[0], g[1]], goal_heading: g.get(2).copied() })
             }
             (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
             (None, None) => Some(Query::Generated { index: problem, seed: self.problem_seed.unwrap_or(1) }),
@@ -252,6 +261,8 @@ impl PlanArgs<'_, '_> {
             budget,
             seed: self.seed.unwrap_or(1),
             safety_margin_m: self.safety_margin,
+            goal_tolerance: self.goal_tolerance,
+            disc_goal: self.disc_goal.unwrap_or(false),
             threads: self.threads,
         })
     }
@@ -294,7 +305,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
     blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
-    threads=None
+    threads=None, goal_tolerance=None, disc_goal=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -328,6 +339,8 @@ pub fn plan<'py>(
     problem: Option<usize>,
     problem_seed: Option<u64>,
     threads: Option<usize>,
+    goal_tolerance: Option<f64>,
+    disc_goal: Option<bool>,
 ) -> PyResult<PyResult_> {
     let args = PlanArgs {
         robot,
@@ -358,6 +371,8 @@ pub fn plan<'py>(
         problem,
         problem_seed,
         threads,
+        goal_tolerance,
+        disc_goal,
     };
     let cfg = match config {
         Some(_) if args.any() => {
@@ -369,6 +384,47 @@ pub fn plan<'py>(
     cfg.validate().map_err(|e| errors::to_py(py, e))?;
     check_files(&cfg)?;
     run_config(py, cfg)
+}
+
+/// A solution and its feasibility as a dict.
+fn dynobench_dict<'py>(
+    py: Python<'py>,
+    sol: &DynobenchSolution,
+    f: &tread::world::dynobench::Feasibility,
+    robot: &tread::systems::Robot,
+) -> PyResult<Bound<'py, PyAny>> {
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("states", sol.states.clone())?;
+    d.set_item("actions", sol.actions.clone())?;
+    d.set_item("cost", sol.cost(robot))?;
+    d.set_item("feasible", f.feasible())?;
+    d.set_item("start_distance", f.start_distance)?;
+    d.set_item("goal_distance", f.goal_distance)?;
+    d.set_item("max_jump", f.max_jump)?;
+    d.set_item("max_collision", f.max_collision)?;
+    d.set_item("x_bound_distance", f.x_bound_distance)?;
+    d.set_item("u_bound_distance", f.u_bound_distance)?;
+    Ok(d.into_any())
+}
+
+/// Checks a dynobench solution file against its problem file by dynobench's rules, for the
+/// problem's robot (or `robot`): the same dict as `Result.dynobench()`.
+#[pyfunction]
+#[pyo3(signature = (solution, problem, robot=None))]
+pub fn check_dynobench<'py>(
+    py: Python<'py>,
+    solution: PathBuf,
+    problem: PathBuf,
+    robot: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
+    require_file("solution", &solution.to_string_lossy())?;
+    require_file("problem", &problem.to_string_lossy())?;
+    let p = tread::world::dynobench::DynobenchProblem::load(&problem)
+        .map_err(|e| errors::to_py(py, tread::Error::from(e)))?;
+    let r = tread::load_robot(robot.unwrap_or(&p.robot_type)).map_err(|e| errors::to_py(py, e))?;
+    let sol = DynobenchSolution::load(&solution).map_err(|e| errors::to_py(py, e))?;
+    let f = sol.check(&p, &r).map_err(|e| errors::to_py(py, e))?;
+    dynobench_dict(py, &sol, &f, &r)
 }
 
 /// Sets up and runs `cfg` with the GIL released.
@@ -460,6 +516,32 @@ impl PyResult_ {
     #[getter]
     fn plan_secs(&self) -> f64 {
         self.out.outcome.elapsed_secs
+    }
+
+    /// On a dynobench problem: the solution in dynobench's format and its feasibility by
+    /// dynobench's rules, as a dict (`states`, `actions`, `cost`, `feasible` and each figure);
+    /// `None` without a solution or off a dynobench world.
+    fn dynobench<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let (Some(d), Some(sol)) = (&self.setup.world().dynobench, DynobenchSolution::from_run(&self.setup, &self.out))
+        else {
+            return Ok(None);
+        };
+        let f = sol.check(&d.problem, self.setup.robot()).map_err(|e| errors::to_py(py, e))?;
+        dynobench_dict(py, &sol, &f, self.setup.robot()).map(Some)
+    }
+
+    /// Writes the solution as dynobench's YAML (states, actions, cost and the feasibility
+    /// figures), atomically.
+    ///
+    /// Raises `ValueError` without a solution or off a dynobench world.
+    fn write_dynobench(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let (Some(d), Some(sol)) = (&self.setup.world().dynobench, DynobenchSolution::from_run(&self.setup, &self.out))
+        else {
+            return Err(errors::config(py, "write_dynobench", "needs a solved run on a dynobench problem"));
+        };
+        let f = sol.check(&d.problem, self.setup.robot()).map_err(|e| errors::to_py(py, e))?;
+        let text = sol.to_yaml(self.setup.robot(), &f).map_err(|e| errors::to_py(py, e))?;
+        tread::write_atomically(&path, text.as_bytes()).map_err(|e| errors::to_py(py, e))
     }
 
     /// Iterations per second of planning.

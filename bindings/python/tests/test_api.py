@@ -362,3 +362,54 @@ def test_the_dynamic_lower_bound_adds_the_second_order_drives_run_up():
     assert so.lower_bound > 10
     assert abs(so.dynamic_lower_bound - (so.lower_bound + 1.75)) < 1e-9
     assert fo.dynamic_lower_bound == fo.lower_bound
+
+
+DYNOBENCH_PROBLEM = """environment:
+  min: [0, 0]
+  max: [4, 3]
+  obstacles:
+    - type: box
+      center: [2, 0.75]
+      size: [0.5, 1.5]
+robots:
+  - type: unicycle1_v0
+    start: [0.5, 0.75, 0]
+    goal: [3.5, 0.75, 1.57]
+"""
+
+
+def test_a_dynobench_problem_is_solved_written_and_checked_by_its_rules(tmp_path):
+    problem = tmp_path / "env.yaml"
+    problem.write_text(DYNOBENCH_PROBLEM)
+    r = tread.plan(world=tread.World.dynobench(problem), expansion="random", iterations=30_000, first_solution=True)
+    assert r.solved
+    d = r.dynobench()
+    assert d["feasible"], d
+    # the goal pose to 3 cm in dynobench's distance, computed here from the last state
+    x, y, th = d["states"][-1]
+    dist = math.hypot(x - 3.5, y - 0.75) + 0.5 * abs(math.remainder(th - 1.57, math.tau))
+    assert dist < 0.03 and abs(dist - d["goal_distance"]) < 1e-9
+    assert len(d["states"]) == len(d["actions"]) + 1
+    assert d["cost"] == pytest.approx(0.1 * len(d["actions"]))
+    # the written file passes the same check, read back
+    sol = tmp_path / "sol.yaml"
+    r.write_dynobench(sol)
+    again = tread.check_dynobench(sol, problem)
+    assert again["feasible"] and again["goal_distance"] == pytest.approx(d["goal_distance"], abs=1e-12)
+    # the disc goal of the paper ignores the heading
+    r2 = tread.plan(
+        world=tread.World.dynobench(problem), expansion="random", iterations=30_000, first_solution=True, disc_goal=True
+    )
+    assert r2.solved
+
+
+def test_dynobench_bad_inputs_raise_with_the_key(tmp_path):
+    problem = tmp_path / "env.yaml"
+    problem.write_text(DYNOBENCH_PROBLEM.replace("type: box", "type: cone"))
+    with pytest.raises(tread.WorldError, match=r"environment\.obstacles\[0\]\.type: is \"cone\""):
+        tread.plan(world=tread.World.dynobench(problem), expansion="random", iterations=10)
+    problem.write_text(DYNOBENCH_PROBLEM)
+    with pytest.raises(tread.ConfigError, match=r"goal_tolerance: is 0"):
+        tread.plan(world=tread.World.dynobench(problem), expansion="random", iterations=10, goal_tolerance=0.0)
+    with pytest.raises(FileNotFoundError):
+        tread.World.dynobench(tmp_path / "absent.yaml")

@@ -20,13 +20,14 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 6] = [
+pub const BUILTIN: [(&str, &str); 7] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
     ("ablations_second_order", include_str!("../experiments/ablations_second_order.toml")),
     ("segway_scenes", include_str!("../experiments/segway_scenes.toml")),
     ("segway_city", include_str!("../experiments/segway_city.toml")),
+    ("dynobench_unicycles", include_str!("../experiments/dynobench_unicycles.toml")),
 ];
 
 /// A planner variant of an experiment.
@@ -51,6 +52,10 @@ pub struct Variant {
     /// Ablation: DIRT's [`tread_plan::DirtParams::give_up_after`] (0: a dead end keeps its
     /// region; default tread's).
     pub give_up_after: Option<u32>,
+    /// Plan to the paper's goal disc even where the problem's goal is a pose (a dynobench
+    /// problem), to compare the two.
+    #[serde(default)]
+    pub disc_goal: bool,
 }
 
 /// Overrides for the quick variant.
@@ -121,6 +126,8 @@ pub struct Experiment {
     /// `costmap:terrain_1` is a shipped one), `scene:NAME` (a MuJoCo scene; its own start and goal
     /// are problem 0, so use `problems = 1`).
     pub maps: Vec<String>,
+    /// The goal pose's tolerance (dynobench problems; default [`crate::config::DEFAULT_GOAL_TOLERANCE`]).
+    pub goal_tolerance: Option<f64>,
     /// Used instead of `maps` when a `shared:` map is absent.
     #[serde(default)]
     pub fallback_maps: Vec<String>,
@@ -147,6 +154,19 @@ pub fn shared_maps_dir() -> PathBuf {
         .map(|a| a.join("shared/data/maps"))
         .find(|d| d.is_dir())
         .unwrap_or_else(|| cwd.join("../shared/data/maps"))
+}
+
+/// The folder of dynobench's problems: `TREAD_SHARED_DYNOBENCH`, else the first
+/// `shared/data/dynobench` found in the working folder or one of its ancestors.
+pub fn shared_dynobench_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("TREAD_SHARED_DYNOBENCH") {
+        return PathBuf::from(d);
+    }
+    let cwd = std::env::current_dir().unwrap_or_default();
+    cwd.ancestors()
+        .map(|a| a.join("shared/data/dynobench"))
+        .find(|d| d.is_dir())
+        .unwrap_or_else(|| cwd.join("../shared/data/dynobench"))
 }
 
 /// Which run of an experiment.
@@ -322,7 +342,11 @@ impl Experiment {
                 _ => p.to_path_buf(),
             }
         };
-        Ok(if let Some(f) = map.strip_prefix("shared:") {
+        Ok(if let Some(f) = map.strip_prefix("shared-dynobench:") {
+            WorldSpec::Dynobench { path: shared_dynobench_dir().join("envs").join(format!("{f}.yaml")) }
+        } else if let Some(f) = map.strip_prefix("dynobench:") {
+            WorldSpec::Dynobench { path: file(f) }
+        } else if let Some(f) = map.strip_prefix("shared:") {
             WorldSpec::Map { path: shared_maps_dir().join(f), resolution_m: self.resolution }
         } else if let Some(f) = map.strip_prefix("costmap:") {
             let is_shipped = tread_world::SHIPPED_FILES.iter().any(|(n, _)| *n == f);
@@ -346,6 +370,13 @@ impl Experiment {
             WorldSpec::Scene { .. } => {
                 return Err(Error::config("experiment.problems", "a scene has one problem (its own): use problems = 1"))
             }
+            WorldSpec::Dynobench { .. } if run.problem == 0 => None,
+            WorldSpec::Dynobench { .. } => {
+                return Err(Error::config(
+                    "experiment.problems",
+                    "a dynobench problem file has one problem (its own): use problems = 1",
+                ))
+            }
             _ => Some(Query::Generated { index: run.problem, seed: self.problem_seed }),
         };
         let planner = match PlannerConfig::from_name(&self.planner)? {
@@ -358,7 +389,7 @@ impl Experiment {
             other => other,
         };
         let robot = match world {
-            WorldSpec::Scene { .. } => None,
+            WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } => None,
             _ => Some(self.robot.clone()),
         };
         Ok(RunConfig {
@@ -377,8 +408,8 @@ impl Experiment {
             budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
             seed: run.seed,
             safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
-            goal_tolerance: None,
-            disc_goal: false,
+            goal_tolerance: self.goal_tolerance,
+            disc_goal: v.disc_goal,
             threads: Some(1),
         })
     }
@@ -604,7 +635,8 @@ pub fn run_sweep(
     tracing::info!("{}: {} runs, {} to do, into {}", exp.name, total, todo.len(), path.display());
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let writer = Mutex::new(file);
-    type Cache = Mutex<HashMap<(usize, usize), Arc<Setup>>>;
+    // a set-up holds its goal, so a variant planning to the disc has its own
+    type Cache = Mutex<HashMap<(usize, usize, bool), Arc<Setup>>>;
     let cache: Cache = Mutex::new(HashMap::new());
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
@@ -614,18 +646,33 @@ pub fn run_sweep(
     let one = |key: &RunKey| -> Result<RunRecord, Error> {
         let mut cfg = exp.run_config(key)?;
         cfg.threads = Some(opts.threads_per_run.unwrap_or(1));
-        let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&(key.map, key.problem)).cloned();
+        let ck = (key.map, key.problem, cfg.disc_goal);
+        let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&ck).cloned();
         let setup = match cached {
             Some(s) => s,
             None => {
                 // its error goes out as the run's (RunFailure names the map and problem)
                 let s = Arc::new(Setup::new(cfg.clone())?);
-                cache.lock().unwrap_or_else(|p| p.into_inner()).insert((key.map, key.problem), s.clone());
+                cache.lock().unwrap_or_else(|p| p.into_inner()).insert(ck, s.clone());
                 s
             }
         };
         let out = setup.run_config(&cfg, &mut (), opts.cancel.clone())?;
-        Ok(RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out))
+        let mut record = RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out);
+        // a dynobench solution counts only when dynobench's rules accept it
+        if let (Some(d), Some(sol)) =
+            (&setup.world().dynobench, crate::dynobench::DynobenchSolution::from_run(&setup, &out))
+        {
+            if !cfg.disc_goal {
+                let feasible = sol.check(&d.problem, setup.robot())?.feasible();
+                record.dynobench_feasible = Some(feasible);
+                if !feasible {
+                    record.cost = None;
+                    record.trace.clear();
+                }
+            }
+        }
+        Ok(record)
     };
     std::thread::scope(|s| {
         for _ in 0..jobs.min(todo.len().max(1)) {

@@ -28,6 +28,10 @@ pub struct RunRecord {
     pub trace: Vec<(u64, f64, f64)>,
     /// Final best cost, if solved.
     pub cost: Option<f64>,
+    /// On a dynobench problem with its pose goal: whether dynobench's rules accepted the
+    /// solution (one they refuse is recorded unsolved).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynobench_feasible: Option<bool>,
 }
 
 impl RunRecord {
@@ -49,6 +53,7 @@ impl RunRecord {
                 .map(|r| (r.iteration, r.time_secs, r.best_cost))
                 .collect(),
             cost: out.outcome.solution.as_ref().map(|s| s.cost),
+            dynobench_feasible: None,
         }
     }
 

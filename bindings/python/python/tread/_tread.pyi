@@ -95,6 +95,11 @@ class World:
         """A MuJoCo scene (``corridor``, ``pillars``, ``gap`` or a scene MJCF file); it brings its
         robot, start and goal."""
     @staticmethod
+    def dynobench(path: _Path) -> World:
+        """A dynobench problem file (``envs/<model>/<name>.yaml``): its boxes (exact on the
+        grid) and spheres, ``min``/``max`` bounding the robot's centre, and its robot (the file's
+        ``type``), start and goal pose, reached to ``goal_tolerance`` (default 0.03)."""
+    @staticmethod
     def parse(spec: str, resolution: float = 1.0) -> World:
         """A world as the command line writes it (``city:1:128``, ``scene:corridor``, a file)."""
     @property
@@ -287,6 +292,17 @@ class Result:
         """``.json`` (the solution file) or ``.csv`` (the states), written atomically."""
     def record(self, path: _Path) -> None:
         """The rerun recording (``.rrd``), as ``tread plan --record`` writes it."""
+    def dynobench(self) -> dict[str, Any] | None:
+        """On a dynobench problem: the solution in dynobench's format (``states``, ``actions``,
+        ``cost``) with its feasibility by dynobench's rules (``feasible``, ``start_distance``,
+        ``goal_distance``, ``max_jump``, ``max_collision``, ``x_bound_distance``,
+        ``u_bound_distance``); ``None`` without a solution."""
+    def write_dynobench(self, path: _Path) -> None:
+        """The solution as dynobench's YAML, written atomically (``ValueError`` without one)."""
+
+def check_dynobench(solution: _Path, problem: _Path, robot: str | None = None) -> dict[str, Any]:
+    """Checks a dynobench solution file against its problem file by dynobench's rules (for the
+    problem's robot, or ``robot``): the dict of ``Result.dynobench()``."""
 
 def plan(
     robot: Robot | str | None = None,
@@ -319,10 +335,15 @@ def plan(
     problem: int | None = None,
     problem_seed: int | None = None,
     threads: int | None = None,
+    goal_tolerance: float | None = None,
+    disc_goal: bool | None = None,
 ) -> Result:
-    """Plans on ``world`` for ``robot`` (default: the scene's robot, else ``first-order``) from
-    ``start`` (x, y, θ; at rest) to the goal disc around ``goal`` (x, y); without them, generated
-    problem ``problem`` (seed ``problem_seed``), or a scene's own start and goal.
+    """Plans on ``world`` for ``robot`` (default: the scene's or the dynobench problem's robot,
+    else ``first-order``) from ``start`` (x, y, θ; at rest) to the goal disc around ``goal``
+    (x, y), or to the goal pose ``goal`` (x, y, θ) within ``goal_tolerance`` in the robot's
+    weighted distance (default dynobench's 0.03); without them, generated problem ``problem``
+    (seed ``problem_seed``), or a scene's or a dynobench problem's own start and goal.
+    ``disc_goal=True`` plans to the disc even where the goal is a pose.
 
     Defaults, as ``tread plan``'s: DIRT with Blossom 5, the learned controller (``rlc``; the
     shipped policy for built-in robots, else ``rlc_policy`` or one in ``policy_dirs``, default

@@ -33,6 +33,11 @@ pub struct Args {
     /// MJCF's SHA-256), world, start and plan; reports the end state, validity and cost.
     #[arg(long, conflicts_with_all = ["plan", "start", "robot"])]
     plan_file: Option<PathBuf>,
+    /// With --plan-file: check a dynobench solution (`.yaml`) against this dynobench problem
+    /// file by dynobench's rules (start, goal, dynamics jump, collision, bounds, each with its
+    /// figure), for the problem's robot. Exits 1 when it is not feasible.
+    #[arg(long, requires = "plan_file")]
+    problem: Option<PathBuf>,
 }
 
 fn parse_numbers(s: &str, what: &str) -> Result<Vec<f64>> {
@@ -146,7 +151,42 @@ fn replay(path: &std::path::Path, args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// `tread propagate --plan-file sol.yaml --problem env.yaml`: dynobench's feasibility check.
+fn check_dynobench(path: &std::path::Path, problem: &std::path::Path, json: bool) -> Result<()> {
+    let p = tread::world::dynobench::DynobenchProblem::load(problem).map_err(tread::Error::from)?;
+    let robot =
+        crate::resolve_robot(&p.robot_type).with_context(|| format!("{}: robots[0].type", problem.display()))?;
+    let sol = tread::dynobench::DynobenchSolution::load(path)?;
+    let f = sol.check(&p, &robot)?;
+    let cost = sol.cost(&robot);
+    if json {
+        outln!("{}", serde_json::json!({"feasible": f.feasible(), "cost": cost, "figures": f}));
+    } else {
+        use tread::world::dynobench::tolerance as tol;
+        outln!(
+            "robot             {} ({} states, {} actions, cost {cost:.1} s)",
+            p.robot_type,
+            sol.states.len(),
+            sol.actions.len()
+        );
+        outln!("start_distance    {:.2e}  (limit {})", f.start_distance, tol::START);
+        outln!("goal_distance     {:.2e}  (limit {})", f.goal_distance, tol::GOAL);
+        outln!("max_jump          {:.2e}  (limit {})", f.max_jump, tol::DYNAMICS);
+        outln!("max_collision     {:.2e}  (limit {})", f.max_collision, tol::COLLISION);
+        outln!("x_bound_distance  {:.2e}  (limit {})", f.x_bound_distance, tol::BOUNDS);
+        outln!("u_bound_distance  {:.2e}  (limit {})", f.u_bound_distance, tol::BOUNDS);
+        outln!("feasible          {}", if f.feasible() { "yes" } else { "no" });
+    }
+    if let Some(why) = f.first_failure() {
+        bail!("{}: not feasible by dynobench's rules: {why}", path.display());
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: Args) -> Result<()> {
+    if let (Some(path), Some(problem)) = (&args.plan_file, &args.problem) {
+        return check_dynobench(path, problem, args.json);
+    }
     if let Some(path) = &args.plan_file {
         return replay(path, &args);
     }

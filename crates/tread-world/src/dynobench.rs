@@ -386,30 +386,30 @@ pub struct Feasibility {
 }
 
 impl Feasibility {
+    /// Each figure with its limit and whether a value equal to the limit passes (the bounds'
+    /// do, dynobench's other checks are strict).
+    fn checks(&self) -> [(&'static str, f64, f64, bool); 6] {
+        [
+            ("start_distance", self.start_distance, tolerance::START, false),
+            ("goal_distance", self.goal_distance, tolerance::GOAL, false),
+            ("max_jump", self.max_jump, tolerance::DYNAMICS, false),
+            ("max_collision", self.max_collision, tolerance::COLLISION, false),
+            ("x_bound_distance", self.x_bound_distance, tolerance::BOUNDS, true),
+            ("u_bound_distance", self.u_bound_distance, tolerance::BOUNDS, true),
+        ]
+    }
+
     /// Whether every figure is within its tolerance.
     pub fn feasible(&self) -> bool {
-        self.start_distance < tolerance::START
-            && self.goal_distance < tolerance::GOAL
-            && self.max_jump < tolerance::DYNAMICS
-            && self.max_collision < tolerance::COLLISION
-            && self.x_bound_distance <= tolerance::BOUNDS
-            && self.u_bound_distance <= tolerance::BOUNDS
+        self.first_failure().is_none()
     }
 
     /// The first figure over its tolerance, as `name value (limit)`.
     pub fn first_failure(&self) -> Option<String> {
-        let checks = [
-            ("start_distance", self.start_distance, tolerance::START),
-            ("goal_distance", self.goal_distance, tolerance::GOAL),
-            ("max_jump", self.max_jump, tolerance::DYNAMICS),
-            ("max_collision", self.max_collision, tolerance::COLLISION),
-            ("x_bound_distance", self.x_bound_distance, tolerance::BOUNDS),
-            ("u_bound_distance", self.u_bound_distance, tolerance::BOUNDS),
-        ];
-        checks
-            .iter()
-            .find(|(_, v, lim)| !(*v < *lim || (*v == 0.0 && *lim > 0.0)))
-            .map(|(n, v, lim)| format!("{n} {v:.4} (limit {lim})"))
+        self.checks()
+            .into_iter()
+            .find(|&(_, v, lim, equal_passes)| !(v < lim || (equal_passes && v == lim)))
+            .map(|(n, v, lim, _)| format!("{n} {v:.4} (limit {lim})"))
     }
 }
 

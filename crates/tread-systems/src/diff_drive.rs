@@ -17,7 +17,9 @@ pub struct DiffDriveParams {
     pub footprint: Footprint,
 }
 
-fn check_inputs(start: &[f64], dim: usize, plan: &Plan, controls: &Bounds) -> Result<(), Invalid> {
+/// The checks every analytic propagator makes first: the start's and the plan's dimensions, the
+/// controls inside their bounds, a finite start.
+pub(crate) fn check_inputs(start: &[f64], dim: usize, plan: &Plan, controls: &Bounds) -> Result<(), Invalid> {
     let bad = |what| Err(Invalid { state_index: 0, reason: InvalidReason::BadInput(what) });
     if start.len() != dim {
         return bad("start state of wrong dimension");

@@ -12,6 +12,8 @@ use tread_core::{
     wrap_angle, Bounds, Footprint, Invalid, InvalidReason, MotionRates, Plan, Pose2, Propagator, System, Trajectory,
 };
 
+use crate::diff_drive::check_inputs;
+
 /// θ brought back into (−π, π] by one turn when a step left it: exact for angles already inside,
 /// where a general wrap would round them.
 #[inline]
@@ -29,23 +31,6 @@ fn wrap_step(th: f64) -> f64 {
 /// How far past its bound a speed may be from the rounding of summed accelerations (20 steps of
 /// 0.025 m/s make 0.5000000000000001).
 pub const SPEED_BOUND_SLACK: f64 = 1e-9;
-
-fn check_inputs(start: &[f64], dim: usize, plan: &Plan, controls: &Bounds) -> Result<(), Invalid> {
-    let bad = |what| Err(Invalid { state_index: 0, reason: InvalidReason::BadInput(what) });
-    if start.len() != dim {
-        return bad("start state of wrong dimension");
-    }
-    if plan.control_dim() != controls.dim() {
-        return bad("plan of wrong control dimension");
-    }
-    if plan.segments().any(|s| !controls.contains(s.control)) {
-        return bad("control outside the control bounds");
-    }
-    if let Some(dim) = start.iter().position(|v| !v.is_finite()) {
-        return Err(Invalid { state_index: 0, reason: InvalidReason::NonFinite { dim } });
-    }
-    Ok(())
-}
 
 /// The motion between two Euler states: the centre on the straight line between them, the
 /// heading turning at a constant rate (what an Euler step means between its ends).

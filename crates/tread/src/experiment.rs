@@ -146,27 +146,24 @@ pub struct Experiment {
 /// The folder of the shared Moving AI maps: `TREAD_SHARED_MAPS`, else the first
 /// `shared/data/maps` found in the working folder or one of its ancestors.
 pub fn shared_maps_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("TREAD_SHARED_MAPS") {
-        return PathBuf::from(d);
-    }
-    let cwd = std::env::current_dir().unwrap_or_default();
-    cwd.ancestors()
-        .map(|a| a.join("shared/data/maps"))
-        .find(|d| d.is_dir())
-        .unwrap_or_else(|| cwd.join("../shared/data/maps"))
+    shared_dir("TREAD_SHARED_MAPS", "maps")
 }
 
 /// The folder of dynobench's problems: `TREAD_SHARED_DYNOBENCH`, else the first
 /// `shared/data/dynobench` found in the working folder or one of its ancestors.
 pub fn shared_dynobench_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("TREAD_SHARED_DYNOBENCH") {
+    shared_dir("TREAD_SHARED_DYNOBENCH", "dynobench")
+}
+
+/// `$var`, else the first `shared/data/<sub>` in the working folder or an ancestor (else
+/// `../shared/data/<sub>`, to name in messages).
+fn shared_dir(var: &str, sub: &str) -> PathBuf {
+    if let Some(d) = std::env::var_os(var) {
         return PathBuf::from(d);
     }
     let cwd = std::env::current_dir().unwrap_or_default();
-    cwd.ancestors()
-        .map(|a| a.join("shared/data/dynobench"))
-        .find(|d| d.is_dir())
-        .unwrap_or_else(|| cwd.join("../shared/data/dynobench"))
+    let rel = Path::new("shared/data").join(sub);
+    cwd.ancestors().map(|a| a.join(&rel)).find(|d| d.is_dir()).unwrap_or_else(|| cwd.join("..").join(&rel))
 }
 
 /// Which run of an experiment.

@@ -48,8 +48,9 @@ struct WrittenSolution<'a> {
     u_bound_distance: f64,
     num_states: usize,
     num_actions: usize,
-    states: &'a [Vec<f64>],
-    actions: &'a [Vec<f64>],
+    // one state or action a line, as dynobench's own files write them
+    states: Vec<serde_saphyr::FlowSeq<&'a [f64]>>,
+    actions: Vec<serde_saphyr::FlowSeq<&'a [f64]>>,
 }
 
 /// The most states a solution file may hold.
@@ -206,8 +207,8 @@ impl DynobenchSolution {
             u_bound_distance: feasibility.u_bound_distance,
             num_states: self.states.len(),
             num_actions: self.actions.len(),
-            states: &self.states,
-            actions: &self.actions,
+            states: self.states.iter().map(|s| serde_saphyr::FlowSeq(s.as_slice())).collect(),
+            actions: self.actions.iter().map(|a| serde_saphyr::FlowSeq(a.as_slice())).collect(),
         };
         serde_saphyr::to_string(&w).map_err(|e| Error::config("solution", format!("cannot be written as YAML: {e}")))
     }

@@ -305,8 +305,8 @@ def test_hostile_inputs_are_refused_before_anything_runs():
         tread.World.moving_ai(__file__, -1.0)
     with pytest.raises(tread.ConfigError, match="a pose is x, y"):
         tread.plan(robot, CITY, (1.0, 2.0), GOAL)
-    with pytest.raises(tread.ConfigError, match="a goal is x, y"):
-        tread.plan(robot, CITY, START, (1.0, 2.0, 3.0))
+    with pytest.raises(tread.ConfigError, match=r"has 4 numbers; a goal is x, y \(a disc\) or x, y, theta \(a pose\)"):
+        tread.plan(robot, CITY, START, (1.0, 2.0, 3.0, 4.0))
     with pytest.raises(tread.ConfigError, match="planner.blossom"):
         tread.plan(robot, CITY, blossom=10**6)
     with pytest.raises(tread.ConfigError, match="start"):

@@ -160,7 +160,10 @@ impl PlanArgs<'_, '_> {
                         format!("has {} numbers; a goal is x, y (a disc) or x, y, theta (a pose)", g.len()),
                     ));
                 }
-                Some(Query::Given { start: [s.x, s.y, s.theta], goal: [g[0], g[1]], goal_heading: g.get(2).copied() })
+                Some(match g[..] {
+                    [gx, gy, gth] => Query::Pose { start: [s.x, s.y, s.theta], goal: [gx, gy, gth] },
+                    _ => Query::Given { start: [s.x, s.y, s.theta], goal: [g[0], g[1]] },
+                })
             }
             (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
             (None, None) => Some(Query::Generated { index: problem, seed: self.problem_seed.unwrap_or(1) }),

@@ -224,7 +224,10 @@ impl Args {
                     Ok(g) => g,
                     Err(_) => parse(g, 2, "--goal").context("--goal takes x,y (a disc) or x,y,theta (a pose)")?,
                 };
-                Some(Query::Given { start: [s[0], s[1], s[2]], goal: [g[0], g[1]], goal_heading: g.get(2).copied() })
+                Some(match g[..] {
+                    [gx, gy, gth] => Query::Pose { start: [s[0], s[1], s[2]], goal: [gx, gy, gth] },
+                    _ => Query::Given { start: [s[0], s[1], s[2]], goal: [g[0], g[1]] },
+                })
             }
             (_, _, Some(path)) => Some(Query::File { path: path.clone(), index: self.index }),
             _ if (self.scene.is_some() || self.problem.is_some()) && self.index == 0 => None,

@@ -285,8 +285,8 @@ impl Finisher {
                 if !self.end_residual(problem, goal, start, true, steps) {
                     continue;
                 }
-                for i in 0..nr {
-                    self.jac[i * n + j] = (self.r_trial[i] - r0[i]) / hj;
+                for (i, (rt, r)) in self.r_trial.iter().zip(&r0).enumerate() {
+                    self.jac[i * n + j] = (rt - r) / hj;
                 }
             }
             // (JᵀJ + λ diag) δ = −Jᵀr, solved in the residual's small space: δ = −Jᵀ (JJᵀ + λI)⁻¹ r

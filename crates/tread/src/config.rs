@@ -371,11 +371,16 @@ pub enum Query {
         start: [f64; 3],
         /// x (m), y (m).
         goal: [f64; 2],
-        /// The goal's heading (rad): the goal is then a pose, reached to the run's
-        /// `goal_tolerance` in the robot's weighted distance (`tread:goal_weights`). `None`: a
-        /// disc of any heading (the paper's goal).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        goal_heading: Option<f64>,
+    },
+    /// Given, with a goal pose: the robot at rest at `start` (x, y, θ), the goal the pose `goal`
+    /// (x, y, θ) at rest, reached to the run's `goal_tolerance` in the robot's weighted distance
+    /// (`tread:goal_weights`); the tree grows toward the disc of the robot's goal radius around
+    /// it, and the finisher reaches the pose.
+    Pose {
+        /// x (m), y (m), θ (rad).
+        start: [f64; 3],
+        /// x (m), y (m), θ (rad).
+        goal: [f64; 3],
     },
     /// Problem `index` of the problem set generated on the world for the robot with `seed`
     /// (start and goal at least 0.4 × the world's longer side apart).
@@ -401,21 +406,25 @@ pub enum Query {
     Problem,
 }
 
+/// Every number of a given start and goal finite.
+fn check_query_numbers(start: &[f64], goal: &[f64]) -> Result<(), Error> {
+    if let Some(v) = start.iter().find(|v| !v.is_finite()) {
+        return Err(Error::config("start", format!("holds {v}; every number must be finite")));
+    }
+    if let Some(v) = goal.iter().find(|v| !v.is_finite()) {
+        return Err(Error::config("goal", format!("holds {v}; every number must be finite")));
+    }
+    Ok(())
+}
+
 /// Most problems a generated set may hold (the index must be below this).
 pub const MAX_GENERATED_PROBLEMS: usize = 10_000;
 
 impl Query {
     fn validate(&self) -> Result<(), Error> {
         match self {
-            Query::Given { start, goal, goal_heading } => {
-                if let Some(v) = start.iter().find(|v| !v.is_finite()) {
-                    return Err(Error::config("start", format!("holds {v}; every number must be finite")));
-                }
-                if let Some(v) = goal.iter().chain(goal_heading).find(|v| !v.is_finite()) {
-                    return Err(Error::config("goal", format!("holds {v}; every number must be finite")));
-                }
-                Ok(())
-            }
+            Query::Given { start, goal } => check_query_numbers(start, goal),
+            Query::Pose { start, goal } => check_query_numbers(start, goal),
             Query::Generated { index, .. } if *index >= MAX_GENERATED_PROBLEMS => Err(Error::config(
                 "query.index",
                 format!("is {index}; a generated problem set holds at most {MAX_GENERATED_PROBLEMS} problems"),

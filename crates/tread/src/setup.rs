@@ -175,12 +175,11 @@ impl Setup {
         let mut start_state: Option<Vec<f64>> = None;
         let mut goal_state: Option<Vec<f64>> = None;
         let (start, goal_xy) = match &query {
-            Query::Given { start, goal, goal_heading } => {
-                if let Some(th) = goal_heading {
-                    let mut g = vec![0.0; sys.state_dim()];
-                    sys.rest_state(Pose2::new(goal[0], goal[1], *th), &mut g);
-                    goal_state = Some(g);
-                }
+            Query::Given { start, goal } => (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1])),
+            Query::Pose { start, goal } => {
+                let mut g = vec![0.0; sys.state_dim()];
+                sys.rest_state(Pose2::new(goal[0], goal[1], goal[2]), &mut g);
+                goal_state = Some(g);
                 (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1]))
             }
             Query::Problem => {

@@ -77,11 +77,21 @@ pub struct FinisherParams {
     pub iterations: usize,
     /// Horizons tried, as offsets in steps from the guess's length, in order.
     pub horizon_offsets: [i32; 5],
+    /// The most propagation steps one attempt may take (it gives up beyond), so that an
+    /// attempt never holds a run far past its time budget or a Ctrl-C: [`Finisher::new`] takes
+    /// 5 000 000 for a system cheap to propagate (about 0.1 s of Euler steps), 20 000 for a
+    /// simulator (the Segway: about 0.5 s).
+    pub max_steps_per_attempt: u64,
 }
 
 impl Default for FinisherParams {
     fn default() -> Self {
-        FinisherParams { min_steps: 30, iterations: 40, horizon_offsets: [0, 10, 20, -5, 40] }
+        FinisherParams {
+            min_steps: 30,
+            iterations: 40,
+            horizon_offsets: [0, 10, 20, -5, 40],
+            max_steps_per_attempt: 5_000_000,
+        }
     }
 }
 
@@ -110,6 +120,8 @@ pub struct Finisher {
     r_trial: Vec<f64>,
     plan: Plan,
     traj: Trajectory,
+    /// Propagation steps of the current attempt.
+    steps_used: u64,
     /// Attempts made (region nodes handed to it).
     pub attempts: u64,
     /// Attempts that gave a finished path.
@@ -123,10 +135,15 @@ impl std::fmt::Debug for Finisher {
 }
 
 impl Finisher {
-    /// A finisher for `problem`'s system.
-    pub fn new(problem: &Problem, params: FinisherParams) -> Self {
+    /// A finisher for `problem`'s system. A simulator (not
+    /// [`tread_core::System::cheap_to_propagate`]) gets at most 20 000 steps an attempt.
+    pub fn new(problem: &Problem, mut params: FinisherParams) -> Self {
+        if !problem.system.cheap_to_propagate() {
+            params.max_steps_per_attempt = params.max_steps_per_attempt.min(20_000);
+        }
         Finisher {
             params,
+            steps_used: 0,
             propagator: problem.system.propagator(),
             controls: Vec::new(),
             trial: Vec::new(),
@@ -144,6 +161,7 @@ impl Finisher {
     /// trajectory is valid and ends within the tolerance.
     pub fn finish(&mut self, problem: &Problem, goal: &GoalPose, tree: &Tree, node: NodeId) -> Option<Finish> {
         self.attempts += 1;
+        self.steps_used = 0;
         let sys = &*problem.system;
         let m = sys.control_bounds().dim();
         // walk back to an ancestor at least min_steps before the node
@@ -221,6 +239,11 @@ impl Finisher {
     }
 
     fn propagate(&mut self, problem: &Problem, start: &[f64], controls: &[f64], steps: usize) -> bool {
+        // over the attempt's budget every propagation fails, which ends the attempt
+        if self.steps_used + steps as u64 > self.params.max_steps_per_attempt {
+            return false;
+        }
+        self.steps_used += steps as u64;
         let m = problem.system.control_bounds().dim();
         self.plan.clear();
         for s in 0..steps {

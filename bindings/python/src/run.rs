@@ -422,11 +422,7 @@ pub fn check_dynobench<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     require_file("solution", &solution.to_string_lossy())?;
     require_file("problem", &problem.to_string_lossy())?;
-    let p = tread::world::dynobench::DynobenchProblem::load(&problem)
-        .map_err(|e| errors::to_py(py, tread::Error::from(e)))?;
-    let r = tread::load_robot(robot.unwrap_or(&p.robot_type)).map_err(|e| errors::to_py(py, e))?;
-    let sol = DynobenchSolution::load(&solution).map_err(|e| errors::to_py(py, e))?;
-    let f = sol.check(&p, &r).map_err(|e| errors::to_py(py, e))?;
+    let (r, sol, f) = DynobenchSolution::check_files(&solution, &problem, robot).map_err(|e| errors::to_py(py, e))?;
     dynobench_dict(py, &sol, &f, &r)
 }
 
@@ -525,12 +521,10 @@ impl PyResult_ {
     /// dynobench's rules, as a dict (`states`, `actions`, `cost`, `feasible` and each figure);
     /// `None` without a solution or off a dynobench world.
     fn dynobench<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let (Some(d), Some(sol)) = (&self.setup.world().dynobench, DynobenchSolution::from_run(&self.setup, &self.out))
-        else {
-            return Ok(None);
-        };
-        let f = sol.check(&d.problem, self.setup.robot()).map_err(|e| errors::to_py(py, e))?;
-        dynobench_dict(py, &sol, &f, self.setup.robot()).map(Some)
+        match DynobenchSolution::checked_run(&self.setup, &self.out).map_err(|e| errors::to_py(py, e))? {
+            Some((sol, f)) => dynobench_dict(py, &sol, &f, self.setup.robot()).map(Some),
+            None => Ok(None),
+        }
     }
 
     /// Writes the solution as dynobench's YAML (states, actions, cost and the feasibility
@@ -538,11 +532,11 @@ impl PyResult_ {
     ///
     /// Raises `ValueError` without a solution or off a dynobench world.
     fn write_dynobench(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let (Some(d), Some(sol)) = (&self.setup.world().dynobench, DynobenchSolution::from_run(&self.setup, &self.out))
+        let Some((sol, f)) =
+            DynobenchSolution::checked_run(&self.setup, &self.out).map_err(|e| errors::to_py(py, e))?
         else {
             return Err(errors::config(py, "write_dynobench", "needs a solved run on a dynobench problem"));
         };
-        let f = sol.check(&d.problem, self.setup.robot()).map_err(|e| errors::to_py(py, e))?;
         let text = sol.to_yaml(self.setup.robot(), &f).map_err(|e| errors::to_py(py, e))?;
         tread::write_atomically(&path, text.as_bytes()).map_err(|e| errors::to_py(py, e))
     }

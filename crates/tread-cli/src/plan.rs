@@ -378,11 +378,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .with_context(|| format!("writing {}", png.display()))?;
     }
     let file = out.solution_file(&setup);
-    let dyno = DynobenchSolution::from_run(&setup, &out);
-    let feasibility = match (&dyno, &setup.world().dynobench) {
-        (Some(sol), Some(d)) => Some(sol.check(&d.problem, setup.robot())?),
-        _ => None,
-    };
+    let (dyno, feasibility) = DynobenchSolution::checked_run(&setup, &out)?.unzip();
     if let (Some(path), Some(f)) = (&args.out, &file) {
         match path.extension().and_then(|e| e.to_str()) {
             Some("csv") => f.write_states_csv(path)?,

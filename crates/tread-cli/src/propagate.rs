@@ -153,11 +153,7 @@ fn replay(path: &std::path::Path, args: &Args) -> Result<()> {
 
 /// `tread propagate --plan-file sol.yaml --problem env.yaml`: dynobench's feasibility check.
 fn check_dynobench(path: &std::path::Path, problem: &std::path::Path, json: bool) -> Result<()> {
-    let p = tread::world::dynobench::DynobenchProblem::load(problem).map_err(tread::Error::from)?;
-    let robot =
-        crate::resolve_robot(&p.robot_type).with_context(|| format!("{}: robots[0].type", problem.display()))?;
-    let sol = tread::dynobench::DynobenchSolution::load(path)?;
-    let f = sol.check(&p, &robot)?;
+    let (robot, sol, f) = tread::dynobench::DynobenchSolution::check_files(path, problem, None)?;
     let cost = sol.cost(&robot);
     if json {
         outln!("{}", serde_json::json!({"feasible": f.feasible(), "cost": cost, "figures": f}));
@@ -165,7 +161,7 @@ fn check_dynobench(path: &std::path::Path, problem: &std::path::Path, json: bool
         use tread::world::dynobench::tolerance as tol;
         outln!(
             "robot             {} ({} states, {} actions, cost {cost:.1} s)",
-            p.robot_type,
+            robot.model.model_name(),
             sol.states.len(),
             sol.actions.len()
         );

@@ -167,17 +167,19 @@ impl Finisher {
         // walk back to an ancestor at least min_steps before the node
         let path = tree.path_to(node);
         let mut guess = Plan::new(m);
-        let mut from = node;
         let mut k = path.len() - 1;
         let mut steps = 0usize;
         while k > 0 && steps < self.params.min_steps {
-            let mut edge = Plan::new(m);
-            tree.append_edge_plan(path[k], &mut edge);
-            steps += edge.total_steps() as usize;
-            edge.extend(&guess);
-            guess = edge;
+            guess.clear();
+            tree.append_edge_plan(path[k], &mut guess);
+            steps += guess.total_steps() as usize;
             k -= 1;
-            from = path[k];
+        }
+        let from = path[k];
+        // the edges after the ancestor, in order
+        guess.clear();
+        for &n in &path[k + 1..] {
+            tree.append_edge_plan(n, &mut guess);
         }
         let mut base = Vec::with_capacity(steps * m);
         for seg in guess.segments() {
@@ -298,14 +300,16 @@ impl Finisher {
             self.jac.clear();
             self.jac.resize(nr * n, 0.0);
             let r0 = self.r.clone();
+            self.trial.clone_from(&self.controls);
             for j in 0..n {
                 let (lo, hi) = (b.lo()[j % m], b.hi()[j % m]);
                 let h = 1e-6 * (hi - lo).max(1e-9);
-                self.trial.clone_from(&self.controls);
-                // step inward from a bound
-                let hj = if self.trial[j] + h <= hi { h } else { -h };
-                self.trial[j] += hj;
-                if !self.end_residual(problem, goal, start, true, steps) {
+                // step inward from a bound, one control at a time
+                let hj = if self.controls[j] + h <= hi { h } else { -h };
+                self.trial[j] = self.controls[j] + hj;
+                let ok = self.end_residual(problem, goal, start, true, steps);
+                self.trial[j] = self.controls[j];
+                if !ok {
                     continue;
                 }
                 for (i, (rt, r)) in self.r_trial.iter().zip(&r0).enumerate() {

@@ -85,15 +85,12 @@ pub fn build_candidate(
         c.checked = false;
     }
     let sys = &*problem.system;
-    let mut cut = None;
     // with a goal pose the region is where finishing is tried, not a goal: edges are not cut
     // there, and its nodes stay open for expansion (see `Run::offer`)
-    for i in (1..c.traj.len()).filter(|_| problem.pose_goal.is_none()) {
-        if problem.goal.contains(&sys.pose(c.traj.state(i))) {
-            cut = Some(i);
-            break;
-        }
-    }
+    let cut = match problem.pose_goal {
+        None => (1..c.traj.len()).find(|&i| problem.goal.contains(&sys.pose(c.traj.state(i)))),
+        Some(_) => None,
+    };
     if let Some(i) = cut {
         while c.traj.len() > i + 1 {
             c.traj.pop();

@@ -184,8 +184,9 @@ impl System for Unicycle2 {
         if !(a.is_finite() && a > 0.0) {
             return d / v_max;
         }
-        // the continuous ramp from v0 lags the Euler ramp by at most one step: a bound that
-        // holds is the continuous one less a step
+        // Euler moves each step at the speed it starts with, so it covers no more distance than
+        // the continuous ramp: the continuous time is a bound; a step less keeps it one with
+        // room to spare
         let ramp = (v_max * v_max - v0 * v0) / (2.0 * a);
         let t =
             if d >= ramp { (v_max - v0) / a + (d - ramp) / v_max } else { ((v0 * v0 + 2.0 * a * d).sqrt() - v0) / a };

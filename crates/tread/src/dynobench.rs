@@ -72,6 +72,43 @@ impl DynobenchSolution {
         Some(DynobenchSolution { states, actions })
     }
 
+    /// The solution of a run on a dynobench world with its feasibility by dynobench's rules
+    /// against the world's problem: what `tread plan --out sol.yaml` writes, the sweep counts
+    /// and Python's `Result.dynobench()` gives. `None` as [`DynobenchSolution::from_run`].
+    ///
+    /// # Errors
+    /// As [`DynobenchSolution::check`].
+    pub fn checked_run(setup: &Setup, out: &RunOutput) -> Result<Option<(Self, Feasibility)>, Error> {
+        let (Some(d), Some(sol)) = (&setup.world().dynobench, Self::from_run(setup, out)) else {
+            return Ok(None);
+        };
+        let f = sol.check(&d.problem, setup.robot())?;
+        Ok(Some((sol, f)))
+    }
+
+    /// Checks a solution file against a problem file by dynobench's rules, for the problem's
+    /// robot type (a built-in one) or `robot` (a robot spec as in [`crate::load_robot`]); gives
+    /// the robot, the solution and its feasibility (`tread propagate --plan-file sol.yaml
+    /// --problem env.yaml`, Python's `tread.check_dynobench`).
+    ///
+    /// # Errors
+    /// Either file unreadable or malformed, the robot unknown, as [`DynobenchSolution::check`].
+    pub fn check_files(
+        solution: &Path,
+        problem: &Path,
+        robot: Option<&str>,
+    ) -> Result<(Robot, Self, Feasibility), Error> {
+        let p = DynobenchProblem::load(problem)?;
+        let robot = match robot {
+            Some(r) => crate::load_robot(r)?,
+            None => crate::load_robot(&p.robot_type)
+                .map_err(|e| Error::config("robots[0].type", format!("{}: {e}", p.origin)))?,
+        };
+        let sol = Self::load(solution)?;
+        let f = sol.check(&p, &robot)?;
+        Ok((robot, sol, f))
+    }
+
     /// Reads a solution file (`states` and `actions` at the top, or under dynobench's
     /// `result:` list, the first entry).
     ///

@@ -657,13 +657,10 @@ pub fn run_sweep(
         let out = setup.run_config(&cfg, &mut (), opts.cancel.clone())?;
         let mut record = RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out);
         // a dynobench solution counts only when dynobench's rules accept it
-        if let (Some(d), Some(sol)) =
-            (&setup.world().dynobench, crate::dynobench::DynobenchSolution::from_run(&setup, &out))
-        {
-            if !cfg.disc_goal {
-                let feasible = sol.check(&d.problem, setup.robot())?.feasible();
-                record.dynobench_feasible = Some(feasible);
-                if !feasible {
+        if !cfg.disc_goal {
+            if let Some((_, f)) = crate::dynobench::DynobenchSolution::checked_run(&setup, &out)? {
+                record.dynobench_feasible = Some(f.feasible());
+                if !f.feasible() {
                     record.cost = None;
                     record.trace.clear();
                 }

@@ -233,16 +233,7 @@ impl World {
                     }
                 },
             };
-            let pad = robot.system.footprint().bounding_radius() + 0.05;
-            let dw = problem.world(pad)?;
-            let checker = Arc::new(checker_for(dw.grid.clone(), &robot)?);
-            let world = World {
-                spec: spec.clone(),
-                checker,
-                costmap: None,
-                scene: None,
-                dynobench: Some(Arc::new(Dynobench { problem, world: dw })),
-            };
+            let world = World::dynobench(spec, problem, &robot)?;
             return Ok((robot, world));
         }
         if let WorldSpec::Scene { scene } = spec {
@@ -298,18 +289,29 @@ impl World {
     /// # Errors
     /// As [`World::load`].
     pub fn for_robot(spec: &WorldSpec, robot: &Robot) -> Result<World, Error> {
-        let (grid, costmap) = load_grid(spec)?;
-        if matches!(spec, WorldSpec::Dynobench { .. }) {
-            let (_, w) = World::load(spec, None)?;
-            let checker = Arc::new(checker_for(w.checker.grid().clone(), robot)?);
-            return Ok(World { checker, ..w });
+        if let WorldSpec::Dynobench { path } = spec {
+            return World::dynobench(spec, DynobenchProblem::load(path)?, robot);
         }
+        let (grid, costmap) = load_grid(spec)?;
         Ok(World {
             spec: spec.clone(),
             checker: Arc::new(checker_for(grid, robot)?),
             costmap,
             scene: None,
             dynobench: None,
+        })
+    }
+
+    /// A dynobench problem as the world of `robot`: the grid padded by the footprint's reach.
+    fn dynobench(spec: &WorldSpec, problem: DynobenchProblem, robot: &Robot) -> Result<World, Error> {
+        let pad = robot.system.footprint().bounding_radius() + 0.05;
+        let dw = problem.world(pad)?;
+        Ok(World {
+            spec: spec.clone(),
+            checker: Arc::new(checker_for(dw.grid.clone(), robot)?),
+            costmap: None,
+            scene: None,
+            dynobench: Some(Arc::new(Dynobench { problem, world: dw })),
         })
     }
 

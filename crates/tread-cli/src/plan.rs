@@ -439,7 +439,8 @@ fn report(
             "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
-            "finisher_attempts": o.finishes.0, "finisher_successes": o.finishes.1,
+            "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
+            "finisher_skipped": o.finishes.skipped,
             "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
             "trace": o.trace, "solution": file, "config": cfg,
             "dynobench": feasibility.map(|f| serde_json::json!({"feasible": f.feasible(), "figures": f})),
@@ -469,8 +470,14 @@ fn report(
         None => outln!("solved       no (lower bound {lower:.2})"),
     }
     outln!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
-    if o.finishes.0 > 0 {
-        outln!("finisher     reached the goal pose from {} of {} region nodes", o.finishes.1, o.finishes.0);
+    let f = &o.finishes;
+    if f.attempts + f.skipped > 0 {
+        let skipped = if f.skipped > 0 {
+            format!(" ({} more not tried: its share of the steps was spent)", f.skipped)
+        } else {
+            String::new()
+        };
+        outln!("finisher     reached the goal pose from {} of {} region nodes{skipped}", f.successes, f.attempts);
     }
     outln!(
         "time         {:.3} s planning ({ips:.0} iterations/s), {:.3} s preprocessing",

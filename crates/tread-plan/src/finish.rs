@@ -6,11 +6,13 @@
 //! the problem's goal region (the disc around the goal's x, y), and every node that reaches the
 //! region is handed to the [`Finisher`]: it takes the controls of the last edges into that node
 //! (at least [`FinisherParams::min_steps`] steps, from an ancestor `A`) as its first guess and
-//! moves them, step by step, by **Levenberg–Marquardt** on the weighted end-state error, with
-//! the Jacobian by finite differences of forward propagation (so it needs no derivatives of the
-//! system, and works for a simulator as for the analytic models), inside the control bounds
-//! (each step projected onto them). Several horizons are tried (the guess's length, then longer
-//! and shorter), and a result counts only when the whole finished trajectory from `A` is valid
+//! moves them by **Levenberg–Marquardt** on the weighted end-state error, with the Jacobian by
+//! finite differences of forward propagation (so it needs no derivatives of the system, and
+//! works for a simulator as for the analytic models), inside the control bounds (each step
+//! projected onto them). A system cheap to propagate has every step's control optimised; a
+//! simulator has the horizon cut into [`FinisherParams::knots`] blocks of constant control, so
+//! that a Jacobian costs a few rollouts, not one per step and control. Several horizons are
+//! tried (the guess's length, then longer and shorter), and a result counts only when the whole finished trajectory from `A` is valid
 //! by the problem's exact check and ends within the tolerance. The solution is then the tree's
 //! path to `A` followed by the finished controls.
 
@@ -80,8 +82,21 @@ pub struct FinisherParams {
     /// The most propagation steps one attempt may take (it gives up beyond), so that an
     /// attempt never holds a run far past its time budget or a Ctrl-C: [`Finisher::new`] takes
     /// 5 000 000 for a system cheap to propagate (about 0.1 s of Euler steps), 20 000 for a
-    /// simulator (the Segway: about 0.5 s).
+    /// simulator (the Segway: about 2 s).
     pub max_steps_per_attempt: u64,
+    /// Blocks of constant control the horizon is cut into (`None`: every step is its own).
+    /// [`Finisher::new`] takes 8 for a simulator: its Jacobian costs 8 × controls rollouts,
+    /// and a forward difference of a few steps' control is larger than a simulator's solver
+    /// noise.
+    pub knots: Option<usize>,
+    /// The largest share of all propagation steps (the finisher's and the tree's edges')
+    /// the finisher may take: a region node arriving when it has taken more is not finished.
+    /// `1.0` (no limit) by default; [`Finisher::new`] takes `0.5` for a simulator, whose
+    /// attempts would otherwise leave the tree no time to grow.
+    pub work_share: f64,
+    /// The forward-difference step, as a fraction of each control's range (`1e-6`; a
+    /// simulator gets `1e-4`, above its contact solver's tolerance).
+    pub fd_step: f64,
 }
 
 impl Default for FinisherParams {
@@ -91,6 +106,9 @@ impl Default for FinisherParams {
             iterations: 40,
             horizon_offsets: [0, 10, 20, -5, 40],
             max_steps_per_attempt: 5_000_000,
+            knots: None,
+            work_share: 1.0,
+            fd_step: 1e-6,
         }
     }
 }
@@ -100,7 +118,7 @@ impl Default for FinisherParams {
 pub struct Finish {
     /// The tree node the finished controls start from.
     pub from: NodeId,
-    /// The controls, one segment per step.
+    /// The controls: one segment per step, or per block of constant control for a simulator.
     pub plan: Plan,
     /// The trajectory from `from`'s state.
     pub traj: Trajectory,
@@ -122,6 +140,8 @@ pub struct Finisher {
     traj: Trajectory,
     /// Propagation steps of the current attempt.
     steps_used: u64,
+    /// Propagation steps of every attempt.
+    pub total_steps: u64,
     /// Attempts made (region nodes handed to it).
     pub attempts: u64,
     /// Attempts that gave a finished path.
@@ -136,14 +156,19 @@ impl std::fmt::Debug for Finisher {
 
 impl Finisher {
     /// A finisher for `problem`'s system. A simulator (not
-    /// [`tread_core::System::cheap_to_propagate`]) gets at most 20 000 steps an attempt.
+    /// [`tread_core::System::cheap_to_propagate`]) gets at most 20 000 steps an attempt, 8
+    /// knots (unless `params` has fewer) and a forward-difference step of at least `1e-4`.
     pub fn new(problem: &Problem, mut params: FinisherParams) -> Self {
         if !problem.system.cheap_to_propagate() {
             params.max_steps_per_attempt = params.max_steps_per_attempt.min(20_000);
+            params.knots = Some(params.knots.unwrap_or(8).min(8));
+            params.fd_step = params.fd_step.max(1e-4);
+            params.work_share = params.work_share.min(0.5);
         }
         Finisher {
             params,
             steps_used: 0,
+            total_steps: 0,
             propagator: problem.system.propagator(),
             controls: Vec::new(),
             trial: Vec::new(),
@@ -155,6 +180,13 @@ impl Finisher {
             attempts: 0,
             successes: 0,
         }
+    }
+
+    /// Whether the finisher's steps so far are within its share of all steps, beside
+    /// `tree_steps` of the tree's edges.
+    pub fn within_share(&self, tree_steps: u64) -> bool {
+        let own = self.total_steps as f64;
+        own <= self.params.work_share * (own + tree_steps as f64)
     }
 
     /// Tries to finish the path to `node` onto `goal`; returns the finished path when its
@@ -222,6 +254,7 @@ impl Finisher {
                         self.controls.extend_from_slice(&base[(t0 - 1) * m..t0 * m]);
                     }
                 }
+                self.compress(m, t);
                 if let Some(f) = self.optimise(problem, goal, &start, t, from) {
                     if best.as_ref().is_none_or(|b| f.cost < b.cost) {
                         best = Some(f);
@@ -240,17 +273,48 @@ impl Finisher {
         best
     }
 
-    fn propagate(&mut self, problem: &Problem, start: &[f64], controls: &[f64], steps: usize) -> bool {
+    /// Replaces the per-step controls of a horizon of `steps` by one control per block (each
+    /// block's mean), when the horizon is cut into blocks.
+    fn compress(&mut self, m: usize, steps: usize) {
+        let block = self.block_len(steps);
+        if block == 1 {
+            return;
+        }
+        let blocks = steps.div_ceil(block);
+        for b in 0..blocks {
+            let (s0, s1) = (b * block, ((b + 1) * block).min(steps));
+            for i in 0..m {
+                let sum: f64 = (s0..s1).map(|s| self.controls[s * m + i]).sum();
+                self.controls[b * m + i] = sum / (s1 - s0) as f64;
+            }
+        }
+        self.controls.truncate(blocks * m);
+    }
+
+    /// The steps of each block of constant control over a horizon of `steps`.
+    fn block_len(&self, steps: usize) -> usize {
+        self.params.knots.map_or(1, |k| steps.div_ceil(k.max(1)))
+    }
+
+    /// The plan of `vars` (one control per block of `block` steps) over `steps` steps.
+    fn fill_plan(plan: &mut Plan, vars: &[f64], m: usize, block: usize, steps: usize) {
+        plan.clear();
+        for (b, c) in vars.chunks_exact(m).enumerate() {
+            let n = block.min(steps - b * block);
+            plan.push(c, n as u32);
+        }
+    }
+
+    fn propagate(&mut self, problem: &Problem, start: &[f64], vars: &[f64], steps: usize) -> bool {
         // over the attempt's budget every propagation fails, which ends the attempt
         if self.steps_used + steps as u64 > self.params.max_steps_per_attempt {
             return false;
         }
         self.steps_used += steps as u64;
+        self.total_steps += steps as u64;
         let m = problem.system.control_bounds().dim();
-        self.plan.clear();
-        for s in 0..steps {
-            self.plan.push(&controls[s * m..(s + 1) * m], 1);
-        }
+        let block = self.block_len(steps);
+        Self::fill_plan(&mut self.plan, vars, m, block, steps);
         self.propagator.propagate(start, &self.plan, &mut self.traj).is_ok()
     }
 
@@ -282,7 +346,7 @@ impl Finisher {
         let sys = &*problem.system;
         let b = sys.control_bounds().clone();
         let m = b.dim();
-        let n = steps * m;
+        let n = self.controls.len();
         if !self.end_residual(problem, goal, start, false, steps) {
             return None;
         }
@@ -303,7 +367,7 @@ impl Finisher {
             self.trial.clone_from(&self.controls);
             for j in 0..n {
                 let (lo, hi) = (b.lo()[j % m], b.hi()[j % m]);
-                let h = 1e-6 * (hi - lo).max(1e-9);
+                let h = self.params.fd_step * (hi - lo).max(1e-9);
                 // step inward from a bound, one control at a time
                 let hj = if self.controls[j] + h <= hi { h } else { -h };
                 self.trial[j] = self.controls[j] + hj;
@@ -343,7 +407,10 @@ impl Finisher {
                 }
                 lambda *= 10.0;
             }
-            if !improved {
+            // a step that failed, or gained under 1%, ends this horizon: what is left of the
+            // attempt's budget goes to the next (a robot short of the goal at full speed
+            // needs a longer horizon, not smaller steps)
+            if !improved || norm2(&self.r) > 0.98 * norm2(&r0) {
                 break;
             }
         }
@@ -359,9 +426,7 @@ impl Finisher {
             return None;
         }
         let mut plan = Plan::new(m);
-        for s in 0..steps {
-            plan.push(&self.controls[s * m..(s + 1) * m], 1);
-        }
+        Self::fill_plan(&mut plan, &self.controls, m, self.block_len(steps), steps);
         let cost = problem.cost.trajectory_cost(sys, &self.traj);
         Some(Finish { from, plan, traj: self.traj.clone(), cost })
     }

@@ -27,6 +27,7 @@ use crate::problem::Problem;
 use crate::solution::Solution;
 use crate::tree::{NodeId, Tree};
 use crate::workers::Workers;
+use crate::FinishStats;
 use crate::{Observer, Outcome, StopCondition, TraceRow};
 
 /// A propagated edge candidate. Keep one and reuse it: its buffers grow once and are then
@@ -171,6 +172,8 @@ impl Start {
                 finisher: Finisher::new(problem, FinisherParams::default()),
                 problem: problem.clone(),
                 goal: goal.clone(),
+                tree_steps: 0,
+                pending: std::collections::BinaryHeap::new(),
             });
         }
         run.offer(&tree, root);
@@ -196,6 +199,44 @@ pub struct Finishing {
     pub problem: Problem,
     /// The pose.
     pub goal: GoalPose,
+    /// Propagation steps of the tree's edges so far (what the finisher's share is measured
+    /// against).
+    pub tree_steps: u64,
+    /// Region nodes waiting for the finisher, easiest first (the smallest distance from the
+    /// pose): a node is finished as soon as the finisher is within its share of the work
+    /// ([`FinisherParams::work_share`]), so with a simulator the closest of those that
+    /// arrived meanwhile goes first.
+    pub pending: std::collections::BinaryHeap<Pending>,
+}
+
+/// A region node waiting for the finisher, ordered so that a max-heap pops the smallest
+/// distance first (ties: the older node).
+#[derive(Debug, Clone, Copy)]
+pub struct Pending {
+    /// Its weighted distance from the goal pose.
+    pub distance: f64,
+    /// The node.
+    pub node: NodeId,
+}
+
+impl PartialEq for Pending {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+
+impl Eq for Pending {}
+
+impl PartialOrd for Pending {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Pending {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.distance.total_cmp(&self.distance).then(other.node.0.cmp(&self.node.0))
+    }
 }
 
 /// Book-keeping shared by the planners: time, iterations, propagations, the best solution and
@@ -250,8 +291,12 @@ impl Run {
     }
 
     /// Records a node in the goal; returns whether it improved the best. With a goal pose the
-    /// node is in the goal region, and the finisher must reach the pose from its path first.
+    /// node is in the goal region, and the finisher must reach the pose from its path first
+    /// (from this node's, or from a waiting node's when the finisher is within its share).
     pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
+        if let Some(f) = &mut self.finishing {
+            f.tree_steps += tree.edge_steps(node);
+        }
         let n = tree.node(node);
         let in_region = match &self.finishing {
             Some(f) => f.problem.goal.contains(&n.pose),
@@ -260,32 +305,59 @@ impl Run {
         if !in_region || n.g >= self.best_cost() {
             return false;
         }
-        let mut cost = n.g;
-        if let Some(f) = &mut self.finishing {
-            let Some(finish) = f.finisher.finish(&f.problem, &f.goal, tree, node) else { return false };
-            cost = tree.node(finish.from).g + finish.cost;
-            if cost >= self.best_cost() {
-                return false;
+        let Some(f) = &mut self.finishing else {
+            let (g, nodes) = (n.g, tree.len());
+            self.improve(g, node, nodes);
+            return true;
+        };
+        let distance = f.goal.distance(&*f.problem.system, tree.state(node));
+        f.pending.push(Pending { distance, node });
+        // the finisher may do at most its share of all propagation steps (counted, not timed,
+        // so that the same seed gives the same tree)
+        let mut improved = false;
+        while f.finisher.within_share(f.tree_steps) {
+            let Some(p) = f.pending.pop() else { break };
+            let best = self.best.map_or(f64::INFINITY, |b| b.0);
+            if tree.node(p.node).g >= best {
+                continue;
             }
-            self.best_finish = Some(finish);
+            let Some(finish) = f.finisher.finish(&f.problem, &f.goal, tree, p.node) else { continue };
+            let cost = tree.node(finish.from).g + finish.cost;
+            if cost < best {
+                self.best = Some((cost, p.node));
+                self.best_finish = Some(finish);
+                improved = true;
+            }
         }
-        {
-            self.best = Some((cost, node));
+        if improved {
+            let cost = self.best_cost();
             self.trace.push(TraceRow {
                 time_secs: self.start.elapsed().as_secs_f64(),
                 iteration: self.iterations,
                 best_cost: cost,
                 nodes: tree.len(),
             });
-            true
         }
+        improved
+    }
+
+    fn improve(&mut self, cost: f64, node: NodeId, nodes: usize) {
+        self.best = Some((cost, node));
+        self.trace.push(TraceRow {
+            time_secs: self.start.elapsed().as_secs_f64(),
+            iteration: self.iterations,
+            best_cost: cost,
+            nodes,
+        });
     }
 
     /// Reports a new node to the observer and offers it as a solution.
     pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn Observer) {
         observer.node_added(tree, id, self.iterations);
         if self.offer(tree, id) {
-            observer.solution_improved(tree, id, self.best_cost(), self.iterations);
+            // with a goal pose the improvement may be a node that waited for the finisher
+            let best = self.best.map_or(id, |b| b.1);
+            observer.solution_improved(tree, best, self.best_cost(), self.iterations);
         }
     }
 
@@ -310,7 +382,12 @@ impl Run {
             iterations: self.iterations,
             elapsed_secs: elapsed,
             propagations: self.propagations,
-            finishes: self.finishing.as_ref().map_or((0, 0), |f| (f.finisher.attempts, f.finisher.successes)),
+            finishes: self.finishing.as_ref().map_or_else(FinishStats::default, |f| FinishStats {
+                attempts: f.finisher.attempts,
+                successes: f.finisher.successes,
+                skipped: f.pending.len() as u64,
+                steps: f.finisher.total_steps,
+            }),
         }
     }
 }

@@ -97,8 +97,22 @@ pub struct Outcome {
     pub elapsed_secs: f64,
     /// Propagations made (edges tried).
     pub propagations: u64,
-    /// With a goal pose: region nodes handed to the finisher, and how many it finished.
-    pub finishes: (u64, u64),
+    /// With a goal pose: what the finisher did with the region nodes (all zero without one).
+    pub finishes: FinishStats,
+}
+
+/// What the finisher did in a run with a goal pose.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FinishStats {
+    /// Region nodes handed to the finisher.
+    pub attempts: u64,
+    /// Attempts that reached the goal pose with a valid trajectory.
+    pub successes: u64,
+    /// Region nodes still waiting for it at the end, since it had taken its share of the
+    /// propagation steps ([`FinisherParams::work_share`]).
+    pub skipped: u64,
+    /// Propagation steps of all its attempts.
+    pub steps: u64,
 }
 
 impl Outcome {

@@ -231,6 +231,13 @@ impl Tree {
         }
     }
 
+    /// The steps of the edge into `id` (0 for the root).
+    pub fn edge_steps(&self, id: NodeId) -> u64 {
+        self.nodes[id.index()]
+            .edge
+            .map_or(0, |e| self.steps[e.segments.0 as usize..e.segments.1 as usize].iter().map(|&s| u64::from(s)).sum())
+    }
+
     /// The path from the root to `id`.
     pub fn path_to(&self, id: NodeId) -> Vec<NodeId> {
         let mut path = vec![id];

@@ -76,7 +76,11 @@ fn every_planner_reaches_the_goal_pose_to_3_cm_for_both_unicycles() {
             // a finished tail is one segment per step, inside the control bounds
             let b = r.system.control_bounds();
             assert!(s.plan.segments().all(|seg| b.contains(seg.control)), "{what}");
-            assert!(out.finishes.1 >= 1 && out.finishes.0 >= out.finishes.1, "{what}: {:?}", out.finishes);
+            assert!(
+                out.finishes.successes >= 1 && out.finishes.attempts >= out.finishes.successes,
+                "{what}: {:?}",
+                out.finishes
+            );
         }
     }
 }
@@ -104,7 +108,57 @@ fn without_a_goal_pose_the_region_is_the_goal_as_before() {
     let out = d.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 1, &mut ());
     let s = out.solution.expect("solved");
     s.validate(&p).unwrap();
-    assert_eq!(out.finishes, (0, 0));
+    assert_eq!(out.finishes, tread_plan::FinishStats::default());
     let end = Pose2::new(s.end_state[0], s.end_state[1], s.end_state[2]);
     assert!(p.goal.contains(&end));
+}
+
+/// The Segway (a MuJoCo model): a goal pose a quarter turn from the way it drives there,
+/// reached to 3 cm by the finisher's blocks of constant control, with the finisher held to half
+/// of the propagation steps (so the tree still grows) and the same seed giving the same
+/// solution.
+#[test]
+fn the_segway_reaches_a_goal_pose_and_the_finisher_keeps_to_its_share() {
+    let r = robot("segway");
+    let g = OccupancyGrid::free(240, 120, 0.1);
+    let validity: Arc<dyn Validity> = Arc::new(CollisionChecker::new(g, r.system.footprint()));
+    let theta = std::f64::consts::FRAC_PI_2;
+    let mut p = Problem::new(
+        r.system.clone(),
+        validity,
+        Pose2::new(3.0, 6.0, 0.0),
+        GoalRegion::new(15.0, 6.0, r.goal_radius_m),
+        [0.0, 0.0, 24.0, 12.0],
+    );
+    p.pose_goal = Some(GoalPose {
+        x: 15.0,
+        y: 6.0,
+        theta,
+        heading_weight: r.goal_weights[1],
+        extra: Vec::new(),
+        tolerance: 0.03,
+    });
+    let run = || {
+        let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+        d.solve(&p, &StopCondition::iterations(4_000).or_first_solution(), 3, &mut ())
+    };
+    let out = run();
+    let f = out.finishes;
+    let s = out.solution.as_ref().unwrap_or_else(|| panic!("no solution in {} iterations ({f:?})", out.iterations));
+    let replay: Trajectory = s.validate(&p).unwrap();
+    let end = replay.last().unwrap();
+    let pose = r.system.pose(end);
+    let d = (pose.x - 15.0).hypot(pose.y - 6.0) + r.goal_weights[1] * wrap_angle(pose.theta - theta).abs();
+    assert!(d <= 0.03, "ends {d} from the goal pose");
+    assert!(s.plan.segments().all(|seg| r.system.control_bounds().contains(seg.control)));
+    // its share: at most half of all steps, the tree's edges counted from the tree itself
+    let tree_steps: u64 = out.tree.nodes().map(|(id, _)| out.tree.edge_steps(id)).sum();
+    assert!(f.steps as f64 <= 0.5 * (f.steps + tree_steps) as f64 + 20_000.0, "{f:?}, tree {tree_steps} steps");
+    assert!(f.successes >= 1 && f.attempts >= f.successes, "{f:?}");
+    let again = run();
+    let bits = |o: &tread_plan::Outcome| {
+        let s = o.solution.as_ref().unwrap();
+        (s.plan.segments().flat_map(|g| g.control.iter().map(|v| v.to_bits())).collect::<Vec<_>>(), o.tree.len())
+    };
+    assert_eq!(bits(&out), bits(&again));
 }

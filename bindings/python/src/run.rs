@@ -95,6 +95,7 @@ struct PlanArgs<'a, 'py> {
     threads: Option<usize>,
     goal_tolerance: Option<f64>,
     disc_goal: Option<bool>,
+    optimise: Option<bool>,
 }
 
 impl PlanArgs<'_, '_> {
@@ -130,6 +131,7 @@ impl PlanArgs<'_, '_> {
             || self.threads.is_some()
             || self.goal_tolerance.is_some()
             || self.disc_goal.is_some()
+            || self.optimise.is_some()
     }
 
     /// The run configuration they describe, as `tread plan`'s flags would make it.
@@ -267,6 +269,10 @@ impl PlanArgs<'_, '_> {
             goal_tolerance: self.goal_tolerance,
             disc_goal: self.disc_goal.unwrap_or(false),
             threads: self.threads,
+            optimise: match self.optimise {
+                Some(false) => tread::Optimise::Off,
+                _ => tread::Optimise::On,
+            },
         })
     }
 }
@@ -308,7 +314,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
     blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
-    threads=None, goal_tolerance=None, disc_goal=None
+    threads=None, goal_tolerance=None, disc_goal=None, optimise=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -344,6 +350,7 @@ pub fn plan<'py>(
     threads: Option<usize>,
     goal_tolerance: Option<f64>,
     disc_goal: Option<bool>,
+    optimise: Option<bool>,
 ) -> PyResult<PyResult_> {
     let args = PlanArgs {
         robot,
@@ -376,6 +383,7 @@ pub fn plan<'py>(
         threads,
         goal_tolerance,
         disc_goal,
+        optimise,
     };
     let cfg = match config {
         Some(_) if args.any() => {
@@ -627,7 +635,8 @@ impl PyResult_ {
     }
 
     /// The anytime trace: a dict of equal-length arrays `time_secs`, `iteration`, `best_cost`
-    /// (inf before the first solution) and `nodes`, a row per improvement and one at the end.
+    /// (inf before the first solution), `nodes` and `optimised` (whether the optimiser made the
+    /// improvement), a row per improvement and one at the end.
     #[getter]
     fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = &self.out.outcome.trace;
@@ -636,6 +645,7 @@ impl PyResult_ {
         d.set_item("iteration", convert::array1(py, t.iter().map(|r| r.iteration).collect()))?;
         d.set_item("best_cost", convert::array1(py, t.iter().map(|r| r.best_cost).collect()))?;
         d.set_item("nodes", convert::array1(py, t.iter().map(|r| r.nodes as u64).collect()))?;
+        d.set_item("optimised", convert::array1(py, t.iter().map(|r| r.optimised).collect()))?;
         Ok(d)
     }
 

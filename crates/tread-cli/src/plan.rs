@@ -38,6 +38,10 @@ pub struct Args {
     /// goal is a pose.
     #[arg(long)]
     disc_goal: bool,
+    /// Optimise every new best solution (shortcuts by forward propagation, within half of the
+    /// run's propagation steps): `on`, or `off` for the tree's solutions as in the paper.
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    optimise: String,
     /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
     #[arg(long)]
     costmap: Option<String>,
@@ -284,6 +288,7 @@ impl Args {
             goal_tolerance: self.goal_tolerance,
             disc_goal: self.disc_goal,
             threads: self.threads,
+            optimise: tread::Optimise::from_name(&self.optimise)?,
         })
     }
 }
@@ -441,6 +446,7 @@ fn report(
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
             "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
             "finisher_skipped": o.finishes.skipped,
+            "optimiser": o.optimiser,
             "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
             "trace": o.trace, "solution": file, "config": cfg,
             "dynobench": feasibility.map(|f| serde_json::json!({"feasible": f.feasible(), "figures": f})),
@@ -479,6 +485,19 @@ fn report(
         };
         outln!("finisher     reached the goal pose from {} of {} region nodes{skipped}", f.successes, f.attempts);
     }
+    let op = &o.optimiser;
+    if op.solutions > 0 {
+        let gain = match (first_tree_best(o), o.solution.as_ref()) {
+            (Some(t), Some(s)) if s.cost < t => format!(", {:.2} -> {:.2}", t, s.cost),
+            _ => String::new(),
+        };
+        outln!(
+            "optimiser    {} of {} shortcuts kept over {} solutions{gain}",
+            op.improvements,
+            op.rounds,
+            op.solutions
+        );
+    }
     outln!(
         "time         {:.3} s planning ({ips:.0} iterations/s), {:.3} s preprocessing",
         o.elapsed_secs,
@@ -487,4 +506,10 @@ fn report(
     if let (Some(path), Some(_)) = (&args.out, file) {
         outln!("solution     written to {}", path.display());
     }
+}
+
+/// The best cost the tree (or the finisher) reached on its own: the last trace row not from the
+/// optimiser.
+fn first_tree_best(o: &tread_plan::Outcome) -> Option<f64> {
+    o.trace.iter().filter(|r| !r.optimised && r.best_cost.is_finite()).map(|r| r.best_cost).reduce(f64::min)
 }

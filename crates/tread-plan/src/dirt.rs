@@ -371,7 +371,7 @@ impl<E: Expansion> Planner for Dirt<E> {
         let (mut plans, mut near, mut cands): (Vec<Proposal>, Vec<(u32, f64)>, Vec<u32>) =
             (Vec::new(), Vec::new(), Vec::new());
         let mut state = Vec::with_capacity(sys.state_dim());
-        while !run.done(stop) {
+        while !run.done_with(stop, &mut self.expansion, &workers) {
             run.iterations += 1;
             let sel = match next.take() {
                 Some(n) => n,

@@ -82,6 +82,22 @@ pub trait Expansion: Send {
         rng: &mut ChaCha8Rng,
         out: &mut Vec<Proposal>,
     );
+
+    /// Drives from `state` toward the workspace point `goal` for at most `max_steps` steps with
+    /// the expansion's goal-reaching controller, writing the plan and its propagation (not
+    /// checked in the world) into `out`; returns whether it did. The optimiser's long
+    /// shortcuts use it ([`crate::Optimiser`]). The default, for expansions without a
+    /// controller (random controls), does nothing and returns `false`.
+    fn drive_toward(
+        &mut self,
+        _ctx: &ExpansionContext<'_>,
+        _state: &[f64],
+        _goal: [f64; 2],
+        _max_steps: u32,
+        _out: &mut Proposal,
+    ) -> bool {
+        false
+    }
 }
 
 /// Random controls: each plan is one control drawn uniformly from U, held for a number of steps
@@ -140,5 +156,16 @@ impl Expansion for Box<dyn Expansion> {
         out: &mut Vec<Proposal>,
     ) {
         (**self).propose(ctx, state, k, rng, out);
+    }
+
+    fn drive_toward(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        goal: [f64; 2],
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        (**self).drive_toward(ctx, state, goal, max_steps, out)
     }
 }

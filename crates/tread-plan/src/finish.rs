@@ -94,6 +94,9 @@ pub struct FinisherParams {
     /// `1.0` (no limit) by default; [`Finisher::new`] takes `0.5` for a simulator, whose
     /// attempts would otherwise leave the tree no time to grow.
     pub work_share: f64,
+    /// The least relative gain in the residual's norm an iteration must make for the next to
+    /// run (0.01): what is left of the attempt's budget goes to the next horizon instead.
+    pub min_gain: f64,
     /// The forward-difference step, as a fraction of each control's range (`1e-6`; a
     /// simulator gets `1e-4`, above its contact solver's tolerance).
     pub fd_step: f64,
@@ -108,6 +111,7 @@ impl Default for FinisherParams {
             max_steps_per_attempt: 5_000_000,
             knots: None,
             work_share: 1.0,
+            min_gain: 0.01,
             fd_step: 1e-6,
         }
     }
@@ -187,6 +191,29 @@ impl Finisher {
     pub fn within_share(&self, tree_steps: u64) -> bool {
         let own = self.total_steps as f64;
         own <= self.params.work_share * (own + tree_steps as f64)
+    }
+
+    /// Moves `guess` (one control per step) by Levenberg–Marquardt until the end of its
+    /// trajectory from `start` is within `goal`'s tolerance, inside the control bounds and
+    /// the attempt's step budget; returns the plan and its trajectory when the trajectory is
+    /// valid and ends there. [`crate::Optimiser`] connects two states of a solution with it.
+    pub fn reach(
+        &mut self,
+        problem: &Problem,
+        goal: &GoalPose,
+        start: &[f64],
+        guess: &[f64],
+    ) -> Option<(Plan, Trajectory)> {
+        let m = problem.system.control_bounds().dim();
+        let steps = guess.len() / m;
+        if steps == 0 || steps * m != guess.len() {
+            return None;
+        }
+        self.steps_used = 0;
+        self.controls.clear();
+        self.controls.extend_from_slice(guess);
+        self.compress(m, steps);
+        self.optimise(problem, goal, start, steps, NodeId(0)).map(|f| (f.plan, f.traj))
     }
 
     /// Tries to finish the path to `node` onto `goal`; returns the finished path when its
@@ -407,10 +434,10 @@ impl Finisher {
                 }
                 lambda *= 10.0;
             }
-            // a step that failed, or gained under 1%, ends this horizon: what is left of the
+            // a step that failed, or gained under min_gain, ends this horizon: what is left of the
             // attempt's budget goes to the next (a robot short of the goal at full speed
             // needs a longer horizon, not smaller steps)
-            if !improved || norm2(&self.r) > 0.98 * norm2(&r0) {
+            if !improved || norm2(&self.r) > (1.0 - self.params.min_gain).powi(2) * norm2(&r0) {
                 break;
             }
         }

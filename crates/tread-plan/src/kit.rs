@@ -20,9 +20,10 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2, Propagator, Trajectory};
 
-use crate::expansion::Proposal;
+use crate::expansion::{Expansion, Proposal};
 use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
 use crate::nn::NearestNeighbours;
+use crate::optimise::{Optimiser, OptimiserStats};
 use crate::problem::Problem;
 use crate::solution::Solution;
 use crate::tree::{NodeId, Tree};
@@ -172,8 +173,14 @@ impl Start {
                 finisher: Finisher::new(problem, FinisherParams::default()),
                 problem: problem.clone(),
                 goal: goal.clone(),
-                tree_steps: 0,
                 pending: std::collections::BinaryHeap::new(),
+            });
+        }
+        if let Some(params) = problem.optimise {
+            run.optimising = Some(Optimising {
+                optimiser: Optimiser::new(problem, params, seed),
+                problem: problem.clone(),
+                control_dim,
             });
         }
         run.offer(&tree, root);
@@ -199,14 +206,22 @@ pub struct Finishing {
     pub problem: Problem,
     /// The pose.
     pub goal: GoalPose,
-    /// Propagation steps of the tree's edges so far (what the finisher's share is measured
-    /// against).
-    pub tree_steps: u64,
     /// Region nodes waiting for the finisher, easiest first (the smallest distance from the
     /// pose): a node is finished as soon as the finisher is within its share of the work
     /// ([`FinisherParams::work_share`]), so with a simulator the closest of those that
     /// arrived meanwhile goes first.
     pub pending: std::collections::BinaryHeap<Pending>,
+}
+
+/// What a run with optimisation ([`Problem::optimise`]) optimises its best solutions with.
+#[derive(Debug)]
+pub struct Optimising {
+    /// The optimiser, holding the best solution it was given, optimised so far.
+    pub optimiser: Optimiser,
+    /// The problem (for its system, validity, goal and cost).
+    pub problem: Problem,
+    /// The system's control dimension.
+    pub control_dim: usize,
 }
 
 /// A region node waiting for the finisher, ordered so that a max-heap pops the smallest
@@ -258,6 +273,12 @@ pub struct Run {
     /// The best solution's finished tail (with a goal pose), replacing its path after
     /// [`Finish::from`].
     pub best_finish: Option<Finish>,
+    /// With optimisation: the optimiser. When its cost is the best, the run's solution is its
+    /// plan (`best`'s node is then the tree node of the solution it optimised).
+    pub optimising: Option<Optimising>,
+    /// Propagation steps of the tree's edges so far (what the finisher's and the optimiser's
+    /// shares are measured against).
+    pub tree_steps: u64,
 }
 
 impl Default for Run {
@@ -277,6 +298,8 @@ impl Run {
             trace: Vec::new(),
             finishing: None,
             best_finish: None,
+            optimising: None,
+            tree_steps: 0,
         }
     }
 
@@ -285,18 +308,61 @@ impl Run {
         self.best.map_or(f64::INFINITY, |b| b.0)
     }
 
-    /// Whether the stop condition holds now.
-    pub fn done(&self, stop: &StopCondition) -> bool {
+    /// Whether the stop condition holds now. With optimisation, first lets the optimiser work
+    /// on the best solution while it is within its share of the steps (and the stop condition
+    /// does not hold), so that the planner's loop needs no other call.
+    pub fn done(&mut self, stop: &StopCondition) -> bool {
+        self.done_driving(stop, None)
+    }
+
+    /// As [`Run::done`], with the planner's expansion and threads for the optimiser's long
+    /// shortcuts ([`crate::Connector`]): what the built-in planners call.
+    pub fn done_with(&mut self, stop: &StopCondition, expansion: &mut dyn Expansion, workers: &Workers) -> bool {
+        self.done_driving(stop, Some((expansion, workers)))
+    }
+
+    fn done_driving(&mut self, stop: &StopCondition, mut drive: Option<(&mut dyn Expansion, &Workers)>) -> bool {
+        if let Some(o) = &mut self.optimising {
+            let mut improved = false;
+            while o.optimiser.within_share(self.tree_steps)
+                && !o.optimiser.resting()
+                && !stop.reached(self.iterations, self.start.elapsed(), true)
+            {
+                let connector = drive.as_mut().map(|(e, w)| crate::Connector { expansion: &mut **e, workers: w });
+                improved |= o.optimiser.round_with(&o.problem, connector);
+            }
+            if improved {
+                let cost = o.optimiser.cost();
+                if let Some(best) = &mut self.best {
+                    best.0 = cost;
+                }
+                self.trace.push(TraceRow {
+                    time_secs: self.start.elapsed().as_secs_f64(),
+                    iteration: self.iterations,
+                    best_cost: cost,
+                    nodes: self.trace.last().map_or(1, |r| r.nodes),
+                    optimised: true,
+                });
+            }
+        }
         stop.reached(self.iterations, self.start.elapsed(), self.best.is_some())
+    }
+
+    /// Hands a new best solution (ending at `node`) to the optimiser.
+    fn hand_to_optimiser(&mut self, tree: &Tree) {
+        let (Some(o), Some((cost, node))) = (&mut self.optimising, self.best) else { return };
+        let s = match &self.best_finish {
+            Some(f) => Solution::finished(tree, f, o.control_dim),
+            None => Solution::from_tree(tree, node, o.control_dim),
+        };
+        o.optimiser.offer(&o.problem, &s.plan, cost);
     }
 
     /// Records a node in the goal; returns whether it improved the best. With a goal pose the
     /// node is in the goal region, and the finisher must reach the pose from its path first
     /// (from this node's, or from a waiting node's when the finisher is within its share).
     pub fn offer(&mut self, tree: &Tree, node: NodeId) -> bool {
-        if let Some(f) = &mut self.finishing {
-            f.tree_steps += tree.edge_steps(node);
-        }
+        self.tree_steps += tree.edge_steps(node);
         let n = tree.node(node);
         let in_region = match &self.finishing {
             Some(f) => f.problem.goal.contains(&n.pose),
@@ -306,8 +372,8 @@ impl Run {
             return false;
         }
         let Some(f) = &mut self.finishing else {
-            let (g, nodes) = (n.g, tree.len());
-            self.improve(g, node, nodes);
+            let g = n.g;
+            self.improve(tree, g, node);
             return true;
         };
         let distance = f.goal.distance(&*f.problem.system, tree.state(node));
@@ -315,7 +381,7 @@ impl Run {
         // the finisher may do at most its share of all propagation steps (counted, not timed,
         // so that the same seed gives the same tree)
         let mut improved = false;
-        while f.finisher.within_share(f.tree_steps) {
+        while f.finisher.within_share(self.tree_steps) {
             let Some(p) = f.pending.pop() else { break };
             let best = self.best.map_or(f64::INFINITY, |b| b.0);
             if tree.node(p.node).g >= best {
@@ -336,19 +402,23 @@ impl Run {
                 iteration: self.iterations,
                 best_cost: cost,
                 nodes: tree.len(),
+                optimised: false,
             });
+            self.hand_to_optimiser(tree);
         }
         improved
     }
 
-    fn improve(&mut self, cost: f64, node: NodeId, nodes: usize) {
+    fn improve(&mut self, tree: &Tree, cost: f64, node: NodeId) {
         self.best = Some((cost, node));
         self.trace.push(TraceRow {
             time_secs: self.start.elapsed().as_secs_f64(),
             iteration: self.iterations,
             best_cost: cost,
-            nodes,
+            nodes: tree.len(),
+            optimised: false,
         });
+        self.hand_to_optimiser(tree);
     }
 
     /// Reports a new node to the observer and offers it as a solution.
@@ -369,11 +439,24 @@ impl Run {
             iteration: self.iterations,
             best_cost: self.best_cost(),
             nodes: tree.len(),
+            optimised: false,
         });
-        let solution = match (&self.best, &self.best_finish) {
-            (Some(_), Some(f)) => Some(Solution::finished(&tree, f, control_dim)),
-            (Some((_, n)), None) => Some(Solution::from_tree(&tree, *n, control_dim)),
-            (None, _) => None,
+        let optimised = self.optimising.as_ref().map(|o| &o.optimiser).filter(|o| {
+            // the optimiser's solution is the run's when it holds the best cost (it holds the
+            // best solution it was given, optimised; a later better one from the tree replaces it)
+            self.best.is_some_and(|b| o.cost() <= b.0) && o.end_state().is_some()
+        });
+        let solution = match (&self.best, &self.best_finish, optimised) {
+            (Some((_, n)), _, Some(o)) => {
+                let mut s = Solution::from_tree(&tree, *n, control_dim);
+                s.plan = o.plan(control_dim);
+                s.cost = o.cost();
+                s.end_state = o.end_state().expect("checked").to_vec();
+                Some(s)
+            }
+            (Some(_), Some(f), None) => Some(Solution::finished(&tree, f, control_dim)),
+            (Some((_, n)), None, None) => Some(Solution::from_tree(&tree, *n, control_dim)),
+            (None, _, _) => None,
         };
         Outcome {
             tree,
@@ -388,6 +471,7 @@ impl Run {
                 skipped: f.pending.len() as u64,
                 steps: f.finisher.total_steps,
             }),
+            optimiser: self.optimising.as_ref().map_or_else(OptimiserStats::default, |o| o.optimiser.stats),
         }
     }
 }

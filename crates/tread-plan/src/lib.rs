@@ -39,6 +39,7 @@ mod finish;
 pub mod kit;
 mod nn;
 mod observer;
+mod optimise;
 mod problem;
 mod rrt;
 mod solution;
@@ -52,6 +53,7 @@ pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, Rand
 pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use nn::NearestNeighbours;
 pub use observer::{EventLog, Observer};
+pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::Rrt;
 pub use solution::{Solution, ValidationError};
@@ -80,6 +82,9 @@ pub struct TraceRow {
     pub best_cost: f64,
     /// Tree size.
     pub nodes: usize,
+    /// Whether the improvement came from the optimiser ([`Optimiser`]) rather than the tree
+    /// or the finisher.
+    pub optimised: bool,
 }
 
 /// What a planner returns.
@@ -99,6 +104,8 @@ pub struct Outcome {
     pub propagations: u64,
     /// With a goal pose: what the finisher did with the region nodes (all zero without one).
     pub finishes: FinishStats,
+    /// With optimisation ([`Problem::optimise`]): what the optimiser did (all zero without).
+    pub optimiser: OptimiserStats,
 }
 
 /// What the finisher did in a run with a goal pose.

@@ -82,6 +82,11 @@ pub struct Problem {
     /// one, a node in the region counts as a solution only when the [`crate::Finisher`] drives
     /// its path onto the pose.
     pub pose_goal: Option<crate::GoalPose>,
+    /// With settings: every new best solution is optimised by [`crate::Optimiser`] within its
+    /// share of the run's propagation steps, and the optimised cost is the run's best (so
+    /// branch-and-bound prunes with it). `None` (the default of [`Problem::new`]): solutions
+    /// are the tree's, as in the paper.
+    pub optimise: Option<crate::OptimiserParams>,
 }
 
 impl std::fmt::Debug for Problem {
@@ -114,6 +119,7 @@ impl Problem {
             workspace,
             local_goals: None,
             pose_goal: None,
+            optimise: None,
         }
     }
 

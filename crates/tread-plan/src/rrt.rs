@@ -34,7 +34,7 @@ impl<E: Expansion> Planner for Rrt<E> {
         let mut plans: Vec<Proposal> = Vec::new();
         let mut cand = Candidate::default();
         let mut state = Vec::new();
-        while !run.done(stop) {
+        while !run.done_with(stop, &mut self.expansion, &workers) {
             run.iterations += 1;
             let target = if rand::Rng::random_bool(&mut rng, self.goal_bias) {
                 [problem.goal.x, problem.goal.y]

@@ -60,7 +60,7 @@ impl<E: Expansion> Planner for Sst<E> {
         let (mut plans, mut near): (Vec<Proposal>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
         let mut cand = Candidate::default();
         let mut state = Vec::new();
-        while !run.done(stop) {
+        while !run.done_with(stop, &mut self.expansion, &workers) {
             run.iterations += 1;
             let s = sample_point(problem, &mut rng);
             active.within(s, self.params.delta_bn, &mut near);

@@ -162,3 +162,77 @@ fn the_segway_reaches_a_goal_pose_and_the_finisher_keeps_to_its_share() {
     };
     assert_eq!(bits(&out), bits(&again));
 }
+
+/// The optimiser: on random-control solutions (full of slack) it makes them cheaper than the
+/// tree's, every kept plan replays valid into the goal through a fresh propagator, its trace
+/// rows say so, the cost never rises, and the same seed gives the same optimised solution.
+/// (Whether a run with it ends cheaper than one without is the benchmarks' question: its cost
+/// prunes the tree, which then grows otherwise.)
+#[test]
+fn the_optimiser_shortens_solutions_never_worsens_them_and_is_deterministic() {
+    for (name, pose) in [("unicycle1_v0", true), ("first-order", false), ("second-order", false)] {
+        let r = robot(name);
+        let mut p = problem(&r, std::f64::consts::FRAC_PI_2);
+        if !pose {
+            p.pose_goal = None;
+        }
+        p.optimise = Some(tread_plan::OptimiserParams::default());
+        let run = || {
+            let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+            d.solve(&p, &StopCondition::iterations(6_000), 5, &mut ())
+        };
+        let out = run();
+        let s = out.solution.as_ref().unwrap_or_else(|| panic!("{name}: no solution"));
+        // the independent replay: valid, in the goal, the same end state and cost
+        s.validate(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let tree_best = out.trace.iter().filter(|t| !t.optimised).map(|t| t.best_cost).fold(f64::INFINITY, f64::min);
+        let opt = &out.optimiser;
+        assert!(opt.solutions >= 1 && opt.rounds >= opt.improvements, "{name}: {opt:?}");
+        assert!(opt.improvements >= 1, "{name}: no shortcut kept ({opt:?})");
+        assert!(s.cost <= tree_best, "{name}: optimised {} against the tree's {tree_best}", s.cost);
+        // the best cost never rises along the trace, and each optimised row lowered it
+        let costs: Vec<f64> = out.trace.iter().map(|t| t.best_cost).collect();
+        assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{name}: {costs:?}");
+        let rows = &out.trace;
+        assert!(rows.iter().any(|t| t.optimised), "{name}: the trace has no optimised row");
+        assert!(
+            rows.windows(2).all(|w| !w[1].optimised || w[1].best_cost < w[0].best_cost),
+            "{name}: an optimised row that did not lower the cost"
+        );
+        let b = r.system.control_bounds();
+        assert!(s.plan.segments().all(|seg| b.contains(seg.control)), "{name}");
+        let again = run();
+        let bits = |o: &tread_plan::Outcome| {
+            let s = o.solution.as_ref().unwrap();
+            let c: Vec<u64> = s.plan.segments().flat_map(|g| g.control.iter().map(|v| v.to_bits())).collect();
+            (c, s.cost.to_bits(), o.tree.len(), o.optimiser)
+        };
+        assert_eq!(bits(&out), bits(&again), "{name}");
+    }
+}
+
+/// Fed a plan directly, the optimiser keeps it when no shortcut can be valid (a plan too short
+/// for a window), and otherwise only ever returns a cheaper plan that replays into the goal.
+#[test]
+fn the_optimiser_returns_the_plan_unchanged_where_it_cannot_improve() {
+    let r = robot("unicycle1_v0");
+    let mut p = problem(&r, 0.0);
+    p.pose_goal = None;
+    p.start = vec![4.6, 1.0, 0.0];
+    let mut plan = tread_core::Plan::new(2);
+    plan.push(&[0.5, 0.0], 3);
+    let mut o = tread_plan::Optimiser::new(&p, tread_plan::OptimiserParams::default(), 1);
+    let traj = {
+        let mut t = Trajectory::default();
+        r.system.propagator().propagate(&p.start, &plan, &mut t).unwrap();
+        t
+    };
+    let cost = p.cost.trajectory_cost(&*r.system, &traj);
+    assert!(o.offer(&p, &plan, cost));
+    for _ in 0..50 {
+        assert!(!o.round(&p));
+    }
+    assert!(o.resting());
+    assert_eq!(o.cost(), cost);
+    assert_eq!(o.plan(2).segments().map(|s| s.steps).sum::<u32>(), 3);
+}

@@ -350,6 +350,9 @@ pub struct LearnedExpansion {
     control: Vec<f64>,
     failures: u64,
     warned_no_field: bool,
+    /// The job and propagator of [`Expansion::drive_toward`].
+    drive: Job,
+    drive_propagator: Option<Box<dyn Propagator>>,
 }
 
 /// A random control held for a random number of steps in `hold` (inclusive).
@@ -406,6 +409,8 @@ impl LearnedExpansion {
             outputs: Vec::new(),
             failures: 0,
             warned_no_field: false,
+            drive: Job::default(),
+            drive_propagator: None,
         })
     }
 
@@ -553,6 +558,51 @@ impl Expansion for LearnedExpansion {
             }
             std::mem::swap(p, slot);
         }
+    }
+
+    fn drive_toward(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        goal: [f64; 2],
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        let Some(learned) = self.rlc.as_mut() else { return false };
+        if max_steps == 0 || learned.sessions_for(1).is_err() {
+            return false;
+        }
+        let dim = self.system.control_bounds().dim();
+        let job = &mut self.drive;
+        std::mem::swap(&mut job.proposal, out);
+        job.proposal.clear(dim);
+        job.proposal.traj.reset(self.system.state_dim(), self.system.step_secs());
+        job.proposal.traj.push(state);
+        if job.step_plan.control_dim() != dim {
+            job.step_plan = Plan::new(dim);
+        }
+        job.goal = goal;
+        job.pursued = false;
+        job.controller = Controller::Rlc;
+        job.state.clear();
+        job.state.extend_from_slice(state);
+        job.steps = 0;
+        job.active = true;
+        job.in_goal = false;
+        job.ok = true;
+        let r = learned.rollout_params(Controller::Rlc, max_steps);
+        let propagator = self.drive_propagator.get_or_insert_with(|| self.system.propagator());
+        {
+            let mut session = learned.sessions[0].lock().unwrap_or_else(PoisonError::into_inner);
+            job.rollout(&mut **propagator, &mut session, r, &learned.map, ctx.problem, false);
+        }
+        job.active = false;
+        self.failures += std::mem::take(&mut job.failures);
+        job.failure = None;
+        std::mem::swap(&mut job.proposal, out);
+        out.propagated = true;
+        out.checked = false;
+        !out.plan.is_empty()
     }
 }
 

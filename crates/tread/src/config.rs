@@ -73,6 +73,49 @@ pub struct RunConfig {
     /// than to hand to another one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
+    /// Optimise every new best solution within half of the run's propagation steps
+    /// ([`tread_plan::Optimiser`]: shortcuts by forward propagation, each kept only when valid
+    /// and cheaper). `Off` is the paper's planner, whose solutions are the tree's.
+    #[serde(default)]
+    pub optimise: Optimise,
+}
+
+/// Whether a run optimises its solutions ([`RunConfig::optimise`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Optimise {
+    /// Solutions are the tree's (the paper's planners).
+    Off,
+    /// Every new best solution is optimised ([`tread_plan::OptimiserParams::default`]).
+    #[default]
+    On,
+}
+
+impl Optimise {
+    /// From `on` / `off`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the value and the choices.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "on" => Ok(Optimise::On),
+            "off" => Ok(Optimise::Off),
+            other => Err(Error::config("optimise", format!("'{other}': must be 'on' or 'off'"))),
+        }
+    }
+
+    /// `on` or `off`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Optimise::On => "on",
+            Optimise::Off => "off",
+        }
+    }
+
+    /// The optimiser's settings, when on.
+    pub fn params(self) -> Option<tread_plan::OptimiserParams> {
+        (self == Optimise::On).then(tread_plan::OptimiserParams::default)
+    }
 }
 
 /// dynobench's goal tolerance in its weighted distance.
@@ -116,6 +159,7 @@ impl RunConfig {
             goal_tolerance: None,
             disc_goal: false,
             threads: None,
+            optimise: Optimise::default(),
         }
     }
 

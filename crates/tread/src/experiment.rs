@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 7] = [
+pub const BUILTIN: [(&str, &str); 9] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -28,6 +28,8 @@ pub const BUILTIN: [(&str, &str); 7] = [
     ("segway_scenes", include_str!("../experiments/segway_scenes.toml")),
     ("segway_city", include_str!("../experiments/segway_city.toml")),
     ("dynobench_unicycles", include_str!("../experiments/dynobench_unicycles.toml")),
+    ("optimiser_cities", include_str!("../experiments/optimiser_cities.toml")),
+    ("optimiser_dynobench", include_str!("../experiments/optimiser_dynobench.toml")),
 ];
 
 /// A planner variant of an experiment.
@@ -56,6 +58,14 @@ pub struct Variant {
     /// problem), to compare the two.
     #[serde(default)]
     pub disc_goal: bool,
+    /// Optimise the solutions ([`crate::Optimise`]); off by default, so that the paper's
+    /// experiments keep the paper's planners and a variant turns it on.
+    #[serde(default = "optimise_off")]
+    pub optimise: crate::Optimise,
+}
+
+fn optimise_off() -> crate::Optimise {
+    crate::Optimise::Off
 }
 
 /// Overrides for the quick variant.
@@ -408,6 +418,7 @@ impl Experiment {
             goal_tolerance: self.goal_tolerance,
             disc_goal: v.disc_goal,
             threads: Some(1),
+            optimise: v.optimise,
         })
     }
 

@@ -58,8 +58,8 @@ mod solution;
 mod views;
 
 pub use config::{
-    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, PlannerConfig, Query, RunConfig,
-    WorldSpec,
+    Budget, ControllerSpec, ExpansionKind, ExpansionSpec, FirstGoal, Heuristic, Optimise, PlannerConfig, Query,
+    RunConfig, WorldSpec,
 };
 pub use error::Error;
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};

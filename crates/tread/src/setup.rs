@@ -527,7 +527,10 @@ impl Setup {
         if !same {
             return Err(Error::config("run", "the configuration is of another problem than the set-up's"));
         }
-        let problem = self.problem_for(&config.expansion)?;
+        let mut problem = self.problem_for(&config.expansion)?;
+        if let Some(params) = config.optimise.params() {
+            problem.to_mut().optimise = Some(params);
+        }
         let mut planner = self.planner_on(&config.planner, &config.expansion, config.threads)?;
         let mut stop = config.budget.stop_condition();
         stop.cancel = cancel;

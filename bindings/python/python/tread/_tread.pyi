@@ -266,7 +266,8 @@ class Result:
     def state_names(self) -> list[str]: ...
     @property
     def trace(self) -> dict[str, npt.NDArray[Any]]:
-        """``time_secs``, ``iteration``, ``best_cost`` (inf before the first solution), ``nodes``."""
+        """``time_secs``, ``iteration``, ``best_cost`` (inf before the first solution), ``nodes``,
+        ``optimised`` (bool: the optimiser made that improvement)."""
     @property
     def tree(self) -> Tree: ...
     @property
@@ -337,13 +338,17 @@ def plan(
     threads: int | None = None,
     goal_tolerance: float | None = None,
     disc_goal: bool | None = None,
+    optimise: bool | None = None,
 ) -> Result:
     """Plans on ``world`` for ``robot`` (default: the scene's or the dynobench problem's robot,
     else ``first-order``) from ``start`` (x, y, θ; at rest) to the goal disc around ``goal``
     (x, y), or to the goal pose ``goal`` (x, y, θ) within ``goal_tolerance`` in the robot's
     weighted distance (default dynobench's 0.03); without them, generated problem ``problem``
     (seed ``problem_seed``), or a scene's or a dynobench problem's own start and goal.
-    ``disc_goal=True`` plans to the disc even where the goal is a pose.
+    ``disc_goal=True`` plans to the disc even where the goal is a pose. ``optimise``
+    (default ``True``): every new best solution is shortened by the optimiser (shortcuts by
+    forward propagation, each kept only when valid and cheaper); ``False`` keeps the tree's
+    solutions, as in the paper.
 
     Defaults, as ``tread plan``'s: DIRT with Blossom 5, the learned controller (``rlc``; the
     shipped policy for built-in robots, else ``rlc_policy`` or one in ``policy_dirs``, default

@@ -1,0 +1,503 @@
+//! The anytime optimiser of solutions: shortcuts found by forward propagation only.
+//!
+//! A solution the tree found keeps its detours: a weave between two branches, a late turn, a
+//! slow stretch. [`Optimiser`] takes the best solution as a flat sequence of controls (one per
+//! step) and, round after round, picks a window of it, from the state after step `i` to the
+//! state after step `j`, and asks the [`Finisher`]'s Levenberg–Marquardt to reach the state at
+//! `j` from the state at `i` in fewer steps, starting from the window's own controls squeezed
+//! in time. When it does (to [`OptimiserParams::connect_tolerance`] in the weighted distance of
+//! the whole state), the rest of the solution is replayed unchanged from the new state, and the
+//! whole plan is kept only if the replay from the start is valid by the problem's exact check,
+//! ends in the goal (region or pose) and costs less by the problem's cost. So a result is
+//! never worse nor invalid, for every system: no steering function and no derivatives are
+//! needed, and the Segway's MuJoCo model is optimised like the analytic drives (with the
+//! finisher's blocks of constant control).
+//!
+//! Why shortcuts by LM, not iLQR or CEM over the whole plan: the cost is time (or a cost map's
+//! integral of it) and the durations are whole steps, so the gain is in removing steps, which a
+//! fixed-horizon optimiser cannot do; a window's connection is a small least-squares problem
+//! (3 to 5 residuals) the finisher already solves, its failures cost one window's rollouts,
+//! and each success shortens the plan where the detour is. The windows are drawn by the run's
+//! seeded generator, and the optimiser's work is counted in propagation steps, so the same
+//! seed gives the same solution.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tread_core::{Plan, Propagator, Trajectory};
+
+use crate::expansion::{Expansion, ExpansionContext, Proposal};
+use crate::finish::{Finisher, FinisherParams, GoalPose};
+use crate::problem::Problem;
+use crate::workers::Workers;
+
+/// What the optimiser's long shortcuts drive with: the planner's expansion (its goal-reaching
+/// controller, [`Expansion::drive_toward`]) and threads.
+pub struct Connector<'a> {
+    /// The planner's expansion.
+    pub expansion: &'a mut dyn Expansion,
+    /// The planner's threads.
+    pub workers: &'a Workers,
+}
+
+/// The optimiser's settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OptimiserParams {
+    /// The optimiser's work per unit of the tree's: it may take this many propagation steps
+    /// for each step of the tree's edges, and works between the planner's iterations while
+    /// within it. Counted, not timed, so that the same seed gives the same solution.
+    /// `None`: [`Optimiser::new`] takes 1 for a simulator (a step is most of what a tree's
+    /// step costs) and 8 for a system cheap to propagate (whose tree steps cost far more than
+    /// a bare step: nearest neighbours, collision checks, inference).
+    pub steps_per_tree_step: Option<f64>,
+    /// The shortest and the longest window, in steps.
+    pub window_steps: (usize, usize),
+    /// The fractions of a window's steps a shortcut tries to remove (one drawn per round).
+    pub shrink: [f64; 4],
+    /// How close (weighted distance of the whole state: position in m, heading in rad, each
+    /// further state number in its unit) a shortcut must end to the window's last state.
+    pub connect_tolerance: f64,
+    /// Rounds in a row without a gain after which it rests until the next new best solution.
+    pub patience: u32,
+    /// Levenberg–Marquardt iterations of a connection.
+    pub iterations: usize,
+}
+
+impl Default for OptimiserParams {
+    fn default() -> Self {
+        OptimiserParams {
+            steps_per_tree_step: None,
+            window_steps: (10, 80),
+            shrink: [0.01, 0.02, 0.05, 0.1],
+            connect_tolerance: 1e-3,
+            patience: 400,
+            iterations: 20,
+        }
+    }
+}
+
+impl OptimiserParams {
+    /// Checks the settings; the message names the setting, its value and the limit.
+    ///
+    /// # Errors
+    /// A steps_per_tree_step outside (0, 1000], windows not 2 ≤ shortest ≤ longest ≤ 400, a fraction outside
+    /// (0, 1), a tolerance outside (0, 0.1], no patience or no iterations.
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(r) = self.steps_per_tree_step {
+            if !(r > 0.0 && r <= 1000.0) {
+                return Err(format!("optimiser steps_per_tree_step {r}: must be in (0, 1000]"));
+            }
+        }
+        let (a, b) = self.window_steps;
+        if a < 2 || a > b || b > crate::MAX_FINISH_STEPS {
+            return Err(format!(
+                "optimiser window_steps ({a}, {b}): must be 2 <= shortest <= longest <= {}",
+                crate::MAX_FINISH_STEPS
+            ));
+        }
+        if let Some(f) = self.shrink.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
+            return Err(format!("optimiser shrink fraction {f}: must be in (0, 1)"));
+        }
+        if !(self.connect_tolerance > 0.0 && self.connect_tolerance <= 0.1) {
+            return Err(format!("optimiser connect_tolerance {}: must be in (0, 0.1]", self.connect_tolerance));
+        }
+        if self.patience == 0 || self.iterations == 0 {
+            return Err(format!(
+                "optimiser patience {} and iterations {}: both must be at least 1",
+                self.patience, self.iterations
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The optimiser's counters.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OptimiserStats {
+    /// Solutions handed to it (each new best of the tree or the finisher).
+    pub solutions: u64,
+    /// Shortcuts tried.
+    pub rounds: u64,
+    /// Shortcuts kept (each made the solution cheaper).
+    pub improvements: u64,
+    /// Propagation steps of all its rounds.
+    pub steps: u64,
+}
+
+/// Shortcuts a solution, round by round (see the module's doc). Keep one per run.
+pub struct Optimiser {
+    params: OptimiserParams,
+    ratio: f64,
+    finisher: Finisher,
+    propagator: Box<dyn Propagator>,
+    rng: ChaCha8Rng,
+    start: Vec<f64>,
+    /// One control per step.
+    controls: Vec<f64>,
+    /// The states after each step (`controls.len() / m + 1` of them).
+    traj: Trajectory,
+    cost: f64,
+    idle_rounds: u32,
+    // scratch, reused
+    trial: Vec<f64>,
+    guess: Vec<f64>,
+    plan: Plan,
+    trial_traj: Trajectory,
+    /// The cumulative slack of the steps (see [`Optimiser::round`]), for the held solution.
+    slack: Vec<f64>,
+    slack_fresh: bool,
+    drive: Proposal,
+    /// Counters.
+    pub stats: OptimiserStats,
+}
+
+impl std::fmt::Debug for Optimiser {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Optimiser").field("cost", &self.cost).field("stats", &self.stats).finish()
+    }
+}
+
+impl Optimiser {
+    /// An optimiser for `problem`'s system, its windows drawn by a generator seeded with `seed`.
+    pub fn new(problem: &Problem, params: OptimiserParams, seed: u64) -> Self {
+        let finisher = Finisher::new(
+            problem,
+            FinisherParams {
+                iterations: params.iterations,
+                max_steps_per_attempt: 2_000_000,
+                min_gain: 1e-3,
+                ..FinisherParams::default()
+            },
+        );
+        let m = problem.system.control_bounds().dim();
+        let ratio = params.steps_per_tree_step.unwrap_or(if problem.system.cheap_to_propagate() { 32.0 } else { 1.0 });
+        Optimiser {
+            params,
+            ratio,
+            finisher,
+            propagator: problem.system.propagator(),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_7469_6d69_7365),
+            start: problem.start.clone(),
+            controls: Vec::new(),
+            traj: Trajectory::default(),
+            cost: f64::INFINITY,
+            idle_rounds: 0,
+            trial: Vec::new(),
+            guess: Vec::new(),
+            plan: Plan::new(m),
+            trial_traj: Trajectory::default(),
+            slack: Vec::new(),
+            slack_fresh: false,
+            drive: Proposal::default(),
+            stats: OptimiserStats::default(),
+        }
+    }
+
+    /// The cost of the solution it holds (∞ before the first).
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// Whether it rests: no solution, or `patience` rounds in a row without a gain.
+    pub fn resting(&self) -> bool {
+        self.controls.is_empty() || self.idle_rounds >= self.params.patience
+    }
+
+    /// Whether its steps so far are within its allowance for `tree_steps` steps of the tree's
+    /// edges ([`OptimiserParams::steps_per_tree_step`]).
+    pub fn within_share(&self, tree_steps: u64) -> bool {
+        self.stats.steps as f64 <= self.ratio * tree_steps as f64
+    }
+
+    /// Takes a new solution (its plan from the problem's start, and its cost) when it is cheaper
+    /// than the one held; returns whether it took it.
+    pub fn offer(&mut self, problem: &Problem, plan: &Plan, cost: f64) -> bool {
+        if cost >= self.cost {
+            return false;
+        }
+        let m = plan.control_dim();
+        self.controls.clear();
+        for seg in plan.segments() {
+            for _ in 0..seg.steps {
+                self.controls.extend_from_slice(seg.control);
+            }
+        }
+        self.plan.clear();
+        self.plan.extend(plan);
+        self.stats.steps += plan.total_steps();
+        if self.propagator.propagate(&self.start, &self.plan, &mut self.traj).is_err() || self.controls.len() < m {
+            self.controls.clear();
+            return false;
+        }
+        self.cost = problem.cost.trajectory_cost(&*problem.system, &self.traj);
+        self.slack_fresh = false;
+        self.idle_rounds = 0;
+        self.stats.solutions += 1;
+        true
+    }
+
+    /// One shortcut: returns whether it made the solution cheaper.
+    pub fn round(&mut self, problem: &Problem) -> bool {
+        self.round_with(problem, None)
+    }
+
+    /// One shortcut, every other one (when `connector`'s expansion has a controller) a long one
+    /// driven by the controller: returns whether it made the solution cheaper.
+    pub fn round_with(&mut self, problem: &Problem, connector: Option<Connector<'_>>) -> bool {
+        if self.resting() {
+            return false;
+        }
+        self.stats.rounds += 1;
+        let improved = match connector {
+            Some(c) if self.stats.rounds.is_multiple_of(2) => self.try_driven_shortcut(problem, c),
+            _ => self.try_shortcut(problem),
+        };
+        if improved {
+            self.stats.improvements += 1;
+            self.idle_rounds = 0;
+        } else {
+            self.idle_rounds += 1;
+        }
+        improved
+    }
+
+    fn try_shortcut(&mut self, problem: &Problem) -> bool {
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        let total = self.controls.len() / m;
+        let (lo, hi) = self.params.window_steps;
+        if total < lo {
+            self.idle_rounds = self.params.patience;
+            return false;
+        }
+        let len = self.rng.random_range(lo..=hi.min(total));
+        // the window is centred on a step drawn by its slack: where the robot moves slower than
+        // its top speed (turning, slowing, weaving), there is time to gain; on a straight run at
+        // top speed there is none
+        self.refresh_slack(sys);
+        let total_slack = *self.slack.last().expect("one entry per step");
+        let c = if total_slack > 0.0 {
+            let x = self.rng.random_range(0.0..total_slack);
+            self.slack.partition_point(|&s| s <= x).min(total - 1)
+        } else {
+            self.rng.random_range(0..total)
+        };
+        let i = c.saturating_sub(len / 2).min(total - len);
+        let j = i + len;
+        let f = self.params.shrink[self.rng.random_range(0..self.params.shrink.len())];
+        let cut = ((len as f64 * f).round() as usize).clamp(1, len - 1);
+        let h = len - cut;
+        // the target: the whole state after step j (pose, then the further numbers of an
+        // analytic state, each weight 1; a simulator's snapshot by its pose)
+        let target_state = self.traj.state(j);
+        let p = sys.pose(target_state);
+        let extra = if sys.cheap_to_propagate() {
+            (3..target_state.len()).map(|k| (k, target_state[k], 1.0)).collect()
+        } else {
+            Vec::new()
+        };
+        let goal = GoalPose {
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            heading_weight: 1.0,
+            extra,
+            tolerance: self.params.connect_tolerance,
+        };
+        // the window's controls, squeezed into h steps
+        self.guess.clear();
+        for s in 0..h {
+            let k = i + s * len / h;
+            self.guess.extend_from_slice(&self.controls[k * m..(k + 1) * m]);
+        }
+        let from = self.traj.state(i).to_vec();
+        let before = self.finisher.total_steps;
+        let reached = self.finisher.reach(problem, &goal, &from, &self.guess);
+        self.stats.steps += self.finisher.total_steps - before;
+        let Some((window, _)) = reached else { return false };
+        // the whole plan: the head, the shortcut, the tail unchanged
+        self.trial.clear();
+        self.trial.extend_from_slice(&self.controls[..i * m]);
+        for seg in window.segments() {
+            for _ in 0..seg.steps {
+                self.trial.extend_from_slice(seg.control);
+            }
+        }
+        self.trial.extend_from_slice(&self.controls[j * m..]);
+        self.accept_trial(problem)
+    }
+
+    /// A long shortcut: the controller drives from the state after step `i` toward the position
+    /// after step `j` (in at most `j - i - 1` steps), and the finisher moves the last
+    /// [`FinisherParams::min_steps`] steps of its drive onto the whole state at `j`.
+    fn try_driven_shortcut(&mut self, problem: &Problem, c: Connector<'_>) -> bool {
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        let total = self.controls.len() / m;
+        let lo = 4 * self.params.window_steps.0;
+        if total < lo + 1 {
+            return self.try_shortcut(problem);
+        }
+        let len = self.rng.random_range(lo..=(5 * self.params.window_steps.1).min(total));
+        let i = self.rng.random_range(0..=total - len);
+        let j = i + len;
+        let from = self.traj.state(i).to_vec();
+        let target_state = self.traj.state(j);
+        let p = sys.pose(target_state);
+        let ctx = ExpansionContext { problem, pose: sys.pose(&from), first_expansion: false, workers: c.workers };
+        if !c.expansion.drive_toward(&ctx, &from, [p.x, p.y], (len - 1) as u32, &mut self.drive) {
+            // no controller (random controls): a short shortcut instead
+            return self.try_shortcut(problem);
+        }
+        let driven = self.drive.plan.total_steps() as usize;
+        self.stats.steps += driven as u64;
+        if driven == 0 || driven >= len || self.drive.traj.len() != driven + 1 {
+            return false;
+        }
+        // the finisher's part: the drive's last steps, moved onto the state at j
+        let k = FinisherParams::default().min_steps.min(driven);
+        let k0 = driven - k;
+        self.guess.clear();
+        let mut step = 0;
+        for seg in self.drive.plan.segments() {
+            for _ in 0..seg.steps {
+                if step >= k0 {
+                    self.guess.extend_from_slice(seg.control);
+                }
+                step += 1;
+            }
+        }
+        let extra = if sys.cheap_to_propagate() {
+            (3..target_state.len()).map(|q| (q, target_state[q], 1.0)).collect()
+        } else {
+            Vec::new()
+        };
+        let goal = GoalPose {
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            heading_weight: 1.0,
+            extra,
+            tolerance: self.params.connect_tolerance,
+        };
+        let tail_start = self.drive.traj.state(k0).to_vec();
+        // the tail's horizon: the drive's own, or longer (holding its last control) while the
+        // shortcut still saves a step; the drive stops short of the point, within the
+        // controller's tolerance
+        let spare = len - 1 - driven;
+        let mut reached = None;
+        let mut tried = usize::MAX;
+        for extra_steps in [0, spare / 8, spare / 4, spare / 2, spare] {
+            if extra_steps == tried {
+                continue;
+            }
+            tried = extra_steps;
+            let last = self.guess[self.guess.len() - m..].to_vec();
+            let mut guess = self.guess.clone();
+            for _ in 0..extra_steps {
+                guess.extend_from_slice(&last);
+            }
+            let before = self.finisher.total_steps;
+            reached = self.finisher.reach(problem, &goal, &tail_start, &guess);
+            self.stats.steps += self.finisher.total_steps - before;
+            if reached.is_some() {
+                break;
+            }
+        }
+        let Some((tail, _)) = reached else { return false };
+        // the whole plan: the head, the drive up to k0, the finished tail, the rest unchanged
+        self.trial.clear();
+        self.trial.extend_from_slice(&self.controls[..i * m]);
+        let mut step = 0;
+        for seg in self.drive.plan.segments() {
+            for _ in 0..seg.steps {
+                if step < k0 {
+                    self.trial.extend_from_slice(seg.control);
+                }
+                step += 1;
+            }
+        }
+        for seg in tail.segments() {
+            for _ in 0..seg.steps {
+                self.trial.extend_from_slice(seg.control);
+            }
+        }
+        self.trial.extend_from_slice(&self.controls[j * m..]);
+        self.accept_trial(problem)
+    }
+
+    /// Replays the trial plan from the start; keeps it when it is valid, ends in the goal and
+    /// costs less.
+    fn accept_trial(&mut self, problem: &Problem) -> bool {
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        Self::plan_of(&mut self.plan, &self.trial, m);
+        self.stats.steps += self.plan.total_steps();
+        if self.propagator.propagate(&self.start, &self.plan, &mut self.trial_traj).is_err() {
+            return false;
+        }
+        let end = self.trial_traj.last().expect("a replay has its start");
+        let in_goal = match &problem.pose_goal {
+            Some(g) => g.reached(sys, end),
+            None => problem.goal.contains(&sys.pose(end)),
+        };
+        if !in_goal || problem.validity.first_invalid(sys, &self.trial_traj).is_some() {
+            return false;
+        }
+        let cost = problem.cost.trajectory_cost(sys, &self.trial_traj);
+        if cost >= self.cost {
+            return false;
+        }
+        std::mem::swap(&mut self.controls, &mut self.trial);
+        std::mem::swap(&mut self.traj, &mut self.trial_traj);
+        self.cost = cost;
+        self.slack_fresh = false;
+        true
+    }
+
+    /// The cumulative slack: step k's is 1 − (its displacement / the top speed's), at least a
+    /// small floor so that every step can be drawn.
+    fn refresh_slack(&mut self, sys: &dyn tread_core::System) {
+        if self.slack_fresh {
+            return;
+        }
+        let reach = (sys.max_speed_mps() * self.traj.step_secs()).max(1e-12);
+        self.slack.clear();
+        let mut acc = 0.0;
+        let mut prev = sys.pose(self.traj.state(0));
+        for k in 1..self.traj.len() {
+            let p = sys.pose(self.traj.state(k));
+            let moved = (p.x - prev.x).hypot(p.y - prev.y);
+            acc += (1.0 - moved / reach).clamp(0.02, 1.0);
+            self.slack.push(acc);
+            prev = p;
+        }
+        self.slack_fresh = true;
+    }
+
+    /// The held solution's plan (runs of equal controls merged into segments).
+    pub fn plan(&self, control_dim: usize) -> Plan {
+        let mut plan = Plan::new(control_dim);
+        Self::plan_of(&mut plan, &self.controls, control_dim);
+        plan
+    }
+
+    /// The held solution's end state.
+    pub fn end_state(&self) -> Option<&[f64]> {
+        self.traj.last()
+    }
+
+    fn plan_of(plan: &mut Plan, controls: &[f64], m: usize) {
+        plan.clear();
+        let mut k = 0;
+        let n = controls.len() / m;
+        while k < n {
+            let c = &controls[k * m..(k + 1) * m];
+            let mut run = 1;
+            while k + run < n && &controls[(k + run) * m..(k + run + 1) * m] == c {
+                run += 1;
+            }
+            plan.push(c, run as u32);
+            k += run;
+        }
+    }
+}

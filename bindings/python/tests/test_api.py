@@ -413,3 +413,22 @@ def test_dynobench_bad_inputs_raise_with_the_key(tmp_path):
         tread.plan(world=tread.World.dynobench(problem), expansion="random", iterations=10, goal_tolerance=0.0)
     with pytest.raises(FileNotFoundError):
         tread.World.dynobench(tmp_path / "absent.yaml")
+
+
+def test_the_optimiser_is_on_by_default_marks_its_rows_and_can_be_turned_off():
+    on = tread.plan("first-order", CITY, START, GOAL, expansion="random", iterations=3000, seed=6)
+    off = tread.plan("first-order", CITY, START, GOAL, expansion="random", iterations=3000, seed=6, optimise=False)
+    assert on.solved and off.solved
+    t_on, t_off = on.trace, off.trace
+    assert t_on["optimised"].dtype == np.bool_ and len(t_on["optimised"]) == len(t_on["best_cost"])
+    assert not t_off["optimised"].any()
+    assert t_on["optimised"].any()
+    # the optimised rows lower the cost, and the result replays (checked by the library) at the
+    # trace's last cost
+    costs = t_on["best_cost"]
+    assert all(costs[k] < costs[k - 1] for k in range(1, len(costs)) if t_on["optimised"][k])
+    assert on.cost == pytest.approx(costs[-1], rel=1e-9)
+    assert on.config["optimise"] == "on" and off.config["optimise"] == "off"
+    # the solution is the optimiser's: cheaper than the best the tree reached itself
+    tree_best = min(c for c, o in zip(costs, t_on["optimised"]) if not o)
+    assert on.cost < tree_best

@@ -2,7 +2,9 @@
 //! and a gap, Random expansion): iterations per second of DIRT, RRT and SST, side by side, and
 //! the tree's memory per node (printed once, from `Tree::heap_bytes`). Also the nearest-neighbour
 //! index (kiddo's k-d tree) against a linear scan over the same points, for a nearest and a
-//! radius query at 10 k and 100 k nodes.
+//! radius query at 10 k and 100 k nodes. And the optimiser's cost per round on the same
+//! problem's first random-control solution (its short, finisher-moved shortcuts), with the
+//! propagation steps per round and per kept shortcut printed once.
 //!
 //! Run: `cargo bench -p tread-plan --bench planners`.
 
@@ -13,12 +15,16 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use tread_core::Pose2;
-use tread_plan::{Dirt, DirtParams, GoalRegion, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams, StopCondition};
+use tread_plan::{
+    Dirt, DirtParams, GoalRegion, Optimiser, OptimiserParams, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams,
+    StopCondition,
+};
 use tread_world::{CollisionChecker, OccupancyGrid};
 
 const ITERS: u64 = 2000;
 
-fn planners(c: &mut Criterion) {
+/// The first-order drive on a 20 m x 12 m field with a wall and a gap.
+fn wall_problem() -> (tread_systems::Robot, Problem) {
     let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
     let mut g = OccupancyGrid::free(80, 48, 0.25);
     for iy in (0..48).filter(|iy| !(32..42).contains(iy)) {
@@ -33,6 +39,11 @@ fn planners(c: &mut Criterion) {
         GoalRegion::new(17.0, 3.0, 0.5),
         [0.0, 0.0, 20.0, 12.0],
     );
+    (robot, p)
+}
+
+fn planners(c: &mut Criterion) {
+    let (robot, p) = wall_problem();
     let make = |name: &str| -> Box<dyn Planner> {
         let e = RandomExpansion::new(robot.hold_steps);
         match name {
@@ -103,5 +114,50 @@ fn nearest_neighbours(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, planners, nearest_neighbours);
+/// The optimiser's rounds on the first solution DIRT with random controls finds on the planners'
+/// problem (without optimisation): µs per round, from a fresh optimiser holding that solution
+/// for each batch of rounds.
+fn optimiser(c: &mut Criterion) {
+    let (robot, p) = wall_problem();
+    let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(robot.hold_steps));
+    let out = d.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 1, &mut ());
+    let s = out.solution.expect("the planners' problem is solved");
+    let fresh = || {
+        let mut o = Optimiser::new(&p, OptimiserParams::default(), 1);
+        assert!(o.offer(&p, &s.plan, s.cost));
+        o
+    };
+    // what 200 rounds do, printed once
+    let mut o = fresh();
+    let steps0 = o.stats.steps;
+    for _ in 0..200 {
+        o.round(&p);
+    }
+    let st = o.stats;
+    eprintln!(
+        "optimiser: 200 rounds kept {} shortcuts, cost {:.1} -> {:.1} s; {:.0} propagation steps per round, {:.0} per kept shortcut",
+        st.improvements,
+        s.cost,
+        o.cost(),
+        (st.steps - steps0) as f64 / 200.0,
+        (st.steps - steps0) as f64 / st.improvements.max(1) as f64
+    );
+    let mut group = c.benchmark_group("optimiser");
+    group.throughput(Throughput::Elements(50));
+    group.bench_function("first_order_50_rounds", |b| {
+        b.iter_batched(
+            fresh,
+            |mut o| {
+                for _ in 0..50 {
+                    black_box(o.round(&p));
+                }
+                o
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, planners, nearest_neighbours, optimiser);
 criterion_main!(benches);

@@ -46,8 +46,9 @@ pub struct OptimiserParams {
     /// for each step of the tree's edges, and works between the planner's iterations while
     /// within it. Counted, not timed, so that the same seed gives the same solution.
     /// `None`: [`Optimiser::new`] takes 1 for a simulator (a step is most of what a tree's
-    /// step costs) and 8 for a system cheap to propagate (whose tree steps cost far more than
-    /// a bare step: nearest neighbours, collision checks, inference).
+    /// step costs) and 32 for a system cheap to propagate (whose tree steps cost far more than
+    /// a bare step: nearest neighbours, collision checks, inference; 32 did better than 8 on
+    /// the first-order drive's city runs, see docs/results.md).
     pub steps_per_tree_step: Option<f64>,
     /// The shortest and the longest window, in steps.
     pub window_steps: (usize, usize),

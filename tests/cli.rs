@@ -343,8 +343,15 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
     files.sort();
     assert!(files.len() >= 4, "city (two vehicles), cost maps, ablations");
-    // the dynobench experiment reads ../shared: its own test below
+    // the dynobench experiment has its own test below; the others that read dynobench's files
+    // from ../shared run here when they are there
     for f in files.into_iter().filter(|f| !f.ends_with("dynobench_unicycles.toml")) {
+        let toml = std::fs::read_to_string(&f).unwrap();
+        if toml.contains("shared-dynobench:") && !cfg!(shared_dynobench) {
+            eprintln!("{}: skipped, dynobench's problems are not in ../shared/data/dynobench", f.display());
+            continue;
+        }
+        let variants = toml.matches("[[variant]]").count();
         let out = std::env::temp_dir().join(format!(
             "tread-quick-{}-{}",
             std::process::id(),
@@ -352,9 +359,12 @@ fn every_experiment_files_quick_variant_runs_end_to_end() {
         ));
         let o = tread(&["bench", "run", f.to_str().unwrap(), "--quick", "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}: {}", f.display(), stderr(&o));
-        for csv in ["summary.csv", "summary_by_map.csv", "by_time.csv", "by_iterations.csv"] {
+        // a row per variant (and per map), under the header
+        let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+        assert_eq!(summary.lines().count(), 1 + variants, "{}: summary.csv", f.display());
+        for csv in ["summary_by_map.csv", "by_time.csv", "by_iterations.csv"] {
             let text = std::fs::read_to_string(out.join(csv)).unwrap();
-            assert!(text.lines().count() > 3, "{}: {csv}", f.display());
+            assert!(text.lines().count() > variants, "{}: {csv}", f.display());
         }
         assert!(out.join("plots.png").is_file(), "{}: plots.png", f.display());
         std::fs::remove_dir_all(&out).ok();

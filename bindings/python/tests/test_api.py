@@ -87,7 +87,7 @@ def test_arrays_have_their_shapes_and_dtypes():
     assert int(r.plan.steps.sum()) == n - 1 == r.plan.total_steps
     assert math.isclose(float(r.plan.durations.sum()), r.times[-1], rel_tol=1e-12)
     trace = r.trace
-    assert set(trace) == {"time_secs", "iteration", "best_cost", "nodes"}
+    assert set(trace) == {"time_secs", "iteration", "best_cost", "nodes", "optimised"}
     assert all(len(v) == len(trace["iteration"]) for v in trace.values())
     assert trace["iteration"].dtype == np.uint64 and trace["best_cost"].dtype == np.float64
     assert trace["best_cost"][-1] == r.cost
@@ -429,6 +429,6 @@ def test_the_optimiser_is_on_by_default_marks_its_rows_and_can_be_turned_off():
     assert all(costs[k] < costs[k - 1] for k in range(1, len(costs)) if t_on["optimised"][k])
     assert on.cost == pytest.approx(costs[-1], rel=1e-9)
     assert on.config["optimise"] == "on" and off.config["optimise"] == "off"
-    # the solution is the optimiser's: cheaper than the best the tree reached itself
+    # no dearer than the best the tree reached itself (the tree may find a better one last)
     tree_best = min(c for c, o in zip(costs, t_on["optimised"]) if not o)
-    assert on.cost < tree_best
+    assert on.cost <= tree_best

@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 9] = [
+pub const BUILTIN: [(&str, &str); 10] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -29,6 +29,7 @@ pub const BUILTIN: [(&str, &str); 9] = [
     ("segway_city", include_str!("../experiments/segway_city.toml")),
     ("dynobench_unicycles", include_str!("../experiments/dynobench_unicycles.toml")),
     ("optimiser_cities", include_str!("../experiments/optimiser_cities.toml")),
+    ("optimiser_cities_second_order", include_str!("../experiments/optimiser_cities_second_order.toml")),
     ("optimiser_dynobench", include_str!("../experiments/optimiser_dynobench.toml")),
 ];
 

@@ -10,8 +10,10 @@
 //!   condition; [`Run::added`] reports a node, [`Run::finish`] makes the [`Outcome`];
 //! - [`sample_point`]: a uniform workspace sample.
 //!
-//! A planner's loop is then: `while !run.done(stop) { run.iterations += 1; … build_candidate …
-//! tree.add_candidate … run.added(…); observer.iteration_done(…) } run.finish(tree, control_dim)`.
+//! A planner's loop is then: `while !run.done_with(stop, &mut expansion, &workers) {
+//! run.iterations += 1; … build_candidate … tree.add_candidate … run.added(…);
+//! observer.iteration_done(…) } run.finish(tree, control_dim)` (`done_with` also lets the
+//! optimiser work between iterations, with the expansion's controller; `done` without it).
 //! `crates/tread/examples/greedy_planner.rs` is one written outside this crate.
 
 use std::time::Instant;

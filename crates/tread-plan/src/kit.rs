@@ -398,25 +398,23 @@ impl Run {
             }
         }
         if improved {
-            let cost = self.best_cost();
-            self.trace.push(TraceRow {
-                time_secs: self.start.elapsed().as_secs_f64(),
-                iteration: self.iterations,
-                best_cost: cost,
-                nodes: tree.len(),
-                optimised: false,
-            });
-            self.hand_to_optimiser(tree);
+            self.improved(tree);
         }
         improved
     }
 
     fn improve(&mut self, tree: &Tree, cost: f64, node: NodeId) {
         self.best = Some((cost, node));
+        self.improved(tree);
+    }
+
+    /// A trace row for the new best (from the tree or the finisher), which goes to the
+    /// optimiser.
+    fn improved(&mut self, tree: &Tree) {
         self.trace.push(TraceRow {
             time_secs: self.start.elapsed().as_secs_f64(),
             iteration: self.iterations,
-            best_cost: cost,
+            best_cost: self.best_cost(),
             nodes: tree.len(),
             optimised: false,
         });

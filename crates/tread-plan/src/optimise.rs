@@ -287,23 +287,7 @@ impl Optimiser {
         let f = self.params.shrink[self.rng.random_range(0..self.params.shrink.len())];
         let cut = ((len as f64 * f).round() as usize).clamp(1, len - 1);
         let h = len - cut;
-        // the target: the whole state after step j (pose, then the further numbers of an
-        // analytic state, each weight 1; a simulator's snapshot by its pose)
-        let target_state = self.traj.state(j);
-        let p = sys.pose(target_state);
-        let extra = if sys.cheap_to_propagate() {
-            (3..target_state.len()).map(|k| (k, target_state[k], 1.0)).collect()
-        } else {
-            Vec::new()
-        };
-        let goal = GoalPose {
-            x: p.x,
-            y: p.y,
-            theta: p.theta,
-            heading_weight: 1.0,
-            extra,
-            tolerance: self.params.connect_tolerance,
-        };
+        let goal = self.target(sys, j);
         // the window's controls, squeezed into h steps
         self.guess.clear();
         for s in 0..h {
@@ -367,19 +351,7 @@ impl Optimiser {
                 step += 1;
             }
         }
-        let extra = if sys.cheap_to_propagate() {
-            (3..target_state.len()).map(|q| (q, target_state[q], 1.0)).collect()
-        } else {
-            Vec::new()
-        };
-        let goal = GoalPose {
-            x: p.x,
-            y: p.y,
-            theta: p.theta,
-            heading_weight: 1.0,
-            extra,
-            tolerance: self.params.connect_tolerance,
-        };
+        let goal = self.target(sys, j);
         let tail_start = self.drive.traj.state(k0).to_vec();
         // the tail's horizon: the drive's own, or longer (holding its last control) while the
         // shortcut still saves a step; the drive stops short of the point, within the
@@ -424,6 +396,24 @@ impl Optimiser {
         }
         self.trial.extend_from_slice(&self.controls[j * m..]);
         self.accept_trial(problem)
+    }
+
+    /// The goal of a shortcut ending at step `j`: the whole state there (the pose, then the
+    /// further numbers of an analytic state, each weight 1; a simulator's snapshot by its pose),
+    /// to the connection tolerance.
+    fn target(&self, sys: &dyn tread_core::System, j: usize) -> GoalPose {
+        let state = self.traj.state(j);
+        let p = sys.pose(state);
+        let extra =
+            if sys.cheap_to_propagate() { (3..state.len()).map(|k| (k, state[k], 1.0)).collect() } else { Vec::new() };
+        GoalPose {
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            heading_weight: 1.0,
+            extra,
+            tolerance: self.params.connect_tolerance,
+        }
     }
 
     /// Replays the trial plan from the start; keeps it when it is valid, ends in the goal and

@@ -271,7 +271,8 @@ impl PlanArgs<'_, '_> {
             threads: self.threads,
             optimise: match self.optimise {
                 Some(false) => tread::Optimise::Off,
-                _ => tread::Optimise::On,
+                Some(true) => tread::Optimise::On,
+                None => tread::Optimise::default(),
             },
         })
     }

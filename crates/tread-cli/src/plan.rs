@@ -38,10 +38,11 @@ pub struct Args {
     /// goal is a pose.
     #[arg(long)]
     disc_goal: bool,
-    /// Optimise every new best solution (shortcuts by forward propagation, within half of the
-    /// run's propagation steps): `on`, or `off` for the tree's solutions as in the paper.
-    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-    optimise: String,
+    /// Optimise every new best solution (shortcuts by forward propagation, within their share
+    /// of the run's propagation steps): `on`, or `off` for the tree's solutions as in the
+    /// paper [default: on, the run configuration's].
+    #[arg(long, value_parser = ["on", "off"])]
+    optimise: Option<String>,
     /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
     #[arg(long)]
     costmap: Option<String>,
@@ -288,7 +289,7 @@ impl Args {
             goal_tolerance: self.goal_tolerance,
             disc_goal: self.disc_goal,
             threads: self.threads,
-            optimise: tread::Optimise::from_name(&self.optimise)?,
+            optimise: self.optimise.as_deref().map(tread::Optimise::from_name).transpose()?.unwrap_or_default(),
         })
     }
 }
@@ -487,8 +488,8 @@ fn report(
     }
     let op = &o.optimiser;
     if op.solutions > 0 {
-        let gain = match (first_tree_best(o), o.solution.as_ref()) {
-            (Some(t), Some(s)) if s.cost < t => format!(", {:.2} -> {:.2}", t, s.cost),
+        let gain = match (tree_best(o), o.solution.as_ref()) {
+            (Some(t), Some(s)) if s.cost < t - 1e-9 => format!(", {:.2} -> {:.2}", t, s.cost),
             _ => String::new(),
         };
         outln!(
@@ -508,8 +509,8 @@ fn report(
     }
 }
 
-/// The best cost the tree (or the finisher) reached on its own: the last trace row not from the
-/// optimiser.
-fn first_tree_best(o: &tread_plan::Outcome) -> Option<f64> {
+/// The best cost the tree (or the finisher) reached on its own: the lowest of the trace rows not
+/// from the optimiser.
+fn tree_best(o: &tread_plan::Outcome) -> Option<f64> {
     o.trace.iter().filter(|r| !r.optimised && r.best_cost.is_finite()).map(|r| r.best_cost).reduce(f64::min)
 }

@@ -47,6 +47,23 @@ impl Plan {
         self.steps.extend_from_slice(&other.steps);
     }
 
+    /// Appends to `out` the control of each step in `steps` (step 0 is the plan's first; steps
+    /// past the end are ignored), one control per step: the flat form an optimiser of the
+    /// controls works on.
+    pub fn push_step_controls(&self, steps: std::ops::Range<u64>, out: &mut Vec<f64>) {
+        let mut at = 0u64;
+        for seg in self.segments() {
+            let end = at + u64::from(seg.steps);
+            for _ in at.max(steps.start)..end.min(steps.end) {
+                out.extend_from_slice(seg.control);
+            }
+            at = end;
+            if at >= steps.end {
+                break;
+            }
+        }
+    }
+
     /// Keeps only the first `steps` steps (cutting the segment that crosses that point).
     pub fn truncate_steps(&mut self, steps: u64) {
         let mut left = steps;
@@ -113,6 +130,23 @@ impl Plan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn step_controls_are_one_per_step_over_the_range() {
+        let mut p = Plan::new(2);
+        p.push(&[1.0, 10.0], 2);
+        p.push(&[2.0, 20.0], 3);
+        let mut all = Vec::new();
+        p.push_step_controls(0..u64::MAX, &mut all);
+        assert_eq!(all, [1.0, 10.0, 1.0, 10.0, 2.0, 20.0, 2.0, 20.0, 2.0, 20.0]);
+        let mut mid = vec![9.0, 90.0];
+        p.push_step_controls(1..3, &mut mid);
+        assert_eq!(mid, [9.0, 90.0, 1.0, 10.0, 2.0, 20.0]);
+        let mut none = Vec::new();
+        p.push_step_controls(4..4, &mut none);
+        p.push_step_controls(7..9, &mut none);
+        assert!(none.is_empty());
+    }
 
     #[test]
     fn truncation_cuts_inside_a_segment() {

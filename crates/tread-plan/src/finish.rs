@@ -241,11 +241,7 @@ impl Finisher {
             tree.append_edge_plan(n, &mut guess);
         }
         let mut base = Vec::with_capacity(steps * m);
-        for seg in guess.segments() {
-            for _ in 0..seg.steps {
-                base.extend_from_slice(seg.control);
-            }
-        }
+        guess.push_step_controls(0..u64::MAX, &mut base);
         if base.is_empty() {
             // the root is in the region: start from holding still (or the middle of the bounds)
             let b = sys.control_bounds();

@@ -217,11 +217,7 @@ impl Optimiser {
         }
         let m = plan.control_dim();
         self.controls.clear();
-        for seg in plan.segments() {
-            for _ in 0..seg.steps {
-                self.controls.extend_from_slice(seg.control);
-            }
-        }
+        plan.push_step_controls(0..u64::MAX, &mut self.controls);
         self.plan.clear();
         self.plan.extend(plan);
         self.stats.steps += plan.total_steps();
@@ -302,11 +298,7 @@ impl Optimiser {
         // the whole plan: the head, the shortcut, the tail unchanged
         self.trial.clear();
         self.trial.extend_from_slice(&self.controls[..i * m]);
-        for seg in window.segments() {
-            for _ in 0..seg.steps {
-                self.trial.extend_from_slice(seg.control);
-            }
-        }
+        window.push_step_controls(0..u64::MAX, &mut self.trial);
         self.trial.extend_from_slice(&self.controls[j * m..]);
         self.accept_trial(problem)
     }
@@ -342,21 +334,14 @@ impl Optimiser {
         let k = FinisherParams::default().min_steps.min(driven);
         let k0 = driven - k;
         self.guess.clear();
-        let mut step = 0;
-        for seg in self.drive.plan.segments() {
-            for _ in 0..seg.steps {
-                if step >= k0 {
-                    self.guess.extend_from_slice(seg.control);
-                }
-                step += 1;
-            }
-        }
+        self.drive.plan.push_step_controls(k0 as u64..driven as u64, &mut self.guess);
         let goal = self.target(sys, j);
         let tail_start = self.drive.traj.state(k0).to_vec();
         // the tail's horizon: the drive's own, or longer (holding its last control) while the
         // shortcut still saves a step; the drive stops short of the point, within the
         // controller's tolerance
         let spare = len - 1 - driven;
+        let base = self.guess.len();
         let mut reached = None;
         let mut tried = usize::MAX;
         for extra_steps in [0, spare / 8, spare / 4, spare / 2, spare] {
@@ -364,13 +349,12 @@ impl Optimiser {
                 continue;
             }
             tried = extra_steps;
-            let last = self.guess[self.guess.len() - m..].to_vec();
-            let mut guess = self.guess.clone();
+            self.guess.truncate(base);
             for _ in 0..extra_steps {
-                guess.extend_from_slice(&last);
+                self.guess.extend_from_within(base - m..base);
             }
             let before = self.finisher.total_steps;
-            reached = self.finisher.reach(problem, &goal, &tail_start, &guess);
+            reached = self.finisher.reach(problem, &goal, &tail_start, &self.guess);
             self.stats.steps += self.finisher.total_steps - before;
             if reached.is_some() {
                 break;
@@ -380,20 +364,8 @@ impl Optimiser {
         // the whole plan: the head, the drive up to k0, the finished tail, the rest unchanged
         self.trial.clear();
         self.trial.extend_from_slice(&self.controls[..i * m]);
-        let mut step = 0;
-        for seg in self.drive.plan.segments() {
-            for _ in 0..seg.steps {
-                if step < k0 {
-                    self.trial.extend_from_slice(seg.control);
-                }
-                step += 1;
-            }
-        }
-        for seg in tail.segments() {
-            for _ in 0..seg.steps {
-                self.trial.extend_from_slice(seg.control);
-            }
-        }
+        self.drive.plan.push_step_controls(0..k0 as u64, &mut self.trial);
+        tail.push_step_controls(0..u64::MAX, &mut self.trial);
         self.trial.extend_from_slice(&self.controls[j * m..]);
         self.accept_trial(problem)
     }

@@ -82,8 +82,9 @@ pub struct Problem {
     /// one, a node in the region counts as a solution only when the [`crate::Finisher`] drives
     /// its path onto the pose.
     pub pose_goal: Option<crate::GoalPose>,
-    /// With settings: every new best solution is optimised by [`crate::Optimiser`] within its
-    /// share of the run's propagation steps, and the optimised cost is the run's best (so
+    /// With settings (check a hand-made set with [`crate::OptimiserParams::validate`]): every
+    /// new best solution is optimised by [`crate::Optimiser`] within its allowance of the
+    /// run's propagation steps, and the optimised cost is the run's best (so
     /// branch-and-bound prunes with it). `None` (the default of [`Problem::new`]): solutions
     /// are the tree's, as in the paper.
     pub optimise: Option<crate::OptimiserParams>,

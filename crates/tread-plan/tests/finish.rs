@@ -236,3 +236,22 @@ fn the_optimiser_returns_the_plan_unchanged_where_it_cannot_improve() {
     assert_eq!(o.cost(), cost);
     assert_eq!(o.plan(2).segments().map(|s| s.steps).sum::<u32>(), 3);
 }
+
+/// The optimiser's settings are checked with the setting, its value and the limit named.
+#[test]
+fn optimiser_settings_out_of_range_are_refused_by_name() {
+    use tread_plan::OptimiserParams;
+    assert_eq!(OptimiserParams::default().validate(), Ok(()));
+    let bad = |f: fn(&mut OptimiserParams)| {
+        let mut p = OptimiserParams::default();
+        f(&mut p);
+        p.validate().unwrap_err()
+    };
+    assert!(bad(|p| p.steps_per_tree_step = Some(f64::NAN)).contains("steps_per_tree_step NaN"));
+    assert!(bad(|p| p.steps_per_tree_step = Some(1e9)).contains("(0, 1000]"));
+    assert!(bad(|p| p.window_steps = (1, 10)).contains("window_steps (1, 10)"));
+    assert!(bad(|p| p.window_steps = (10, 100_000)).contains("<= 400"));
+    assert!(bad(|p| p.shrink[2] = 1.5).contains("shrink fraction 1.5"));
+    assert!(bad(|p| p.connect_tolerance = -1.0).contains("connect_tolerance -1"));
+    assert!(bad(|p| p.patience = 0).contains("patience 0"));
+}

@@ -73,9 +73,9 @@ pub struct RunConfig {
     /// than to hand to another one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
-    /// Optimise every new best solution within half of the run's propagation steps
-    /// ([`tread_plan::Optimiser`]: shortcuts by forward propagation, each kept only when valid
-    /// and cheaper). `Off` is the paper's planner, whose solutions are the tree's.
+    /// Optimise every new best solution between the planner's iterations, within the
+    /// optimiser's allowance of propagation steps ([`tread_plan::OptimiserParams`]; shortcuts
+    /// by forward propagation, each kept only when valid and cheaper). `Off` is the paper's planner, whose solutions are the tree's.
     #[serde(default)]
     pub optimise: Optimise,
 }

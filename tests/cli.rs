@@ -213,13 +213,19 @@ fn plan_solves_a_city_problem_and_writes_json_png_and_a_valid_recording() {
     assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 5000);
     assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
     if let Some(rerun) = rerun_cli() {
-        let out = std::process::Command::new(rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+        let out = std::process::Command::new(&rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
         assert!(
             out.status.success(),
             "rerun rrd verify: {}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );
+        // the recording carries its layout: the map's blueprint (the browser test judges how it looks)
+        let out = std::process::Command::new(&rerun).args(["rrd", "print"]).arg(&rrd).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        for needle in ["\"tread-layout-map", "/viewport", "/time_panel", "/stats/best_cost"] {
+            assert!(text.contains(needle), "the recording lacks {needle}");
+        }
     }
     // same seed, same result
     let again = tread(&["plan", "--map", "city:2:96", "--iterations", "20000", "--seed", "3", "--json"]);
@@ -433,7 +439,13 @@ fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
         let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(&rrd).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
         // the chassis moves on the sim_time timeline; the tree and the obstacles are on the floor
-        for needle in ["world3d/robot/00_chassis", "world3d/tree", "world3d/obstacles/00_inner_block", "sim_time"] {
+        for needle in [
+            "world3d/robot/00_chassis",
+            "world3d/tree",
+            "world3d/obstacles/00_inner_block",
+            "sim_time",
+            "\"tread-layout-scene-field\"",
+        ] {
             assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
         }
         // one chassis pose per planner step of the solution: its chunks hold many rows

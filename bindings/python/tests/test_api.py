@@ -276,7 +276,8 @@ def test_record_writes_the_same_recording_as_the_cli(tmp_path, tread_bin, rerun_
     r = tread.plan("first-order", CITY, START, GOAL, iterations=1500, seed=3)
     py = tmp_path / "py.rrd"
     tread.record(r, py)
-    compare = [str(rerun_cli), "rrd", "compare"]
+    # the same data, but for the wall-clock seconds of each improvement on `planning_time`
+    compare = [str(rerun_cli), "rrd", "compare", "--ignore-timeline", "planning_time"]
     same = subprocess.run([*compare, str(cli), str(py)], capture_output=True, text=True)
     assert same.returncode == 0, same.stderr
     # and the comparison can fail: another seed's tree differs

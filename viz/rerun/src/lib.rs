@@ -4,9 +4,11 @@
 //! medial axis and local-goal field, or a cost map; the start footprint and the goal; the tree
 //! as it grows on the `iteration` timeline; and each improved solution.
 //!
-//! The 2D view is in map cells: one unit is one cell, y points down (the image's convention), so
-//! the map image and everything on it line up. A [`Recorder`] is an [`Observer`] for the
-//! planners, which know nothing of rerun.
+//! Every recording carries its layout (a blueprint, [`Layout`]): one 2D view of the plan, a tab
+//! with the local-goal field, a 3D view for scenes, and the best cost over the iterations, with
+//! the time cursor on the last iteration. The 2D view is in metres of the world: the map image is
+//! placed and scaled onto it by a transform, and `world`'s own transform turns y up on screen.
+//! A [`Recorder`] is an [`Observer`] for the planners, which know nothing of rerun.
 //!
 //! A MuJoCo scene adds a 3D view under `world3d` (metres, z up): the obstacles and the robot's
 //! bodies as solids, the robot moving along the solution on the `sim_time` timeline, and the
@@ -18,12 +20,16 @@
 
 use std::path::Path;
 
+mod blueprint;
+pub use blueprint::Layout;
+
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::archetypes::{
     Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D, Transform3D,
     ViewCoordinates,
 };
-use re_sdk_types::components::{Color, FillMode};
+use re_sdk_types::archetypes::{Scalars, SeriesLines, SeriesPoints};
+use re_sdk_types::components::{Color, DrawOrder, FillMode, InterpolationMode, Radius};
 use tread::{RunOutput, SceneViews, Setup};
 use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
 use tread_plan::{EventLog, GoalRegion, NodeId, Observer, Tree};
@@ -47,6 +53,22 @@ pub enum RecordError {
 
 /// Edges are logged in batches of this many nodes, one entity per batch.
 const BATCH: usize = 100;
+
+// Colours (RGB; the tree's with alpha), told apart on the map and from one another: the
+// solution is the only red, the medial axis magenta.
+const FREE: [u8; 3] = [250, 246, 235];
+const OBSTACLE: [u8; 3] = [52, 56, 66];
+const MEDIAL_AXIS: [u8; 3] = [200, 90, 230];
+const TREE: [u8; 4] = [40, 100, 200, 150];
+const SOLUTION: [u8; 3] = [225, 25, 25];
+const QUERY: [u8; 3] = [20, 170, 60];
+
+// Draw order in the 2D view, bottom to top.
+const ORDER_MAP: f32 = -10.0;
+const ORDER_FIELD: f32 = 5.0;
+const ORDER_TREE: f32 = 10.0;
+const ORDER_SOLUTION: f32 = 40.0;
+const ORDER_QUERY: f32 = 50.0;
 
 /// Writes one planning run to an `.rrd` file.
 pub struct Recorder {
@@ -89,10 +111,26 @@ impl Recorder {
         RecordError::Rerun { path: self.path.clone(), message: e.to_string() }
     }
 
-    /// Map-cell coordinates (y down) of a world point.
-    fn px(&self, x: f64, y: f64) -> [f32; 2] {
-        let f = self.frame.expect("the map is logged first");
-        [(x / f.resolution_m) as f32, (f.height as f64 - y / f.resolution_m) as f32]
+    /// A world point (m) as the 2D view's data holds it.
+    fn pt(x: f64, y: f64) -> [f32; 2] {
+        [x as f32, y as f32]
+    }
+
+    /// Logs the planar world's transform (y up on screen: rerun's 2D views draw y down) and the
+    /// map's `rgb` image (row 0 at the top) placed on it in metres.
+    fn log_map_image(&mut self, f: GridFrame, rgb: Vec<u8>) -> Result<(), RecordError> {
+        self.frame = Some(f);
+        let flip = Transform3D::from_translation_mat3x3([0.0; 3], [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+        self.rec.log_static("world", &flip).map_err(|e| self.err(e))?;
+        let r = f.resolution_m as f32;
+        let place = Transform3D::from_translation_mat3x3(
+            [0.0, f.height as f32 * r, 0.0],
+            [[r, 0.0, 0.0], [0.0, -r, 0.0], [0.0, 0.0, 1.0]],
+        );
+        self.rec.log_static("world/map", &place).map_err(|e| self.err(e))?;
+        let image =
+            Image::from_rgb24(rgb, [f.width as u32, f.height as u32]).with_draw_order(DrawOrder(ORDER_MAP.into()));
+        self.rec.log_static("world/map", &image).map_err(|e| self.err(e))
     }
 
     /// Logs an obstacle map as an image, with its medial axis (points) and local-goal field
@@ -102,43 +140,46 @@ impl Recorder {
     /// [`RecordError::Rerun`].
     pub fn log_map(&mut self, grid: &OccupancyGrid, field: Option<&MedialAxisField>) -> Result<(), RecordError> {
         let f = *grid.frame();
-        self.frame = Some(f);
         let mut rgb = Vec::with_capacity(f.len() * 3);
         for row in 0..f.height {
             for ix in 0..f.width {
-                let v = if grid.is_blocked(ix, f.height - 1 - row) { 40 } else { 245 };
-                rgb.extend_from_slice(&[v, v, v + 5 * u8::from(v < 100)]);
+                let c = if grid.is_blocked(ix, f.height - 1 - row) { OBSTACLE } else { FREE };
+                rgb.extend_from_slice(&c);
             }
         }
-        self.rec
-            .log_static("world/map", &Image::from_rgb24(rgb, [f.width as u32, f.height as u32]))
-            .map_err(|e| self.err(e))?;
+        self.log_map_image(f, rgb)?;
         if let Some(field) = field {
             let mut ma = Vec::new();
             for i in 0..f.len() {
                 if field.is_medial(i) {
                     let (ix, iy) = f.coords(i);
                     let c = f.center(ix, iy);
-                    ma.push(self.px(c.0, c.1));
+                    ma.push(Self::pt(c.0, c.1));
                 }
             }
-            let pts = Points2D::new(ma).with_radii([0.35]).with_colors([Color::from_rgb(220, 60, 60)]);
+            let pts = Points2D::new(ma)
+                .with_radii([Radius::new_ui_points(1.5)])
+                .with_colors([Color::from_rgb(MEDIAL_AXIS[0], MEDIAL_AXIS[1], MEDIAL_AXIS[2])])
+                .with_draw_order(DrawOrder(ORDER_FIELD.into()));
             self.rec.log_static("world/medial_axis", &pts).map_err(|e| self.err(e))?;
             let (mut origins, mut vectors) = (Vec::new(), Vec::new());
+            let longest = 3.0 * f.resolution_m;
             for iy in (0..f.height).step_by(4) {
                 for ix in (0..f.width).step_by(4) {
                     let c = f.center(ix, iy);
                     if let Some(l) = field.local_goal(c.0, c.1) {
-                        let (a, b) = (self.px(c.0, c.1), self.px(l.x, l.y));
-                        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt().max(1e-6);
-                        let s = len.min(3.0) / len;
-                        origins.push(a);
-                        vectors.push([(b[0] - a[0]) * s, (b[1] - a[1]) * s]);
+                        let (dx, dy) = (l.x - c.0, l.y - c.1);
+                        let s = dx.hypot(dy).max(1e-9).min(longest) / dx.hypot(dy).max(1e-9);
+                        origins.push(Self::pt(c.0, c.1));
+                        vectors.push(Self::pt(dx * s, dy * s));
                     }
                 }
             }
-            let arrows =
-                Arrows2D::from_vectors(vectors).with_origins(origins).with_colors([Color::from_rgb(30, 90, 200)]);
+            let arrows = Arrows2D::from_vectors(vectors)
+                .with_origins(origins)
+                .with_radii([Radius::new_ui_points(0.75)])
+                .with_colors([Color::from_rgb(30, 90, 200)])
+                .with_draw_order(DrawOrder(ORDER_FIELD.into()));
             self.rec.log_static("world/field", &arrows).map_err(|e| self.err(e))?;
         }
         Ok(())
@@ -150,7 +191,6 @@ impl Recorder {
     /// [`RecordError::Rerun`].
     pub fn log_cost_map(&mut self, map: &CostMap) -> Result<(), RecordError> {
         let f = *map.frame();
-        self.frame = Some(f);
         let mut rgb = Vec::with_capacity(f.len() * 3);
         for row in 0..f.height {
             for ix in 0..f.width {
@@ -158,9 +198,18 @@ impl Recorder {
                 rgb.extend_from_slice(&c[..3]);
             }
         }
-        self.rec
-            .log_static("world/map", &Image::from_rgb24(rgb, [f.width as u32, f.height as u32]))
-            .map_err(|e| self.err(e))
+        self.log_map_image(f, rgb)
+    }
+
+    /// Logs the layout the recording opens with ([`Layout`]), framed on the map: call it after
+    /// [`Recorder::log_map`] or [`Recorder::log_cost_map`]. [`Recorder::log_run`] sends it.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`], also when no map was logged yet.
+    pub fn log_blueprint(&mut self, layout: Layout) -> Result<(), RecordError> {
+        let Some(f) = self.frame else { return Err(self.err("the layout is framed on the map: log the map first")) };
+        let (w, h) = f.extent_m();
+        blueprint::send(&self.rec, layout, [0.0, 0.0, w, h]).map_err(|e| self.err(e))
     }
 
     /// Logs the start footprint and the goal disk.
@@ -168,26 +217,81 @@ impl Recorder {
     /// # Errors
     /// [`RecordError::Rerun`].
     pub fn log_query(&mut self, footprint: &Footprint, start: &Pose2, goal: &GoalRegion) -> Result<(), RecordError> {
+        let ring: Vec<[f32; 2]> = (0..=48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                Self::pt(goal.x + goal.radius_m * a.cos(), goal.y + goal.radius_m * a.sin())
+            })
+            .collect();
+        self.log_outline("world/start", footprint, start)?;
+        self.rec.log_static("world/goal", &Self::query_strip([ring])).map_err(|e| self.err(e))
+    }
+
+    /// Logs the footprint at a goal pose (a goal with a heading: dynobench's problems).
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_goal_pose(&mut self, footprint: &Footprint, goal: &Pose2) -> Result<(), RecordError> {
+        self.log_outline("world/goal_pose", footprint, goal)
+    }
+
+    fn log_outline(&mut self, entity: &str, footprint: &Footprint, at: &Pose2) -> Result<(), RecordError> {
         let mut outline: Vec<[f32; 2]> = footprint
             .vertices()
             .iter()
             .map(|v| {
-                let w = start.world_from_body(*v);
-                self.px(w[0], w[1])
+                let w = at.world_from_body(*v);
+                Self::pt(w[0], w[1])
             })
             .collect();
         outline.push(outline[0]);
-        let ring: Vec<[f32; 2]> = (0..=48)
-            .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / 48.0;
-                self.px(goal.x + goal.radius_m * a.cos(), goal.y + goal.radius_m * a.sin())
-            })
-            .collect();
-        let green = Color::from_rgb(30, 170, 60);
-        self.rec
-            .log_static("world/start", &LineStrips2D::new([outline]).with_colors([green]))
-            .map_err(|e| self.err(e))?;
-        self.rec.log_static("world/goal", &LineStrips2D::new([ring]).with_colors([green])).map_err(|e| self.err(e))
+        // the heading: a line from the centre to the front
+        let front = at.world_from_body([footprint.vertices().iter().map(|v| v[0]).fold(0.0, f64::max), 0.0]);
+        let strips = [outline, vec![Self::pt(at.x, at.y), Self::pt(front[0], front[1])]];
+        self.rec.log_static(entity, &Self::query_strip(strips)).map_err(|e| self.err(e))
+    }
+
+    fn query_strip(strips: impl IntoIterator<Item = Vec<[f32; 2]>>) -> LineStrips2D {
+        LineStrips2D::new(strips)
+            .with_colors([Color::from_rgb(QUERY[0], QUERY[1], QUERY[2])])
+            .with_radii([Radius::new_ui_points(2.0)])
+            .with_draw_order(DrawOrder(ORDER_QUERY.into()))
+    }
+
+    /// Logs the best cost at each improvement of a run's anytime trace, on the `iteration` and
+    /// the `planning_time` timelines, as a staircase that runs on to the run's end (`iterations`,
+    /// `secs`): the time series view.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_best_costs(
+        &mut self,
+        trace: &[tread_plan::TraceRow],
+        iterations: u64,
+        secs: f64,
+    ) -> Result<(), RecordError> {
+        let style = SeriesLines::new()
+            .with_names(["best cost"])
+            .with_colors([Color::from_rgb(SOLUTION[0], SOLUTION[1], SOLUTION[2])])
+            .with_widths([2.0])
+            .with_interpolation_mode(InterpolationMode::StepAfter);
+        self.rec.log_static(blueprint::paths::BEST_COST, &style).map_err(|e| self.err(e))?;
+        let marks = SeriesPoints::new().with_names(["best cost"]).with_colors([Color::from_rgb(
+            SOLUTION[0],
+            SOLUTION[1],
+            SOLUTION[2],
+        )]);
+        self.rec.log_static(blueprint::paths::BEST_COST, &marks).map_err(|e| self.err(e))?;
+        let rows: Vec<(u64, f64, f64)> =
+            trace.iter().filter(|r| r.best_cost.is_finite()).map(|r| (r.iteration, r.time_secs, r.best_cost)).collect();
+        let last = rows.last().map(|r| (iterations.max(r.0), secs.max(r.1), r.2));
+        for (iteration, t, cost) in rows.into_iter().chain(last) {
+            self.rec.set_time_sequence("iteration", iteration as i64);
+            self.rec.set_duration_secs("planning_time", t);
+            self.rec.log(blueprint::paths::BEST_COST, &Scalars::single(cost)).map_err(|e| self.err(e))?;
+        }
+        self.rec.disable_timeline("planning_time");
+        Ok(())
     }
 
     fn flush_batch(&mut self) {
@@ -199,8 +303,9 @@ impl Recorder {
         let entity = format!("world/tree/batch_{:05}", self.batches);
         self.batches += 1;
         let arch = LineStrips2D::new(strips)
-            .with_colors([Color::from_unmultiplied_rgba(70, 110, 170, 170)])
-            .with_radii([0.08]);
+            .with_colors([Color::from_unmultiplied_rgba(TREE[0], TREE[1], TREE[2], TREE[3])])
+            .with_radii([Radius::new_ui_points(0.75)])
+            .with_draw_order(DrawOrder(ORDER_TREE.into()));
         if let Err(e) = self.rec.log(entity, &arch) {
             self.error.get_or_insert(e.to_string());
         }
@@ -212,8 +317,11 @@ impl Recorder {
     /// [`RecordError::Rerun`].
     pub fn log_solution_path(&mut self, poses: &[Pose2], iteration: u64) -> Result<(), RecordError> {
         self.rec.set_time_sequence("iteration", iteration as i64);
-        let strip: Vec<[f32; 2]> = poses.iter().map(|p| self.px(p.x, p.y)).collect();
-        let arch = LineStrips2D::new([strip]).with_colors([Color::from_rgb(210, 30, 30)]).with_radii([0.3]);
+        let strip: Vec<[f32; 2]> = poses.iter().map(|p| Self::pt(p.x, p.y)).collect();
+        let arch = LineStrips2D::new([strip])
+            .with_colors([Color::from_rgb(SOLUTION[0], SOLUTION[1], SOLUTION[2])])
+            .with_radii([Radius::new_ui_points(2.5)])
+            .with_draw_order(DrawOrder(ORDER_SOLUTION.into()));
         self.rec.log("world/solution", &arch).map_err(|e| self.err(e))
     }
 
@@ -327,22 +435,36 @@ impl Recorder {
     }
 
     /// Logs a whole run after it ended, as a recording made while it ran would hold it: the map
-    /// (with the medial axis and φ when the run computed the field) or the cost map, the start
-    /// and the goal, the tree as it grew on the `iteration` timeline (`events`, logged by an
-    /// [`EventLog`] during the run), the final solution; for a scene, the 3D view (obstacles,
-    /// tree on the floor, the robot's bodies along the solution on `sim_time`). This is what
-    /// `tread plan --record` writes, and what the Python package's `tread.record` writes.
+    /// (with the medial axis and φ when the run computed the field) or the cost map, the layout
+    /// ([`Recorder::log_blueprint`]), the start and the goal (its footprint too for a goal pose),
+    /// the best cost over the run ([`Recorder::log_best_costs`]), the tree as it grew on the
+    /// `iteration` timeline (`events`, logged by an [`EventLog`] during the run), the final
+    /// solution; for a scene, the 3D view (obstacles, tree on the floor, the robot's bodies along
+    /// the solution on `sim_time`). This is what `tread plan --record` writes, and what the
+    /// Python package's `tread.record` writes.
     ///
     /// # Errors
     /// [`RecordError::Rerun`]; [`RecordError::Run`] when MuJoCo cannot pose a scene's robot.
     pub fn log_run(&mut self, setup: &Setup, out: &RunOutput, events: &EventLog) -> Result<(), RecordError> {
         let world = setup.world();
-        match &world.costmap {
-            Some(m) => self.log_cost_map(m)?,
-            None => self.log_map(world.checker.grid(), setup.medial_axis().as_deref())?,
-        }
+        let field = match &world.costmap {
+            Some(m) => {
+                self.log_cost_map(m)?;
+                false
+            }
+            None => {
+                let field = setup.medial_axis();
+                self.log_map(world.checker.grid(), field.as_deref())?;
+                field.is_some()
+            }
+        };
+        self.log_blueprint(Layout { field, scene: world.scene.is_some() })?;
         let sys = &*setup.robot().system;
         self.log_query(sys.footprint(), &setup.start_pose(), &setup.problem().goal)?;
+        if let Some(g) = &setup.problem().pose_goal {
+            self.log_goal_pose(sys.footprint(), &Pose2::new(g.x, g.y, g.theta))?;
+        }
+        self.log_best_costs(&out.outcome.trace, out.outcome.iterations, out.outcome.elapsed_secs)?;
         let tree = &out.outcome.tree;
         events.replay(tree, self);
         let replay = out.solution.as_ref().map(|s| &s.trajectory);
@@ -380,8 +502,7 @@ impl Recorder {
 
 impl Observer for Recorder {
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
-        let strip: Vec<[f32; 2]> =
-            tree.edge_poses(node).iter().map(|p| self.px(f64::from(p[0]), f64::from(p[1]))).collect();
+        let strip: Vec<[f32; 2]> = tree.edge_poses(node).iter().map(|p| [p[0], p[1]]).collect();
         self.pending.push(strip);
         self.last_iteration = iteration;
         if self.pending.len() >= BATCH {

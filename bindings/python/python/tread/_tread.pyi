@@ -381,4 +381,6 @@ def propagate(
     planner checks edges."""
 
 def record(result: Result, path: _Path) -> None:
-    """Writes ``result``'s rerun recording (``.rrd``), as ``tread plan --record`` does."""
+    """Writes ``result``'s rerun recording (``.rrd``), as ``tread plan --record`` does: with its
+    layout (the plan in metres, the local-goal field, the best cost over the iterations, a
+    scene's 3D view), so it opens the same way in every viewer."""

@@ -66,11 +66,19 @@ fn run(case: &Case, dir: &Path) -> Result<(), String> {
     }
     let stdout = match case.stdout.as_deref() {
         Some("full") => Stdio::from(std::fs::File::create("/dev/full").unwrap()),
-        Some("closed") | None => Stdio::piped(),
-        Some(other) => panic!("{}: stdout is closed or full, not {other:?}", case.name),
+        Some("closed" | "no descriptor") | None => Stdio::piped(),
+        Some(other) => panic!("{}: stdout is closed, full or no descriptor, not {other:?}", case.name),
     };
     let args: Vec<String> = case.args.iter().map(|a| fill(a)).collect();
-    let mut child = Command::new(tread_bin())
+    // "no descriptor": started with its standard output closed (`tread … >&-`), by a shell
+    let mut command = if case.stdout.as_deref() == Some("no descriptor") {
+        let mut c = Command::new("sh");
+        c.arg("-c").arg("exec \"$0\" \"$@\" >&-").arg(tread_bin());
+        c
+    } else {
+        Command::new(tread_bin())
+    };
+    let mut child = command
         .args(&args)
         .current_dir(dir)
         .env("RUST_LOG", "warn")

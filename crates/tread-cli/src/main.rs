@@ -93,7 +93,26 @@ pub(crate) fn resolve_robot(spec: &str) -> Result<Robot> {
     Ok(tread::load_robot(spec)?)
 }
 
+/// Whether the process was started with its standard output closed (`tread … >&-`). Rust's
+/// runtime then opens `/dev/null` in its place, read-write, before `main`, so the results would
+/// be lost without a word. A redirection to `/dev/null` (`> /dev/null`) opens it write-only and
+/// is not refused. Read from Linux's `/proc`; elsewhere nothing is refused.
+fn stdout_was_closed() -> bool {
+    let Ok(target) = std::fs::read_link("/proc/self/fd/1") else { return false };
+    if target != std::path::Path::new("/dev/null") {
+        return false;
+    }
+    let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else { return false };
+    let flags = info.lines().find_map(|l| l.strip_prefix("flags:")).and_then(|f| u32::from_str_radix(f.trim(), 8).ok());
+    // O_ACCMODE = 3, O_RDWR = 2
+    flags.is_some_and(|f| f & 3 == 2)
+}
+
 fn main() -> std::process::ExitCode {
+    if stdout_was_closed() {
+        eprintln!("error: standard output is closed: tread writes its results there, and they would be lost");
+        return std::process::ExitCode::FAILURE;
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

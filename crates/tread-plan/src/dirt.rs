@@ -408,6 +408,7 @@ impl<E: Expansion> Planner for Dirt<E> {
                     if b.ok {
                         fresh.push((slot, i as u32));
                     } else {
+                        run.refused(b.cand.refused.as_ref());
                         store.release(slot);
                     }
                 }
@@ -443,7 +444,13 @@ impl<E: Expansion> Planner for Dirt<E> {
                 };
                 let keep = g_sel + view.cost + view.h_bound <= best
                     && match fresh_i {
-                        Some(i) => blossom[i].cand.is_valid(problem),
+                        Some(i) => {
+                            let valid = blossom[i].cand.is_valid(problem);
+                            if !valid {
+                                run.rejected();
+                            }
+                            valid
+                        }
                         // the same propagation as when it was stored, bit for bit (its plan is
                         // already cut at the goal; cost and heuristics are kept)
                         None => {

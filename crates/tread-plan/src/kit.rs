@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Plan, Pose2, Propagator, Trajectory};
+use tread_core::{Invalid, InvalidReason, Plan, Pose2, Propagator, Trajectory};
 
 use crate::expansion::{Expansion, Proposal};
 use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
@@ -53,6 +53,9 @@ pub struct Candidate {
     pub end_pose: Pose2,
     /// Whether `traj` is known valid in the world (its expansion checked it as it went).
     pub checked: bool,
+    /// Why the system refused the last propagation [`build_candidate`] made into it (`None`
+    /// once an edge is built): what [`Run::refused`] counts.
+    pub refused: Option<Invalid>,
 }
 
 impl Candidate {
@@ -83,11 +86,13 @@ pub fn build_candidate(
         proposal.propagated = false;
         c.checked = proposal.checked;
     } else {
-        if propagator.propagate(state, &proposal.plan, &mut c.traj).is_err() {
+        if let Err(e) = propagator.propagate(state, &proposal.plan, &mut c.traj) {
+            c.refused = Some(e);
             return false;
         }
         c.checked = false;
     }
+    c.refused = None;
     let sys = &*problem.system;
     // with a goal pose the region is where finishing is tried, not a goal: edges are not cut
     // there, and its nodes stay open for expansion (see `Run::offer`)
@@ -281,7 +286,23 @@ pub struct Run {
     /// Propagation steps of the tree's edges so far (what the finisher's and the optimiser's
     /// shares are measured against).
     pub tree_steps: u64,
+    /// Nodes added to the tree (the root not counted).
+    pub nodes_added: u64,
+    /// While no node was added: the edges that failed (refused by the system or invalid in the
+    /// world), how many of them the simulation itself refused (a MuJoCo warning, a non-finite
+    /// state), and the first such reason.
+    broken: (u64, u64, Option<Invalid>),
+    /// Why the run ended early: the first [`BROKEN_LIMIT`] edges from the start all failed, and
+    /// the simulation broke down in some of them (the model cannot be planned for).
+    pub stalled: Option<String>,
 }
+
+/// After this many edges from the start, every one failed, some because the simulation itself
+/// broke down, and no node added, a run ends ([`Run::stalled`]): the robot's model is broken (an
+/// unstable simulation), and planning on would only repeat it for the whole budget. A start
+/// that is only boxed in (edges invalid in the world, none breaking the simulation) is left to
+/// its budget.
+pub const BROKEN_LIMIT: u64 = 200;
 
 impl Default for Run {
     fn default() -> Self {
@@ -302,6 +323,35 @@ impl Run {
             best_finish: None,
             optimising: None,
             tree_steps: 0,
+            nodes_added: 0,
+            broken: (0, 0, None),
+            stalled: None,
+        }
+    }
+
+    /// Counts a propagation the system refused (`why`: [`Candidate::refused`]). Only the
+    /// simulation's own failures while the tree is its root alone count toward
+    /// [`BROKEN_LIMIT`]; a state bound or a collision is the world's answer, not a broken model.
+    pub fn refused(&mut self, why: Option<&Invalid>) {
+        if self.nodes_added > 0 {
+            return;
+        }
+        self.broken.0 += 1;
+        if let Some(e) =
+            why.filter(|e| matches!(e.reason, InvalidReason::Simulator(_) | InvalidReason::NonFinite { .. }))
+        {
+            self.broken.1 += 1;
+            if self.broken.2.is_none() {
+                self.broken.2 = Some(e.clone());
+            }
+        }
+    }
+
+    /// Counts an edge that propagated but is invalid in the world (toward [`BROKEN_LIMIT`]
+    /// while the tree is its root alone).
+    pub fn rejected(&mut self) {
+        if self.nodes_added == 0 {
+            self.broken.0 += 1;
         }
     }
 
@@ -324,6 +374,16 @@ impl Run {
     }
 
     fn done_driving(&mut self, stop: &StopCondition, mut drive: Option<(&mut dyn Expansion, &Workers)>) -> bool {
+        if self.nodes_added == 0 && self.broken.0 >= BROKEN_LIMIT && self.broken.1 > 0 {
+            if self.stalled.is_none() {
+                let first = self.broken.2.as_ref().map_or_else(String::new, |e| format!(" (the first: {e})"));
+                self.stalled = Some(format!(
+                    "none of the first {} edges from the start is valid, and {} of them broke the simulation{first}",
+                    self.broken.0, self.broken.1
+                ));
+            }
+            return true;
+        }
         if let Some(o) = &mut self.optimising {
             let mut improved = false;
             while o.optimiser.within_share(self.tree_steps)
@@ -423,6 +483,7 @@ impl Run {
 
     /// Reports a new node to the observer and offers it as a solution.
     pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn Observer) {
+        self.nodes_added += 1;
         observer.node_added(tree, id, self.iterations);
         if self.offer(tree, id) {
             // with a goal pose the improvement may be a node that waited for the finisher
@@ -472,6 +533,7 @@ impl Run {
                 steps: f.finisher.total_steps,
             }),
             optimiser: self.optimising.as_ref().map_or_else(OptimiserStats::default, |o| o.optimiser.stats),
+            stalled: self.stalled,
         }
     }
 }

@@ -106,6 +106,9 @@ pub struct Outcome {
     pub finishes: FinishStats,
     /// With optimisation ([`Problem::optimise`]): what the optimiser did (all zero without).
     pub optimiser: OptimiserStats,
+    /// Why the run ended before its budget: every one of the first propagations from the start
+    /// broke the simulation ([`kit::BROKEN_LIMIT`]); `None` for a run that ran its budget.
+    pub stalled: Option<String>,
 }
 
 /// What the finisher did in a run with a goal pose.

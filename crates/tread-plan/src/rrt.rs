@@ -49,10 +49,14 @@ impl<E: Expansion> Planner for Rrt<E> {
                 ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true, workers: &workers };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
-            if build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) && cand.is_valid(problem) {
+            if !build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) {
+                run.refused(cand.refused.as_ref());
+            } else if cand.is_valid(problem) {
                 let id = tree.add_candidate(near, &cand, sys);
                 nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
                 run.added(&tree, id, observer);
+            } else {
+                run.rejected();
             }
             observer.iteration_done(run.iterations, tree.len());
         }

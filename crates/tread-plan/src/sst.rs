@@ -74,8 +74,14 @@ impl<E: Expansion> Planner for Sst<E> {
             let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true, workers: &workers };
             self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
             run.propagations += 1;
-            if !build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) || !cand.is_valid(problem)
-            {
+            let built = build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand);
+            let valid = built && cand.is_valid(problem);
+            if !built {
+                run.refused(cand.refused.as_ref());
+            } else if !valid {
+                run.rejected();
+            }
+            if !valid {
                 observer.iteration_done(run.iterations, tree.len());
                 continue;
             }

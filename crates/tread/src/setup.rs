@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use tread_core::{CostToGo, LocalGoals, Plan, Pose2, Trajectory};
+use tread_core::{CostToGo, InvalidReason, LocalGoals, Plan, Pose2, Trajectory};
 use tread_plan::{
     Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
     RandomExpansion, Rrt, Sst, SstParams,
@@ -535,6 +535,15 @@ impl Setup {
         let mut stop = config.budget.stop_condition();
         stop.cancel = cancel;
         let outcome = planner.solve(&problem, &stop, config.seed, observer);
+        if let Some(why) = &outcome.stalled {
+            return Err(Error::config(
+                "robot",
+                format!(
+                    "{}: {why}, so no plan can be found ({} propagations)",
+                    self.robot.origin, outcome.propagations
+                ),
+            ));
+        }
         let solution = match &outcome.solution {
             Some(s) => {
                 let trajectory = s.validate(&problem)?;
@@ -555,9 +564,13 @@ impl Setup {
     }
 }
 
-/// Propagates one planner step from the start with the middle, lowest and highest controls: a
-/// robot for which all three fail (MuJoCo rejects the model's dynamics, a state bound already
-/// broken) would otherwise plan "no solution" for its whole budget without saying why.
+/// Propagates from the start with the middle, lowest and highest controls, first for one planner
+/// step and then held for [`PROBE_HOLD_STEPS`]. A robot for which all three fail at once (MuJoCo
+/// rejects the model's dynamics, a state bound already broken), or all three fail held because
+/// the simulation itself breaks down (MuJoCo's instability warnings, non-finite states: a model
+/// with a tiny mass and huge gains), would otherwise plan "no solution" for its whole budget
+/// without saying why. A held control that only leaves a state bound (driving off the
+/// workspace) is no sign of a broken model and is not refused.
 fn probe_propagation(robot: &Robot, start: Pose2) -> Result<(), Error> {
     let sys = &*robot.system;
     let b = sys.control_bounds();
@@ -566,20 +579,50 @@ fn probe_propagation(robot: &Robot, start: Pose2) -> Result<(), Error> {
     let mid: Vec<f64> = b.lo().iter().zip(b.hi()).map(|(l, h)| 0.5 * (l + h)).collect();
     let mut propagator = sys.propagator();
     let mut traj = Trajectory::default();
-    let mut last = String::new();
+    let mut plan = Plan::new(b.dim());
+    let mut run = |u: &[f64], steps: u32| {
+        plan.clear();
+        plan.push(u, steps);
+        propagator.propagate(&s0, &plan, &mut traj)
+    };
+    let refuse = |what: String| {
+        Error::config(
+            "robot",
+            format!("{}: every propagation from the start fails, so no plan can be found: {what}", robot.origin),
+        )
+    };
+    let mut last = None;
     for u in [&mid[..], b.lo(), b.hi()] {
-        let mut plan = Plan::new(b.dim());
-        plan.push(u, 1);
-        match propagator.propagate(&s0, &plan, &mut traj) {
-            Ok(()) => return Ok(()),
-            Err(e) => last = e.to_string(),
+        match run(u, 1) {
+            Ok(()) => {
+                last = None;
+                break;
+            }
+            Err(e) => last = Some(e),
         }
     }
-    Err(Error::config(
-        "robot",
-        format!("{}: every propagation from the start fails, so no plan can be found: {last}", robot.origin),
-    ))
+    if let Some(e) = last {
+        return Err(refuse(e.to_string()));
+    }
+    let mut broken = Vec::new();
+    for u in [&mid[..], b.lo(), b.hi()] {
+        match run(u, PROBE_HOLD_STEPS) {
+            Err(e) if matches!(e.reason, InvalidReason::Simulator(_) | InvalidReason::NonFinite { .. }) => {
+                broken.push(e)
+            }
+            _ => return Ok(()),
+        }
+    }
+    let first = &broken[0];
+    Err(refuse(format!(
+        "the middle, lowest and highest controls held for {PROBE_HOLD_STEPS} planner steps all break the simulation \
+         (the middle control's: {first})"
+    )))
 }
+
+/// How long [`probe_propagation`] holds each control (planner steps): as long as the longer
+/// edges the planners propagate.
+const PROBE_HOLD_STEPS: u32 = 20;
 
 /// A policy from a card file; else the shipped one trained on this robot's model (matched by its
 /// SHA-256: the built-in robots, and scenes that include them); else `<dir>/<model name>/<algo>.card.json`

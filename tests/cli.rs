@@ -810,3 +810,36 @@ fn progress_goes_to_the_log_when_stderr_is_not_a_terminal() {
     assert!(!o.status.success() && stderr(&o).contains("TREAD_PROGRESS_SECS: \"soon\""), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_they_cannot() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["plan", "--map", "city:1:64", "--iterations", "5", "--json"];
+        args.extend_from_slice(extra);
+        let o = tread(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+        (v, stderr(&o))
+    };
+    // a robot with a shipped controller: it, and tread's Blossom (its card measured none)
+    let (v, err) = run(&[]);
+    assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(5)), "{v}");
+    assert!(!err.contains("note:"), "{err}");
+    // the Segway's card gives the Blossom its city sweep measured best; a flag overrides it
+    let (v, err) = run(&["--robot", "segway"]);
+    assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(1)), "{v}");
+    assert!(err.contains("note: Blossom 1: measured best with robot segway_rmp440le"), "{err}");
+    let (v, _) = run(&["--robot", "segway", "--blossom", "3"]);
+    assert_eq!(v["blossom"].as_u64(), Some(3), "{v}");
+    // no controller for dynobench's unicycle: random controls, and a note that says so
+    let (v, err) = run(&["--robot", "unicycle1_v0"]);
+    assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");
+    assert!(err.contains("note: random controls: robot unicycle1_v0 has no learned controller"), "{err}");
+    // an explicit expansion is kept, and without a budget a run takes tread's default time
+    let (v, _) = run(&["--expansion", "random"]);
+    assert_eq!(v["expansion"].as_str(), Some("random"), "{v}");
+    let o = tread(&["plan", "--map", "city:1:64", "--expansion", "random", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let secs = v["plan_secs"].as_f64().unwrap_or(f64::NAN);
+    assert!((0.99..3.0).contains(&secs), "a default run took {secs} s: {v}");
+}

@@ -37,3 +37,21 @@ def test_onnx_matches_sb3_predict(tmp_path, algo, robot):
     want = env.table[pred] if algo == "dqn" else pred
     assert np.max(np.abs(got - want)) <= 1e-5
     assert np.std(got) > 0  # not a constant network
+
+
+def test_a_new_card_keeps_the_planner_settings_a_sweep_wrote_into_the_old_one(tmp_path):
+    import json
+
+    from tread_training.export import write_card
+
+    env = GoalReachEnv("first-order")
+    onnx = tmp_path / "sac.onnx"
+    onnx.write_bytes(b"not a model; only its hash is read here")
+    args = (tmp_path, "sac", "sac", "controller", env.spec_robot, env.task, onnx, 2 + env.dyn.velocity_dim, {}, {})
+    path = write_card(*args)
+    assert "planner" not in json.loads(path.read_text())
+    card = json.loads(path.read_text())
+    card["planner"] = {"blossom": 2, "measured_in": "docs/results/x"}
+    path.write_text(json.dumps(card))
+    again = json.loads(write_card(*args).read_text())
+    assert again["planner"] == {"blossom": 2, "measured_in": "docs/results/x"}

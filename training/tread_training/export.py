@@ -167,5 +167,14 @@ def write_card(
             "to_steps": "steps = clamp(round(1 + (d + 1) / 2 * (max - 1)), 1, max), d = the last output",
         }
     path = out_dir / f"{stem}.card.json"
+    # planner settings measured with an earlier policy of this robot (a sweep wrote them, not
+    # the training) stay with the card
+    if path.is_file():
+        try:
+            planner = json.loads(path.read_text()).get("planner")
+        except (OSError, ValueError):
+            planner = None
+        if planner is not None:
+            card["planner"] = planner
     path.write_text(json.dumps(card, indent=2) + "\n")
     return path

@@ -178,7 +178,7 @@ impl PlanArgs<'_, '_> {
         match &mut planner {
             PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => {
                 if let Some(b) = self.blossom {
-                    *blossom = b;
+                    *blossom = Some(b);
                 }
                 if let Some(p) = self.prune {
                     *prune = p;
@@ -236,7 +236,10 @@ impl PlanArgs<'_, '_> {
             require_file("policy card", &card.to_string_lossy())?;
         }
         let expansion = ExpansionSpec {
-            kind: ExpansionKind::from_name(self.expansion.unwrap_or("rlc")).map_err(|e| errors::to_py(py, e))?,
+            kind: match self.expansion {
+                Some(name) => ExpansionKind::from_name(name).map_err(|e| errors::to_py(py, e))?,
+                None => ExpansionKind::default(),
+            },
             first_goal,
             first: controller(py, self.first, "first")?,
             later: controller(py, self.later, "later")?,
@@ -254,7 +257,7 @@ impl PlanArgs<'_, '_> {
             first_solution: self.first_solution.unwrap_or(false),
         };
         if budget.iterations.is_none() && budget.time_secs.is_none() {
-            budget.time_secs = Some(1.0);
+            budget.time_secs = Budget::default().time_secs;
         }
         Ok(RunConfig {
             robot,
@@ -472,6 +475,13 @@ pub struct PyResult_ {
 
 #[pymethods]
 impl PyResult_ {
+    /// What the set-up chose where the call left it open (`tread::Setup::notes`): random
+    /// controls for a robot without a learned controller, a card's Blossom number.
+    #[getter]
+    fn notes(&self) -> Vec<String> {
+        self.setup.notes().to_vec()
+    }
+
     /// Whether a solution was found.
     #[getter]
     fn solved(&self) -> bool {

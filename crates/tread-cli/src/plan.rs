@@ -67,10 +67,11 @@ pub struct Args {
     /// Planner: dirt, rrt or sst.
     #[arg(long, default_value = "dirt")]
     planner: String,
-    /// Expansion: random (random controls), rlc (the learned RL controller toward local goals:
-    /// φ first, random ones after) or slc (the supervised controller, the same way). The
-    /// ablation flags below override parts of it.
-    #[arg(long, default_value = "random")]
+    /// Expansion: auto (rlc when the robot has a learned controller, random otherwise, with a
+    /// note), random (random controls), rlc (the learned RL controller toward local goals: φ
+    /// first, random ones after) or slc (the supervised controller, the same way). The ablation
+    /// flags below override parts of it.
+    #[arg(long, default_value = "auto")]
     expansion: String,
     /// Ablation: the first Blossom plan's local goal: pursued (φ read again at every decision,
     /// RLC's default), informed (φ at the node, fixed: the paper's) or random.
@@ -88,9 +89,9 @@ pub struct Args {
     /// SLC policy card (default: the shipped SLC of the robot).
     #[arg(long)]
     slc_policy: Option<PathBuf>,
-    /// Blossom number (DIRT).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 5)]
-    blossom: usize,
+    /// Blossom number (DIRT; default: the learned controller's card's measured best, else 5).
+    #[arg(long, allow_negative_numbers = true)]
+    blossom: Option<usize>,
     /// MiB the edges waiting at DIRT's nodes may hold; beyond it the waiting edge of highest
     /// f = g + cost + h is dropped (default 4).
     #[arg(long, allow_negative_numbers = true)]
@@ -105,7 +106,7 @@ pub struct Args {
     /// Iteration budget.
     #[arg(long, allow_negative_numbers = true)]
     iterations: Option<u64>,
-    /// Wall-time budget (s).
+    /// Wall-time budget (s; with neither budget: 1 s, tread's default).
     #[arg(long, allow_negative_numbers = true)]
     time: Option<f64>,
     /// Stop at the first solution.
@@ -247,7 +248,7 @@ impl Args {
             if let Some(n) = self.give_up_after {
                 *give_up_after = n;
             }
-        } else if self.blossom != 5 {
+        } else if self.blossom.is_some() {
             bail!("--blossom is DIRT's; the {} planner has none", self.planner);
         } else if self.store_mib.is_some() {
             bail!("--store-mib is DIRT's; the {} planner has none", self.planner);
@@ -274,7 +275,7 @@ impl Args {
         let mut budget =
             Budget { iterations: self.iterations, time_secs: self.time, first_solution: self.first_solution };
         if budget.iterations.is_none() && budget.time_secs.is_none() {
-            budget.iterations = Some(20_000);
+            budget.time_secs = Budget::default().time_secs;
         }
         Ok(RunConfig {
             robot: self.robot.clone(),
@@ -313,6 +314,9 @@ pub(crate) fn run(args: Args) -> Result<()> {
         }
     }
     let setup = Setup::new(cfg)?;
+    for note in setup.notes() {
+        eprintln!("note: {note}");
+    }
     let scene = setup.world().scene.clone();
     if args.png_3d.is_some() && scene.is_none() {
         bail!("--png-3d draws a MuJoCo scene: give --scene");
@@ -435,9 +439,13 @@ fn report(
     let cfg = &out.config;
     let (map, robot) = (setup.world().label(), setup.robot().system.name());
     let expansion = cfg.expansion.name();
+    let blossom = match cfg.planner {
+        PlannerConfig::Dirt { blossom, .. } => blossom,
+        _ => None,
+    };
     if args.json {
         let v = serde_json::json!({
-            "robot": robot, "map": map, "planner": cfg.planner.name(), "expansion": expansion, "seed": cfg.seed,
+            "robot": robot, "map": map, "planner": cfg.planner.name(), "blossom": blossom, "expansion": expansion, "seed": cfg.seed,
             "safety_margin_m": setup.world().checker.safety_margin_m(),
             "collision_tolerance_m": setup.world().checker.tolerance_m(),
             "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
@@ -456,7 +464,12 @@ fn report(
         return;
     }
     outln!("robot        {robot} on {map}");
-    outln!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed);
+    match blossom {
+        Some(b) => {
+            outln!("planner      {} (Blossom {b}) with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed)
+        }
+        None => outln!("planner      {} with {expansion} expansion, seed {}", cfg.planner.name(), cfg.seed),
+    }
     let checker = &setup.world().checker;
     outln!(
         "collision    exact along the motion, safety margin {} m, tolerance {} m",

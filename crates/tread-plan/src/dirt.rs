@@ -37,6 +37,9 @@ pub struct DirtParams {
 }
 
 impl DirtParams {
+    /// The Blossom number where neither the run nor the controller's card sets one.
+    pub const DEFAULT_BLOSSOM: usize = 5;
+
     /// The default [`DirtParams::store_bytes`]: 4 MiB (about 8 000 waiting first-order learned
     /// edges; a larger store did not lower the cost of 20 s runs on a 1024² city).
     pub const DEFAULT_STORE_BYTES: usize = 4 << 20;
@@ -60,7 +63,7 @@ impl DirtParams {
 impl Default for DirtParams {
     fn default() -> Self {
         DirtParams {
-            blossom: 5,
+            blossom: Self::DEFAULT_BLOSSOM,
             prune: false,
             store_bytes: Self::DEFAULT_STORE_BYTES,
             give_up_after: Self::DEFAULT_GIVE_UP_AFTER,

@@ -163,6 +163,20 @@ pub struct Card {
     pub plan: Option<CardPlan>,
     /// Reported figures.
     pub evaluation: CardEvaluation,
+    /// Planner settings measured best with this controller (absent: tread's defaults).
+    #[serde(default)]
+    pub planner: Option<CardPlanner>,
+}
+
+/// Planner settings measured best with a controller, which a run takes where it sets none
+/// itself (the Segway's Blossom of 1, from its city sweep). Not written by the training: a sweep
+/// measures them, and the card's export keeps them when the policy is trained again.
+#[derive(Debug, Clone, Deserialize)]
+pub struct CardPlanner {
+    /// DIRT's Blossom number (1..=1024).
+    pub blossom: Option<usize>,
+    /// Where it was measured (a results folder of the repository).
+    pub measured_in: Option<String>,
 }
 
 /// The input names tread computes for a robot, in order (the card's layout must match them).

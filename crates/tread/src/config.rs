@@ -485,9 +485,11 @@ impl Query {
 pub enum PlannerConfig {
     /// DIRT with Blossom expansion.
     Dirt {
-        /// Edges propagated on a node's first expansion (≥ 1).
-        #[serde(default = "five")]
-        blossom: usize,
+        /// Edges propagated on a node's first expansion (1..=1024). `None`: the learned
+        /// controller's card's measured best ([`tread_policy::CardPlanner`]), else
+        /// [`tread_plan::DirtParams::DEFAULT_BLOSSOM`] ([`Setup`](crate::Setup) settles it).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        blossom: Option<usize>,
         /// Drop edges that end inside a dominating node's region.
         #[serde(default)]
         prune: bool,
@@ -517,9 +519,6 @@ pub enum PlannerConfig {
     },
 }
 
-fn five() -> usize {
-    5
-}
 fn store_mib() -> usize {
     DEFAULT_STORE_MIB
 }
@@ -538,10 +537,15 @@ fn goal_bias() -> f64 {
 /// Largest Blossom number.
 pub const MAX_BLOSSOM: usize = 1024;
 
+/// The time budget of a run that sets none (s): the command line, Python and run configurations
+/// alike. With the learned controller the first solution comes in tens of milliseconds and most
+/// of the improvement within the first second (docs/results.md); longer runs are asked for.
+pub const DEFAULT_TIME_SECS: f64 = 1.0;
+
 impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig::Dirt {
-            blossom: 5,
+            blossom: None,
             prune: false,
             store_mib: DEFAULT_STORE_MIB,
             give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,
@@ -574,10 +578,9 @@ impl PlannerConfig {
 
     fn validate(&self) -> Result<(), Error> {
         match *self {
-            PlannerConfig::Dirt { blossom, .. } if blossom == 0 || blossom > MAX_BLOSSOM => Err(Error::config(
-                "planner.blossom",
-                format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}"),
-            )),
+            PlannerConfig::Dirt { blossom: Some(blossom), .. } if blossom == 0 || blossom > MAX_BLOSSOM => Err(
+                Error::config("planner.blossom", format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}")),
+            ),
             PlannerConfig::Dirt { store_mib, .. } if store_mib > MAX_STORE_MIB => Err(Error::config(
                 "planner.store_mib",
                 format!("is {store_mib}; the waiting edges' store is 0..={MAX_STORE_MIB} MiB"),
@@ -712,8 +715,12 @@ pub struct ExpansionSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ExpansionKind {
-    /// Random controls held for random durations.
+    /// The default: the learned RL controller when the robot has one (a card given, shipped or
+    /// in the policy folders), random controls otherwise ([`Setup`](crate::Setup) settles it,
+    /// with a note saying which).
     #[default]
+    Auto,
+    /// Random controls held for random durations.
     Random,
     /// The learned RL controller: toward φ first, random local goals after.
     Rlc,
@@ -722,22 +729,24 @@ pub enum ExpansionKind {
 }
 
 impl ExpansionKind {
-    /// Parses `random`, `rlc` or `slc`.
+    /// Parses `auto`, `random`, `rlc` or `slc`.
     ///
     /// # Errors
     /// [`Error::Config`] for another name.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
+            "auto" => Ok(ExpansionKind::Auto),
             "random" => Ok(ExpansionKind::Random),
             "rlc" => Ok(ExpansionKind::Rlc),
             "slc" => Ok(ExpansionKind::Slc),
-            other => Err(Error::config("expansion", format!("is random, rlc or slc, not {other:?}"))),
+            other => Err(Error::config("expansion", format!("is auto, random, rlc or slc, not {other:?}"))),
         }
     }
 
-    /// `random`, `rlc` or `slc`.
+    /// `auto`, `random`, `rlc` or `slc`.
     pub fn name(&self) -> &'static str {
         match self {
+            ExpansionKind::Auto => "auto",
             ExpansionKind::Random => "random",
             ExpansionKind::Rlc => "rlc",
             ExpansionKind::Slc => "slc",
@@ -761,7 +770,9 @@ impl ExpansionSpec {
                 first: Controller::Random,
                 later: Controller::Random,
             },
-            ExpansionKind::Rlc => ExpansionConfig::RLC,
+            // as RLC until the set-up settles it (it chooses random controls when there is no
+            // controller)
+            ExpansionKind::Rlc | ExpansionKind::Auto => ExpansionConfig::RLC,
             ExpansionKind::Slc => ExpansionConfig::SLC,
         };
         let controller = |c: ControllerSpec| match c {
@@ -830,7 +841,7 @@ pub const MAX_TIME_SECS: f64 = 7.0 * 24.0 * 3600.0;
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget { iterations: Some(20_000), time_secs: None, first_solution: false }
+        Budget { iterations: None, time_secs: Some(DEFAULT_TIME_SECS), first_solution: false }
     }
 }
 

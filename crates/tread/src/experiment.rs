@@ -91,9 +91,6 @@ fn dirt() -> String {
 fn one() -> f64 {
     1.0
 }
-fn five() -> usize {
-    5
-}
 fn seed_one() -> u64 {
     1
 }
@@ -112,9 +109,10 @@ pub struct Experiment {
     /// Planner (dirt, rrt, sst).
     #[serde(default = "dirt")]
     pub planner: String,
-    /// Blossom number.
-    #[serde(default = "five")]
-    pub blossom: usize,
+    /// Blossom number (default: the learned controller's card's measured best, else
+    /// [`tread_plan::DirtParams::DEFAULT_BLOSSOM`]).
+    #[serde(default)]
+    pub blossom: Option<usize>,
     /// Seeds per problem (1..=seeds).
     pub seeds: u64,
     /// Problems per map (generated with `problem_seed`).
@@ -389,7 +387,7 @@ impl Experiment {
         };
         let planner = match PlannerConfig::from_name(&self.planner)? {
             PlannerConfig::Dirt { prune, store_mib, give_up_after, .. } => PlannerConfig::Dirt {
-                blossom: v.blossom.unwrap_or(self.blossom),
+                blossom: v.blossom.or(self.blossom),
                 prune,
                 store_mib,
                 give_up_after: v.give_up_after.unwrap_or(give_up_after),

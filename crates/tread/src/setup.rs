@@ -18,7 +18,7 @@ use tread_world::{
     MedialAxisCostToGo, MedialAxisField, ProblemSet,
 };
 
-use crate::config::{ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
+use crate::config::{ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
 use crate::load::World;
 use crate::solution::SolutionFile;
 use crate::Error;
@@ -128,6 +128,7 @@ pub struct Setup {
     lower_bound: f64,
     field: OnceLock<Result<Field, String>>,
     preprocess_secs: f64,
+    notes: Vec<String>,
 }
 
 impl std::fmt::Debug for Setup {
@@ -162,6 +163,7 @@ impl Setup {
     pub fn new(config: RunConfig) -> Result<Setup, Error> {
         config.validate()?;
         let (robot, world) = World::load_with_margin(&config.world, config.robot.as_deref(), config.safety_margin_m)?;
+        let (config, notes) = settle(config, &robot)?;
         let sys = robot.system.clone();
         let fp = sys.footprint().clone();
         let checker = &world.checker;
@@ -314,8 +316,16 @@ impl Setup {
                 Error::config("goal", "cannot be reached from the start on this map (no path with room for the robot)")
             })?,
         };
-        let mut setup =
-            Setup { config, robot, world, problem, lower_bound: lower, field: OnceLock::new(), preprocess_secs: 0.0 };
+        let mut setup = Setup {
+            config,
+            robot,
+            world,
+            problem,
+            lower_bound: lower,
+            field: OnceLock::new(),
+            preprocess_secs: 0.0,
+            notes,
+        };
         if setup.config.heuristic == Heuristic::Field || setup.config.expansion.resolved().is_some() {
             let field = setup.field()?;
             setup.problem.local_goals = Some(field.local_goals());
@@ -410,6 +420,13 @@ impl Setup {
         }
     }
 
+    /// What the set-up chose where the configuration left it open, one sentence each: the
+    /// expansion `auto` settled (random controls when the robot has no learned controller),
+    /// the Blossom number a controller's card gave. The command line prints them on stderr.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
     /// The start pose.
     pub fn start_pose(&self) -> Pose2 {
         self.robot.system.pose(&self.problem.start)
@@ -470,8 +487,16 @@ impl Setup {
         let res = self.world.checker.grid().frame().resolution_m;
         Ok(match *planner {
             PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => Box::new(
-                Dirt::new(DirtParams { blossom, prune, store_bytes: store_mib << 20, give_up_after }, exp)
-                    .threads(threads.unwrap_or(0)),
+                Dirt::new(
+                    DirtParams {
+                        blossom: blossom.unwrap_or(DirtParams::DEFAULT_BLOSSOM),
+                        prune,
+                        store_bytes: store_mib << 20,
+                        give_up_after,
+                    },
+                    exp,
+                )
+                .threads(threads.unwrap_or(0)),
             ),
             PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),
             PlannerConfig::Sst { delta_bn, delta_s } => Box::new(Sst::new(
@@ -520,6 +545,8 @@ impl Setup {
         cancel: Option<Arc<AtomicBool>>,
     ) -> Result<RunOutput, Error> {
         config.validate()?;
+        let (settled, _) = settle(config.clone(), &self.robot)?;
+        let config = &settled;
         let same = config.robot == self.config.robot
             && config.world == self.config.world
             && config.query == self.config.query
@@ -562,6 +589,46 @@ impl Setup {
         };
         Ok(RunOutput { config: config.clone(), outcome, solution, lower_bound: self.lower_bound })
     }
+}
+
+/// Settles what `config` leaves to tread's defaults, for `robot`: the expansion `auto` becomes
+/// the learned RL controller when the robot has a SAC policy (the card given, a shipped one, or
+/// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
+/// becomes the one measured best with that controller (its card's `planner.blossom`), else
+/// [`DirtParams::DEFAULT_BLOSSOM`]. Returns the settled configuration and a note for each choice
+/// a user may not expect.
+fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
+    let mut notes = Vec::new();
+    let spec = &mut config.expansion;
+    let rlc = if spec.kind == ExpansionKind::Auto || spec.kind == ExpansionKind::Rlc {
+        policy_model(spec.rlc_policy.as_deref(), robot, "sac", &spec.policy_dirs)?
+    } else {
+        None
+    };
+    if spec.kind == ExpansionKind::Auto {
+        spec.kind = if rlc.is_some() { ExpansionKind::Rlc } else { ExpansionKind::Random };
+        if rlc.is_none() {
+            notes.push(format!(
+                "random controls: robot {} has no learned controller (none shipped, given or in the policy folders; train one with scripts/train)",
+                robot.model.model_name()
+            ));
+        }
+    }
+    if let PlannerConfig::Dirt { blossom: blossom @ None, .. } = &mut config.planner {
+        let measured = rlc
+            .as_ref()
+            .filter(|_| config.expansion.kind == ExpansionKind::Rlc)
+            .and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom));
+        *blossom = Some(measured.unwrap_or(DirtParams::DEFAULT_BLOSSOM));
+        if let Some(b) = measured {
+            notes.push(format!(
+                "Blossom {b}: measured best with robot {}'s learned controller (its card)",
+                robot.model.model_name()
+            ));
+        }
+    }
+    config.validate()?;
+    Ok((config, notes))
 }
 
 /// Propagates from the start with the middle, lowest and highest controls, first for one planner

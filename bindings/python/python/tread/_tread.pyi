@@ -219,6 +219,11 @@ class Result:
     """What a run gave: the solution (replayed and checked), the anytime trace and the tree."""
 
     @property
+    def notes(self) -> list[str]:
+        """What the set-up chose where the call left it open: random controls for a robot
+        without a learned controller (``expansion`` defaults to ``"auto"``), the Blossom number
+        a controller's card gave."""
+    @property
     def solved(self) -> bool: ...
     @property
     def cost(self) -> float | None: ...
@@ -350,10 +355,13 @@ def plan(
     forward propagation, each kept only when valid and cheaper); ``False`` keeps the tree's
     solutions, as in the paper.
 
-    Defaults, as ``tread plan``'s: DIRT with Blossom 5, the learned controller (``rlc``; the
-    shipped policy for built-in robots, else ``rlc_policy`` or one in ``policy_dirs``, default
-    ``training/policies``), the field heuristic, seed 1, and a budget of 1 s when neither
-    ``time`` nor ``iterations`` is given (both: whichever comes first). ``threads``: DIRT's
+    Defaults, the same as ``tread plan``'s and a run configuration's: DIRT; ``expansion="auto"``,
+    the learned controller (``rlc``: the shipped policy for built-in robots, else
+    ``rlc_policy`` or one in ``policy_dirs``, default ``training/policies``) when the robot has
+    one, random controls otherwise (``Result.notes`` says so); the Blossom number measured best
+    with that controller (its card's: 1 for the Segway), else 5; the field heuristic, seed 1,
+    and a budget of 1 s when neither ``time`` nor ``iterations`` is given (both: whichever
+    comes first). ``threads``: DIRT's
     propagation threads (default: every core; the tree is the same whatever the number).
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add

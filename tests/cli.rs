@@ -825,12 +825,24 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let (v, err) = run(&[]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(5)), "{v}");
     assert!(!err.contains("note:"), "{err}");
-    // the Segway's card gives the Blossom its city sweep measured best; a flag overrides it
-    let (v, err) = run(&["--robot", "segway"]);
-    assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(1)), "{v}");
-    assert!(err.contains("note: Blossom 1: measured best with robot segway_rmp440le"), "{err}");
-    let (v, _) = run(&["--robot", "segway", "--blossom", "3"]);
+    // a card with a measured Blossom gives it (the Segway's card, copied with one); a flag
+    // overrides it
+    let dir = scratch("card-blossom");
+    let shipped = repo().join("training/policies/segway_rmp440le");
+    std::fs::copy(shipped.join("sac.onnx"), dir.join("sac.onnx")).unwrap();
+    let mut card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shipped.join("sac.card.json")).unwrap()).unwrap();
+    card["planner"] = serde_json::json!({ "blossom": 2, "measured_in": "a test" });
+    let card_path = dir.join("sac.card.json");
+    std::fs::write(&card_path, card.to_string()).unwrap();
+    let card_arg = card_path.to_str().unwrap();
+    let (v, err) = run(&["--robot", "segway", "--rlc-policy", card_arg]);
+    assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(2)), "{v}");
+    assert!(err.contains("note: Blossom 2: measured best with robot segway_rmp440le"), "{err}");
+    let (v, _) = run(&["--robot", "segway", "--rlc-policy", card_arg, "--blossom", "3"]);
     assert_eq!(v["blossom"].as_u64(), Some(3), "{v}");
+    let (v, _) = run(&["--robot", "segway"]);
+    assert_eq!(v["blossom"].as_u64(), Some(5), "{v}");
     // no controller for dynobench's unicycle: random controls, and a note that says so
     let (v, err) = run(&["--robot", "unicycle1_v0"]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");
@@ -841,5 +853,5 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let o = tread(&["plan", "--map", "city:1:64", "--expansion", "random", "--json"]);
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let secs = v["plan_secs"].as_f64().unwrap_or(f64::NAN);
-    assert!((0.99..3.0).contains(&secs), "a default run took {secs} s: {v}");
+    assert!((4.99..8.0).contains(&secs), "a default run took {secs} s: {v}");
 }

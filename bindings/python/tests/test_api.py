@@ -439,9 +439,6 @@ def test_the_defaults_are_the_command_lines_and_say_what_they_chose():
     # a robot with a shipped controller plans with it, with tread's Blossom; no note
     r = tread.plan("first-order", "city:1:64", iterations=5)
     assert r.notes == []
-    # the Segway's card gives the Blossom its city sweep measured best
-    r = tread.plan("segway", "city:1:64", iterations=5)
-    assert any(n.startswith("Blossom 1: measured best") for n in r.notes), r.notes
     # no controller for dynobench's unicycle: random controls, said so
     r = tread.plan("unicycle1_v0", "city:1:64", iterations=5)
     assert any(n.startswith("random controls: robot unicycle1_v0 has no learned controller") for n in r.notes), r.notes

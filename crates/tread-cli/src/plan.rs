@@ -106,7 +106,7 @@ pub struct Args {
     /// Iteration budget.
     #[arg(long, allow_negative_numbers = true)]
     iterations: Option<u64>,
-    /// Wall-time budget (s; with neither budget: 1 s, tread's default).
+    /// Wall-time budget (s; with neither budget: 5 s, tread's default).
     #[arg(long, allow_negative_numbers = true)]
     time: Option<f64>,
     /// Stop at the first solution.

@@ -169,8 +169,8 @@ pub struct Card {
 }
 
 /// Planner settings measured best with a controller, which a run takes where it sets none
-/// itself (the Segway's Blossom of 1, from its city sweep). Not written by the training: a sweep
-/// measures them, and the card's export keeps them when the policy is trained again.
+/// itself. Not written by the training: a sweep measures them, and the card's export keeps them
+/// when the policy is trained again.
 #[derive(Debug, Clone, Deserialize)]
 pub struct CardPlanner {
     /// DIRT's Blossom number (1..=1024).

@@ -143,8 +143,9 @@ fn one() -> u64 {
 }
 
 impl RunConfig {
-    /// A run of DIRT (Blossom 5) with random controls, the field heuristic, 20 000 iterations and
-    /// seed 1, of generated problem 0 on `world` for `robot`.
+    /// A run with tread's defaults, of generated problem 0 on `world` for `robot`: DIRT, the
+    /// expansion `auto` (the learned controller when the robot has one), the Blossom its card
+    /// gives or 5, the field heuristic, [`DEFAULT_TIME_SECS`] and seed 1.
     pub fn new(robot: impl Into<String>, world: WorldSpec) -> Self {
         RunConfig {
             robot: Some(robot.into()),
@@ -538,9 +539,10 @@ fn goal_bias() -> f64 {
 pub const MAX_BLOSSOM: usize = 1024;
 
 /// The time budget of a run that sets none (s): the command line, Python and run configurations
-/// alike. With the learned controller the first solution comes in tens of milliseconds and most
-/// of the improvement within the first second (docs/results.md); longer runs are asked for.
-pub const DEFAULT_TIME_SECS: f64 = 1.0;
+/// alike. The first-order drive's first solution comes in tens of milliseconds and most of its
+/// improvement within a few seconds; the Segway's first solution on a generated city comes after
+/// 0.3-6 s (18 runs, Blossom 5: median 1.95 s), so 1 s would leave it unsolved in most runs.
+pub const DEFAULT_TIME_SECS: f64 = 5.0;
 
 impl Default for PlannerConfig {
     fn default() -> Self {
@@ -821,7 +823,7 @@ impl ExpansionSpec {
     }
 }
 
-/// When a run stops: whichever limit comes first. The default is 20 000 iterations.
+/// When a run stops: whichever limit comes first. The default is [`DEFAULT_TIME_SECS`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Budget {

@@ -32,7 +32,7 @@ proptest! {
         time in prop::num::f64::ANY, index in any::<usize>(), x in prop::num::f64::ANY,
     ) {
         let mut cfg = RunConfig::new("first-order", WorldSpec::City { seed: 1, size, resolution_m: res });
-        cfg.planner = tread::PlannerConfig::Dirt { blossom, prune: false, store_mib: tread::config::DEFAULT_STORE_MIB, give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER };
+        cfg.planner = tread::PlannerConfig::Dirt { blossom: Some(blossom), prune: false, store_mib: tread::config::DEFAULT_STORE_MIB, give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER };
         cfg.budget = tread::Budget::time_secs(time);
         cfg.query = Some(if index % 2 == 0 {
             tread::Query::Generated { index, seed: 1 }

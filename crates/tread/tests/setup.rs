@@ -53,7 +53,7 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
     assert!(msg.contains("200000") && msg.contains("16384"), "{msg}");
     cfg.world = city(96);
     cfg.planner = PlannerConfig::Dirt {
-        blossom: 0,
+        blossom: Some(0),
         prune: false,
         store_mib: tread::config::DEFAULT_STORE_MIB,
         give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,

@@ -358,10 +358,10 @@ def plan(
     Defaults, the same as ``tread plan``'s and a run configuration's: DIRT; ``expansion="auto"``,
     the learned controller (``rlc``: the shipped policy for built-in robots, else
     ``rlc_policy`` or one in ``policy_dirs``, default ``training/policies``) when the robot has
-    one, random controls otherwise (``Result.notes`` says so); the Blossom number measured best
-    with that controller (its card's: 1 for the Segway), else 5; the field heuristic, seed 1,
-    and a budget of 1 s when neither ``time`` nor ``iterations`` is given (both: whichever
-    comes first). ``threads``: DIRT's
+    one, random controls otherwise (``Result.notes`` says so); the Blossom number a card gives
+    for that controller (its ``planner`` section), else 5; the field heuristic, seed 1, and a
+    budget of 5 s when neither ``time`` nor ``iterations`` is given (both: whichever comes
+    first). ``threads``: DIRT's
     propagation threads (default: every core; the tree is the same whatever the number).
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add

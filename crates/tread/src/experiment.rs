@@ -39,7 +39,8 @@ pub const BUILTIN: [(&str, &str); 10] = [
 pub struct Variant {
     /// Label in tables and plots.
     pub name: String,
-    /// `random`, `rlc` or `slc`.
+    /// `auto` (the default: the learned controller when the robot has one), `random`, `rlc` or
+    /// `slc`.
     #[serde(default)]
     pub expansion: ExpansionKind,
     /// Ablation: the first plan's local goal.

@@ -10,6 +10,7 @@
 
 use re_sdk::external::re_log_types::BlueprintActivationCommand;
 use re_sdk::{RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
+use re_sdk_types::archetypes::{SeriesLines, SeriesPoints};
 use re_sdk_types::blueprint::archetypes::{
     ContainerBlueprint, PanelBlueprint, TimeAxis, TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint,
     VisualBounds2D,
@@ -18,7 +19,7 @@ use re_sdk_types::blueprint::components::{
     ActiveTab, AutoLayout, AutoViews, ContainerKind, IncludedContent, PanelState, PlayState, QueryExpression,
     RootContainer, RowShare, ViewClass,
 };
-use re_sdk_types::components::Name;
+use re_sdk_types::components::{Color, InterpolationMode, Name};
 use re_sdk_types::datatypes::{Bool, Float32, Range2D, TimeRange, TimeRangeBoundary, Uuid};
 
 /// What a recording holds, which decides its layout.
@@ -110,6 +111,16 @@ pub(crate) fn send(rec: &RecordingStream, layout: Layout, extent: Extent) -> Rec
         container_path(TABS)
     };
     view(&bp, COST, "TimeSeries", "best cost", "/stats", &["$origin/**"])?;
+    // the best cost as a red staircase with its points (the solution's colour)
+    let red = Color::from_rgb(crate::SOLUTION[0], crate::SOLUTION[1], crate::SOLUTION[2]);
+    let defaults = format!("{}/defaults", view_path(COST));
+    let lines = SeriesLines::new()
+        .with_names(["best cost"])
+        .with_colors([red])
+        .with_widths([2.0])
+        .with_interpolation_mode(InterpolationMode::StepAfter);
+    bp.log(defaults.as_str(), &lines)?;
+    bp.log(defaults.as_str(), &SeriesPoints::new().with_names(["best cost"]).with_colors([red]))?;
     // the whole run on the x axis, not a window around the cursor
     let whole = TimeRange { start: TimeRangeBoundary::Infinite, end: TimeRangeBoundary::Infinite };
     bp.log(format!("{}/TimeAxis", view_path(COST)), &TimeAxis::new().with_view_range(whole))?;

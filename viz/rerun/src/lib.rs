@@ -24,12 +24,13 @@ mod blueprint;
 pub use blueprint::Layout;
 
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
+use re_sdk_types::archetypes::Scalars;
 use re_sdk_types::archetypes::{
     Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D, Transform3D,
     ViewCoordinates,
 };
-use re_sdk_types::archetypes::{Scalars, SeriesLines, SeriesPoints};
-use re_sdk_types::components::{Color, DrawOrder, FillMode, InterpolationMode, Radius};
+use re_sdk_types::components::{Color, DrawOrder, FillMode, Radius};
+use re_sdk_types::AsComponents;
 use tread::{RunOutput, SceneViews, Setup};
 use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
 use tread_plan::{EventLog, GoalRegion, NodeId, Observer, Tree};
@@ -60,7 +61,7 @@ const FREE: [u8; 3] = [250, 246, 235];
 const OBSTACLE: [u8; 3] = [52, 56, 66];
 const MEDIAL_AXIS: [u8; 3] = [200, 90, 230];
 const TREE: [u8; 4] = [40, 100, 200, 150];
-const SOLUTION: [u8; 3] = [225, 25, 25];
+pub(crate) const SOLUTION: [u8; 3] = [225, 25, 25];
 const QUERY: [u8; 3] = [20, 170, 60];
 
 // Draw order in the 2D view, bottom to top.
@@ -127,10 +128,12 @@ impl Recorder {
             [0.0, f.height as f32 * r, 0.0],
             [[r, 0.0, 0.0], [0.0, -r, 0.0], [0.0, 0.0, 1.0]],
         );
-        self.rec.log_static("world/map", &place).map_err(|e| self.err(e))?;
         let image =
             Image::from_rgb24(rgb, [f.width as u32, f.height as u32]).with_draw_order(DrawOrder(ORDER_MAP.into()));
-        self.rec.log_static("world/map", &image).map_err(|e| self.err(e))
+        // one log call: two would come out of the SDK's batcher as one chunk or two, so two
+        // recordings of a run could differ
+        let both: [&dyn AsComponents; 2] = [&place, &image];
+        self.rec.log_static("world/map", &both).map_err(|e| self.err(e))
     }
 
     /// Logs an obstacle map as an image, with its medial axis (points) and local-goal field
@@ -259,8 +262,10 @@ impl Recorder {
     }
 
     /// Logs the best cost at each improvement of a run's anytime trace, on the `iteration` and
-    /// the `planning_time` timelines, as a staircase that runs on to the run's end (`iterations`,
-    /// `secs`): the time series view.
+    /// the `planning_time` timelines, with a last row at the run's end (`iterations`, `secs`):
+    /// the time series view, whose layout draws it as a red staircase. (Its style is the view's
+    /// default in the blueprint, not data here: an entity with static and temporal data comes
+    /// out of the SDK's batcher in either order, and two recordings of a run would differ.)
     ///
     /// # Errors
     /// [`RecordError::Rerun`].
@@ -270,18 +275,6 @@ impl Recorder {
         iterations: u64,
         secs: f64,
     ) -> Result<(), RecordError> {
-        let style = SeriesLines::new()
-            .with_names(["best cost"])
-            .with_colors([Color::from_rgb(SOLUTION[0], SOLUTION[1], SOLUTION[2])])
-            .with_widths([2.0])
-            .with_interpolation_mode(InterpolationMode::StepAfter);
-        self.rec.log_static(blueprint::paths::BEST_COST, &style).map_err(|e| self.err(e))?;
-        let marks = SeriesPoints::new().with_names(["best cost"]).with_colors([Color::from_rgb(
-            SOLUTION[0],
-            SOLUTION[1],
-            SOLUTION[2],
-        )]);
-        self.rec.log_static(blueprint::paths::BEST_COST, &marks).map_err(|e| self.err(e))?;
         let rows: Vec<(u64, f64, f64)> =
             trace.iter().filter(|r| r.best_cost.is_finite()).map(|r| (r.iteration, r.time_secs, r.best_cost)).collect();
         let last = rows.last().map(|r| (iterations.max(r.0), secs.max(r.1), r.2));

@@ -19,6 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+try:
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+except ImportError:  # the fixture says what is missing
+    PlaywrightTimeout = TimeoutError
+
 import tread
 
 from conftest import REPO, _missing
@@ -27,6 +32,9 @@ from conftest import REPO, _missing
 FREE = np.array([250, 246, 235])
 OBSTACLE = np.array([52, 56, 66])
 LOADS = 3
+# how long a load may take to show the plan (s): ~25-30 s here, where Chromium renders with
+# SwiftShader (no GPU) and one frame takes 5-10 s
+DEADLINE_SECS = 150
 OUT = REPO / "out" / "viewer"
 
 
@@ -100,7 +108,7 @@ def browser():
 def view(browser, rerun_cli: Path, rrd: Path, name: str, loads: int = LOADS) -> list[tuple[Seen | None, float]]:
     """Serves `rrd` to the web viewer and opens it `loads` times, each in a new page; returns, per
     load, what the last screenshot showed and the seconds until it showed the plan (∞ if never
-    within 90 s)."""
+    within `DEADLINE_SECS`)."""
     web, grpc = free_port(), free_port()
     server = subprocess.Popen(
         [str(rerun_cli), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(web), "--port", str(grpc), str(rrd)],
@@ -125,15 +133,20 @@ def view(browser, rerun_cli: Path, rrd: Path, name: str, loads: int = LOADS) -> 
             page = browser.new_page(viewport={"width": 1280, "height": 900})
             t0 = time.time()
             page.goto(url)
-            seen, took = None, float("inf")
-            while time.time() - t0 < 90:
-                png = page.screenshot()
+            seen, took, png = None, float("inf"), b""
+            while time.time() - t0 < DEADLINE_SECS:
+                # a software-rendered frame takes seconds (more on a busy machine): a slow one
+                # is waited for, and the loop goes on until the deadline
+                try:
+                    png = page.screenshot(timeout=60_000)
+                except PlaywrightTimeout:
+                    continue
                 seen, w, h = look(png)
                 if seen is not None and seen.shows_the_plan(w, h):
                     took = time.time() - t0
                     # a moment more, for the time series and the 3D view, then the kept picture
                     time.sleep(3)
-                    png = page.screenshot()
+                    png = page.screenshot(timeout=60_000)
                     break
                 time.sleep(0.5)
             (OUT / f"{name}-load{k + 1}.png").write_bytes(png)

@@ -15,7 +15,7 @@ mod policy;
 pub mod runtime;
 pub mod shipped;
 
-pub use card::{Card, PolicyKind};
+pub use card::{Card, CardPlanner, PolicyKind};
 pub use error::PolicyError;
 pub use expansion::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion};
 pub use policy::{Policy, PolicyModel};

@@ -140,7 +140,11 @@ fn one_set_up_runs_like_a_fresh_one_for_every_variant() {
     }
     // a set-up without the field (random controls, Euclidean heuristic) computes it for a
     // learned run, which then matches a fresh set-up of that run
-    let plain = RunConfig { heuristic: Heuristic::Euclidean, ..cfg.clone() };
+    let plain = RunConfig {
+        heuristic: Heuristic::Euclidean,
+        expansion: ExpansionSpec::of(ExpansionKind::Random),
+        ..cfg.clone()
+    };
     let lazy = Setup::new(plain.clone()).unwrap();
     assert!(lazy.problem().local_goals.is_none());
     let run = RunConfig { expansion: ExpansionSpec::of(ExpansionKind::Slc), seed: 4, ..plain };

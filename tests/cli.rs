@@ -843,6 +843,13 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     assert_eq!(v["blossom"].as_u64(), Some(3), "{v}");
     let (v, _) = run(&["--robot", "segway"]);
     assert_eq!(v["blossom"].as_u64(), Some(5), "{v}");
+    // a card's Blossom out of range is refused, naming the card
+    card["planner"]["blossom"] = serde_json::json!(0);
+    std::fs::write(&card_path, card.to_string()).unwrap();
+    let o = tread(&["plan", "--map", "city:1:64", "--robot", "segway", "--rlc-policy", card_arg, "--iterations", "5"]);
+    assert!(!o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("planner.blossom is 0; the Blossom number is in 1..=1024"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sac.card.json"), "{}", stderr(&o));
     // no controller for dynobench's unicycle: random controls, and a note that says so
     let (v, err) = run(&["--robot", "unicycle1_v0"]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");

@@ -251,14 +251,7 @@ impl PlanArgs<'_, '_> {
                 .clone()
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
         };
-        let mut budget = Budget {
-            iterations: self.iterations,
-            time_secs: self.time,
-            first_solution: self.first_solution.unwrap_or(false),
-        };
-        if budget.iterations.is_none() && budget.time_secs.is_none() {
-            budget.time_secs = Budget::default().time_secs;
-        }
+        let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false));
         Ok(RunConfig {
             robot,
             world,

@@ -272,11 +272,7 @@ impl Args {
             // what scripts/train writes, run from the source tree's root
             policy_dirs: vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)],
         };
-        let mut budget =
-            Budget { iterations: self.iterations, time_secs: self.time, first_solution: self.first_solution };
-        if budget.iterations.is_none() && budget.time_secs.is_none() {
-            budget.time_secs = Budget::default().time_secs;
-        }
+        let budget = Budget::given(self.iterations, self.time, self.first_solution);
         Ok(RunConfig {
             robot: self.robot.clone(),
             world,

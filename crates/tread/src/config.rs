@@ -858,6 +858,15 @@ impl Budget {
         Budget { iterations: None, time_secs: Some(secs), first_solution: false }
     }
 
+    /// The limits a user gave (flags, keyword arguments), with tread's [`DEFAULT_TIME_SECS`]
+    /// where neither an iteration nor a time budget is given.
+    pub fn given(iterations: Option<u64>, time_secs: Option<f64>, first_solution: bool) -> Self {
+        match (iterations, time_secs) {
+            (None, None) => Budget { first_solution, ..Budget::default() },
+            _ => Budget { iterations, time_secs, first_solution },
+        }
+    }
+
     fn validate(&self) -> Result<(), Error> {
         if let Some(t) = self.time_secs {
             if !(t.is_finite() && t > 0.0 && t <= MAX_TIME_SECS) {

@@ -599,8 +599,11 @@ impl Setup {
 /// a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
+    let blossom_unset = matches!(config.planner, PlannerConfig::Dirt { blossom: None, .. });
     let spec = &mut config.expansion;
-    let rlc = if spec.kind == ExpansionKind::Auto || spec.kind == ExpansionKind::Rlc {
+    // the controller's card is read only when something is left to settle (a settled
+    // configuration, as `Setup::run_config` is given, reads nothing)
+    let rlc = if spec.kind == ExpansionKind::Auto || (spec.kind == ExpansionKind::Rlc && blossom_unset) {
         policy_model(spec.rlc_policy.as_deref(), robot, "sac", &spec.policy_dirs)?
     } else {
         None
@@ -615,10 +618,20 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
         }
     }
     if let PlannerConfig::Dirt { blossom: blossom @ None, .. } = &mut config.planner {
-        let measured = rlc
-            .as_ref()
-            .filter(|_| config.expansion.kind == ExpansionKind::Rlc)
-            .and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom));
+        let card = rlc.as_ref().filter(|_| config.expansion.kind == ExpansionKind::Rlc);
+        let measured = card.and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom));
+        if let (Some(b), Some(m)) = (measured, card) {
+            if b == 0 || b > crate::config::MAX_BLOSSOM {
+                return Err(Error::config(
+                    "planner.blossom",
+                    format!(
+                        "policy card {}: planner.blossom is {b}; the Blossom number is in 1..={}",
+                        m.label(),
+                        crate::config::MAX_BLOSSOM
+                    ),
+                ));
+            }
+        }
         *blossom = Some(measured.unwrap_or(DirtParams::DEFAULT_BLOSSOM));
         if let Some(b) = measured {
             notes.push(format!(
@@ -671,16 +684,16 @@ fn probe_propagation(robot: &Robot, start: Pose2) -> Result<(), Error> {
     if let Some(e) = last {
         return Err(refuse(e.to_string()));
     }
-    let mut broken = Vec::new();
+    let mut first = None;
     for u in [&mid[..], b.lo(), b.hi()] {
         match run(u, PROBE_HOLD_STEPS) {
             Err(e) if matches!(e.reason, InvalidReason::Simulator(_) | InvalidReason::NonFinite { .. }) => {
-                broken.push(e)
+                first.get_or_insert(e);
             }
             _ => return Ok(()),
         }
     }
-    let first = &broken[0];
+    let first = first.map_or_else(String::new, |e| e.to_string());
     Err(refuse(format!(
         "the middle, lowest and highest controls held for {PROBE_HOLD_STEPS} planner steps all break the simulation \
          (the middle control's: {first})"

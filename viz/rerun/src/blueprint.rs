@@ -19,7 +19,7 @@ use re_sdk_types::blueprint::components::{
     ActiveTab, AutoLayout, AutoViews, ContainerKind, IncludedContent, PanelState, PlayState, QueryExpression,
     RootContainer, RowShare, ViewClass,
 };
-use re_sdk_types::components::{Color, InterpolationMode, Name};
+use re_sdk_types::components::{InterpolationMode, Name};
 use re_sdk_types::datatypes::{Bool, Float32, Range2D, TimeRange, TimeRangeBoundary, Uuid};
 
 /// What a recording holds, which decides its layout.
@@ -112,7 +112,7 @@ pub(crate) fn send(rec: &RecordingStream, layout: Layout, extent: Extent) -> Rec
     };
     view(&bp, COST, "TimeSeries", "best cost", "/stats", &["$origin/**"])?;
     // the best cost as a red staircase with its points (the solution's colour)
-    let red = Color::from_rgb(crate::SOLUTION[0], crate::SOLUTION[1], crate::SOLUTION[2]);
+    let red = crate::color(crate::SOLUTION);
     let defaults = format!("{}/defaults", view_path(COST));
     let lines = SeriesLines::new()
         .with_names(["best cost"])

@@ -64,6 +64,11 @@ const TREE: [u8; 4] = [40, 100, 200, 150];
 pub(crate) const SOLUTION: [u8; 3] = [225, 25, 25];
 const QUERY: [u8; 3] = [20, 170, 60];
 
+/// A colour of the table above.
+pub(crate) fn color(c: [u8; 3]) -> Color {
+    Color::from_rgb(c[0], c[1], c[2])
+}
+
 // Draw order in the 2D view, bottom to top.
 const ORDER_MAP: f32 = -10.0;
 const ORDER_FIELD: f32 = 5.0;
@@ -162,7 +167,7 @@ impl Recorder {
             }
             let pts = Points2D::new(ma)
                 .with_radii([Radius::new_ui_points(1.5)])
-                .with_colors([Color::from_rgb(MEDIAL_AXIS[0], MEDIAL_AXIS[1], MEDIAL_AXIS[2])])
+                .with_colors([color(MEDIAL_AXIS)])
                 .with_draw_order(DrawOrder(ORDER_FIELD.into()));
             self.rec.log_static("world/medial_axis", &pts).map_err(|e| self.err(e))?;
             let (mut origins, mut vectors) = (Vec::new(), Vec::new());
@@ -172,7 +177,8 @@ impl Recorder {
                     let c = f.center(ix, iy);
                     if let Some(l) = field.local_goal(c.0, c.1) {
                         let (dx, dy) = (l.x - c.0, l.y - c.1);
-                        let s = dx.hypot(dy).max(1e-9).min(longest) / dx.hypot(dy).max(1e-9);
+                        let len = dx.hypot(dy).max(1e-9);
+                        let s = len.min(longest) / len;
                         origins.push(Self::pt(c.0, c.1));
                         vectors.push(Self::pt(dx * s, dy * s));
                     }
@@ -256,7 +262,7 @@ impl Recorder {
 
     fn query_strip(strips: impl IntoIterator<Item = Vec<[f32; 2]>>) -> LineStrips2D {
         LineStrips2D::new(strips)
-            .with_colors([Color::from_rgb(QUERY[0], QUERY[1], QUERY[2])])
+            .with_colors([color(QUERY)])
             .with_radii([Radius::new_ui_points(2.0)])
             .with_draw_order(DrawOrder(ORDER_QUERY.into()))
     }
@@ -312,7 +318,7 @@ impl Recorder {
         self.rec.set_time_sequence("iteration", iteration as i64);
         let strip: Vec<[f32; 2]> = poses.iter().map(|p| Self::pt(p.x, p.y)).collect();
         let arch = LineStrips2D::new([strip])
-            .with_colors([Color::from_rgb(SOLUTION[0], SOLUTION[1], SOLUTION[2])])
+            .with_colors([color(SOLUTION)])
             .with_radii([Radius::new_ui_points(2.5)])
             .with_draw_order(DrawOrder(ORDER_SOLUTION.into()));
         self.rec.log("world/solution", &arch).map_err(|e| self.err(e))
@@ -396,7 +402,7 @@ impl Recorder {
         self.rec.log_static("world3d/tree", &arch).map_err(|e| self.err(e))?;
         if let Some(path) = solution {
             let strip: Vec<[f32; 3]> = path.iter().map(|p| [p.x as f32, p.y as f32, 0.02]).collect();
-            let arch = LineStrips3D::new([strip]).with_colors([Color::from_rgb(210, 30, 30)]).with_radii([0.03]);
+            let arch = LineStrips3D::new([strip]).with_colors([color(SOLUTION)]).with_radii([0.03]);
             self.rec.log_static("world3d/solution", &arch).map_err(|e| self.err(e))?;
         }
         Ok(())

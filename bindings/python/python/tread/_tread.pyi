@@ -318,7 +318,7 @@ def plan(
     *,
     config: dict[str, Any] | str | None = None,
     planner: Literal["dirt", "rrt", "sst"] | None = None,
-    expansion: Literal["rlc", "slc", "random"] | None = None,
+    expansion: Literal["auto", "rlc", "slc", "random"] | None = None,
     blossom: int | None = None,
     prune: bool | None = None,
     store_mib: int | None = None,

@@ -290,8 +290,23 @@ impl PyWorld {
         PyWorld::new(py, spec)
     }
 
+    /// A generated narrow-passage problem sized to the robot it is planned for: `kind` is
+    /// `door`, `slot`, `alley` or `rooms`, the opening `width` × the robot's drive-through width
+    /// (in [1, 4]), the layout, start and goal drawn from `seed`. `tread.plan` takes its own
+    /// start and goal.
+    #[staticmethod]
+    #[pyo3(signature = (kind, width, seed=1))]
+    fn passage(py: Python<'_>, kind: &str, width: f64, seed: u64) -> PyResult<PyWorld> {
+        let passage = tread::world::passages::PassageKind::from_name(kind)
+            .map_err(|e| errors::to_py(py, tread::Error::config("kind", e)))?;
+        let spec = WorldSpec::Passage { passage, width, seed };
+        spec.validate().map_err(|e| errors::to_py(py, e))?;
+        PyWorld::new(py, spec)
+    }
+
     /// A world as the command line writes it: `city:SEED[:SIZE]`, `terrain:SEED[:SIZE]`,
-    /// `scene:NAME`, a shipped cost map's name, a `.pgm`/`.png` cost map or a `.map` file.
+    /// `passage:KIND:WIDTH[:SEED]`, `scene:NAME`, a shipped cost map's name, a `.pgm`/`.png`
+    /// cost map or a `.map` file.
     #[staticmethod]
     #[pyo3(signature = (spec, resolution=1.0))]
     fn parse(py: Python<'_>, spec: &str, resolution: f64) -> PyResult<PyWorld> {

@@ -149,7 +149,8 @@ impl PlanArgs<'_, '_> {
                 }
             },
         };
-        let is_scene = matches!(world, WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. });
+        let is_scene =
+            matches!(world, WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } | WorldSpec::Passage { .. });
         let problem = self.problem.unwrap_or(0);
         let query = match (self.start, self.goal) {
             (Some(s), Some(g)) => {

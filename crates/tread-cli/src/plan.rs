@@ -216,9 +216,9 @@ impl Args {
                 _ => WorldSpec::CostMap { path: spec.into(), resolution_m: self.resolution },
             },
             (None, None) => match WorldSpec::parse(&self.map, self.resolution)? {
-                w @ (WorldSpec::Map { .. } | WorldSpec::City { .. }) => w,
+                w @ (WorldSpec::Map { .. } | WorldSpec::City { .. } | WorldSpec::Passage { .. }) => w,
                 _ => bail!(
-                    "--map takes a .map file or city:SEED[:SIZE], not {:?} (cost maps: --costmap, scenes: --scene)",
+                    "--map takes a .map file, city:SEED[:SIZE] or passage:KIND:WIDTH[:SEED], not {:?} (cost maps: --costmap, scenes: --scene)",
                     self.map
                 ),
             },
@@ -236,7 +236,11 @@ impl Args {
                 })
             }
             (_, _, Some(path)) => Some(Query::File { path: path.clone(), index: self.index }),
-            _ if (self.scene.is_some() || self.problem.is_some()) && self.index == 0 => None,
+            _ if (self.scene.is_some() || self.problem.is_some() || matches!(world, WorldSpec::Passage { .. }))
+                && self.index == 0 =>
+            {
+                None
+            }
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
         let mut planner = PlannerConfig::from_name(&self.planner)?;

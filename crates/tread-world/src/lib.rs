@@ -10,6 +10,7 @@
 //!   exact (parry2d) near obstacles, along the continuous motion of whole trajectories
 //!   (conservative advancement, no inflation);
 //! - [`dynobench`] problem files (box worlds, exact on the grid);
+//! - [`passages`]: seeded narrow-passage problems (doors, slots, alleys, rooms) sized to a robot;
 //! - [`ProblemSet`]: seeded, saved start/goal pairs;
 //! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
 //! - [`lower_bound`]: the physical limit every planner result is compared against.
@@ -25,6 +26,7 @@ mod heap;
 mod los;
 mod medial;
 pub mod movingai;
+pub mod passages;
 mod problems;
 mod thetastar;
 

@@ -269,6 +269,18 @@ pub enum WorldSpec {
         /// The problem file.
         path: PathBuf,
     },
+    /// A generated narrow-passage problem ([`tread_world::passages`]) sized to the robot: its
+    /// opening `width` × the robot's drive-through width, its layout, start and goal drawn from
+    /// `seed`; the start and goal are the query ([`Query::Problem`]).
+    Passage {
+        /// `door`, `slot`, `alley` or `rooms`.
+        passage: tread_world::passages::PassageKind,
+        /// The opening, in drive-through widths of the robot (1.02 leaves it 2% to spare).
+        width: f64,
+        /// Generator seed.
+        #[serde(default = "one")]
+        seed: u64,
+    },
 }
 
 /// A number as a message shows it: plain when of everyday size, else in scientific notation.
@@ -343,6 +355,8 @@ impl WorldSpec {
             WorldSpec::Terrain { seed, size, resolution_m }
         } else if let Some(scene) = spec.strip_prefix("scene:") {
             WorldSpec::Scene { scene: scene.to_owned() }
+        } else if let Some(rest) = spec.strip_prefix("passage:") {
+            WorldSpec::parse_passage(spec, rest)?
         } else if let Some(path) = spec.strip_prefix("costmap:") {
             WorldSpec::CostMap { path: path.into(), resolution_m }
         } else if tread_world::SHIPPED_FILES.iter().any(|(n, _)| *n == spec)
@@ -361,8 +375,27 @@ impl WorldSpec {
             | WorldSpec::City { resolution_m, .. }
             | WorldSpec::CostMap { resolution_m, .. }
             | WorldSpec::Terrain { resolution_m, .. } => *resolution_m,
-            WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } => 0.0,
+            WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } | WorldSpec::Passage { .. } => 0.0,
         }
+    }
+
+    /// `passage:KIND:WIDTH[:SEED]` without its prefix (`rest`); `spec` names it in errors.
+    fn parse_passage(spec: &str, rest: &str) -> Result<Self, Error> {
+        let bad =
+            |what: String| Error::config("world", format!("{spec:?}: {what}; expected passage:KIND:WIDTH[:SEED]"));
+        let parts: Vec<&str> = rest.split(':').collect();
+        if !(2..=3).contains(&parts.len()) {
+            return Err(bad(format!("has {} parts after passage:", parts.len())));
+        }
+        let passage = tread_world::passages::PassageKind::from_name(parts[0]).map_err(bad)?;
+        let width: f64 = parts[1].parse().map_err(|_| bad(format!("the width {:?} is not a number", parts[1])))?;
+        let seed = match parts.get(2) {
+            Some(s) => s.parse().map_err(|_| bad(format!("the seed {s:?} is not a number")))?,
+            None => 1,
+        };
+        let w = WorldSpec::Passage { passage, width, seed };
+        w.validate()?;
+        Ok(w)
     }
 
     /// Whether the world is a cost map (generated or from a file).
@@ -379,6 +412,7 @@ impl WorldSpec {
             WorldSpec::Terrain { seed, size, .. } => format!("terrain:{seed}:{size}"),
             WorldSpec::Scene { scene } => format!("scene:{scene}"),
             WorldSpec::Dynobench { path } => path.display().to_string(),
+            WorldSpec::Passage { passage, width, seed } => format!("passage:{}:{width}:{seed}", passage.name()),
         }
     }
 
@@ -401,6 +435,19 @@ impl WorldSpec {
                 Err(Error::config("world.path", "is empty"))
             }
             WorldSpec::Dynobench { .. } => Ok(()),
+            WorldSpec::Passage { width, .. } => {
+                use tread_world::passages::{MAX_PASSAGE_WIDTH, MIN_PASSAGE_WIDTH};
+                if !(width.is_finite() && (MIN_PASSAGE_WIDTH..=MAX_PASSAGE_WIDTH).contains(width)) {
+                    return Err(Error::config(
+                        "world.width",
+                        format!(
+                            "is {}; a passage's opening must be in [{MIN_PASSAGE_WIDTH}, {MAX_PASSAGE_WIDTH}] drive-through widths of the robot",
+                            num(*width)
+                        ),
+                    ));
+                }
+                Ok(())
+            }
         }
     }
 }
@@ -447,7 +494,8 @@ pub enum Query {
     },
     /// The scene's own start and goal (`tread:start`, `tread:goal`).
     Scene,
-    /// The dynobench problem's own start and goal state (its goal a pose).
+    /// The world's own start and goal: a dynobench problem's start and goal state (its goal a
+    /// pose), a generated passage problem's start pose and goal disc.
     Problem,
 }
 

@@ -134,7 +134,8 @@ pub struct Experiment {
     /// Maps: `shared:FILE` (in the shared Moving AI folder, see [`shared_maps_dir`]),
     /// `city:SEED:SIZE`, a `.map` file, `terrain:SEED[:SIZE]` or `costmap:FILE` (cost maps;
     /// `costmap:terrain_1` is a shipped one), `scene:NAME` (a MuJoCo scene; its own start and goal
-    /// are problem 0, so use `problems = 1`).
+    /// are problem 0, so use `problems = 1`), `passage:KIND:WIDTH` (a narrow-passage problem,
+    /// [`tread_world::passages`]; problem `i` is the layout of seed `problem_seed + i`).
     pub maps: Vec<String>,
     /// The goal pose's tolerance (dynobench problems; default [`crate::config::DEFAULT_GOAL_TOLERANCE`]).
     pub goal_tolerance: Option<f64>,
@@ -358,7 +359,7 @@ impl Experiment {
         } else if let Some(f) = map.strip_prefix("costmap:") {
             let is_shipped = tread_world::SHIPPED_FILES.iter().any(|(n, _)| *n == f);
             WorldSpec::CostMap { path: if is_shipped { f.into() } else { file(f) }, resolution_m: self.resolution }
-        } else if map.starts_with("city:") || map.starts_with("terrain:") || map.starts_with("scene:") {
+        } else if ["city:", "terrain:", "scene:", "passage:"].iter().any(|p| map.starts_with(p)) {
             WorldSpec::parse(map, self.resolution)?
         } else {
             WorldSpec::Map { path: file(map), resolution_m: self.resolution }
@@ -371,8 +372,13 @@ impl Experiment {
     /// [`Error::Config`] for a malformed map or planner name.
     pub fn run_config(&self, run: &RunKey) -> Result<RunConfig, Error> {
         let v = &self.variants[run.variant];
-        let world = self.world(&self.maps[run.map])?;
+        let mut world = self.world(&self.maps[run.map])?;
+        // a passage map's problems are its layouts: problem i is generated with problem_seed + i
+        if let WorldSpec::Passage { seed, .. } = &mut world {
+            *seed = self.problem_seed + run.problem as u64;
+        }
         let query = match world {
+            WorldSpec::Passage { .. } => None,
             WorldSpec::Scene { .. } if run.problem == 0 => None,
             WorldSpec::Scene { .. } => {
                 return Err(Error::config("experiment.problems", "a scene has one problem (its own): use problems = 1"))

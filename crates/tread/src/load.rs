@@ -7,6 +7,7 @@ use std::sync::Arc;
 use tread_core::{AlwaysValid, Cost, DurationCost, Validity};
 use tread_systems::{builtin, Robot, Scene};
 use tread_world::dynobench::{DynobenchProblem, DynobenchWorld};
+use tread_world::passages::{self, PassageProblem};
 use tread_world::{
     citygen, movingai, CollisionChecker, CostField, CostMap, CostMapCost, MedialAxisField, MedialAxisParams,
     OccupancyGrid,
@@ -91,6 +92,12 @@ pub fn load_grid(spec: &WorldSpec) -> Result<(OccupancyGrid, Option<Arc<CostMap>
         WorldSpec::Scene { .. } => {
             return Err(Error::config("world", "a scene's grid comes with its robot: load it with World::load"))
         }
+        WorldSpec::Passage { .. } => {
+            return Err(Error::config(
+                "world",
+                "a passage problem is sized to its robot: load it with World::load or World::for_robot",
+            ))
+        }
         WorldSpec::Dynobench { path } => {
             // padded for the default robot's reach; World::load pads for the robot's own
             let p = DynobenchProblem::load(path)?;
@@ -138,6 +145,8 @@ pub struct World {
     pub scene: Option<Scene>,
     /// The dynobench problem and its grid, for dynobench worlds.
     pub dynobench: Option<Arc<Dynobench>>,
+    /// The generated problem (its start and goal), for passage worlds.
+    pub passage: Option<Arc<PassageProblem>>,
 }
 
 /// A dynobench problem loaded as a world.
@@ -276,6 +285,7 @@ impl World {
                 costmap: None,
                 scene: Some(sc),
                 dynobench: None,
+                passage: None,
             };
             return Ok((scene_robot, world));
         }
@@ -292,6 +302,19 @@ impl World {
         if let WorldSpec::Dynobench { path } = spec {
             return World::dynobench(spec, DynobenchProblem::load(path)?, robot);
         }
+        if let WorldSpec::Passage { passage, width, seed } = spec {
+            spec.validate()?;
+            let p = passages::generate(*passage, *width, robot.system.footprint(), *seed)
+                .map_err(|e| Error::config("world", format!("{}: {e}", spec.label())))?;
+            return Ok(World {
+                spec: spec.clone(),
+                checker: Arc::new(checker_for(p.grid.clone(), robot)?),
+                costmap: None,
+                scene: None,
+                dynobench: None,
+                passage: Some(Arc::new(p)),
+            });
+        }
         let (grid, costmap) = load_grid(spec)?;
         Ok(World {
             spec: spec.clone(),
@@ -299,6 +322,7 @@ impl World {
             costmap,
             scene: None,
             dynobench: None,
+            passage: None,
         })
     }
 
@@ -312,6 +336,7 @@ impl World {
             costmap: None,
             scene: None,
             dynobench: Some(Arc::new(Dynobench { problem, world: dw })),
+            passage: None,
         })
     }
 

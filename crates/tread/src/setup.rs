@@ -168,9 +168,9 @@ impl Setup {
         let fp = sys.footprint().clone();
         let checker = &world.checker;
         let [_, _, w, h] = world.workspace();
-        let query = config.query.clone().unwrap_or(match (&world.scene, &world.dynobench) {
-            (Some(_), _) => Query::Scene,
-            (_, Some(_)) => Query::Problem,
+        let query = config.query.clone().unwrap_or(match (&world.scene, &world.dynobench, &world.passage) {
+            (Some(_), _, _) => Query::Scene,
+            (_, Some(_), _) | (_, _, Some(_)) => Query::Problem,
             _ => Query::Generated { index: 0, seed: 1 },
         });
         // a full start state (a dynobench problem's), and the goal state a pose goal aims at
@@ -184,9 +184,16 @@ impl Setup {
                 goal_state = Some(g);
                 (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1]))
             }
+            Query::Problem if world.passage.is_some() => {
+                let p = world.passage.as_ref().expect("checked");
+                (p.start, p.goal)
+            }
             Query::Problem => {
                 let d = world.dynobench.as_ref().ok_or_else(|| {
-                    Error::config("query", "is the problem file's, but the world is not a dynobench problem")
+                    Error::config(
+                        "query",
+                        "is the world's own, but the world is neither a dynobench nor a passage problem",
+                    )
                 })?;
                 let n = sys.state_dim();
                 for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
@@ -316,6 +323,16 @@ impl Setup {
                 Error::config("goal", "cannot be reached from the start on this map (no path with room for the robot)")
             })?,
         };
+        // the bounds above are to the goal's centre; a trajectory ends as soon as it is within
+        // the goal's reach of it (the disc's radius, or a pose goal's tolerance)
+        let reach_m = match &problem.pose_goal {
+            Some(g) => g.tolerance,
+            None => robot.goal_radius_m,
+        };
+        let rate_min = world.costmap.as_ref().map_or(1.0, |m| {
+            (tread_world::DEFAULT_K * f64::from(m.costs().iter().copied().fold(1.0f32, f32::min))).exp()
+        });
+        let lower = (lower - reach_m * rate_min / v_max).max(0.0);
         let mut setup = Setup {
             config,
             robot,

@@ -96,6 +96,7 @@ struct PlanArgs<'a, 'py> {
     goal_tolerance: Option<f64>,
     disc_goal: Option<bool>,
     optimise: Option<bool>,
+    gates: Option<bool>,
 }
 
 impl PlanArgs<'_, '_> {
@@ -132,6 +133,7 @@ impl PlanArgs<'_, '_> {
             || self.goal_tolerance.is_some()
             || self.disc_goal.is_some()
             || self.optimise.is_some()
+            || self.gates.is_some()
     }
 
     /// The run configuration they describe, as `tread plan`'s flags would make it.
@@ -251,6 +253,7 @@ impl PlanArgs<'_, '_> {
                 .policy_dirs
                 .clone()
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
+            gates: self.gates.unwrap_or(true),
         };
         let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false));
         Ok(RunConfig {
@@ -312,7 +315,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
     blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
     iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
-    threads=None, goal_tolerance=None, disc_goal=None, optimise=None
+    threads=None, goal_tolerance=None, disc_goal=None, optimise=None, gates=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -349,6 +352,7 @@ pub fn plan<'py>(
     goal_tolerance: Option<f64>,
     disc_goal: Option<bool>,
     optimise: Option<bool>,
+    gates: Option<bool>,
 ) -> PyResult<PyResult_> {
     let args = PlanArgs {
         robot,
@@ -382,6 +386,7 @@ pub fn plan<'py>(
         goal_tolerance,
         disc_goal,
         optimise,
+        gates,
     };
     let cfg = match config {
         Some(_) if args.any() => {

@@ -43,6 +43,11 @@ pub struct Args {
     /// paper [default: on, the run configuration's].
     #[arg(long, value_parser = ["on", "off"])]
     optimise: Option<String>,
+    /// Gate edges through passages too narrow to turn in: from a node near one, one more Blossom
+    /// edge that reaches the passage's next gate pose aligned (Levenberg–Marquardt over forward
+    /// propagation): `on`, or `off` for the paper's expansions as they were [default: on]
+    #[arg(long, value_parser = ["on", "off"])]
+    gates: Option<String>,
     /// Cost map instead of an obstacle map: PGM/PNG or `terrain:SEED[:SIZE]` (cost = ∫exp(K c) dt).
     #[arg(long)]
     costmap: Option<String>,
@@ -275,6 +280,11 @@ impl Args {
             slc_policy: self.slc_policy.clone(),
             // what scripts/train writes, run from the source tree's root
             policy_dirs: vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)],
+            gates: match self.gates.as_deref() {
+                None | Some("on") => true,
+                Some("off") => false,
+                Some(g) => bail!("--gates is on or off, not {g:?}"),
+            },
         };
         let budget = Budget::given(self.iterations, self.time, self.first_solution);
         Ok(RunConfig {

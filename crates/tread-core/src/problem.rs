@@ -49,6 +49,31 @@ pub trait LocalGoals: Send + Sync {
     fn pursuit_goal(&self, pose: &Pose2, lookahead_m: f64) -> Option<[f64; 2]> {
         follow_local_goals(self, pose, lookahead_m)
     }
+
+    /// The next gate on the way from `pose` to the goal, where the way leads through a passage
+    /// too narrow for the robot to turn in: a pose the robot must reach aligned with the
+    /// passage, to the gate's tolerance, to drive on through it. `None` elsewhere (and by
+    /// default: a field that knows no passages).
+    fn gate(&self, _pose: &Pose2) -> Option<Gate> {
+        None
+    }
+}
+
+/// A pose on the way through a narrow passage ([`LocalGoals::gate`]), to be reached to
+/// `tolerance_m` in the distance ‖Δ(x, y)‖ + `heading_weight`·|Δθ|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gate {
+    /// The pose: on the passage's axis, heading along it.
+    pub pose: Pose2,
+    /// The largest distance that still drives through (m): what the passage leaves beside the
+    /// robot, halved.
+    pub tolerance_m: f64,
+    /// Metres per radian of heading error: how far the robot's corners swing out per radian
+    /// (its half length).
+    pub heading_weight: f64,
+    /// Whether this is the passage's mouth, seen from outside it (the pose asked about is not
+    /// yet in the passage); `false` for the gates further along it.
+    pub entering: bool,
 }
 
 /// φ at `pose`, followed along the field (φ of φ, …) until it is at least `min_m` away (at most

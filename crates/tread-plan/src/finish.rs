@@ -142,6 +142,8 @@ pub struct Finisher {
     r_trial: Vec<f64>,
     plan: Plan,
     traj: Trajectory,
+    /// The line every state of the current attempt keeps to ([`Finisher::reach_along`]).
+    line: Option<(tread_core::Pose2, f64)>,
     /// Propagation steps of the current attempt.
     steps_used: u64,
     /// Propagation steps of every attempt.
@@ -181,6 +183,7 @@ impl Finisher {
             r_trial: Vec::new(),
             plan: Plan::new(problem.system.control_bounds().dim()),
             traj: Trajectory::default(),
+            line: None,
             attempts: 0,
             successes: 0,
         }
@@ -198,6 +201,36 @@ impl Finisher {
     /// the attempt's step budget; returns the plan and its trajectory when the trajectory is
     /// valid and ends there. [`crate::Optimiser`] connects two states of a solution with it.
     pub fn reach(
+        &mut self,
+        problem: &Problem,
+        goal: &GoalPose,
+        start: &[f64],
+        guess: &[f64],
+    ) -> Option<(Plan, Trajectory)> {
+        self.line = None;
+        self.reach_inner(problem, goal, start, guess)
+    }
+
+    /// As [`Finisher::reach`], with every recorded state held to the line through `line`'s
+    /// position along its heading as well as the end to the goal: the residual gains each
+    /// state's distance from the line and its heading's difference from the line's (times
+    /// `heading_weight`). A way through a narrow passage keeps to its axis so.
+    pub fn reach_along(
+        &mut self,
+        problem: &Problem,
+        goal: &GoalPose,
+        line: tread_core::Pose2,
+        heading_weight: f64,
+        start: &[f64],
+        guess: &[f64],
+    ) -> Option<(Plan, Trajectory)> {
+        self.line = Some((line, heading_weight));
+        let found = self.reach_inner(problem, goal, start, guess);
+        self.line = None;
+        found
+    }
+
+    fn reach_inner(
         &mut self,
         problem: &Problem,
         goal: &GoalPose,
@@ -355,6 +388,14 @@ impl Finisher {
         let end = self.traj.last().expect("the start is recorded");
         let out = if trial { &mut self.r_trial } else { &mut self.r };
         goal.residual(&*problem.system, end, out);
+        if let Some((line, w)) = self.line {
+            let (c, s) = (line.theta.cos(), line.theta.sin());
+            for st in self.traj.states().skip(1) {
+                let p = problem.system.pose(st);
+                out.push((p.y - line.y) * c - (p.x - line.x) * s);
+                out.push(w * wrap_angle(p.theta - line.theta));
+            }
+        }
         true
     }
 

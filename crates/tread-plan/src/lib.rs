@@ -36,6 +36,7 @@
 mod dirt;
 mod expansion;
 mod finish;
+pub mod gates;
 pub mod kit;
 mod nn;
 mod observer;
@@ -51,6 +52,7 @@ mod workers;
 pub use dirt::{Dirt, DirtParams};
 pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion};
 pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
+pub use gates::{Gates, GatesParams};
 pub use nn::NearestNeighbours;
 pub use observer::{EventLog, Observer};
 pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats};

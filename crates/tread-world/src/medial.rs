@@ -28,6 +28,16 @@ pub struct MedialAxisParams {
     /// cells' centres); there a pursuit keeps to the axis ([`MedialAxisField::pursuit_goal`]).
     /// 0: never.
     pub narrow_clearances: f64,
+    /// Half the robot's drive-through width (m): a passage must leave more than this on each
+    /// side of its axis to be driven through. With `turn_radius_m`, it sets the gates
+    /// ([`MedialAxisField::gate`]); 0 (the default): no gates.
+    #[serde(default)]
+    pub drive_half_width_m: f64,
+    /// The radius the robot needs to turn in place (its footprint's bounding radius, m): a
+    /// passage whose axis is closer than this to an obstacle is one it cannot turn in, so it
+    /// must enter it aligned. 0 (the default): no gates.
+    #[serde(default)]
+    pub turn_radius_m: f64,
 }
 
 impl Default for MedialAxisParams {
@@ -38,6 +48,8 @@ impl Default for MedialAxisParams {
             max_sight_m: 20.0,
             goal_distance_m: (1.0, 5.0),
             narrow_clearances: 3.0,
+            drive_half_width_m: 0.0,
+            turn_radius_m: 0.0,
         }
     }
 }
@@ -89,6 +101,9 @@ pub struct MedialAxisField {
     /// Where each medial cell stands on the axis: its offset from the cell's centre, in
     /// 1/`OFFSET_UNITS` of a cell (see `medial_axis`).
     offset: Vec<[i8; 2]>,
+    /// For a medial cell where the robot cannot turn (its axis point closer than
+    /// `turn_radius_m` to an obstacle): that clearance (m); ∞ elsewhere. Empty without gates.
+    tight: Vec<f32>,
     fallback: usize,
     reachable: usize,
 }
@@ -96,6 +111,12 @@ pub struct MedialAxisField {
 const GOAL: u32 = u32::MAX - 1;
 /// Medial cells an axis goal's walk visits at most.
 const AXIS_TRAIL: usize = 256;
+/// How far along the medial path (in turn radii) [`MedialAxisField::gate`] looks for a passage.
+pub const GATE_REACH_RADII: f64 = 4.0;
+/// How much of a passage's axis (in turn radii) [`MedialAxisField::gate`] fits its line to.
+pub const GATE_FIT_RADII: f64 = 6.0;
+/// The spacing of the gates along a passage (in turn radii).
+pub const GATE_STEP_RADII: f64 = 2.0;
 /// A medial point's offset is stored in 1/`OFFSET_UNITS` of a cell (|offset| ≤ 0.49 cell).
 const OFFSET_UNITS: f32 = 127.0 / MEDIAL_OFFSET_MAX;
 const NONE: u32 = u32::MAX;
@@ -132,7 +153,14 @@ impl MedialAxisField {
         if !usable[goal_cell] {
             return Err(bad_goal(&format!("less than {} m from an obstacle", params.clearance_m)));
         }
-        let (ma, offsets) = medial_axis(&f, ft, &usable, params.split_cells);
+        // the axis of the free space, kept where the robot fits: in a passage only a little
+        // wider than the robot the usable cells are one cell across, and an axis found among
+        // them alone would have a gap there
+        let free: Vec<bool> = grid.cells().iter().map(|b| !b).collect();
+        let (mut ma, offsets) = medial_axis(&f, ft, &free, params.split_cells);
+        for (m, u) in ma.iter_mut().zip(&usable) {
+            *m &= *u;
+        }
         let centre = |i: usize| {
             let (x, y) = f.coords(i);
             f.center(x, y)
@@ -378,7 +406,36 @@ impl MedialAxisField {
         let narrow = (0..n)
             .map(|i| ma[i] && ft.distance_cells(i) * res < params.narrow_clearances * params.clearance_m)
             .collect();
-        Ok(MedialAxisField { frame: f, goal, params, ma, h, local, narrow, axis, offset, fallback, reachable })
+        let mut field = MedialAxisField {
+            frame: f,
+            goal,
+            params,
+            ma,
+            h,
+            local,
+            narrow,
+            axis,
+            offset,
+            tight: Vec::new(),
+            fallback,
+            reachable,
+        };
+        if params.turn_radius_m > 0.0 && params.drive_half_width_m > 0.0 {
+            field.tight = (0..n)
+                .map(|i| {
+                    if !field.ma[i] {
+                        return f32::INFINITY;
+                    }
+                    let c = field.axis_clearance(ft, i);
+                    if c < params.turn_radius_m {
+                        c as f32
+                    } else {
+                        f32::INFINITY
+                    }
+                })
+                .collect();
+        }
+        Ok(field)
     }
 
     /// The grid's frame.
@@ -514,6 +571,144 @@ impl MedialAxisField {
         (cx + f64::from(ox) * unit, cy + f64::from(oy) * unit)
     }
 
+    /// The clearance (m) of medial cell `i`'s axis point: its distance to the nearest obstacle
+    /// cell's square.
+    fn axis_clearance(&self, ft: &FeatureTransform, i: usize) -> f64 {
+        let (sx, sy) = ft.site(i);
+        if sx < 0 || sy < 0 {
+            return f64::INFINITY;
+        }
+        let res = self.frame.resolution_m;
+        let (px, py) = self.axis_point(i as u32);
+        let (x0, y0) = (sx as f64 * res, sy as f64 * res);
+        let dx = (x0 - px).max(px - (x0 + res)).max(0.0);
+        let dy = (y0 - py).max(py - (y0 + res)).max(0.0);
+        dx.hypot(dy)
+    }
+
+    /// The next gate from (x, y) on the way to the goal, where the medial path leads through a
+    /// passage the robot cannot turn in (its axis closer than `turn_radius_m` R to an
+    /// obstacle), at most [`GATE_REACH_RADII`] R along the path ahead. The passage's axis
+    /// over the next [`GATE_FIT_RADII`] R is fitted by a line (its medial points, least
+    /// squares); the gates stand on that line, heading along it: one at the passage's mouth
+    /// (where it gets too narrow to turn, a little before the opening itself), then every
+    /// [`GATE_STEP_RADII`] R, and one just past its end. The gate returned is the first more
+    /// than a tenth of R ahead of (x, y) along the line; but a robot not aligned with the line
+    /// (by more than four times the tolerance) that is at or past the mouth's gate, in the
+    /// narrowing before the opening, gets a gate half an R behind it on the line, to back up
+    /// to. Its tolerance is half of what the
+    /// narrowest point of the passage leaves beside the robot (`drive_half_width_m` each side),
+    /// and a passage that leaves nothing has no gate. `None` without gates, off the path, and
+    /// where no such passage is near.
+    pub fn gate(&self, x: f64, y: f64, heading: f64) -> Option<tread_core::Gate> {
+        if self.tight.is_empty() {
+            return None;
+        }
+        let r = self.params.turn_radius_m;
+        let f = &self.frame;
+        let (ix, iy) = f.cell_of(x, y)?;
+        let mut p = self.nearest_medial(f.index(ix, iy));
+        let is_tight = |t: u32| t != GOAL && t != NONE && self.tight[t as usize].is_finite();
+        let inside = is_tight(p);
+        // walk to the passage (if not in it), then along it
+        let mut walked = 0.0;
+        let mut prev = (x, y);
+        let mut run: [(f64, f64); AXIS_TRAIL] = [(0.0, 0.0); AXIS_TRAIL];
+        let (mut n, mut run_m, mut narrowest, mut ended) = (0usize, 0.0, f64::INFINITY, false);
+        let mut steps = 0;
+        while p != NONE && steps < 4 * AXIS_TRAIL {
+            steps += 1;
+            let q = self.axis_point(p);
+            let d = (q.0 - prev.0).hypot(q.1 - prev.1);
+            prev = q;
+
+            if n == 0 {
+                if !is_tight(p) {
+                    walked += d;
+                    if walked > GATE_REACH_RADII * r || p == GOAL {
+                        return None;
+                    }
+                    p = self.axis[p as usize];
+                    continue;
+                }
+            } else {
+                run_m += d;
+                if !is_tight(p) {
+                    ended = true;
+                    break;
+                }
+            }
+            if n == AXIS_TRAIL || run_m > GATE_FIT_RADII * r {
+                break;
+            }
+            run[n] = q;
+            n += 1;
+            narrowest = narrowest.min(f64::from(self.tight[p as usize]));
+            p = self.axis[p as usize];
+        }
+        let slack = narrowest - self.params.drive_half_width_m;
+        if n < 3 || !(slack > 0.0) {
+            return None;
+        }
+        // the line through the run's points (principal axis), pointing along the run
+        let pts = &run[..n];
+        let (mx, my) =
+            (pts.iter().map(|q| q.0).sum::<f64>() / n as f64, pts.iter().map(|q| q.1).sum::<f64>() / n as f64);
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for q in pts {
+            let (dx, dy) = (q.0 - mx, q.1 - my);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut dir = (angle.cos(), angle.sin());
+        let (first, last) = (pts[0], pts[n - 1]);
+        if (last.0 - first.0) * dir.0 + (last.1 - first.1) * dir.1 < 0.0 {
+            dir = (-dir.0, -dir.1);
+        }
+        let along = |q: (f64, f64)| (q.0 - mx) * dir.0 + (q.1 - my) * dir.1;
+        let s_pose = along((x, y));
+        let (s_first, s_last) = (along(first), along(last));
+        let mut s_gates = [f64::NAN; 64];
+        let mut k = 0;
+        if !inside {
+            s_gates[k] = s_first - 0.1 * r;
+            k += 1;
+        }
+        // (s_gates[0] is the entry; see `s_entry` below)
+        let mut s = s_first + GATE_STEP_RADII * r;
+        while s < s_last && k < s_gates.len() - 1 {
+            s_gates[k] = s;
+            k += 1;
+            s += GATE_STEP_RADII * r;
+        }
+        if ended {
+            s_gates[k] = s_last + 0.2 * r;
+            k += 1;
+        }
+        let theta = dir.1.atan2(dir.0);
+        let tolerance_m = 0.5 * slack;
+        // in the passage by its nearest medial cell, but not on its line: in the narrowing
+        // before the opening, misaligned (between the walls it could not be). Its gate is on the
+        // line half a turn radius back, to be reached by backing up
+        let lateral = ((x - mx) * -dir.1 + (y - my) * dir.0).abs();
+        let aligned = lateral + r * tread_core::wrap_angle(heading - theta).abs() <= 4.0 * tolerance_m;
+        let s_entry = s_first - 0.1 * r;
+        let (s_gate, entering) = if !aligned && (inside || s_entry <= s_pose + 0.1 * r) {
+            (s_pose.min(s_entry) - 0.5 * r, true)
+        } else {
+            let s = s_gates[..k].iter().copied().find(|&s| s > s_pose + 0.1 * r)?;
+            (s, !inside && s < s_first)
+        };
+        Some(tread_core::Gate {
+            pose: tread_core::Pose2::new(mx + s_gate * dir.0, my + s_gate * dir.1, theta),
+            tolerance_m,
+            heading_weight: r,
+            entering,
+        })
+    }
+
     /// Number of cells from which the goal is reachable.
     pub fn reachable_cells(&self) -> usize {
         self.reachable
@@ -614,5 +809,9 @@ impl tread_core::LocalGoals for MedialAxisField {
 
     fn pursuit_goal(&self, pose: &tread_core::Pose2, lookahead_m: f64) -> Option<[f64; 2]> {
         MedialAxisField::pursuit_goal(self, pose.x, pose.y, lookahead_m).map(|(x, y)| [x, y])
+    }
+
+    fn gate(&self, pose: &tread_core::Pose2) -> Option<tread_core::Gate> {
+        MedialAxisField::gate(self, pose.x, pose.y, pose.theta)
     }
 }

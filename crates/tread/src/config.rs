@@ -732,8 +732,8 @@ impl ControllerSpec {
 pub const TRAINED_POLICY_DIR: &str = "training/policies";
 
 /// The expansion: the paper's `random`, `rlc` or `slc`, the ablation switches that override
-/// parts of it, and the policy cards.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// parts of it, the policy cards, and the gate edges through narrow passages.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpansionSpec {
     /// The base expansion.
@@ -759,6 +759,34 @@ pub struct ExpansionSpec {
     /// a robot with no shipped policy.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub policy_dirs: Vec<PathBuf>,
+    /// Gate edges ([`tread_plan::gates`]): from a node near a passage too narrow for the robot
+    /// to turn in, one more edge in its first Blossom, to the passage's next gate pose, aligned
+    /// (on by default; off for the paper's expansions as they were).
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub gates: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+#[allow(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
+fn is_yes(v: &bool) -> bool {
+    *v
+}
+
+impl Default for ExpansionSpec {
+    fn default() -> Self {
+        ExpansionSpec {
+            kind: ExpansionKind::default(),
+            first_goal: None,
+            first: None,
+            later: None,
+            rlc_policy: None,
+            slc_policy: None,
+            policy_dirs: Vec::new(),
+            gates: true,
+        }
+    }
 }
 
 /// The paper's expansions.

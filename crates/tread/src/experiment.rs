@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 10] = [
+pub const BUILTIN: [(&str, &str); 13] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -31,6 +31,9 @@ pub const BUILTIN: [(&str, &str); 10] = [
     ("optimiser_cities", include_str!("../experiments/optimiser_cities.toml")),
     ("optimiser_cities_second_order", include_str!("../experiments/optimiser_cities_second_order.toml")),
     ("optimiser_dynobench", include_str!("../experiments/optimiser_dynobench.toml")),
+    ("narrow_passages_first_order", include_str!("../experiments/narrow_passages_first_order.toml")),
+    ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),
+    ("narrow_passages_segway", include_str!("../experiments/narrow_passages_segway.toml")),
 ];
 
 /// A planner variant of an experiment.
@@ -64,6 +67,13 @@ pub struct Variant {
     /// experiments keep the paper's planners and a variant turns it on.
     #[serde(default = "optimise_off")]
     pub optimise: crate::Optimise,
+    /// Gate edges through narrow passages ([`crate::ExpansionSpec::gates`]; on by default).
+    #[serde(default = "gates_on")]
+    pub gates: bool,
+}
+
+fn gates_on() -> bool {
+    true
 }
 
 fn optimise_off() -> crate::Optimise {
@@ -415,6 +425,7 @@ impl Experiment {
                 first_goal: v.first_goal,
                 first: v.first,
                 later: v.later,
+                gates: v.gates,
                 ..ExpansionSpec::default()
             },
             heuristic: crate::config::Heuristic::Field,

@@ -405,8 +405,9 @@ impl World {
     }
 
     /// The local-goal field toward `goal` (x, y in m) that a run of `robot` in this world uses:
-    /// the medial-axis field with the robot's inscribed radius as clearance among obstacles,
-    /// modified Theta\* on cost maps. It holds h\* and φ for every cell.
+    /// the medial-axis field with the robot's inscribed radius as clearance among obstacles (and
+    /// its gates from the footprint's drive-through width and bounding radius), modified
+    /// Theta\* on cost maps. It holds h\* and φ for every cell.
     ///
     /// # Errors
     /// [`Error::Config`] (`world`) when the field cannot be built (a goal off the map, a goal
@@ -418,8 +419,11 @@ impl World {
         match &self.costmap {
             Some(m) => CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostMap(Arc::new(f))),
             None => {
+                let fp = robot.system.footprint();
                 let params = MedialAxisParams {
-                    clearance_m: robot.system.footprint().inscribed_radius(),
+                    clearance_m: fp.inscribed_radius(),
+                    drive_half_width_m: 0.5 * passages::drive_width(fp),
+                    turn_radius_m: fp.bounding_radius(),
                     ..MedialAxisParams::default()
                 };
                 MedialAxisField::with_clearance(self.checker.grid(), self.checker.clearance(), goal, params)

@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use tread_core::{CostToGo, InvalidReason, LocalGoals, Plan, Pose2, Trajectory};
 use tread_plan::{
-    Dirt, DirtParams, EuclideanCostToGo, Expansion, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
-    RandomExpansion, Rrt, Sst, SstParams,
+    Dirt, DirtParams, EuclideanCostToGo, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer,
+    Outcome, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
@@ -449,12 +449,19 @@ impl Setup {
         self.robot.system.pose(&self.problem.start)
     }
 
-    /// The expansion `spec` asks for, its policies loaded and checked against the robot. Plan
-    /// with it on [`Setup::problem_for`]`(spec)`, which carries the local goals it needs.
+    /// The expansion `spec` asks for, its policies loaded and checked against the robot, with
+    /// gate edges ([`tread_plan::gates`]) unless `spec.gates` is off. Plan with it on
+    /// [`Setup::problem_for`]`(spec)`, which carries the local goals it needs.
     ///
     /// # Errors
     /// [`Error::Policy`] for a policy that is missing or does not fit the robot.
     pub fn expansion(&self, spec: &ExpansionSpec) -> Result<Box<dyn Expansion>, Error> {
+        let inner = self.base_expansion(spec)?;
+        Ok(if spec.gates { Box::new(Gates::new(inner, GatesParams::default())) } else { inner })
+    }
+
+    /// The expansion `spec` names, without gate edges.
+    fn base_expansion(&self, spec: &ExpansionSpec) -> Result<Box<dyn Expansion>, Error> {
         let Some(cfg) = spec.resolved() else {
             return Ok(Box::new(RandomExpansion::new(self.robot.hold_steps)));
         };

@@ -100,8 +100,14 @@ class World:
         grid) and spheres, ``min``/``max`` bounding the robot's centre, and its robot (the file's
         ``type``), start and goal pose, reached to ``goal_tolerance`` (default 0.03)."""
     @staticmethod
+    def passage(kind: Literal["door", "slot", "alley", "rooms"], width: float, seed: int = 1) -> World:
+        """A generated narrow-passage problem, sized to the robot it is planned for: the opening
+        ``width`` × the robot's drive-through width (in [1, 4]), the layout, start and goal drawn
+        from ``seed``; ``tread.plan`` takes its own start and goal."""
+    @staticmethod
     def parse(spec: str, resolution: float = 1.0) -> World:
-        """A world as the command line writes it (``city:1:128``, ``scene:corridor``, a file)."""
+        """A world as the command line writes it (``city:1:128``, ``passage:door:1.05``,
+        ``scene:corridor``, a file)."""
     @property
     def label(self) -> str: ...
     @property
@@ -344,6 +350,7 @@ def plan(
     goal_tolerance: float | None = None,
     disc_goal: bool | None = None,
     optimise: bool | None = None,
+    gates: bool | None = None,
 ) -> Result:
     """Plans on ``world`` for ``robot`` (default: the scene's or the dynobench problem's robot,
     else ``first-order``) from ``start`` (x, y, θ; at rest) to the goal disc around ``goal``
@@ -353,7 +360,10 @@ def plan(
     ``disc_goal=True`` plans to the disc even where the goal is a pose. ``optimise``
     (default ``True``): every new best solution is shortened by the optimiser (shortcuts by
     forward propagation, each kept only when valid and cheaper); ``False`` keeps the tree's
-    solutions, as in the paper.
+    solutions, as in the paper. ``gates`` (default ``True``): near a passage too narrow for the
+    robot to turn in, a node's first Blossom gets one more edge, to the passage's next gate pose
+    (on its axis, aligned, by Levenberg–Marquardt over forward propagation); ``False`` leaves
+    the expansion as the paper's.
 
     Defaults, the same as ``tread plan``'s and a run configuration's: DIRT; ``expansion="auto"``,
     the learned controller (``rlc``: the shipped policy for built-in robots, else

@@ -442,3 +442,20 @@ def test_the_defaults_are_the_command_lines_and_say_what_they_chose():
     # no controller for dynobench's unicycle: random controls, said so
     r = tread.plan("unicycle1_v0", "city:1:64", iterations=5)
     assert any(n.startswith("random controls: robot unicycle1_v0 has no learned controller") for n in r.notes), r.notes
+
+
+def test_a_passage_world_plans_through_its_opening_with_gates_and_refuses_bad_widths():
+    world = tread.World.passage("slot", 1.05, seed=2)
+    assert world.label == "passage:slot:1.05:2"
+    assert tread.World.parse("passage:slot:1.05:2").label == world.label
+    on = tread.plan(world=world, expansion="random", iterations=4000, first_solution=True, threads=1)
+    off = tread.plan(world=world, expansion="random", iterations=4000, first_solution=True, threads=1, gates=False)
+    # the slot's only way: gate edges find it within the budget, random controls alone do not
+    assert on.solved and not off.solved
+    assert on.config["expansion"].get("gates", True) and off.config["expansion"]["gates"] is False
+    with pytest.raises(tread.ConfigError, match=r"world\.width: is 0\.9; a passage's opening must be in \[1, 4\]"):
+        tread.World.passage("door", 0.9)
+    with pytest.raises(tread.ConfigError, match=r"world\.width: is NaN"):
+        tread.World.passage("door", float("nan"))
+    with pytest.raises(tread.ConfigError, match=r"\"hatch\" is not a kind of passage"):
+        tread.World.passage("hatch", 1.1)

@@ -17,7 +17,9 @@ pub struct Args {
     /// first-order; a scene's own robot with --scene].
     #[arg(long)]
     robot: Option<String>,
-    /// Obstacle map: a `.map` file or `city:SEED[:SIZE]`.
+    /// Obstacle map: a `.map` file, `city:SEED[:SIZE]` or a narrow-passage problem
+    /// `passage:KIND:WIDTH[:SEED]` (KIND door, slot, alley or rooms; the opening WIDTH × the
+    /// robot's width; its own start and goal).
     #[arg(long, default_value = "city:1")]
     map: String,
     /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap` (the Segway's built-in

@@ -35,7 +35,9 @@ pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_FILES, SHIPPED_HILLS,
 pub use edt::FeatureTransform;
 pub use error::WorldError;
 pub use grid::{GridFrame, OccupancyGrid, MAX_CELLS, MAX_SIDE_CELLS};
-pub use medial::{LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams};
+pub use medial::{
+    LocalGoal, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, GATE_FIT_RADII, GATE_REACH_RADII, GATE_STEP_RADII,
+};
 pub use problems::{
     check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
 };

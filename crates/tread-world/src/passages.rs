@@ -164,9 +164,12 @@ pub fn generate(kind: PassageKind, width: f64, footprint: &Footprint, seed: u64)
             (region, [0.0, h - street, w, h], Some(if left { std::f64::consts::PI } else { 0.0 }))
         }
         PassageKind::Rooms => {
+            // the rooms keep 2 (x) and 1.5 (y) robot lengths from the map's edges and 2 from each
+            // other: the ways around them are wide enough to turn in, so the doors are the only
+            // narrow passages
             let side = 4.0 * len;
-            let a = [0.08 * w, 0.1 * h];
-            let b = [0.92 * w - side, 0.9 * h - side];
+            let a = [2.0 * len, 1.5 * len];
+            let b = [w - 2.0 * len - side, h - 1.5 * len - side];
             for (i, o) in [a, b].into_iter().enumerate() {
                 let (x0, y0) = (cv.snap(o[0]), cv.snap(o[1]));
                 let (x1, y1) = (cv.snap(x0 + side), cv.snap(y0 + side));

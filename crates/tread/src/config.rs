@@ -385,7 +385,8 @@ impl WorldSpec {
             |what: String| Error::config("world", format!("{spec:?}: {what}; expected passage:KIND:WIDTH[:SEED]"));
         let parts: Vec<&str> = rest.split(':').collect();
         if !(2..=3).contains(&parts.len()) {
-            return Err(bad(format!("has {} parts after passage:", parts.len())));
+            let n = parts.len();
+            return Err(bad(format!("has {n} part{} after passage:", if n == 1 { "" } else { "s" })));
         }
         let passage = tread_world::passages::PassageKind::from_name(parts[0]).map_err(bad)?;
         let width: f64 = parts[1].parse().map_err(|_| bad(format!("the width {:?} is not a number", parts[1])))?;

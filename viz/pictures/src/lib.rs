@@ -163,14 +163,28 @@ impl Canvas {
         self.polygon(&pts, fill, Some((1.0, outline)));
     }
 
-    /// Draws blocked cells in `c`.
+    /// Draws blocked cells in `c`: each row's runs of blocked cells as one rectangle, its edges
+    /// on whole pixels, so that cells smaller than a few pixels leave no seams between them.
     pub fn obstacles(&mut self, grid: &OccupancyGrid, c: Rgba) {
         let f = *grid.frame();
         let r = f.resolution_m;
+        let mut p = paint(c);
+        p.anti_alias = false;
         for iy in 0..f.height {
-            for ix in 0..f.width {
-                if grid.is_blocked(ix, iy) {
-                    self.rect(ix as f64 * r, iy as f64 * r, (ix + 1) as f64 * r, (iy + 1) as f64 * r, c);
+            let mut ix = 0;
+            while ix < f.width {
+                if !grid.is_blocked(ix, iy) {
+                    ix += 1;
+                    continue;
+                }
+                let start = ix;
+                while ix < f.width && grid.is_blocked(ix, iy) {
+                    ix += 1;
+                }
+                let (a, b) = (self.px(start as f64 * r, (iy + 1) as f64 * r), self.px(ix as f64 * r, iy as f64 * r));
+                let (l, t, rr, bb) = (a.0.round(), a.1.round(), b.0.round(), b.1.round());
+                if let Some(rect) = Rect::from_ltrb(l, t, rr.max(l + 1.0), bb.max(t + 1.0)) {
+                    self.pixmap.fill_rect(rect, &p, Transform::identity(), None);
                 }
             }
         }

@@ -647,7 +647,7 @@ impl MedialAxisField {
             p = self.axis[p as usize];
         }
         let slack = narrowest - self.params.drive_half_width_m;
-        if n < 3 || !(slack > 0.0) {
+        if n < 3 || slack.is_nan() || slack <= 0.0 {
             return None;
         }
         // the line through the run's points (principal axis), pointing along the run

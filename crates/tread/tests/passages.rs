@@ -31,15 +31,17 @@ fn a_passage_world_brings_its_start_and_goal_and_reads_back_as_text() {
 #[test]
 fn gate_edges_take_random_controls_through_openings_five_percent_wider_than_the_robot() {
     // the same seeds without gates find no way through in the same 4 000 iterations
-    for passage in [PassageKind::Slot, PassageKind::Rooms] {
-        let (setup, out) = tread::run(config(passage, 1.05, 2, true)).unwrap();
+    for (passage, seed) in
+        [(PassageKind::Door, 1), (PassageKind::Slot, 2), (PassageKind::Alley, 1), (PassageKind::Rooms, 1)]
+    {
+        let (setup, out) = tread::run(config(passage, 1.05, seed, true)).unwrap();
         let sol = out.solution.as_ref().unwrap_or_else(|| panic!("{passage:?}: no solution with gates"));
         // replayed from the start by a fresh propagator and checked by the facade; its end is
         // in the goal
         let end = sol.trajectory.last().unwrap();
         let pose = setup.robot().system.pose(end);
         assert!(setup.problem().goal.contains(&pose), "{passage:?}: ends at {pose:?}");
-        let (_, off) = tread::run(config(passage, 1.05, 2, false)).unwrap();
+        let (_, off) = tread::run(config(passage, 1.05, seed, false)).unwrap();
         assert!(off.solution.is_none(), "{passage:?}: solved without gates too (the test shows nothing)");
     }
 }

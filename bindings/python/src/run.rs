@@ -253,7 +253,7 @@ impl PlanArgs<'_, '_> {
                 .policy_dirs
                 .clone()
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
-            gates: self.gates.unwrap_or(true),
+            gates: self.gates.unwrap_or(tread::config::DEFAULT_GATES),
         };
         let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false));
         Ok(RunConfig {

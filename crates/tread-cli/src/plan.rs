@@ -282,11 +282,8 @@ impl Args {
             slc_policy: self.slc_policy.clone(),
             // what scripts/train writes, run from the source tree's root
             policy_dirs: vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)],
-            gates: match self.gates.as_deref() {
-                None | Some("on") => true,
-                Some("off") => false,
-                Some(g) => bail!("--gates is on or off, not {g:?}"),
-            },
+            // clap takes only on or off
+            gates: self.gates.as_deref().map_or(tread::config::DEFAULT_GATES, |g| g == "on"),
         };
         let budget = Budget::given(self.iterations, self.time, self.first_solution);
         Ok(RunConfig {

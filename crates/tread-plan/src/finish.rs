@@ -21,6 +21,13 @@ use tread_core::{wrap_angle, Plan, Propagator, System, Trajectory};
 use crate::problem::Problem;
 use crate::tree::{NodeId, Tree};
 
+/// The control nearest zero within the system's bounds: holding still, or the slowest a robot
+/// that cannot stop may go.
+pub(crate) fn still_control(system: &dyn System) -> Vec<f64> {
+    let b = system.control_bounds();
+    (0..b.dim()).map(|i| 0.0f64.clamp(b.lo()[i], b.hi()[i])).collect()
+}
+
 /// The longest horizon the finisher optimises (steps).
 pub const MAX_FINISH_STEPS: usize = 400;
 
@@ -276,20 +283,17 @@ impl Finisher {
         let mut base = Vec::with_capacity(steps * m);
         guess.push_step_controls(0..u64::MAX, &mut base);
         if base.is_empty() {
-            // the root is in the region: start from holding still (or the middle of the bounds)
-            let b = sys.control_bounds();
-            let mid: Vec<f64> = (0..m).map(|i| (0.0f64).clamp(b.lo()[i], b.hi()[i])).collect();
+            // the root is in the region: start from holding still
+            let still = still_control(sys);
             for _ in 0..self.params.min_steps {
-                base.extend_from_slice(&mid);
+                base.extend_from_slice(&still);
             }
         }
         let start = tree.state(from).to_vec();
         let t0 = base.len() / m;
         let mut best: Option<Finish> = None;
-        // a longer horizon is padded by holding the last control, or the control nearest zero
-        // (holding still, or the slowest a robot that cannot stop may go)
-        let b = sys.control_bounds();
-        let still: Vec<f64> = (0..m).map(|i| 0.0f64.clamp(b.lo()[i], b.hi()[i])).collect();
+        // a longer horizon is padded by holding the last control, or holding still
+        let still = still_control(sys);
         'horizons: for off in self.params.horizon_offsets {
             let t = t0 as i64 + i64::from(off);
             if t < 1 || t as usize > MAX_FINISH_STEPS {

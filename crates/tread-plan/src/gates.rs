@@ -6,16 +6,17 @@
 //! reaches a disc, any heading) hit that often. Where the local-goal field knows such a passage
 //! ([`tread_core::LocalGoals::gate`]), [`Gates`] adds one edge to a node's Blossom (its first,
 //! outside the passage; any, in it): the node's way to the next gate pose, to the gate's
-//! tolerance, found by the finisher's
-//! Levenberg–Marquardt over forward propagation ([`Finisher::reach`]) from the inner expansion's
-//! own drive toward the gate (or from holding still, for an expansion without a controller).
+//! tolerance, found by the finisher's Levenberg–Marquardt over forward propagation
+//! ([`Finisher::reach`], [`Finisher::reach_along`] between the walls) from the inner
+//! expansion's own drive toward the gate (or from holding still, for an expansion without a
+//! controller).
 //! The edge is checked like any other; the planner keeps or drops it as it does the rest.
 
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Gate, Plan};
+use tread_core::Gate;
 
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::finish::{Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
+use crate::finish::{still_control, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 
 /// The settings of [`Gates`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,7 +43,7 @@ impl Default for GatesParams {
     }
 }
 
-/// An expansion with gate edges added to its first Blossom ([`crate::gates`]).
+/// An expansion with gate edges added to its Blossoms ([`crate::gates`]).
 pub struct Gates<E> {
     inner: E,
     params: GatesParams,
@@ -56,7 +57,7 @@ pub struct Gates<E> {
     tally: Vec<((i64, i64), u32, u32)>,
     /// The poses (their bits) attempts failed from: the same attempt would fail again.
     failed_from: std::collections::HashSet<[u64; 3]>,
-    /// Attempts and the edges they gave.
+    /// Attempts made.
     pub attempts: u64,
     /// Attempts that reached their gate with a valid edge.
     pub successes: u64,
@@ -119,8 +120,7 @@ impl<E: Expansion> Gates<E> {
             self.guess.plan.push_step_controls(0..u64::MAX, &mut self.controls);
         }
         if self.controls.is_empty() {
-            let b = sys.control_bounds();
-            let still: Vec<f64> = (0..m).map(|i| 0.0f64.clamp(b.lo()[i], b.hi()[i])).collect();
+            let still = still_control(sys);
             for _ in 0..steps {
                 self.controls.extend_from_slice(&still);
             }
@@ -203,7 +203,7 @@ impl<E: Expansion> Expansion for Gates<E> {
             return;
         }
         self.attempts += 1;
-        let mut p = Proposal { plan: Plan::new(ctx.problem.system.control_bounds().dim()), ..Proposal::default() };
+        let mut p = Proposal::default();
         let ok = self.reach(ctx, state, &gate, &mut p);
         tracing::trace!(
             "gate from ({:.2}, {:.2}, {:.2}) to ({:.3}, {:.3}, {:.3}), tolerance {:.4}: {ok}",

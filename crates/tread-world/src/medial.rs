@@ -596,10 +596,9 @@ impl MedialAxisField {
     /// than a tenth of R ahead of (x, y) along the line; but a robot not aligned with the line
     /// (by more than four times the tolerance) that is at or past the mouth's gate, in the
     /// narrowing before the opening, gets a gate half an R behind it on the line, to back up
-    /// to. Its tolerance is half of what the
-    /// narrowest point of the passage leaves beside the robot (`drive_half_width_m` each side),
-    /// and a passage that leaves nothing has no gate. `None` without gates, off the path, and
-    /// where no such passage is near.
+    /// to. Its tolerance is half of what the narrowest point of the passage leaves beside the
+    /// robot (`drive_half_width_m` each side), and a passage that leaves nothing has no gate.
+    /// `None` without gates, off the path, and where no such passage is near.
     pub fn gate(&self, x: f64, y: f64, heading: f64) -> Option<tread_core::Gate> {
         if self.tight.is_empty() {
             return None;
@@ -621,7 +620,6 @@ impl MedialAxisField {
             let q = self.axis_point(p);
             let d = (q.0 - prev.0).hypot(q.1 - prev.1);
             prev = q;
-
             if n == 0 {
                 if !is_tight(p) {
                     walked += d;
@@ -670,13 +668,13 @@ impl MedialAxisField {
         let along = |q: (f64, f64)| (q.0 - mx) * dir.0 + (q.1 - my) * dir.1;
         let s_pose = along((x, y));
         let (s_first, s_last) = (along(first), along(last));
+        let s_entry = s_first - 0.1 * r;
         let mut s_gates = [f64::NAN; 64];
         let mut k = 0;
         if !inside {
-            s_gates[k] = s_first - 0.1 * r;
+            s_gates[k] = s_entry;
             k += 1;
         }
-        // (s_gates[0] is the entry; see `s_entry` below)
         let mut s = s_first + GATE_STEP_RADII * r;
         while s < s_last && k < s_gates.len() - 1 {
             s_gates[k] = s;
@@ -694,7 +692,6 @@ impl MedialAxisField {
         // line half a turn radius back, to be reached by backing up
         let lateral = ((x - mx) * -dir.1 + (y - my) * dir.0).abs();
         let aligned = lateral + r * tread_core::wrap_angle(heading - theta).abs() <= 4.0 * tolerance_m;
-        let s_entry = s_first - 0.1 * r;
         let (s_gate, entering) = if !aligned && (inside || s_entry <= s_pose + 0.1 * r) {
             (s_pose.min(s_entry) - 0.5 * r, true)
         } else {

@@ -10,7 +10,7 @@ use tread_core::{Footprint, Pose2};
 
 use crate::collision::CollisionChecker;
 use crate::error::WorldError;
-use crate::grid::OccupancyGrid;
+use crate::grid::{OccupancyGrid, MAX_CELLS, MAX_SIDE_CELLS};
 
 /// The kinds of narrow passage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -141,6 +141,14 @@ pub fn generate(kind: PassageKind, width: f64, footprint: &Footprint, seed: u64)
     let wall = (0.4 * len).max(2.0 * res);
     // the halls and rooms are a few robot lengths across
     let (w, h) = (14.0 * len, 10.0 * len);
+    let (wc, hc) = ((w / res).round(), (h / res).round());
+    if !(wc <= MAX_SIDE_CELLS as f64 && hc <= MAX_SIDE_CELLS as f64 && wc * hc <= MAX_CELLS as f64) {
+        return Err(WorldError::Invalid(format!(
+            "a {} passage for a robot of {len} m at {res} m per cell would be {wc} x {hc} cells; the limit is \
+             {MAX_SIDE_CELLS} a side and {MAX_CELLS} in all",
+            kind.name()
+        )));
+    }
     let mut cv = Canvas::new(w, h, res);
     // regions [x0, y0, x1, y1] the start and the goal are drawn from
     let (start_in, goal_in, start_heading): ([f64; 4], [f64; 4], Option<f64>) = match kind {
@@ -324,5 +332,8 @@ mod tests {
             assert!(e.contains("must be in [1, 4]"), "{e}");
         }
         assert!(PassageKind::from_name("hatch").unwrap_err().contains("door, slot, alley, rooms"));
+        // a robot so large its problem's grid would not fit is refused before the grid is made
+        let e = generate(PassageKind::Door, 1.1, &Footprint::rectangle(100.0, 50.0), 1).unwrap_err().to_string();
+        assert!(e.contains("the limit is 16384 a side"), "{e}");
     }
 }

@@ -763,16 +763,20 @@ pub struct ExpansionSpec {
     /// Gate edges ([`tread_plan::gates`]): from a node near a passage too narrow for the robot
     /// to turn in, one more edge in its first Blossom, to the passage's next gate pose, aligned
     /// (on by default; off for the paper's expansions as they were).
-    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    #[serde(default = "default_gates", skip_serializing_if = "is_default_gates")]
     pub gates: bool,
 }
 
-fn yes() -> bool {
-    true
+/// Whether gate edges are on when nothing says ([`ExpansionSpec::gates`]): the one default the
+/// command line, Python, run configurations and experiment files share.
+pub const DEFAULT_GATES: bool = true;
+
+pub(crate) fn default_gates() -> bool {
+    DEFAULT_GATES
 }
 #[allow(clippy::trivially_copy_pass_by_ref, reason = "serde's skip_serializing_if passes a reference")]
-fn is_yes(v: &bool) -> bool {
-    *v
+fn is_default_gates(v: &bool) -> bool {
+    *v == DEFAULT_GATES
 }
 
 impl Default for ExpansionSpec {
@@ -785,7 +789,7 @@ impl Default for ExpansionSpec {
             rlc_policy: None,
             slc_policy: None,
             policy_dirs: Vec::new(),
-            gates: true,
+            gates: DEFAULT_GATES,
         }
     }
 }

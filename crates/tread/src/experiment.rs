@@ -68,12 +68,8 @@ pub struct Variant {
     #[serde(default = "optimise_off")]
     pub optimise: crate::Optimise,
     /// Gate edges through narrow passages ([`crate::ExpansionSpec::gates`]; on by default).
-    #[serde(default = "gates_on")]
+    #[serde(default = "crate::config::default_gates")]
     pub gates: bool,
-}
-
-fn gates_on() -> bool {
-    true
 }
 
 fn optimise_off() -> crate::Optimise {

@@ -300,12 +300,14 @@ impl Setup {
         problem.cost = world.cost();
         let v_max = sys.max_speed_mps();
         let t_pre = Instant::now();
+        // the cheapest cost rate: exp(K·min c_tv) on cost maps, 1 (time) elsewhere
+        let rate_min = world.costmap.as_ref().map_or(1.0, |m| {
+            (tread_world::DEFAULT_K * f64::from(m.costs().iter().copied().fold(1.0f32, f32::min))).exp()
+        });
         let lower = match &world.costmap {
             Some(m) => {
                 let k = tread_world::DEFAULT_K;
-                let c_min = m.costs().iter().copied().fold(1.0f32, f32::min);
                 // admissible: the Euclidean time at the cheapest rate
-                let rate_min = (k * f64::from(c_min)).exp();
                 problem.bound =
                     Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
                 problem.heuristic = problem.bound.clone();
@@ -329,9 +331,6 @@ impl Setup {
             Some(g) => g.tolerance,
             None => robot.goal_radius_m,
         };
-        let rate_min = world.costmap.as_ref().map_or(1.0, |m| {
-            (tread_world::DEFAULT_K * f64::from(m.costs().iter().copied().fold(1.0f32, f32::min))).exp()
-        });
         let lower = (lower - reach_m * rate_min / v_max).max(0.0);
         let mut setup = Setup {
             config,

@@ -82,6 +82,7 @@ struct PlanArgs<'a, 'py> {
     time: Option<f64>,
     iterations: Option<u64>,
     first_solution: Option<bool>,
+    max_memory_mib: Option<f64>,
     seed: Option<u64>,
     rlc_policy: Option<PathBuf>,
     slc_policy: Option<PathBuf>,
@@ -119,6 +120,7 @@ impl PlanArgs<'_, '_> {
             || self.time.is_some()
             || self.iterations.is_some()
             || self.first_solution.is_some()
+            || self.max_memory_mib.is_some()
             || self.seed.is_some()
             || self.rlc_policy.is_some()
             || self.slc_policy.is_some()
@@ -255,7 +257,8 @@ impl PlanArgs<'_, '_> {
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
             gates: self.gates.unwrap_or(tread::config::DEFAULT_GATES),
         };
-        let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false));
+        let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false))
+            .with_memory_mib(self.max_memory_mib);
         Ok(RunConfig {
             robot,
             world,
@@ -313,7 +316,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
 #[pyo3(signature = (
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
     blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
-    iterations=None, first_solution=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
+    iterations=None, first_solution=None, max_memory_mib=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
     threads=None, goal_tolerance=None, disc_goal=None, optimise=None, gates=None
 ))]
@@ -338,6 +341,7 @@ pub fn plan<'py>(
     time: Option<f64>,
     iterations: Option<u64>,
     first_solution: Option<bool>,
+    max_memory_mib: Option<f64>,
     seed: Option<u64>,
     rlc_policy: Option<PathBuf>,
     slc_policy: Option<PathBuf>,
@@ -372,6 +376,7 @@ pub fn plan<'py>(
         time,
         iterations,
         first_solution,
+        max_memory_mib,
         seed,
         rlc_policy,
         slc_policy,
@@ -527,6 +532,20 @@ impl PyResult_ {
     #[getter]
     fn propagations(&self) -> u64 {
         self.out.outcome.propagations
+    }
+
+    /// Why the run stopped: `iterations`, `time`, `first_solution`, `cancelled`, `memory` (its
+    /// memory budget), `stalled`, `no_limit` or `finished`.
+    #[getter]
+    fn stop(&self) -> &'static str {
+        self.out.outcome.stop.name()
+    }
+
+    /// The most the planner held at once, by its own count (bytes): what `max_memory_mib` is
+    /// compared with.
+    #[getter]
+    fn peak_held_bytes(&self) -> usize {
+        self.out.outcome.peak_held_bytes
     }
 
     /// Seconds of planning.

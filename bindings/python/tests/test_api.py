@@ -459,3 +459,23 @@ def test_a_passage_world_plans_through_its_opening_with_gates_and_refuses_bad_wi
         tread.World.passage("door", float("nan"))
     with pytest.raises(tread.ConfigError, match=r"\"hatch\" is not a kind of passage"):
         tread.World.passage("hatch", 1.1)
+
+
+def test_a_memory_budget_stops_the_run_where_the_command_line_stops_it(tmp_path, tread_bin):
+    args = dict(expansion="random", iterations=1_000_000, max_memory_mib=1, seed=4, threads=1)
+    r = tread.plan("first-order", tread.World.city(1, 96), START, GOAL, **args)
+    assert r.stop == "memory"
+    # at most one iteration's worth over the bound
+    assert 1 << 20 <= r.peak_held_bytes <= (1 << 20) + (64 << 10)
+    summary = cli_plan(
+        tread_bin, tmp_path / "cli.json", "--map", CITY, "--start", "8,8,0", "--goal", "80,80",
+        "--expansion", "random", "--iterations", "1000000", "--max-memory-mib", "1", "--seed", "4", "--threads", "1",
+    )
+    # counted, not timed: the command line stops at the same iteration, with the same tree
+    assert summary["stop"] == "memory"
+    assert (summary["iterations"], summary["nodes"], summary["peak_held_bytes"]) == (r.iterations, r.nodes, r.peak_held_bytes)
+    assert tread.plan("first-order", CITY, START, GOAL, iterations=5).stop == "iterations"
+    with pytest.raises(tread.ConfigError, match=r"budget\.max_memory_mib: is 0; a memory budget is a finite number of MiB"):
+        tread.plan("first-order", CITY, START, GOAL, iterations=10, max_memory_mib=0)
+    with pytest.raises(tread.ConfigError, match=r"budget\.max_memory_mib: is inf"):
+        tread.plan("first-order", CITY, START, GOAL, iterations=10, max_memory_mib=float("inf"))

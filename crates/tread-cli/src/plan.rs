@@ -119,6 +119,11 @@ pub struct Args {
     /// Stop at the first solution.
     #[arg(long)]
     first_solution: bool,
+    /// Memory budget (MiB) of what the planner holds (its tree, node data, stores, neighbour
+    /// index, recorder): at it the run stops with its best solution [default: half the
+    /// machine's memory]
+    #[arg(long, allow_negative_numbers = true)]
+    max_memory_mib: Option<f64>,
     /// Planner seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -285,7 +290,8 @@ impl Args {
             // clap takes only on or off
             gates: self.gates.as_deref().map_or(tread::config::DEFAULT_GATES, |g| g == "on"),
         };
-        let budget = Budget::given(self.iterations, self.time, self.first_solution);
+        let budget =
+            Budget::given(self.iterations, self.time, self.first_solution).with_memory_mib(self.max_memory_mib);
         Ok(RunConfig {
             robot: self.robot.clone(),
             world,
@@ -423,6 +429,13 @@ pub(crate) fn run(args: Args) -> Result<()> {
         }
     }
     report(&args, &setup, &out, file.as_ref(), feasibility.as_ref());
+    if o_stop_memory(&out) {
+        eprintln!(
+            "stopped at the memory budget: the planner held {:.1} MiB of its {} MiB (--max-memory-mib); the results are what was found until then",
+            out.outcome.peak_held_bytes as f64 / 1_048_576.0,
+            out.config.budget.memory_mib()
+        );
+    }
     if out.solution.is_none() && !args.json {
         eprintln!("no solution within the budget");
     }
@@ -462,6 +475,7 @@ fn report(
             "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
             "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
             "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
+            "stop": o.stop, "peak_held_bytes": o.peak_held_bytes, "max_memory_mib": cfg.budget.memory_mib(),
             "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
             "finisher_skipped": o.finishes.skipped,
             "optimiser": o.optimiser,
@@ -498,7 +512,12 @@ fn report(
         }
         None => outln!("solved       no (lower bound {lower:.2})"),
     }
-    outln!("tree         {} nodes, {} propagations", o.tree.len(), o.propagations);
+    outln!(
+        "tree         {} nodes, {} propagations, {:.1} MiB held at most",
+        o.tree.len(),
+        o.propagations,
+        o.peak_held_bytes as f64 / 1_048_576.0
+    );
     let f = &o.finishes;
     if f.attempts + f.skipped > 0 {
         let skipped = if f.skipped > 0 {
@@ -529,6 +548,11 @@ fn report(
     if let (Some(path), Some(_)) = (&args.out, file) {
         outln!("solution     written to {}", path.display());
     }
+}
+
+/// Whether the run stopped at its memory budget.
+fn o_stop_memory(out: &tread::RunOutput) -> bool {
+    out.outcome.stop == tread_plan::StopReason::Memory
 }
 
 /// The best cost the tree (or the finisher) reached on its own: the lowest of the trace rows not

@@ -61,6 +61,11 @@ impl Trajectory {
         self.states.truncate(n);
     }
 
+    /// Keeps only the first `len` states.
+    pub fn truncate(&mut self, len: usize) {
+        self.states.truncate(len * self.dim);
+    }
+
     /// State dimension.
     pub fn dim(&self) -> usize {
         self.dim

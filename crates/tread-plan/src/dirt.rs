@@ -253,6 +253,16 @@ impl Store {
         self.free.push(slot);
     }
 
+    /// Bytes it holds: the waiting edges, the slots free for reuse, the lists and the eviction
+    /// order.
+    fn held(&self) -> usize {
+        self.bytes
+            + (self.slots.len() - self.waiting) * std::mem::size_of::<StoredEdge>()
+            + self.free.len() * 4
+            + self.head.len() * 4
+            + self.evict.len() * std::mem::size_of::<Evict>()
+    }
+
     /// Makes room for a new node (with no waiting edge).
     fn add_node(&mut self) {
         self.head.push(NONE);
@@ -536,6 +546,16 @@ impl<E: Expansion> Planner for Dirt<E> {
                     next = Some(id);
                 }
             }
+            // what DIRT holds: the tree, the index, its per-node data and the store
+            run.hold(
+                tree.used_bytes()
+                    + nn.used_bytes()
+                    + r_dir.0.len() * 8
+                    + fails.len() * 4
+                    + expanded.len()
+                    + store.held()
+                    + observer.held_bytes(),
+            );
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tread_core::{Invalid, InvalidReason, Plan, Pose2, Propagator, Trajectory};
+use tread_core::{Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
 
 use crate::expansion::{Expansion, Proposal};
 use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
@@ -31,7 +31,7 @@ use crate::solution::Solution;
 use crate::tree::{NodeId, Tree};
 use crate::workers::Workers;
 use crate::FinishStats;
-use crate::{Observer, Outcome, StopCondition, TraceRow};
+use crate::{Observer, Outcome, StopCondition, StopReason, TraceRow};
 
 /// A propagated edge candidate. Keep one and reuse it: its buffers grow once and are then
 /// reused, so building candidates allocates nothing per iteration.
@@ -120,6 +120,54 @@ pub fn build_candidate(
 pub fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
     let w = problem.workspace;
     [rng.random_range(w[0]..w[2]), rng.random_range(w[1]..w[3])]
+}
+
+/// How many planner steps `system` takes to stop from speed: from rest at the origin, the
+/// controls' upper bounds are held for `run_up` steps (or until a step is refused: a velocity
+/// bound reached), then the still control (the control nearest zero), one step at a time, until
+/// the robot no longer slows down by more than 1% of its top speed per step (a robot that cannot
+/// stop counts until it is at its slowest); at most `run_up` steps. 0 when the robot does not
+/// move, or does not slow down under that control (an acceleration-commanded robot, such as the
+/// second-order drive or a MuJoCo robot with motors: it coasts, and this measure does not know
+/// how it brakes). A rollout cut before an obstacle backs off this far, so that its end can still brake or
+/// turn (the Segway: 9 steps, 0.45 s, from 2.7 m/s). Costs at most `2 · run_up` steps of propagation.
+pub fn stopping_steps(system: &dyn System, run_up: u32) -> u32 {
+    let b = system.control_bounds();
+    let mut state = vec![0.0; system.state_dim()];
+    system.rest_state(Pose2::default(), &mut state);
+    let mut propagator = system.propagator();
+    let (mut plan, mut traj) = (Plan::new(b.dim()), Trajectory::default());
+    // one step of `control` from `state`, which moves on; the distance it covered, or None when
+    // the step is refused
+    let mut step = |control: &[f64], state: &mut Vec<f64>| -> Option<f64> {
+        plan.clear();
+        plan.push(control, 1);
+        propagator.propagate(state, &plan, &mut traj).ok()?;
+        let (a, z) = (system.pose(state), system.pose(traj.last()?));
+        state.clear();
+        state.extend_from_slice(traj.last()?);
+        Some((z.x - a.x).hypot(z.y - a.y)).filter(|d| d.is_finite())
+    };
+    let mut last = 0.0;
+    for _ in 0..run_up.max(1) {
+        match step(b.hi(), &mut state) {
+            Some(d) => last = d,
+            None => break,
+        }
+    }
+    let top = system.max_speed_mps() * system.step_secs();
+    if last <= 0.0 || !top.is_finite() {
+        return 0;
+    }
+    let still = crate::finish::still_control(system);
+    for k in 1..=run_up {
+        let Some(d) = step(&still, &mut state) else { return k - 1 };
+        if d > last - 0.01 * top {
+            return k - 1;
+        }
+        last = d;
+    }
+    run_up
 }
 
 /// What every planner starts from.
@@ -295,6 +343,11 @@ pub struct Run {
     /// Why the run ended early: the first [`BROKEN_LIMIT`] edges from the start all failed, and
     /// the simulation broke down in some of them (the model cannot be planned for).
     pub stalled: Option<String>,
+    /// What the planner holds now and the most it held, by its count ([`Run::hold`]; bytes).
+    held_bytes: usize,
+    peak_held_bytes: usize,
+    /// Why the run stopped, once it has.
+    stop: Option<StopReason>,
 }
 
 /// After this many edges from the start, every one failed, some because the simulation itself
@@ -326,7 +379,26 @@ impl Run {
             nodes_added: 0,
             broken: (0, 0, None),
             stalled: None,
+            held_bytes: 0,
+            peak_held_bytes: 0,
+            stop: None,
         }
+    }
+
+    /// Tells the run how many bytes the planner holds now: its tree, its per-node data, its
+    /// stores, its neighbour index and the observer's buffers ([`Observer::held_bytes`]), in
+    /// use (a buffer's spare capacity is not counted: the allocator maps large buffers lazily,
+    /// so it is not resident until written). A planner calls it once an iteration, before
+    /// [`Run::done`] compares it with the stop condition's memory budget. The built-in planners
+    /// count in O(1) per iteration.
+    pub fn hold(&mut self, bytes: usize) {
+        self.held_bytes = bytes;
+        self.peak_held_bytes = self.peak_held_bytes.max(bytes);
+    }
+
+    /// The bytes the planner last said it holds ([`Run::hold`]).
+    pub fn held_bytes(&self) -> usize {
+        self.held_bytes
     }
 
     /// Counts a propagation the system refused (`why`: [`Candidate::refused`]). Only the
@@ -382,11 +454,15 @@ impl Run {
                     self.broken.0, self.broken.1
                 ));
             }
+            self.stop = Some(StopReason::Stalled);
             return true;
         }
+        // at the memory bound the tree stops growing: the optimiser (which holds one solution)
+        // works on the best solution until it rests or the budget ends, then the run ends
+        let at_bound = stop.max_memory_bytes.is_some_and(|m| self.held_bytes >= m);
         if let Some(o) = &mut self.optimising {
             let mut improved = false;
-            while o.optimiser.within_share(self.tree_steps)
+            while (at_bound || o.optimiser.within_share(self.tree_steps))
                 && !o.optimiser.resting()
                 && !stop.reached(self.iterations, self.start.elapsed(), true)
             {
@@ -407,7 +483,12 @@ impl Run {
                 });
             }
         }
-        stop.reached(self.iterations, self.start.elapsed(), self.best.is_some())
+        if at_bound {
+            self.stop = Some(StopReason::Memory);
+            return true;
+        }
+        self.stop = stop.reason(self.iterations, self.start.elapsed(), self.best.is_some());
+        self.stop.is_some()
     }
 
     /// Hands a new best solution (ending at `node`) to the optimiser.
@@ -534,6 +615,8 @@ impl Run {
             }),
             optimiser: self.optimising.as_ref().map_or_else(OptimiserStats::default, |o| o.optimiser.stats),
             stalled: self.stalled,
+            stop: self.stop.unwrap_or(StopReason::Finished),
+            peak_held_bytes: self.peak_held_bytes,
         }
     }
 }

@@ -53,14 +53,14 @@ pub use dirt::{Dirt, DirtParams};
 pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion};
 pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use gates::{Gates, GatesParams};
-pub use nn::NearestNeighbours;
+pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};
 pub use observer::{EventLog, Observer};
 pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::Rrt;
 pub use solution::{Solution, ValidationError};
 pub use sst::{Sst, SstParams};
-pub use stop::StopCondition;
+pub use stop::{StopCondition, StopReason};
 pub use tree::{Edge, Node, NodeId, Tree};
 pub use workers::Workers;
 
@@ -111,6 +111,11 @@ pub struct Outcome {
     /// Why the run ended before its budget: every one of the first propagations from the start
     /// broke the simulation ([`kit::BROKEN_LIMIT`]); `None` for a run that ran its budget.
     pub stalled: Option<String>,
+    /// Why the run stopped.
+    pub stop: StopReason,
+    /// The most the planner held at once, by its own count ([`kit::Run::hold`]; bytes): what
+    /// [`StopCondition::max_memory_bytes`] is compared with.
+    pub peak_held_bytes: usize,
 }
 
 /// What the finisher did in a run with a goal pose.

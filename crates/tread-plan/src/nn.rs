@@ -5,6 +5,10 @@ use kiddo::SquaredEuclidean;
 
 const BUCKET: usize = 32;
 
+/// Bytes per indexed point counted by [`NearestNeighbours::used_bytes`]: 24 bytes of point and
+/// item, in buckets half full on average.
+pub const NN_BYTES_PER_POINT: usize = 48;
+
 /// Nearest-neighbour index of node positions (x, y).
 ///
 /// kiddo's fixed buckets cannot split more than `BUCKET` items that share a coordinate on one
@@ -28,6 +32,13 @@ impl NearestNeighbours {
     /// An empty index.
     pub fn new() -> Self {
         NearestNeighbours { tree: KdTree::new(), len: 0 }
+    }
+
+    /// Bytes the index holds for its points, estimated: kiddo keeps each point (two `f64`) and
+    /// its item (`u64`) in buckets of 32 that a split leaves half full, so about twice the
+    /// [`NN_BYTES_PER_POINT`] of the data per point. O(1).
+    pub fn used_bytes(&self) -> usize {
+        self.len * NN_BYTES_PER_POINT
     }
 
     /// Number of indexed points.

@@ -19,6 +19,11 @@ pub trait Observer {
     fn reads_edge_poses(&self) -> bool {
         true
     }
+    /// Bytes the observer holds for the run (an event log, a recorder's buffers), which the
+    /// planner counts toward its memory budget. Default 0.
+    fn held_bytes(&self) -> usize {
+        0
+    }
 }
 
 impl Observer for () {
@@ -63,6 +68,10 @@ impl EventLog {
 impl Observer for EventLog {
     fn reads_edge_poses(&self) -> bool {
         false
+    }
+    fn held_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<(NodeId, u64)>()
+            + self.improvements.len() * std::mem::size_of::<(usize, NodeId, f64, u64)>()
     }
     fn node_added(&mut self, _tree: &Tree, node: NodeId, iteration: u64) {
         self.nodes.push((node, iteration));

@@ -58,6 +58,7 @@ impl<E: Expansion> Planner for Rrt<E> {
             } else {
                 run.rejected();
             }
+            run.hold(tree.used_bytes() + nn.used_bytes() + observer.held_bytes());
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

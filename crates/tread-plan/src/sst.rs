@@ -123,6 +123,18 @@ impl<E: Expansion> Planner for Sst<E> {
                 }
             }
             run.added(&tree, id, observer);
+            // what SST holds (it changes only here: an iteration that adds no node adds no
+            // witness either)
+            run.hold(
+                tree.used_bytes()
+                    // every node was indexed once; kiddo keeps what a removal frees
+                    + stored_at.len() * crate::nn::NN_BYTES_PER_POINT
+                    + witnesses.used_bytes()
+                    + stored_at.len() * 16
+                    + rep.len() * std::mem::size_of::<Option<NodeId>>()
+                    + is_active.len()
+                    + observer.held_bytes(),
+            );
             observer.iteration_done(run.iterations, tree.len());
         }
         run.finish(tree, cdim)

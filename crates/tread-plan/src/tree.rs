@@ -332,6 +332,21 @@ impl Tree {
         )
     }
 
+    /// Bytes the tree's arenas hold in use (their lengths, not their spare capacity): what a
+    /// planner counts toward its memory budget ([`crate::kit::Run::hold`]). Recorded poses
+    /// count, and poses propagated on demand once they are. O(1).
+    pub fn used_bytes(&self) -> usize {
+        let poses = match &self.poses {
+            EdgePoses::Kept(a) => a.poses.len() * 12 + a.start.len() * 4,
+            EdgePoses::OnDemand { cache, .. } => cache.get().map_or(0, |a| a.poses.len() * 12 + a.start.len() * 4),
+        };
+        self.nodes.len() * std::mem::size_of::<Node>()
+            + self.states.len() * 8
+            + self.controls.len() * 8
+            + self.steps.len() * 4
+            + poses
+    }
+
     /// Bytes held by the tree's arenas (capacity), for memory benchmarks; recorded poses count,
     /// poses propagated on demand do not.
     pub fn heap_bytes(&self) -> usize {

@@ -476,3 +476,100 @@ fn a_dead_end_nearest_the_goal_gives_up_its_region_and_stops_starving_the_tree()
         "5 seeds of 400 iterations grew {nodes_given} nodes, {nodes_kept} when the dead end kept its region"
     );
 }
+
+/// The speed (m per planner step) over the last step of `traj`.
+fn step_speed(r: &Robot, traj: &tread_core::Trajectory) -> f64 {
+    let n = traj.len();
+    let (a, z) = (r.system.pose(traj.state(n - 2)), r.system.pose(traj.state(n - 1)));
+    (z.x - a.x).hypot(z.y - a.y)
+}
+
+#[test]
+fn stopping_steps_is_the_time_a_robot_takes_to_come_to_rest_from_speed() {
+    use tread_core::{Plan, Trajectory};
+    use tread_plan::kit::stopping_steps;
+    for name in ["first-order", "second-order", "segway"] {
+        let r = robot(name);
+        let sys = &*r.system;
+        let run_up = r.hold_steps.1;
+        let k = stopping_steps(sys, run_up);
+        // independent truth: drive at the upper bounds, then hold still for k steps, one at a time
+        let b = sys.control_bounds();
+        let mut s = vec![0.0; sys.state_dim()];
+        sys.rest_state(Pose2::default(), &mut s);
+        let mut p = sys.propagator();
+        let (mut plan, mut t) = (Plan::new(b.dim()), Trajectory::default());
+        // the upper bounds until a velocity bound stops them (the second order's accelerations)
+        let mut top = 0.0;
+        for _ in 0..run_up {
+            plan.clear();
+            plan.push(b.hi(), 1);
+            if p.propagate(&s, &plan, &mut t).is_err() {
+                break;
+            }
+            top = step_speed(&r, &t);
+            s = t.last().unwrap().to_vec();
+        }
+        let still: Vec<f64> = (0..b.dim()).map(|i| 0.0f64.clamp(b.lo()[i], b.hi()[i])).collect();
+        let mut speeds = vec![top];
+        let mut state = s.clone();
+        for _ in 0..run_up {
+            plan.clear();
+            plan.push(&still, 1);
+            p.propagate(&state, &plan, &mut t).unwrap();
+            speeds.push(step_speed(&r, &t));
+            state = t.last().unwrap().to_vec();
+        }
+        assert!(top > 0.0, "{name} moves");
+        if name == "second-order" {
+            // its control nearest zero is no acceleration: it coasts, and no stopping time is known
+            assert!(speeds.iter().all(|&v| (v - top).abs() < 0.05 * top), "{name} coasts: {speeds:?}");
+            assert_eq!(k, 0, "{name}");
+            continue;
+        }
+        assert!(speeds[k as usize] <= 0.1 * top, "{name}: after {k} steps still at {} of {top}", speeds[k as usize]);
+        if k > 1 {
+            assert!(speeds[k as usize - 2] > 0.02 * top, "{name}: at rest before {k} steps");
+        }
+    }
+}
+
+#[test]
+fn every_planner_stops_at_its_memory_budget_with_its_best_solution() {
+    use tread_plan::StopReason;
+    // the first-order drive solves the open field well inside 1 MiB; the Segway's nodes hold a
+    // MuJoCo snapshot and the poses along their edges, so 256 KiB is a few dozen of them
+    for (name, bound, solves) in [("first-order", 1usize << 20, true), ("segway", 256 << 10, false)] {
+        let r = robot(name);
+        let p = problem(&r, false);
+        for mut planner in planners(&r) {
+            let what = format!("{} {name}", planner.name());
+            let stop = StopCondition::iterations(1_000_000).or_memory_bytes(bound);
+            let out = planner.solve(&p, &stop, 1, &mut ());
+            assert_eq!(
+                out.stop,
+                StopReason::Memory,
+                "{what}: stopped by {} after {} iterations",
+                out.stop,
+                out.iterations
+            );
+            // at most one iteration's worth over the bound: one edge and the planner's data for
+            // its node (a Segway edge: 40 steps of poses, its snapshot, a Blossom of waiting edges)
+            let slack = 64 << 10;
+            assert!(
+                out.peak_held_bytes >= bound && out.peak_held_bytes <= bound + slack,
+                "{what}: held {} bytes at most, the bound {bound}",
+                out.peak_held_bytes
+            );
+            // the tree it returns is part of what it counted (independently: its arenas' lengths)
+            assert!(out.tree.used_bytes() < out.peak_held_bytes, "{what}");
+            if solves {
+                check(&out, &p, &what);
+            }
+            // the bound is met by counting, not by the clock: the same run stops at the same
+            // iteration
+            let again = planner.solve(&p, &stop, 1, &mut ());
+            assert_eq!((again.iterations, again.tree.len()), (out.iterations, out.tree.len()), "{what}");
+        }
+    }
+}

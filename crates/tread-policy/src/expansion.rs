@@ -12,9 +12,11 @@
 //! A rollout's trajectory is handed to the planner with its plan ([`Proposal::propagated`]), so
 //! a learned edge is propagated once. A rollout stops at the first state in the goal. For a
 //! system that is not cheap to propagate (the Segway), it is also checked in the world as it
-//! goes and stops before its first invalid decision step: the edge is the valid part, and it is
-//! not checked again ([`Proposal::checked`]). The analytic drives leave the check to the
-//! planner, which checks only the edges it keeps.
+//! goes and stops before its first invalid decision step; it then gives back the robot's
+//! stopping time ([`LearnedExpansion::backoff_steps`]), so that the edge does not end at speed
+//! into the obstacle, and the edge is what is left. It is not checked again
+//! ([`Proposal::checked`]). The analytic drives leave the check to the planner, which checks
+//! only the edges it keeps.
 
 use std::sync::{Arc, Mutex, PoisonError};
 
@@ -142,6 +144,9 @@ struct RolloutParams {
     decision_steps: u32,
     plan_max_steps: u32,
     max_steps: u32,
+    /// Planner steps a rollout cut before an obstacle gives back (see
+    /// [`LearnedExpansion::backoff_steps`]).
+    backoff_steps: u32,
 }
 
 impl Learned {
@@ -177,7 +182,7 @@ impl Learned {
         Ok(())
     }
 
-    fn rollout_params(&self, which: Controller, max_steps: u32) -> RolloutParams {
+    fn rollout_params(&self, which: Controller, max_steps: u32, backoff_steps: u32) -> RolloutParams {
         RolloutParams {
             slc: which == Controller::Slc,
             lookahead_m: self.goal_distance_m[1],
@@ -185,6 +190,7 @@ impl Learned {
             decision_steps: self.decision_steps,
             plan_max_steps: self.plan_max_steps,
             max_steps,
+            backoff_steps,
         }
     }
 }
@@ -206,9 +212,10 @@ struct Job {
     deciding: bool,
     raw: Vec<f64>,
     decide_steps: u32,
-    /// Set by the step: whether the propagation (and the check) succeeded, and whether the
-    /// rollout entered the goal.
+    /// Set by the step: whether the propagation (and the check) succeeded, whether the check
+    /// failed (the rollout met an obstacle), and whether the rollout entered the goal.
     ok: bool,
+    hit: bool,
     in_goal: bool,
     /// Inference failures of its rollout on a thread (it then stops).
     failures: u64,
@@ -255,6 +262,9 @@ impl Job {
             self.decide(out, r, map);
             self.step(propagator, map, problem, check);
             if self.finished(r, sys) {
+                if self.hit {
+                    self.back_off(r.backoff_steps);
+                }
                 return;
             }
         }
@@ -289,6 +299,13 @@ impl Job {
         r.slc || !self.ok || self.in_goal || reached || self.steps >= r.max_steps
     }
 
+    /// Drops the last `steps` planner steps of the rollout (all of it when shorter).
+    fn back_off(&mut self, steps: u32) {
+        let keep = self.proposal.plan.total_steps().saturating_sub(u64::from(steps));
+        self.proposal.plan.truncate_steps(keep);
+        self.proposal.traj.truncate(keep as usize + 1);
+    }
+
     fn fail(&mut self, message: String) {
         self.failures += 1;
         self.failure.get_or_insert(message);
@@ -317,6 +334,7 @@ impl Job {
                 if let Some(bad) = problem.validity.first_invalid(sys, &self.chunk) {
                     if entry.is_none_or(|e| bad <= e) {
                         self.ok = false;
+                        self.hit = true;
                         return;
                     }
                 }
@@ -343,6 +361,7 @@ pub struct LearnedExpansion {
     system: Arc<dyn System>,
     hold_steps: (u32, u32),
     max_steps: u32,
+    backoff_steps: u32,
     jobs: Vec<Job>,
     batch: Vec<usize>,
     input: Vec<f32>,
@@ -394,6 +413,13 @@ impl LearnedExpansion {
         let rlc = need(rlc, Controller::Rlc, PolicyKind::Controller)?;
         let slc = need(slc, Controller::Slc, PolicyKind::Plan)?;
         let sys = robot.system.clone();
+        // a rollout checked as it goes (a simulator) is cut before an obstacle: see
+        // `backoff_steps`
+        let backoff_steps = if sys.cheap_to_propagate() {
+            0
+        } else {
+            tread_plan::kit::stopping_steps(&*sys, robot.hold_steps.1.max(1))
+        };
         Ok(LearnedExpansion {
             name: cfg.name(),
             cfg,
@@ -403,6 +429,7 @@ impl LearnedExpansion {
             system: sys,
             hold_steps: robot.hold_steps,
             max_steps: robot.hold_steps.1.max(1),
+            backoff_steps,
             jobs: Vec::new(),
             batch: Vec::new(),
             input: Vec::new(),
@@ -412,6 +439,15 @@ impl LearnedExpansion {
             drive: Job::default(),
             drive_propagator: None,
         })
+    }
+
+    /// Planner steps a rollout gives back when it meets an obstacle: the robot's stopping time
+    /// ([`tread_plan::kit::stopping_steps`]) for a system checked as it goes (a simulator), 0 for
+    /// the analytic drives (their edges are checked whole by the planner, never cut). A rollout
+    /// cut at its last valid decision step ends at speed toward the obstacle, a state from which
+    /// every control collides; one stopping time earlier its end can still brake or turn.
+    pub fn backoff_steps(&self) -> u32 {
+        self.backoff_steps
     }
 
     /// Inference calls that failed (their plans fell back to random controls).
@@ -494,6 +530,7 @@ impl Expansion for LearnedExpansion {
             job.active = false;
             job.deciding = false;
             job.in_goal = false;
+            job.hit = false;
             job.steps = 0;
             let learned = match c {
                 Controller::Rlc => self.rlc.as_ref(),
@@ -589,8 +626,9 @@ impl Expansion for LearnedExpansion {
         job.steps = 0;
         job.active = true;
         job.in_goal = false;
+        job.hit = false;
         job.ok = true;
-        let r = learned.rollout_params(Controller::Rlc, max_steps);
+        let r = learned.rollout_params(Controller::Rlc, max_steps, 0);
         let propagator = self.drive_propagator.get_or_insert_with(|| self.system.propagator());
         {
             let mut session = learned.sessions[0].lock().unwrap_or_else(PoisonError::into_inner);
@@ -623,7 +661,7 @@ impl LearnedExpansion {
                 self.failures += 1;
                 continue;
             }
-            let r = learned.rollout_params(which, self.max_steps);
+            let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
             let (map, sessions, problem) = (&learned.map, &learned.sessions, ctx.problem);
             ctx.workers.for_each_on(&mut self.jobs, |thread, propagator, job| {
                 if job.active && job.controller == which {
@@ -654,7 +692,7 @@ impl LearnedExpansion {
             };
             let Some(learned) = learned else { continue };
             let m = learned.policy.card().onnx.output_dim;
-            let r = learned.rollout_params(which, self.max_steps);
+            let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
             // one inference per decision step for the whole Blossom; at most max_steps of them
             for _ in 0..=self.max_steps {
                 self.batch.clear();

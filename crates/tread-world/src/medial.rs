@@ -122,6 +122,17 @@ const OFFSET_UNITS: f32 = 127.0 / MEDIAL_OFFSET_MAX;
 const NONE: u32 = u32::MAX;
 
 impl MedialAxisField {
+    /// Bytes its per-cell arrays hold (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.ma.capacity()
+            + self.h.capacity() * 8
+            + self.local.capacity() * 12
+            + self.narrow.capacity()
+            + self.axis.capacity() * 4
+            + self.offset.capacity() * 2
+            + self.tight.capacity() * 4
+    }
+
     /// Builds the field for `goal` on `grid`.
     ///
     /// # Errors

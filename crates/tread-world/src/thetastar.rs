@@ -35,6 +35,11 @@ pub const MAX_LINE_CELLS: f64 = 32.0;
 const OCTILE_RATIO: f64 = 1.082_392_200_292_394;
 
 impl CostField {
+    /// Bytes its per-cell arrays hold (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.rate.capacity() * 8 + self.h.capacity() * 8 + self.next.capacity() * 4
+    }
+
     /// Cost of the straight segment between two points: Σ over the cells it crosses of length ×
     /// rate; ∞ if it crosses an impassable cell or leaves the grid.
     pub fn segment_cost(&self, a: (f64, f64), b: (f64, f64)) -> f64 {

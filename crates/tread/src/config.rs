@@ -904,7 +904,8 @@ impl ExpansionSpec {
     }
 }
 
-/// When a run stops: whichever limit comes first. The default is [`DEFAULT_TIME_SECS`].
+/// When a run stops: whichever limit comes first. The default is [`DEFAULT_TIME_SECS`], and
+/// always a memory budget ([`Budget::memory_mib`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Budget {
@@ -917,6 +918,32 @@ pub struct Budget {
     /// Stop at the first solution.
     #[serde(default)]
     pub first_solution: bool,
+    /// Memory budget (MiB) of what the planner holds (its tree, per-node data, stores,
+    /// neighbour index and recorder's buffers, by its own count): at it the run stops with its
+    /// best solution (stop reason `memory`). `None`: [`default_memory_mib`], half the machine's
+    /// memory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_memory_mib: Option<f64>,
+}
+
+/// Longest memory budget (MiB): 1 TiB.
+pub const MAX_MEMORY_MIB: f64 = 1_048_576.0;
+
+/// The memory budget of a run that sets none (MiB): half the machine's physical memory (Linux's
+/// `MemTotal`), or 4 096 MiB where it cannot be read. Half, so that a run stops with its best
+/// solution before the kernel's out-of-memory killer ends it (and loses it), with the other half
+/// left to the rest of the machine; [`crate::experiment`]'s sweeps divide it between the runs
+/// they start side by side.
+pub fn default_memory_mib() -> f64 {
+    machine_memory_mib().map_or(4096.0, |m| (m / 2.0).floor())
+}
+
+/// The machine's physical memory (MiB), from `/proc/meminfo`; `None` where it cannot be read.
+pub fn machine_memory_mib() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0).filter(|m| m.is_finite() && *m > 0.0)
 }
 
 /// Longest wall-time budget (s): a week.
@@ -924,19 +951,19 @@ pub const MAX_TIME_SECS: f64 = 7.0 * 24.0 * 3600.0;
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget { iterations: None, time_secs: Some(DEFAULT_TIME_SECS), first_solution: false }
+        Budget { iterations: None, time_secs: Some(DEFAULT_TIME_SECS), first_solution: false, max_memory_mib: None }
     }
 }
 
 impl Budget {
     /// Stop after `n` iterations.
     pub fn iterations(n: u64) -> Self {
-        Budget { iterations: Some(n), time_secs: None, first_solution: false }
+        Budget { iterations: Some(n), time_secs: None, first_solution: false, max_memory_mib: None }
     }
 
     /// Stop after `secs` seconds.
     pub fn time_secs(secs: f64) -> Self {
-        Budget { iterations: None, time_secs: Some(secs), first_solution: false }
+        Budget { iterations: None, time_secs: Some(secs), first_solution: false, max_memory_mib: None }
     }
 
     /// The limits a user gave (flags, keyword arguments), with tread's [`DEFAULT_TIME_SECS`]
@@ -944,8 +971,19 @@ impl Budget {
     pub fn given(iterations: Option<u64>, time_secs: Option<f64>, first_solution: bool) -> Self {
         match (iterations, time_secs) {
             (None, None) => Budget { first_solution, ..Budget::default() },
-            _ => Budget { iterations, time_secs, first_solution },
+            _ => Budget { iterations, time_secs, first_solution, max_memory_mib: None },
         }
+    }
+
+    /// The same budget with a memory budget of `mib` (`None`: the default).
+    pub fn with_memory_mib(mut self, mib: Option<f64>) -> Self {
+        self.max_memory_mib = mib;
+        self
+    }
+
+    /// The memory budget in MiB: the one given, else [`default_memory_mib`].
+    pub fn memory_mib(&self) -> f64 {
+        self.max_memory_mib.unwrap_or_else(default_memory_mib)
     }
 
     fn validate(&self) -> Result<(), Error> {
@@ -966,6 +1004,17 @@ impl Budget {
                 "is 0; an iteration budget is at least 1 (0 would plan nothing)",
             ));
         }
+        if let Some(m) = self.max_memory_mib {
+            if !(m.is_finite() && m > 0.0 && m <= MAX_MEMORY_MIB) {
+                return Err(Error::config(
+                    "budget.max_memory_mib",
+                    format!(
+                        "is {}; a memory budget is a finite number of MiB in (0, {MAX_MEMORY_MIB}] (0 would plan nothing)",
+                        num(m)
+                    ),
+                ));
+            }
+        }
         if self.iterations.is_none() && self.time_secs.is_none() && !self.first_solution {
             return Err(Error::config(
                 "budget",
@@ -982,6 +1031,7 @@ impl Budget {
             max_time: self.time_secs.map(std::time::Duration::from_secs_f64),
             first_solution: self.first_solution,
             cancel: None,
+            max_memory_bytes: Some((self.memory_mib() * 1_048_576.0) as usize),
         }
     }
 }

@@ -20,13 +20,14 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 13] = [
+pub const BUILTIN: [(&str, &str); 14] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
     ("ablations_second_order", include_str!("../experiments/ablations_second_order.toml")),
     ("segway_scenes", include_str!("../experiments/segway_scenes.toml")),
     ("segway_city", include_str!("../experiments/segway_city.toml")),
+    ("segway_city_defaults", include_str!("../experiments/segway_city_defaults.toml")),
     ("dynobench_unicycles", include_str!("../experiments/dynobench_unicycles.toml")),
     ("optimiser_cities", include_str!("../experiments/optimiser_cities.toml")),
     ("optimiser_cities_second_order", include_str!("../experiments/optimiser_cities_second_order.toml")),
@@ -131,6 +132,11 @@ pub struct Experiment {
     pub iterations: Option<u64>,
     /// Time budget per run (s).
     pub time_secs: Option<f64>,
+    /// Memory budget per run (MiB; [`Budget::max_memory_mib`]). Default: the machine's share
+    /// ([`crate::config::default_memory_mib`]) divided by the runs a sweep starts side by side.
+    /// A sweep whose runs side by side would be given more than that share together is refused.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_memory_mib: Option<f64>,
     /// Metres per cell.
     #[serde(default = "one")]
     pub resolution: f64,
@@ -425,7 +431,12 @@ impl Experiment {
                 ..ExpansionSpec::default()
             },
             heuristic: crate::config::Heuristic::Field,
-            budget: Budget { iterations: self.iterations, time_secs: self.time_secs, first_solution: false },
+            budget: Budget {
+                iterations: self.iterations,
+                time_secs: self.time_secs,
+                first_solution: false,
+                max_memory_mib: self.max_memory_mib,
+            },
             seed: run.seed,
             safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
             goal_tolerance: self.goal_tolerance,
@@ -508,6 +519,32 @@ pub fn read_records(dir: &Path) -> Result<Vec<RunRecord>, Error> {
         }
     }
     Ok(out)
+}
+
+/// The memory budget (MiB) of each of `jobs` runs side by side: the experiment's own, or the
+/// machine's share ([`crate::config::default_memory_mib`]) divided between them.
+///
+/// # Errors
+/// [`Error::Config`] when the experiment's budget, times the runs side by side, exceeds the
+/// machine's share (the runs together could push the machine into its out-of-memory killer),
+/// with the figures.
+pub fn run_memory_mib(exp: &Experiment, jobs: usize) -> Result<f64, Error> {
+    let share = crate::config::default_memory_mib();
+    let jobs = jobs.max(1);
+    match exp.max_memory_mib {
+        None => Ok((share / jobs as f64).floor().max(1.0)),
+        Some(m) if m * jobs as f64 <= share => Ok(m),
+        Some(m) => Err(Error::config(
+            "experiment.max_memory_mib",
+            format!(
+                "{}: {} MiB per run for {jobs} runs side by side is {} MiB, more than the {} MiB a sweep may use (half the machine's memory); give fewer jobs (--jobs) or a smaller max_memory_mib",
+                exp.name,
+                crate::config::num(m),
+                crate::config::num(m * jobs as f64),
+                crate::config::num(share)
+            ),
+        )),
+    }
 }
 
 /// How to run a sweep.
@@ -655,6 +692,7 @@ pub fn run_sweep(
     let (total, already_done) = (mine.len(), mine.len() - todo.len());
     tracing::info!("{}: {} runs, {} to do, into {}", exp.name, total, todo.len(), path.display());
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let memory_mib = run_memory_mib(exp, jobs.min(todo.len().max(1)))?;
     let writer = Mutex::new(file);
     // a set-up holds its goal, so a variant planning to the disc has its own
     type Cache = Mutex<HashMap<(usize, usize, bool), Arc<Setup>>>;
@@ -667,6 +705,7 @@ pub fn run_sweep(
     let one = |key: &RunKey| -> Result<RunRecord, Error> {
         let mut cfg = exp.run_config(key)?;
         cfg.threads = Some(opts.threads_per_run.unwrap_or(1));
+        cfg.budget.max_memory_mib = Some(memory_mib);
         let ck = (key.map, key.problem, cfg.disc_goal);
         let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&ck).cloned();
         let setup = match cached {

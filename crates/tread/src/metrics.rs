@@ -32,6 +32,16 @@ pub struct RunRecord {
     /// solution (one they refuse is recorded unsolved).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynobench_feasible: Option<bool>,
+    /// Why the run stopped (records written before it was kept have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop: Option<tread_plan::StopReason>,
+    /// The most its planner held, by its own count (bytes; 0 in records written before).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub peak_held_bytes: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl RunRecord {
@@ -54,6 +64,8 @@ impl RunRecord {
                 .collect(),
             cost: out.outcome.solution.as_ref().map(|s| s.cost),
             dynobench_feasible: None,
+            stop: Some(out.outcome.stop),
+            peak_held_bytes: out.outcome.peak_held_bytes,
         }
     }
 

@@ -41,6 +41,14 @@ pub const MAX_LOOKAHEAD_M: f64 = 1000.0;
 pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 
 impl Field {
+    /// Bytes its per-cell arrays hold.
+    pub fn heap_bytes(&self) -> usize {
+        match self {
+            Field::MedialAxis(f) => f.heap_bytes(),
+            Field::CostMap(f) => f.heap_bytes(),
+        }
+    }
+
     /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
     pub fn frame(&self) -> &tread_world::GridFrame {
         match self {
@@ -580,6 +588,20 @@ impl Setup {
         let mut problem = self.problem_for(&config.expansion)?;
         if let Some(params) = config.optimise.params() {
             problem.to_mut().optimise = Some(params);
+        }
+        // a memory budget below what the set-up already holds for the run (the local-goal
+        // field, the largest part of it) cannot be meant
+        let field_bytes = self.field.get().and_then(|f| f.as_ref().ok()).map_or(0, Field::heap_bytes);
+        let budget_mib = config.budget.memory_mib();
+        if budget_mib * 1_048_576.0 < field_bytes as f64 {
+            return Err(Error::config(
+                "budget.max_memory_mib",
+                format!(
+                    "is {} MiB, less than the {:.1} MiB the local-goal field of this world already holds (the planner's tree comes on top of it); give at least that",
+                    crate::config::num(budget_mib),
+                    field_bytes as f64 / 1_048_576.0
+                ),
+            ));
         }
         let mut planner = self.planner_on(&config.planner, &config.expansion, config.threads)?;
         let mut stop = config.budget.stop_condition();

@@ -248,6 +248,14 @@ class Result:
     @property
     def propagations(self) -> int: ...
     @property
+    def stop(self) -> str:
+        """Why the run stopped: ``iterations``, ``time``, ``first_solution``, ``cancelled``,
+        ``memory`` (its ``max_memory_mib``), ``stalled``, ``no_limit`` or ``finished``."""
+    @property
+    def peak_held_bytes(self) -> int:
+        """The most the planner held at once by its own count (its tree, node data, stores,
+        neighbour index; bytes): what ``max_memory_mib`` is compared with."""
+    @property
     def plan_secs(self) -> float: ...
     @property
     def iterations_per_sec(self) -> float: ...
@@ -336,6 +344,7 @@ def plan(
     time: float | None = None,
     iterations: int | None = None,
     first_solution: bool | None = None,
+    max_memory_mib: float | None = None,
     seed: int | None = None,
     rlc_policy: _Path | None = None,
     slc_policy: _Path | None = None,
@@ -376,6 +385,9 @@ def plan(
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
     no edge after which a node gives up its dominance-informed region (default 8; 0: never).
+    ``max_memory_mib``: the memory budget of what the planner holds, by its own count (default:
+    half the machine's memory); at it the run stops with its best solution and
+    ``Result.stop == "memory"``.
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

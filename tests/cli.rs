@@ -841,8 +841,10 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     assert!(err.contains("note: Blossom 2: measured best with robot segway_rmp440le"), "{err}");
     let (v, _) = run(&["--robot", "segway", "--rlc-policy", card_arg, "--blossom", "3"]);
     assert_eq!(v["blossom"].as_u64(), Some(3), "{v}");
-    let (v, _) = run(&["--robot", "segway"]);
-    assert_eq!(v["blossom"].as_u64(), Some(5), "{v}");
+    // the shipped Segway card carries the Blossom its city sweep measured best
+    let (v, err) = run(&["--robot", "segway"]);
+    assert_eq!(v["blossom"].as_u64(), Some(1), "{v}");
+    assert!(err.contains("note: Blossom 1: measured best with robot segway_rmp440le"), "{err}");
     // a card's Blossom out of range is refused, naming the card
     card["planner"]["blossom"] = serde_json::json!(0);
     std::fs::write(&card_path, card.to_string()).unwrap();

@@ -222,7 +222,7 @@ impl Validity for WallAt {
 }
 
 #[test]
-fn a_simulators_rollout_stops_before_the_wall_and_an_analytic_one_is_left_to_the_planner() {
+fn a_simulators_rollout_stops_its_stopping_time_before_the_wall_and_an_analytic_one_is_left_to_the_planner() {
     for name in ["segway", "first-order"] {
         let (robot, mut problem, mut exp) = setup(name, ExpansionConfig::RLC, [3.0, 0.0]);
         problem.validity = Arc::new(WallAt(1.0));
@@ -233,7 +233,26 @@ fn a_simulators_rollout_stops_before_the_wall_and_an_analytic_one_is_left_to_the
         if name == "segway" {
             assert!(p.checked);
             assert!(problem.validity.first_invalid(&*robot.system, &p.traj).is_none(), "the edge is the valid part");
-            assert!(end.x > 0.5 && end.x <= 1.0, "the rollout drove up to the wall ({} m)", end.x);
+            assert!(end.x <= 1.0, "the edge ends before the wall ({} m)", end.x);
+            // the same rollout without the wall goes on through x = 1; the cut edge is its start,
+            // ending the robot's stopping time before the last decision step short of the wall
+            let back = exp.backoff_steps() as usize;
+            assert_eq!(back, tread_plan::kit::stopping_steps(&*robot.system, robot.hold_steps.1) as usize);
+            assert!(back > 0, "the Segway takes time to stop");
+            problem.validity = Arc::new(WallAt(100.0));
+            let free = proposals(&mut exp, &problem, 1, 2, &Workers::inline(&*robot.system)).remove(0);
+            let crossing = free.traj.states().position(|s| robot.system.pose(s).x > 1.0).expect("it crosses x = 1");
+            let kept = p.traj.len() - 1;
+            assert_eq!(
+                p.traj.as_flat(),
+                &free.traj.as_flat()[..p.traj.as_flat().len()],
+                "the edge is the free rollout's start"
+            );
+            let decision = 2;
+            assert!(
+                kept + back < crossing && kept + back + decision + 1 >= crossing,
+                "kept {kept} steps, backed off {back}, the wall crossed at step {crossing}"
+            );
         } else {
             assert!(!p.checked);
             assert!(end.x > 1.0, "the first-order rollout goes on through the wall ({} m)", end.x);

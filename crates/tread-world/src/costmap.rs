@@ -32,6 +32,12 @@ pub struct CostMap {
 }
 
 impl CostMap {
+    /// The cheapest cost rate a trajectory can meet on the map: exp(K·min c_tv) per second (1
+    /// on a map with a cell of cost 0).
+    pub fn cheapest_rate(&self, k: f64) -> f64 {
+        (k * f64::from(self.cost.iter().copied().fold(1.0f32, f32::min))).exp()
+    }
+
     /// A cost map from its frame and one cost per cell (`frame.index` order), each clamped to
     /// \[0, 1\].
     ///

@@ -42,4 +42,26 @@ pub use problems::{
     check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
 };
 pub use problems::{Problem, ProblemSet};
-pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, MAX_LINE_CELLS};
+pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, MAX_LINE_CELLS};
+
+/// A field's cost-to-go h\* (m of path, or its cost-weighted length on a cost map) at a point.
+pub trait FieldH: Send + Sync {
+    /// h\* at (x, y).
+    fn h(&self, x: f64, y: f64) -> f64;
+}
+
+/// A field's h\* as a planner's cost-to-go in seconds: h\* over the top speed. The one adaptor
+/// for both fields ([`MedialAxisCostToGo`], [`CostFieldCostToGo`]).
+#[derive(Debug, Clone)]
+pub struct FieldCostToGo<F> {
+    /// The field.
+    pub field: std::sync::Arc<F>,
+    /// Top speed (m/s).
+    pub v_max_mps: f64,
+}
+
+impl<F: FieldH> tread_core::CostToGo for FieldCostToGo<F> {
+    fn cost_to_go(&self, pose: &tread_core::Pose2) -> f64 {
+        self.field.h(pose.x, pose.y) / self.v_max_mps
+    }
+}

@@ -796,17 +796,11 @@ fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64
 const MEDIAL_OFFSET_MAX: f32 = 0.49;
 
 /// h\* of a [`MedialAxisField`] as a time: metres over the robot's top speed.
-#[derive(Debug, Clone)]
-pub struct MedialAxisCostToGo {
-    /// The field.
-    pub field: std::sync::Arc<MedialAxisField>,
-    /// Top speed (m/s).
-    pub v_max_mps: f64,
-}
+pub type MedialAxisCostToGo = crate::FieldCostToGo<MedialAxisField>;
 
-impl tread_core::CostToGo for MedialAxisCostToGo {
-    fn cost_to_go(&self, pose: &tread_core::Pose2) -> f64 {
-        self.field.h(pose.x, pose.y) / self.v_max_mps
+impl crate::FieldH for MedialAxisField {
+    fn h(&self, x: f64, y: f64) -> f64 {
+        MedialAxisField::h(self, x, y)
     }
 }
 

@@ -302,23 +302,37 @@ pub fn lower_bound(
 /// |goal − start| · exp(K·min c_tv) / v_max, in the paper's units (seconds weighted by
 /// exp(K·c_tv)).
 pub fn lower_bound_on_cost_map(map: &CostMap, k: f64, start: (f64, f64), goal: (f64, f64), v_max_mps: f64) -> f64 {
-    let c_min = map.costs().iter().copied().fold(1.0f32, f32::min);
     let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
-    euclid * (k * f64::from(c_min)).exp() / v_max_mps
+    euclid * map.cheapest_rate(k) / v_max_mps
+}
+
+/// The admissible cost-to-go on a cost map: the straight-line time to the goal disc's edge at
+/// top speed, at the map's cheapest cost rate ([`CostMap::cheapest_rate`]). No trajectory
+/// costs less, so branch-and-bound may prune with it.
+#[derive(Debug, Clone, Copy)]
+pub struct CostMapBound {
+    /// The goal's centre (m).
+    pub goal: (f64, f64),
+    /// The goal disc's radius (m).
+    pub radius_m: f64,
+    /// Top speed (m/s).
+    pub v_max_mps: f64,
+    /// The cheapest cost rate, exp(K·min c_tv).
+    pub rate: f64,
+}
+
+impl tread_core::CostToGo for CostMapBound {
+    fn cost_to_go(&self, p: &tread_core::Pose2) -> f64 {
+        ((p.x - self.goal.0).hypot(p.y - self.goal.1) - self.radius_m).max(0.0) / self.v_max_mps * self.rate
+    }
 }
 
 /// h\* of a [`CostField`] as the paper's time-weighted cost: ∫ exp(K·c) ds over the top speed.
-#[derive(Debug, Clone)]
-pub struct CostFieldCostToGo {
-    /// The field.
-    pub field: std::sync::Arc<CostField>,
-    /// Top speed (m/s).
-    pub v_max_mps: f64,
-}
+pub type CostFieldCostToGo = crate::FieldCostToGo<CostField>;
 
-impl tread_core::CostToGo for CostFieldCostToGo {
-    fn cost_to_go(&self, pose: &tread_core::Pose2) -> f64 {
-        self.field.h(pose.x, pose.y) / self.v_max_mps
+impl crate::FieldH for CostField {
+    fn h(&self, x: f64, y: f64) -> f64 {
+        CostField::h(self, x, y)
     }
 }
 

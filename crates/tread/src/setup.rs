@@ -6,10 +6,10 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use tread_core::{CostToGo, InvalidReason, LocalGoals, Plan, Pose2, Trajectory};
+use tread_core::{InvalidReason, LocalGoals, Plan, Pose2, Trajectory};
 use tread_plan::{
-    Dirt, DirtParams, EuclideanCostToGo, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer,
-    Outcome, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams,
+    Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
+    RandomExpansion, Rrt, Sst, SstParams,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
@@ -142,18 +142,6 @@ pub struct Setup {
 impl std::fmt::Debug for Setup {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Setup").field("config", &self.config).field("lower_bound", &self.lower_bound).finish()
-    }
-}
-
-/// A heuristic scaled by a constant (the cheapest cost rate on cost maps).
-struct ScaledCostToGo {
-    inner: EuclideanCostToGo,
-    scale: f64,
-}
-
-impl CostToGo for ScaledCostToGo {
-    fn cost_to_go(&self, p: &Pose2) -> f64 {
-        self.inner.cost_to_go(p) * self.scale
     }
 }
 
@@ -309,15 +297,17 @@ impl Setup {
         let v_max = sys.max_speed_mps();
         let t_pre = Instant::now();
         // the cheapest cost rate: exp(K·min c_tv) on cost maps, 1 (time) elsewhere
-        let rate_min = world.costmap.as_ref().map_or(1.0, |m| {
-            (tread_world::DEFAULT_K * f64::from(m.costs().iter().copied().fold(1.0f32, f32::min))).exp()
-        });
+        let rate_min = world.costmap.as_ref().map_or(1.0, |m| m.cheapest_rate(tread_world::DEFAULT_K));
         let lower = match &world.costmap {
             Some(m) => {
                 let k = tread_world::DEFAULT_K;
                 // admissible: the Euclidean time at the cheapest rate
-                problem.bound =
-                    Arc::new(ScaledCostToGo { inner: EuclideanCostToGo { goal, v_max_mps: v_max }, scale: rate_min });
+                problem.bound = Arc::new(tread_world::CostMapBound {
+                    goal: (goal.x, goal.y),
+                    radius_m: goal.radius_m,
+                    v_max_mps: v_max,
+                    rate: rate_min,
+                });
                 problem.heuristic = problem.bound.clone();
                 lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max)
             }

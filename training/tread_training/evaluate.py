@@ -22,7 +22,7 @@ import numpy as np
 
 from .dynamics import make_dynamics
 from .envs import TaskParams, sample_goals
-from .features import robot_frame_features
+from .features import features_of_states
 from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, RobotSpec
 
 #: A controller: features (n, f) float32 -> actions (n, m) in [-1, 1].
@@ -81,15 +81,6 @@ def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarr
         times[idx[reached]] = (k + 1) * period
         active[idx[reached | ~ok]] = False
     return times
-
-
-def features_of_states(dyn, states: np.ndarray, goals: np.ndarray, scale: float) -> np.ndarray:
-    """Policy features of world-frame states and goals."""
-    pose = dyn.pose(states)
-    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-    dx, dy = goals[:, 0] - pose[:, 0], goals[:, 1] - pose[:, 1]
-    rel = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
-    return robot_frame_features(rel, dyn.velocity_features(states), scale)
 
 
 def turn_then_drive(spec: RobotSpec, task: TaskParams) -> Policy:

@@ -72,3 +72,12 @@ class RelativeGoalExtractor(BaseFeaturesExtractor):
         shrink = torch.where(norm > self.goal_scale, self.goal_scale / norm.clamp_min(1e-30), torch.ones_like(norm))
         rel = torch.stack([gx * shrink, gy * shrink], dim=1) / self.goal_scale
         return torch.cat([rel, o[:, POSE_DIM:]], dim=1)
+
+
+def features_of_states(dyn, states: np.ndarray, goals: np.ndarray, scale: float) -> np.ndarray:
+    """Policy features of world-frame states and goals."""
+    pose = dyn.pose(states)
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    dx, dy = goals[:, 0] - pose[:, 0], goals[:, 1] - pose[:, 1]
+    rel = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+    return robot_frame_features(rel, dyn.velocity_features(states), scale)

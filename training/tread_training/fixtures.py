@@ -21,7 +21,7 @@ import onnxruntime as ort
 
 from .dynamics import MujocoDrive, make_dynamics
 from .envs import TaskParams, sample_goals
-from .evaluate import features_of_states
+from .features import features_of_states
 from .robots import BUILTIN, MUJOCO, REPO_ROOT, load_robot
 
 POLICIES = REPO_ROOT / "training" / "policies"

@@ -37,7 +37,7 @@ from torch import nn
 
 from .dynamics import SecondOrderDrive, make_dynamics
 from .envs import TaskParams
-from .evaluate import features_of_states
+from .features import features_of_states
 from .robots import MUJOCO, RobotSpec
 
 

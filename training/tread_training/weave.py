@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .dynamics import make_dynamics
-from .evaluate import features_of_states
+from .features import features_of_states
 from .plan_check import card_robot
 from .robots import MUJOCO, load_robot
 

@@ -66,6 +66,26 @@ impl Candidate {
     }
 }
 
+// `Tree::add_candidate` lives here, beside `Candidate`, so that the tree does not import the kit
+impl Tree {
+    /// Adds the node a propagated candidate edge reaches from `parent` (see
+    /// [`build_candidate`]).
+    pub fn add_candidate(&mut self, parent: NodeId, c: &Candidate, system: &dyn tread_core::System) -> NodeId {
+        let end = c.traj.last().expect("a propagation records its start");
+        self.add(
+            parent,
+            end,
+            c.end_pose,
+            &c.plan,
+            c.traj.states().map(|s| system.pose(s)),
+            c.cost,
+            c.h,
+            c.h_bound,
+            c.in_goal,
+        )
+    }
+}
+
 /// Makes the edge of `proposal` out of `state` into `c`: the proposal's own propagation when its
 /// expansion made one (moved out of the proposal, not copied), else `plan` propagated now. Cuts
 /// it where it first enters the goal, and computes its cost and heuristics. Returns false when

@@ -310,30 +310,8 @@ impl Tree {
         }
     }
 
-    /// Adds the node a propagated candidate edge reaches from `parent` (see
-    /// [`crate::kit::build_candidate`]).
-    pub fn add_candidate(
-        &mut self,
-        parent: NodeId,
-        c: &crate::kit::Candidate,
-        system: &dyn tread_core::System,
-    ) -> NodeId {
-        let end = c.traj.last().expect("a propagation records its start");
-        self.add(
-            parent,
-            end,
-            c.end_pose,
-            &c.plan,
-            c.traj.states().map(|s| system.pose(s)),
-            c.cost,
-            c.h,
-            c.h_bound,
-            c.in_goal,
-        )
-    }
-
     /// Bytes the tree's arenas hold in use (their lengths, not their spare capacity): what a
-    /// planner counts toward its memory budget ([`crate::kit::Run::hold`]). Recorded poses
+    /// planner counts toward its memory budget (`kit::Run::hold`). Recorded poses
     /// count, and poses propagated on demand once they are. O(1).
     pub fn used_bytes(&self) -> usize {
         let poses = match &self.poses {

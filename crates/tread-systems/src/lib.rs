@@ -32,6 +32,7 @@
 mod diff_drive;
 mod error;
 mod features;
+mod mjcf;
 mod mujoco_system;
 mod robot;
 pub mod scene;
@@ -41,10 +42,9 @@ mod unicycle;
 pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 pub use error::RobotError;
 pub use features::VelocityFeatures;
+pub use mjcf::MAX_SUBSTEPS;
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
-pub use robot::{
-    load_robot, load_robot_str, Robot, RobotKind, MAX_GOAL_RADIUS_M, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M, MAX_SUBSTEPS,
-};
+pub use robot::{load_robot, load_robot_str, Robot, RobotKind, MAX_GOAL_RADIUS_M, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M};
 pub use scene::{load_scene, load_scene_str, Scene};
 pub use solids::Solids;
 pub use unicycle::{Unicycle1, Unicycle2};

@@ -6,7 +6,7 @@ use tread_core::{Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propaga
 use tread_mujoco::{Data, JointKind, Model, MujocoError, StateLayout};
 
 use crate::error::RobotError;
-use crate::robot::{base_body, control_bounds, footprint, scalar_or};
+use crate::mjcf::{base_body, control_bounds, footprint, scalar_or, MAX_SUBSTEPS};
 
 /// Where the base pose lives in qpos.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,13 +59,10 @@ impl MujocoSystem {
         let pose_map = pose_map(&model, base)?;
         let footprint = footprint(&model)?;
         let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
-        if !(1.0..=f64::from(crate::robot::MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
+        if !(1.0..=f64::from(MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
             return Err(RobotError::model(
                 model.origin(),
-                format!(
-                    "tread:substeps is {substeps}; it must be a whole number in 1..={}",
-                    crate::robot::MAX_SUBSTEPS
-                ),
+                format!("tread:substeps is {substeps}; it must be a whole number in 1..={}", MAX_SUBSTEPS),
             ));
         }
         let max_ctrl = controls.lo().iter().chain(controls.hi()).fold(0.0f64, |m, v| m.max(v.abs()));

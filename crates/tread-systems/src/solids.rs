@@ -45,7 +45,7 @@ impl Solids {
     pub fn new(model: Arc<Model>) -> Result<Self, RobotError> {
         let keep = |g: &usize| solid(&model, *g).is_some();
         let robot = (0..model.ngeom())
-            .filter(|&g| model.geom_body(g) != 0 && crate::robot::meets_obstacles(&model, g))
+            .filter(|&g| model.geom_body(g) != 0 && crate::mjcf::meets_obstacles(&model, g))
             .filter(keep)
             .collect();
         let world = (0..model.ngeom()).filter(|&g| model.geom_body(g) == 0).filter(keep).collect();

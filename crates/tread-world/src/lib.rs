@@ -17,6 +17,7 @@
 
 pub mod citygen;
 mod collision;
+mod cost_to_go;
 mod costmap;
 pub mod dynobench;
 mod edt;
@@ -31,6 +32,7 @@ mod problems;
 mod thetastar;
 
 pub use collision::{CollisionChecker, DEFAULT_TOLERANCE_M, MAX_CLEARANCE_SETTING_M};
+pub use cost_to_go::{FieldCostToGo, FieldH};
 pub use costmap::{CostMap, CostMapCost, DEFAULT_K, SHIPPED_FILES, SHIPPED_HILLS, SHIPPED_MAX_COST};
 pub use edt::FeatureTransform;
 pub use error::WorldError;
@@ -43,25 +45,3 @@ pub use problems::{
 };
 pub use problems::{Problem, ProblemSet};
 pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, MAX_LINE_CELLS};
-
-/// A field's cost-to-go h\* (m of path, or its cost-weighted length on a cost map) at a point.
-pub trait FieldH: Send + Sync {
-    /// h\* at (x, y).
-    fn h(&self, x: f64, y: f64) -> f64;
-}
-
-/// A field's h\* as a planner's cost-to-go in seconds: h\* over the top speed. The one adaptor
-/// for both fields ([`MedialAxisCostToGo`], [`CostFieldCostToGo`]).
-#[derive(Debug, Clone)]
-pub struct FieldCostToGo<F> {
-    /// The field.
-    pub field: std::sync::Arc<F>,
-    /// Top speed (m/s).
-    pub v_max_mps: f64,
-}
-
-impl<F: FieldH> tread_core::CostToGo for FieldCostToGo<F> {
-    fn cost_to_go(&self, pose: &tread_core::Pose2) -> f64 {
-        self.field.h(pose.x, pose.y) / self.v_max_mps
-    }
-}

@@ -796,9 +796,9 @@ fn medial_axis(f: &GridFrame, ft: &FeatureTransform, usable: &[bool], split: f64
 const MEDIAL_OFFSET_MAX: f32 = 0.49;
 
 /// h\* of a [`MedialAxisField`] as a time: metres over the robot's top speed.
-pub type MedialAxisCostToGo = crate::FieldCostToGo<MedialAxisField>;
+pub type MedialAxisCostToGo = crate::cost_to_go::FieldCostToGo<MedialAxisField>;
 
-impl crate::FieldH for MedialAxisField {
+impl crate::cost_to_go::FieldH for MedialAxisField {
     fn h(&self, x: f64, y: f64) -> f64 {
         MedialAxisField::h(self, x, y)
     }

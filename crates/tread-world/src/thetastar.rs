@@ -328,9 +328,9 @@ impl tread_core::CostToGo for CostMapBound {
 }
 
 /// h\* of a [`CostField`] as the paper's time-weighted cost: ∫ exp(K·c) ds over the top speed.
-pub type CostFieldCostToGo = crate::FieldCostToGo<CostField>;
+pub type CostFieldCostToGo = crate::cost_to_go::FieldCostToGo<CostField>;
 
-impl crate::FieldH for CostField {
+impl crate::cost_to_go::FieldH for CostField {
     fn h(&self, x: f64, y: f64) -> f64 {
         CostField::h(self, x, y)
     }

@@ -50,6 +50,7 @@ pub mod config;
 pub mod dynobench;
 mod error;
 pub mod experiment;
+mod field;
 mod load;
 pub mod metrics;
 mod setup;
@@ -62,8 +63,9 @@ pub use config::{
     RunConfig, WorldSpec,
 };
 pub use error::Error;
+pub use field::{Field, MAX_LOOKAHEAD_M};
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
-pub use setup::{policy_model, run, CheckedSolution, Field, RunOutput, Setup, LARGE_FIELD_CELLS, MAX_LOOKAHEAD_M};
+pub use setup::{policy_model, run, CheckedSolution, RunOutput, Setup, LARGE_FIELD_CELLS};
 pub use solution::{propagate, write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
 pub use views::SceneViews;
 

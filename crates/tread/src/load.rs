@@ -14,7 +14,7 @@ use tread_world::{
 };
 
 use crate::config::{WorldSpec, MAX_GRID_CELLS, MAX_GRID_SIDE};
-use crate::setup::Field;
+use crate::field::Field;
 use crate::Error;
 
 /// Loads a robot: a built-in name (`first-order`, `second-order`, `segway`) or an MJCF file.

@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use tread_core::{InvalidReason, LocalGoals, Plan, Pose2, Trajectory};
+use tread_core::{InvalidReason, Plan, Pose2, Trajectory};
 use tread_plan::{
     Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
     RandomExpansion, Rrt, Sst, SstParams,
@@ -14,115 +14,19 @@ use tread_plan::{
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
 use tread_world::{
-    check_goal_region, check_pose, lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo,
-    MedialAxisCostToGo, MedialAxisField, ProblemSet,
+    check_goal_region, check_pose, lower_bound, lower_bound_on_cost_map, CostFieldCostToGo, MedialAxisCostToGo,
+    MedialAxisField, ProblemSet,
 };
 
 use crate::config::{ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
+use crate::field::Field;
 use crate::load::World;
-use crate::solution::SolutionFile;
 use crate::Error;
-
-/// The local-goal field of a world: the medial-axis field among obstacles, Theta\* on cost maps.
-#[derive(Clone)]
-pub enum Field {
-    /// Among obstacles.
-    MedialAxis(Arc<MedialAxisField>),
-    /// On a cost map.
-    CostMap(Arc<CostField>),
-}
-
-/// Longest lookahead [`Field::pursuit_goal`] takes (m).
-pub const MAX_LOOKAHEAD_M: f64 = 1000.0;
 
 /// Maps of at least this many cells (1024 x 1024) log the computation of their local-goal
 /// field, which takes a second or more there (0.9 s for the medial-axis field of a 1024² street
 /// map in release; see [`Setup::field`]).
 pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
-
-impl Field {
-    /// Bytes its per-cell arrays hold.
-    pub fn heap_bytes(&self) -> usize {
-        match self {
-            Field::MedialAxis(f) => f.heap_bytes(),
-            Field::CostMap(f) => f.heap_bytes(),
-        }
-    }
-
-    /// The grid's frame (cell `i` is `frame().coords(i)`; y up).
-    pub fn frame(&self) -> &tread_world::GridFrame {
-        match self {
-            Field::MedialAxis(f) => f.frame(),
-            Field::CostMap(f) => f.frame(),
-        }
-    }
-
-    /// The goal it leads to.
-    pub fn goal(&self) -> (f64, f64) {
-        match self {
-            Field::MedialAxis(f) => f.goal(),
-            Field::CostMap(f) => f.goal(),
-        }
-    }
-
-    /// h\* of cell `i`: the distance to the goal (m) along the field among obstacles, the
-    /// cost-weighted distance (m, times exp(K·c_tv)) on cost maps; ∞ where unreachable.
-    pub fn h_cell(&self, i: usize) -> f64 {
-        match self {
-            Field::MedialAxis(f) => f.h_cell(i),
-            Field::CostMap(f) => f.h_cell(i),
-        }
-    }
-
-    /// φ at a point: the informed local goal (x, y in m), `None` where the goal is unreachable.
-    pub fn local_goal(&self, x: f64, y: f64) -> Option<(f64, f64)> {
-        match self {
-            Field::MedialAxis(f) => f.local_goal(x, y).map(|g| (g.x, g.y)),
-            Field::CostMap(f) => f.local_goal(x, y),
-        }
-    }
-
-    /// The goal RLC's pursuit steers to from a point, `lookahead_m` ahead (the card's longest
-    /// training goal distance): φ followed that far, on the medial axis in a narrow street
-    /// ([`tread_core::LocalGoals::pursuit_goal`]); `None` where the goal is unreachable.
-    ///
-    /// # Errors
-    /// [`Error::Config`] when the point is not finite, or `lookahead_m` is not in
-    /// (0, [`MAX_LOOKAHEAD_M`]].
-    pub fn pursuit_goal(&self, x: f64, y: f64, lookahead_m: f64) -> Result<Option<(f64, f64)>, Error> {
-        if !(x.is_finite() && y.is_finite()) {
-            return Err(Error::config("point", format!("is {x} {y}; every number must be finite")));
-        }
-        if !(lookahead_m.is_finite() && lookahead_m > 0.0 && lookahead_m <= MAX_LOOKAHEAD_M) {
-            return Err(Error::config(
-                "lookahead_m",
-                format!("is {lookahead_m}; it must be in (0, {MAX_LOOKAHEAD_M}] m"),
-            ));
-        }
-        let pose = Pose2::new(x, y, 0.0);
-        let g = match self {
-            Field::MedialAxis(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
-            Field::CostMap(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
-        };
-        Ok(g.map(|g| (g[0], g[1])))
-    }
-
-    /// Whether cell `i` is on the medial axis (never on cost maps).
-    pub fn is_medial(&self, i: usize) -> bool {
-        match self {
-            Field::MedialAxis(f) => f.is_medial(i),
-            Field::CostMap(_) => false,
-        }
-    }
-
-    /// As the planner's local goals φ.
-    pub fn local_goals(&self) -> Arc<dyn LocalGoals> {
-        match self {
-            Field::MedialAxis(f) => f.clone(),
-            Field::CostMap(f) => f.clone(),
-        }
-    }
-}
 
 /// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
 /// cost, heuristic, admissible bound and local goals, the lower bound, and (on demand) the
@@ -793,14 +697,6 @@ pub struct RunOutput {
     pub solution: Option<CheckedSolution>,
     /// The problem's lower bound.
     pub lower_bound: f64,
-}
-
-impl RunOutput {
-    /// The solution as data: what `tread plan --out` writes and `tread propagate --plan-file`
-    /// replays. `None` when the run found none.
-    pub fn solution_file(&self, setup: &Setup) -> Option<SolutionFile> {
-        self.solution.as_ref().map(|s| SolutionFile::new(setup, self, s))
-    }
 }
 
 /// Sets up and runs `config` in one call: `tread::run(config)?.solution`.

@@ -328,3 +328,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         Error::io(path, e)
     })
 }
+
+impl RunOutput {
+    /// The solution as data: what `tread plan --out` writes and `tread propagate --plan-file`
+    /// replays. `None` when the run found none.
+    pub fn solution_file(&self, setup: &Setup) -> Option<SolutionFile> {
+        self.solution.as_ref().map(|s| SolutionFile::new(setup, self, s))
+    }
+}

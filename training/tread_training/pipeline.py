@@ -17,14 +17,14 @@ from .evaluate import evaluate, random_policy
 from .export import check_onnx_matches, export_onnx, write_card
 from .features import POSE_DIM
 from .policies import actor_of, as_policy
-from .robots import load_robot
+from .robots import RobotSpec, load_robot
 from .slc import SlcConfig, train_slc
 from .train import CONFIGS, train_rl
 
 log = logging.getLogger("tread_training")
 
 
-def default_out(robot: str | Path) -> Path:
+def default_out(robot: str | Path | RobotSpec) -> Path:
     """`training/policies/<model name>`."""
     from .robots import REPO_ROOT
 
@@ -43,28 +43,30 @@ def train_and_export(
 ) -> Path:
     """Train `algo` on `robot`, evaluate it with the paper's protocol, write ONNX + card. An SLC
     is `slc_model` (`index`, the default, written as `slc.*`; `mse`, the paper's, as `slc_mse.*`)."""
-    out = out or default_out(robot)
+    # the robot's file is read once, here, and passed on to every stage
     spec = load_robot(robot)
+    out = out or default_out(spec)
     if algo == "slc":
         stem = slc_stem(slc_model)
-        return _train_export_slc(robot, config, seed, runs / spec.name / stem, out, trials, argv, slc_model, stem)
+        return _train_export_slc(spec, config, seed, runs / spec.name / stem, out, trials, argv, slc_model, stem)
     run = runs / spec.name / algo
     log.info("training %s on %s (%s configuration, %d steps)", algo, spec.name, config, CONFIGS[config].steps)
-    train_rl(robot, algo, config, seed, run)
+    train_rl(spec, algo, config, seed, run)
     meta = json.loads((run / "run.json").read_text())
     meta["command"] = command_line(argv)
     (run / "run.json").write_text(json.dumps(meta, indent=2))
-    return export_run(run, out, trials)
+    return export_run(run, out, trials, spec)
 
 
-def export_run(run: Path, out: Path, trials: int) -> Path:
-    """ONNX + card from a finished SB3 run folder (`model.zip`, `run.json`)."""
+def export_run(run: Path, out: Path, trials: int, spec: RobotSpec | None = None) -> Path:
+    """ONNX + card from a finished SB3 run folder (`model.zip`, `run.json`); `spec`, the run's
+    robot when the caller has read it already (else it is read from the run's record)."""
     from stable_baselines3 import DQN, SAC, TD3
 
     torch.set_num_threads(1)
     meta = json.loads((run / "run.json").read_text())
     algo = meta["algorithm"]
-    spec = load_robot(meta["robot"])
+    spec = spec if spec is not None else load_robot(meta["robot"])
     task = TaskParams(**{**meta["task"], "goal_distance_m": tuple(meta["task"]["goal_distance_m"])})
     env = GoalReachEnv(spec, task, discrete=(algo == "dqn"))
     model = {"sac": SAC, "td3": TD3, "dqn": DQN}[algo].load(run / "model.zip", env=env, device="cpu")

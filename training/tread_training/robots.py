@@ -127,8 +127,11 @@ def load_model(path: Path | str) -> mujoco.MjModel:
         raise RobotError(f"{path}: MuJoCo does not load it: {e}") from e
 
 
-def load_robot(path: Path | str) -> RobotSpec:
-    """Read a robot from its MJCF file (a built-in name such as `first-order` also works)."""
+def load_robot(path: Path | str | RobotSpec) -> RobotSpec:
+    """Read a robot from its MJCF file (a built-in name such as `first-order` also works). A
+    robot already read is returned as it is, so the pipeline's stages read the file once."""
+    if isinstance(path, RobotSpec):
+        return path
     if str(path) in BUILTIN:
         path = BUILTIN[str(path)]
     path = Path(path).resolve()

@@ -128,7 +128,7 @@ class CurveCallback(BaseCallback):
         return True
 
 
-def train_rl(robot: str | Path, algo: str, config: str, seed: int, out: Path) -> Path:
+def train_rl(robot: str | Path | RobotSpec, algo: str, config: str, seed: int, out: Path) -> Path:
     """Train one controller; writes `model.zip`, `curve.csv` and `run.json` into `out`."""
     torch.set_num_threads(1)
     cfg = CONFIGS[config]

@@ -316,18 +316,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         out!("{}", toml::to_string(&cfg).context("the configuration as TOML")?);
         return Ok(());
     }
-    if let Some(out) = &args.out {
-        let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
-        if ext == "yaml" && args.problem.is_none() {
-            bail!("--out {}: dynobench's .yaml solution format is for --problem runs", out.display());
-        }
-        if ext != "json" && ext != "csv" && ext != "yaml" {
-            bail!(
-                "--out {}: the solution is written as .json, .csv or (with --problem) dynobench's .yaml",
-                out.display()
-            );
-        }
-    }
+    check_out_path(&args)?;
     let setup = Setup::new(cfg)?;
     for note in setup.notes() {
         eprintln!("note: {note}");
@@ -338,8 +327,6 @@ pub(crate) fn run(args: Args) -> Result<()> {
     }
     let robot = setup.robot().clone();
     let sys = robot.system.clone();
-    let fp = sys.footprint().clone();
-    let goal = setup.problem().goal;
     let medial = setup.medial_axis();
     // created before planning, so that a path that cannot be written fails at once; the run is
     // logged into it when it ends (from the events logged meanwhile), as `tread.record` does
@@ -371,48 +358,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Some(sc) if args.png_3d.is_some() => Some(SceneViews::new(&robot, sc, replay)?),
         _ => None,
     };
-    if let (Some(png), Some(v)) = (&args.png_3d, &views) {
-        // the robot every ~1 s along the solution, and at its end
-        let step = v.frames.get(1).map_or(1.0, |f| f.0 - v.frames[0].0);
-        let every = ((1.0 / step).round() as usize).max(1);
-        let mut snapshots: Vec<Vec<tread::core::Pose3>> = v.frames.iter().step_by(every).map(|f| f.1.clone()).collect();
-        if let Some(last) = v.frames.last() {
-            if (v.frames.len() - 1) % every != 0 {
-                snapshots.push(last.1.clone());
-            }
-        }
-        let view = tread_pictures::Scene3d {
-            workspace: v.workspace,
-            obstacles: &v.obstacles,
-            robot: &v.robot,
-            snapshots: &snapshots,
-            tree: Some(&out.outcome.tree),
-            solution: path_poses.as_deref(),
-            goal: Some((goal.x, goal.y, goal.radius_m)),
-        };
-        let (canvas, _) = tread_pictures::scene_3d_picture(&view, &tread_pictures::Camera::default(), args.png_size);
-        canvas.save(png).with_context(|| format!("writing {}", png.display()))?;
-    }
-    if let Some(png) = &args.png {
-        let bg = match &setup.world().costmap {
-            Some(m) => tread_pictures::Background::Costs(m),
-            None => tread_pictures::Background::Obstacles(setup.world().checker.grid(), medial.as_deref()),
-        };
-        tread_pictures::plan_picture(bg, &out.outcome.tree, path_poses.as_deref(), &fp, &goal, args.png_size)
-            .save(png)
-            .with_context(|| format!("writing {}", png.display()))?;
-    }
+    write_pictures(&args, &setup, &out, views.as_ref(), path_poses.as_deref(), medial.as_deref())?;
     let file = out.solution_file(&setup);
     let (dyno, feasibility) = DynobenchSolution::checked_run(&setup, &out)?.unzip();
     if let (Some(path), Some(f)) = (&args.out, &file) {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some("csv") => f.write_states_csv(path)?,
-            Some("yaml") => {
-                let (sol, feas) = (dyno.as_ref().expect("a dynobench run"), feasibility.as_ref().expect("checked"));
-                tread::write_atomically(path, sol.to_yaml(setup.robot(), feas)?.as_bytes())?;
-            }
-            _ => f.write_json(path)?,
-        }
+        write_solution(path, &setup, f, dyno.as_ref().zip(feasibility.as_ref()))?;
     }
     if let Some(f) = &feasibility {
         if !args.json {
@@ -446,6 +396,132 @@ pub(crate) fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// Refuses an `--out` path of a format the solution is not written in, before planning.
+fn check_out_path(args: &Args) -> Result<()> {
+    if let Some(out) = &args.out {
+        let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if ext == "yaml" && args.problem.is_none() {
+            bail!("--out {}: dynobench's .yaml solution format is for --problem runs", out.display());
+        }
+        if ext != "json" && ext != "csv" && ext != "yaml" {
+            bail!(
+                "--out {}: the solution is written as .json, .csv or (with --problem) dynobench's .yaml",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The pictures a run asked for: `--png-3d` (a scene's 3D view) and `--png` (the plan on its
+/// map or cost map).
+fn write_pictures(
+    args: &Args,
+    setup: &Setup,
+    out: &tread::RunOutput,
+    views: Option<&SceneViews>,
+    path_poses: Option<&[tread::core::Pose2]>,
+    medial: Option<&tread::world::MedialAxisField>,
+) -> Result<()> {
+    let goal = setup.problem().goal;
+    if let (Some(png), Some(v)) = (&args.png_3d, views) {
+        // the robot every ~1 s along the solution, and at its end
+        let step = v.frames.get(1).map_or(1.0, |f| f.0 - v.frames[0].0);
+        let every = ((1.0 / step).round() as usize).max(1);
+        let mut snapshots: Vec<Vec<tread::core::Pose3>> = v.frames.iter().step_by(every).map(|f| f.1.clone()).collect();
+        if let Some(last) = v.frames.last() {
+            if (v.frames.len() - 1) % every != 0 {
+                snapshots.push(last.1.clone());
+            }
+        }
+        let view = tread_pictures::Scene3d {
+            workspace: v.workspace,
+            obstacles: &v.obstacles,
+            robot: &v.robot,
+            snapshots: &snapshots,
+            tree: Some(&out.outcome.tree),
+            solution: path_poses,
+            goal: Some((goal.x, goal.y, goal.radius_m)),
+        };
+        let (canvas, _) = tread_pictures::scene_3d_picture(&view, &tread_pictures::Camera::default(), args.png_size);
+        canvas.save(png).with_context(|| format!("writing {}", png.display()))?;
+    }
+    if let Some(png) = &args.png {
+        let bg = match &setup.world().costmap {
+            Some(m) => tread_pictures::Background::Costs(m),
+            None => tread_pictures::Background::Obstacles(setup.world().checker.grid(), medial),
+        };
+        tread_pictures::plan_picture(
+            bg,
+            &out.outcome.tree,
+            path_poses,
+            setup.robot().system.footprint(),
+            &goal,
+            args.png_size,
+        )
+        .save(png)
+        .with_context(|| format!("writing {}", png.display()))?;
+    }
+    Ok(())
+}
+
+/// Writes the solution to `path`: JSON, the states as CSV, or dynobench's YAML (with its
+/// feasibility) by the extension.
+fn write_solution(
+    path: &std::path::Path,
+    setup: &Setup,
+    f: &tread::SolutionFile,
+    dynobench: Option<(&DynobenchSolution, &tread::world::dynobench::Feasibility)>,
+) -> Result<()> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("csv") => f.write_states_csv(path)?,
+        Some("yaml") => {
+            let (sol, feas) = dynobench.expect("a dynobench run (checked before planning)");
+            tread::write_atomically(path, sol.to_yaml(setup.robot(), feas)?.as_bytes())?;
+        }
+        _ => f.write_json(path)?,
+    }
+    Ok(())
+}
+
+/// The run's summary as `tread plan --json` prints it.
+fn json_summary(
+    setup: &Setup,
+    out: &tread::RunOutput,
+    file: Option<&tread::SolutionFile>,
+    feasibility: Option<&tread::world::dynobench::Feasibility>,
+) -> serde_json::Value {
+    let o = &out.outcome;
+    let first = o.first_solution();
+    let cost = out.solution.as_ref().map(|s| s.cost);
+    let lower = out.lower_bound;
+    let ips = o.iterations as f64 / o.elapsed_secs.max(1e-9);
+    let cfg = &out.config;
+    let (map, robot) = (setup.world().label(), setup.robot().system.name());
+    let expansion = cfg.expansion.name();
+    let blossom = match cfg.planner {
+        PlannerConfig::Dirt { blossom, .. } => blossom,
+        _ => None,
+    };
+    serde_json::json!({
+        "robot": robot, "map": map, "planner": cfg.planner.name(), "blossom": blossom, "expansion": expansion, "seed": cfg.seed,
+        "safety_margin_m": setup.world().checker.safety_margin_m(),
+        "collision_tolerance_m": setup.world().checker.tolerance_m(),
+        "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
+        "dynamic_lower_bound": setup.dynamic_lower_bound(),
+        "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
+        "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
+        "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
+        "stop": o.stop, "peak_held_bytes": o.peak_held_bytes, "max_memory_mib": cfg.budget.memory_mib(),
+        "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
+        "finisher_skipped": o.finishes.skipped,
+        "optimiser": o.optimiser,
+        "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
+        "trace": o.trace, "solution": file, "config": cfg,
+        "dynobench": feasibility.map(|f| serde_json::json!({"feasible": f.feasible(), "figures": f})),
+    })
+}
+
 fn report(
     args: &Args,
     setup: &Setup,
@@ -466,24 +542,7 @@ fn report(
         _ => None,
     };
     if args.json {
-        let v = serde_json::json!({
-            "robot": robot, "map": map, "planner": cfg.planner.name(), "blossom": blossom, "expansion": expansion, "seed": cfg.seed,
-            "safety_margin_m": setup.world().checker.safety_margin_m(),
-            "collision_tolerance_m": setup.world().checker.tolerance_m(),
-            "solved": cost.is_some(), "cost": cost, "lower_bound": lower, "cost_over_lower_bound": cost.map(|c| c / lower),
-            "dynamic_lower_bound": setup.dynamic_lower_bound(),
-            "cost_over_dynamic_lower_bound": cost.map(|c| c / setup.dynamic_lower_bound()),
-            "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
-            "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
-            "stop": o.stop, "peak_held_bytes": o.peak_held_bytes, "max_memory_mib": cfg.budget.memory_mib(),
-            "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
-            "finisher_skipped": o.finishes.skipped,
-            "optimiser": o.optimiser,
-            "plan_secs": o.elapsed_secs, "preprocess_secs": setup.preprocess_secs(), "iterations_per_sec": ips,
-            "trace": o.trace, "solution": file, "config": cfg,
-            "dynobench": feasibility.map(|f| serde_json::json!({"feasible": f.feasible(), "figures": f})),
-        });
-        outln!("{v}");
+        outln!("{}", json_summary(setup, out, file, feasibility));
         return;
     }
     outln!("robot        {robot} on {map}");

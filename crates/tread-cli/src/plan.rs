@@ -484,6 +484,42 @@ fn write_solution(
     Ok(())
 }
 
+/// What both the text report and the JSON summary of a run say, computed once.
+struct Figures<'a> {
+    o: &'a tread_plan::Outcome,
+    first: Option<&'a tread_plan::TraceRow>,
+    cost: Option<f64>,
+    lower: f64,
+    ips: f64,
+    cfg: &'a tread::RunConfig,
+    map: String,
+    robot: &'a str,
+    expansion: String,
+    blossom: Option<usize>,
+}
+
+impl<'a> Figures<'a> {
+    fn of(setup: &'a Setup, out: &'a RunOutput) -> Self {
+        let o = &out.outcome;
+        let cfg = &out.config;
+        Figures {
+            o,
+            first: o.first_solution(),
+            cost: out.solution.as_ref().map(|s| s.cost),
+            lower: out.lower_bound,
+            ips: o.iterations as f64 / o.elapsed_secs.max(1e-9),
+            cfg,
+            map: setup.world().label(),
+            robot: setup.robot().system.name(),
+            expansion: cfg.expansion.name(),
+            blossom: match cfg.planner {
+                PlannerConfig::Dirt { blossom, .. } => blossom,
+                _ => None,
+            },
+        }
+    }
+}
+
 /// The run's summary as `tread plan --json` prints it.
 fn json_summary(
     setup: &Setup,
@@ -491,18 +527,7 @@ fn json_summary(
     file: Option<&tread::SolutionFile>,
     feasibility: Option<&tread::world::dynobench::Feasibility>,
 ) -> serde_json::Value {
-    let o = &out.outcome;
-    let first = o.first_solution();
-    let cost = out.solution.as_ref().map(|s| s.cost);
-    let lower = out.lower_bound;
-    let ips = o.iterations as f64 / o.elapsed_secs.max(1e-9);
-    let cfg = &out.config;
-    let (map, robot) = (setup.world().label(), setup.robot().system.name());
-    let expansion = cfg.expansion.name();
-    let blossom = match cfg.planner {
-        PlannerConfig::Dirt { blossom, .. } => blossom,
-        _ => None,
-    };
+    let Figures { o, first, cost, lower, ips, cfg, map, robot, expansion, blossom } = Figures::of(setup, out);
     serde_json::json!({
         "robot": robot, "map": map, "planner": cfg.planner.name(), "blossom": blossom, "expansion": expansion, "seed": cfg.seed,
         "safety_margin_m": setup.world().checker.safety_margin_m(),
@@ -529,18 +554,7 @@ fn report(
     file: Option<&tread::SolutionFile>,
     feasibility: Option<&tread::world::dynobench::Feasibility>,
 ) {
-    let o = &out.outcome;
-    let first = o.first_solution();
-    let cost = out.solution.as_ref().map(|s| s.cost);
-    let lower = out.lower_bound;
-    let ips = o.iterations as f64 / o.elapsed_secs.max(1e-9);
-    let cfg = &out.config;
-    let (map, robot) = (setup.world().label(), setup.robot().system.name());
-    let expansion = cfg.expansion.name();
-    let blossom = match cfg.planner {
-        PlannerConfig::Dirt { blossom, .. } => blossom,
-        _ => None,
-    };
+    let Figures { o, first, cost, lower, ips, cfg, map, robot, expansion, blossom } = Figures::of(setup, out);
     if args.json {
         outln!("{}", json_summary(setup, out, file, feasibility));
         return;

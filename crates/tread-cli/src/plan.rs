@@ -379,7 +379,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         }
     }
     report(&args, &setup, &out, file.as_ref(), feasibility.as_ref());
-    if o_stop_memory(&out) {
+    if out.outcome.stop == tread_plan::StopReason::Memory {
         eprintln!(
             "stopped at the memory budget: the planner held {:.1} MiB of its {} MiB (--max-memory-mib); the results are what was found until then",
             out.outcome.peak_held_bytes as f64 / 1_048_576.0,
@@ -621,11 +621,6 @@ fn report(
     if let (Some(path), Some(_)) = (&args.out, file) {
         outln!("solution     written to {}", path.display());
     }
-}
-
-/// Whether the run stopped at its memory budget.
-fn o_stop_memory(out: &tread::RunOutput) -> bool {
-    out.outcome.stop == tread_plan::StopReason::Memory
 }
 
 /// The best cost the tree (or the finisher) reached on its own: the lowest of the trace rows not

@@ -149,8 +149,9 @@ pub fn sample_point(problem: &Problem, rng: &mut ChaCha8Rng) -> [f64; 2] {
 /// stop counts until it is at its slowest); at most `run_up` steps. 0 when the robot does not
 /// move, or does not slow down under that control (an acceleration-commanded robot, such as the
 /// second-order drive or a MuJoCo robot with motors: it coasts, and this measure does not know
-/// how it brakes). A rollout cut before an obstacle backs off this far, so that its end can still brake or
-/// turn (the Segway: 9 steps, 0.45 s, from 2.7 m/s). Costs at most `2 · run_up` steps of propagation.
+/// how it brakes). A rollout cut before an obstacle backs off this far, so that its end can
+/// still brake or turn (the Segway: 9 steps, 0.45 s, from 2.7 m/s). Costs at most `2 · run_up`
+/// steps of propagation.
 pub fn stopping_steps(system: &dyn System, run_up: u32) -> u32 {
     let b = system.control_bounds();
     let mut state = vec![0.0; system.state_dim()];

@@ -501,6 +501,7 @@ impl Run {
                     best_cost: cost,
                     nodes: self.trace.last().map_or(1, |r| r.nodes),
                     optimised: true,
+                    stop: None,
                 });
             }
         }
@@ -579,6 +580,7 @@ impl Run {
             best_cost: self.best_cost(),
             nodes: tree.len(),
             optimised: false,
+            stop: None,
         });
         self.hand_to_optimiser(tree);
     }
@@ -597,12 +599,14 @@ impl Run {
     /// Ends the run: the last trace row, and the best solution read back from the tree.
     pub fn finish(mut self, tree: Tree, control_dim: usize) -> Outcome {
         let elapsed = self.start.elapsed().as_secs_f64();
+        let stop = self.stop.unwrap_or(StopReason::Finished);
         self.trace.push(TraceRow {
             time_secs: elapsed,
             iteration: self.iterations,
             best_cost: self.best_cost(),
             nodes: tree.len(),
             optimised: false,
+            stop: Some(stop),
         });
         let optimised = self.optimising.as_ref().map(|o| &o.optimiser).filter(|o| {
             // the optimiser's solution is the run's when it holds the best cost (it holds the
@@ -636,7 +640,7 @@ impl Run {
             }),
             optimiser: self.optimising.as_ref().map_or_else(OptimiserStats::default, |o| o.optimiser.stats),
             stalled: self.stalled,
-            stop: self.stop.unwrap_or(StopReason::Finished),
+            stop,
             peak_held_bytes: self.peak_held_bytes,
         }
     }

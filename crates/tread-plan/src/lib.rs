@@ -87,6 +87,10 @@ pub struct TraceRow {
     /// Whether the improvement came from the optimiser ([`Optimiser`]) rather than the tree
     /// or the finisher.
     pub optimised: bool,
+    /// On the last row, written when the run ends: why it stopped (as [`Outcome::stop`]);
+    /// `None` on the rows of improvements.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop: Option<StopReason>,
 }
 
 /// What a planner returns.

@@ -561,6 +561,10 @@ fn every_planner_stops_at_its_memory_budget_with_its_best_solution() {
                 "{what}: held {} bytes at most, the bound {bound}",
                 out.peak_held_bytes
             );
+            // the trace's last row says why the run stopped; no other row does
+            let (last, rows) = out.trace.split_last().expect("a trace");
+            assert_eq!(last.stop, Some(StopReason::Memory), "{what}");
+            assert!(rows.iter().all(|r| r.stop.is_none()), "{what}");
             // the tree it returns is part of what it counted (independently: its arenas' lengths)
             assert!(out.tree.used_bytes() < out.peak_held_bytes, "{what}");
             if solves {

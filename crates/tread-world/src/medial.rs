@@ -172,256 +172,31 @@ impl MedialAxisField {
         for (m, u) in ma.iter_mut().zip(&usable) {
             *m &= *u;
         }
-        let centre = |i: usize| {
-            let (x, y) = f.coords(i);
-            f.center(x, y)
+        let mut b = Build {
+            f,
+            goal,
+            sight: params.max_sight_m,
+            usable,
+            ma,
+            h_ma: vec![f64::INFINITY; n],
+            parent: vec![NONE; n],
         };
-        let sees = |a: (f64, f64), b: (f64, f64)| traverse(&f, a, b, |x, y| usable[f.index(x, y)]);
-        let dist = |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
-        let sight = params.max_sight_m;
-
-        // h* on the MA graph, from the goal.
-        let mut h_ma = vec![f64::INFINITY; n];
-        let mut parent = vec![NONE; n];
-        let mut heap = BinaryHeap::new();
-        let reach = (sight / res).ceil() as i64;
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
-                let (x, y) = (gx as i64 + dx, gy as i64 + dy);
-                if x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
-                    continue;
-                }
-                let i = f.index(x as usize, y as usize);
-                let c = centre(i);
-                if ma[i] && dist(c, goal) <= sight && sees(c, goal) {
-                    h_ma[i] = dist(c, goal);
-                    parent[i] = GOAL;
-                    heap.push(Entry(h_ma[i], i as u32));
-                }
-            }
-        }
-        while let Some(Entry(g, s)) = heap.pop() {
-            let s = s as usize;
-            if g > h_ma[s] {
-                continue;
-            }
-            let (sx, sy) = f.coords(s);
-            for (x, y, dx, dy) in f.within_two(sx, sy) {
-                let j = f.index(x, y);
-                if !ma[j] {
-                    continue;
-                }
-                let c = g + res * ((dx * dx + dy * dy) as f64).sqrt();
-                if c < h_ma[j] && sees(centre(j), centre(s)) {
-                    h_ma[j] = c;
-                    parent[j] = s as u32;
-                    heap.push(Entry(c, j as u32));
-                }
-            }
-        }
-        let target_pos = |t: u32| if t == GOAL { goal } else { centre(t as usize) };
-        let target_h = |t: u32| if t == GOAL { 0.0 } else { h_ma[t as usize] };
-
-        // Attractive targets, in breadth-first order outward from the reached MA and the goal.
-        let mut target = vec![NONE; n];
-        let mut h = vec![f64::INFINITY; n];
-        let mut order = Vec::with_capacity(n);
-        let mut seen = vec![false; n];
-        let mut queue = VecDeque::new();
-        seen[goal_cell] = true;
-        queue.push_back(goal_cell);
-        for i in 0..n {
-            if ma[i] && h_ma[i].is_finite() && !seen[i] {
-                seen[i] = true;
-                queue.push_back(i);
-            }
-        }
-        while let Some(c) = queue.pop_front() {
-            order.push(c);
-            let (x, y) = f.coords(c);
-            for (nx, ny, _) in f.neighbours8(x, y) {
-                let j = f.index(nx, ny);
-                if usable[j] && !seen[j] {
-                    seen[j] = true;
-                    queue.push_back(j);
-                }
-            }
-        }
-        let mut cands: Vec<u32> = Vec::with_capacity(16);
-        for &p in &order {
-            let cp = centre(p);
-            cands.clear();
-            if ma[p] && h_ma[p].is_finite() {
-                // an MA cell aims at least at its successor on the MA (strictly lower h*)
-                cands.push(parent[p]);
-            }
-            if dist(cp, goal) <= sight {
-                cands.push(GOAL);
-            }
-            let (x, y) = f.coords(p);
-            for (nx, ny, _) in f.neighbours8(x, y) {
-                let t = target[f.index(nx, ny)];
-                if t != NONE && !cands.contains(&t) {
-                    cands.push(t);
-                }
-            }
-            // The visible candidate with the least h*, then advanced along the MA toward the goal
-            // while it stays in sight.
-            cands.sort_by(|a, b| target_h(*a).total_cmp(&target_h(*b)).then(a.cmp(b)));
-            let visible = |t: u32| {
-                let tp = target_pos(t);
-                t != p as u32 && (parent[p] == t || dist(cp, tp) <= sight) && sees(cp, tp)
-            };
-            let Some(mut t) = cands.iter().copied().find(|&t| visible(t)) else { continue };
-            for _ in 0..2 {
-                if t == GOAL {
-                    break;
-                }
-                let nt = parent[t as usize];
-                if nt == NONE || dist(cp, target_pos(nt)) > sight || !sees(cp, target_pos(nt)) {
-                    break;
-                }
-                t = nt;
-            }
-            target[p] = t;
-            h[p] = dist(cp, target_pos(t)) + target_h(t);
-        }
-
-        // On the MA itself, h* is the MA graph's cost-to-go: then a local goal at a cell's target
-        // always has a lower h* than the cell (|p − t| + h*(t) > h*(t)).
-        for p in 0..n {
-            if ma[p] && h_ma[p].is_finite() && target[p] != NONE {
-                h[p] = h_ma[p];
-            }
-        }
-
-        // Cells that see no target (behind a corner, or far out in a wide open space) take the
-        // best neighbour that has one as their waypoint: a Dijkstra outward from the cells that
-        // have targets. Their local goal is that neighbour's centre.
-        let mut via = vec![NONE; n];
-        let mut heap = BinaryHeap::new();
-        for p in 0..n {
-            if h[p].is_finite() {
-                let (x, y) = f.coords(p);
-                if f.neighbours8(x, y).any(|(nx, ny, _)| {
-                    let j = f.index(nx, ny);
-                    usable[j] && !h[j].is_finite()
-                }) {
-                    heap.push(Entry(h[p], p as u32));
-                }
-            }
-        }
-        while let Some(Entry(g, s)) = heap.pop() {
-            let s = s as usize;
-            if g > h[s] {
-                continue;
-            }
-            let (x, y) = f.coords(s);
-            for (nx, ny, step) in f.neighbours8(x, y) {
-                let j = f.index(nx, ny);
-                if !usable[j] || target[j] != NONE {
-                    continue;
-                }
-                let c = g + step * res;
-                if c < h[j] && sees(centre(j), centre(s)) {
-                    h[j] = c;
-                    via[j] = s as u32;
-                    heap.push(Entry(c, j as u32));
-                }
-            }
-        }
-
-        // Nearest MA cell of every cell, for U_rep.
-        let ma_ft = FeatureTransform::new(f, |x, y| ma[f.index(x, y)], false);
-        let nearest_ma = |p: usize| {
-            let (sx, sy) = ma_ft.site(p);
-            (ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0).then(|| f.index(sx as usize, sy as usize))
-        };
-        // The medial path steps along the axis: to the medial cell within two cells (in sight)
-        // with the least h*, while that is less than the cell's own, and to the cell's parent
-        // (another medial cell, or the goal in sight) after. A parent can be the goal seen from
-        // far down a street, and the line to it need not keep to the street's middle.
-        let axis_step = |p: usize| -> u32 {
-            let (px, py) = f.coords(p);
-            let mut best = (h_ma[p], parent[p]);
-            for (x, y, _, _) in f.within_two(px, py) {
-                let j = f.index(x, y);
-                if ma[j] && h_ma[j] < best.0 && sees(centre(j), centre(p)) {
-                    best = (h_ma[j], j as u32);
-                }
-            }
-            best.1
-        };
-        let axis = (0..n)
-            .map(|p| {
-                if ma[p] {
-                    return if h_ma[p].is_finite() { axis_step(p) } else { NONE };
-                }
-                match nearest_ma(p) {
-                    Some(m) if h_ma[m].is_finite() => m as u32,
-                    _ => NONE,
-                }
-            })
-            .collect();
+        b.medial_costs((gx, gy));
+        let (target, mut h) = b.targets(goal_cell);
+        let via = b.waypoints(&target, &mut h);
+        // nearest MA cell of every cell, for U_rep and the medial path
+        let ma_ft = FeatureTransform::new(f, |x, y| b.ma[f.index(x, y)], false);
+        let axis = b.axis(&ma_ft);
+        let (local, fallback, reachable) = b.local_goals(&target, &via, &h, &ma_ft, params.goal_distance_m);
         let offset = offsets.iter().map(|o| o.map(|v| (v * OFFSET_UNITS).round().clamp(-127.0, 127.0) as i8)).collect();
-        let mut local = vec![[f32::NAN; 3]; n];
-        let (lmin, lmax) = params.goal_distance_m;
-        let mut fallback = 0usize;
-        let mut reachable = 0usize;
-        for p in 0..n {
-            if via[p] != NONE {
-                reachable += 1;
-                fallback += 1;
-                let (cp, v) = (centre(p), centre(via[p] as usize));
-                local[p] = [v.0 as f32, v.1 as f32, (v.1 - cp.1).atan2(v.0 - cp.0) as f32];
-                continue;
-            }
-            if target[p] == NONE {
-                continue;
-            }
-            reachable += 1;
-            let cp = centre(p);
-            let tp = target_pos(target[p]);
-            let att = (tp.0 - cp.0, tp.1 - cp.1);
-            let rep = nearest_ma(p).map_or((0.0, 0.0), |m| {
-                let m = centre(m);
-                (m.0 - cp.0, m.1 - cp.1)
-            });
-            let (nr, na) = (rep.0.hypot(rep.1), att.0.hypot(att.1));
-            let w = if nr + na > 0.0 { nr / (nr + na) } else { 0.0 };
-            let u = (w * rep.0 + (1.0 - w) * att.0, w * rep.1 + (1.0 - w) * att.1);
-            let nu = u.0.hypot(u.1);
-            let h_at = |q: (f64, f64)| f.cell_of(q.0, q.1).map_or(f64::INFINITY, |(ix, iy)| h[f.index(ix, iy)]);
-            let mut chosen = None;
-            if nu > 1e-12 {
-                let reach_ma = if nr > 1e-12 { nr } else { na };
-                let mut len = reach_ma.clamp(lmin, lmax).min(na.max(nr));
-                for _ in 0..4 {
-                    let g = (cp.0 + u.0 / nu * len, cp.1 + u.1 / nu * len);
-                    if sees(cp, g) && h_at(g) < h[p] - 1e-9 {
-                        chosen = Some((g, u.1.atan2(u.0)));
-                        break;
-                    }
-                    len *= 0.5;
-                }
-            }
-            let (g, th) = match chosen {
-                Some(c) => c,
-                None => {
-                    fallback += 1;
-                    (tp, att.1.atan2(att.0))
-                }
-            };
-            local[p] = [g.0 as f32, g.1 as f32, th as f32];
-        }
         let narrow = (0..n)
-            .map(|i| ma[i] && ft.distance_cells(i) * res < params.narrow_clearances * params.clearance_m)
+            .map(|i| b.ma[i] && ft.distance_cells(i) * res < params.narrow_clearances * params.clearance_m)
             .collect();
         let mut field = MedialAxisField {
             frame: f,
             goal,
             params,
-            ma,
+            ma: b.ma,
             h,
             local,
             narrow,
@@ -815,5 +590,317 @@ impl tread_core::LocalGoals for MedialAxisField {
 
     fn gate(&self, pose: &tread_core::Pose2) -> Option<tread_core::Gate> {
         MedialAxisField::gate(self, pose.x, pose.y, pose.theta)
+    }
+}
+
+/// The field under construction ([`MedialAxisField::with_clearance`]): the grids its stages
+/// build, each stage a method, in the order they run.
+struct Build {
+    f: GridFrame,
+    goal: (f64, f64),
+    /// [`MedialAxisParams::max_sight_m`].
+    sight: f64,
+    /// Free cells at least the clearance from an obstacle.
+    usable: Vec<bool>,
+    /// The medial axis, kept where the robot fits.
+    ma: Vec<bool>,
+    /// h* on the MA graph (∞ off it, or cut off from the goal), and each MA cell's successor
+    /// toward the goal (`GOAL` for the goal itself).
+    h_ma: Vec<f64>,
+    parent: Vec<u32>,
+}
+
+fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
+    ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+}
+
+impl Build {
+    fn centre(&self, i: usize) -> (f64, f64) {
+        let (x, y) = self.f.coords(i);
+        self.f.center(x, y)
+    }
+
+    fn sees(&self, a: (f64, f64), b: (f64, f64)) -> bool {
+        traverse(&self.f, a, b, |x, y| self.usable[self.f.index(x, y)])
+    }
+
+    fn target_pos(&self, t: u32) -> (f64, f64) {
+        if t == GOAL {
+            self.goal
+        } else {
+            self.centre(t as usize)
+        }
+    }
+
+    fn target_h(&self, t: u32) -> f64 {
+        if t == GOAL {
+            0.0
+        } else {
+            self.h_ma[t as usize]
+        }
+    }
+
+    /// h* on the MA graph, from the goal: a Dijkstra from the MA cells that see the goal within
+    /// sight, along MA cells within two cells of each other and in sight.
+    fn medial_costs(&mut self, (gx, gy): (usize, usize)) {
+        let (f, goal, res) = (self.f, self.goal, self.f.resolution_m);
+        let mut heap = BinaryHeap::new();
+        let reach = (self.sight / res).ceil() as i64;
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let (x, y) = (gx as i64 + dx, gy as i64 + dy);
+                if x < 0 || y < 0 || x as usize >= f.width || y as usize >= f.height {
+                    continue;
+                }
+                let i = f.index(x as usize, y as usize);
+                let c = self.centre(i);
+                if self.ma[i] && dist(c, goal) <= self.sight && self.sees(c, goal) {
+                    self.h_ma[i] = dist(c, goal);
+                    self.parent[i] = GOAL;
+                    heap.push(Entry(self.h_ma[i], i as u32));
+                }
+            }
+        }
+        while let Some(Entry(g, s)) = heap.pop() {
+            let s = s as usize;
+            if g > self.h_ma[s] {
+                continue;
+            }
+            let (sx, sy) = f.coords(s);
+            for (x, y, dx, dy) in f.within_two(sx, sy) {
+                let j = f.index(x, y);
+                if !self.ma[j] {
+                    continue;
+                }
+                let c = g + res * ((dx * dx + dy * dy) as f64).sqrt();
+                if c < self.h_ma[j] && self.sees(self.centre(j), self.centre(s)) {
+                    self.h_ma[j] = c;
+                    self.parent[j] = s as u32;
+                    heap.push(Entry(c, j as u32));
+                }
+            }
+        }
+    }
+
+    /// Every usable cell's attractive target (a medial cell or the goal, in sight) and its h, in
+    /// breadth-first order outward from the reached MA and the goal; on the MA itself h is the
+    /// MA graph's cost-to-go.
+    fn targets(&self, goal_cell: usize) -> (Vec<u32>, Vec<f64>) {
+        let (f, goal, n) = (self.f, self.goal, self.f.len());
+        let mut target = vec![NONE; n];
+        let mut h = vec![f64::INFINITY; n];
+        let mut order = Vec::with_capacity(n);
+        let mut seen = vec![false; n];
+        let mut queue = VecDeque::new();
+        seen[goal_cell] = true;
+        queue.push_back(goal_cell);
+        for i in 0..n {
+            if self.ma[i] && self.h_ma[i].is_finite() && !seen[i] {
+                seen[i] = true;
+                queue.push_back(i);
+            }
+        }
+        while let Some(c) = queue.pop_front() {
+            order.push(c);
+            let (x, y) = f.coords(c);
+            for (nx, ny, _) in f.neighbours8(x, y) {
+                let j = f.index(nx, ny);
+                if self.usable[j] && !seen[j] {
+                    seen[j] = true;
+                    queue.push_back(j);
+                }
+            }
+        }
+        let mut cands: Vec<u32> = Vec::with_capacity(16);
+        for &p in &order {
+            let cp = self.centre(p);
+            cands.clear();
+            if self.ma[p] && self.h_ma[p].is_finite() {
+                // an MA cell aims at least at its successor on the MA (strictly lower h*)
+                cands.push(self.parent[p]);
+            }
+            if dist(cp, goal) <= self.sight {
+                cands.push(GOAL);
+            }
+            let (x, y) = f.coords(p);
+            for (nx, ny, _) in f.neighbours8(x, y) {
+                let t = target[f.index(nx, ny)];
+                if t != NONE && !cands.contains(&t) {
+                    cands.push(t);
+                }
+            }
+            // The visible candidate with the least h*, then advanced along the MA toward the goal
+            // while it stays in sight.
+            cands.sort_by(|a, b| self.target_h(*a).total_cmp(&self.target_h(*b)).then(a.cmp(b)));
+            let visible = |t: u32| {
+                let tp = self.target_pos(t);
+                t != p as u32 && (self.parent[p] == t || dist(cp, tp) <= self.sight) && self.sees(cp, tp)
+            };
+            let Some(mut t) = cands.iter().copied().find(|&t| visible(t)) else { continue };
+            for _ in 0..2 {
+                if t == GOAL {
+                    break;
+                }
+                let nt = self.parent[t as usize];
+                if nt == NONE || dist(cp, self.target_pos(nt)) > self.sight || !self.sees(cp, self.target_pos(nt)) {
+                    break;
+                }
+                t = nt;
+            }
+            target[p] = t;
+            h[p] = dist(cp, self.target_pos(t)) + self.target_h(t);
+        }
+        // On the MA itself, h* is the MA graph's cost-to-go: then a local goal at a cell's target
+        // always has a lower h* than the cell (|p − t| + h*(t) > h*(t)).
+        for p in 0..n {
+            if self.ma[p] && self.h_ma[p].is_finite() && target[p] != NONE {
+                h[p] = self.h_ma[p];
+            }
+        }
+        (target, h)
+    }
+
+    /// Cells that see no target (behind a corner, or far out in a wide open space) take the best
+    /// neighbour that has one as their waypoint: a Dijkstra outward from the cells that have
+    /// targets, writing their h. Their local goal is that neighbour's centre.
+    fn waypoints(&self, target: &[u32], h: &mut [f64]) -> Vec<u32> {
+        let (f, n, res) = (self.f, self.f.len(), self.f.resolution_m);
+        let mut via = vec![NONE; n];
+        let mut heap = BinaryHeap::new();
+        for p in 0..n {
+            if h[p].is_finite() {
+                let (x, y) = f.coords(p);
+                if f.neighbours8(x, y).any(|(nx, ny, _)| {
+                    let j = f.index(nx, ny);
+                    self.usable[j] && !h[j].is_finite()
+                }) {
+                    heap.push(Entry(h[p], p as u32));
+                }
+            }
+        }
+        while let Some(Entry(g, s)) = heap.pop() {
+            let s = s as usize;
+            if g > h[s] {
+                continue;
+            }
+            let (x, y) = f.coords(s);
+            for (nx, ny, step) in f.neighbours8(x, y) {
+                let j = f.index(nx, ny);
+                if !self.usable[j] || target[j] != NONE {
+                    continue;
+                }
+                let c = g + step * res;
+                if c < h[j] && self.sees(self.centre(j), self.centre(s)) {
+                    h[j] = c;
+                    via[j] = s as u32;
+                    heap.push(Entry(c, j as u32));
+                }
+            }
+        }
+        via
+    }
+
+    /// The nearest MA cell of cell `p` (by `ma_ft`, the MA's feature transform), if any.
+    fn nearest_ma(&self, ma_ft: &FeatureTransform, p: usize) -> Option<usize> {
+        let (sx, sy) = ma_ft.site(p);
+        (ma_ft.distance2_cells(p) < 1e29 && sx >= 0 && sy >= 0).then(|| self.f.index(sx as usize, sy as usize))
+    }
+
+    /// The medial path's next cell from every cell: on the MA, the medial cell within two cells
+    /// (in sight) with the least h*, while that is less than the cell's own, and the cell's
+    /// parent (another medial cell, or the goal in sight) after; off it, its nearest MA cell. A
+    /// parent can be the goal seen from far down a street, and the line to it need not keep to
+    /// the street's middle.
+    fn axis(&self, ma_ft: &FeatureTransform) -> Vec<u32> {
+        let f = self.f;
+        let axis_step = |p: usize| -> u32 {
+            let (px, py) = f.coords(p);
+            let mut best = (self.h_ma[p], self.parent[p]);
+            for (x, y, _, _) in f.within_two(px, py) {
+                let j = f.index(x, y);
+                if self.ma[j] && self.h_ma[j] < best.0 && self.sees(self.centre(j), self.centre(p)) {
+                    best = (self.h_ma[j], j as u32);
+                }
+            }
+            best.1
+        };
+        (0..f.len())
+            .map(|p| {
+                if self.ma[p] {
+                    return if self.h_ma[p].is_finite() { axis_step(p) } else { NONE };
+                }
+                match self.nearest_ma(ma_ft, p) {
+                    Some(m) if self.h_ma[m].is_finite() => m as u32,
+                    _ => NONE,
+                }
+            })
+            .collect()
+    }
+
+    /// φ of every cell, as `[x, y, heading]` (NaN where there is none): the blend of the
+    /// attraction to its target and the repulsion toward its nearest MA cell, as long as the
+    /// goal distance range allows and in sight with a lower h, else the target itself (counted
+    /// in `fallback`); a waypoint cell's is its waypoint. Also the number of cells that have one
+    /// (`reachable`).
+    fn local_goals(
+        &self,
+        target: &[u32],
+        via: &[u32],
+        h: &[f64],
+        ma_ft: &FeatureTransform,
+        (lmin, lmax): (f64, f64),
+    ) -> (Vec<[f32; 3]>, usize, usize) {
+        let f = self.f;
+        let n = f.len();
+        let mut local = vec![[f32::NAN; 3]; n];
+        let mut fallback = 0usize;
+        let mut reachable = 0usize;
+        for p in 0..n {
+            if via[p] != NONE {
+                reachable += 1;
+                fallback += 1;
+                let (cp, v) = (self.centre(p), self.centre(via[p] as usize));
+                local[p] = [v.0 as f32, v.1 as f32, (v.1 - cp.1).atan2(v.0 - cp.0) as f32];
+                continue;
+            }
+            if target[p] == NONE {
+                continue;
+            }
+            reachable += 1;
+            let cp = self.centre(p);
+            let tp = self.target_pos(target[p]);
+            let att = (tp.0 - cp.0, tp.1 - cp.1);
+            let rep = self.nearest_ma(ma_ft, p).map_or((0.0, 0.0), |m| {
+                let m = self.centre(m);
+                (m.0 - cp.0, m.1 - cp.1)
+            });
+            let (nr, na) = (rep.0.hypot(rep.1), att.0.hypot(att.1));
+            let w = if nr + na > 0.0 { nr / (nr + na) } else { 0.0 };
+            let u = (w * rep.0 + (1.0 - w) * att.0, w * rep.1 + (1.0 - w) * att.1);
+            let nu = u.0.hypot(u.1);
+            let h_at = |q: (f64, f64)| f.cell_of(q.0, q.1).map_or(f64::INFINITY, |(ix, iy)| h[f.index(ix, iy)]);
+            let mut chosen = None;
+            if nu > 1e-12 {
+                let reach_ma = if nr > 1e-12 { nr } else { na };
+                let mut len = reach_ma.clamp(lmin, lmax).min(na.max(nr));
+                for _ in 0..4 {
+                    let g = (cp.0 + u.0 / nu * len, cp.1 + u.1 / nu * len);
+                    if self.sees(cp, g) && h_at(g) < h[p] - 1e-9 {
+                        chosen = Some((g, u.1.atan2(u.0)));
+                        break;
+                    }
+                    len *= 0.5;
+                }
+            }
+            let (g, th) = match chosen {
+                Some(c) => c,
+                None => {
+                    fallback += 1;
+                    (tp, att.1.atan2(att.0))
+                }
+            };
+            local[p] = [g.0 as f32, g.1 as f32, th as f32];
+        }
+        (local, fallback, reachable)
     }
 }

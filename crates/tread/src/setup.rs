@@ -65,110 +65,13 @@ impl Setup {
         let (robot, world) = World::load_with_margin(&config.world, config.robot.as_deref(), config.safety_margin_m)?;
         let (config, notes) = settle(config, &robot)?;
         let sys = robot.system.clone();
-        let fp = sys.footprint().clone();
         let checker = &world.checker;
-        let [_, _, w, h] = world.workspace();
         let query = config.query.clone().unwrap_or(match (&world.scene, &world.dynobench, &world.passage) {
             (Some(_), _, _) => Query::Scene,
             (_, Some(_), _) | (_, _, Some(_)) => Query::Problem,
             _ => Query::Generated { index: 0, seed: 1 },
         });
-        // a full start state (a dynobench problem's), and the goal state a pose goal aims at
-        let mut start_state: Option<Vec<f64>> = None;
-        let mut goal_state: Option<Vec<f64>> = None;
-        let (start, goal_xy) = match &query {
-            Query::Given { start, goal } => (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1])),
-            Query::Pose { start, goal } => {
-                let mut g = vec![0.0; sys.state_dim()];
-                sys.rest_state(Pose2::new(goal[0], goal[1], goal[2]), &mut g);
-                goal_state = Some(g);
-                (Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1]))
-            }
-            Query::Problem if world.passage.is_some() => {
-                let p = world.passage.as_ref().expect("checked");
-                (p.start, p.goal)
-            }
-            Query::Problem => {
-                let d = world.dynobench.as_ref().ok_or_else(|| {
-                    Error::config(
-                        "query",
-                        "is the world's own, but the world is neither a dynobench nor a passage problem",
-                    )
-                })?;
-                let n = sys.state_dim();
-                for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
-                    if v.len() != n {
-                        return Err(Error::config(
-                            key,
-                            format!(
-                                "{}: has {} numbers; robot {} has a state of {n} ({})",
-                                d.problem.origin,
-                                v.len(),
-                                robot.model.model_name(),
-                                sys.state_names().join(", ")
-                            ),
-                        ));
-                    }
-                }
-                // the footprint against the file's own shapes, in the file's coordinates
-                let fp_v = sys.footprint().vertices();
-                for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
-                    let depth = d.problem.penetration(fp_v, v[0], v[1], v[2]);
-                    if depth > 0.0 {
-                        return Err(Error::config(
-                            key,
-                            format!(
-                                "{}: the robot's footprint at ({}, {}, {}) overlaps an obstacle by {depth:.3} m",
-                                d.problem.origin, v[0], v[1], v[2]
-                            ),
-                        ));
-                    }
-                }
-                let s = d.world.to_world(&d.problem.start);
-                let g = d.world.to_world(&d.problem.goal);
-                let (ps, pg) = (sys.pose(&s), sys.pose(&g));
-                start_state = Some(s);
-                goal_state = Some(g);
-                (ps, (pg.x, pg.y))
-            }
-            Query::Scene => {
-                let sc = world
-                    .scene
-                    .as_ref()
-                    .ok_or_else(|| Error::config("query", "is the scene's, but the world is not a scene"))?;
-                match (sc.start, sc.goal) {
-                    (Some(s), Some(g)) => (s, g),
-                    _ => {
-                        return Err(Error::config(
-                            "query",
-                            format!("scene {} sets no tread:start and tread:goal; give a start and a goal", sc.name),
-                        ))
-                    }
-                }
-            }
-            Query::File { path, index } => {
-                let set = ProblemSet::load(path)?;
-                let p = set.problems.get(*index).ok_or_else(|| {
-                    Error::config(
-                        "query.index",
-                        format!("is {index}; {} holds {} problems", path.display(), set.problems.len()),
-                    )
-                })?;
-                (p.start, (p.goal.x, p.goal.y))
-            }
-            Query::Generated { index, seed } => {
-                let set = ProblemSet::generate(
-                    checker,
-                    &world.label(),
-                    index + 1,
-                    0.4 * w.max(h),
-                    fp.bounding_radius(),
-                    *seed,
-                )?;
-                let p = set.problems[*index];
-                (p.start, (p.goal.x, p.goal.y))
-            }
-        };
+        let Endpoints { start, goal_xy, start_state, goal_state } = endpoints(&query, &world, &robot)?;
         check_pose(checker, "start", &start)?;
         check_goal_region(checker, goal_xy.0, goal_xy.1, 0.0, robot.goal_radius_m)?;
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
@@ -200,40 +103,7 @@ impl Setup {
         problem.cost = world.cost();
         let v_max = sys.max_speed_mps();
         let t_pre = Instant::now();
-        // the cheapest cost rate: exp(K·min c_tv) on cost maps, 1 (time) elsewhere
-        let rate_min = world.costmap.as_ref().map_or(1.0, |m| m.cheapest_rate(tread_world::DEFAULT_K));
-        let lower = match &world.costmap {
-            Some(m) => {
-                let k = tread_world::DEFAULT_K;
-                // admissible: the Euclidean time at the cheapest rate
-                problem.bound = Arc::new(tread_world::CostMapBound {
-                    goal: (goal.x, goal.y),
-                    radius_m: goal.radius_m,
-                    v_max_mps: v_max,
-                    rate: rate_min,
-                });
-                problem.heuristic = problem.bound.clone();
-                lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max)
-            }
-            None => lower_bound(
-                checker.grid(),
-                checker.clearance(),
-                fp.inscribed_radius(),
-                (start.x, start.y),
-                goal_xy,
-                v_max,
-            )
-            .ok_or_else(|| {
-                Error::config("goal", "cannot be reached from the start on this map (no path with room for the robot)")
-            })?,
-        };
-        // the bounds above are to the goal's centre; a trajectory ends as soon as it is within
-        // the goal's reach of it (the disc's radius, or a pose goal's tolerance)
-        let reach_m = match &problem.pose_goal {
-            Some(g) => g.tolerance,
-            None => robot.goal_radius_m,
-        };
-        let lower = (lower - reach_m * rate_min / v_max).max(0.0);
+        let lower = bounds(&world, &robot, &mut problem, start, goal_xy)?;
         let mut setup = Setup {
             config,
             robot,
@@ -707,4 +577,165 @@ pub fn run(config: RunConfig) -> Result<(Setup, RunOutput), Error> {
     let setup = Setup::new(config)?;
     let out = setup.run()?;
     Ok((setup, out))
+}
+
+/// Where a run starts and where it goes, as its query says: the poses, and the full states where
+/// the query gives them (a dynobench problem's start; the goal state a pose goal aims at).
+struct Endpoints {
+    start: Pose2,
+    goal_xy: (f64, f64),
+    start_state: Option<Vec<f64>>,
+    goal_state: Option<Vec<f64>>,
+}
+
+impl Endpoints {
+    fn poses(start: Pose2, goal_xy: (f64, f64)) -> Endpoints {
+        Endpoints { start, goal_xy, start_state: None, goal_state: None }
+    }
+}
+
+/// The start and goal of `query` in `world` for `robot`.
+fn endpoints(query: &Query, world: &World, robot: &Robot) -> Result<Endpoints, Error> {
+    let sys = &robot.system;
+    Ok(match query {
+        Query::Given { start, goal } => Endpoints::poses(Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1])),
+        Query::Pose { start, goal } => {
+            let mut g = vec![0.0; sys.state_dim()];
+            sys.rest_state(Pose2::new(goal[0], goal[1], goal[2]), &mut g);
+            Endpoints {
+                goal_state: Some(g),
+                ..Endpoints::poses(Pose2::new(start[0], start[1], start[2]), (goal[0], goal[1]))
+            }
+        }
+        Query::Problem if world.passage.is_some() => {
+            let p = world.passage.as_ref().expect("checked");
+            Endpoints::poses(p.start, p.goal)
+        }
+        Query::Problem => {
+            let d = world.dynobench.as_ref().ok_or_else(|| {
+                Error::config("query", "is the world's own, but the world is neither a dynobench nor a passage problem")
+            })?;
+            dynobench_endpoints(d, robot)?
+        }
+        Query::Scene => {
+            let sc = world
+                .scene
+                .as_ref()
+                .ok_or_else(|| Error::config("query", "is the scene's, but the world is not a scene"))?;
+            match (sc.start, sc.goal) {
+                (Some(s), Some(g)) => Endpoints::poses(s, g),
+                _ => {
+                    return Err(Error::config(
+                        "query",
+                        format!("scene {} sets no tread:start and tread:goal; give a start and a goal", sc.name),
+                    ))
+                }
+            }
+        }
+        Query::File { path, index } => {
+            let set = ProblemSet::load(path)?;
+            let p = set.problems.get(*index).ok_or_else(|| {
+                Error::config(
+                    "query.index",
+                    format!("is {index}; {} holds {} problems", path.display(), set.problems.len()),
+                )
+            })?;
+            Endpoints::poses(p.start, (p.goal.x, p.goal.y))
+        }
+        Query::Generated { index, seed } => {
+            let [_, _, w, h] = world.workspace();
+            let radius = sys.footprint().bounding_radius();
+            let set = ProblemSet::generate(&world.checker, &world.label(), index + 1, 0.4 * w.max(h), radius, *seed)?;
+            let p = set.problems[*index];
+            Endpoints::poses(p.start, (p.goal.x, p.goal.y))
+        }
+    })
+}
+
+/// A dynobench problem's start and goal states, checked: as many numbers as the robot's state,
+/// and the footprint clear of the file's own shapes at both.
+fn dynobench_endpoints(d: &crate::load::Dynobench, robot: &Robot) -> Result<Endpoints, Error> {
+    let sys = &robot.system;
+    let n = sys.state_dim();
+    for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
+        if v.len() != n {
+            return Err(Error::config(
+                key,
+                format!(
+                    "{}: has {} numbers; robot {} has a state of {n} ({})",
+                    d.problem.origin,
+                    v.len(),
+                    robot.model.model_name(),
+                    sys.state_names().join(", ")
+                ),
+            ));
+        }
+    }
+    // the footprint against the file's own shapes, in the file's coordinates
+    let fp_v = sys.footprint().vertices();
+    for (key, v) in [("robots[0].start", &d.problem.start), ("robots[0].goal", &d.problem.goal)] {
+        let depth = d.problem.penetration(fp_v, v[0], v[1], v[2]);
+        if depth > 0.0 {
+            return Err(Error::config(
+                key,
+                format!(
+                    "{}: the robot's footprint at ({}, {}, {}) overlaps an obstacle by {depth:.3} m",
+                    d.problem.origin, v[0], v[1], v[2]
+                ),
+            ));
+        }
+    }
+    let s = d.world.to_world(&d.problem.start);
+    let g = d.world.to_world(&d.problem.goal);
+    let (ps, pg) = (sys.pose(&s), sys.pose(&g));
+    Ok(Endpoints { start: ps, goal_xy: (pg.x, pg.y), start_state: Some(s), goal_state: Some(g) })
+}
+
+/// The run's lower bound on the cost from `start` to the goal's reach (the disc's radius, or a
+/// pose goal's tolerance); on a cost map also the planner's admissible bound and heuristic (the
+/// Euclidean time at the cheapest rate), set on `problem`.
+fn bounds(
+    world: &World,
+    robot: &Robot,
+    problem: &mut Problem,
+    start: Pose2,
+    goal_xy: (f64, f64),
+) -> Result<f64, Error> {
+    let v_max = robot.system.max_speed_mps();
+    let goal = problem.goal;
+    // the cheapest cost rate: exp(K·min c_tv) on cost maps, 1 (time) elsewhere
+    let rate_min = world.costmap.as_ref().map_or(1.0, |m| m.cheapest_rate(tread_world::DEFAULT_K));
+    let lower = match &world.costmap {
+        Some(m) => {
+            let k = tread_world::DEFAULT_K;
+            // admissible: the Euclidean time at the cheapest rate
+            problem.bound = Arc::new(tread_world::CostMapBound {
+                goal: (goal.x, goal.y),
+                radius_m: goal.radius_m,
+                v_max_mps: v_max,
+                rate: rate_min,
+            });
+            problem.heuristic = problem.bound.clone();
+            lower_bound_on_cost_map(m, k, (start.x, start.y), goal_xy, v_max)
+        }
+        None => {
+            let checker = &world.checker;
+            let inscribed = robot.system.footprint().inscribed_radius();
+            lower_bound(checker.grid(), checker.clearance(), inscribed, (start.x, start.y), goal_xy, v_max).ok_or_else(
+                || {
+                    Error::config(
+                        "goal",
+                        "cannot be reached from the start on this map (no path with room for the robot)",
+                    )
+                },
+            )?
+        }
+    };
+    // the bounds above are to the goal's centre; a trajectory ends as soon as it is within the
+    // goal's reach of it (the disc's radius, or a pose goal's tolerance)
+    let reach_m = match &problem.pose_goal {
+        Some(g) => g.tolerance,
+        None => robot.goal_radius_m,
+    };
+    Ok((lower - reach_m * rate_min / v_max).max(0.0))
 }

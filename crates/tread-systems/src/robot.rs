@@ -98,22 +98,7 @@ pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
 
 pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError> {
     let origin = model.origin().to_owned();
-    let kind = match model.text("tread:system") {
-        Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,
-        Some("diff_drive_second_order") => RobotKind::DiffDriveSecondOrder,
-        Some("unicycle1") => RobotKind::Unicycle1,
-        Some("unicycle2") => RobotKind::Unicycle2,
-        Some("mujoco") | None => RobotKind::Mujoco,
-        Some(other) => {
-            return Err(RobotError::model(
-                &origin,
-                format!(
-                    "tread:system is {other:?}; expected diff_drive_first_order, \
-                     diff_drive_second_order, unicycle1, unicycle2 or mujoco"
-                ),
-            ))
-        }
-    };
+    let kind = kind_of(&model)?;
     let dt = model.timestep_secs();
     if !(dt.is_finite() && dt > 0.0) {
         return Err(RobotError::model(
@@ -121,97 +106,9 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
             format!("<option timestep=\"{dt}\">: the timestep must be a finite number of seconds > 0"),
         ));
     }
-    let hold = numeric_or(&model, "tread:hold_steps", &[1.0, 50.0])?;
-    let hold_steps = match hold.as_slice() {
-        [lo, hi]
-            if *lo >= 1.0 && lo <= hi && *hi <= f64::from(MAX_HOLD_STEPS) && lo.fract() == 0.0 && hi.fract() == 0.0 =>
-        {
-            (*lo as u32, *hi as u32)
-        }
-        _ => {
-            return Err(RobotError::model(
-                &origin,
-                format!("tread:hold_steps must be two whole numbers 1 <= lo <= hi <= {MAX_HOLD_STEPS}, got {hold:?}"),
-            ))
-        }
-    };
-    let goal_radius_m = scalar_or(&model, "tread:goal_radius", 0.5)?;
-    if goal_radius_m <= 0.0 || goal_radius_m > MAX_GOAL_RADIUS_M {
-        return Err(RobotError::model(
-            &origin,
-            format!(
-                "tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 and at most \
-                 {MAX_GOAL_RADIUS_M} (m)"
-            ),
-        ));
-    }
-    let safety_margin_m = scalar_or(&model, "tread:safety_margin", 0.0)?;
-    if !(0.0..=MAX_SAFETY_MARGIN_M).contains(&safety_margin_m) {
-        return Err(RobotError::model(
-            &origin,
-            format!("tread:safety_margin is {safety_margin_m}; it must be in [0, {MAX_SAFETY_MARGIN_M}] (m)"),
-        ));
-    }
-    let system: Arc<dyn System> = match kind {
-        RobotKind::DiffDriveFirstOrder => Arc::new(FirstOrderDiffDrive::new(diff_drive_params(&model)?)),
-        RobotKind::DiffDriveSecondOrder => {
-            let p = diff_drive_params(&model)?;
-            let limit = scalar(&model, "tread:track_speed_limit")?;
-            if limit <= 0.0 {
-                return Err(RobotError::model(
-                    &origin,
-                    format!("tread:track_speed_limit is {limit}; it must be > 0 (m/s)"),
-                ));
-            }
-            let substeps = scalar_or(&model, "tread:substeps", 1.0)?;
-            if !(1.0..=f64::from(MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
-                return Err(RobotError::model(
-                    &origin,
-                    format!("tread:substeps is {substeps}; it must be a whole number in 1..={MAX_SUBSTEPS}"),
-                ));
-            }
-            Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
-        }
-        RobotKind::Unicycle1 => {
-            let controls = two_controls(&model, "unicycle1", "(v, omega)")?;
-            Arc::new(Unicycle1::new(controls, dt, footprint(&model)?))
-        }
-        RobotKind::Unicycle2 => {
-            let controls = two_controls(&model, "unicycle2", "(a, omega_dot)")?;
-            let lim = model.numeric("tread:speed_bounds").map(<[f64]>::to_vec).unwrap_or_default();
-            let speeds = match lim.as_slice() {
-                [vlo, vhi, wlo, whi] if vlo < vhi && wlo < whi && *vhi > 0.0 => {
-                    Bounds::new(vec![*vlo, *wlo], vec![*vhi, *whi])
-                }
-                _ => {
-                    return Err(RobotError::model(
-                        &origin,
-                        format!(
-                            "tread:speed_bounds is {lim:?}; it must be four numbers v_lo < v_hi (v_hi > 0, m/s), \
-                             omega_lo < omega_hi (rad/s)"
-                        ),
-                    ))
-                }
-            };
-            Arc::new(Unicycle2::new(controls, speeds, dt, footprint(&model)?))
-        }
-        RobotKind::Mujoco => Arc::new(MujocoSystem::new(model.clone())?),
-    };
-    let goal_weights = numeric_or(&model, "tread:goal_weights", &[1.0, 0.5])?;
-    if goal_weights.len() < 2
-        || goal_weights.len() > system.state_dim().saturating_sub(1).max(2)
-        || goal_weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
-        || goal_weights[0] <= 0.0
-    {
-        return Err(RobotError::model(
-            &origin,
-            format!(
-                "tread:goal_weights is {goal_weights:?}; it must be finite weights >= 0: position (> 0), heading, \
-                 then at most one per state number from index 3 on ({} here)",
-                system.state_dim().saturating_sub(3)
-            ),
-        ));
-    }
+    let (hold_steps, goal_radius_m, safety_margin_m) = planner_numerics(&model)?;
+    let system = system_of(kind, &model, dt)?;
+    let goal_weights = goal_weights_of(&model, &*system)?;
     let v = system.max_speed_mps();
     if !(v.is_finite() && v > 0.0) {
         return Err(RobotError::model(
@@ -230,6 +127,135 @@ pub(crate) fn build(model: Arc<Model>, bytes: &[u8]) -> Result<Robot, RobotError
         model,
         model_sha256: sha256_hex(bytes),
     })
+}
+
+/// The robot's kind, from `tread:system` (a model without one is simulated by MuJoCo).
+fn kind_of(model: &Model) -> Result<RobotKind, RobotError> {
+    Ok(match model.text("tread:system") {
+        Some("diff_drive_first_order") => RobotKind::DiffDriveFirstOrder,
+        Some("diff_drive_second_order") => RobotKind::DiffDriveSecondOrder,
+        Some("unicycle1") => RobotKind::Unicycle1,
+        Some("unicycle2") => RobotKind::Unicycle2,
+        Some("mujoco") | None => RobotKind::Mujoco,
+        Some(other) => {
+            return Err(RobotError::model(
+                model.origin(),
+                format!(
+                    "tread:system is {other:?}; expected diff_drive_first_order, \
+                     diff_drive_second_order, unicycle1, unicycle2 or mujoco"
+                ),
+            ))
+        }
+    })
+}
+
+/// The planner's numbers of a model, checked: `tread:hold_steps` (the range a random control is
+/// held for), `tread:goal_radius` (m) and `tread:safety_margin` (m).
+fn planner_numerics(model: &Arc<Model>) -> Result<((u32, u32), f64, f64), RobotError> {
+    let origin = model.origin();
+    let hold = numeric_or(model, "tread:hold_steps", &[1.0, 50.0])?;
+    let hold_steps = match hold.as_slice() {
+        [lo, hi]
+            if *lo >= 1.0 && lo <= hi && *hi <= f64::from(MAX_HOLD_STEPS) && lo.fract() == 0.0 && hi.fract() == 0.0 =>
+        {
+            (*lo as u32, *hi as u32)
+        }
+        _ => {
+            return Err(RobotError::model(
+                origin,
+                format!("tread:hold_steps must be two whole numbers 1 <= lo <= hi <= {MAX_HOLD_STEPS}, got {hold:?}"),
+            ))
+        }
+    };
+    let goal_radius_m = scalar_or(model, "tread:goal_radius", 0.5)?;
+    if goal_radius_m <= 0.0 || goal_radius_m > MAX_GOAL_RADIUS_M {
+        return Err(RobotError::model(
+            origin,
+            format!(
+                "tread:goal_radius is {goal_radius_m}; the goal disk's radius must be > 0 and at most \
+                 {MAX_GOAL_RADIUS_M} (m)"
+            ),
+        ));
+    }
+    let safety_margin_m = scalar_or(model, "tread:safety_margin", 0.0)?;
+    if !(0.0..=MAX_SAFETY_MARGIN_M).contains(&safety_margin_m) {
+        return Err(RobotError::model(
+            origin,
+            format!("tread:safety_margin is {safety_margin_m}; it must be in [0, {MAX_SAFETY_MARGIN_M}] (m)"),
+        ));
+    }
+    Ok((hold_steps, goal_radius_m, safety_margin_m))
+}
+
+/// The system of a robot of `kind`, with its parameters from the model (`dt`: its timestep).
+fn system_of(kind: RobotKind, model: &Arc<Model>, dt: f64) -> Result<Arc<dyn System>, RobotError> {
+    let origin = model.origin();
+    Ok(match kind {
+        RobotKind::DiffDriveFirstOrder => Arc::new(FirstOrderDiffDrive::new(diff_drive_params(model)?)),
+        RobotKind::DiffDriveSecondOrder => {
+            let p = diff_drive_params(model)?;
+            let limit = scalar(model, "tread:track_speed_limit")?;
+            if limit <= 0.0 {
+                return Err(RobotError::model(
+                    origin,
+                    format!("tread:track_speed_limit is {limit}; it must be > 0 (m/s)"),
+                ));
+            }
+            let substeps = scalar_or(model, "tread:substeps", 1.0)?;
+            if !(1.0..=f64::from(MAX_SUBSTEPS)).contains(&substeps) || substeps.fract() != 0.0 {
+                return Err(RobotError::model(
+                    origin,
+                    format!("tread:substeps is {substeps}; it must be a whole number in 1..={MAX_SUBSTEPS}"),
+                ));
+            }
+            Arc::new(SecondOrderDiffDrive::new(p, limit, substeps as u32))
+        }
+        RobotKind::Unicycle1 => {
+            let controls = two_controls(model, "unicycle1", "(v, omega)")?;
+            Arc::new(Unicycle1::new(controls, dt, footprint(model)?))
+        }
+        RobotKind::Unicycle2 => {
+            let controls = two_controls(model, "unicycle2", "(a, omega_dot)")?;
+            let lim = model.numeric("tread:speed_bounds").map(<[f64]>::to_vec).unwrap_or_default();
+            let speeds = match lim.as_slice() {
+                [vlo, vhi, wlo, whi] if vlo < vhi && wlo < whi && *vhi > 0.0 => {
+                    Bounds::new(vec![*vlo, *wlo], vec![*vhi, *whi])
+                }
+                _ => {
+                    return Err(RobotError::model(
+                        origin,
+                        format!(
+                            "tread:speed_bounds is {lim:?}; it must be four numbers v_lo < v_hi (v_hi > 0, m/s), \
+                             omega_lo < omega_hi (rad/s)"
+                        ),
+                    ))
+                }
+            };
+            Arc::new(Unicycle2::new(controls, speeds, dt, footprint(model)?))
+        }
+        RobotKind::Mujoco => Arc::new(MujocoSystem::new(model.clone())?),
+    })
+}
+
+/// `tread:goal_weights` (default 1, 0.5): the weights of a goal pose's distance, checked against
+/// the system's state.
+fn goal_weights_of(model: &Arc<Model>, system: &dyn System) -> Result<Vec<f64>, RobotError> {
+    let goal_weights = numeric_or(model, "tread:goal_weights", &[1.0, 0.5])?;
+    if goal_weights.len() < 2
+        || goal_weights.len() > system.state_dim().saturating_sub(1).max(2)
+        || goal_weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
+        || goal_weights[0] <= 0.0
+    {
+        return Err(RobotError::model(
+            model.origin(),
+            format!(
+                "tread:goal_weights is {goal_weights:?}; it must be finite weights >= 0: position (> 0), heading, \
+                 then at most one per state number from index 3 on ({} here)",
+                system.state_dim().saturating_sub(3)
+            ),
+        ));
+    }
+    Ok(goal_weights)
 }
 
 fn two_controls(model: &Arc<Model>, what: &str, names: &str) -> Result<Bounds, RobotError> {

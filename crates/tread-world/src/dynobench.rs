@@ -103,6 +103,89 @@ struct RawRobot {
     goal: Option<Vec<f64>>,
 }
 
+/// `environment.min` and `.max`, checked: two finite numbers each, max above min on both axes,
+/// at most [`MAX_EXTENT_M`] apart.
+fn extent(origin: &str, min: Option<Vec<f64>>, max: Option<Vec<f64>>) -> Result<([f64; 2], [f64; 2]), WorldError> {
+    let min = pair(origin, "environment.min", min)?;
+    let max = pair(origin, "environment.max", max)?;
+    for a in 0..2 {
+        if min[a] >= max[a] {
+            return Err(bad(
+                origin,
+                "environment.max",
+                format!("{:?} is not above environment.min {:?} on axis {}", max, min, ["x", "y"][a]),
+            ));
+        }
+        if max[a] - min[a] > MAX_EXTENT_M {
+            return Err(bad(
+                origin,
+                "environment.max",
+                format!("the environment spans {} m on {}; at most {MAX_EXTENT_M} m", max[a] - min[a], ["x", "y"][a]),
+            ));
+        }
+    }
+    Ok((min, max))
+}
+
+/// Obstacle `i` of the file, checked: a box (two full sizes) or a sphere (a radius), sizes > 0.
+fn obstacle(origin: &str, i: usize, o: RawObstacle) -> Result<Obstacle, WorldError> {
+    let key = |k: &str| format!("environment.obstacles[{i}].{k}");
+    let kind = o.kind.ok_or_else(|| bad(origin, &key("type"), "is missing"))?;
+    let center = pair(origin, &key("center"), o.center)?;
+    let size = o.size.ok_or_else(|| bad(origin, &key("size"), "is missing"))?;
+    finite(origin, &key("size"), &size)?;
+    if let Some(s) = size.iter().find(|s| **s <= 0.0) {
+        return Err(bad(origin, &key("size"), format!("holds {s}; sizes must be > 0")));
+    }
+    match (kind.as_str(), size.as_slice()) {
+        ("box", [sx, sy]) => Ok(Obstacle::Box { center, size: [*sx, *sy] }),
+        ("box", _) => {
+            Err(bad(origin, &key("size"), format!("has {} numbers; a box has 2 (full x and y sizes)", size.len())))
+        }
+        ("sphere", [r]) => Ok(Obstacle::Sphere { center, radius: *r }),
+        ("sphere", _) => {
+            Err(bad(origin, &key("size"), format!("has {} numbers; a sphere has 1 (its radius)", size.len())))
+        }
+        (other, _) => Err(bad(origin, &key("type"), format!("is {other:?}; tread knows \"box\" and \"sphere\""))),
+    }
+}
+
+/// The robot's start or goal state (`key`), checked: finite, 3 to [`MAX_STATE_DIM`] numbers,
+/// its centre within `min`/`max`.
+fn robot_state(
+    origin: &str,
+    key: &str,
+    v: Option<Vec<f64>>,
+    min: [f64; 2],
+    max: [f64; 2],
+) -> Result<Vec<f64>, WorldError> {
+    let v = v.ok_or_else(|| bad(origin, key, "is missing"))?;
+    finite(origin, key, &v)?;
+    if !(3..=MAX_STATE_DIM).contains(&v.len()) {
+        return Err(bad(
+            origin,
+            key,
+            format!("has {} numbers; a state has 3 to {MAX_STATE_DIM} (x, y, θ, …)", v.len()),
+        ));
+    }
+    for a in 0..2 {
+        if !(min[a]..=max[a]).contains(&v[a]) {
+            return Err(bad(
+                origin,
+                key,
+                format!(
+                    "its {} = {} lies outside environment.min/max [{}, {}] (they bound the robot's centre)",
+                    ["x", "y"][a],
+                    v[a],
+                    min[a],
+                    max[a]
+                ),
+            ));
+        }
+    }
+    Ok(v)
+}
+
 fn bad(origin: &str, key: &str, message: impl Into<String>) -> WorldError {
     WorldError::Key { origin: origin.to_owned(), key: key.to_owned(), message: message.into() }
 }
@@ -153,28 +236,7 @@ impl DynobenchProblem {
             }
         })?;
         let env = raw.environment.ok_or_else(|| bad(origin, "environment", "is missing"))?;
-        let min = pair(origin, "environment.min", env.min)?;
-        let max = pair(origin, "environment.max", env.max)?;
-        for a in 0..2 {
-            if min[a] >= max[a] {
-                return Err(bad(
-                    origin,
-                    "environment.max",
-                    format!("{:?} is not above environment.min {:?} on axis {}", max, min, ["x", "y"][a]),
-                ));
-            }
-            if max[a] - min[a] > MAX_EXTENT_M {
-                return Err(bad(
-                    origin,
-                    "environment.max",
-                    format!(
-                        "the environment spans {} m on {}; at most {MAX_EXTENT_M} m",
-                        max[a] - min[a],
-                        ["x", "y"][a]
-                    ),
-                ));
-            }
-        }
+        let (min, max) = extent(origin, env.min, env.max)?;
         if env.obstacles.len() > MAX_OBSTACLES {
             return Err(bad(
                 origin,
@@ -182,42 +244,12 @@ impl DynobenchProblem {
                 format!("has {} obstacles; at most {MAX_OBSTACLES}", env.obstacles.len()),
             ));
         }
-        let mut obstacles = Vec::with_capacity(env.obstacles.len());
-        for (i, o) in env.obstacles.into_iter().enumerate() {
-            let key = |k: &str| format!("environment.obstacles[{i}].{k}");
-            let kind = o.kind.ok_or_else(|| bad(origin, &key("type"), "is missing"))?;
-            let center = pair(origin, &key("center"), o.center)?;
-            let size = o.size.ok_or_else(|| bad(origin, &key("size"), "is missing"))?;
-            finite(origin, &key("size"), &size)?;
-            if let Some(s) = size.iter().find(|s| **s <= 0.0) {
-                return Err(bad(origin, &key("size"), format!("holds {s}; sizes must be > 0")));
-            }
-            match kind.as_str() {
-                "box" => match size.as_slice() {
-                    [sx, sy] => obstacles.push(Obstacle::Box { center, size: [*sx, *sy] }),
-                    _ => {
-                        return Err(bad(
-                            origin,
-                            &key("size"),
-                            format!("has {} numbers; a box has 2 (full x and y sizes)", size.len()),
-                        ))
-                    }
-                },
-                "sphere" => match size.as_slice() {
-                    [r] => obstacles.push(Obstacle::Sphere { center, radius: *r }),
-                    _ => {
-                        return Err(bad(
-                            origin,
-                            &key("size"),
-                            format!("has {} numbers; a sphere has 1 (its radius)", size.len()),
-                        ))
-                    }
-                },
-                other => {
-                    return Err(bad(origin, &key("type"), format!("is {other:?}; tread knows \"box\" and \"sphere\"")));
-                }
-            }
-        }
+        let obstacles = env
+            .obstacles
+            .into_iter()
+            .enumerate()
+            .map(|(i, o)| obstacle(origin, i, o))
+            .collect::<Result<Vec<_>, _>>()?;
         let robots = raw.robots.ok_or_else(|| bad(origin, "robots", "is missing"))?;
         let robot = match <[RawRobot; 1]>::try_from(robots) {
             Ok([r]) => r,
@@ -226,36 +258,8 @@ impl DynobenchProblem {
             }
         };
         let robot_type = robot.kind.ok_or_else(|| bad(origin, "robots[0].type", "is missing"))?;
-        let mut states =
-            [("robots[0].start", robot.start), ("robots[0].goal", robot.goal)].into_iter().map(|(k, v)| {
-                let v = v.ok_or_else(|| bad(origin, k, "is missing"))?;
-                finite(origin, k, &v)?;
-                if !(3..=MAX_STATE_DIM).contains(&v.len()) {
-                    return Err(bad(
-                        origin,
-                        k,
-                        format!("has {} numbers; a state has 3 to {MAX_STATE_DIM} (x, y, θ, …)", v.len()),
-                    ));
-                }
-                for a in 0..2 {
-                    if !(min[a]..=max[a]).contains(&v[a]) {
-                        return Err(bad(
-                            origin,
-                            k,
-                            format!(
-                                "its {} = {} lies outside environment.min/max [{}, {}] (they bound the robot's centre)",
-                                ["x", "y"][a],
-                                v[a],
-                                min[a],
-                                max[a]
-                            ),
-                        ));
-                    }
-                }
-                Ok(v)
-            });
-        let start = states.next().expect("two states")?;
-        let goal = states.next().expect("two states")?;
+        let start = robot_state(origin, "robots[0].start", robot.start, min, max)?;
+        let goal = robot_state(origin, "robots[0].goal", robot.goal, min, max)?;
         Ok(DynobenchProblem { origin: origin.to_owned(), name: raw.name, min, max, obstacles, robot_type, start, goal })
     }
 

@@ -390,6 +390,61 @@ impl MedialAxisField {
             return None;
         }
         let r = self.params.turn_radius_m;
+        let mut run: [(f64, f64); AXIS_TRAIL] = [(0.0, 0.0); AXIS_TRAIL];
+        let passage = self.passage_run(x, y, &mut run)?;
+        let n = passage.points;
+        let slack = passage.narrowest - self.params.drive_half_width_m;
+        if n < 3 || slack.is_nan() || slack <= 0.0 {
+            return None;
+        }
+        let pts = &run[..n];
+        let ((mx, my), dir) = principal_axis(pts);
+        let along = |q: (f64, f64)| (q.0 - mx) * dir.0 + (q.1 - my) * dir.1;
+        let s_pose = along((x, y));
+        let (s_first, s_last) = (along(pts[0]), along(pts[n - 1]));
+        let s_entry = s_first - 0.1 * r;
+        let mut s_gates = [f64::NAN; 64];
+        let mut k = 0;
+        if !passage.inside {
+            s_gates[k] = s_entry;
+            k += 1;
+        }
+        let mut s = s_first + GATE_STEP_RADII * r;
+        while s < s_last && k < s_gates.len() - 1 {
+            s_gates[k] = s;
+            k += 1;
+            s += GATE_STEP_RADII * r;
+        }
+        if passage.ended {
+            s_gates[k] = s_last + 0.2 * r;
+            k += 1;
+        }
+        let theta = dir.1.atan2(dir.0);
+        let tolerance_m = 0.5 * slack;
+        // in the passage by its nearest medial cell, but not on its line: in the narrowing
+        // before the opening, misaligned (between the walls it could not be). Its gate is on the
+        // line half a turn radius back, to be reached by backing up
+        let lateral = ((x - mx) * -dir.1 + (y - my) * dir.0).abs();
+        let aligned = lateral + r * tread_core::wrap_angle(heading - theta).abs() <= 4.0 * tolerance_m;
+        let (s_gate, entering) = if !aligned && (passage.inside || s_entry <= s_pose + 0.1 * r) {
+            (s_pose.min(s_entry) - 0.5 * r, true)
+        } else {
+            let s = s_gates[..k].iter().copied().find(|&s| s > s_pose + 0.1 * r)?;
+            (s, !passage.inside && s < s_first)
+        };
+        Some(tread_core::Gate {
+            pose: tread_core::Pose2::new(mx + s_gate * dir.0, my + s_gate * dir.1, theta),
+            tolerance_m,
+            heading_weight: r,
+            entering,
+        })
+    }
+
+    /// The passage ahead of (x, y) along the medial path (within [`GATE_REACH_RADII`] turn radii,
+    /// or the one (x, y) is in): its axis points into `run`, up to [`GATE_FIT_RADII`] turn radii
+    /// of it. `None` where no passage is that near.
+    fn passage_run(&self, x: f64, y: f64, run: &mut [(f64, f64); AXIS_TRAIL]) -> Option<PassageRun> {
+        let r = self.params.turn_radius_m;
         let f = &self.frame;
         let (ix, iy) = f.cell_of(x, y)?;
         let mut p = self.nearest_medial(f.index(ix, iy));
@@ -398,7 +453,6 @@ impl MedialAxisField {
         // walk to the passage (if not in it), then along it
         let mut walked = 0.0;
         let mut prev = (x, y);
-        let mut run: [(f64, f64); AXIS_TRAIL] = [(0.0, 0.0); AXIS_TRAIL];
         let (mut n, mut run_m, mut narrowest, mut ended) = (0usize, 0.0, f64::INFINITY, false);
         let mut steps = 0;
         while p != NONE && steps < 4 * AXIS_TRAIL {
@@ -430,66 +484,7 @@ impl MedialAxisField {
             narrowest = narrowest.min(f64::from(self.tight[p as usize]));
             p = self.axis[p as usize];
         }
-        let slack = narrowest - self.params.drive_half_width_m;
-        if n < 3 || slack.is_nan() || slack <= 0.0 {
-            return None;
-        }
-        // the line through the run's points (principal axis), pointing along the run
-        let pts = &run[..n];
-        let (mx, my) =
-            (pts.iter().map(|q| q.0).sum::<f64>() / n as f64, pts.iter().map(|q| q.1).sum::<f64>() / n as f64);
-        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for q in pts {
-            let (dx, dy) = (q.0 - mx, q.1 - my);
-            sxx += dx * dx;
-            sxy += dx * dy;
-            syy += dy * dy;
-        }
-        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-        let mut dir = (angle.cos(), angle.sin());
-        let (first, last) = (pts[0], pts[n - 1]);
-        if (last.0 - first.0) * dir.0 + (last.1 - first.1) * dir.1 < 0.0 {
-            dir = (-dir.0, -dir.1);
-        }
-        let along = |q: (f64, f64)| (q.0 - mx) * dir.0 + (q.1 - my) * dir.1;
-        let s_pose = along((x, y));
-        let (s_first, s_last) = (along(first), along(last));
-        let s_entry = s_first - 0.1 * r;
-        let mut s_gates = [f64::NAN; 64];
-        let mut k = 0;
-        if !inside {
-            s_gates[k] = s_entry;
-            k += 1;
-        }
-        let mut s = s_first + GATE_STEP_RADII * r;
-        while s < s_last && k < s_gates.len() - 1 {
-            s_gates[k] = s;
-            k += 1;
-            s += GATE_STEP_RADII * r;
-        }
-        if ended {
-            s_gates[k] = s_last + 0.2 * r;
-            k += 1;
-        }
-        let theta = dir.1.atan2(dir.0);
-        let tolerance_m = 0.5 * slack;
-        // in the passage by its nearest medial cell, but not on its line: in the narrowing
-        // before the opening, misaligned (between the walls it could not be). Its gate is on the
-        // line half a turn radius back, to be reached by backing up
-        let lateral = ((x - mx) * -dir.1 + (y - my) * dir.0).abs();
-        let aligned = lateral + r * tread_core::wrap_angle(heading - theta).abs() <= 4.0 * tolerance_m;
-        let (s_gate, entering) = if !aligned && (inside || s_entry <= s_pose + 0.1 * r) {
-            (s_pose.min(s_entry) - 0.5 * r, true)
-        } else {
-            let s = s_gates[..k].iter().copied().find(|&s| s > s_pose + 0.1 * r)?;
-            (s, !inside && s < s_first)
-        };
-        Some(tread_core::Gate {
-            pose: tread_core::Pose2::new(mx + s_gate * dir.0, my + s_gate * dir.1, theta),
-            tolerance_m,
-            heading_weight: r,
-            entering,
-        })
+        Some(PassageRun { points: n, narrowest, ended, inside })
     }
 
     /// Number of cells from which the goal is reachable.
@@ -591,6 +586,39 @@ impl tread_core::LocalGoals for MedialAxisField {
     fn gate(&self, pose: &tread_core::Pose2) -> Option<tread_core::Gate> {
         MedialAxisField::gate(self, pose.x, pose.y, pose.theta)
     }
+}
+
+/// What [`MedialAxisField::passage_run`] found of a passage.
+struct PassageRun {
+    /// Axis points written.
+    points: usize,
+    /// The least clearance of its axis (m).
+    narrowest: f64,
+    /// Whether the passage ends within the points (the way opens out after it).
+    ended: bool,
+    /// Whether the pose asked about is in it already.
+    inside: bool,
+}
+
+/// The line through `pts` (their mean and principal axis), pointing from the first toward the
+/// last.
+fn principal_axis(pts: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
+    let n = pts.len();
+    let (mx, my) = (pts.iter().map(|q| q.0).sum::<f64>() / n as f64, pts.iter().map(|q| q.1).sum::<f64>() / n as f64);
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for q in pts {
+        let (dx, dy) = (q.0 - mx, q.1 - my);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let mut dir = (angle.cos(), angle.sin());
+    let (first, last) = (pts[0], pts[n - 1]);
+    if (last.0 - first.0) * dir.0 + (last.1 - first.1) * dir.1 < 0.0 {
+        dir = (-dir.0, -dir.1);
+    }
+    ((mx, my), dir)
 }
 
 /// The field under construction ([`MedialAxisField::with_clearance`]): the grids its stages

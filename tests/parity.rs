@@ -68,6 +68,14 @@ fn second_order_matches_python() {
     analytic("second-order", "mjcf/diff_drive_second_order.xml");
 }
 
+/// dynobench's unicycles, which the training package steps for their pose-goal controllers.
+#[test]
+fn unicycles_match_python() {
+    for name in ["unicycle1_v0", "unicycle1_v1", "unicycle1_v2", "unicycle2_v0"] {
+        analytic(name, &format!("mjcf/{name}.xml"));
+    }
+}
+
 #[test]
 fn segway_on_mujoco_2_2_2_stays_close_to_the_wheel() {
     let fx = fixture("segway");

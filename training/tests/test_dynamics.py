@@ -82,3 +82,25 @@ def test_bad_model_files_are_named(tmp_path):
         load_robot(noact)
     with pytest.raises(RobotError, match="no such model file"):
         load_robot(tmp_path / "missing.xml")
+
+
+def test_unicycles_step_by_explicit_euler():
+    from tread_training.dynamics import make_dynamics
+    from tread_training.robots import load_robot
+
+    # unicycle1: x' = v cos theta, y' = v sin theta, theta' = omega, each step from the step's start
+    d = make_dynamics(load_robot("unicycle1_v0"))
+    s, ok = d.step(np.array([[0.0, 0.0, 0.0]]), np.array([[0.5, 0.5]]), 2)
+    want_x = 0.05 + 0.05 * math.cos(0.05)
+    want_y = 0.05 * math.sin(0.05)
+    np.testing.assert_allclose(s[0], [want_x, want_y, 0.1], atol=1e-15)
+    assert ok[0]
+    # unicycle1_v1 cannot go slower than 0.25 m/s: a stop is clipped to its bound
+    d1 = make_dynamics(load_robot("unicycle1_v1"))
+    s, _ = d1.step(np.array([[0.0, 0.0, 0.0]]), np.array([[0.0, 0.0]]), 1)
+    np.testing.assert_allclose(s[0], [0.025, 0.0, 0.0], atol=1e-15)
+    # unicycle2: the speeds integrate the accelerations; a push past a speed bound is saturated
+    d2 = make_dynamics(load_robot("unicycle2_v0"))
+    s, ok = d2.step(np.array([[0.0, 0.0, 0.0, 0.45, 0.0]]), np.array([[0.25, 0.25]]), 3)
+    assert ok[0] and s[0, 3] <= 0.5 and s[0, 3] > 0.4999
+    np.testing.assert_allclose(s[0, 4], 3 * 0.025, atol=1e-15)

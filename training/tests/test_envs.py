@@ -9,7 +9,7 @@ from tread_training.envs import GoalReachEnv, discrete_actions
 from tread_training.features import RelativeGoalExtractor
 
 
-@pytest.mark.parametrize("robot", ["first-order", "second-order", "segway"])
+@pytest.mark.parametrize("robot", ["first-order", "second-order", "segway", "unicycle1_v1", "unicycle2_v0"])
 @pytest.mark.parametrize("discrete", [False, True])
 def test_check_env_passes(robot, discrete):
     check_env(GoalReachEnv(robot, discrete=discrete), warn=True)
@@ -22,6 +22,35 @@ def test_reward_by_hand():
     desired = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     np.testing.assert_array_equal(env.compute_reward(achieved, desired, {}), [0.0, 0.0, -1.0, -1.0])
     assert env.compute_reward(np.array([1.0, 1.0]), np.array([1.0, 1.1]), {}) == 0.0
+
+
+def test_pose_goal_reward_by_hand():
+    # dynobench's unicycles: a goal pose is reached when |position error| + 0.5 |heading error|
+    # is within the tolerance (the file's tread:goal_weights)
+    env = GoalReachEnv("unicycle1_v0")
+    tol, w = env.task.tolerance_m, env.task.heading_weight
+    assert w == 0.5
+
+    def pose(x, y, th):
+        return [x, y, np.cos(th), np.sin(th)]
+
+    achieved = np.array([pose(0.0, 0.0, 0.0), pose(0.0, 0.0, 0.19), pose(0.0, 0.0, 0.21), pose(0.05, 0.0, 0.09), pose(0.05, 0.0, 0.11), pose(0.0, 0.0, 3.1)])
+    desired = np.array([pose(0.0, 0.0, 0.0)] * 5 + [pose(0.0, 0.0, -3.1)])
+    # the last pair is 0.083 rad apart across the wrap at pi
+    np.testing.assert_array_equal(env.compute_reward(achieved, desired, {}), [0.0, 0.0, -1.0, 0.0, -1.0, 0.0])
+    assert tol == 0.1
+
+
+def test_pose_goals_carry_a_heading():
+    env = GoalReachEnv("unicycle2_v0")
+    headings = []
+    for seed in range(50):
+        obs, _ = env.reset(seed=seed)
+        g = obs["desired_goal"]
+        assert g.shape == (4,) and abs(np.hypot(g[2], g[3]) - 1.0) < 1e-12
+        headings.append(np.arctan2(g[3], g[2]))
+    # uniform over the circle: every quadrant is drawn
+    assert len({int((h + np.pi) // (np.pi / 2)) for h in headings}) == 4
 
 
 def test_start_is_the_origin_and_goal_within_range():

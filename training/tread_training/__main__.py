@@ -13,9 +13,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = p.add_subparsers(dest="cmd", required=True)
 
     t = sub.add_parser("train", help="train a controller on an MJCF robot and write its ONNX file and policy card")
-    t.add_argument("--robot", required=True, help="MJCF file, or a built-in name: first-order, second-order, segway")
+    t.add_argument("--robot", required=True, help="MJCF file, or a built-in name: first-order, second-order, segway, unicycle1_v0, unicycle1_v1, unicycle1_v2, unicycle2_v0")
     t.add_argument("--algo", required=True, choices=["sac", "td3", "dqn", "slc"])
-    t.add_argument("--config", default="full", choices=["full", "quick"])
+    t.add_argument("--config", default="full", choices=["full", "half", "quick"])
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--runs", type=Path, default=Path("training/runs"), help="where SB3 models and curves go (not committed)")
     t.add_argument("--out", type=Path, help="folder for <algo>.onnx and <algo>.card.json (default: training/policies/<model name>)")
@@ -25,6 +25,12 @@ def main(argv: list[str] | None = None) -> int:
         default="index",
         choices=["index", "mse"],
         help="the SLC's model: index (the lookup; slc.*) or mse (the paper's regression; slc_mse.*)",
+    )
+    t.add_argument(
+        "--goals",
+        default="auto",
+        choices=["auto", "point", "pose"],
+        help="goals of the task: points (any heading), poses, or auto: poses for robots whose file gives tread:goal_weights",
     )
     t.add_argument("--plan-problems", type=int, default=5, help="then plan with the new card on this many generated city problems (0: no)")
 
@@ -65,7 +71,9 @@ def main(argv: list[str] | None = None) -> int:
         from . import pipeline  # torch: only for the commands that need it
 
     if args.cmd == "train":
-        card = pipeline.train_and_export(args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:], args.slc_model)
+        card = pipeline.train_and_export(
+            args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:], args.slc_model, args.goals
+        )
         if args.plan_problems > 0 and args.algo in ("sac", "slc"):
             _plan_check(card, "city:1", 1.0, args.plan_problems, 1.0, 1, required=False)
     elif args.cmd == "plan":

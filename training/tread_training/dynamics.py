@@ -2,7 +2,8 @@
 
 The analytic drives are vectorised over a batch of states (shape `(n, dim)`) and follow the Rust
 propagators operation for operation (`crates/tread-systems/src/diff_drive.rs`): exact arcs for the
-first order, RK4 for the second. The parity fixtures check the two agree to 1e-9. MuJoCo robots
+first order, RK4 for the second, explicit Euler for dynobench's unicycles
+(`crates/tread-systems/src/unicycle.rs`). The parity fixtures check the two agree to 1e-9. MuJoCo robots
 step through the `mujoco` package on the same MJCF file the Rust side loads with Debian's 2.2.2.
 """
 
@@ -14,7 +15,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, RobotSpec, load_model
+from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, UNICYCLE1, UNICYCLE2, RobotSpec, load_model
 
 TAU = 2.0 * math.pi
 
@@ -62,11 +63,24 @@ def arc(x: np.ndarray, y: np.ndarray, th: np.ndarray, v: np.ndarray, w: np.ndarr
     return xs, ys, th1
 
 
-class FirstOrderDrive:
-    """First-order differential drive: state (x, y, theta), controls (v_left, v_right) in m/s."""
+class PoseOnly:
+    """The part of a robot whose state is only its pose (x, y, theta): no velocity features."""
 
     state_dim = 3
     velocity_dim = 0
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        return states[:, :3]
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        return np.zeros((len(states), 0))
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        return []
+
+
+class FirstOrderDrive(PoseOnly):
+    """First-order differential drive: state (x, y, theta), controls (v_left, v_right) in m/s."""
 
     def __init__(self, spec: RobotSpec):
         assert spec.kind == FIRST_ORDER
@@ -87,15 +101,6 @@ class FirstOrderDrive:
             th = wrap_angle(th)
         out = np.stack([x, y, th], axis=1)
         return out, np.all(np.isfinite(out), axis=1)
-
-    def pose(self, states: np.ndarray) -> np.ndarray:
-        return states[:, :3]
-
-    def velocity_features(self, states: np.ndarray) -> np.ndarray:
-        return np.zeros((len(states), 0))
-
-    def velocity_feature_names(self) -> list[dict[str, object]]:
-        return []
 
 
 class SecondOrderDrive:
@@ -170,6 +175,102 @@ class SecondOrderDrive:
         return [
             {"name": "v_left", "unit": "m/s", "scale": self.lim, "source": "state[3]"},
             {"name": "v_right", "unit": "m/s", "scale": self.lim, "source": "state[4]"},
+        ]
+
+
+def wrap_step(th: np.ndarray) -> np.ndarray:
+    """theta brought back into (-pi, pi] by one turn when a step left it (as the Rust
+    `wrap_step`: exact for angles already inside, where a general wrap would round them)."""
+    return np.where(th > math.pi, th - TAU, np.where(th <= -math.pi, th + TAU, th))
+
+
+class Unicycle1(PoseOnly):
+    """dynobench's first-order unicycle: state (x, y, theta), controls (v, omega), explicit Euler
+    at the planner step (`unicycle1_v0`, `_v1`, `_v2`: the bounds are the file's)."""
+
+    def __init__(self, spec: RobotSpec):
+        assert spec.kind == UNICYCLE1
+        self.spec = spec
+        self.dt = spec.step_secs
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return np.zeros((n, 3))
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        controls = np.clip(controls, self.spec.ctrl_lo, self.spec.ctrl_hi)
+        v, w = controls[:, 0], controls[:, 1]
+        x, y, th = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
+        for _ in range(steps):
+            x = x + self.dt * v * np.cos(th)
+            y = y + self.dt * v * np.sin(th)
+            th = wrap_step(th + self.dt * w)
+        out = np.stack([x, y, th], axis=1)
+        return out, np.all(np.isfinite(out), axis=1)
+
+
+class Unicycle2:
+    """dynobench's second-order unicycle: state (x, y, theta, v, omega), controls (a, omega_dot),
+    explicit Euler; (v, omega) are state bounds (`tread:speed_bounds`). As for the second-order
+    drive, an action's accelerations are clamped at every planner step so that the speeds stay
+    within their bounds (`saturate`; the card records the rule, the Rust expansion applies it)."""
+
+    state_dim = 5
+    velocity_dim = 2
+    #: Fraction of each speed bound the saturation aims for (rounding must not cross it).
+    margin = 1.0 - 1e-9
+
+    def __init__(self, spec: RobotSpec):
+        assert spec.kind == UNICYCLE2 and spec.speed_bounds is not None
+        self.spec = spec
+        b = spec.speed_bounds
+        self.lo = np.array([b[0], b[2]], dtype=np.float64)
+        self.hi = np.array([b[1], b[3]], dtype=np.float64)
+        self.scale = np.maximum(np.abs(self.lo), np.abs(self.hi))
+        self.dt = spec.step_secs
+
+    def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        s = np.zeros((n, 5))
+        s[:, 3:] = rng.uniform(self.lo, self.hi, size=(n, 2))
+        return s
+
+    def saturate(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        """Clamp the accelerations so that (v, omega) after one planner step stay in bounds."""
+        v = states[:, 3:5]
+        lo = np.maximum(self.spec.ctrl_lo, (self.lo * self.margin - v) / self.dt)
+        hi = np.minimum(self.spec.ctrl_hi, (self.hi * self.margin - v) / self.dt)
+        return np.clip(controls, lo, np.maximum(lo, hi))
+
+    def step_raw(self, states: np.ndarray, controls: np.ndarray, steps: int) -> np.ndarray:
+        """Exactly the Rust propagator: explicit Euler, the controls held."""
+        s = states.copy()
+        dt = self.dt
+        for _ in range(steps):
+            x, y, th, v, w = (s[:, i] for i in range(5))
+            s = np.stack(
+                [x + dt * v * np.cos(th), y + dt * v * np.sin(th), wrap_step(th + dt * w), v + dt * controls[:, 0], w + dt * controls[:, 1]],
+                axis=1,
+            )
+        return s
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        controls = np.clip(controls, self.spec.ctrl_lo, self.spec.ctrl_hi)
+        s = states.copy()
+        for _ in range(steps):
+            s = self.step_raw(s, self.saturate(s, controls), 1)
+        slack = 1e-9
+        ok = np.all(np.isfinite(s), axis=1) & np.all((s[:, 3:5] >= self.lo - slack) & (s[:, 3:5] <= self.hi + slack), axis=1)
+        return s, ok
+
+    def pose(self, states: np.ndarray) -> np.ndarray:
+        return states[:, :3]
+
+    def velocity_features(self, states: np.ndarray) -> np.ndarray:
+        return states[:, 3:5] / self.scale
+
+    def velocity_feature_names(self) -> list[dict[str, object]]:
+        return [
+            {"name": "v", "unit": "m/s", "scale": float(self.scale[0]), "source": "state[3]"},
+            {"name": "omega", "unit": "rad/s", "scale": float(self.scale[1]), "source": "state[4]"},
         ]
 
 
@@ -326,4 +427,8 @@ def make_dynamics(spec: RobotSpec):
         return FirstOrderDrive(spec)
     if spec.kind == SECOND_ORDER:
         return SecondOrderDrive(spec)
+    if spec.kind == UNICYCLE1:
+        return Unicycle1(spec)
+    if spec.kind == UNICYCLE2:
+        return Unicycle2(spec)
     return MujocoDrive(spec)

@@ -2,7 +2,9 @@
 
 Re-parameterised as the paper says (Section IV-A): every episode starts with the robot at the
 origin with heading 0, its velocities sampled within their bounds; the goal is a point at a random
-bearing and a distance sized for local goals. Episodes end only at the time limit (or when the
+bearing and a distance sized for local goals. A pose task (`TaskParams.heading_weight` set: the
+robots whose file gives `tread:goal_weights`, dynobench's unicycles) adds a random heading to the
+goal, reached when |position error| + heading_weight |heading error| is within the tolerance. Episodes end only at the time limit (or when the
 robot leaves its valid states: tipped, non-finite, beyond a state bound), never on success: SB3's
 Hindsight Experience Replay relabels rewards, not done flags, so a success-termination would be
 wrong for relabelled goals. `info["is_success"]` reports reaching the goal.
@@ -20,7 +22,7 @@ import numpy as np
 
 from .dynamics import make_dynamics
 from .features import POSE_DIM
-from .robots import MUJOCO, RobotSpec, load_robot
+from .robots import MUJOCO, SECOND_ORDER, UNICYCLE1, UNICYCLE2, RobotSpec, load_robot
 
 
 @dataclass(frozen=True)
@@ -35,17 +37,55 @@ class TaskParams:
     decision_steps: int
     #: Decisions per episode.
     episode_decisions: int
+    #: Pose goals: metres per radian of heading error in the goal distance (`None`: the goal is
+    #: a point, reached at any heading).
+    heading_weight: float | None = None
 
     @staticmethod
-    def default_for(spec: RobotSpec) -> "TaskParams":
-        """Defaults sized for the planner's local goals (a few metres) and each robot's speed."""
+    def default_for(spec: RobotSpec, goals: str = "auto") -> "TaskParams":
+        """Defaults sized for the planner's local goals (a few metres) and each robot's speed.
+        `goals`: `point`, `pose`, or `auto` (poses for the robots whose file gives
+        `tread:goal_weights`, points for the others)."""
+        if goals not in ("auto", "point", "pose"):
+            raise ValueError(f"goals is {goals!r}; expected auto, point or pose")
+        task = TaskParams._default_for(spec)
+        if goals == "point" and task.pose_goals:
+            return TaskParams(task.tolerance_m, task.goal_distance_m, task.decision_steps, task.episode_decisions)
+        if goals == "pose" and not task.pose_goals:
+            w = spec.goal_weights[1] if spec.goal_weights is not None else 0.5
+            return TaskParams(task.tolerance_m, task.goal_distance_m, task.decision_steps, task.episode_decisions, heading_weight=w)
+        return task
+
+    @staticmethod
+    def _default_for(spec: RobotSpec) -> "TaskParams":
         if spec.kind == MUJOCO:
             # 0.1 s decisions on the 0.05 s planner step; a 10 s episode
             return TaskParams(0.3, (0.4, 4.0), 2, 100)
-        if spec.kind == "diff_drive_second_order":
+        if spec.kind == SECOND_ORDER:
             # accelerations of 0.2 m/s^2 need longer to turn around: a 15 s episode
             return TaskParams(0.2, (0.3, 3.0), 1, 150)
+        if spec.kind in (UNICYCLE1, UNICYCLE2):
+            # dynobench's unicycles: 0.5 m/s, 0.5 rad/s (a half turn takes 6.3 s), goals that are
+            # poses in the file's weighted distance, to 0.1 (the planner's finisher takes them
+            # the rest of the way, to dynobench's 0.03); a 20 s episode, 30 s with accelerations
+            w = spec.goal_weights[1] if spec.goal_weights is not None else None
+            return TaskParams(0.1, (0.3, 3.0), 1, 200 if spec.kind == UNICYCLE1 else 300, heading_weight=w)
         return TaskParams(0.2, (0.3, 3.0), 1, 100)
+
+    @property
+    def pose_goals(self) -> bool:
+        """Whether goals carry a heading."""
+        return self.heading_weight is not None
+
+    def goal_distance(self, poses: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """Distance of poses (n, >=2: x, y, theta) from goals ((n, 2) points, (n, 3) poses for a
+        pose task): Euclidean, plus heading_weight |heading error| for a pose task."""
+        poses, goals = np.atleast_2d(poses), np.atleast_2d(goals)
+        d = np.linalg.norm(poses[:, :2] - goals[:, :2], axis=1)
+        if self.heading_weight is not None:
+            e = np.mod(poses[:, 2] - goals[:, 2] + math.pi, 2.0 * math.pi) - math.pi
+            d = d + self.heading_weight * np.abs(e)
+        return d
 
     @property
     def goal_scale(self) -> float:
@@ -65,15 +105,34 @@ def discrete_actions(dim: int) -> np.ndarray:
 
 
 def sample_goals(rng: np.random.Generator, n: int, task: TaskParams) -> np.ndarray:
-    """Goal points around the origin: distance uniform in the range, bearing uniform."""
+    """Goals around the origin: distance uniform in the range, bearing uniform; for a pose task
+    a heading uniform in [-pi, pi) as a third column."""
     r = rng.uniform(task.goal_distance_m[0], task.goal_distance_m[1], size=n)
     a = rng.uniform(-math.pi, math.pi, size=n)
-    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+    g = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+    if task.pose_goals:
+        g = np.concatenate([g, rng.uniform(-math.pi, math.pi, size=(n, 1))], axis=1)
+    return g
 
 
-def goal_distance(achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
-    """Euclidean distance between goal points, over the last axis."""
-    return np.linalg.norm(np.asarray(achieved) - np.asarray(desired), axis=-1)
+def goal_distance(achieved: np.ndarray, desired: np.ndarray, heading_weight: float | None = None) -> np.ndarray:
+    """Distance between goals over the last axis: points (x, y), or with `heading_weight`, poses
+    as (x, y, cos theta, sin theta) (how the environment writes them, so that HER can relabel)."""
+    achieved, desired = np.asarray(achieved), np.asarray(desired)
+    d = np.linalg.norm(achieved[..., :2] - desired[..., :2], axis=-1)
+    if heading_weight is not None:
+        c = achieved[..., 2] * desired[..., 2] + achieved[..., 3] * desired[..., 3]
+        s = achieved[..., 2] * desired[..., 3] - achieved[..., 3] * desired[..., 2]
+        d = d + heading_weight * np.abs(np.arctan2(s, c))
+    return d
+
+
+def goal_vector(goal: np.ndarray, pose_goals: bool) -> np.ndarray:
+    """A goal as the environment writes it: (x, y), or (x, y, cos theta, sin theta) for a pose."""
+    goal = np.asarray(goal, dtype=np.float64)
+    if not pose_goals:
+        return goal[:2].copy()
+    return np.array([goal[0], goal[1], math.cos(goal[2]), math.sin(goal[2])])
 
 
 class GoalReachEnv(gym.Env):
@@ -95,16 +154,17 @@ class GoalReachEnv(gym.Env):
         else:
             self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(m,), dtype=np.float32)
         obs_dim = POSE_DIM + self.dyn.velocity_dim
+        goal_dim = 4 if self.task.pose_goals else 2
         big = 1e6  # finite: SB3 compares spaces when loading a model
         self.observation_space = gym.spaces.Dict(
             {
                 "observation": gym.spaces.Box(-big, big, shape=(obs_dim,), dtype=np.float64),
-                "achieved_goal": gym.spaces.Box(-big, big, shape=(2,), dtype=np.float64),
-                "desired_goal": gym.spaces.Box(-big, big, shape=(2,), dtype=np.float64),
+                "achieved_goal": gym.spaces.Box(-big, big, shape=(goal_dim,), dtype=np.float64),
+                "desired_goal": gym.spaces.Box(-big, big, shape=(goal_dim,), dtype=np.float64),
             }
         )
         self._state = np.zeros((1, self.dyn.state_dim))
-        self._goal = np.zeros(2)
+        self._goal = np.zeros(3 if self.task.pose_goals else 2)
         self._t = 0
 
     # -- gymnasium API -------------------------------------------------------------------------
@@ -131,7 +191,7 @@ class GoalReachEnv(gym.Env):
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
         """0 within the tolerance, -1 otherwise; vectorised over leading axes (HER calls it on batches)."""
-        d = goal_distance(achieved_goal, desired_goal)
+        d = goal_distance(achieved_goal, desired_goal, self.task.heading_weight)
         r = -(d > self.task.tolerance_m).astype(np.float64)
         return r if np.ndim(r) else float(r)
 
@@ -148,7 +208,8 @@ class GoalReachEnv(gym.Env):
         pose = self.dyn.pose(self._state)[0]
         vel = self.dyn.velocity_features(self._state)[0]
         o = np.concatenate([[pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2])], vel])
-        return {"observation": o, "achieved_goal": pose[:2].copy(), "desired_goal": self._goal.copy()}
+        pg = self.task.pose_goals
+        return {"observation": o, "achieved_goal": goal_vector(pose, pg), "desired_goal": goal_vector(self._goal, pg)}
 
     def _success(self) -> bool:
-        return bool(goal_distance(self.dyn.pose(self._state)[0, :2], self._goal) <= self.task.tolerance_m)
+        return bool(self.task.goal_distance(self.dyn.pose(self._state), self._goal[None, :])[0] <= self.task.tolerance_m)

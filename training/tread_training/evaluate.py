@@ -23,7 +23,7 @@ import numpy as np
 from .dynamics import make_dynamics
 from .envs import TaskParams, sample_goals
 from .features import features_of_states
-from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, RobotSpec
+from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, UNICYCLE1, UNICYCLE2, RobotSpec
 
 #: A controller: features (n, f) float32 -> actions (n, m) in [-1, 1].
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -48,9 +48,10 @@ class Score:
     #: Mean of distance-minus-tolerance over top speed (s): no controller does better.
     lower_bound_s: float
 
-    def to_dict(self) -> dict[str, float | int]:
-        """For the card and CSVs."""
-        return asdict(self)
+    def to_dict(self) -> dict[str, float | int | None]:
+        """For the card and CSVs: a figure with nothing to average (no goal reached) is `None`
+        (JSON's null; JSON has no NaN)."""
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in asdict(self).items()}
 
 
 def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarray, goals: np.ndarray, dyn=None,
@@ -76,16 +77,18 @@ def rollout(spec: RobotSpec, task: TaskParams, policy: Policy, initial: np.ndarr
         controls = spec.control_of_action(actions)
         s2, ok = dyn.step(s, controls, task.decision_steps)
         states[idx] = s2
-        pos = dyn.pose(s2)[:, :2]
-        reached = ok & (np.linalg.norm(pos - goals[idx], axis=1) <= task.tolerance_m)
+        reached = ok & (task.goal_distance(dyn.pose(s2), goals[idx]) <= task.tolerance_m)
         times[idx[reached]] = (k + 1) * period
         active[idx[reached | ~ok]] = False
     return times
 
 
 def turn_then_drive(spec: RobotSpec, task: TaskParams) -> Policy:
-    """The baseline controller, on the same features a learned policy sees."""
+    """The baseline controller, on the same features a learned policy sees (it steers to the
+    goal's position; a pose goal's heading it reaches only by chance)."""
     scale = task.goal_scale
+    if spec.kind in (UNICYCLE1, UNICYCLE2):
+        return _unicycle_turn_then_drive(spec, task)
     if spec.kind in (FIRST_ORDER, SECOND_ORDER):
         b = float(spec.track_width_m)  # type: ignore[arg-type]
         vmax = spec.max_speed_mps()
@@ -126,6 +129,34 @@ def turn_then_drive(spec: RobotSpec, task: TaskParams) -> Policy:
     return wheels
 
 
+def _unicycle_turn_then_drive(spec: RobotSpec, task: TaskParams) -> Policy:
+    """Turn-then-drive for dynobench's unicycles: v = v_max cos^2(bearing) within the speed
+    bounds, omega toward the bearing; accelerations toward those speeds for the second order."""
+    scale = task.goal_scale
+    vel = 4 if task.pose_goals else 2  # the velocity features follow the goal's numbers
+    if spec.kind == UNICYCLE1:
+        v_lo, v_hi, w_lo, w_hi = spec.ctrl_lo[0], spec.ctrl_hi[0], spec.ctrl_lo[1], spec.ctrl_hi[1]
+    else:
+        v_lo, v_hi, w_lo, w_hi = spec.speed_bounds  # type: ignore[misc]
+
+    def speeds(f: np.ndarray) -> np.ndarray:
+        bearing = np.arctan2(f[:, 1] * scale, f[:, 0] * scale)
+        v = np.clip(v_hi * np.maximum(np.cos(bearing), 0.0) ** 2, v_lo, v_hi)
+        w = np.clip(4.0 * bearing, w_lo, w_hi)
+        return np.stack([v, w], axis=1)
+
+    if spec.kind == UNICYCLE1:
+        return lambda f: spec.action_of_control(speeds(f))
+    scales = np.maximum(np.abs([v_lo, w_lo]), np.abs([v_hi, w_hi]))
+
+    def second(f: np.ndarray) -> np.ndarray:
+        have = f[:, vel : vel + 2] * scales
+        acc = np.clip((speeds(f) - have) / spec.step_secs, spec.ctrl_lo, spec.ctrl_hi)
+        return spec.action_of_control(acc)
+
+    return second
+
+
 def protocol_goals(spec: RobotSpec, task: TaskParams, trials: int, goals: int, seed: int, dyn=None):
     """The initial states and goals of every trial, the same for every controller of a robot."""
     dyn = dyn or make_dynamics(spec)
@@ -163,7 +194,7 @@ def evaluate(
 
         times = rollout_plans(spec, task, policy, initial, g, plans_max_steps)
     base = rollout(spec, task, turn_then_drive(spec, task), initial, g, dyn)
-    dist = np.linalg.norm(g, axis=1)
+    dist = np.linalg.norm(g[:, :2], axis=1)
     lb = np.maximum(dist - task.tolerance_m, 0.0) / spec.max_speed_mps()
     ok = np.isfinite(times)
     return Score(

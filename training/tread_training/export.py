@@ -16,7 +16,7 @@ from torch import nn
 
 from .dynamics import make_dynamics
 from .envs import TaskParams
-from .robots import SECOND_ORDER, RobotSpec, relative_to_repo
+from .robots import SECOND_ORDER, UNICYCLE2, RobotSpec, relative_to_repo
 
 INPUT = "features"
 OUTPUT = {"controller": "action", "plan": "plan"}
@@ -79,10 +79,26 @@ def observation_layout(spec: RobotSpec, task: TaskParams) -> list[dict[str, Any]
     dyn = make_dynamics(spec)
     s = task.goal_scale
     goal = "the local goal relative to the robot, in the robot's frame; (goal_x, goal_y) clipped to length goal_scale_m (direction kept), then divided by it"
-    return [
+    layout: list[dict[str, Any]] = [
         {"name": "goal_x", "unit": "m", "scale": s, "source": goal + "; x forward"},
         {"name": "goal_y", "unit": "m", "scale": s, "source": goal + "; y to the left"},
-    ] + dyn.velocity_feature_names()
+    ]
+    if task.pose_goals:
+        heading = "the local goal's heading minus the robot's"
+        layout += [
+            {"name": "goal_cos", "unit": "1", "scale": 1.0, "source": f"cos of {heading}"},
+            {"name": "goal_sin", "unit": "1", "scale": 1.0, "source": f"sin of {heading}"},
+        ]
+    return layout + dyn.velocity_feature_names()
+
+
+def goal_section(task: TaskParams) -> dict[str, Any]:
+    """The goals the policy was trained to reach."""
+    g: dict[str, Any] = {"tolerance_m": task.tolerance_m, "distance_m": list(task.goal_distance_m), "position_only": not task.pose_goals}
+    if task.pose_goals:
+        g["heading_weight"] = task.heading_weight
+        g["text"] = "a goal pose is reached when |position error| + heading_weight |heading error| <= tolerance_m"
+    return g
 
 
 def action_section(spec: RobotSpec) -> dict[str, Any]:
@@ -92,6 +108,17 @@ def action_section(spec: RobotSpec) -> dict[str, Any]:
         "to_control": "control[i] = lo[i] + (clip(a[i], -1, 1) + 1) / 2 * (hi[i] - lo[i]), lo/hi = robot.control_lo/hi",
         "saturation": None,
     }
+    if spec.kind == UNICYCLE2:
+        b = spec.speed_bounds
+        assert b is not None
+        a["saturation"] = {
+            "rule": "speed_bounds",
+            "limit": float(max(abs(v) for v in b)),
+            "bounds": [[b[0], b[1]], [b[2], b[3]]],
+            "margin": 1.0 - 1e-9,
+            "text": "at every planner step, control i is clamped to [(bounds[i][0]*margin - s)/dt, (bounds[i][1]*margin - s)/dt] "
+            "(s: state[3 + i], the speed it accelerates; dt: robot.step_secs), so the speeds never leave their bounds",
+        }
     if spec.kind == SECOND_ORDER:
         a["saturation"] = {
             "rule": "track_speed_limit",
@@ -154,7 +181,7 @@ def write_card(
             if kind == "controller"
             else "one output per plan: the control is held for the plan's duration",
         },
-        "goal": {"tolerance_m": task.tolerance_m, "distance_m": list(task.goal_distance_m), "position_only": True},
+        "goal": goal_section(task),
         "episode": {"decisions": task.episode_decisions, "secs": task.episode_decisions * task.decision_steps * spec.step_secs},
         "training": training,
         "versions": versions(),
@@ -176,5 +203,6 @@ def write_card(
             planner = None
         if planner is not None:
             card["planner"] = planner
-    path.write_text(json.dumps(card, indent=2) + "\n")
+    # strict JSON: a NaN would make the card unreadable to the planner
+    path.write_text(json.dumps(card, indent=2, allow_nan=False) + "\n")
     return path

@@ -8,8 +8,14 @@ feature extractor turns the dictionary into the transformation-invariant vector
     [g_x / s, g_y / s, velocity features...]
 
 where (g_x, g_y) is the goal in the robot's frame (x forward, y left), its length clipped to the
-goal scale `s` (the largest training goal distance) with the direction kept. That vector is the
-exported ONNX model's input, and what the Rust planner computes from a tree node and a local goal.
+goal scale `s` (the largest training goal distance) with the direction kept. A pose goal (a task
+with `heading_weight`: `achieved_goal`/`desired_goal` = x, y, cos theta, sin theta) adds the goal's
+heading relative to the robot's, as (cos, sin), after the goal's position:
+
+    [g_x / s, g_y / s, cos(theta_g - theta), sin(theta_g - theta), velocity features...]
+
+That vector is the exported ONNX model's input, and what the Rust planner computes from a tree
+node and a local goal.
 """
 
 from __future__ import annotations
@@ -37,15 +43,29 @@ def relative_goal_np(observation: np.ndarray, goal: np.ndarray, scale: float) ->
     return np.stack([gx * shrink / scale, gy * shrink / scale], axis=1)
 
 
+def relative_heading_np(observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """(cos, sin) of the goal's heading minus the robot's, from goals (n, 3) = (x, y, theta);
+    shape (n, 2)."""
+    observation, goal = np.atleast_2d(observation), np.atleast_2d(goal)
+    cg, sg = np.cos(goal[:, 2]), np.sin(goal[:, 2])
+    c, s = observation[:, 2], observation[:, 3]
+    return np.stack([cg * c + sg * s, sg * c - cg * s], axis=1)
+
+
 def features_np(observation: np.ndarray, goal: np.ndarray, scale: float) -> np.ndarray:
-    """The policy input for a batch of (observation, goal) pairs; float32, shape (n, 2 + nv)."""
-    observation = np.atleast_2d(observation)
-    rel = relative_goal_np(observation, goal, scale)
-    return np.concatenate([rel, observation[:, POSE_DIM:]], axis=1).astype(np.float32)
+    """The policy input for a batch of (observation, goal) pairs: goals (n, 2) are points, (n, 3)
+    poses (x, y, theta); float32, shape (n, 2 [+ 2] + nv)."""
+    observation, goal = np.atleast_2d(observation), np.atleast_2d(goal)
+    parts = [relative_goal_np(observation, goal, scale)]
+    if goal.shape[1] >= 3:
+        parts.append(relative_heading_np(observation, goal))
+    parts.append(observation[:, POSE_DIM:])
+    return np.concatenate(parts, axis=1).astype(np.float32)
 
 
 def robot_frame_features(goal_in_robot_frame: np.ndarray, velocity_features: np.ndarray, scale: float) -> np.ndarray:
-    """The same vector from a goal already in the robot's frame (what the planner has)."""
+    """The same vector from a goal already in the robot's frame (what the planner has): points
+    (n, 2), or poses (n, 3) with the heading relative to the robot's."""
     g = np.atleast_2d(goal_in_robot_frame).astype(np.float64)
     n = len(g)
     obs = np.concatenate([np.zeros((n, 2)), np.ones((n, 1)), np.zeros((n, 1)), np.atleast_2d(velocity_features).reshape(n, -1)], axis=1)
@@ -57,7 +77,9 @@ class RelativeGoalExtractor(BaseFeaturesExtractor):
 
     def __init__(self, observation_space: gym.spaces.Dict, goal_scale: float):
         obs_dim = observation_space["observation"].shape[0]
-        super().__init__(observation_space, features_dim=2 + obs_dim - POSE_DIM)
+        #: goals are poses (x, y, cos theta, sin theta) rather than points (x, y)
+        self.pose_goals = observation_space["desired_goal"].shape[0] == 4
+        super().__init__(observation_space, features_dim=(4 if self.pose_goals else 2) + obs_dim - POSE_DIM)
         self.goal_scale = float(goal_scale)
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
@@ -71,13 +93,19 @@ class RelativeGoalExtractor(BaseFeaturesExtractor):
         norm = torch.sqrt(gx * gx + gy * gy)
         shrink = torch.where(norm > self.goal_scale, self.goal_scale / norm.clamp_min(1e-30), torch.ones_like(norm))
         rel = torch.stack([gx * shrink, gy * shrink], dim=1) / self.goal_scale
-        return torch.cat([rel, o[:, POSE_DIM:]], dim=1)
+        if not self.pose_goals:
+            return torch.cat([rel, o[:, POSE_DIM:]], dim=1)
+        cg, sg = g[:, 2], g[:, 3]
+        heading = torch.stack([cg * c + sg * s, sg * c - cg * s], dim=1)
+        return torch.cat([rel, heading, o[:, POSE_DIM:]], dim=1)
 
 
 def features_of_states(dyn, states: np.ndarray, goals: np.ndarray, scale: float) -> np.ndarray:
-    """Policy features of world-frame states and goals."""
+    """Policy features of world-frame states and goals (points (n, 2) or poses (n, 3))."""
     pose = dyn.pose(states)
     c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
     dx, dy = goals[:, 0] - pose[:, 0], goals[:, 1] - pose[:, 1]
-    rel = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
-    return robot_frame_features(rel, dyn.velocity_features(states), scale)
+    rel = [c * dx + s * dy, -s * dx + c * dy]
+    if goals.shape[1] >= 3:
+        rel.append(goals[:, 2] - pose[:, 2])
+    return robot_frame_features(np.stack(rel, axis=1), dyn.velocity_features(states), scale)

@@ -22,7 +22,7 @@ import onnxruntime as ort
 from .dynamics import MujocoDrive, make_dynamics
 from .envs import TaskParams, sample_goals
 from .features import features_of_states
-from .robots import BUILTIN, MUJOCO, REPO_ROOT, load_robot
+from .robots import BUILTIN, MUJOCO, REPO_ROOT, UNICYCLE1, UNICYCLE2, load_robot
 
 POLICIES = REPO_ROOT / "training" / "policies"
 
@@ -39,6 +39,16 @@ def _plans(spec) -> list[list[list[float]]]:
             [[lo[0], -lo[0], 40]],
             [[2.0, 6.0, 20], [6.0, 2.0, 20]],
             [[*hi, 10], [*mid, 10], [lo[0], hi[1], 10]],
+        ]
+    if spec.kind in (UNICYCLE1, UNICYCLE2):
+        # inside every bound (a minimum forward speed, and for the second order speeds that
+        # stay within theirs from the fixture's start speeds)
+        at = lambda f0, f1: [float(lo[0] + f0 * (hi[0] - lo[0])), float(lo[1] + f1 * (hi[1] - lo[1]))]  # noqa: E731
+        return [
+            [[*at(1.0, 1.0), 10]],
+            [[*at(0.0, 1.0), 8], [*at(1.0, 0.0), 8]],
+            [[*at(0.3, 0.9), 12]],
+            [[*at(0.75, 0.5), 3], [*at(0.25, 0.2), 7], [*at(1.0, 0.5), 9]],
         ]
     return [
         [[*hi, 20]],
@@ -82,7 +92,8 @@ def dynamics_fixture(robot: str) -> dict:
                 for _ in range(steps):
                     if hasattr(dyn, "step_raw"):
                         s = dyn.step_raw(s, ctrl, 1)
-                        assert np.all(np.abs(s[0, 3:5]) < dyn.lim), "fixture plans stay within the speed bound"
+                        ok = dyn.step(s, np.zeros_like(ctrl), 0)[1][0]
+                        assert ok, "fixture plans stay within the speed bounds"
                     else:
                         s = dyn.step(s, ctrl, 1)[0]
                     states.append(s[0].tolist())
@@ -94,15 +105,22 @@ BUILTIN_NAME = {k: str(v.relative_to(REPO_ROOT)) for k, v in BUILTIN.items()}
 
 
 def features_fixture(robot: str, n: int = 20) -> dict:
-    """Random states and goals with their policy inputs."""
+    """Random states and goals with their policy inputs: pose goals where the robot's shipped
+    SAC card was trained on them (point goals where it was, or where there is no card, poses by
+    the robot's default)."""
     spec = load_robot(robot)
-    task = TaskParams.default_for(spec)
+    card = POLICIES / spec.name / "sac.card.json"
+    goals = "auto"
+    if card.is_file():
+        goals = "pose" if json.loads(card.read_text())["goal"].get("heading_weight") is not None else "point"
+    task = TaskParams.default_for(spec, goals)
     dyn = make_dynamics(spec)
     rng = np.random.default_rng(11)
     states = dyn.sample_initial(rng, n)
     if spec.kind != MUJOCO:
         states[:, :3] = np.stack([rng.uniform(-20, 20, n), rng.uniform(-20, 20, n), rng.uniform(-math.pi, math.pi, n)], axis=1)
-    goals = dyn.pose(states)[:, :2] + sample_goals(rng, n, TaskParamsWide(task))
+    goals = sample_goals(rng, n, TaskParamsWide(task))
+    goals[:, :2] += dyn.pose(states)[:, :2]
     feats = features_of_states(dyn, states, goals, task.goal_scale)
     rows = []
     for s, g, f in zip(states, goals, feats):
@@ -118,7 +136,7 @@ def features_fixture(robot: str, n: int = 20) -> dict:
 
 def TaskParamsWide(task: TaskParams) -> TaskParams:
     """Goals up to twice the scale, so the clipping is exercised."""
-    return TaskParams(task.tolerance_m, (0.0, 2.0 * task.goal_scale), task.decision_steps, task.episode_decisions)
+    return TaskParams(task.tolerance_m, (0.0, 2.0 * task.goal_scale), task.decision_steps, task.episode_decisions, task.heading_weight)
 
 
 def onnx_fixture(card_path: Path, n: int = 100) -> dict:

@@ -39,10 +39,20 @@ def command_line(argv: list[str]) -> str:
 
 
 def train_and_export(
-    robot, algo: str, config: str, seed: int, runs: Path, out: Path | None, trials: int, argv: list[str], slc_model: str = "index"
+    robot,
+    algo: str,
+    config: str,
+    seed: int,
+    runs: Path,
+    out: Path | None,
+    trials: int,
+    argv: list[str],
+    slc_model: str = "index",
+    goals: str = "auto",
 ) -> Path:
     """Train `algo` on `robot`, evaluate it with the paper's protocol, write ONNX + card. An SLC
-    is `slc_model` (`index`, the default, written as `slc.*`; `mse`, the paper's, as `slc_mse.*`)."""
+    is `slc_model` (`index`, the default, written as `slc.*`; `mse`, the paper's, as `slc_mse.*`).
+    `goals`: `point`, `pose` or `auto` (see `TaskParams.default_for`)."""
     # the robot's file is read once, here, and passed on to every stage
     spec = load_robot(robot)
     out = out or default_out(spec)
@@ -51,7 +61,7 @@ def train_and_export(
         return _train_export_slc(spec, config, seed, runs / spec.name / stem, out, trials, argv, slc_model, stem)
     run = runs / spec.name / algo
     log.info("training %s on %s (%s configuration, %d steps)", algo, spec.name, config, CONFIGS[config].steps)
-    train_rl(spec, algo, config, seed, run)
+    train_rl(spec, algo, config, seed, run, goals)
     meta = json.loads((run / "run.json").read_text())
     meta["command"] = command_line(argv)
     (run / "run.json").write_text(json.dumps(meta, indent=2))
@@ -71,7 +81,8 @@ def export_run(run: Path, out: Path, trials: int, spec: RobotSpec | None = None)
     env = GoalReachEnv(spec, task, discrete=(algo == "dqn"))
     model = {"sac": SAC, "td3": TD3, "dqn": DQN}[algo].load(run / "model.zip", env=env, device="cpu")
     actor = actor_of(model, algo, spec.control_dim)
-    n_in = 2 + model.observation_space["observation"].shape[0] - POSE_DIM
+    goal_inputs = 4 if task.pose_goals else 2  # (x, y) [+ (cos, sin) of the heading]
+    n_in = goal_inputs + model.observation_space["observation"].shape[0] - POSE_DIM
     onnx_path = out / f"{algo}.onnx"
     export_onnx(actor, n_in, onnx_path, "controller")
     err = check_onnx_matches(actor, onnx_path, n_in)
@@ -107,6 +118,8 @@ def _train_export_slc(robot, config: str, seed: int, run: Path, out: Path, trial
     torch.set_num_threads(1)
     spec = load_robot(robot)
     task = TaskParams.default_for(spec)
+    if task.pose_goals:
+        raise ValueError(f"{spec.path}: the SLC is trained for point goals only; this robot's goals are poses (tread:goal_weights): train sac, td3 or dqn")
     cfg = SlcConfig.for_robot(spec, quick=(config == "quick"), model=model)
     log.info("training the SLC on %s (%s)", spec.name, cfg)
     net, info = train_slc(spec, task, cfg, seed)

@@ -23,11 +23,20 @@ BUILTIN = {
     "first-order": MJCF_DIR / "diff_drive_first_order.xml",
     "second-order": MJCF_DIR / "diff_drive_second_order.xml",
     "segway": MJCF_DIR / "segway_rmp440le.xml",
+    "unicycle1_v0": MJCF_DIR / "unicycle1_v0.xml",
+    "unicycle1_v1": MJCF_DIR / "unicycle1_v1.xml",
+    "unicycle1_v2": MJCF_DIR / "unicycle1_v2.xml",
+    "unicycle2_v0": MJCF_DIR / "unicycle2_v0.xml",
 }
 
 FIRST_ORDER = "diff_drive_first_order"
 SECOND_ORDER = "diff_drive_second_order"
+#: dynobench's unicycles (explicit Euler): state (x, y, theta), controls (v, omega) ...
+UNICYCLE1 = "unicycle1"
+#: ... and state (x, y, theta, v, omega), controls (a, omega_dot)
+UNICYCLE2 = "unicycle2"
 MUJOCO = "mujoco"
+KINDS = (FIRST_ORDER, SECOND_ORDER, UNICYCLE1, UNICYCLE2, MUJOCO)
 
 
 class RobotError(ValueError):
@@ -86,6 +95,12 @@ class RobotSpec:
     wheel_radius_m: float | None = None
     #: MuJoCo robots: tilt from vertical beyond which a state is invalid (rad).
     max_tilt: float | None = None
+    #: `tread:goal_weights`: a goal pose's distance is w0 |position| + w1 |heading| (+ further
+    #: weights of state numbers); `None` where the file gives none.
+    goal_weights: tuple[float, ...] | None = None
+    #: dynobench's second-order unicycle: bounds of (v, omega), `tread:speed_bounds` as
+    #: (v_lo, v_hi, omega_lo, omega_hi).
+    speed_bounds: tuple[float, float, float, float] | None = None
     #: Every `tread:*` numeric, for the card.
     numerics: dict[str, list[float]] = field(default_factory=dict)
 
@@ -111,6 +126,11 @@ class RobotSpec:
         if self.kind == SECOND_ORDER:
             assert self.track_speed_limit is not None
             return self.track_speed_limit
+        if self.kind == UNICYCLE1:
+            return float(max(abs(self.ctrl_lo[0]), abs(self.ctrl_hi[0])))
+        if self.kind == UNICYCLE2:
+            assert self.speed_bounds is not None
+            return float(max(abs(self.speed_bounds[0]), abs(self.speed_bounds[1])))
         if self.wheel_radius_m is not None:
             return float(np.max(np.abs(np.concatenate([self.ctrl_lo, self.ctrl_hi])))) * self.wheel_radius_m
         return 1.0
@@ -137,8 +157,8 @@ def load_robot(path: Path | str | RobotSpec) -> RobotSpec:
     path = Path(path).resolve()
     model = load_model(path)
     kind = _text(model, "tread:system") or MUJOCO
-    if kind not in (FIRST_ORDER, SECOND_ORDER, MUJOCO):
-        raise RobotError(f"{path}: tread:system is {kind!r}; expected {FIRST_ORDER}, {SECOND_ORDER} or {MUJOCO}")
+    if kind not in KINDS:
+        raise RobotError(f"{path}: tread:system is {kind!r}; expected one of {', '.join(KINDS)}")
     if model.nu == 0:
         raise RobotError(f"{path}: the model has no actuators, so nothing to control")
     if not np.all(model.actuator_ctrllimited):
@@ -174,6 +194,8 @@ def load_robot(path: Path | str | RobotSpec) -> RobotSpec:
         track_speed_limit=num("tread:track_speed_limit"),
         wheel_radius_m=num("tread:wheel_radius"),
         max_tilt=num("tread:max_tilt"),
+        goal_weights=tuple(numerics["tread:goal_weights"]) if "tread:goal_weights" in numerics else None,
+        speed_bounds=tuple(numerics["tread:speed_bounds"]) if "tread:speed_bounds" in numerics else None,  # type: ignore[arg-type]
         numerics=numerics,
     )
     if kind in (FIRST_ORDER, SECOND_ORDER):
@@ -183,6 +205,14 @@ def load_robot(path: Path | str | RobotSpec) -> RobotSpec:
             raise RobotError(f"{path}: an analytic drive has two controls, not {spec.control_dim}")
     if kind == SECOND_ORDER and (spec.track_speed_limit is None or spec.track_speed_limit <= 0):
         raise RobotError(f"{path}: the second-order drive needs tread:track_speed_limit > 0")
+    if kind in (UNICYCLE1, UNICYCLE2) and spec.control_dim != 2:
+        raise RobotError(f"{path}: a unicycle has two controls, not {spec.control_dim}")
+    if kind == UNICYCLE2:
+        b = spec.speed_bounds
+        if b is None or len(b) != 4 or not (b[0] < b[1] and b[2] < b[3]):
+            raise RobotError(f"{path}: the second-order unicycle needs tread:speed_bounds = v_lo v_hi omega_lo omega_hi, each lo < hi, not {b}")
+    if spec.goal_weights is not None and (len(spec.goal_weights) < 2 or any(not (w >= 0) for w in spec.goal_weights)):
+        raise RobotError(f"{path}: tread:goal_weights must be at least two weights >= 0, not {list(spec.goal_weights)}")
     return spec
 
 

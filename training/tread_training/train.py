@@ -52,6 +52,9 @@ class Config:
 CONFIGS = {
     # The paper's budget: 200 thousand steps per algorithm.
     "full": Config("full", steps=200_000, eval_every=10_000, eval_trials=1),
+    # Half the paper's budget, for robots whose learning curve has levelled off by then (the
+    # cards' curves show it: dynobench's unicycles with a minimum forward speed).
+    "half": Config("half", steps=100_000, eval_every=10_000, eval_trials=1),
     # Short enough for the test suite, long enough to beat a random policy.
     "quick": Config("quick", steps=6_000, eval_every=3_000, eval_trials=1),
 }
@@ -128,12 +131,13 @@ class CurveCallback(BaseCallback):
         return True
 
 
-def train_rl(robot: str | Path | RobotSpec, algo: str, config: str, seed: int, out: Path) -> Path:
-    """Train one controller; writes `model.zip`, `curve.csv` and `run.json` into `out`."""
+def train_rl(robot: str | Path | RobotSpec, algo: str, config: str, seed: int, out: Path, goals: str = "auto") -> Path:
+    """Train one controller; writes `model.zip`, `curve.csv` and `run.json` into `out`. `goals`:
+    as `TaskParams.default_for` takes it."""
     torch.set_num_threads(1)
     cfg = CONFIGS[config]
     spec = load_robot(robot)
-    env = GoalReachEnv(spec, discrete=(algo == "dqn"))
+    env = GoalReachEnv(spec, TaskParams.default_for(spec, goals), discrete=(algo == "dqn"))
     model = make_model(algo, env, cfg, seed)
     t = time.time()
     with Progress(f"training {algo} on {spec.name}", cfg.steps, "steps") as progress:

@@ -83,8 +83,9 @@ pub trait Expansion: Send {
         out: &mut Vec<Proposal>,
     );
 
-    /// Drives from `state` toward the workspace point `goal` for at most `max_steps` steps with
-    /// the expansion's goal-reaching controller, writing the plan and its propagation (not
+    /// Drives from `state` toward the workspace pose `goal` for at most `max_steps` steps with
+    /// the expansion's goal-reaching controller (a controller trained on pose goals steers to
+    /// its heading too; one trained on points reaches its position at any heading), writing the plan and its propagation (not
     /// checked in the world) into `out`; returns whether it did. The optimiser's long
     /// shortcuts use it ([`crate::Optimiser`]). The default, for expansions without a
     /// controller (random controls), does nothing and returns `false`.
@@ -92,7 +93,7 @@ pub trait Expansion: Send {
         &mut self,
         _ctx: &ExpansionContext<'_>,
         _state: &[f64],
-        _goal: [f64; 2],
+        _goal: &Pose2,
         _max_steps: u32,
         _out: &mut Proposal,
     ) -> bool {
@@ -162,7 +163,7 @@ impl Expansion for Box<dyn Expansion> {
         &mut self,
         ctx: &ExpansionContext<'_>,
         state: &[f64],
-        goal: [f64; 2],
+        goal: &Pose2,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {

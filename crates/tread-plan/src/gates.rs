@@ -13,7 +13,7 @@
 //! The edge is checked like any other; the planner keeps or drops it as it does the rest.
 
 use rand_chacha::ChaCha8Rng;
-use tread_core::Gate;
+use tread_core::{Gate, Pose2};
 
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::finish::{still_control, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
@@ -116,7 +116,7 @@ impl<E: Expansion> Gates<E> {
         let steps = ((2.0 * dist / sys.max_speed_mps().max(1e-9) / sys.step_secs()).ceil() as usize)
             .clamp(4, MAX_FINISH_STEPS / 2);
         self.controls.clear();
-        if self.inner.drive_toward(ctx, state, [gate.pose.x, gate.pose.y], steps as u32, &mut self.guess) {
+        if self.inner.drive_toward(ctx, state, &gate.pose, steps as u32, &mut self.guess) {
             self.guess.plan.push_step_controls(0..u64::MAX, &mut self.controls);
         }
         if self.controls.is_empty() {
@@ -236,7 +236,7 @@ impl<E: Expansion> Expansion for Gates<E> {
         &mut self,
         ctx: &ExpansionContext<'_>,
         state: &[f64],
-        goal: [f64; 2],
+        goal: &Pose2,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {

@@ -321,7 +321,7 @@ impl Optimiser {
         let target_state = self.traj.state(j);
         let p = sys.pose(target_state);
         let ctx = ExpansionContext { problem, pose: sys.pose(&from), first_expansion: false, workers: c.workers };
-        if !c.expansion.drive_toward(&ctx, &from, [p.x, p.y], (len - 1) as u32, &mut self.drive) {
+        if !c.expansion.drive_toward(&ctx, &from, &p, (len - 1) as u32, &mut self.drive) {
             // no controller (random controls): a short shortcut instead
             return self.try_shortcut(problem);
         }

@@ -73,15 +73,31 @@ pub struct CardObservation {
     pub layout: Vec<LayoutEntry>,
 }
 
-/// The speed-bound saturation of the second-order drive.
+/// The speed-bound saturation of the systems whose controls are accelerations of speeds in the
+/// state (`state[3 + i]` for control `i`): each control is clamped at every planner step so that
+/// its speed stays within its bound after the step.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Saturation {
-    /// `track_speed_limit`.
+    /// `track_speed_limit` (the second-order drive: both track speeds within ±`limit`) or
+    /// `speed_bounds` (dynobench's second-order unicycle: speed `i` within `bounds[i]`).
     pub rule: String,
-    /// The bound (m/s).
+    /// The bound (m/s): ±`limit` for every speed where `bounds` is absent.
     pub limit: f64,
+    /// Per-speed bounds `[lo, hi]`, in control order (rule `speed_bounds`).
+    #[serde(default)]
+    pub bounds: Option<Vec<[f64; 2]>>,
     /// Fraction of the bound aimed for.
     pub margin: f64,
+}
+
+impl Saturation {
+    /// The bounds `[lo, hi]` of the speed control `i` accelerates, before the margin.
+    pub fn bound(&self, i: usize) -> [f64; 2] {
+        match &self.bounds {
+            Some(b) => b.get(i).copied().unwrap_or([-self.limit, self.limit]),
+            None => [-self.limit, self.limit],
+        }
+    }
 }
 
 /// Output to control.
@@ -103,10 +119,15 @@ pub struct CardDecision {
 /// The trained task.
 #[derive(Debug, Clone, Deserialize)]
 pub struct CardGoal {
-    /// Reached within this distance (m).
+    /// Reached within this distance (m; for pose goals, in the weighted distance).
     pub tolerance_m: f64,
     /// Training goal distances (m).
     pub distance_m: [f64; 2],
+    /// Pose goals: metres per radian of heading error in the distance that decides whether a
+    /// goal is reached (absent: the goals were points, reached at any heading). A card with it
+    /// lists `goal_cos`, `goal_sin` after `goal_x`, `goal_y` in its input layout.
+    #[serde(default)]
+    pub heading_weight: Option<f64>,
 }
 
 /// SLC plans.
@@ -179,9 +200,14 @@ pub struct CardPlanner {
     pub measured_in: Option<String>,
 }
 
-/// The input names tread computes for a robot, in order (the card's layout must match them).
-pub fn expected_layout(robot: &Robot) -> Vec<String> {
+/// The input names tread computes for a robot, in order (the card's layout must match them):
+/// the goal's position, its heading relative to the robot's for a policy trained on pose goals
+/// (`pose_goals`), then the robot's velocity features.
+pub fn expected_layout(robot: &Robot, pose_goals: bool) -> Vec<String> {
     let mut names = vec!["goal_x".to_owned(), "goal_y".to_owned()];
+    if pose_goals {
+        names.extend(["goal_cos".to_owned(), "goal_sin".to_owned()]);
+    }
     names.extend(robot.velocity_feature_names());
     names
 }
@@ -218,6 +244,11 @@ impl Card {
         let label = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| PolicyError::card(&label, e.to_string()))?;
         Card::parse(&text, &label)
+    }
+
+    /// Whether the policy was trained on pose goals (its card gives `goal.heading_weight`).
+    pub fn pose_goals(&self) -> bool {
+        self.goal.heading_weight.is_some()
     }
 
     /// The ONNX file a card at `card_path` refers to.
@@ -269,7 +300,12 @@ impl Card {
                 self.decision.steps, self.decision.secs
             ));
         }
-        let want = expected_layout(robot);
+        if let Some(w) = self.goal.heading_weight {
+            if !(w.is_finite() && w >= 0.0) {
+                problems.push(format!("goal.heading_weight must be finite and >= 0, not {w}"));
+            }
+        }
+        let want = expected_layout(robot, self.pose_goals());
         let have: Vec<&str> = self.observation.layout.iter().map(|e| e.name.as_str()).collect();
         if have != want {
             problems.push(format!("input layout {have:?}; tread computes {want:?} for this robot"));
@@ -302,7 +338,15 @@ impl Card {
             problems.push("goal tolerance and scale must be positive".to_owned());
         }
         if let Some(s) = &self.action.saturation {
-            if s.rule != "track_speed_limit" || robot.kind != RobotKind::DiffDriveSecondOrder {
+            let b_dim = b.dim();
+            let fits = match s.rule.as_str() {
+                "track_speed_limit" => robot.kind == RobotKind::DiffDriveSecondOrder,
+                "speed_bounds" => {
+                    robot.kind == RobotKind::Unicycle2 && s.bounds.as_ref().is_some_and(|b| b.len() == b_dim)
+                }
+                _ => false,
+            };
+            if !fits {
                 problems.push(format!("saturation rule {:?} does not apply to this robot", s.rule));
             }
         }

@@ -61,6 +61,16 @@ fn initial_state(robot: &Robot, rng: &mut ChaCha8Rng, out: &mut Vec<f64>) -> Res
     Ok(())
 }
 
+/// The distance that decides whether a card's goal is reached: Euclidean, plus the heading
+/// error times `goal.heading_weight` for a policy trained on pose goals.
+pub fn goal_distance(card: &crate::Card, pose: &Pose2, goal: &Pose2) -> f64 {
+    let d = (pose.x - goal.x).hypot(pose.y - goal.y);
+    match card.goal.heading_weight {
+        Some(w) => d + w * tread_core::wrap_angle(pose.theta - goal.theta).abs(),
+        None => d,
+    }
+}
+
 /// Runs `episodes` goal-reaching episodes of the card's length from training-like start states
 /// toward goals drawn as in training (distance uniform in the card's range, bearing uniform).
 /// Controllers run one decision per period; plan policies (SLC) run plan after plan.
@@ -87,12 +97,15 @@ pub fn evaluate(robot: &Robot, model: &PolicyModel, episodes: usize, seed: u64) 
         initial_state(robot, &mut rng, &mut state)?;
         let [d0, d1] = card.goal.distance_m;
         let (r, a) = (rng.random_range(d0..d1), rng.random_range(-std::f64::consts::PI..std::f64::consts::PI));
-        let goal = [r * a.cos(), r * a.sin()];
+        // a pose goal's heading, uniform, as training draws it
+        let heading =
+            if card.pose_goals() { rng.random_range(-std::f64::consts::PI..std::f64::consts::PI) } else { 0.0 };
+        let goal = Pose2::new(r * a.cos(), r * a.sin(), heading);
         let mut steps = 0u32;
         let mut reached = None;
         'episode: while steps < horizon {
             let pose = sys.pose(&state);
-            features.write(&state, &pose, goal, &mut input).map_err(|e| PolicyError::onnx(model.label(), e))?;
+            features.write(&state, &pose, &goal, &mut input).map_err(|e| PolicyError::onnx(model.label(), e))?;
             let out = policy.run(&input, 1)?;
             map.control(&out[..dim], &mut raw);
             let hold = match card.kind {
@@ -114,7 +127,7 @@ pub fn evaluate(robot: &Robot, model: &PolicyModel, episodes: usize, seed: u64) 
                 steps += 1;
                 let p = sys.pose(&state);
                 let check = card.kind == PolicyKind::Plan || i + 1 == n;
-                if check && (p.x - goal[0]).hypot(p.y - goal[1]) <= card.goal.tolerance_m {
+                if check && goal_distance(card, &p, &goal) <= card.goal.tolerance_m {
                     reached = Some(f64::from(steps) * sys.step_secs());
                     break 'episode;
                 }

@@ -119,6 +119,7 @@ struct Learned {
     map: ActionMap,
     tolerance_m: f64,
     goal_distance_m: [f64; 2],
+    heading_weight: Option<f64>,
     decision_steps: u32,
     plan_max_steps: u32,
     /// One session per planner thread, for rollouts that run on the threads (simulators).
@@ -147,6 +148,9 @@ struct RolloutParams {
     /// Planner steps a rollout cut before an obstacle gives back (see
     /// [`LearnedExpansion::backoff_steps`]).
     backoff_steps: u32,
+    /// A controller trained on pose goals: metres per radian of heading error in its goal
+    /// distance (`None`: its goals are points).
+    heading_weight: Option<f64>,
 }
 
 impl Learned {
@@ -165,6 +169,7 @@ impl Learned {
             map: ActionMap::new(card, &*robot.system),
             tolerance_m: card.goal.tolerance_m,
             goal_distance_m: card.goal.distance_m,
+            heading_weight: card.goal.heading_weight,
             decision_steps: card.decision.steps.max(1),
             plan_max_steps: card.plan.as_ref().map_or(1, |p| p.duration_steps[1]),
             sessions: Vec::new(),
@@ -191,15 +196,39 @@ impl Learned {
             plan_max_steps: self.plan_max_steps,
             max_steps,
             backoff_steps,
+            heading_weight: self.heading_weight,
         }
     }
+}
+
+/// The local goal `g` as the pose a controller trained on pose goals is asked to reach from
+/// `from` (a point-goal controller ignores the heading, and none is computed for it): the
+/// problem's goal pose where `g` is its position; else heading along the field from `g` (toward
+/// φ at `g`), the way on after it; else the bearing from `from` to `g`.
+fn local_goal_pose(problem: &Problem, from: &Pose2, g: [f64; 2], heading_weight: Option<f64>) -> Pose2 {
+    if heading_weight.is_none() {
+        return Pose2::new(g[0], g[1], 0.0);
+    }
+    if let Some(goal) = &problem.pose_goal {
+        if (g[0] - goal.x).hypot(g[1] - goal.y) < 1e-9 {
+            return Pose2::new(g[0], g[1], goal.theta);
+        }
+    }
+    let bearing = (g[1] - from.y).atan2(g[0] - from.x);
+    let onward = problem.local_goals.as_ref().and_then(|f| f.local_goal(&Pose2::new(g[0], g[1], bearing)));
+    let heading = match onward {
+        Some(n) if (n[0] - g[0]).hypot(n[1] - g[1]) > 1e-9 => (n[1] - g[1]).atan2(n[0] - g[0]),
+        _ => bearing,
+    };
+    Pose2::new(g[0], g[1], heading)
 }
 
 /// One plan under construction: its rollout so far, this decision step's control, and the
 /// buffers of its propagation (a job runs on any of the planner's threads).
 #[derive(Debug, Clone, Default)]
 struct Job {
-    goal: [f64; 2],
+    /// The local goal (its heading read only by a controller trained on pose goals).
+    goal: Pose2,
     /// Whether its goal is φ pursued (read again at each decision).
     pursued: bool,
     state: Vec<f64>,
@@ -248,7 +277,7 @@ impl Job {
             let n = session.features.len();
             session.input.resize(n, 0.0);
             let pose = sys.pose(&self.state);
-            if let Err(e) = session.features.write(&self.state, &pose, self.goal, &mut session.input) {
+            if let Err(e) = session.features.write(&self.state, &pose, &self.goal, &mut session.input) {
                 self.fail(format!("policy input: {e}"));
                 return;
             }
@@ -277,7 +306,7 @@ impl Job {
             if let Some(f) = problem.local_goals.as_ref() {
                 let pose = problem.system.pose(&self.state);
                 if let Some(g) = f.pursuit_goal(&pose, r.lookahead_m) {
-                    self.goal = g;
+                    self.goal = local_goal_pose(problem, &pose, g, r.heading_weight);
                 }
             }
         }
@@ -295,7 +324,11 @@ impl Job {
     /// controller's ends when invalid, in the goal, at its local goal or at its step budget.
     fn finished(&self, r: RolloutParams, sys: &dyn System) -> bool {
         let pose = sys.pose(&self.state);
-        let reached = (pose.x - self.goal[0]).hypot(pose.y - self.goal[1]) <= r.tolerance_m;
+        let mut d = (pose.x - self.goal.x).hypot(pose.y - self.goal.y);
+        if let Some(w) = r.heading_weight {
+            d += w * tread_core::wrap_angle(pose.theta - self.goal.theta).abs();
+        }
+        let reached = d <= r.tolerance_m;
         r.slc || !self.ok || self.in_goal || reached || self.steps >= r.max_steps
     }
 
@@ -329,7 +362,12 @@ impl Job {
                 self.ok = false;
                 return;
             }
-            let entry = (1..self.chunk.len()).find(|&i| problem.goal.contains(&sys.pose(self.chunk.state(i))));
+            // with a goal pose the region is where finishing is tried, not a goal: a rollout drives
+            // on through it (as the planner does not cut edges there)
+            let entry = match problem.pose_goal {
+                None => (1..self.chunk.len()).find(|&i| problem.goal.contains(&sys.pose(self.chunk.state(i)))),
+                Some(_) => None,
+            };
             if check {
                 if let Some(bad) = problem.validity.first_invalid(sys, &self.chunk) {
                     if entry.is_none_or(|e| bad <= e) {
@@ -455,10 +493,14 @@ impl LearnedExpansion {
         self.failures
     }
 
-    fn random_goal(pose: &Pose2, range: [f64; 2], rng: &mut ChaCha8Rng) -> [f64; 2] {
+    /// A random local goal around `pose` as training draws them: distance uniform in `range`,
+    /// bearing uniform, and for a controller trained on pose goals a heading uniform too.
+    fn random_goal(pose: &Pose2, range: [f64; 2], pose_goals: bool, rng: &mut ChaCha8Rng) -> Pose2 {
+        use std::f64::consts::PI;
         let r = rng.random_range(range[0]..range[1]);
-        let a = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-        [pose.x + r * a.cos(), pose.y + r * a.sin()]
+        let a = rng.random_range(-PI..PI);
+        let heading = if pose_goals { rng.random_range(-PI..PI) } else { 0.0 };
+        Pose2::new(pose.x + r * a.cos(), pose.y + r * a.sin(), heading)
     }
 
     /// Runs the batch's features through a policy; on failure counts it and returns false.
@@ -476,7 +518,7 @@ impl LearnedExpansion {
         for (row, &j) in batch.iter().enumerate() {
             let job = &jobs[j];
             let pose = system.pose(&job.state);
-            if let Err(e) = learned.features.write(&job.state, &pose, job.goal, &mut input[row * n..(row + 1) * n]) {
+            if let Err(e) = learned.features.write(&job.state, &pose, &job.goal, &mut input[row * n..(row + 1) * n]) {
                 tracing::warn!("policy input: {e}");
                 *failures += 1;
                 return false;
@@ -568,8 +610,15 @@ impl Expansion for LearnedExpansion {
                 None
             };
             job.pursued = informed.is_some() && goal == FirstGoal::Pursued;
-            job.goal =
-                informed.unwrap_or_else(|| LearnedExpansion::random_goal(&ctx.pose, learned.goal_distance_m, rng));
+            job.goal = match informed {
+                Some(g) => local_goal_pose(ctx.problem, &ctx.pose, g, learned.heading_weight),
+                None => LearnedExpansion::random_goal(
+                    &ctx.pose,
+                    learned.goal_distance_m,
+                    learned.heading_weight.is_some(),
+                    rng,
+                ),
+            };
             job.state.clear();
             job.state.extend_from_slice(state);
             job.proposal.traj.reset(state_dim, step_secs);
@@ -601,7 +650,7 @@ impl Expansion for LearnedExpansion {
         &mut self,
         ctx: &ExpansionContext<'_>,
         state: &[f64],
-        goal: [f64; 2],
+        goal: &Pose2,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {
@@ -618,7 +667,7 @@ impl Expansion for LearnedExpansion {
         if job.step_plan.control_dim() != dim {
             job.step_plan = Plan::new(dim);
         }
-        job.goal = goal;
+        job.goal = *goal;
         job.pursued = false;
         job.controller = Controller::Rlc;
         job.state.clear();

@@ -8,10 +8,13 @@ use tread_systems::{Robot, VelocityFeatures};
 use crate::card::{Card, Saturation};
 use crate::PolicyError;
 
-/// Writes the input vector of one policy for a robot: the goal in the robot's frame, then the
-/// robot's velocity features ([`VelocityFeatures`]), each over the card's scale.
+/// Writes the input vector of one policy for a robot: the goal in the robot's frame, for a
+/// policy trained on pose goals the goal's heading relative to the robot's as (cos, sin), then
+/// the robot's velocity features ([`VelocityFeatures`]), each over the card's scale.
 pub struct FeatureBuilder {
     goal_scale: f64,
+    /// Whether the input holds the goal's heading (a card with `goal.heading_weight`).
+    pose_goals: bool,
     scales: Vec<f64>,
     velocity: VelocityFeatures,
     raw: Vec<f64>,
@@ -31,7 +34,9 @@ impl FeatureBuilder {
     /// features; MuJoCo failing to allocate data.
     pub fn new(card: &Card, robot: &Robot, label: &str) -> Result<FeatureBuilder, PolicyError> {
         card.check_robot(robot, label)?;
-        let scales: Vec<f64> = card.observation.layout.iter().skip(2).map(|e| e.scale).collect();
+        let pose_goals = card.pose_goals();
+        let goal_inputs = if pose_goals { 4 } else { 2 };
+        let scales: Vec<f64> = card.observation.layout.iter().skip(goal_inputs).map(|e| e.scale).collect();
         let velocity = VelocityFeatures::new(robot).map_err(|e| PolicyError::card(label, e.to_string()))?;
         if velocity.len() != scales.len() {
             return Err(PolicyError::card(
@@ -39,12 +44,31 @@ impl FeatureBuilder {
                 format!("the card scales {} velocity features, the robot has {}", scales.len(), velocity.len()),
             ));
         }
-        Ok(FeatureBuilder { goal_scale: card.observation.goal_scale_m, raw: vec![0.0; scales.len()], scales, velocity })
+        Ok(FeatureBuilder {
+            goal_scale: card.observation.goal_scale_m,
+            pose_goals,
+            raw: vec![0.0; scales.len()],
+            scales,
+            velocity,
+        })
     }
 
     /// Number of inputs.
     pub fn len(&self) -> usize {
-        2 + self.scales.len()
+        self.goal_inputs() + self.scales.len()
+    }
+
+    /// Whether the policy sees the goal's heading (it was trained on pose goals).
+    pub fn pose_goals(&self) -> bool {
+        self.pose_goals
+    }
+
+    fn goal_inputs(&self) -> usize {
+        if self.pose_goals {
+            4
+        } else {
+            2
+        }
     }
 
     /// Always false: there are at least the goal's two numbers.
@@ -63,17 +87,26 @@ impl FeatureBuilder {
     }
 
     /// Writes the input for a robot in `state` (at `pose`, as the system reports it) toward the
-    /// world point `goal` into `out` (length [`FeatureBuilder::len`]).
+    /// world pose `goal` into `out` (length [`FeatureBuilder::len`]). The goal's heading is
+    /// read only by a policy trained on pose goals ([`FeatureBuilder::pose_goals`]).
     ///
     /// # Errors
     /// For a MuJoCo robot, a state MuJoCo cannot evaluate.
-    pub fn write(&mut self, state: &[f64], pose: &Pose2, goal: [f64; 2], out: &mut [f32]) -> Result<(), String> {
-        let g = self.goal_in_robot_frame(pose, goal);
+    pub fn write(&mut self, state: &[f64], pose: &Pose2, goal: &Pose2, out: &mut [f32]) -> Result<(), String> {
+        let g = self.goal_in_robot_frame(pose, [goal.x, goal.y]);
         out[0] = (g[0] / self.goal_scale) as f32;
         out[1] = (g[1] / self.goal_scale) as f32;
+        if self.pose_goals {
+            // as training computes it: from the unit vectors of the two headings
+            let (s, c) = pose.theta.sin_cos();
+            let (sg, cg) = goal.theta.sin_cos();
+            out[2] = (cg * c + sg * s) as f32;
+            out[3] = (sg * c - cg * s) as f32;
+        }
         self.velocity.write(state, &mut self.raw).map_err(|e| e.to_string())?;
+        let first = self.goal_inputs();
         for (i, (v, scale)) in self.raw.iter().zip(&self.scales).enumerate() {
-            out[2 + i] = (v / scale) as f32;
+            out[first + i] = (v / scale) as f32;
         }
         Ok(())
     }
@@ -117,11 +150,11 @@ impl ActionMap {
     /// Applies the saturation rule for one planner step from `state`, in place.
     pub fn saturate(&self, state: &[f64], control: &mut [f64]) {
         if let Some(s) = &self.saturation {
-            let lim = s.limit * s.margin;
             for (i, c) in control.iter_mut().enumerate() {
+                let [b_lo, b_hi] = s.bound(i);
                 let v = state[3 + i];
-                let lo = self.lo[i].max((-lim - v) / self.step_secs);
-                let hi = self.hi[i].min((lim - v) / self.step_secs).max(lo);
+                let lo = self.lo[i].max((b_lo * s.margin - v) / self.step_secs);
+                let hi = self.hi[i].min((b_hi * s.margin - v) / self.step_secs).max(lo);
                 *c = c.clamp(lo, hi);
             }
         }

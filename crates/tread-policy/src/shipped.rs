@@ -1,24 +1,28 @@
-//! The policies shipped with tread, embedded in the binary: SAC (RLC) and SLC for each built-in
-//! robot, from `training/policies/` (each card names the command that retrains it).
+//! The policies shipped with tread, embedded in the binary, from `training/policies/` (each card
+//! names the command that retrains it): SAC (RLC) and SLC for the paper's three robots, and SAC
+//! for dynobench's four unicycles (on pose goals for `unicycle1_v0` and `unicycle2_v0`, on point
+//! goals for `unicycle1_v1` and `_v2`, which cannot stop; see `docs/training.md`).
 
 use crate::{PolicyError, PolicyModel};
 
 macro_rules! shipped {
-    ($($robot:literal, $folder:literal;)*) => {
+    ($($robot:literal, $folder:literal, [$($algo:literal),*];)*) => {
         /// `(robot, algorithm, card text, ONNX bytes)` of every shipped policy.
-        pub const POLICIES: &[(&str, &str, &str, &[u8])] = &[$(
-            ($robot, "sac", include_str!(concat!("../../../training/policies/", $folder, "/sac.card.json")),
-                include_bytes!(concat!("../../../training/policies/", $folder, "/sac.onnx"))),
-            ($robot, "slc", include_str!(concat!("../../../training/policies/", $folder, "/slc.card.json")),
-                include_bytes!(concat!("../../../training/policies/", $folder, "/slc.onnx"))),
-        )*];
+        pub const POLICIES: &[(&str, &str, &str, &[u8])] = &[$($(
+            ($robot, $algo, include_str!(concat!("../../../training/policies/", $folder, "/", $algo, ".card.json")),
+                include_bytes!(concat!("../../../training/policies/", $folder, "/", $algo, ".onnx"))),
+        )*)*];
     };
 }
 
 shipped! {
-    "first-order", "diff_drive_first_order";
-    "second-order", "diff_drive_second_order";
-    "segway", "segway_rmp440le";
+    "first-order", "diff_drive_first_order", ["sac", "slc"];
+    "second-order", "diff_drive_second_order", ["sac", "slc"];
+    "segway", "segway_rmp440le", ["sac", "slc"];
+    "unicycle1_v0", "unicycle1_v0", ["sac"];
+    "unicycle1_v1", "unicycle1_v1", ["sac"];
+    "unicycle1_v2", "unicycle1_v2", ["sac"];
+    "unicycle2_v0", "unicycle2_v0", ["sac"];
 }
 
 /// The shipped policy `algo` (`sac` or `slc`) of a built-in robot, if there is one.

@@ -284,3 +284,53 @@ fn a_missing_policy_is_an_error_before_planning() {
         LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&slc), None).expect_err("wrong kind").to_string();
     assert!(err.contains("Plan policy"), "{err}");
 }
+
+#[test]
+fn a_controller_trained_on_pose_goals_arrives_with_the_heading_it_is_given() {
+    use std::f64::consts::PI;
+    // dynobench's unicycle1_v0 and unicycle2_v0 ship SAC trained with the goal's heading in its
+    // input: driven toward the same point with different headings, it arrives with each, to its
+    // card's tolerance in its weighted distance. unicycle1_v1's SAC was trained on points (pose
+    // goals did not train for a robot that cannot stop): it drives the same way whatever the
+    // heading
+    for name in ["unicycle1_v0", "unicycle2_v0", "unicycle1_v1"] {
+        let robot = builtin::robot(name).expect("built in").expect("loads");
+        let problem = Problem::new(
+            robot.system.clone(),
+            Arc::new(AlwaysValid),
+            Pose2::new(0.0, 0.0, 0.0),
+            GoalRegion::new(50.0, 50.0, 0.5),
+            [-100.0, -100.0, 100.0, 100.0],
+        );
+        let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
+        let tolerance = rlc.card().goal.tolerance_m;
+        let weight = rlc.card().goal.heading_weight;
+        let mut exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
+        let workers = Workers::inline(&*problem.system);
+        let ctx = ExpansionContext {
+            problem: &problem,
+            pose: Pose2::new(0.0, 0.0, 0.0),
+            first_expansion: false,
+            workers: &workers,
+        };
+        let mut ends = Vec::new();
+        let mut plans = Vec::new();
+        for heading in [PI / 2.0, -PI / 2.0] {
+            let goal = Pose2::new(2.0, 0.5, heading);
+            let mut out = Proposal::default();
+            assert!(exp.drive_toward(&ctx, &problem.start, &goal, 400, &mut out), "{name}: drives");
+            let end = robot.system.pose(replay(&robot, &problem.start, &out.plan).last().expect("states"));
+            let d = (end.x - goal.x).hypot(end.y - goal.y)
+                + weight.map_or(0.0, |w| w * tread_core::wrap_angle(end.theta - heading).abs());
+            assert!(d <= tolerance + 1e-9, "{name}: toward {goal:?} it ends at {end:?}, {d:.3} away");
+            ends.push(end);
+            plans.push(out.plan);
+        }
+        if weight.is_some() {
+            assert!(tread_core::wrap_angle(ends[0].theta - ends[1].theta).abs() > 2.5, "{name}: {ends:?}");
+        } else {
+            assert_eq!(plans[0], plans[1], "{name}: a point-goal controller ignores the heading");
+        }
+        assert_eq!(exp.failures(), 0);
+    }
+}

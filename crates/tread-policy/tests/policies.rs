@@ -58,8 +58,9 @@ fn onnx_outputs_match_onnx_runtime_in_python() {
 
 #[test]
 fn policy_inputs_match_python() {
-    // the paper's three robots, which ship policies (dynobench's unicycles do not yet)
-    for (robot_name, _) in &builtin::ROBOTS[..3] {
+    // every built-in robot ships a SAC policy: the paper's three (point goals) and dynobench's
+    // four unicycles (pose goals: the goal's heading is in the input)
+    for (robot_name, _) in &builtin::ROBOTS {
         let fx = json(&repo().join(format!("tests/fixtures/features/{robot_name}.json")));
         let robot = builtin::robot(robot_name).expect("built in").expect("loads");
         let model = shipped::policy(robot_name, "sac").expect("shipped").expect("valid");
@@ -78,7 +79,9 @@ fn policy_inputs_match_python() {
             let g = floats(&case["goal"]);
             let pose: Pose2 = sys.pose(&state);
             let mut out = vec![0.0f32; fb.len()];
-            fb.write(&state, &pose, [g[0], g[1]], &mut out).expect("features");
+            let goal = Pose2::new(g[0], g[1], g.get(2).copied().unwrap_or(0.0));
+            assert_eq!(fb.pose_goals(), g.len() == 3, "{robot_name}: the card's goals are poses iff the fixture's");
+            fb.write(&state, &pose, &goal, &mut out).expect("features");
             for (a, b) in out.iter().zip(floats(&case["features"])) {
                 worst = worst.max((f64::from(*a) - b).abs());
             }

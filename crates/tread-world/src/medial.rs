@@ -722,9 +722,9 @@ impl Build {
         let mut queue = VecDeque::new();
         seen[goal_cell] = true;
         queue.push_back(goal_cell);
-        for i in 0..n {
-            if self.ma[i] && self.h_ma[i].is_finite() && !seen[i] {
-                seen[i] = true;
+        for (i, s) in seen.iter_mut().enumerate() {
+            if self.ma[i] && self.h_ma[i].is_finite() && !*s {
+                *s = true;
                 queue.push_back(i);
             }
         }

@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 14] = [
+pub const BUILTIN: [(&str, &str); 17] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -32,6 +32,9 @@ pub const BUILTIN: [(&str, &str); 14] = [
     ("optimiser_cities", include_str!("../experiments/optimiser_cities.toml")),
     ("optimiser_cities_second_order", include_str!("../experiments/optimiser_cities_second_order.toml")),
     ("optimiser_dynobench", include_str!("../experiments/optimiser_dynobench.toml")),
+    ("optimiser_segway_city", include_str!("../experiments/optimiser_segway_city.toml")),
+    ("optimiser_costmaps", include_str!("../experiments/optimiser_costmaps.toml")),
+    ("dynobench_learned", include_str!("../experiments/dynobench_learned.toml")),
     ("narrow_passages_first_order", include_str!("../experiments/narrow_passages_first_order.toml")),
     ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),
     ("narrow_passages_segway", include_str!("../experiments/narrow_passages_segway.toml")),

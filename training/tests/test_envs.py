@@ -107,3 +107,19 @@ def test_her_relabels_with_future_achieved_goals_and_recomputes_rewards():
     for g, a in zip(desired[relabelled], nxt["achieved_goal"].numpy()[relabelled]):
         assert np.any(np.all(np.isclose(achieved, g), axis=1))
     assert (batch.rewards.numpy()[relabelled] == 0).mean() > (batch.rewards.numpy()[~relabelled] == 0).mean()
+
+
+def test_goals_can_be_points_or_poses_whatever_the_robots_default():
+    from tread_training.envs import TaskParams
+    from tread_training.robots import load_robot
+
+    u = load_robot("unicycle1_v1")
+    assert TaskParams.default_for(u).pose_goals  # its file gives tread:goal_weights
+    point = TaskParams.default_for(u, "point")
+    assert not point.pose_goals and GoalReachEnv(u, point).observation_space["desired_goal"].shape == (2,)
+    f = load_robot("first-order")
+    assert not TaskParams.default_for(f).pose_goals
+    pose = TaskParams.default_for(f, "pose")
+    assert pose.heading_weight == 0.5 and GoalReachEnv(f, pose).observation_space["desired_goal"].shape == (4,)
+    with pytest.raises(ValueError, match="goals is 'line'"):
+        TaskParams.default_for(f, "line")

@@ -852,10 +852,19 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     assert!(!o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("planner.blossom is 0; the Blossom number is in 1..=1024"), "{}", stderr(&o));
     assert!(stderr(&o).contains("sac.card.json"), "{}", stderr(&o));
-    // no controller for dynobench's unicycle: random controls, and a note that says so
-    let (v, err) = run(&["--robot", "unicycle1_v0"]);
+    // a robot of the user's with no controller (every built-in robot ships one): random
+    // controls, and a note that says so
+    let xml = std::fs::read_to_string(repo().join("mjcf/unicycle1_v0.xml"))
+        .unwrap()
+        .replace("<mujoco model=\"unicycle1_v0\">", "<mujoco model=\"my_unicycle\">");
+    let mine = dir.join("my_unicycle.xml");
+    std::fs::write(&mine, xml).unwrap();
+    let (v, err) = run(&["--robot", mine.to_str().unwrap()]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");
-    assert!(err.contains("note: random controls: robot unicycle1_v0 has no learned controller"), "{err}");
+    assert!(err.contains("note: random controls: robot my_unicycle has no learned controller"), "{err}");
+    // dynobench's unicycles ship theirs
+    let (v, _) = run(&["--robot", "unicycle1_v0"]);
+    assert_eq!(v["expansion"].as_str(), Some("rlc"), "{v}");
     // an explicit expansion is kept, and without a budget a run takes tread's default time
     let (v, _) = run(&["--expansion", "random"]);
     assert_eq!(v["expansion"].as_str(), Some("random"), "{v}");

@@ -435,13 +435,18 @@ def test_the_optimiser_is_on_by_default_marks_its_rows_and_can_be_turned_off():
     assert on.cost <= tree_best
 
 
-def test_the_defaults_are_the_command_lines_and_say_what_they_chose():
+def test_the_defaults_are_the_command_lines_and_say_what_they_chose(tmp_path):
     # a robot with a shipped controller plans with it, with tread's Blossom; no note
     r = tread.plan("first-order", "city:1:64", iterations=5)
     assert r.notes == []
-    # no controller for dynobench's unicycle: random controls, said so
-    r = tread.plan("unicycle1_v0", "city:1:64", iterations=5)
-    assert any(n.startswith("random controls: robot unicycle1_v0 has no learned controller") for n in r.notes), r.notes
+    # a robot of the user's with no controller (every built-in robot ships one): random
+    # controls, said so
+    repo = Path(__file__).resolve().parents[3]
+    xml = (repo / "mjcf" / "unicycle1_v0.xml").read_text().replace('<mujoco model="unicycle1_v0">', '<mujoco model="my_unicycle">')
+    mine = tmp_path / "my_unicycle.xml"
+    mine.write_text(xml)
+    r = tread.plan(str(mine), "city:1:64", iterations=5)
+    assert any(n.startswith("random controls: robot my_unicycle has no learned controller") for n in r.notes), r.notes
 
 
 def test_a_passage_world_plans_through_its_opening_with_gates_and_refuses_bad_widths():

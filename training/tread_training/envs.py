@@ -4,10 +4,10 @@ Re-parameterised as the paper says (Section IV-A): every episode starts with the
 origin with heading 0, its velocities sampled within their bounds; the goal is a point at a random
 bearing and a distance sized for local goals. A pose task (`TaskParams.heading_weight` set: the
 robots whose file gives `tread:goal_weights`, dynobench's unicycles) adds a random heading to the
-goal, reached when |position error| + heading_weight |heading error| is within the tolerance. Episodes end only at the time limit (or when the
-robot leaves its valid states: tipped, non-finite, beyond a state bound), never on success: SB3's
-Hindsight Experience Replay relabels rewards, not done flags, so a success-termination would be
-wrong for relabelled goals. `info["is_success"]` reports reaching the goal.
+goal, reached when |position error| + heading_weight |heading error| is within the tolerance.
+Episodes end only at the time limit (or when the robot leaves its valid states: tipped,
+non-finite, beyond a state bound), never on success: SB3's Hindsight Experience Replay relabels
+rewards, not done flags, so a success-termination would be wrong for relabelled goals. `info["is_success"]` reports reaching the goal.
 """
 
 from __future__ import annotations

@@ -85,10 +85,10 @@ pub trait Expansion: Send {
 
     /// Drives from `state` toward the workspace pose `goal` for at most `max_steps` steps with
     /// the expansion's goal-reaching controller (a controller trained on pose goals steers to
-    /// its heading too; one trained on points reaches its position at any heading), writing the plan and its propagation (not
-    /// checked in the world) into `out`; returns whether it did. The optimiser's long
-    /// shortcuts use it ([`crate::Optimiser`]). The default, for expansions without a
-    /// controller (random controls), does nothing and returns `false`.
+    /// its heading too; one trained on points reaches its position at any heading), writing the
+    /// plan and its propagation (not checked in the world) into `out`; returns whether it did.
+    /// The optimiser's long shortcuts use it ([`crate::Optimiser`]). The default, for
+    /// expansions without a controller (random controls), does nothing and returns `false`.
     fn drive_toward(
         &mut self,
         _ctx: &ExpansionContext<'_>,

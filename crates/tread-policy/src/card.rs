@@ -349,6 +349,10 @@ impl Card {
             if !fits {
                 problems.push(format!("saturation rule {:?} does not apply to this robot", s.rule));
             }
+            if let Some(bad) = s.bounds.iter().flatten().find(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi))
+            {
+                problems.push(format!("saturation bounds {bad:?}: each must be finite [lo, hi] with lo < hi"));
+            }
         }
         if problems.is_empty() {
             Ok(())

@@ -8,7 +8,7 @@ use tread_core::{Plan, Pose2, System, Trajectory};
 use tread_systems::{Robot, RobotKind};
 
 use crate::card::PolicyKind;
-use crate::features::{plan_steps, ActionMap, FeatureBuilder};
+use crate::features::{goal_distance, plan_steps, ActionMap, FeatureBuilder};
 use crate::{PolicyError, PolicyModel};
 
 /// Figures of an evaluation.
@@ -59,16 +59,6 @@ fn initial_state(robot: &Robot, rng: &mut ChaCha8Rng, out: &mut Vec<f64>) -> Res
         }
     }
     Ok(())
-}
-
-/// The distance that decides whether a card's goal is reached: Euclidean, plus the heading
-/// error times `goal.heading_weight` for a policy trained on pose goals.
-pub fn goal_distance(card: &crate::Card, pose: &Pose2, goal: &Pose2) -> f64 {
-    let d = (pose.x - goal.x).hypot(pose.y - goal.y);
-    match card.goal.heading_weight {
-        Some(w) => d + w * tread_core::wrap_angle(pose.theta - goal.theta).abs(),
-        None => d,
-    }
 }
 
 /// Runs `episodes` goal-reaching episodes of the card's length from training-like start states
@@ -127,7 +117,7 @@ pub fn evaluate(robot: &Robot, model: &PolicyModel, episodes: usize, seed: u64) 
                 steps += 1;
                 let p = sys.pose(&state);
                 let check = card.kind == PolicyKind::Plan || i + 1 == n;
-                if check && goal_distance(card, &p, &goal) <= card.goal.tolerance_m {
+                if check && goal_distance(&p, &goal, card.goal.heading_weight) <= card.goal.tolerance_m {
                     reached = Some(f64::from(steps) * sys.step_secs());
                     break 'episode;
                 }

@@ -27,7 +27,7 @@ use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal
 use tread_systems::Robot;
 
 use crate::card::PolicyKind;
-use crate::features::{plan_steps, ActionMap, FeatureBuilder};
+use crate::features::{goal_distance, plan_steps, ActionMap, FeatureBuilder};
 use crate::{Policy, PolicyError, PolicyModel};
 
 /// Where the first Blossom plan's local goal comes from.
@@ -323,12 +323,7 @@ impl Job {
     /// Whether the rollout ends after the step just taken: an SLC plan is one decision; a
     /// controller's ends when invalid, in the goal, at its local goal or at its step budget.
     fn finished(&self, r: RolloutParams, sys: &dyn System) -> bool {
-        let pose = sys.pose(&self.state);
-        let mut d = (pose.x - self.goal.x).hypot(pose.y - self.goal.y);
-        if let Some(w) = r.heading_weight {
-            d += w * tread_core::wrap_angle(pose.theta - self.goal.theta).abs();
-        }
-        let reached = d <= r.tolerance_m;
+        let reached = goal_distance(&sys.pose(&self.state), &self.goal, r.heading_weight) <= r.tolerance_m;
         r.slc || !self.ok || self.in_goal || reached || self.steps >= r.max_steps
     }
 

@@ -161,6 +161,17 @@ impl ActionMap {
     }
 }
 
+/// The distance that decides whether a policy's goal is reached: Euclidean, plus the heading
+/// error times `heading_weight` for a policy trained on pose goals (a card's
+/// `goal.heading_weight`; `None`: a point goal).
+pub fn goal_distance(pose: &Pose2, goal: &Pose2, heading_weight: Option<f64>) -> f64 {
+    let d = (pose.x - goal.x).hypot(pose.y - goal.y);
+    match heading_weight {
+        Some(w) => d + w * tread_core::wrap_angle(pose.theta - goal.theta).abs(),
+        None => d,
+    }
+}
+
 /// Planner steps of an SLC duration output `d` in [-1, 1] over `1..=max`, rounding half to even
 /// as numpy's `rint` does.
 pub fn plan_steps(d: f32, max: u32) -> u32 {

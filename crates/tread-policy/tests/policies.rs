@@ -128,3 +128,14 @@ fn a_card_for_another_robot_or_a_tampered_model_is_refused() {
     let err = PolicyModel::from_bytes("{\"format\": \"x\"}", onnx, "junk").expect_err("not a card").to_string();
     assert!(err.contains("not a policy card"), "{err}");
 }
+
+#[test]
+fn a_cards_speed_bounds_must_be_finite_and_ordered() {
+    let robot = builtin::robot("unicycle2_v0").expect("built in").expect("loads");
+    let (_, _, card, onnx) = *shipped::POLICIES.iter().find(|p| p.0 == "unicycle2_v0").expect("shipped");
+    let mut v: serde_json::Value = serde_json::from_str(card).unwrap();
+    v["action"]["saturation"]["bounds"] = serde_json::json!([[0.5, -0.5], [-0.5, 0.5]]);
+    let bad = PolicyModel::from_bytes(&v.to_string(), onnx, "swapped bounds").expect("parses");
+    let err = bad.check(&robot).expect_err("lo above hi").to_string();
+    assert!(err.contains("saturation bounds [0.5, -0.5]"), "{err}");
+}

@@ -40,9 +40,9 @@ pub struct Args {
     /// goal is a pose.
     #[arg(long)]
     disc_goal: bool,
-    /// Optimise every new best solution (shortcuts by forward propagation, within their share
-    /// of the run's propagation steps): `on`, or `off` for the tree's solutions as in the
-    /// paper [default: on, the run configuration's].
+    /// Optimise every new best solution (tightening and shortcuts by forward propagation,
+    /// within their share of the run's propagation steps): `on`, or `off` for the tree's
+    /// solutions as in the paper [default: on, the run configuration's].
     #[arg(long, value_parser = ["on", "off"])]
     optimise: Option<String>,
     /// Gate edges through passages too narrow to turn in: from a node near one, one more Blossom
@@ -607,9 +607,11 @@ fn report(
             _ => String::new(),
         };
         outln!(
-            "optimiser    {} of {} shortcuts kept over {} solutions{gain}",
+            "optimiser    {} of {} rounds kept ({} of {} tightenings) over {} solutions{gain}",
             op.improvements,
             op.rounds,
+            op.tightened,
+            op.tighten_attempts,
             op.solutions
         );
     }

@@ -8,6 +8,15 @@ pub trait Validity: Send + Sync {
     /// Index of the first state of `trajectory` that is invalid (or reached by an invalid
     /// motion), `None` if every state is valid.
     fn first_invalid(&self, system: &dyn System, trajectory: &Trajectory) -> Option<usize>;
+
+    /// The clearance (m) of the robot's footprint at `pose` beyond what validity requires:
+    /// above 0 where the pose is valid with room to spare, at most 0 where it is not valid
+    /// (not a signed distance: a pose inside an obstacle may report 0). Values of `limit_m` or
+    /// more may be reported as `limit_m`. `None` (the default): the world does not measure it,
+    /// and an optimiser that needs it (tightening a whole plan) leaves the plan to others.
+    fn spare_clearance(&self, _pose: &Pose2, _limit_m: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// A world without obstacles: every trajectory is valid.
@@ -17,6 +26,10 @@ pub struct AlwaysValid;
 impl Validity for AlwaysValid {
     fn first_invalid(&self, _: &dyn System, _: &Trajectory) -> Option<usize> {
         None
+    }
+
+    fn spare_clearance(&self, _: &Pose2, limit_m: f64) -> Option<f64> {
+        Some(limit_m)
     }
 }
 

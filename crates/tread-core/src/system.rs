@@ -69,6 +69,13 @@ pub trait System: Send + Sync {
         false
     }
 
+    /// The bounds a state's numbers must keep, as `(index, lo, hi)`: a propagation that takes
+    /// one outside fails with [`crate::InvalidReason::StateBound`]. Optimisers keep clear of
+    /// them. Default: none.
+    fn state_bounds(&self) -> Vec<(usize, f64, f64)> {
+        Vec::new()
+    }
+
     /// The state at rest at `pose` (zero velocities), written into `out` (`state_dim` long).
     fn rest_state(&self, pose: Pose2, out: &mut [f64]);
 

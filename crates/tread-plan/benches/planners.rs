@@ -114,41 +114,71 @@ fn nearest_neighbours(c: &mut Criterion) {
     }
 }
 
-/// The optimiser's rounds on the first solution DIRT with random controls finds on the planners'
-/// problem (without optimisation): µs per round, from a fresh optimiser holding that solution
-/// for each batch of rounds.
+/// The optimiser on the first solution DIRT with random controls finds on the planners' problem
+/// (without optimisation), from a fresh optimiser holding that solution for each batch: its
+/// shortcut rounds (whole-plan tightening off), µs per round; and the whole-plan tightening it
+/// starts with by default, until it ends, µs per attempt.
 fn optimiser(c: &mut Criterion) {
     let (robot, p) = wall_problem();
     let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(robot.hold_steps));
     let out = d.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 1, &mut ());
     let s = out.solution.expect("the planners' problem is solved");
-    let fresh = || {
-        let mut o = Optimiser::new(&p, OptimiserParams::default(), 1);
+    let fresh = |tighten: bool| {
+        let mut params = OptimiserParams::default();
+        params.tighten.enabled = tighten;
+        let mut o = Optimiser::new(&p, params, 1);
         assert!(o.offer(&p, &s.plan, s.cost));
         o
     };
-    // what 200 rounds do, printed once
-    let mut o = fresh();
-    let steps0 = o.stats.steps;
+    // what 200 shortcut rounds do, and what the tightening does, printed once
+    let mut o = fresh(false);
     for _ in 0..200 {
         o.round(&p);
     }
     let st = o.stats;
     eprintln!(
-        "optimiser: 200 rounds kept {} shortcuts, cost {:.1} -> {:.1} s; {:.0} propagation steps per round, {:.0} per kept shortcut",
+        "optimiser: 200 shortcut rounds kept {}, cost {:.1} -> {:.1} s; {:.0} propagation steps per round, {:.0} per kept shortcut",
         st.improvements,
         s.cost,
         o.cost(),
-        (st.steps - steps0) as f64 / 200.0,
-        (st.steps - steps0) as f64 / st.improvements.max(1) as f64
+        st.steps as f64 / 200.0,
+        st.steps as f64 / st.improvements.max(1) as f64
     );
+    let mut o = fresh(true);
+    while o.tightening() {
+        o.round(&p);
+    }
+    let st = o.stats;
+    eprintln!(
+        "optimiser: tightening the whole plan: {} attempts, {} kept, cost {:.1} -> {:.1} s; {:.0} propagation steps per attempt",
+        st.tighten_attempts,
+        st.tightened,
+        s.cost,
+        o.cost(),
+        st.steps as f64 / st.tighten_attempts.max(1) as f64
+    );
+    let attempts = st.tighten_attempts;
     let mut group = c.benchmark_group("optimiser");
     group.throughput(Throughput::Elements(50));
     group.bench_function("first_order_50_rounds", |b| {
         b.iter_batched(
-            fresh,
+            || fresh(false),
             |mut o| {
                 for _ in 0..50 {
+                    black_box(o.round(&p));
+                }
+                o
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.throughput(Throughput::Elements(attempts));
+    group.sample_size(10);
+    group.bench_function("first_order_tightening", |b| {
+        b.iter_batched(
+            || fresh(true),
+            |mut o| {
+                while o.tightening() {
                     black_box(o.round(&p));
                 }
                 o

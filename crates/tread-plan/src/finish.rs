@@ -67,7 +67,7 @@ impl GoalPose {
     }
 
     /// The residual vector Levenberg–Marquardt drives to zero (its terms are the distance's).
-    fn residual(&self, system: &dyn System, state: &[f64], out: &mut Vec<f64>) {
+    pub(crate) fn residual(&self, system: &dyn System, state: &[f64], out: &mut Vec<f64>) {
         let p = system.pose(state);
         out.clear();
         out.extend([p.x - self.x, p.y - self.y, self.heading_weight * wrap_angle(p.theta - self.theta)]);

@@ -482,15 +482,17 @@ impl Run {
         // works on the best solution until it rests or the budget ends, then the run ends
         let at_bound = stop.max_memory_bytes.is_some_and(|m| self.held_bytes >= m);
         if let Some(o) = &mut self.optimising {
-            let mut improved = false;
-            while (at_bound || o.optimiser.within_share(self.tree_steps))
+            while (at_bound
+                || o.optimiser.within_share(self.tree_steps)
+                || o.optimiser.tightening_whole_plan(o.control_dim))
                 && !o.optimiser.resting()
                 && !stop.reached(self.iterations, self.start.elapsed(), true)
             {
                 let connector = drive.as_mut().map(|(e, w)| crate::Connector { expansion: &mut **e, workers: w });
-                improved |= o.optimiser.round_with(&o.problem, connector);
-            }
-            if improved {
+                if !o.optimiser.round_with(&o.problem, connector) {
+                    continue;
+                }
+                // a row at each gain, at the time it was made
                 let cost = o.optimiser.cost();
                 if let Some(best) = &mut self.best {
                     best.0 = cost;

@@ -46,6 +46,7 @@ mod rrt;
 mod solution;
 mod sst;
 mod stop;
+mod tighten;
 mod tree;
 mod workers;
 
@@ -61,6 +62,7 @@ pub use rrt::Rrt;
 pub use solution::{Solution, ValidationError};
 pub use sst::{Sst, SstParams};
 pub use stop::{StopCondition, StopReason};
+pub use tighten::TightenParams;
 pub use tree::{Edge, Node, NodeId, Tree};
 pub use workers::Workers;
 

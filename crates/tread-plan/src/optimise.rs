@@ -28,6 +28,7 @@ use tread_core::{Plan, Propagator, Trajectory};
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::finish::{Finisher, FinisherParams, GoalPose};
 use crate::problem::Problem;
+use crate::tighten::{Guess, TightenParams, Tightener};
 use crate::workers::Workers;
 
 /// What the optimiser's long shortcuts drive with: the planner's expansion (its goal-reaching
@@ -50,6 +51,11 @@ pub struct OptimiserParams {
     /// a bare step: nearest neighbours, collision checks, inference; 32 did better than 8 on
     /// the first-order drive's city runs, see docs/results.md).
     pub steps_per_tree_step: Option<f64>,
+    /// Steps of allowance each step of a round that made the solution cheaper earns back: the
+    /// optimiser works on past its share while at least `1 / refund` of its work pays (by
+    /// steps, over the run), and falls back to the share when it stops paying.
+    #[serde(default = "default_refund")]
+    pub refund: f64,
     /// The shortest and the longest window, in steps.
     pub window_steps: (usize, usize),
     /// The fractions of a window's steps a shortcut tries to remove (one drawn per round).
@@ -61,17 +67,27 @@ pub struct OptimiserParams {
     pub patience: u32,
     /// Levenberg–Marquardt iterations of a connection.
     pub iterations: usize,
+    /// Tightening the whole plan (systems cheap to propagate, worlds that measure clearance):
+    /// tried first on every new solution, before the shortcuts.
+    #[serde(default)]
+    pub tighten: TightenParams,
+}
+
+fn default_refund() -> f64 {
+    4.0
 }
 
 impl Default for OptimiserParams {
     fn default() -> Self {
         OptimiserParams {
             steps_per_tree_step: None,
+            refund: default_refund(),
             window_steps: (10, 80),
             shrink: [0.01, 0.02, 0.05, 0.1],
             connect_tolerance: 1e-3,
             patience: 400,
             iterations: 20,
+            tighten: TightenParams::default(),
         }
     }
 }
@@ -87,6 +103,9 @@ impl OptimiserParams {
             if !(r > 0.0 && r <= 1000.0) {
                 return Err(format!("optimiser steps_per_tree_step {r}: must be in (0, 1000]"));
             }
+        }
+        if !(self.refund >= 0.0 && self.refund <= 100.0) {
+            return Err(format!("optimiser refund {}: must be in [0, 100]", self.refund));
         }
         let (a, b) = self.window_steps;
         if a < 2 || a > b || b > crate::MAX_FINISH_STEPS {
@@ -107,7 +126,7 @@ impl OptimiserParams {
                 self.patience, self.iterations
             ));
         }
-        Ok(())
+        self.tighten.validate()
     }
 }
 
@@ -122,6 +141,12 @@ pub struct OptimiserStats {
     pub improvements: u64,
     /// Propagation steps of all its rounds.
     pub steps: u64,
+    /// Whole-plan tightenings tried ([`TightenParams`]).
+    #[serde(default)]
+    pub tighten_attempts: u64,
+    /// Whole-plan tightenings kept (each also counted in `improvements`).
+    #[serde(default)]
+    pub tightened: u64,
 }
 
 /// Shortcuts a solution, round by round (see the module's doc). Keep one per run.
@@ -129,6 +154,15 @@ pub struct Optimiser {
     params: OptimiserParams,
     ratio: f64,
     finisher: Finisher,
+    tightener: Tightener,
+    /// The steps the next tightening removes (0: none, until the next new solution).
+    tighten_cut: usize,
+    /// The next tightening's first guess.
+    tighten_guess: Guess,
+    /// Where the window of a plan longer than [`TightenParams::window_steps`] starts (step).
+    tighten_at: usize,
+    /// Whether a window of the current pass along the plan was tightened.
+    tighten_gained: bool,
     propagator: Box<dyn Propagator>,
     rng: ChaCha8Rng,
     start: Vec<f64>,
@@ -147,6 +181,8 @@ pub struct Optimiser {
     slack: Vec<f64>,
     slack_fresh: bool,
     drive: Proposal,
+    /// Steps earned back by rounds that paid ([`OptimiserParams::refund`]).
+    credit: f64,
     /// Counters.
     pub stats: OptimiserStats,
 }
@@ -175,6 +211,11 @@ impl Optimiser {
             params,
             ratio,
             finisher,
+            tightener: Tightener::new(problem, params.tighten),
+            tighten_cut: 0,
+            tighten_guess: Guess::Resample,
+            tighten_at: 0,
+            tighten_gained: false,
             propagator: problem.system.propagator(),
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_7469_6d69_7365),
             start: problem.start.clone(),
@@ -189,6 +230,7 @@ impl Optimiser {
             slack: Vec::new(),
             slack_fresh: false,
             drive: Proposal::default(),
+            credit: 0.0,
             stats: OptimiserStats::default(),
         }
     }
@@ -203,10 +245,25 @@ impl Optimiser {
         self.controls.is_empty() || self.idle_rounds >= self.params.patience
     }
 
+    /// Whether its next round tightens the whole plan ([`TightenParams`]; tried first on every
+    /// new solution, with fewer steps cut after each failure, until none is left to cut).
+    pub fn tightening(&self) -> bool {
+        !self.controls.is_empty() && self.tighten_cut > 0
+    }
+
+    /// Whether its next round tightens a whole plan (one no longer than
+    /// [`TightenParams::window_steps`]): such rounds are not held to the allowance, since a
+    /// plan's tightening ends by itself (each success gains a step or more, each failure halves
+    /// the cut, a failure at one step ends it), and their gains are the largest there are.
+    pub fn tightening_whole_plan(&self, control_dim: usize) -> bool {
+        self.tightening() && self.controls.len() / control_dim <= self.params.tighten.window_steps
+    }
+
     /// Whether its steps so far are within its allowance for `tree_steps` steps of the tree's
-    /// edges ([`OptimiserParams::steps_per_tree_step`]).
+    /// edges ([`OptimiserParams::steps_per_tree_step`]), plus what its paying rounds earned back
+    /// ([`OptimiserParams::refund`]).
     pub fn within_share(&self, tree_steps: u64) -> bool {
-        self.stats.steps as f64 <= self.ratio * tree_steps as f64
+        self.stats.steps as f64 <= self.ratio * tree_steps as f64 + self.credit
     }
 
     /// Takes a new solution (its plan from the problem's start, and its cost) when it is cheaper
@@ -228,6 +285,10 @@ impl Optimiser {
         self.cost = problem.cost.trajectory_cost(&*problem.system, &self.traj);
         self.slack_fresh = false;
         self.idle_rounds = 0;
+        self.tighten_at = 0;
+        self.tighten_gained = false;
+        self.tighten_guess = Guess::Resample;
+        self.tighten_cut = self.first_tighten_cut(problem);
         self.stats.solutions += 1;
         true
     }
@@ -244,17 +305,105 @@ impl Optimiser {
             return false;
         }
         self.stats.rounds += 1;
+        let before = self.stats.steps;
         let improved = match connector {
+            _ if self.tighten_cut > 0 => self.try_tighten(problem),
             Some(c) if self.stats.rounds.is_multiple_of(2) => self.try_driven_shortcut(problem, c),
             _ => self.try_shortcut(problem),
         };
         if improved {
             self.stats.improvements += 1;
             self.idle_rounds = 0;
+            self.credit += self.params.refund * (self.stats.steps - before) as f64;
         } else {
             self.idle_rounds += 1;
         }
         improved
+    }
+
+    /// The first cut of a tightening of the held solution's current window (0: not
+    /// tightened: a simulator, whose one rollout per control would take the run's time, or a
+    /// plan too short).
+    fn first_tighten_cut(&self, problem: &Problem) -> usize {
+        if !problem.system.cheap_to_propagate() {
+            return 0;
+        }
+        let (i, j) = self.tighten_window(problem);
+        self.tightener.first_cut(j - i)
+    }
+
+    /// The steps `[i, j)` the next tightening works on: the whole plan, or a window of
+    /// [`TightenParams::window_steps`] from `tighten_at`.
+    fn tighten_window(&self, problem: &Problem) -> (usize, usize) {
+        let m = problem.system.control_bounds().dim();
+        let total = self.controls.len() / m;
+        let w = self.params.tighten.window_steps;
+        if total <= w {
+            return (0, total);
+        }
+        let i = self.tighten_at.min(total - w);
+        (i, i + w)
+    }
+
+    /// The plan's window ([`Optimiser::tighten_window`]) in `tighten_cut` fewer steps
+    /// ([`Tightener`]), ending in the goal or, for a window short of the plan's end, at the
+    /// state the plan had there; from one first guess and then the other. A success doubles
+    /// the cut ([`TightenParams::max_cut`]); when both guesses fail, the next attempt cuts half
+    /// as many, and after a failure at one step the next window (half a window on) is taken,
+    /// and after the last, another pass when this one gained.
+    fn try_tighten(&mut self, problem: &Problem) -> bool {
+        self.stats.tighten_attempts += 1;
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        let total = self.controls.len() / m;
+        let (i, j) = self.tighten_window(problem);
+        let target = (j < total).then(|| self.target(sys, j));
+        let from = self.traj.state(i).to_vec();
+        let before = self.tightener.total_steps;
+        let (cut, guess) = (self.tighten_cut, self.tighten_guess);
+        let mut window = std::mem::take(&mut self.guess);
+        let found = self.tightener.attempt(
+            problem,
+            &from,
+            &self.controls[i * m..j * m],
+            cut,
+            guess,
+            target.as_ref(),
+            &mut window,
+        );
+        self.stats.steps += self.tightener.total_steps - before;
+        if found {
+            self.trial.clear();
+            self.trial.extend_from_slice(&self.controls[..i * m]);
+            self.trial.extend_from_slice(&window);
+            self.trial.extend_from_slice(&self.controls[j * m..]);
+        }
+        self.guess = window;
+        if found && self.accept_trial(problem) {
+            self.stats.tightened += 1;
+            self.tighten_gained = true;
+            let (i, j) = self.tighten_window(problem);
+            self.tighten_cut = self.tightener.next_cut(self.tighten_cut, j - i);
+            return true;
+        }
+        match guess {
+            Guess::Resample => self.tighten_guess = Guess::DropStill,
+            Guess::DropStill => {
+                self.tighten_guess = Guess::Resample;
+                self.tighten_cut /= 2;
+            }
+        }
+        if self.tighten_cut == 0 && total > self.params.tighten.window_steps {
+            // the next window, or the next pass
+            if j < total {
+                self.tighten_at = i + self.params.tighten.window_steps / 2;
+                self.tighten_cut = self.first_tighten_cut(problem);
+            } else if std::mem::take(&mut self.tighten_gained) {
+                self.tighten_at = 0;
+                self.tighten_cut = self.first_tighten_cut(problem);
+            }
+        }
+        false
     }
 
     fn try_shortcut(&mut self, problem: &Problem) -> bool {

@@ -255,3 +255,103 @@ fn optimiser_settings_out_of_range_are_refused_by_name() {
     assert!(bad(|p| p.connect_tolerance = -1.0).contains("connect_tolerance -1"));
     assert!(bad(|p| p.patience = 0).contains("patience 0"));
 }
+
+/// A hand-made detour round the wall: turn in place to the north, drive up, east above the
+/// wall, turn south and drive down into the goal (25.7 s).
+fn detour_plan() -> tread_core::Plan {
+    let mut plan = tread_core::Plan::new(2);
+    for (v, w, steps) in
+        [(0.0, 0.5, 31), (0.5, 0.0, 44), (0.0, -0.5, 31), (0.5, 0.0, 80), (0.0, -0.5, 31), (0.5, 0.0, 40)]
+    {
+        plan.push(&[v, w], steps);
+    }
+    plan
+}
+
+/// Whole-plan tightening: fed a slack detour, it gives a plan at least a quarter cheaper that a
+/// fresh propagator replays valid (the world's exact check) into the goal, inside the control
+/// bounds, never below what the geometry allows (the footprint's centre must pass above the
+/// wall's top, 2 m + its half width) and within 15% of it, and the same on a second run, bit
+/// for bit. A world that
+/// does not measure clearance is not tightened.
+#[test]
+fn tightening_takes_the_slack_out_of_a_whole_plan() {
+    let r = robot("unicycle1_v0");
+    let mut p = problem(&r, 0.0);
+    p.pose_goal = None;
+    let plan = detour_plan();
+    let mut traj = Trajectory::default();
+    r.system.propagator().propagate(&p.start, &plan, &mut traj).unwrap();
+    assert_eq!(p.validity.first_invalid(&*r.system, &traj), None, "the detour itself must be valid");
+    assert!(p.goal.contains(&r.system.pose(traj.last().unwrap())), "the detour must end in the goal");
+    let cost = p.cost.trajectory_cost(&*r.system, &traj);
+    let tighten = |p: &Problem| {
+        let mut o = tread_plan::Optimiser::new(p, tread_plan::OptimiserParams::default(), 1);
+        assert!(o.offer(p, &plan, cost));
+        while o.tightening() {
+            o.round(p);
+        }
+        o
+    };
+    let o = tighten(&p);
+    assert!(o.stats.tightened >= 1, "{:?}", o.stats);
+    let tightened = o.plan(2);
+    let mut replay = Trajectory::default();
+    r.system.propagator().propagate(&p.start, &tightened, &mut replay).unwrap();
+    assert_eq!(p.validity.first_invalid(&*r.system, &replay), None);
+    let end = r.system.pose(replay.last().unwrap());
+    assert!(p.goal.contains(&end), "ends at {end:?}");
+    let b = r.system.control_bounds();
+    assert!(tightened.segments().all(|s| b.contains(s.control)));
+    let new_cost = p.cost.trajectory_cost(&*r.system, &replay);
+    assert_eq!(new_cost, o.cost());
+    assert!(new_cost <= 0.75 * cost, "{new_cost} s from {cost} s ({:?})", o.stats);
+    // the centre passes above (3, 2.125) on its way from (1, 1) into the disc round (5, 1)
+    let over = (2.0f64).hypot(1.125) + (2.0f64).hypot(1.125) - r.goal_radius_m;
+    let geometric = over / r.system.max_speed_mps();
+    assert!(new_cost >= geometric, "{new_cost} s below the geometric bound {geometric} s");
+    // measured: 8.7 s against the bound's 8.2 s (the hand-made plan: 25.7 s)
+    assert!(new_cost <= 1.15 * geometric, "{new_cost} s, the geometric bound {geometric} s ({:?})", o.stats);
+    let again = tighten(&p);
+    let bits =
+        |pl: &tread_core::Plan| pl.segments().flat_map(|s| s.control.iter().map(|v| v.to_bits())).collect::<Vec<_>>();
+    assert_eq!(bits(&tightened), bits(&again.plan(2)));
+    // the same world, its clearance unknown
+    struct Blind(Arc<dyn Validity>);
+    impl Validity for Blind {
+        fn first_invalid(&self, s: &dyn tread_core::System, t: &Trajectory) -> Option<usize> {
+            self.0.first_invalid(s, t)
+        }
+    }
+    let mut blind = p.clone();
+    blind.validity = Arc::new(Blind(p.validity.clone()));
+    let o = tighten(&blind);
+    assert_eq!((o.stats.tighten_attempts > 0, o.stats.tightened), (true, 0), "{:?}", o.stats);
+}
+
+/// Tightening a second-order robot's plan (dynobench's unicycle2: accelerations as controls,
+/// speeds bounded in the state): a random-control solution to the goal pose, at rest, loses
+/// steps, and the tightened plan replays inside the speed bounds into the pose to 3 cm.
+#[test]
+fn tightening_keeps_a_second_order_plan_inside_its_speed_bounds() {
+    let r = robot("unicycle2_v0");
+    let p = problem(&r, std::f64::consts::FRAC_PI_2);
+    let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+    let out = d.solve(&p, &StopCondition::iterations(30_000).or_first_solution(), 3, &mut ());
+    let s = out.solution.expect("a first solution");
+    let mut o = tread_plan::Optimiser::new(&p, tread_plan::OptimiserParams::default(), 1);
+    assert!(o.offer(&p, &s.plan, s.cost));
+    while o.tightening() {
+        o.round(&p);
+    }
+    assert!(o.stats.tightened >= 1, "{:?}", o.stats);
+    assert!(o.cost() < s.cost, "{} against {}", o.cost(), s.cost);
+    let mut replay = Trajectory::default();
+    r.system.propagator().propagate(&p.start, &o.plan(2), &mut replay).expect("inside the speed bounds");
+    assert_eq!(p.validity.first_invalid(&*r.system, &replay), None);
+    let end = replay.last().unwrap();
+    assert!(distance(&r, end, [5.0, 1.0, std::f64::consts::FRAC_PI_2]) <= 0.03);
+    for (i, lo, hi) in r.system.state_bounds() {
+        assert!(replay.states().all(|st| (lo..=hi).contains(&st[i])), "state {i} out of [{lo}, {hi}]");
+    }
+}

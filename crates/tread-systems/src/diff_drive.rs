@@ -248,6 +248,10 @@ impl System for SecondOrderDiffDrive {
     fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
         out.copy_from_slice(&[pose.x, pose.y, wrap_angle(pose.theta), 0.0, 0.0]);
     }
+    fn state_bounds(&self) -> Vec<(usize, f64, f64)> {
+        let lim = self.speed_limit;
+        vec![(3, -lim, lim), (4, -lim, lim)]
+    }
     fn propagator(&self) -> Box<dyn Propagator> {
         Box::new(self.clone())
     }

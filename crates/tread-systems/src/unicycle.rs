@@ -204,6 +204,10 @@ impl System for Unicycle2 {
     fn rest_state(&self, pose: Pose2, out: &mut [f64]) {
         out.copy_from_slice(&[pose.x, pose.y, wrap_angle(pose.theta), 0.0, 0.0]);
     }
+    fn state_bounds(&self) -> Vec<(usize, f64, f64)> {
+        let (lo, hi) = (self.speeds.lo(), self.speeds.hi());
+        vec![(3, lo[0], hi[0]), (4, lo[1], hi[1])]
+    }
     fn propagator(&self) -> Box<dyn Propagator> {
         Box::new(self.clone())
     }

@@ -374,4 +374,10 @@ impl tread_core::Validity for CollisionChecker {
     fn first_invalid(&self, system: &dyn System, trajectory: &Trajectory) -> Option<usize> {
         self.first_collision(system, trajectory)
     }
+
+    /// The footprint's exact clearance less the safety margin and the tolerance.
+    fn spare_clearance(&self, pose: &tread_core::Pose2, limit_m: f64) -> Option<f64> {
+        let need = self.required_clearance_m();
+        Some(self.pose_clearance(pose, limit_m + need) - need)
+    }
 }

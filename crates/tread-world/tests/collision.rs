@@ -128,8 +128,13 @@ fn clearance_matches_brute_force_and_the_field_bounds_hold_on_20k_random_poses()
             let (lo, hi) = c.clearance_bounds(&p);
             assert!(lo <= truth + 1e-9 && truth <= hi + 1e-9, "pose {p:?}: {truth} outside [{lo}, {hi}]");
             assert_eq!(c.collides(&p), truth < c.required_clearance_m(), "pose {p:?}: {truth}");
-            // the field alone settles validity when both bounds fall on one side
+            // what an optimiser sees (the validity trait): the clearance beyond the need, below
+            // zero exactly where the pose collides
             let need = c.required_clearance_m();
+            let spare = tread_core::Validity::spare_clearance(&c, &p, limit).expect("the checker measures clearance");
+            assert!((spare - (truth.min(limit + need) - need)).abs() < 1e-9, "pose {p:?}: {spare} vs {truth}");
+            assert_eq!(spare < 0.0, c.collides(&p), "pose {p:?}: {spare}");
+            // the field alone settles validity when both bounds fall on one side
             decided += usize::from(lo >= need || hi < need);
             total += 1;
         }

@@ -74,8 +74,10 @@ pub struct RunConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
     /// Optimise every new best solution between the planner's iterations, within the
-    /// optimiser's allowance of propagation steps ([`tread_plan::OptimiserParams`]; shortcuts
-    /// by forward propagation, each kept only when valid and cheaper). `Off` is the paper's planner, whose solutions are the tree's.
+    /// optimiser's allowance of propagation steps ([`tread_plan::OptimiserParams`]: the whole
+    /// plan tightened into fewer steps, then shortcuts, all by forward propagation, each kept
+    /// only when valid and cheaper). `Off` is the paper's planner, whose solutions are the
+    /// tree's.
     #[serde(default)]
     pub optimise: Optimise,
 }

@@ -183,6 +183,13 @@ impl Validity for CentreBounded {
             (a, b) => a.or(b),
         }
     }
+
+    /// The footprint's clearance, or the centre's distance inside `min`/`max` when smaller.
+    fn spare_clearance(&self, pose: &tread_core::Pose2, limit_m: f64) -> Option<f64> {
+        let inside =
+            (pose.x - self.min[0]).min(self.max[0] - pose.x).min(pose.y - self.min[1]).min(self.max[1] - pose.y);
+        self.checker.spare_clearance(pose, limit_m).map(|c| c.min(inside))
+    }
 }
 
 impl std::fmt::Debug for World {

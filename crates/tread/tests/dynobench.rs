@@ -74,3 +74,32 @@ fn every_problem_is_solved_to_dynobenchs_rules() {
         eprintln!("{name}: cost {:.1} s, goal distance {:.4}", sol.cost(setup.robot()), f.goal_distance);
     }
 }
+
+/// The optimiser on dynobench's worlds (its clearance is the boxes' and `min`/`max`'s): a
+/// random-control solution of the first-order bugtrap, tightened, still passes dynobench's
+/// rules, and costs less than the tree's own best.
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn tightened_solutions_pass_dynobenchs_rules() {
+    for name in ["unicycle1_v0/bugtrap_0", "unicycle2_v0/parallelpark_0"] {
+        let path = root().join(format!("envs/{name}.yaml"));
+        let mut cfg = RunConfig::new("unused", WorldSpec::Dynobench { path: path.clone() });
+        cfg.robot = None;
+        cfg.expansion = ExpansionSpec::of(ExpansionKind::Random);
+        cfg.budget = Budget::iterations(6_000);
+        cfg.optimise = tread::Optimise::On;
+        let (setup, out) = tread::run(cfg).unwrap();
+        let o = &out.outcome;
+        assert!(o.optimiser.tightened >= 1, "{name}: {:?}", o.optimiser);
+        let tree_best = o.trace.iter().filter(|t| !t.optimised).map(|t| t.best_cost).fold(f64::INFINITY, f64::min);
+        let sol = DynobenchSolution::from_run(&setup, &out).expect("a solution");
+        assert!(
+            sol.cost(setup.robot()) < tree_best - 0.05,
+            "{name}: {} against the tree's {tree_best}",
+            sol.cost(setup.robot())
+        );
+        let problem = DynobenchProblem::load(&path).unwrap();
+        let f = sol.check(&problem, setup.robot()).unwrap();
+        assert!(f.feasible(), "{name}: {:?} ({f:?})", f.first_failure());
+    }
+}

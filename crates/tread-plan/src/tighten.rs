@@ -1,0 +1,547 @@
+//! Tightening a whole plan: the same path in fewer steps, by forward propagation only.
+//!
+//! A shortcut ([`crate::Optimiser`]'s windows) straightens one stretch of a solution; where a
+//! solution is driven at top speed almost all the way, no stretch has time to gain, and the
+//! slack is in the path's geometry as a whole (a wide berth round every corner). The leaders of
+//! dynobench's table take that slack with a trajectory optimiser over the whole trajectory; so
+//! does [`Tightener`], with the means tread has: the plan's controls, resampled into `cut`
+//! fewer steps (so the robot ends short of the goal), are moved by **Levenberg–Marquardt**
+//! until the end is in the goal again, inside the control bounds (an active set: a control at
+//! its bound that the step would push out is held there), while every state whose clearance is
+//! under [`TightenParams::clearance_m`] is pushed away from the obstacle by a hinge residual.
+//! A state near one of the system's state bounds ([`tread_core::System::state_bounds`]: the
+//! second-order models' speeds) is held inside it the same way. The Jacobian is by forward
+//! differences of the propagation, one rollout per control: the goal's rows from the rollout's
+//! end, a near state's row from the gradient of the world's clearance at its pose
+//! ([`tread_core::Validity::spare_clearance`], three more queries) times the rollout's move of
+//! that pose, or from the rollout's move of the bounded number. It needs no derivatives of the
+//! system and no steering function.
+//!
+//! Two first guesses: the controls resampled into fewer steps (the whole plan compressed in
+//! time, which suits a first-order robot), or the plan without the steps nearest holding still
+//! (turning in place, cruising: the velocity profile elsewhere is kept, so a second-order robot
+//! still ends at rest, only short of the goal).
+//! A result counts only when its whole trajectory passes the problem's exact check and ends in
+//! the goal; the caller then keeps it only if it costs less.
+//!
+//! It is for systems cheap to propagate (one rollout per control and iteration); a world that
+//! does not measure clearance is tightened only where the plan stays clear of it by the check.
+
+use tread_core::{wrap_angle, Plan, Pose2, Propagator, Trajectory};
+
+use crate::finish::GoalPose;
+use crate::problem::Problem;
+
+/// The tightener's settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TightenParams {
+    /// Whether whole plans are tightened at all.
+    pub enabled: bool,
+    /// States nearer an obstacle than this (m, beyond what validity requires) are pushed away.
+    pub clearance_m: f64,
+    /// The largest cut, as a share of the plan's (or window's) steps. The first cut is one
+    /// step; it doubles after each success up to this share and halves after each failure,
+    /// and a failure at one step ends the plan's (or window's) tightening: a plan near its
+    /// best fails cheaply, a slack one soon loses many steps an attempt.
+    pub max_cut: f64,
+    /// Levenberg–Marquardt iterations of an attempt.
+    pub iterations: usize,
+    /// The most propagation steps one attempt may take.
+    pub max_steps_per_attempt: u64,
+    /// The longest stretch of a plan tightened at once (steps): a longer plan is tightened
+    /// window by window, each ending at the state the plan had there.
+    pub window_steps: usize,
+}
+
+impl Default for TightenParams {
+    fn default() -> Self {
+        TightenParams {
+            enabled: true,
+            clearance_m: 0.05,
+            max_cut: 0.1,
+            iterations: 20,
+            max_steps_per_attempt: 4_000_000,
+            window_steps: 300,
+        }
+    }
+}
+
+impl TightenParams {
+    /// Checks the settings; the message names the setting, its value and the limit.
+    ///
+    /// # Errors
+    /// A clearance outside (0, 1] m, a largest cut outside (0, 0.5], a window outside
+    /// [8, 2000] steps, no iterations, or fewer than 1 000 steps an attempt.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.clearance_m > 0.0 && self.clearance_m <= 1.0) {
+            return Err(format!("tighten clearance_m {}: must be in (0, 1]", self.clearance_m));
+        }
+        if !(self.max_cut > 0.0 && self.max_cut <= 0.5) {
+            return Err(format!("tighten max_cut {}: must be in (0, 0.5]", self.max_cut));
+        }
+        if !(8..=2_000).contains(&self.window_steps) {
+            return Err(format!("tighten window_steps {}: must be in [8, 2000]", self.window_steps));
+        }
+        if self.iterations == 0 || self.max_steps_per_attempt < 1_000 {
+            return Err(format!(
+                "tighten iterations {} and max_steps_per_attempt {}: must be at least 1 and 1000",
+                self.iterations, self.max_steps_per_attempt
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The weight of a clearance row against the goal's (per metre).
+const CLEARANCE_WEIGHT: f64 = 2.0;
+/// The forward-difference step of the clearance's gradient (m, and rad for the heading).
+const CLEARANCE_FD: f64 = 1e-4;
+/// The forward-difference step of a control, as a share of its range.
+const CONTROL_FD: f64 = 1e-6;
+/// The band inside a state bound in which a state is pushed back, as a share of its range.
+const STATE_BAND: f64 = 0.02;
+/// The weight of a state-bound row (per unit of the bounded number).
+const STATE_WEIGHT: f64 = 2.0;
+
+/// How an attempt's first guess is made from the plan (see the module's doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Guess {
+    /// The controls resampled into fewer steps.
+    Resample,
+    /// The steps nearest holding still left out.
+    DropStill,
+}
+
+/// What a row of the residual beyond the goal's measures.
+#[derive(Debug, Clone, Copy)]
+enum RowKind {
+    /// The state's clearance, with its gradient at the state's pose (x, y, θ).
+    Clearance([f64; 3]),
+    /// The state's number `dim` against its upper (`true`) or lower bound.
+    Bound { dim: usize, upper: bool },
+}
+
+/// One row of the residual beyond the goal's: a state near an obstacle or a state bound.
+#[derive(Debug, Clone, Copy)]
+struct Row {
+    /// The state's index in the trajectory.
+    k: usize,
+    kind: RowKind,
+    /// The row's residual.
+    value: f64,
+}
+
+/// Levenberg–Marquardt over every control of a plan (see the module's doc). Keep one per run:
+/// its buffers are reused.
+pub(crate) struct Tightener {
+    params: TightenParams,
+    propagator: Box<dyn Propagator>,
+    /// The system's state bounds with their bands: `(index, lo + band, hi − band)`.
+    state_edges: Vec<(usize, f64, f64)>,
+    x: Vec<f64>,
+    trial: Vec<f64>,
+    plan: Plan,
+    traj: Trajectory,
+    fd: Trajectory,
+    poses: Vec<Pose2>,
+    goal_r: Vec<f64>,
+    goal_fd: Vec<f64>,
+    rows: Vec<Row>,
+    /// The current attempt's target: a state to reach (a window's end), or the problem's goal.
+    target: Option<GoalPose>,
+    r: Vec<f64>,
+    jac: Vec<f64>,
+    order: Vec<(f64, usize)>,
+    dropped: Vec<bool>,
+    steps_used: u64,
+    /// Propagation steps of every attempt.
+    pub total_steps: u64,
+}
+
+impl Tightener {
+    pub(crate) fn new(problem: &Problem, params: TightenParams) -> Self {
+        let state_edges = problem
+            .system
+            .state_bounds()
+            .into_iter()
+            .map(|(i, lo, hi)| {
+                let band = STATE_BAND * (hi - lo);
+                (i, lo + band, hi - band)
+            })
+            .collect();
+        Tightener {
+            params,
+            propagator: problem.system.propagator(),
+            state_edges,
+            x: Vec::new(),
+            trial: Vec::new(),
+            plan: Plan::new(problem.system.control_bounds().dim()),
+            traj: Trajectory::default(),
+            fd: Trajectory::default(),
+            poses: Vec::new(),
+            goal_r: Vec::new(),
+            goal_fd: Vec::new(),
+            rows: Vec::new(),
+            target: None,
+            r: Vec::new(),
+            jac: Vec::new(),
+            order: Vec::new(),
+            dropped: Vec::new(),
+            steps_used: 0,
+            total_steps: 0,
+        }
+    }
+
+    /// The first cut for a plan of `steps` steps (0: the plan is too short to tighten).
+    pub(crate) fn first_cut(&self, steps: usize) -> usize {
+        usize::from(self.params.enabled && steps >= 4)
+    }
+
+    /// The cut after a success at `cut` for a plan of `steps` steps.
+    pub(crate) fn next_cut(&self, cut: usize, steps: usize) -> usize {
+        let most = ((steps as f64 * self.params.max_cut) as usize).clamp(1, steps / 2);
+        (2 * cut).min(most)
+    }
+
+    /// Tries the plan `controls` (one control per step) in `cut` fewer steps from `start`,
+    /// from the first guess `guess`; returns the tightened controls (in `out`) when their
+    /// trajectory is valid by the problem's exact check and ends at `target` (a window's end
+    /// state, to its tolerance), or with `None` in the problem's goal (its pose goal, when it
+    /// has one).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn attempt(
+        &mut self,
+        problem: &Problem,
+        start: &[f64],
+        controls: &[f64],
+        cut: usize,
+        guess: Guess,
+        target: Option<&GoalPose>,
+        out: &mut Vec<f64>,
+    ) -> bool {
+        match target.or(problem.pose_goal.as_ref()) {
+            Some(t) => match &mut self.target {
+                Some(mine) => mine.clone_from(t),
+                None => self.target = Some(t.clone()),
+            },
+            None => self.target = None,
+        }
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        let total = controls.len() / m;
+        if cut == 0 || cut >= total {
+            return false;
+        }
+        let steps = total - cut;
+        self.steps_used = 0;
+        self.x.clear();
+        match guess {
+            Guess::Resample => {
+                for s in 0..steps {
+                    let k = (((s as f64 + 0.5) * total as f64 / steps as f64) as usize).min(total - 1);
+                    self.x.extend_from_slice(&controls[k * m..(k + 1) * m]);
+                }
+            }
+            Guess::DropStill => {
+                let b = sys.control_bounds();
+                let still = crate::finish::still_control(sys);
+                self.order.clear();
+                for k in 0..total {
+                    let u = &controls[k * m..(k + 1) * m];
+                    let d: f64 = (0..m).map(|i| ((u[i] - still[i]) / (b.hi()[i] - b.lo()[i]).max(1e-12)).powi(2)).sum();
+                    // the golden ratio's multiples mod 1: ties spread along the plan
+                    let spread = (k as f64 * 0.618_033_988_749_895).fract();
+                    self.order.push((d.sqrt() + 1e-9 * spread, k));
+                }
+                self.order.sort_by(|a, b| a.0.total_cmp(&b.0));
+                self.dropped.clear();
+                self.dropped.resize(total, false);
+                for &(_, k) in &self.order[..cut] {
+                    self.dropped[k] = true;
+                }
+                for k in (0..total).filter(|&k| !self.dropped[k]) {
+                    self.x.extend_from_slice(&controls[k * m..(k + 1) * m]);
+                }
+            }
+        }
+        let found = self.optimise(problem, start, steps);
+        if found {
+            out.clear();
+            out.extend_from_slice(&self.x);
+        }
+        found
+    }
+
+    fn over_budget(&self, steps: usize) -> bool {
+        self.steps_used + steps as u64 > self.params.max_steps_per_attempt
+    }
+
+    fn propagate(&mut self, problem: &Problem, start: &[f64], fd: bool, steps: usize) -> bool {
+        if self.over_budget(steps) {
+            return false;
+        }
+        self.steps_used += steps as u64;
+        self.total_steps += steps as u64;
+        let m = problem.system.control_bounds().dim();
+        let vars = if fd { &self.trial } else { &self.x };
+        self.plan.clear();
+        for c in vars.chunks_exact(m) {
+            self.plan.push(c, 1);
+        }
+        let traj = if fd { &mut self.fd } else { &mut self.traj };
+        self.propagator.propagate(start, &self.plan, traj).is_ok()
+    }
+
+    /// The goal's residual at a state: the target's terms (a pose to a tolerance), or for a
+    /// region the way out of a disc a little inside it.
+    fn goal_residual(problem: &Problem, target: Option<&GoalPose>, state: &[f64], out: &mut Vec<f64>) {
+        let sys = &*problem.system;
+        match target {
+            Some(g) => g.residual(sys, state, out),
+            None => {
+                let p = sys.pose(state);
+                let g = &problem.goal;
+                let (dx, dy) = (p.x - g.x, p.y - g.y);
+                let d = dx.hypot(dy);
+                let inner = 0.9 * g.radius_m;
+                let f = if d > inner { 1.0 - inner / d } else { 0.0 };
+                out.clear();
+                out.extend([f * dx, f * dy]);
+            }
+        }
+    }
+
+    fn goal_met(problem: &Problem, target: Option<&GoalPose>, state: &[f64]) -> bool {
+        let sys = &*problem.system;
+        match target {
+            // aimed inside the tolerance, so that a checker's own rounding cannot tip it over
+            Some(g) => g.distance(sys, state) <= 0.5 * g.tolerance,
+            None => problem.goal.contains(&sys.pose(state)),
+        }
+    }
+
+    /// The squared hinges of a state's bounded numbers.
+    fn state_hinges(edges: &[(usize, f64, f64)], state: &[f64]) -> f64 {
+        edges
+            .iter()
+            .map(|&(i, lo, hi)| {
+                let h = (state[i] - hi).max(lo - state[i]).max(0.0);
+                (STATE_WEIGHT * h).powi(2)
+            })
+            .sum()
+    }
+
+    /// The merit of the current trajectory (`fd`: the trial's): the goal residual's squared
+    /// norm plus the squared hinges of every state; the goal residual is left in `goal_r` (the
+    /// trial's in `goal_fd`), the current trajectory's poses in `poses`. `None` when the world
+    /// does not measure clearance.
+    fn merit(&mut self, problem: &Problem, fd: bool) -> Option<f64> {
+        let sys = &*problem.system;
+        let band = self.params.clearance_m;
+        let (traj, goal) = if fd { (&self.fd, &mut self.goal_fd) } else { (&self.traj, &mut self.goal_r) };
+        Self::goal_residual(problem, self.target.as_ref(), traj.last().expect("recorded"), goal);
+        let mut total: f64 = goal.iter().map(|v| v * v).sum();
+        for s in traj.states().skip(1) {
+            let h = hinge(problem, band, &sys.pose(s))?;
+            total += (CLEARANCE_WEIGHT * h).powi(2) + Self::state_hinges(&self.state_edges, s);
+        }
+        if !fd {
+            self.poses.clear();
+            self.poses.extend(self.traj.states().map(|s| sys.pose(s)));
+        }
+        Some(total)
+    }
+
+    /// The rows beyond the goal's at the current trajectory: every state within the clearance
+    /// band or a state bound's band. `false` when the world does not measure clearance.
+    fn collect_rows(&mut self, problem: &Problem) -> bool {
+        let band = self.params.clearance_m;
+        self.rows.clear();
+        for k in 1..self.poses.len() {
+            let p = self.poses[k];
+            let Some(h) = hinge(problem, band, &p) else { return false };
+            if h > 0.0 {
+                let mut grad = [0.0; 3];
+                for (a, g) in grad.iter_mut().enumerate() {
+                    let mut q = p;
+                    match a {
+                        0 => q.x += CLEARANCE_FD,
+                        1 => q.y += CLEARANCE_FD,
+                        _ => q.theta += CLEARANCE_FD,
+                    }
+                    let hq = hinge(problem, band, &q).unwrap_or(h);
+                    *g = (hq - h) / CLEARANCE_FD;
+                }
+                self.rows.push(Row { k, kind: RowKind::Clearance(grad), value: CLEARANCE_WEIGHT * h });
+            }
+            let state = self.traj.state(k);
+            for &(dim, lo, hi) in &self.state_edges {
+                let v = state[dim];
+                if v > hi {
+                    self.rows.push(Row {
+                        k,
+                        kind: RowKind::Bound { dim, upper: true },
+                        value: STATE_WEIGHT * (v - hi),
+                    });
+                } else if v < lo {
+                    self.rows.push(Row {
+                        k,
+                        kind: RowKind::Bound { dim, upper: false },
+                        value: STATE_WEIGHT * (lo - v),
+                    });
+                }
+            }
+        }
+        true
+    }
+
+    fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize) -> bool {
+        let sys = &*problem.system;
+        let bounds = sys.control_bounds().clone();
+        let m = bounds.dim();
+        let n = self.x.len();
+        if !self.propagate(problem, start, false, steps) {
+            return false;
+        }
+        let Some(mut merit) = self.merit(problem, false) else { return false };
+        let mut lambda = 1e-3;
+        for _ in 0..self.params.iterations {
+            let end = self.traj.last().expect("recorded");
+            if Self::goal_met(problem, self.target.as_ref(), end)
+                && problem.validity.first_invalid(sys, &self.traj).is_none()
+            {
+                return true;
+            }
+            if !self.collect_rows(problem) {
+                return false;
+            }
+            let ng = self.goal_r.len();
+            let nr = ng + self.rows.len();
+            self.r.clear();
+            self.r.extend_from_slice(&self.goal_r);
+            self.r.extend(self.rows.iter().map(|row| row.value));
+            // the Jacobian by forward differences, one rollout per control (stepping inward
+            // from a control bound, and the other way when a state bound refuses the rollout)
+            self.jac.clear();
+            self.jac.resize(nr * n, 0.0);
+            self.trial.clone_from(&self.x);
+            for j in 0..n {
+                let (lo, hi) = (bounds.lo()[j % m], bounds.hi()[j % m]);
+                let h = CONTROL_FD * (hi - lo).max(1e-9);
+                let mut hj = if self.x[j] + h <= hi { h } else { -h };
+                self.trial[j] = self.x[j] + hj;
+                let mut ok = self.propagate(problem, start, true, steps);
+                if !ok && (lo..=hi).contains(&(self.x[j] - hj)) && !self.over_budget(steps) {
+                    hj = -hj;
+                    self.trial[j] = self.x[j] + hj;
+                    ok = self.propagate(problem, start, true, steps);
+                }
+                self.trial[j] = self.x[j];
+                if !ok {
+                    if self.over_budget(steps) {
+                        return false;
+                    }
+                    continue;
+                }
+                let mut goal = std::mem::take(&mut self.goal_fd);
+                Self::goal_residual(problem, self.target.as_ref(), self.fd.last().expect("recorded"), &mut goal);
+                for (i, (a, b)) in goal.iter().zip(&self.goal_r).enumerate() {
+                    self.jac[i * n + j] = (a - b) / hj;
+                }
+                self.goal_fd = goal;
+                // a control moves only the states after its step
+                let first = j / m + 1;
+                for (row, r) in self.rows.iter().enumerate() {
+                    if r.k < first {
+                        continue;
+                    }
+                    let d = match r.kind {
+                        RowKind::Clearance(grad) => {
+                            let (p, q) = (self.poses[r.k], sys.pose(self.fd.state(r.k)));
+                            let dp = [(q.x - p.x) / hj, (q.y - p.y) / hj, wrap_angle(q.theta - p.theta) / hj];
+                            CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>()
+                        }
+                        RowKind::Bound { dim, upper, .. } => {
+                            let dv = (self.fd.state(r.k)[dim] - self.traj.state(r.k)[dim]) / hj;
+                            STATE_WEIGHT * if upper { dv } else { -dv }
+                        }
+                    };
+                    self.jac[(ng + row) * n + j] = d;
+                }
+            }
+            // the controls held: at a bound, with the gradient's descent (−Jᵀr) pushing out of
+            // it; their columns are dropped, so δ = J_Fᵀ y leaves them where they are
+            for k in 0..n {
+                let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
+                let g: f64 = (0..nr).map(|a| self.jac[a * n + k] * self.r[a]).sum();
+                if (self.x[k] >= hi && g < 0.0) || (self.x[k] <= lo && g > 0.0) {
+                    for a in 0..nr {
+                        self.jac[a * n + k] = 0.0;
+                    }
+                }
+            }
+            // (J_F J_Fᵀ + λI) y = r, in the residual's space (fewer rows than controls): the
+            // Gram matrix once, a Cholesky per damping
+            let gram = self.gram(nr, n);
+            let rhs = nalgebra::DVector::from_column_slice(&self.r);
+            let mut improved = false;
+            for _ in 0..8 {
+                let mut a = gram.clone();
+                for i in 0..nr {
+                    a[(i, i)] += lambda;
+                }
+                let Some(y) = a.cholesky().map(|c| c.solve(&rhs)) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                self.trial.clone_from(&self.x);
+                for k in 0..n {
+                    let d: f64 = (0..nr).map(|a| self.jac[a * n + k] * y[a]).sum();
+                    let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
+                    self.trial[k] = (self.x[k] - d).clamp(lo, hi);
+                }
+                if self.propagate(problem, start, true, steps) {
+                    if let Some(mt) = self.merit(problem, true) {
+                        if mt < merit {
+                            std::mem::swap(&mut self.x, &mut self.trial);
+                            std::mem::swap(&mut self.traj, &mut self.fd);
+                            merit = self.merit(problem, false).unwrap_or(mt);
+                            lambda = (lambda * 0.3).max(1e-9);
+                            improved = true;
+                            break;
+                        }
+                    }
+                } else if self.over_budget(steps) {
+                    return false;
+                }
+                lambda *= 10.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        let end = self.traj.last().expect("recorded");
+        Self::goal_met(problem, self.target.as_ref(), end) && problem.validity.first_invalid(sys, &self.traj).is_none()
+    }
+
+    /// `J Jᵀ` of the Jacobian's `nr` rows of `n` columns.
+    fn gram(&self, nr: usize, n: usize) -> nalgebra::DMatrix<f64> {
+        let mut g = nalgebra::DMatrix::zeros(nr, nr);
+        for a in 0..nr {
+            let ra = &self.jac[a * n..(a + 1) * n];
+            for c in a..nr {
+                let rc = &self.jac[c * n..(c + 1) * n];
+                let v: f64 = ra.iter().zip(rc).map(|(x, y)| x * y).sum();
+                g[(a, c)] = v;
+                g[(c, a)] = v;
+            }
+        }
+        g
+    }
+}
+
+/// The clearance hinge of one pose: how far inside the band of `band` metres it is (0 outside);
+/// `None` when the world does not measure clearance.
+fn hinge(problem: &Problem, band: f64, pose: &Pose2) -> Option<f64> {
+    problem.validity.spare_clearance(pose, band).map(|c| (band - c).max(0.0))
+}

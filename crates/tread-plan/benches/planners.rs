@@ -116,8 +116,8 @@ fn nearest_neighbours(c: &mut Criterion) {
 
 /// The optimiser on the first solution DIRT with random controls finds on the planners' problem
 /// (without optimisation), from a fresh optimiser holding that solution for each batch: its
-/// shortcut rounds (whole-plan tightening off), µs per round; and the whole-plan tightening it
-/// starts with by default, until it ends, µs per attempt.
+/// shortcut rounds (whole-plan tightening off), µs per round; and the tightening it starts
+/// with by default (here window by window), until it ends, timed once.
 fn optimiser(c: &mut Criterion) {
     let (robot, p) = wall_problem();
     let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(robot.hold_steps));
@@ -126,6 +126,9 @@ fn optimiser(c: &mut Criterion) {
     let fresh = |tighten: bool| {
         let mut params = OptimiserParams::default();
         params.tighten.enabled = tighten;
+        // the first solution here is longer than a city-sized plan's cap: tightened window by
+        // window, to measure what a pass costs
+        params.tighten.max_plan_steps = 2_000;
         let mut o = Optimiser::new(&p, params, 1);
         assert!(o.offer(&p, &s.plan, s.cost));
         o
@@ -144,20 +147,23 @@ fn optimiser(c: &mut Criterion) {
         st.steps as f64 / 200.0,
         st.steps as f64 / st.improvements.max(1) as f64
     );
+    // the tightening, one whole pass (tens of seconds: timed once here, not by criterion)
     let mut o = fresh(true);
+    let t0 = std::time::Instant::now();
     while o.tightening() {
         o.round(&p);
     }
+    let secs = t0.elapsed().as_secs_f64();
     let st = o.stats;
     eprintln!(
-        "optimiser: tightening the whole plan: {} attempts, {} kept, cost {:.1} -> {:.1} s; {:.0} propagation steps per attempt",
+        "optimiser: tightening the plan window by window: {} attempts, {} kept, cost {:.1} -> {:.1} s, in {secs:.1} s; {:.0} propagation steps and {:.1} ms per attempt",
         st.tighten_attempts,
         st.tightened,
         s.cost,
         o.cost(),
-        st.steps as f64 / st.tighten_attempts.max(1) as f64
+        st.steps as f64 / st.tighten_attempts.max(1) as f64,
+        1e3 * secs / st.tighten_attempts.max(1) as f64
     );
-    let attempts = st.tighten_attempts;
     let mut group = c.benchmark_group("optimiser");
     group.throughput(Throughput::Elements(50));
     group.bench_function("first_order_50_rounds", |b| {
@@ -165,20 +171,6 @@ fn optimiser(c: &mut Criterion) {
             || fresh(false),
             |mut o| {
                 for _ in 0..50 {
-                    black_box(o.round(&p));
-                }
-                o
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
-    group.throughput(Throughput::Elements(attempts));
-    group.sample_size(10);
-    group.bench_function("first_order_tightening", |b| {
-        b.iter_batched(
-            || fresh(true),
-            |mut o| {
-                while o.tightening() {
                     black_box(o.round(&p));
                 }
                 o

@@ -325,7 +325,8 @@ impl Optimiser {
     /// tightened: a simulator, whose one rollout per control would take the run's time, or a
     /// plan too short).
     fn first_tighten_cut(&self, problem: &Problem) -> usize {
-        if !problem.system.cheap_to_propagate() {
+        let m = problem.system.control_bounds().dim();
+        if !problem.system.cheap_to_propagate() || self.controls.len() / m > self.params.tighten.max_plan_steps {
             return 0;
         }
         let (i, j) = self.tighten_window(problem);

@@ -51,6 +51,11 @@ pub struct TightenParams {
     /// The longest stretch of a plan tightened at once (steps): a longer plan is tightened
     /// window by window, each ending at the state the plan had there.
     pub window_steps: usize,
+    /// The longest plan tightened at all (steps). A pass of windows over a long plan driven at
+    /// top speed most of the way costs far more than it gains: on the city maps (plans of
+    /// 1 000–2 000 steps) it took a third of the search's iterations and left the cost where it
+    /// was (docs/results.md), so such plans are left to the shortcuts.
+    pub max_plan_steps: usize,
 }
 
 impl Default for TightenParams {
@@ -62,6 +67,7 @@ impl Default for TightenParams {
             iterations: 20,
             max_steps_per_attempt: 4_000_000,
             window_steps: 300,
+            max_plan_steps: 600,
         }
     }
 }
@@ -71,7 +77,8 @@ impl TightenParams {
     ///
     /// # Errors
     /// A clearance outside (0, 1] m, a largest cut outside (0, 0.5], a window outside
-    /// [8, 2000] steps, no iterations, or fewer than 1 000 steps an attempt.
+    /// [8, 2000] steps, a longest plan shorter than the window, no iterations, or fewer than
+    /// 1 000 steps an attempt.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.clearance_m > 0.0 && self.clearance_m <= 1.0) {
             return Err(format!("tighten clearance_m {}: must be in (0, 1]", self.clearance_m));
@@ -81,6 +88,12 @@ impl TightenParams {
         }
         if !(8..=2_000).contains(&self.window_steps) {
             return Err(format!("tighten window_steps {}: must be in [8, 2000]", self.window_steps));
+        }
+        if self.max_plan_steps < self.window_steps {
+            return Err(format!(
+                "tighten max_plan_steps {}: must be at least window_steps ({})",
+                self.max_plan_steps, self.window_steps
+            ));
         }
         if self.iterations == 0 || self.max_steps_per_attempt < 1_000 {
             return Err(format!(

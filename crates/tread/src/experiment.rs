@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 17] = [
+pub const BUILTIN: [(&str, &str); 18] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -34,6 +34,7 @@ pub const BUILTIN: [(&str, &str); 17] = [
     ("optimiser_dynobench", include_str!("../experiments/optimiser_dynobench.toml")),
     ("optimiser_segway_city", include_str!("../experiments/optimiser_segway_city.toml")),
     ("optimiser_costmaps", include_str!("../experiments/optimiser_costmaps.toml")),
+    ("optimiser_segway_scenes", include_str!("../experiments/optimiser_segway_scenes.toml")),
     ("dynobench_learned", include_str!("../experiments/dynobench_learned.toml")),
     ("narrow_passages_first_order", include_str!("../experiments/narrow_passages_first_order.toml")),
     ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),

@@ -1,8 +1,10 @@
-//! The anytime optimiser of solutions: shortcuts found by forward propagation only.
+//! The anytime optimiser of solutions: tightening and shortcuts, by forward propagation only.
 //!
 //! A solution the tree found keeps its detours: a weave between two branches, a late turn, a
 //! slow stretch. [`Optimiser`] takes the best solution as a flat sequence of controls (one per
-//! step) and, round after round, picks a window of it, from the state after step `i` to the
+//! step). For a system cheap to propagate it first tightens it (the `tighten` module: the plan,
+//! or window by window, in fewer steps by Levenberg–Marquardt over every control; see
+//! [`TightenParams`]). Then, round after round, it picks a window of it, from the state after step `i` to the
 //! state after step `j`, and asks the [`Finisher`]'s Levenberg–Marquardt to reach the state at
 //! `j` from the state at `i` in fewer steps, starting from the window's own controls squeezed
 //! in time. When it does (to [`OptimiserParams::connect_tolerance`] in the weighted distance of
@@ -13,9 +15,10 @@
 //! needed, and the Segway's MuJoCo model is optimised like the analytic drives (with the
 //! finisher's blocks of constant control).
 //!
-//! Why shortcuts by LM, not iLQR or CEM over the whole plan: the cost is time (or a cost map's
-//! integral of it) and the durations are whole steps, so the gain is in removing steps, which a
-//! fixed-horizon optimiser cannot do; a window's connection is a small least-squares problem
+//! Why LM, not iLQR or CEM over the whole plan: the cost is time (or a cost map's integral of
+//! it) and the durations are whole steps, so the gain is in removing steps, which a
+//! fixed-horizon optimiser cannot do (tightening removes them one cut at a time, each cut a
+//! fixed-horizon least-squares problem); a window's connection is a small least-squares problem
 //! (3 to 5 residuals) the finisher already solves, its failures cost one window's rollouts,
 //! and each success shortens the plan where the detour is. The windows are drawn by the run's
 //! seeded generator, and the optimiser's work is counted in propagation steps, so the same
@@ -141,10 +144,10 @@ pub struct OptimiserStats {
     pub improvements: u64,
     /// Propagation steps of all its rounds.
     pub steps: u64,
-    /// Whole-plan tightenings tried ([`TightenParams`]).
+    /// Tightenings tried, of whole plans or of windows ([`TightenParams`]).
     #[serde(default)]
     pub tighten_attempts: u64,
-    /// Whole-plan tightenings kept (each also counted in `improvements`).
+    /// Tightenings kept (each also counted in `improvements`).
     #[serde(default)]
     pub tightened: u64,
 }
@@ -245,8 +248,8 @@ impl Optimiser {
         self.controls.is_empty() || self.idle_rounds >= self.params.patience
     }
 
-    /// Whether its next round tightens the whole plan ([`TightenParams`]; tried first on every
-    /// new solution, with fewer steps cut after each failure, until none is left to cut).
+    /// Whether its next round tightens the plan or a window of it ([`TightenParams`]; tried
+    /// first on every new solution, until a failure at one step ends it on the last window).
     pub fn tightening(&self) -> bool {
         !self.controls.is_empty() && self.tighten_cut > 0
     }

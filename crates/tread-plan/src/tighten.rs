@@ -24,8 +24,9 @@
 //! A result counts only when its whole trajectory passes the problem's exact check and ends in
 //! the goal; the caller then keeps it only if it costs less.
 //!
-//! It is for systems cheap to propagate (one rollout per control and iteration); a world that
-//! does not measure clearance is tightened only where the plan stays clear of it by the check.
+//! It is for systems cheap to propagate (one rollout per control and iteration), in worlds
+//! that measure clearance: where [`tread_core::Validity::spare_clearance`] gives `None`, every
+//! attempt fails and the plan is left to the shortcuts.
 
 use tread_core::{wrap_angle, Plan, Pose2, Propagator, Trajectory};
 
@@ -157,6 +158,8 @@ pub(crate) struct Tightener {
     traj: Trajectory,
     fd: Trajectory,
     poses: Vec<Pose2>,
+    /// The clearance hinge of each state of the current trajectory (from [`Tightener::merit`]).
+    hinges: Vec<f64>,
     goal_r: Vec<f64>,
     goal_fd: Vec<f64>,
     rows: Vec<Row>,
@@ -192,6 +195,7 @@ impl Tightener {
             traj: Trajectory::default(),
             fd: Trajectory::default(),
             poses: Vec::new(),
+            hinges: Vec::new(),
             goal_r: Vec::new(),
             goal_fd: Vec::new(),
             rows: Vec::new(),
@@ -346,33 +350,39 @@ impl Tightener {
 
     /// The merit of the current trajectory (`fd`: the trial's): the goal residual's squared
     /// norm plus the squared hinges of every state; the goal residual is left in `goal_r` (the
-    /// trial's in `goal_fd`), the current trajectory's poses in `poses`. `None` when the world
-    /// does not measure clearance.
+    /// trial's in `goal_fd`), the current trajectory's poses in `poses` and its states' hinges
+    /// in `hinges`. `None` when the world does not measure clearance.
     fn merit(&mut self, problem: &Problem, fd: bool) -> Option<f64> {
         let sys = &*problem.system;
         let band = self.params.clearance_m;
         let (traj, goal) = if fd { (&self.fd, &mut self.goal_fd) } else { (&self.traj, &mut self.goal_r) };
         Self::goal_residual(problem, self.target.as_ref(), traj.last().expect("recorded"), goal);
         let mut total: f64 = goal.iter().map(|v| v * v).sum();
+        if !fd {
+            self.poses.clear();
+            self.hinges.clear();
+            self.hinges.push(0.0);
+        }
         for s in traj.states().skip(1) {
             let h = hinge(problem, band, &sys.pose(s))?;
             total += (CLEARANCE_WEIGHT * h).powi(2) + Self::state_hinges(&self.state_edges, s);
+            if !fd {
+                self.hinges.push(h);
+            }
         }
         if !fd {
-            self.poses.clear();
             self.poses.extend(self.traj.states().map(|s| sys.pose(s)));
         }
         Some(total)
     }
 
-    /// The rows beyond the goal's at the current trajectory: every state within the clearance
-    /// band or a state bound's band. `false` when the world does not measure clearance.
-    fn collect_rows(&mut self, problem: &Problem) -> bool {
+    /// The rows beyond the goal's at the current trajectory (its hinges from
+    /// [`Tightener::merit`]): every state within the clearance band or a state bound's band.
+    fn collect_rows(&mut self, problem: &Problem) {
         let band = self.params.clearance_m;
         self.rows.clear();
         for k in 1..self.poses.len() {
-            let p = self.poses[k];
-            let Some(h) = hinge(problem, band, &p) else { return false };
+            let (p, h) = (self.poses[k], self.hinges[k]);
             if h > 0.0 {
                 let mut grad = [0.0; 3];
                 for (a, g) in grad.iter_mut().enumerate() {
@@ -405,12 +415,11 @@ impl Tightener {
                 }
             }
         }
-        true
     }
 
     fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize) -> bool {
         let sys = &*problem.system;
-        let bounds = sys.control_bounds().clone();
+        let bounds = sys.control_bounds();
         let m = bounds.dim();
         let n = self.x.len();
         if !self.propagate(problem, start, false, steps) {
@@ -425,9 +434,7 @@ impl Tightener {
             {
                 return true;
             }
-            if !self.collect_rows(problem) {
-                return false;
-            }
+            self.collect_rows(problem);
             let ng = self.goal_r.len();
             let nr = ng + self.rows.len();
             self.r.clear();
@@ -474,7 +481,7 @@ impl Tightener {
                             let dp = [(q.x - p.x) / hj, (q.y - p.y) / hj, wrap_angle(q.theta - p.theta) / hj];
                             CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>()
                         }
-                        RowKind::Bound { dim, upper, .. } => {
+                        RowKind::Bound { dim, upper } => {
                             let dv = (self.fd.state(r.k)[dim] - self.traj.state(r.k)[dim]) / hj;
                             STATE_WEIGHT * if upper { dv } else { -dv }
                         }

@@ -43,6 +43,9 @@ impl Observer for PyObserver {
     fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
         self.events.solution_improved(tree, node, cost, iteration);
     }
+    fn reclaimed(&mut self, tree: &Tree, remap: &tread::plan::Remap) {
+        self.events.reclaimed(tree, remap);
+    }
     fn iteration_done(&mut self, _iteration: u64, _nodes: usize) {
         if self.interrupt.is_some() || self.last_check.elapsed() < SIGNAL_CHECK {
             return;
@@ -83,6 +86,7 @@ struct PlanArgs<'a, 'py> {
     iterations: Option<u64>,
     first_solution: Option<bool>,
     max_memory_mib: Option<f64>,
+    reclaim: Option<&'a str>,
     seed: Option<u64>,
     rlc_policy: Option<PathBuf>,
     slc_policy: Option<PathBuf>,
@@ -121,6 +125,7 @@ impl PlanArgs<'_, '_> {
             || self.iterations.is_some()
             || self.first_solution.is_some()
             || self.max_memory_mib.is_some()
+            || self.reclaim.is_some()
             || self.seed.is_some()
             || self.rlc_policy.is_some()
             || self.slc_policy.is_some()
@@ -257,8 +262,15 @@ impl PlanArgs<'_, '_> {
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
             gates: self.gates.unwrap_or(tread::config::DEFAULT_GATES),
         };
+        let reclaim = match self.reclaim {
+            None => tread::plan::Reclaim::default(),
+            Some(name) => tread::plan::Reclaim::from_name(name).ok_or_else(|| {
+                errors::config(py, "reclaim", format!("is {name:?}; the policies are off, at_bound and always"))
+            })?,
+        };
         let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false))
-            .with_memory_mib(self.max_memory_mib);
+            .with_memory_mib(self.max_memory_mib)
+            .with_reclaim(reclaim);
         Ok(RunConfig {
             robot,
             world,
@@ -316,7 +328,7 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
 #[pyo3(signature = (
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
     blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
-    iterations=None, first_solution=None, max_memory_mib=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
+    iterations=None, first_solution=None, max_memory_mib=None, reclaim=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
     threads=None, goal_tolerance=None, disc_goal=None, optimise=None, gates=None
 ))]
@@ -342,6 +354,7 @@ pub fn plan<'py>(
     iterations: Option<u64>,
     first_solution: Option<bool>,
     max_memory_mib: Option<f64>,
+    reclaim: Option<&str>,
     seed: Option<u64>,
     rlc_policy: Option<PathBuf>,
     slc_policy: Option<PathBuf>,
@@ -377,6 +390,7 @@ pub fn plan<'py>(
         iterations,
         first_solution,
         max_memory_mib,
+        reclaim,
         seed,
         rlc_policy,
         slc_policy,
@@ -546,6 +560,16 @@ impl PyResult_ {
     #[getter]
     fn peak_held_bytes(&self) -> usize {
         self.out.outcome.peak_held_bytes
+    }
+
+    /// What reclaiming the nodes that could not help did (`reclaim=`): a dict of `reclaims`
+    /// (passes that removed nodes) and `nodes` (removed, all told).
+    #[getter]
+    fn reclaimed<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("reclaims", self.out.outcome.reclaimed.reclaims)?;
+        d.set_item("nodes", self.out.outcome.reclaimed.nodes)?;
+        Ok(d)
     }
 
     /// Seconds of planning.

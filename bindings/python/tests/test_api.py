@@ -479,6 +479,15 @@ def test_a_memory_budget_stops_the_run_where_the_command_line_stops_it(tmp_path,
     # counted, not timed: the command line stops at the same iteration, with the same tree
     assert summary["stop"] == "memory"
     assert (summary["iterations"], summary["nodes"], summary["peak_held_bytes"]) == (r.iterations, r.nodes, r.peak_held_bytes)
+    # (unsolved at this bound, so nothing could be reclaimed; counted the same way)
+    assert summary["reclaimed"] == r.reclaimed == {"reclaims": 0, "nodes": 0}
+    # reclaiming as the tree grows, without a bound: the useless nodes go, the run still solves
+    grown = tread.plan("first-order", tread.World.city(1, 96), START, GOAL, expansion="rlc", iterations=20_000,
+                       seed=4, threads=1, optimise=False, reclaim="always")
+    assert grown.solved and grown.reclaimed["reclaims"] > 0 and grown.reclaimed["nodes"] > 0
+    assert grown.config["budget"]["reclaim"] == "always"
+    with pytest.raises(tread.ConfigError, match=r"reclaim: is \"sometimes\"; the policies are off, at_bound and always"):
+        tread.plan("first-order", CITY, START, GOAL, iterations=10, reclaim="sometimes")
     assert tread.plan("first-order", CITY, START, GOAL, iterations=5).stop == "iterations"
     with pytest.raises(tread.ConfigError, match=r"budget\.max_memory_mib: is 0; a memory budget is a finite number of MiB"):
         tread.plan("first-order", CITY, START, GOAL, iterations=10, max_memory_mib=0)

@@ -120,10 +120,16 @@ pub struct Args {
     #[arg(long)]
     first_solution: bool,
     /// Memory budget (MiB) of what the planner holds (its tree, node data, stores, neighbour
-    /// index, recorder): at it the run stops with its best solution [default: half the
-    /// machine's memory]
+    /// index, recorder): at it the planner reclaims the nodes that cannot help (--reclaim),
+    /// and the run stops with its best solution when that frees too little [default: 1024, or
+    /// half the machine's memory where that is less]
     #[arg(long, allow_negative_numbers = true)]
     max_memory_mib: Option<f64>,
+    /// When the planner gives back the nodes that can no longer lead to a cheaper solution
+    /// (g + admissible bound >= the best cost): off, at_bound (at the memory budget), or always
+    /// (also whenever the tree has grown by half)
+    #[arg(long, default_value = "at_bound", value_parser = ["off", "at_bound", "always"])]
+    reclaim: String,
     /// Planner seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -184,6 +190,11 @@ impl Observer for Progress {
         self.bar.advance(iteration, Some(format!("best {cost:.1}")));
         if let Some(e) = &mut self.events {
             e.solution_improved(tree, node, cost, iteration);
+        }
+    }
+    fn reclaimed(&mut self, tree: &Tree, remap: &tread::plan::Remap) {
+        if let Some(e) = &mut self.events {
+            e.reclaimed(tree, remap);
         }
     }
     fn iteration_done(&mut self, iteration: u64, _nodes: usize) {
@@ -290,8 +301,9 @@ impl Args {
             // clap takes only on or off
             gates: self.gates.as_deref().map_or(tread::config::DEFAULT_GATES, |g| g == "on"),
         };
-        let budget =
-            Budget::given(self.iterations, self.time, self.first_solution).with_memory_mib(self.max_memory_mib);
+        let budget = Budget::given(self.iterations, self.time, self.first_solution)
+            .with_memory_mib(self.max_memory_mib)
+            .with_reclaim(tread_plan::Reclaim::from_name(&self.reclaim).unwrap_or_default());
         Ok(RunConfig {
             robot: self.robot.clone(),
             world,
@@ -381,9 +393,10 @@ pub(crate) fn run(args: Args) -> Result<()> {
     report(&args, &setup, &out, file.as_ref(), feasibility.as_ref());
     if out.outcome.stop == tread_plan::StopReason::Memory {
         eprintln!(
-            "stopped at the memory budget: the planner held {:.1} MiB of its {} MiB (--max-memory-mib); the results are what was found until then",
+            "stopped at the memory budget: the planner held {:.1} MiB of its {} MiB (--max-memory-mib), after reclaiming {} nodes that could not help; the results are what was found until then",
             out.outcome.peak_held_bytes as f64 / 1_048_576.0,
-            out.config.budget.memory_mib()
+            out.config.budget.memory_mib(),
+            out.outcome.reclaimed.nodes
         );
     }
     if out.solution.is_none() && !args.json {
@@ -538,6 +551,7 @@ fn json_summary(
         "first_solution_secs": first.map(|f| f.time_secs), "first_solution_iteration": first.map(|f| f.iteration),
         "iterations": o.iterations, "nodes": o.tree.len(), "propagations": o.propagations,
         "stop": o.stop, "peak_held_bytes": o.peak_held_bytes, "max_memory_mib": cfg.budget.memory_mib(),
+        "reclaimed": o.reclaimed,
         "finisher_attempts": o.finishes.attempts, "finisher_successes": o.finishes.successes,
         "finisher_skipped": o.finishes.skipped,
         "optimiser": o.optimiser,
@@ -591,6 +605,13 @@ fn report(
         o.propagations,
         o.peak_held_bytes as f64 / 1_048_576.0
     );
+    if o.reclaimed.reclaims > 0 {
+        outln!(
+            "reclaimed    {} nodes in {} passes (they could not lead to a cheaper solution)",
+            o.reclaimed.nodes,
+            o.reclaimed.reclaims
+        );
+    }
     let f = &o.finishes;
     if f.attempts + f.skipped > 0 {
         let skipped = if f.skipped > 0 {

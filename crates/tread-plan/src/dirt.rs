@@ -10,7 +10,7 @@ use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
 use crate::stop::StopCondition;
-use crate::tree::{NodeId, Tree};
+use crate::tree::{NodeId, Remap, Tree};
 use crate::{Outcome, Planner};
 
 /// DIRT's tunables.
@@ -268,6 +268,30 @@ impl Store {
         self.head.push(NONE);
     }
 
+    /// Follows a reclaim: the edges waiting at removed nodes are dropped, the others wait at
+    /// their nodes' new ids.
+    fn renumber(&mut self, remap: &Remap) {
+        for old in 0..self.head.len() {
+            if remap.get(NodeId(old as u32)).is_none() {
+                let mut at = self.head[old];
+                while at != NONE {
+                    let next = self.slots[at as usize].next;
+                    self.unwait(at);
+                    self.release(at);
+                    at = next;
+                }
+            }
+        }
+        remap.retain(&mut self.head);
+        for (new, &first) in self.head.iter().enumerate() {
+            let mut at = first;
+            while at != NONE {
+                self.slots[at as usize].node = new as u32;
+                at = self.slots[at as usize].next;
+            }
+        }
+    }
+
     fn has_waiting(&self, node: NodeId) -> bool {
         self.head[node.index()] != NONE
     }
@@ -385,6 +409,14 @@ impl<E: Expansion> Planner for Dirt<E> {
             (Vec::new(), Vec::new(), Vec::new());
         let mut state = Vec::with_capacity(sys.state_dim());
         while !run.done_with(stop, &mut self.expansion, &workers) {
+            if let Some(remap) = run.reclaim_if_due(stop, &mut tree, |_, _| false, observer) {
+                remap.retain(&mut expanded);
+                remap.retain(&mut fails);
+                remap.retain(&mut r_dir.0);
+                store.renumber(&remap);
+                next = next.and_then(|n| remap.get(n));
+                nn.rebuild(&tree, |_| true, None);
+            }
             run.iterations += 1;
             let sel = match next.take() {
                 Some(n) => n,

@@ -28,10 +28,10 @@ use crate::nn::NearestNeighbours;
 use crate::optimise::{Optimiser, OptimiserStats};
 use crate::problem::Problem;
 use crate::solution::Solution;
-use crate::tree::{NodeId, Tree};
+use crate::tree::{NodeId, Remap, Tree};
 use crate::workers::Workers;
 use crate::FinishStats;
-use crate::{Observer, Outcome, StopCondition, StopReason, TraceRow};
+use crate::{Observer, Outcome, Reclaim, ReclaimStats, StopCondition, StopReason, TraceRow};
 
 /// A propagated edge candidate. Keep one and reuse it: its buffers grow once and are then
 /// reused, so building candidates allocates nothing per iteration.
@@ -369,7 +369,35 @@ pub struct Run {
     peak_held_bytes: usize,
     /// Why the run stopped, once it has.
     stop: Option<StopReason>,
+    /// The tree's size after the last node added or reclaim.
+    tree_len: usize,
+    /// The state at the last reclaim asked for ([`Run::reclaim_if_due`]).
+    mark: ReclaimMark,
+    /// Whether a reclaim is asked for before the next iteration (at the memory budget).
+    reclaim_due: bool,
+    /// What reclaiming did.
+    reclaimed: ReclaimStats,
 }
+
+/// The run's state when it last asked for a reclaim: the best cost, the nodes added so far and
+/// the tree's size after it.
+#[derive(Debug, Clone, Copy)]
+struct ReclaimMark {
+    best: f64,
+    added: u64,
+    len: usize,
+}
+
+impl ReclaimMark {
+    /// Whether the tree has grown by `1 / divisor` of its size at the mark (and by `min` nodes)
+    /// since.
+    fn grown(&self, added: u64, divisor: usize, min: usize) -> bool {
+        added - self.added >= (self.len / divisor).max(min).max(1) as u64
+    }
+}
+
+/// A reclaim is made only when it removes at least this fraction (1 / it) of the tree.
+pub const RECLAIM_AT_LEAST: usize = 64;
 
 /// After this many edges from the start, every one failed, some because the simulation itself
 /// broke down, and no node added, a run ends ([`Run::stalled`]): the robot's model is broken (an
@@ -403,6 +431,10 @@ impl Run {
             held_bytes: 0,
             peak_held_bytes: 0,
             stop: None,
+            tree_len: 1,
+            mark: ReclaimMark { best: f64::INFINITY, added: 0, len: 0 },
+            reclaim_due: false,
+            reclaimed: ReclaimStats::default(),
         }
     }
 
@@ -481,6 +513,12 @@ impl Run {
         // at the memory bound the tree stops growing: the optimiser (which holds one solution)
         // works on the best solution until it rests or the budget ends, then the run ends
         let at_bound = stop.max_memory_bytes.is_some_and(|m| self.held_bytes >= m);
+        // at the budget, first reclaim what branch-and-bound has proved useless, when that may
+        // free enough to grow on (the planner does it before its next iteration)
+        if at_bound && self.ask_reclaim(stop) {
+            return false;
+        }
+        let mark_best = if stop.reclaim == Reclaim::Off { f64::NEG_INFINITY } else { self.mark.best };
         if let Some(o) = &mut self.optimising {
             while (at_bound
                 || o.optimiser.within_share(self.tree_steps)
@@ -505,14 +543,91 @@ impl Run {
                     optimised: true,
                     stop: None,
                 });
+                // a lower best may free room in the tree
+                if at_bound && cost < mark_best {
+                    break;
+                }
             }
         }
         if at_bound {
+            if self.ask_reclaim(stop) {
+                return false;
+            }
             self.stop = Some(StopReason::Memory);
             return true;
         }
         self.stop = stop.reason(self.iterations, self.start.elapsed(), self.best.is_some());
         self.stop.is_some()
+    }
+
+    /// At the memory budget: asks the planner for a reclaim before its next iteration if one
+    /// may be worth it ([`Reclaim::AtBound`]), and marks the run's state so that it is not asked
+    /// again until the best cost falls or the tree grows by an eighth.
+    fn ask_reclaim(&mut self, stop: &StopCondition) -> bool {
+        let best = self.best_cost();
+        // worth a pass over the tree when the best cost has fallen or the tree has grown since
+        let worth = best.is_finite() && (best < self.mark.best || self.mark.grown(self.nodes_added, 8, 1));
+        if stop.reclaim == Reclaim::Off || !worth {
+            return false;
+        }
+        self.mark = ReclaimMark { best, added: self.nodes_added, len: self.tree_len };
+        self.reclaim_due = true;
+        true
+    }
+
+    /// Reclaims the nodes that can no longer lead to a cheaper solution than the best
+    /// ([`Tree::worth_keeping`]; `gone` names the planner's own dead nodes), when the run asks for
+    /// it: at the memory budget ([`Reclaim::AtBound`]), or, with [`Reclaim::Always`], when the
+    /// tree has grown by half since the last reclaim. A planner calls it at the top of every
+    /// iteration; when it returns a [`Remap`], the tree is compacted and renumbered, and the
+    /// planner renumbers its own node data and rebuilds its neighbour index from the tree. The
+    /// best solution, the finisher's waiting nodes and the observer (told by
+    /// [`Observer::reclaimed`]) are renumbered here. `None` when nothing was due or nothing
+    /// could be removed.
+    pub fn reclaim_if_due(
+        &mut self,
+        stop: &StopCondition,
+        tree: &mut Tree,
+        gone: impl Fn(&Tree, NodeId) -> bool,
+        observer: &mut dyn Observer,
+    ) -> Option<Remap> {
+        let best = self.best_cost();
+        let periodic = stop.reclaim == Reclaim::Always
+            && best.is_finite()
+            && self.mark.grown(self.nodes_added, 2, Reclaim::MIN_GROWTH);
+        if !std::mem::take(&mut self.reclaim_due) && !periodic {
+            return None;
+        }
+        self.mark = ReclaimMark { best, added: self.nodes_added, len: tree.len() };
+        let protect: Vec<NodeId> =
+            self.best.map(|b| b.1).into_iter().chain(self.best_finish.as_ref().map(|f| f.from)).collect();
+        let mut keep = Vec::new();
+        tree.worth_keeping(best, &protect, |n| gone(tree, n), &mut keep);
+        // a pass that would free less than a 64th of the tree is not made (the tree's growth
+        // stops at the budget instead of compacting it for a few nodes at a time)
+        let removed = keep.iter().filter(|&&k| !k).count();
+        if removed == 0 || removed < tree.len() / RECLAIM_AT_LEAST {
+            return None;
+        }
+        let remap = tree.retain(&keep);
+        let renumber = |n: &mut NodeId| *n = remap.get(*n).expect("the best solution's nodes are kept");
+        if let Some(b) = &mut self.best {
+            renumber(&mut b.1);
+        }
+        if let Some(f) = &mut self.best_finish {
+            renumber(&mut f.from);
+        }
+        if let Some(f) = &mut self.finishing {
+            let pending = std::mem::take(&mut f.pending);
+            f.pending =
+                pending.into_iter().filter_map(|p| remap.get(p.node).map(|node| Pending { node, ..p })).collect();
+        }
+        self.tree_len = tree.len();
+        self.mark.len = tree.len();
+        self.reclaimed.reclaims += 1;
+        self.reclaimed.nodes += remap.removed() as u64;
+        observer.reclaimed(tree, &remap);
+        Some(remap)
     }
 
     /// Hands a new best solution (ending at `node`) to the optimiser.
@@ -590,6 +705,7 @@ impl Run {
     /// Reports a new node to the observer and offers it as a solution.
     pub fn added(&mut self, tree: &Tree, id: NodeId, observer: &mut dyn Observer) {
         self.nodes_added += 1;
+        self.tree_len = tree.len();
         observer.node_added(tree, id, self.iterations);
         if self.offer(tree, id) {
             // with a goal pose the improvement may be a node that waited for the finisher
@@ -644,6 +760,7 @@ impl Run {
             stalled: self.stalled,
             stop,
             peak_held_bytes: self.peak_held_bytes,
+            reclaimed: self.reclaimed,
         }
     }
 }

@@ -61,9 +61,9 @@ pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::Rrt;
 pub use solution::{Solution, ValidationError};
 pub use sst::{Sst, SstParams};
-pub use stop::{StopCondition, StopReason};
+pub use stop::{Reclaim, StopCondition, StopReason};
 pub use tighten::TightenParams;
-pub use tree::{Edge, Node, NodeId, Tree};
+pub use tree::{Edge, Node, NodeId, Remap, Tree};
 pub use workers::Workers;
 
 /// A planner: builds a tree from the problem's start until the stop condition holds.
@@ -122,6 +122,17 @@ pub struct Outcome {
     /// The most the planner held at once, by its own count ([`kit::Run::hold`]; bytes): what
     /// [`StopCondition::max_memory_bytes`] is compared with.
     pub peak_held_bytes: usize,
+    /// What reclaiming the useless nodes did ([`StopCondition::reclaim`]).
+    pub reclaimed: ReclaimStats,
+}
+
+/// What reclaiming did in a run ([`Reclaim`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ReclaimStats {
+    /// Reclaims that removed at least one node.
+    pub reclaims: u64,
+    /// Nodes removed, all told.
+    pub nodes: u64,
 }
 
 /// What the finisher did in a run with a goal pose.

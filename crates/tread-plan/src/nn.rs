@@ -51,6 +51,29 @@ impl NearestNeighbours {
         self.len == 0
     }
 
+    /// Indexes again the positions of `tree`'s nodes that `include` accepts, the old index
+    /// dropped first (so that a rebuild never holds two), and writes where each node is stored
+    /// into `stored` when given (for [`NearestNeighbours::remove`]; the origin for a node left
+    /// out): what a planner does after a reclaim ([`crate::kit::Run::reclaim_if_due`]).
+    /// O(n log n).
+    pub fn rebuild(
+        &mut self,
+        tree: &crate::Tree,
+        include: impl Fn(crate::NodeId) -> bool,
+        mut stored: Option<&mut Vec<[f64; 2]>>,
+    ) {
+        *self = NearestNeighbours::new();
+        if let Some(s) = stored.as_deref_mut() {
+            s.clear();
+        }
+        for (id, n) in tree.nodes() {
+            let at = if include(id) { self.insert([n.pose.x, n.pose.y], id.0) } else { [0.0, 0.0] };
+            if let Some(s) = stored.as_deref_mut() {
+                s.push(at);
+            }
+        }
+    }
+
     /// Inserts item `id` at `p`; returns the point actually stored (pass it to `remove`).
     pub fn insert(&mut self, p: [f64; 2], id: u32) -> [f64; 2] {
         const STEP: f64 = 1e-10;

@@ -35,6 +35,9 @@ impl<E: Expansion> Planner for Rrt<E> {
         let mut cand = Candidate::default();
         let mut state = Vec::new();
         while !run.done_with(stop, &mut self.expansion, &workers) {
+            if run.reclaim_if_due(stop, &mut tree, |_, _| false, observer).is_some() {
+                nn.rebuild(&tree, |_| true, None);
+            }
             run.iterations += 1;
             let target = if rand::Rng::random_bool(&mut rng, self.goal_bias) {
                 [problem.goal.x, problem.goal.y]

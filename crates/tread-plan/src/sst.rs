@@ -61,6 +61,18 @@ impl<E: Expansion> Planner for Sst<E> {
         let mut cand = Candidate::default();
         let mut state = Vec::new();
         while !run.done_with(stop, &mut self.expansion, &workers) {
+            // SST's pruned nodes (inactive leaves out of the goal) go with the useless ones
+            let pruned = |t: &crate::Tree, n: NodeId| {
+                let node = t.node(n);
+                !is_active[n.index()] && node.children == 0 && !node.in_goal && node.parent.is_some()
+            };
+            if let Some(remap) = run.reclaim_if_due(stop, &mut tree, pruned, observer) {
+                remap.retain(&mut is_active);
+                for r in &mut rep {
+                    *r = r.and_then(|n| remap.get(n));
+                }
+                active.rebuild(&tree, |n| is_active[n.index()], Some(&mut stored_at));
+            }
             run.iterations += 1;
             let s = sample_point(problem, &mut rng);
             active.within(s, self.params.delta_bn, &mut near);

@@ -18,8 +18,54 @@ pub struct StopCondition {
     /// Memory budget (bytes) of what the planner holds: its tree, its per-node data, its stores
     /// of waiting edges, its neighbour index and the observer's buffers, counted by the planner
     /// ([`crate::kit::Run::hold`]), not read from the process. A run whose count reaches it
-    /// stops before its next iteration ([`StopReason::Memory`]), with its best solution.
+    /// stops before its next iteration ([`StopReason::Memory`]), with its best solution, unless
+    /// [`StopCondition::reclaim`] frees enough first.
     pub max_memory_bytes: Option<usize>,
+    /// When the planner gives back the nodes branch-and-bound has proved useless ([`Reclaim`]).
+    pub reclaim: Reclaim,
+}
+
+/// When a planner removes the nodes that cannot lead to a cheaper solution than its best: those
+/// with g + h_bound ≥ the best cost (h_bound is admissible), unless a node kept descends from
+/// them ([`crate::Tree::worth_keeping`]). Removing them compacts the tree and renumbers its nodes
+/// ([`crate::Tree::retain`]); the planner's own node data, its neighbour index and its stores
+/// follow, and observers hear of it ([`crate::Observer::reclaimed`]). Nothing is reclaimed before
+/// the first solution (no node is provably useless then).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reclaim {
+    /// Never: the memory budget stops the tree's growth when it is reached.
+    Off,
+    /// When what the planner holds reaches the memory budget (the default). Growth goes on
+    /// while reclaiming frees room; it stops (and the run ends once the optimiser rests,
+    /// [`StopReason::Memory`]) when a reclaim is not worth making: the best cost has not fallen
+    /// since the last one and the tree has grown by less than an eighth since. A run that never
+    /// reaches its budget is not affected.
+    #[default]
+    AtBound,
+    /// Also whenever the tree has grown by half since the last reclaim (and by at least
+    /// [`Reclaim::MIN_GROWTH`] nodes), budget or not: a smaller tree and neighbour index, at the
+    /// price of one pass over the tree each time.
+    Always,
+}
+
+impl Reclaim {
+    /// The fewest nodes added since the last reclaim before [`Reclaim::Always`] reclaims again.
+    pub const MIN_GROWTH: usize = 4096;
+
+    /// Its name in files and on the command line (`off`, `at_bound`, `always`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Reclaim::Off => "off",
+            Reclaim::AtBound => "at_bound",
+            Reclaim::Always => "always",
+        }
+    }
+
+    /// The policy of that name ([`Reclaim::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Reclaim::Off, Reclaim::AtBound, Reclaim::Always].into_iter().find(|r| r.name() == name)
+    }
 }
 
 /// Why a run stopped.
@@ -101,6 +147,12 @@ impl StopCondition {
     /// Also stop when what the planner holds reaches `bytes`.
     pub fn or_memory_bytes(mut self, bytes: usize) -> Self {
         self.max_memory_bytes = Some(bytes);
+        self
+    }
+
+    /// Reclaims by `policy` ([`StopCondition::reclaim`]).
+    pub fn with_reclaim(mut self, policy: Reclaim) -> Self {
+        self.reclaim = policy;
         self
     }
 

@@ -15,6 +15,50 @@ impl NodeId {
     }
 }
 
+/// Where each node of a tree went when [`Tree::retain`] removed some: the nodes kept keep
+/// their order and are numbered from 0 again.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Remap {
+    new_of: Vec<u32>,
+    kept: usize,
+}
+
+impl Remap {
+    const GONE: u32 = u32::MAX;
+
+    /// The new id of the node that was `old`, or `None` if it was removed (or never existed).
+    pub fn get(&self, old: NodeId) -> Option<NodeId> {
+        self.new_of.get(old.index()).copied().filter(|&n| n != Self::GONE).map(NodeId)
+    }
+
+    /// Number of nodes before.
+    pub fn before(&self) -> usize {
+        self.new_of.len()
+    }
+
+    /// Number of nodes kept.
+    pub fn kept(&self) -> usize {
+        self.kept
+    }
+
+    /// Number of nodes removed.
+    pub fn removed(&self) -> usize {
+        self.new_of.len() - self.kept
+    }
+
+    /// Keeps the entries of a per-node vector (one per node before) that belong to kept nodes,
+    /// in their order, so that it is indexed by the new ids.
+    pub fn retain<T>(&self, per_node: &mut Vec<T>) {
+        debug_assert_eq!(per_node.len(), self.new_of.len(), "one entry per node");
+        let mut i = 0;
+        per_node.retain(|_| {
+            let k = self.new_of.get(i).is_some_and(|&n| n != Self::GONE);
+            i += 1;
+            k
+        });
+    }
+}
+
 /// The edge into a node: the plan from the parent (the poses it passes are in
 /// [`Tree::edge_poses`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -310,6 +354,100 @@ impl Tree {
         }
     }
 
+    /// Which nodes are still worth keeping once a solution of cost `best` is known: those from
+    /// which a cheaper one may still be found (g + h_bound < `best`, `h_bound` being admissible),
+    /// the nodes in `protect` (the best solution's end), the root, and every ancestor of a node
+    /// kept; minus the nodes `gone` names (a planner's own dead nodes, such as SST's pruned
+    /// leaves) unless one of the others needs them. Into `keep`, one flag per node. O(n).
+    pub fn worth_keeping(&self, best: f64, protect: &[NodeId], gone: impl Fn(NodeId) -> bool, keep: &mut Vec<bool>) {
+        keep.clear();
+        keep.resize(self.nodes.len(), false);
+        for p in protect {
+            if let Some(k) = keep.get_mut(p.index()) {
+                *k = true;
+            }
+        }
+        // a child's id is above its parent's, so one pass from the last node closes the set
+        // under ancestors
+        for i in (0..self.nodes.len()).rev() {
+            let n = &self.nodes[i];
+            let id = NodeId(i as u32);
+            if !keep[i] && n.g + n.h_bound < best && !gone(id) {
+                keep[i] = true;
+            }
+            if keep[i] {
+                if let Some(p) = n.parent {
+                    keep[p.index()] = true;
+                }
+            }
+        }
+        if let Some(root) = keep.first_mut() {
+            *root = true;
+        }
+    }
+
+    /// Removes every node whose flag in `keep` is false (one flag per node; the set must hold
+    /// the root and every kept node's parent, as [`Tree::worth_keeping`] makes it), moving the
+    /// rest down in their order, in place: node data, states, edge plans, recorded poses (so a
+    /// reclaim never holds two copies of the tree; the arenas keep their capacity for the nodes
+    /// to come). Children are counted again over the nodes kept. Returns where each node went,
+    /// for the planner's own node data, its indices and its observers. O(n).
+    pub fn retain(&mut self, keep: &[bool]) -> Remap {
+        assert_eq!(keep.len(), self.nodes.len(), "one flag per node");
+        let mut new_of = vec![Remap::GONE; self.nodes.len()];
+        let (d, cd) = (self.state_dim, self.control_dim);
+        let (mut kept, mut seg, mut pose_at) = (0usize, 0usize, 0usize);
+        for i in 0..self.nodes.len() {
+            if !keep[i] {
+                continue;
+            }
+            // everything of node i moves down to where the nodes kept so far end
+            new_of[i] = kept as u32;
+            let mut n = self.nodes[i].clone();
+            n.children = 0;
+            n.parent = n.parent.map(|p| {
+                let np = new_of[p.index()];
+                assert!(np != Remap::GONE, "node {i} is kept without its parent {}", p.0);
+                NodeId(np)
+            });
+            if let Some(p) = n.parent {
+                self.nodes[p.index()].children += 1;
+            }
+            if let Some(e) = &mut n.edge {
+                let (a, b) = (e.segments.0 as usize, e.segments.1 as usize);
+                self.controls.copy_within(a * cd..b * cd, seg * cd);
+                self.steps.copy_within(a..b, seg);
+                e.segments = (seg as u32, (seg + b - a) as u32);
+                seg += b - a;
+            }
+            self.states.copy_within(i * d..(i + 1) * d, kept * d);
+            if let EdgePoses::Kept(arena) = &mut self.poses {
+                let (a, b) = (arena.start[i] as usize, arena.start[i + 1] as usize);
+                arena.poses.copy_within(a..b, pose_at);
+                // start[kept] already holds where the kept poses end (set by the last kept node)
+                arena.start[kept] = pose_at as u32;
+                pose_at += b - a;
+                arena.start[kept + 1] = pose_at as u32;
+            }
+            self.nodes[kept] = n;
+            kept += 1;
+        }
+        self.nodes.truncate(kept);
+        self.states.truncate(kept * d);
+        self.controls.truncate(seg * cd);
+        self.steps.truncate(seg);
+        match &mut self.poses {
+            EdgePoses::Kept(arena) => {
+                arena.poses.truncate(pose_at);
+                arena.start.truncate(kept + 1);
+            }
+            EdgePoses::OnDemand { cache, .. } => {
+                cache.take();
+            }
+        }
+        Remap { new_of, kept }
+    }
+
     /// Bytes the tree's arenas hold in use (their lengths, not their spare capacity): what a
     /// planner counts toward its memory budget (`kit::Run::hold`). Recorded poses
     /// count, and poses propagated on demand once they are. O(1).
@@ -337,5 +475,91 @@ impl Tree {
             + self.controls.capacity() * 8
             + self.steps.capacity() * 4
             + poses
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    /// A random tree of `n` nodes with 2-number states and 1-number controls, each edge's poses
+    /// kept, its costs and bounds random.
+    fn random_tree(n: usize, seed: u64) -> Tree {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut t = Tree::new(2, 1);
+        t.add_root(&[0.0, 0.0], Pose2::default(), 10.0, 8.0, false);
+        for i in 1..n {
+            let parent = NodeId(rng.random_range(0..i as u32));
+            let mut plan = Plan::new(1);
+            for _ in 0..rng.random_range(1..4) {
+                plan.push(&[rng.random_range(-1.0..1.0)], rng.random_range(1..5));
+            }
+            let pose = Pose2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0), 0.0);
+            let poses = (0..3).map(|k| Pose2::new(pose.x + f64::from(k), pose.y, 0.1 * f64::from(k)));
+            let cost = rng.random_range(0.1..3.0);
+            let h_bound = rng.random_range(0.0..8.0);
+            t.add(parent, &[i as f64, -(i as f64)], pose, &plan, poses, cost, h_bound + 1.0, h_bound, false);
+        }
+        t
+    }
+
+    #[test]
+    fn retain_keeps_exactly_the_nodes_that_may_help_and_their_ancestors_with_their_data() {
+        for seed in 0..20 {
+            let t = random_tree(300, seed);
+            let best = 9.0;
+            let protect = [NodeId(299)];
+            let mut keep = Vec::new();
+            t.worth_keeping(best, &protect, |n| n.0 % 7 == 3, &mut keep);
+            // independent truth: a node stays iff it is the root, protected, may help (and is not
+            // named gone), or has such a node below it
+            let helps = |i: usize| {
+                let n = t.node(NodeId(i as u32));
+                i == 0 || protect.contains(&NodeId(i as u32)) || (n.g + n.h_bound < best && i % 7 != 3)
+            };
+            for (i, &k) in keep.iter().enumerate() {
+                let below = (0..t.len()).any(|j| helps(j) && t.path_to(NodeId(j as u32)).contains(&NodeId(i as u32)));
+                assert_eq!(k, below, "seed {seed}, node {i}");
+            }
+            let mut after = t.clone();
+            let remap = after.retain(&keep);
+            assert_eq!(remap.kept(), keep.iter().filter(|&&k| k).count());
+            assert_eq!(after.len(), remap.kept());
+            assert!(remap.removed() > 0, "seed {seed}: something to remove");
+            let mut last = None;
+            for (i, &k) in keep.iter().enumerate() {
+                let old = NodeId(i as u32);
+                let Some(new) = remap.get(old) else {
+                    assert!(!k);
+                    continue;
+                };
+                // in order, with the same data, parent, edge plan, state and poses
+                assert!(last < Some(new));
+                last = Some(new);
+                let (a, b) = (t.node(old), after.node(new));
+                assert_eq!((a.pose, a.g, a.h, a.h_bound, a.in_goal), (b.pose, b.g, b.h, b.h_bound, b.in_goal));
+                assert_eq!(a.parent.map(|p| remap.get(p).unwrap()), b.parent);
+                assert_eq!(t.state(old), after.state(new));
+                assert_eq!(t.edge_poses(old), after.edge_poses(new));
+                let (mut pa, mut pb) = (Plan::new(1), Plan::new(1));
+                t.append_edge_plan(old, &mut pa);
+                after.append_edge_plan(new, &mut pb);
+                assert_eq!(pa, pb);
+                assert_eq!(t.edge_steps(old), after.edge_steps(new));
+                let children = after.nodes().filter(|(_, n)| n.parent == Some(new)).count();
+                assert_eq!(b.children as usize, children);
+            }
+            // per-node data follows
+            let mut per: Vec<usize> = (0..t.len()).collect();
+            remap.retain(&mut per);
+            assert_eq!(per.len(), after.len());
+            assert!(per
+                .iter()
+                .enumerate()
+                .all(|(new, &old)| remap.get(NodeId(old as u32)) == Some(NodeId(new as u32))));
+            assert!(after.used_bytes() < t.used_bytes());
+        }
     }
 }

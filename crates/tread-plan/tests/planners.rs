@@ -577,3 +577,115 @@ fn every_planner_stops_at_its_memory_budget_with_its_best_solution() {
         }
     }
 }
+
+/// Keeps its own copy of every node's g and admissible bound, and the best cost it was told
+/// of; at each reclaim it checks what was removed against them (independently of the tree).
+#[derive(Default)]
+struct ReclaimWitness {
+    nodes: Vec<(f64, f64)>,
+    best: f64,
+    removed: usize,
+    useful_removed: usize,
+    log: tread_plan::EventLog,
+}
+
+impl tread_plan::Observer for ReclaimWitness {
+    // as `()`: the tree holds what it would without an observer
+    fn reads_edge_poses(&self) -> bool {
+        false
+    }
+    fn node_added(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, iteration: u64) {
+        if self.nodes.is_empty() {
+            self.best = f64::INFINITY;
+            let root = tree.node(tread_plan::NodeId(0));
+            self.nodes.push((root.g, root.h_bound));
+        }
+        assert_eq!(node.index(), self.nodes.len(), "nodes come in order");
+        let n = tree.node(node);
+        self.nodes.push((n.g, n.h_bound));
+        self.log.node_added(tree, node, iteration);
+    }
+    fn solution_improved(&mut self, tree: &tread_plan::Tree, node: tread_plan::NodeId, cost: f64, it: u64) {
+        self.best = cost;
+        self.log.solution_improved(tree, node, cost, it);
+    }
+    fn reclaimed(&mut self, tree: &tread_plan::Tree, remap: &tread_plan::Remap) {
+        assert_eq!(remap.before(), self.nodes.len());
+        for (i, &(g, h)) in self.nodes.iter().enumerate() {
+            if remap.get(tread_plan::NodeId(i as u32)).is_none() {
+                self.removed += 1;
+                self.useful_removed += usize::from(g + h < self.best);
+            }
+        }
+        remap.retain(&mut self.nodes);
+        assert_eq!(self.nodes.len(), tree.len());
+        for (i, &(g, h)) in self.nodes.iter().enumerate() {
+            let n = tree.node(tread_plan::NodeId(i as u32));
+            assert_eq!((n.g, n.h_bound), (g, h), "node {i} renumbered with its data");
+        }
+        self.log.reclaimed(tree, remap);
+    }
+}
+
+#[test]
+fn at_the_memory_budget_every_planner_reclaims_the_nodes_that_cannot_help_and_grows_on() {
+    use tread_plan::{Reclaim, StopReason};
+    let r = robot("first-order");
+    let p = problem(&r, false);
+    let bound = 1usize << 20;
+    for mut planner in planners(&r) {
+        let what = planner.name().to_string();
+        let stop = StopCondition::iterations(1_000_000).or_memory_bytes(bound);
+        let off = planner.solve(&p, &stop.clone().with_reclaim(Reclaim::Off), 1, &mut ());
+        let mut witness = ReclaimWitness::default();
+        let on = planner.solve(&p, &stop, 1, &mut witness);
+        assert_eq!((off.stop, on.stop), (StopReason::Memory, StopReason::Memory), "{what}");
+        assert_eq!(off.reclaimed.reclaims, 0, "{what}");
+        // it removed nodes, each proved useless by the best cost then (SST also drops its pruned
+        // leaves, which it had already cut off), and grew on into the room they left
+        assert!(on.reclaimed.nodes > 0 && witness.removed as u64 == on.reclaimed.nodes, "{what}: {:?}", on.reclaimed);
+        if what != "sst" {
+            assert_eq!(witness.useful_removed, 0, "{what}: removed nodes that could still help");
+        }
+        assert!(on.iterations > off.iterations, "{what}: {} iterations against {}", on.iterations, off.iterations);
+        assert!(on.peak_held_bytes <= bound + (64 << 10), "{what}: held {} bytes", on.peak_held_bytes);
+        // the best solution is kept (the same run until the first reclaim, a best cost that only
+        // falls after it) and replays
+        let (c_off, c_on) = (check(&off, &p, &what), check(&on, &p, &what));
+        assert!(c_on <= c_off, "{what}: {c_on} against {c_off} without reclaiming");
+        // the event log names only nodes of the final tree, in order, and the improvements it
+        // kept name goal nodes of that cost
+        assert!(witness.log.nodes.windows(2).all(|w| w[0].0 < w[1].0), "{what}");
+        assert!(witness.log.nodes.last().is_some_and(|n| n.0.index() < on.tree.len()), "{what}");
+        for &(_, node, cost, _) in &witness.log.improvements {
+            assert_eq!(on.tree.node(node).g, cost, "{what}");
+        }
+        // counted, so deterministic
+        let again = planner.solve(&p, &stop, 1, &mut ());
+        assert_eq!((again.iterations, again.tree.len(), again.reclaimed), (on.iterations, on.tree.len(), on.reclaimed));
+    }
+}
+
+#[test]
+fn reclaiming_always_keeps_the_tree_small_and_the_runs_deterministic() {
+    use tread_plan::Reclaim;
+    let r = robot("first-order");
+    let p = problem(&r, false);
+    for mut planner in planners(&r) {
+        let what = planner.name().to_string();
+        let stop = StopCondition::iterations(30_000);
+        let off = planner.solve(&p, &stop.clone().with_reclaim(Reclaim::Off), 2, &mut ());
+        let on = planner.solve(&p, &stop.clone().with_reclaim(Reclaim::Always), 2, &mut ());
+        eprintln!("{what}: {} nodes, {} without reclaiming, {:?}", on.tree.len(), off.tree.len(), on.reclaimed);
+        // SST's witnesses keep its tree sparse: it does not grow by the nodes a reclaim waits for
+        if off.tree.len() >= 2 * Reclaim::MIN_GROWTH {
+            assert!(on.reclaimed.reclaims > 0, "{what}");
+            assert!(on.tree.len() < off.tree.len(), "{what}: {} nodes against {}", on.tree.len(), off.tree.len());
+        }
+        check(&on, &p, &what);
+        let again = planner.solve(&p, &stop.clone().with_reclaim(Reclaim::Always), 2, &mut ());
+        assert_eq!((again.tree.len(), again.reclaimed), (on.tree.len(), on.reclaimed), "{what}");
+        let (a, b) = (again.solution.unwrap(), on.solution.as_ref().unwrap().clone());
+        assert_eq!((a.cost, a.plan), (b.cost, b.plan), "{what}");
+    }
+}

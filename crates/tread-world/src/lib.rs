@@ -44,4 +44,6 @@ pub use problems::{
     check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
 };
 pub use problems::{Problem, ProblemSet};
-pub use thetastar::{lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, MAX_LINE_CELLS};
+pub use thetastar::{
+    lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, GeodesicBound, MAX_LINE_CELLS,
+};

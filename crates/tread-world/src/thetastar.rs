@@ -273,7 +273,8 @@ fn line_cost(frame: &GridFrame, rate: &[f64], from: (f64, f64), to: (f64, f64), 
 /// so its path lies in the cells whose centre clearance is at least `r_in − res/√2`. The bound
 /// is the larger of the straight-line distance and the 8-connected shortest path through those
 /// cells, less two cells for the ends and divided by 1.0824 (the worst ratio of an octile path to
-/// the straight line it follows), all divided by `v_max`. `None` if no such path exists.
+/// the straight line it follows), all divided by `v_max`. `None` if no such path exists. The
+/// same bound from every pose is [`GeodesicBound`].
 pub fn lower_bound(
     grid: &OccupancyGrid,
     clearance: &FeatureTransform,
@@ -282,19 +283,88 @@ pub fn lower_bound(
     goal: (f64, f64),
     v_max_mps: f64,
 ) -> Option<f64> {
-    let f = *grid.frame();
-    let res = f.resolution_m;
-    let need = r_in_m - res * std::f64::consts::FRAC_1_SQRT_2;
-    let rate: Vec<f64> = (0..f.len())
-        .map(|i| if clearance.distance_cells(i) * res >= need && !grid.cells()[i] { 1.0 } else { f64::INFINITY })
-        .collect();
-    let field = CostField::dijkstra8(f, rate, goal).ok()?;
-    let d8 = field.h(start.0, start.1);
-    if !d8.is_finite() {
-        return None;
+    let bound = GeodesicBound::new(grid, clearance, r_in_m, goal, 0.0, v_max_mps).ok()?;
+    bound.reachable(start.0, start.1).then(|| bound.metres_to_centre(start.0, start.1) / v_max_mps)
+}
+
+/// [`lower_bound`]'s bound from every pose to a goal disc: an admissible cost-to-go (seconds)
+/// that knows the obstacles, where the straight line does not. In a city it is the length of
+/// the streets to the goal, not the distance as the crow flies, so branch-and-bound
+/// (g + bound ≥ the best cost) proves far more of a tree useless. One `f64` per cell (8 MiB on
+/// a 1024² grid); a pose off the grid, or in a cell the path search did not reach, gets the
+/// straight line.
+#[derive(Debug, Clone)]
+pub struct GeodesicBound {
+    frame: GridFrame,
+    /// Per cell: (d8 − 2·res) / 1.0824 (m), at least 0; ∞ where unreached.
+    metres: Vec<f64>,
+    goal: (f64, f64),
+    radius_m: f64,
+    v_max_mps: f64,
+}
+
+impl GeodesicBound {
+    /// The bound to the disc of `radius_m` around `goal` at top speed `v_max_mps`, for a robot
+    /// whose footprint's inscribed radius is `r_in_m`, on `grid` with its `clearance` (one
+    /// 8-connected Dijkstra over the grid).
+    pub fn new(
+        grid: &OccupancyGrid,
+        clearance: &FeatureTransform,
+        r_in_m: f64,
+        goal: (f64, f64),
+        radius_m: f64,
+        v_max_mps: f64,
+    ) -> Result<Self, WorldError> {
+        let f = *grid.frame();
+        let res = f.resolution_m;
+        let need = r_in_m - res * std::f64::consts::FRAC_1_SQRT_2;
+        let rate: Vec<f64> = (0..f.len())
+            .map(|i| if clearance.distance_cells(i) * res >= need && !grid.cells()[i] { 1.0 } else { f64::INFINITY })
+            .collect();
+        let field = CostField::dijkstra8(f, rate, goal)?;
+        let metres = field.h.iter().map(|&d8| ((d8 - 2.0 * res) / OCTILE_RATIO).max(0.0)).collect();
+        Ok(GeodesicBound { frame: f, metres, goal, radius_m, v_max_mps })
     }
-    let euclid = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
-    Some(euclid.max((d8 - 2.0 * res) / OCTILE_RATIO) / v_max_mps)
+
+    /// Whether the path search reached the cell of (x, y) (false off the grid).
+    pub fn reachable(&self, x: f64, y: f64) -> bool {
+        self.frame.cell_of(x, y).is_some_and(|(ix, iy)| self.metres[self.frame.index(ix, iy)].is_finite())
+    }
+
+    /// The bound on the length (m) of any path with room for the robot from (x, y) to the
+    /// goal's centre: the larger of the straight line and the cell's shortest path.
+    pub fn metres_to_centre(&self, x: f64, y: f64) -> f64 {
+        let euclid = (x - self.goal.0).hypot(y - self.goal.1);
+        let path = self.frame.cell_of(x, y).map_or(0.0, |(ix, iy)| self.metres[self.frame.index(ix, iy)]);
+        if path.is_finite() {
+            euclid.max(path)
+        } else {
+            euclid
+        }
+    }
+
+    /// The bound on the length (m) to the goal disc's edge.
+    pub fn metres_to_goal(&self, x: f64, y: f64) -> f64 {
+        (self.metres_to_centre(x, y) - self.radius_m).max(0.0)
+    }
+
+    /// Bytes it holds.
+    pub fn heap_bytes(&self) -> usize {
+        self.metres.capacity() * 8
+    }
+}
+
+impl tread_core::CostToGo for GeodesicBound {
+    fn cost_to_go(&self, p: &tread_core::Pose2) -> f64 {
+        self.metres_to_goal(p.x, p.y) / self.v_max_mps
+    }
+
+    /// The path at top speed, or the system's own bound for that distance from the state
+    /// ([`tread_core::System::min_secs_to_travel`]) when it is larger: both are admissible.
+    fn cost_to_go_from(&self, system: &dyn tread_core::System, state: &[f64], p: &tread_core::Pose2) -> f64 {
+        let d = self.metres_to_goal(p.x, p.y);
+        (d / self.v_max_mps).max(system.min_secs_to_travel(state, d))
+    }
 }
 
 /// The cost-map equivalent of [`lower_bound`]: no trajectory from `start` to `goal` costs less

@@ -294,6 +294,46 @@ fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
     }
 }
 
+#[test]
+fn the_geodesic_bound_is_lower_bound_from_every_pose_below_a_feasible_path_and_knows_the_streets() {
+    use tread_core::CostToGo;
+    let g = citygen::generate(&citygen::CityParams::default(), 4, 1.0);
+    let ft = FeatureTransform::of_obstacles(&g);
+    let f = *g.frame();
+    let rate: Vec<f64> = (0..f.len()).map(|i| if ft.distance_cells(i) >= 1.0 { 1.0 } else { f64::INFINITY }).collect();
+    let goal = (60.5, 60.5);
+    let th = CostField::theta_star(f, rate, goal, 0.0, 0.0).unwrap();
+    let (v, radius) = (0.7, 1.5);
+    let bound = tread_world::GeodesicBound::new(&g, &ft, 0.3, goal, radius, v).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let (mut checked, mut longer) = (0, 0);
+    while checked < 2000 {
+        // anywhere in a cell, not only at its centre
+        let p = (rng.random_range(0.0..f.width as f64), rng.random_range(0.0..f.height as f64));
+        let (ix, iy) = f.cell_of(p.0, p.1).unwrap();
+        let c = f.center(ix, iy);
+        let path = th.h(c.0, c.1);
+        if !path.is_finite() {
+            continue;
+        }
+        let secs = bound.cost_to_go(&Pose2::new(p.0, p.1, 0.0));
+        // the same bound as from a start there, less the goal's radius (one search each: 100)
+        if checked < 100 {
+            let lb = lower_bound(&g, &ft, 0.3, p, goal, 0.7).unwrap();
+            assert!((secs - (lb - radius / v).max(0.0)).abs() <= 1e-9, "at {p:?}: {secs} against {lb}");
+        }
+        // never above a feasible path: to the cell's centre, then the any-angle path
+        let feasible = ((p.0 - c.0).hypot(p.1 - c.1) + path - radius).max(0.0) / v;
+        assert!(secs <= feasible + 1e-9, "bound {secs} above a feasible path's time {feasible} at {p:?}");
+        let euclid = ((p.0 - goal.0).hypot(p.1 - goal.1) - radius).max(0.0) / v;
+        assert!(secs >= euclid - 1e-9, "bound {secs} below the straight line {euclid}");
+        longer += usize::from(secs > 1.05 * euclid + 1.0);
+        checked += 1;
+    }
+    // around the blocks it is well above the straight line in places
+    assert!(longer >= checked / 20, "only {longer} of {checked} poses are 5% above the straight line");
+}
+
 /// A corridor `width` cells wide and 60 long (1 m cells) with its goal at the far end on the
 /// centre line, the field made for a robot of clearance 0.5 m; and the centre line's y.
 fn corridor(width: usize) -> (OccupancyGrid, MedialAxisField, f64) {

@@ -921,22 +921,44 @@ pub struct Budget {
     #[serde(default)]
     pub first_solution: bool,
     /// Memory budget (MiB) of what the planner holds (its tree, per-node data, stores,
-    /// neighbour index and recorder's buffers, by its own count): at it the run stops with its
-    /// best solution (stop reason `memory`). `None`: [`default_memory_mib`], half the machine's
-    /// memory.
+    /// neighbour index and recorder's buffers, by its own count): at it the planner first reclaims
+    /// the nodes that cannot help ([`Budget::reclaim`]), and stops growing when that frees too
+    /// little; the run then ends with its best solution (stop reason `memory`). `None`:
+    /// [`default_memory_mib`], 1 GiB (or half the machine's memory where that is less).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_memory_mib: Option<f64>,
+    /// When the planner gives back the nodes that can no longer lead to a cheaper solution
+    /// ([`tread_plan::Reclaim`]: `off`, `at_bound`, the default, or `always`).
+    #[serde(default, skip_serializing_if = "is_default_reclaim")]
+    pub reclaim: tread_plan::Reclaim,
+}
+
+pub(crate) fn is_default_reclaim(r: &tread_plan::Reclaim) -> bool {
+    *r == tread_plan::Reclaim::default()
 }
 
 /// Longest memory budget (MiB): 1 TiB.
 pub const MAX_MEMORY_MIB: f64 = 1_048_576.0;
 
-/// The memory budget of a run that sets none (MiB): half the machine's physical memory (Linux's
-/// `MemTotal`), or 4 096 MiB where it cannot be read. Half, so that a run stops with its best
-/// solution before the kernel's out-of-memory killer ends it (and loses it), with the other half
-/// left to the rest of the machine; [`crate::experiment`]'s sweeps divide it between the runs
-/// they start side by side.
+/// The most one run's planner holds by default (MiB): 1 GiB, about a million nodes of a
+/// learned first-order drive. A 1024² city's tree grows by about 1 MiB a second, and its cost
+/// moves little with the size (1.138x the lower bound at 30 s, 1.119x at 300 s), so a run
+/// left overnight reaches its bound after a quarter of an hour and then holds its memory flat
+/// instead of growing for hours.
+pub const DEFAULT_RUN_MEMORY_MIB: f64 = 1024.0;
+
+/// The memory budget of a run that sets none (MiB): [`DEFAULT_RUN_MEMORY_MIB`], or the
+/// machine's share ([`machine_share_mib`]) where that is smaller.
 pub fn default_memory_mib() -> f64 {
+    DEFAULT_RUN_MEMORY_MIB.min(machine_share_mib())
+}
+
+/// What tread's runs may hold together (MiB): half the machine's physical memory (Linux's
+/// `MemTotal`), or 4 096 MiB where it cannot be read. Half, so that runs stop with their best
+/// solutions before the kernel's out-of-memory killer ends them (and loses them), with the
+/// other half left to the rest of the machine; [`crate::experiment`]'s sweeps divide it between
+/// the runs they start side by side.
+pub fn machine_share_mib() -> f64 {
     machine_memory_mib().map_or(4096.0, |m| (m / 2.0).floor())
 }
 
@@ -953,19 +975,37 @@ pub const MAX_TIME_SECS: f64 = 7.0 * 24.0 * 3600.0;
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget { iterations: None, time_secs: Some(DEFAULT_TIME_SECS), first_solution: false, max_memory_mib: None }
+        Budget {
+            iterations: None,
+            time_secs: Some(DEFAULT_TIME_SECS),
+            first_solution: false,
+            max_memory_mib: None,
+            reclaim: Default::default(),
+        }
     }
 }
 
 impl Budget {
     /// Stop after `n` iterations.
     pub fn iterations(n: u64) -> Self {
-        Budget { iterations: Some(n), time_secs: None, first_solution: false, max_memory_mib: None }
+        Budget {
+            iterations: Some(n),
+            time_secs: None,
+            first_solution: false,
+            max_memory_mib: None,
+            reclaim: Default::default(),
+        }
     }
 
     /// Stop after `secs` seconds.
     pub fn time_secs(secs: f64) -> Self {
-        Budget { iterations: None, time_secs: Some(secs), first_solution: false, max_memory_mib: None }
+        Budget {
+            iterations: None,
+            time_secs: Some(secs),
+            first_solution: false,
+            max_memory_mib: None,
+            reclaim: Default::default(),
+        }
     }
 
     /// The limits a user gave (flags, keyword arguments), with tread's [`DEFAULT_TIME_SECS`]
@@ -973,13 +1013,19 @@ impl Budget {
     pub fn given(iterations: Option<u64>, time_secs: Option<f64>, first_solution: bool) -> Self {
         match (iterations, time_secs) {
             (None, None) => Budget { first_solution, ..Budget::default() },
-            _ => Budget { iterations, time_secs, first_solution, max_memory_mib: None },
+            _ => Budget { iterations, time_secs, first_solution, max_memory_mib: None, reclaim: Default::default() },
         }
     }
 
     /// The same budget with a memory budget of `mib` (`None`: the default).
     pub fn with_memory_mib(mut self, mib: Option<f64>) -> Self {
         self.max_memory_mib = mib;
+        self
+    }
+
+    /// The same budget reclaiming by `policy`.
+    pub fn with_reclaim(mut self, policy: tread_plan::Reclaim) -> Self {
+        self.reclaim = policy;
         self
     }
 
@@ -1034,6 +1080,7 @@ impl Budget {
             first_solution: self.first_solution,
             cancel: None,
             max_memory_bytes: Some((self.memory_mib() * 1_048_576.0) as usize),
+            reclaim: self.reclaim,
         }
     }
 }

@@ -72,6 +72,10 @@ pub struct Variant {
     /// experiments keep the paper's planners and a variant turns it on.
     #[serde(default = "optimise_off")]
     pub optimise: crate::Optimise,
+    /// When the planner gives back the nodes that cannot help ([`Budget::reclaim`]; default
+    /// `at_bound`).
+    #[serde(default, skip_serializing_if = "crate::config::is_default_reclaim")]
+    pub reclaim: tread_plan::Reclaim,
     /// Gate edges through narrow passages ([`crate::ExpansionSpec::gates`]; on by default).
     #[serde(default = "crate::config::default_gates")]
     pub gates: bool,
@@ -136,8 +140,10 @@ pub struct Experiment {
     pub iterations: Option<u64>,
     /// Time budget per run (s).
     pub time_secs: Option<f64>,
-    /// Memory budget per run (MiB; [`Budget::max_memory_mib`]). Default: the machine's share
-    /// ([`crate::config::default_memory_mib`]) divided by the runs a sweep starts side by side.
+    /// Memory budget per run (MiB; [`Budget::max_memory_mib`]). Default: a run's default
+    /// ([`crate::config::default_memory_mib`]), or the machine's share
+    /// ([`crate::config::machine_share_mib`]) divided by the runs a sweep starts side by side
+    /// where that is smaller.
     /// A sweep whose runs side by side would be given more than that share together is refused.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_memory_mib: Option<f64>,
@@ -440,6 +446,7 @@ impl Experiment {
                 time_secs: self.time_secs,
                 first_solution: false,
                 max_memory_mib: self.max_memory_mib,
+                reclaim: v.reclaim,
             },
             seed: run.seed,
             safety_margin_m: v.safety_margin_m.or(self.safety_margin_m),
@@ -525,18 +532,19 @@ pub fn read_records(dir: &Path) -> Result<Vec<RunRecord>, Error> {
     Ok(out)
 }
 
-/// The memory budget (MiB) of each of `jobs` runs side by side: the experiment's own, or the
-/// machine's share ([`crate::config::default_memory_mib`]) divided between them.
+/// The memory budget (MiB) of each of `jobs` runs side by side: the experiment's own, or a
+/// run's default ([`crate::config::default_memory_mib`]) where the machine's share
+/// ([`crate::config::machine_share_mib`]) divided between them is not smaller.
 ///
 /// # Errors
 /// [`Error::Config`] when the experiment's budget, times the runs side by side, exceeds the
 /// machine's share (the runs together could push the machine into its out-of-memory killer),
 /// with the figures.
 pub fn run_memory_mib(exp: &Experiment, jobs: usize) -> Result<f64, Error> {
-    let share = crate::config::default_memory_mib();
+    let share = crate::config::machine_share_mib();
     let jobs = jobs.max(1);
     match exp.max_memory_mib {
-        None => Ok((share / jobs as f64).floor().max(1.0)),
+        None => Ok((share / jobs as f64).floor().max(1.0).min(crate::config::default_memory_mib())),
         Some(m) if m * jobs as f64 <= share => Ok(m),
         Some(m) => Err(Error::config(
             "experiment.max_memory_mib",

@@ -14,8 +14,8 @@ use tread_plan::{
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
 use tread_world::{
-    check_goal_region, check_pose, lower_bound, lower_bound_on_cost_map, CostFieldCostToGo, MedialAxisCostToGo,
-    MedialAxisField, ProblemSet,
+    check_goal_region, check_pose, lower_bound_on_cost_map, CostFieldCostToGo, MedialAxisCostToGo, MedialAxisField,
+    ProblemSet,
 };
 
 use crate::config::{ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
@@ -692,8 +692,9 @@ fn dynobench_endpoints(d: &crate::load::Dynobench, robot: &Robot) -> Result<Endp
 }
 
 /// The run's lower bound on the cost from `start` to the goal's reach (the disc's radius, or a
-/// pose goal's tolerance); on a cost map also the planner's admissible bound and heuristic (the
-/// Euclidean time at the cheapest rate), set on `problem`.
+/// pose goal's tolerance), and the planner's admissible bound, set on `problem`: on a cost map
+/// the Euclidean time at the cheapest rate (also the heuristic), elsewhere the shortest path
+/// with room for the robot at top speed from every pose ([`tread_world::GeodesicBound`]).
 fn bounds(
     world: &World,
     robot: &Robot,
@@ -721,14 +722,24 @@ fn bounds(
         None => {
             let checker = &world.checker;
             let inscribed = robot.system.footprint().inscribed_radius();
-            lower_bound(checker.grid(), checker.clearance(), inscribed, (start.x, start.y), goal_xy, v_max).ok_or_else(
-                || {
-                    Error::config(
-                        "goal",
-                        "cannot be reached from the start on this map (no path with room for the robot)",
-                    )
-                },
-            )?
+            let unreachable = || {
+                Error::config("goal", "cannot be reached from the start on this map (no path with room for the robot)")
+            };
+            let geodesic = tread_world::GeodesicBound::new(
+                checker.grid(),
+                checker.clearance(),
+                inscribed,
+                goal_xy,
+                goal.radius_m,
+                v_max,
+            )
+            .map_err(|_| unreachable())?;
+            if !geodesic.reachable(start.x, start.y) {
+                return Err(unreachable());
+            }
+            let lower = geodesic.metres_to_centre(start.x, start.y) / v_max;
+            problem.bound = Arc::new(geodesic);
+            lower
         }
     };
     // the bounds above are to the goal's centre; a trajectory ends as soon as it is within the

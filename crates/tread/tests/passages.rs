@@ -7,7 +7,13 @@ use tread::{Budget, ExpansionKind, ExpansionSpec, RunConfig, Setup, WorldSpec};
 fn config(passage: PassageKind, width: f64, seed: u64, gates: bool) -> RunConfig {
     let mut cfg = RunConfig::new("first-order", WorldSpec::Passage { passage, width, seed });
     cfg.expansion = ExpansionSpec { gates, ..ExpansionSpec::of(ExpansionKind::Random) };
-    cfg.budget = Budget { iterations: Some(4000), time_secs: None, first_solution: true, max_memory_mib: None };
+    cfg.budget = Budget {
+        iterations: Some(4000),
+        time_secs: None,
+        first_solution: true,
+        max_memory_mib: None,
+        reclaim: Default::default(),
+    };
     cfg.threads = Some(1);
     cfg
 }

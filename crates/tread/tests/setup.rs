@@ -24,7 +24,13 @@ fn a_configuration_reads_back_from_json_and_toml_unchanged() {
     cfg.planner = PlannerConfig::Sst { delta_bn: Some(1.5), delta_s: None };
     cfg.expansion = ExpansionSpec { later: Some(ControllerSpec::Random), ..ExpansionSpec::of(ExpansionKind::Rlc) };
     cfg.heuristic = Heuristic::Euclidean;
-    cfg.budget = Budget { iterations: Some(10), time_secs: Some(0.25), first_solution: true, max_memory_mib: None };
+    cfg.budget = Budget {
+        iterations: Some(10),
+        time_secs: Some(0.25),
+        first_solution: true,
+        max_memory_mib: None,
+        reclaim: Default::default(),
+    };
     cfg.seed = 9;
     let json = serde_json::to_string(&cfg).unwrap();
     assert_eq!(RunConfig::parse(&json).unwrap(), cfg);
@@ -67,7 +73,13 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
         let (field, _) = config_error(cfg.clone());
         assert_eq!(field, "budget.time_secs");
     }
-    cfg.budget = Budget { iterations: None, time_secs: None, first_solution: false, max_memory_mib: None };
+    cfg.budget = Budget {
+        iterations: None,
+        time_secs: None,
+        first_solution: false,
+        max_memory_mib: None,
+        reclaim: Default::default(),
+    };
     assert_eq!(config_error(cfg.clone()).0, "budget");
     cfg.budget = Budget::iterations(10);
     cfg.query = Some(Query::Given { start: [f64::INFINITY, 1.0, 0.0], goal: [5.0, 5.0] });
@@ -222,7 +234,13 @@ fn the_robot_drives_through_a_gap_ten_percent_wider_than_itself_and_a_safety_mar
     let mut cfg = RunConfig::new("first-order", WorldSpec::Map { path: map, resolution_m: 0.06 });
     cfg.query = Some(Query::Given { start: [2.0, 3.0, 0.0], goal: [10.0, 3.0] });
     cfg.expansion = ExpansionSpec::of(ExpansionKind::Rlc);
-    cfg.budget = Budget { iterations: Some(300), time_secs: None, first_solution: true, max_memory_mib: None };
+    cfg.budget = Budget {
+        iterations: Some(300),
+        time_secs: None,
+        first_solution: true,
+        max_memory_mib: None,
+        reclaim: Default::default(),
+    };
     let setup = Setup::new(cfg.clone()).unwrap();
     assert_eq!(setup.world().checker.safety_margin_m(), 0.0);
     let out = setup.run().unwrap();

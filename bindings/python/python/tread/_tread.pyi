@@ -256,6 +256,10 @@ class Result:
         """The most the planner held at once by its own count (its tree, node data, stores,
         neighbour index; bytes): what ``max_memory_mib`` is compared with."""
     @property
+    def reclaimed(self) -> dict[str, int]:
+        """What reclaiming the nodes that could not help did (``reclaim=``): ``reclaims``
+        (passes that removed nodes) and ``nodes`` (removed, all told)."""
+    @property
     def plan_secs(self) -> float: ...
     @property
     def iterations_per_sec(self) -> float: ...
@@ -345,6 +349,7 @@ def plan(
     iterations: int | None = None,
     first_solution: bool | None = None,
     max_memory_mib: float | None = None,
+    reclaim: Literal["off", "at_bound", "always"] | None = None,
     seed: int | None = None,
     rlc_policy: _Path | None = None,
     slc_policy: _Path | None = None,
@@ -387,8 +392,11 @@ def plan(
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
     no edge after which a node gives up its dominance-informed region (default 8; 0: never).
     ``max_memory_mib``: the memory budget of what the planner holds, by its own count (default:
-    half the machine's memory); at it the run stops with its best solution and
-    ``Result.stop == "memory"``.
+    half the machine's memory); at it the planner reclaims the nodes that cannot help, and the
+    run stops with its best solution and ``Result.stop == "memory"`` when that frees too little.
+    ``reclaim``: when the planner gives back the nodes that can no longer lead to a cheaper
+    solution (g + the admissible bound >= the best cost): ``"off"``, ``"at_bound"`` (the
+    default: at the memory budget) or ``"always"`` (also whenever the tree has grown by half).
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::kit::{build_candidate, sample_point, Candidate, Start};
+use crate::kit::{build_candidate, sample_point, Candidate, Run, Start};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::problem::Problem;
@@ -382,215 +382,322 @@ fn f_of(tree: &Tree, n: NodeId) -> f64 {
     node.g + node.h
 }
 
+/// A DIRT run's state: the tree and everything kept in step with it, and the iteration's
+/// reused buffers. [`Planner::solve`] drives it one phase at a time.
+struct DirtRun {
+    params: DirtParams,
+    tree: Tree,
+    nn: NearestNeighbours,
+    /// Per node: whether it was expanded, and its selections in a row that added no edge.
+    expanded: Vec<bool>,
+    fails: Vec<u32>,
+    r_dir: Regions,
+    store: Store,
+    /// This iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
+    /// holds (slot, candidate) of the successful propagations, best h last.
+    blossom: Vec<BlossomEdge>,
+    fresh: Vec<(u32, u32)>,
+    /// Whether waiting edges are propagated again when taken (a system cheap to propagate).
+    again: bool,
+    retaken: tread_core::Trajectory,
+    r_max: f64,
+    /// The node greedy descent expands next.
+    next: Option<NodeId>,
+    plans: Vec<Proposal>,
+    near: Vec<(u32, f64)>,
+    cands: Vec<u32>,
+    /// The selected node's state.
+    state: Vec<f64>,
+}
+
+impl DirtRun {
+    fn new(params: DirtParams, problem: &Problem, tree: Tree, nn: NearestNeighbours) -> Self {
+        DirtRun {
+            params,
+            tree,
+            nn,
+            expanded: vec![false],
+            fails: vec![0],
+            r_dir: Regions(vec![0.0]),
+            store: Store::new(params.store_bytes),
+            blossom: Vec::new(),
+            fresh: Vec::new(),
+            again: problem.system.cheap_to_propagate(),
+            retaken: tread_core::Trajectory::default(),
+            r_max: 0.0,
+            next: Some(NodeId(0)),
+            plans: Vec::new(),
+            near: Vec::new(),
+            cands: Vec::new(),
+            state: Vec::with_capacity(problem.system.state_dim()),
+        }
+    }
+
+    /// A reclaim, when the run asks for one: the node data follows the tree.
+    fn reclaim(&mut self, run: &mut Run, stop: &StopCondition, observer: &mut dyn Observer) {
+        if let Some(remap) = run.reclaim_if_due(stop, &mut self.tree, |_, _| false, observer) {
+            remap.retain(&mut self.expanded);
+            remap.retain(&mut self.fails);
+            remap.retain(&mut self.r_dir.0);
+            self.store.renumber(&remap);
+            self.next = self.next.and_then(|n| remap.get(n));
+            self.nn.rebuild(&self.tree, |_| true, None);
+        }
+    }
+
+    /// The node to expand: greedy descent's next, else a sample's.
+    fn select(&mut self, problem: &Problem, rng: &mut ChaCha8Rng) -> NodeId {
+        let sel = match self.next.take() {
+            Some(n) => n,
+            None => {
+                select(problem, &self.tree, &self.r_dir, &self.nn, self.r_max, rng, &mut self.near, &mut self.cands)
+            }
+        };
+        self.state.clear();
+        self.state.extend_from_slice(self.tree.state(sel));
+        sel
+    }
+
+    /// Unless edges wait at `sel`, proposes its Blossom (`blossom` edges on its first
+    /// expansion, one after) and propagates the plans the expansion did not, into `fresh`, best
+    /// h last.
+    fn propose<E: Expansion>(
+        &mut self,
+        sel: NodeId,
+        problem: &Problem,
+        expansion: &mut E,
+        workers: &crate::Workers,
+        rng: &mut ChaCha8Rng,
+        run: &mut Run,
+    ) {
+        self.fresh.clear();
+        if self.store.has_waiting(sel) {
+            return;
+        }
+        let k_first = !self.expanded[sel.index()];
+        let k = if k_first { self.params.blossom.max(1) } else { 1 };
+        self.expanded[sel.index()] = true;
+        let ctx = ExpansionContext { problem, pose: self.tree.node(sel).pose, first_expansion: k_first, workers };
+        expansion.propose(&ctx, &self.state, k, rng, &mut self.plans);
+        if self.blossom.len() < self.plans.len() {
+            self.blossom.resize_with(self.plans.len(), BlossomEdge::default);
+        }
+        let blossom_k = &mut self.blossom[..self.plans.len()];
+        for (b, p) in blossom_k.iter_mut().zip(self.plans.iter_mut()) {
+            std::mem::swap(&mut b.proposal, p);
+        }
+        // the plans an expansion did not propagate are propagated here, on the threads
+        let state = &self.state;
+        workers.for_each(blossom_k, |prop, b| {
+            b.ok = build_candidate(problem, prop, state, &mut b.proposal, &mut b.cand);
+        });
+        for (i, b) in blossom_k.iter().enumerate() {
+            let slot = self.store.take();
+            run.propagations += 1;
+            if b.ok {
+                self.fresh.push((slot, i as u32));
+            } else {
+                run.refused(b.cand.refused.as_ref());
+                self.store.release(slot);
+            }
+        }
+        // best h last, so edges come off the end in order
+        let blossom = &self.blossom;
+        self.fresh
+            .sort_by(|a, b| blossom[b.1 as usize].cand.h.total_cmp(&blossom[a.1 as usize].cand.h).then(b.0.cmp(&a.0)));
+    }
+
+    /// Adds the first edge that survives: the fresh Blossom first (checked here, only the edges
+    /// about to be added), then the edges stored at earlier selections (checked when they were
+    /// stored, or propagated again and checked now). An edge's slot is freed as it comes off its
+    /// list, whatever becomes of it: its data is read before any slot is taken again.
+    fn add_first_edge(
+        &mut self,
+        sel: NodeId,
+        problem: &Problem,
+        propagator: &mut dyn tread_core::Propagator,
+        run: &mut Run,
+    ) -> Option<NodeId> {
+        let g_sel = self.tree.node(sel).g;
+        let best = run.best_cost();
+        loop {
+            let (slot, fresh_i) = if let Some((slot, i)) = self.fresh.pop() {
+                (slot, Some(i as usize))
+            } else if let Some(slot) = self.store.pop(sel) {
+                (slot, None)
+            } else {
+                return None;
+            };
+            self.store.release(slot);
+            let e = &self.store.slots[slot as usize];
+            let view = match fresh_i {
+                Some(i) => {
+                    let c = &self.blossom[i].cand;
+                    EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }
+                }
+                None if !e.valid => continue,
+                None => EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose },
+            };
+            if g_sel + view.cost + view.h_bound > best || !self.still_valid(slot, fresh_i, problem, propagator, run) {
+                continue;
+            }
+            let Some(r) = self.region_of(sel, g_sel, &view) else { continue };
+            let id = self.add(sel, slot, fresh_i, problem);
+            self.added(id, g_sel + view.cost + view.h, r, &view);
+            return Some(id);
+        }
+    }
+
+    /// Whether an edge about to be added is valid: a fresh one checked now, a waiting one
+    /// propagated again and checked (the same propagation as when it was stored, bit for bit:
+    /// its plan is already cut at the goal; cost and heuristics are kept) or checked when stored.
+    fn still_valid(
+        &mut self,
+        slot: u32,
+        fresh_i: Option<usize>,
+        problem: &Problem,
+        propagator: &mut dyn tread_core::Propagator,
+        run: &mut Run,
+    ) -> bool {
+        match fresh_i {
+            Some(i) => {
+                let valid = self.blossom[i].cand.is_valid(problem);
+                if !valid {
+                    run.rejected();
+                }
+                valid
+            }
+            None => {
+                let e = &self.store.slots[slot as usize];
+                !e.again
+                    || (propagator.propagate(&self.state, &e.plan, &mut self.retaken).is_ok()
+                        && problem.validity.first_invalid(&*problem.system, &self.retaken).is_none())
+            }
+        }
+    }
+
+    /// The new node's region radius: its distance to the parent, shrunk to the distance of every
+    /// node near its end with a lower f; `None` when (with `prune`) one of those covers the end
+    /// with its region. Leaves the nodes near the end in `near`.
+    fn region_of(&mut self, sel: NodeId, g_sel: f64, view: &EdgeView) -> Option<f64> {
+        let end = [view.end_pose.x, view.end_pose.y];
+        let f_new = g_sel + view.cost + view.h;
+        let mut r = view.end_pose.distance(&self.tree.node(sel).pose);
+        self.nn.within(end, r.max(self.r_max), &mut self.near);
+        let mut dominated = false;
+        for &(n, d) in self.near.iter() {
+            let n = NodeId(n);
+            if f_of(&self.tree, n) < f_new {
+                r = r.min(d);
+                dominated |= d <= self.r_dir.of(n);
+            }
+        }
+        (!(self.params.prune && dominated)).then_some(r)
+    }
+
+    /// Adds the node of the edge in `slot` (fresh: the Blossom's candidate `fresh_i`).
+    fn add(&mut self, sel: NodeId, slot: u32, fresh_i: Option<usize>, problem: &Problem) -> NodeId {
+        let sys = &*problem.system;
+        let e = &self.store.slots[slot as usize];
+        match fresh_i {
+            Some(i) => self.tree.add_candidate(sel, &self.blossom[i].cand, sys),
+            None if e.again => {
+                let end = self.retaken.last().expect("a propagation records its start");
+                let poses = self.retaken.states().map(|s| sys.pose(s));
+                self.tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+            }
+            None => {
+                let poses = e.poses.iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
+                self.tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+            }
+        }
+    }
+
+    /// The new node's data: its region (radius `r`), and the regions it shrinks: the nodes
+    /// near its end (in `near`) with a higher f than its `f_new`.
+    fn added(&mut self, id: NodeId, f_new: f64, r: f64, view: &EdgeView) {
+        self.r_dir.0.push(r);
+        self.r_max = self.r_max.max(r);
+        for &(n, d) in self.near.iter() {
+            let n = NodeId(n);
+            if f_new < f_of(&self.tree, n) && d < self.r_dir.of(n) {
+                self.r_dir.0[n.index()] = d;
+            }
+        }
+        self.nn.insert([view.end_pose.x, view.end_pose.y], id.0);
+        self.expanded.push(false);
+        self.fails.push(0);
+        self.store.add_node();
+    }
+
+    /// What is left of the fresh Blossom waits for the node's next selections, without its
+    /// trajectory: a simulator's edge is checked now and keeps its end state and poses, an edge
+    /// propagated again is checked then (an invalid edge keeps only its slot, and is dropped
+    /// when it comes up). (`fresh` holds the best h last, and each goes first on the list.)
+    fn store_the_rest(&mut self, sel: NodeId, problem: &Problem) {
+        let g_sel = self.tree.node(sel).g;
+        for &(slot, i) in &self.fresh {
+            let c = &self.blossom[i as usize].cand;
+            let e = &mut self.store.slots[slot as usize];
+            e.valid = self.again || c.is_valid(problem);
+            if e.valid {
+                e.keep(c, &*problem.system, self.again);
+            }
+            // an invalid edge goes first when the store is full
+            let f = if e.valid { g_sel + c.cost + c.h } else { f64::INFINITY };
+            self.store.wait(sel, slot, f);
+        }
+    }
+
+    /// After the selection of `sel`: its failure count (a dead end gives up its region), the
+    /// new node reported and, if it improves on `sel`'s h, expanded next.
+    fn after(&mut self, sel: NodeId, added: Option<NodeId>, run: &mut Run, observer: &mut dyn Observer) {
+        // (no edge added means none waits either: the loop above took them all)
+        let failed = &mut self.fails[sel.index()];
+        *failed = if added.is_some() { 0 } else { failed.saturating_add(1) };
+        if *failed == self.params.give_up_after && *failed > 0 {
+            self.r_dir.0[sel.index()] = 0.0;
+        }
+        if let Some(id) = added {
+            run.added(&self.tree, id, observer);
+            if self.tree.node(id).h < self.tree.node(sel).h && !self.tree.node(id).in_goal {
+                self.next = Some(id);
+            }
+        }
+    }
+
+    /// What DIRT holds: the tree, the index, its per-node data and the store.
+    fn held_bytes(&self) -> usize {
+        self.tree.used_bytes()
+            + self.nn.used_bytes()
+            + self.r_dir.0.len() * 8
+            + self.fails.len() * 4
+            + self.expanded.len()
+            + self.store.held()
+    }
+}
+
 impl<E: Expansion> Planner for Dirt<E> {
     fn name(&self) -> &str {
         "dirt"
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
-        let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
+        let Start { mut rng, tree, nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
             Start::with_threads(problem, seed, self.threads, observer);
-        let root = NodeId(0);
-        let mut expanded = vec![false];
-        // selections in a row that added no edge, by node
-        let mut fails: Vec<u32> = vec![0];
-        let mut r_dir = Regions(vec![0.0]);
-        let mut store = Store::new(self.params.store_bytes);
-        // this iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
-        // holds (slot, candidate) of the successful propagations, best h last
-        let mut blossom: Vec<BlossomEdge> = Vec::new();
-        let mut fresh: Vec<(u32, u32)> = Vec::new();
-        let again = sys.cheap_to_propagate();
-        let mut retaken = tread_core::Trajectory::default();
-        let mut r_max = 0.0f64;
-        let mut next: Option<NodeId> = Some(root);
-        let (mut plans, mut near, mut cands): (Vec<Proposal>, Vec<(u32, f64)>, Vec<u32>) =
-            (Vec::new(), Vec::new(), Vec::new());
-        let mut state = Vec::with_capacity(sys.state_dim());
+        let mut d = DirtRun::new(self.params, problem, tree, nn);
         while !run.done_with(stop, &mut self.expansion, &workers) {
-            if let Some(remap) = run.reclaim_if_due(stop, &mut tree, |_, _| false, observer) {
-                remap.retain(&mut expanded);
-                remap.retain(&mut fails);
-                remap.retain(&mut r_dir.0);
-                store.renumber(&remap);
-                next = next.and_then(|n| remap.get(n));
-                nn.rebuild(&tree, |_| true, None);
-            }
+            d.reclaim(&mut run, stop, observer);
             run.iterations += 1;
-            let sel = match next.take() {
-                Some(n) => n,
-                None => select(problem, &tree, &r_dir, &nn, r_max, &mut rng, &mut near, &mut cands),
-            };
-            state.clear();
-            state.extend_from_slice(tree.state(sel));
-            fresh.clear();
-            if !store.has_waiting(sel) {
-                let k_first = !expanded[sel.index()];
-                let k = if k_first { self.params.blossom.max(1) } else { 1 };
-                expanded[sel.index()] = true;
-                let ctx = ExpansionContext {
-                    problem,
-                    pose: tree.node(sel).pose,
-                    first_expansion: k_first,
-                    workers: &workers,
-                };
-                self.expansion.propose(&ctx, &state, k, &mut rng, &mut plans);
-                if blossom.len() < plans.len() {
-                    blossom.resize_with(plans.len(), BlossomEdge::default);
-                }
-                let blossom_k = &mut blossom[..plans.len()];
-                for (b, p) in blossom_k.iter_mut().zip(plans.iter_mut()) {
-                    std::mem::swap(&mut b.proposal, p);
-                }
-                // the plans an expansion did not propagate are propagated here, on the threads
-                workers.for_each(blossom_k, |prop, b| {
-                    b.ok = build_candidate(problem, prop, &state, &mut b.proposal, &mut b.cand);
-                });
-                for (i, b) in blossom_k.iter().enumerate() {
-                    let slot = store.take();
-                    run.propagations += 1;
-                    if b.ok {
-                        fresh.push((slot, i as u32));
-                    } else {
-                        run.refused(b.cand.refused.as_ref());
-                        store.release(slot);
-                    }
-                }
-                // best h last, so edges come off the end in order
-                fresh.sort_by(|a, b| {
-                    blossom[b.1 as usize].cand.h.total_cmp(&blossom[a.1 as usize].cand.h).then(b.0.cmp(&a.0))
-                });
-            }
-            let g_sel = tree.node(sel).g;
-            let best = run.best_cost();
-            let mut added = None;
-            // the fresh Blossom first (checked here, only the edges about to be added), then the
-            // edges stored at earlier selections (checked when they were stored, or propagated
-            // again and checked now). An edge's slot is freed as it comes off its list, whatever
-            // becomes of it: its data is read before any slot is taken again.
-            loop {
-                let (slot, fresh_i) = if let Some((slot, i)) = fresh.pop() {
-                    (slot, Some(i as usize))
-                } else if let Some(slot) = store.pop(sel) {
-                    (slot, None)
-                } else {
-                    break;
-                };
-                store.release(slot);
-                let e = &store.slots[slot as usize];
-                let view = match fresh_i {
-                    Some(i) => {
-                        let c = &blossom[i].cand;
-                        EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }
-                    }
-                    None if !e.valid => continue,
-                    None => EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose },
-                };
-                let keep = g_sel + view.cost + view.h_bound <= best
-                    && match fresh_i {
-                        Some(i) => {
-                            let valid = blossom[i].cand.is_valid(problem);
-                            if !valid {
-                                run.rejected();
-                            }
-                            valid
-                        }
-                        // the same propagation as when it was stored, bit for bit (its plan is
-                        // already cut at the goal; cost and heuristics are kept)
-                        None => {
-                            !e.again
-                                || (propagator.propagate(&state, &e.plan, &mut retaken).is_ok()
-                                    && problem.validity.first_invalid(sys, &retaken).is_none())
-                        }
-                    };
-                if !keep {
-                    continue;
-                }
-                let end = [view.end_pose.x, view.end_pose.y];
-                let f_new = g_sel + view.cost + view.h;
-                let mut r = view.end_pose.distance(&tree.node(sel).pose);
-                nn.within(end, r.max(r_max), &mut near);
-                let mut dominated = false;
-                for &(n, d) in near.iter() {
-                    let n = NodeId(n);
-                    if f_of(&tree, n) < f_new {
-                        r = r.min(d);
-                        dominated |= d <= r_dir.of(n);
-                    }
-                }
-                if self.params.prune && dominated {
-                    continue;
-                }
-                let id = match fresh_i {
-                    Some(i) => tree.add_candidate(sel, &blossom[i].cand, sys),
-                    None if e.again => {
-                        let end = retaken.last().expect("a propagation records its start");
-                        let poses = retaken.states().map(|s| sys.pose(s));
-                        tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
-                    }
-                    None => {
-                        let poses =
-                            e.poses.iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
-                        tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
-                    }
-                };
-                r_dir.0.push(r);
-                r_max = r_max.max(r);
-                for &(n, d) in near.iter() {
-                    let n = NodeId(n);
-                    if f_new < f_of(&tree, n) && d < r_dir.of(n) {
-                        r_dir.0[n.index()] = d;
-                    }
-                }
-                nn.insert(end, id.0);
-                expanded.push(false);
-                fails.push(0);
-                store.add_node();
-                added = Some(id);
-                break;
-            }
-            // what is left of the fresh Blossom waits for the node's next selections, without its
-            // trajectory: a simulator's edge is checked now and keeps its end state and poses, an
-            // edge propagated again is checked then (an invalid edge keeps only its slot, and is
-            // dropped when it comes up)
-            // (`fresh` holds the best h last, and each goes first on the list)
-            for &(slot, i) in &fresh {
-                let c = &blossom[i as usize].cand;
-                let e = &mut store.slots[slot as usize];
-                e.valid = again || c.is_valid(problem);
-                if e.valid {
-                    e.keep(c, sys, again);
-                }
-                // an invalid edge goes first when the store is full
-                let f = if e.valid { g_sel + c.cost + c.h } else { f64::INFINITY };
-                store.wait(sel, slot, f);
-            }
-            // (no edge added means none waits either: the loop above took them all)
-            let failed = &mut fails[sel.index()];
-            *failed = if added.is_some() { 0 } else { failed.saturating_add(1) };
-            if *failed == self.params.give_up_after && *failed > 0 {
-                r_dir.0[sel.index()] = 0.0;
-            }
-            if let Some(id) = added {
-                run.added(&tree, id, observer);
-                if tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
-                    next = Some(id);
-                }
-            }
-            // what DIRT holds: the tree, the index, its per-node data and the store
-            run.hold(
-                tree.used_bytes()
-                    + nn.used_bytes()
-                    + r_dir.0.len() * 8
-                    + fails.len() * 4
-                    + expanded.len()
-                    + store.held()
-                    + observer.held_bytes(),
-            );
-            observer.iteration_done(run.iterations, tree.len());
+            let sel = d.select(problem, &mut rng);
+            d.propose(sel, problem, &mut self.expansion, &workers, &mut rng, &mut run);
+            let added = d.add_first_edge(sel, problem, &mut *propagator, &mut run);
+            d.store_the_rest(sel, problem);
+            d.after(sel, added, &mut run, observer);
+            run.hold(d.held_bytes() + observer.held_bytes());
+            observer.iteration_done(run.iterations, d.tree.len());
         }
-        run.finish(tree, cdim)
+        run.finish(d.tree, cdim)
     }
 }
 

@@ -61,11 +61,8 @@ impl<E: Expansion> Planner for Sst<E> {
         let mut cand = Candidate::default();
         let mut state = Vec::new();
         while !run.done_with(stop, &mut self.expansion, &workers) {
-            // SST's pruned nodes (inactive leaves out of the goal) go with the useless ones
-            let pruned = |t: &crate::Tree, n: NodeId| {
-                let node = t.node(n);
-                !is_active[n.index()] && node.children == 0 && !node.in_goal && node.parent.is_some()
-            };
+            // SST's pruned nodes go with the useless ones
+            let pruned = |t: &crate::Tree, n: NodeId| is_pruned(t, n, &is_active);
             if let Some(remap) = run.reclaim_if_due(stop, &mut tree, pruned, observer) {
                 remap.retain(&mut is_active);
                 for r in &mut rep {
@@ -115,24 +112,7 @@ impl<E: Expansion> Planner for Sst<E> {
             stored_at.push(active.insert(end, id.0));
             is_active.push(true);
             if let Some(old) = rep[w].replace(id) {
-                // the old representative is dominated: deactivate, and prune inactive leaves
-                let mut n = old;
-                loop {
-                    if is_active[n.index()] {
-                        active.remove(stored_at[n.index()], n.0);
-                        is_active[n.index()] = false;
-                    }
-                    let node = tree.node(n);
-                    if node.children > 0 || node.parent.is_none() || node.in_goal {
-                        break;
-                    }
-                    let parent = node.parent.expect("checked");
-                    tree.node_mut(parent).children -= 1;
-                    if is_active[parent.index()] {
-                        break;
-                    }
-                    n = parent;
-                }
+                deactivate(&mut tree, old, &mut active, &stored_at, &mut is_active);
             }
             run.added(&tree, id, observer);
             // what SST holds (it changes only here: an iteration that adds no node adds no
@@ -151,4 +131,39 @@ impl<E: Expansion> Planner for Sst<E> {
         }
         run.finish(tree, cdim)
     }
+}
+
+/// Deactivates `old`, a representative dominated by a new node, and prunes it and its inactive
+/// ancestors while they are leaves out of the goal (their parents count one child fewer).
+fn deactivate(
+    tree: &mut crate::Tree,
+    old: NodeId,
+    active: &mut NearestNeighbours,
+    stored_at: &[[f64; 2]],
+    is_active: &mut [bool],
+) {
+    let mut n = old;
+    loop {
+        if is_active[n.index()] {
+            active.remove(stored_at[n.index()], n.0);
+            is_active[n.index()] = false;
+        }
+        let node = tree.node(n);
+        if node.children > 0 || node.parent.is_none() || node.in_goal {
+            break;
+        }
+        let parent = node.parent.expect("checked");
+        tree.node_mut(parent).children -= 1;
+        if is_active[parent.index()] {
+            break;
+        }
+        n = parent;
+    }
+}
+
+/// Whether SST has pruned node `n`: an inactive leaf (by its count of children) out of the
+/// goal, not the root. [`deactivate`] prunes exactly those.
+fn is_pruned(tree: &crate::Tree, n: NodeId, is_active: &[bool]) -> bool {
+    let node = tree.node(n);
+    !is_active[n.index()] && node.children == 0 && !node.in_goal && node.parent.is_some()
 }

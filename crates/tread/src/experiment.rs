@@ -639,29 +639,14 @@ pub fn records_file(dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
     })
 }
 
-/// Runs an experiment's runs that `dir` does not hold yet, `jobs` at a time, appending each
-/// result as one line to [`records_file`] as soon as it finishes (one `write` of the whole line;
-/// a torn last line from a kill is cut off first, and its run redone). The
-/// results file is locked: a second sweep on the same folder and shard fails at once instead of
-/// doing every run twice. `on_record` sees every new record (for progress bars). The problem's
-/// set-up is shared by all runs of one (map, problem).
-///
-/// A run that fails (its map cannot be read, its problem cannot be set up, an internal error)
-/// does not stop the others: it is logged when it happens, listed in
-/// [`SweepSummary::failed`], and not written, so the next sweep on the folder tries it again.
-///
-/// # Errors
-/// [`Error::Io`] for the results file (writing stops at once: nothing more could be kept); the
-/// folder's lock held by another sweep.
-pub fn run_sweep(
-    exp: &Experiment,
-    dir: &Path,
-    opts: &SweepOptions,
-    on_record: &(dyn Fn(&RunRecord, usize, usize) + Sync),
-) -> Result<SweepSummary, Error> {
-    opts.validate()?;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let path = records_file(dir, opts.shard);
+/// The set-ups of a sweep, by map, problem and whether the goal is the paper's disc (a set-up
+/// holds its goal, so a variant planning to the disc has its own).
+type SetupCache = Mutex<HashMap<(usize, usize, bool), Arc<Setup>>>;
+
+/// Opens the sweep's records file for appending, locked against a second writer, with a torn
+/// last line (a kill while writing) cut off so that its run is redone.
+fn open_records(dir: &Path, shard: Option<(usize, usize)>) -> Result<(std::fs::File, std::path::PathBuf), Error> {
+    let path = records_file(dir, shard);
     let mut file = std::fs::OpenOptions::new()
         .create(true)
         .read(true)
@@ -692,6 +677,70 @@ pub fn run_sweep(
         );
         file.set_len(keep as u64).map_err(|e| Error::io(&path, e))?;
     }
+    Ok((file, path))
+}
+
+/// One run of a sweep: its set-up (made once per map and problem), the run with the sweep's
+/// threads and memory per run, and its record (a dynobench solution counts only when
+/// dynobench's rules accept it).
+fn run_one(
+    exp: &Experiment,
+    key: &RunKey,
+    opts: &SweepOptions,
+    memory_mib: f64,
+    cache: &SetupCache,
+) -> Result<RunRecord, Error> {
+    let mut cfg = exp.run_config(key)?;
+    cfg.threads = Some(opts.threads_per_run.unwrap_or(1));
+    cfg.budget.max_memory_mib = Some(memory_mib);
+    let ck = (key.map, key.problem, cfg.disc_goal);
+    let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&ck).cloned();
+    let setup = match cached {
+        Some(s) => s,
+        None => {
+            // its error goes out as the run's (RunFailure names the map and problem)
+            let s = Arc::new(Setup::new(cfg.clone())?);
+            cache.lock().unwrap_or_else(|p| p.into_inner()).insert(ck, s.clone());
+            s
+        }
+    };
+    let out = setup.run_config(&cfg, &mut (), opts.cancel.clone())?;
+    let mut record = RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out);
+    if !cfg.disc_goal {
+        if let Some((_, f)) = crate::dynobench::DynobenchSolution::checked_run(&setup, &out)? {
+            record.dynobench_feasible = Some(f.feasible());
+            if !f.feasible() {
+                record.cost = None;
+                record.trace.clear();
+            }
+        }
+    }
+    Ok(record)
+}
+
+/// Runs an experiment's runs that `dir` does not hold yet, `jobs` at a time, appending each
+/// result as one line to [`records_file`] as soon as it finishes (one `write` of the whole line;
+/// a torn last line from a kill is cut off first, and its run redone). The
+/// results file is locked: a second sweep on the same folder and shard fails at once instead of
+/// doing every run twice. `on_record` sees every new record (for progress bars). The problem's
+/// set-up is shared by all runs of one (map, problem).
+///
+/// A run that fails (its map cannot be read, its problem cannot be set up, an internal error)
+/// does not stop the others: it is logged when it happens, listed in
+/// [`SweepSummary::failed`], and not written, so the next sweep on the folder tries it again.
+///
+/// # Errors
+/// [`Error::Io`] for the results file (writing stops at once: nothing more could be kept); the
+/// folder's lock held by another sweep.
+pub fn run_sweep(
+    exp: &Experiment,
+    dir: &Path,
+    opts: &SweepOptions,
+    on_record: &(dyn Fn(&RunRecord, usize, usize) + Sync),
+) -> Result<SweepSummary, Error> {
+    opts.validate()?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let (file, path) = open_records(dir, opts.shard)?;
     crate::solution::write_atomically(
         &dir.join("experiment.json"),
         serde_json::to_string_pretty(exp).expect("an experiment serialises").as_bytes(),
@@ -706,43 +755,13 @@ pub fn run_sweep(
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let memory_mib = run_memory_mib(exp, jobs.min(todo.len().max(1)))?;
     let writer = Mutex::new(file);
-    // a set-up holds its goal, so a variant planning to the disc has its own
-    type Cache = Mutex<HashMap<(usize, usize, bool), Arc<Setup>>>;
-    let cache: Cache = Mutex::new(HashMap::new());
+    let cache: SetupCache = Mutex::new(HashMap::new());
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
     let failed: Mutex<Vec<(usize, RunFailure)>> = Mutex::new(Vec::new());
     let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-    let one = |key: &RunKey| -> Result<RunRecord, Error> {
-        let mut cfg = exp.run_config(key)?;
-        cfg.threads = Some(opts.threads_per_run.unwrap_or(1));
-        cfg.budget.max_memory_mib = Some(memory_mib);
-        let ck = (key.map, key.problem, cfg.disc_goal);
-        let cached = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&ck).cloned();
-        let setup = match cached {
-            Some(s) => s,
-            None => {
-                // its error goes out as the run's (RunFailure names the map and problem)
-                let s = Arc::new(Setup::new(cfg.clone())?);
-                cache.lock().unwrap_or_else(|p| p.into_inner()).insert(ck, s.clone());
-                s
-            }
-        };
-        let out = setup.run_config(&cfg, &mut (), opts.cancel.clone())?;
-        let mut record = RunRecord::of(&exp.maps[key.map], key.problem, &exp.variants[key.variant].name, &out);
-        // a dynobench solution counts only when dynobench's rules accept it
-        if !cfg.disc_goal {
-            if let Some((_, f)) = crate::dynobench::DynobenchSolution::checked_run(&setup, &out)? {
-                record.dynobench_feasible = Some(f.feasible());
-                if !f.feasible() {
-                    record.cost = None;
-                    record.trace.clear();
-                }
-            }
-        }
-        Ok(record)
-    };
+    let one = |key: &RunKey| run_one(exp, key, opts, memory_mib, &cache);
     std::thread::scope(|s| {
         for _ in 0..jobs.min(todo.len().max(1)) {
             s.spawn(|| loop {

@@ -146,22 +146,55 @@ impl PlanArgs<'_, '_> {
     /// The run configuration they describe, as `tread plan`'s flags would make it.
     fn run_config(&self, py: Python<'_>) -> PyResult<RunConfig> {
         let robot = self.robot.map(|r| robot_arg(py, r)).transpose()?.filter(|r| !r.of_scene).map(|r| r.spec);
-        let world = match self.world {
-            None => return Err(errors::config(py, "world", "is missing: give a tread.World (or config=...)")),
+        let world = self.world_spec(py)?;
+        let query = self.query(py, &world)?;
+        let planner = self.planner(py)?;
+        let expansion = self.expansion(py)?;
+        let budget = self.budget(py)?;
+        Ok(RunConfig {
+            robot,
+            world,
+            query,
+            planner,
+            expansion,
+            heuristic: Heuristic::from_name(self.heuristic.unwrap_or("field")).map_err(|e| errors::to_py(py, e))?,
+            budget,
+            seed: self.seed.unwrap_or(1),
+            safety_margin_m: self.safety_margin,
+            goal_tolerance: self.goal_tolerance,
+            disc_goal: self.disc_goal.unwrap_or(false),
+            threads: self.threads,
+            optimise: match self.optimise {
+                Some(false) => tread::Optimise::Off,
+                Some(true) => tread::Optimise::On,
+                None => tread::Optimise::default(),
+            },
+        })
+    }
+
+    /// The world: a `tread.World` or a world string.
+    fn world_spec(&self, py: Python<'_>) -> PyResult<WorldSpec> {
+        match self.world {
+            None => Err(errors::config(py, "world", "is missing: give a tread.World (or config=...)")),
             Some(w) => match w.cast::<PyWorld>() {
-                Ok(w) => w.get().spec.clone(),
+                Ok(w) => Ok(w.get().spec.clone()),
                 Err(_) => {
                     let s: String = w.extract().map_err(|_| {
                         errors::config(py, "world", "must be a tread.World or a world string such as \"city:1\"")
                     })?;
-                    parse_world(py, &s, 1.0)?
+                    parse_world(py, &s, 1.0)
                 }
             },
-        };
+        }
+    }
+
+    /// The query: a start and goal given (a disc or a pose), a world's own (a scene, a
+    /// dynobench problem, a passage), or a generated problem.
+    fn query(&self, py: Python<'_>, world: &WorldSpec) -> PyResult<Option<Query>> {
         let is_scene =
             matches!(world, WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } | WorldSpec::Passage { .. });
         let problem = self.problem.unwrap_or(0);
-        let query = match (self.start, self.goal) {
+        Ok(match (self.start, self.goal) {
             (Some(s), Some(g)) => {
                 let s = pose3(py, s, "start")?;
                 let g = convert::vector(py, g, "goal")?;
@@ -180,7 +213,11 @@ impl PlanArgs<'_, '_> {
             (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
             (None, None) => Some(Query::Generated { index: problem, seed: self.problem_seed.unwrap_or(1) }),
             _ => return Err(errors::config(py, "start", "and goal go together: give both or neither")),
-        };
+        })
+    }
+
+    /// The planner and its tunables; a tunable of another planner is refused.
+    fn planner(&self, py: Python<'_>) -> PyResult<PlannerConfig> {
         let planner_name = self.planner.unwrap_or("dirt");
         let mut planner = PlannerConfig::from_name(planner_name).map_err(|e| errors::to_py(py, e))?;
         let misplaced =
@@ -234,6 +271,11 @@ impl PlanArgs<'_, '_> {
                 }
             }
         }
+        Ok(planner)
+    }
+
+    /// The expansion: the controllers, their cards, the first goal and the gates.
+    fn expansion(&self, py: Python<'_>) -> PyResult<ExpansionSpec> {
         let first_goal = self
             .first_goal
             .map(|g| {
@@ -245,7 +287,7 @@ impl PlanArgs<'_, '_> {
         for card in [&self.rlc_policy, &self.slc_policy].into_iter().flatten() {
             require_file("policy card", &card.to_string_lossy())?;
         }
-        let expansion = ExpansionSpec {
+        Ok(ExpansionSpec {
             kind: match self.expansion {
                 Some(name) => ExpansionKind::from_name(name).map_err(|e| errors::to_py(py, e))?,
                 None => ExpansionKind::default(),
@@ -261,35 +303,20 @@ impl PlanArgs<'_, '_> {
                 .clone()
                 .unwrap_or_else(|| vec![PathBuf::from(tread::config::TRAINED_POLICY_DIR)]),
             gates: self.gates.unwrap_or(tread::config::DEFAULT_GATES),
-        };
+        })
+    }
+
+    /// The budget: iterations, time, the first solution, memory and its reclaiming.
+    fn budget(&self, py: Python<'_>) -> PyResult<Budget> {
         let reclaim = match self.reclaim {
             None => tread::plan::Reclaim::default(),
             Some(name) => tread::plan::Reclaim::from_name(name).ok_or_else(|| {
                 errors::config(py, "reclaim", format!("is {name:?}; the policies are off, at_bound and always"))
             })?,
         };
-        let budget = Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false))
+        Ok(Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false))
             .with_memory_mib(self.max_memory_mib)
-            .with_reclaim(reclaim);
-        Ok(RunConfig {
-            robot,
-            world,
-            query,
-            planner,
-            expansion,
-            heuristic: Heuristic::from_name(self.heuristic.unwrap_or("field")).map_err(|e| errors::to_py(py, e))?,
-            budget,
-            seed: self.seed.unwrap_or(1),
-            safety_margin_m: self.safety_margin,
-            goal_tolerance: self.goal_tolerance,
-            disc_goal: self.disc_goal.unwrap_or(false),
-            threads: self.threads,
-            optimise: match self.optimise {
-                Some(false) => tread::Optimise::Off,
-                Some(true) => tread::Optimise::On,
-                None => tread::Optimise::default(),
-            },
-        })
+            .with_reclaim(reclaim))
     }
 }
 

@@ -126,6 +126,16 @@ pub(crate) enum Guess {
     DropStill,
 }
 
+/// What one damped step of the tightening did.
+enum Step {
+    /// It lowered the merit and was taken.
+    Improved,
+    /// No damping lowered the merit.
+    NoGain,
+    /// The attempt's steps ran out.
+    OverBudget,
+}
+
 /// What a row of the residual beyond the goal's measures.
 #[derive(Debug, Clone, Copy)]
 enum RowKind {
@@ -419,9 +429,6 @@ impl Tightener {
 
     fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize) -> bool {
         let sys = &*problem.system;
-        let bounds = sys.control_bounds();
-        let m = bounds.dim();
-        let n = self.x.len();
         if !self.propagate(problem, start, false, steps) {
             return false;
         }
@@ -434,114 +441,144 @@ impl Tightener {
             {
                 return true;
             }
-            self.collect_rows(problem);
-            let ng = self.goal_r.len();
-            let nr = ng + self.rows.len();
-            self.r.clear();
-            self.r.extend_from_slice(&self.goal_r);
-            self.r.extend(self.rows.iter().map(|row| row.value));
-            // the Jacobian by forward differences, one rollout per control (stepping inward
-            // from a control bound, and the other way when a state bound refuses the rollout)
-            self.jac.clear();
-            self.jac.resize(nr * n, 0.0);
-            self.trial.clone_from(&self.x);
-            for j in 0..n {
-                let (lo, hi) = (bounds.lo()[j % m], bounds.hi()[j % m]);
-                let h = CONTROL_FD * (hi - lo).max(1e-9);
-                let mut hj = if self.x[j] + h <= hi { h } else { -h };
-                self.trial[j] = self.x[j] + hj;
-                let mut ok = self.propagate(problem, start, true, steps);
-                if !ok && (lo..=hi).contains(&(self.x[j] - hj)) && !self.over_budget(steps) {
-                    hj = -hj;
-                    self.trial[j] = self.x[j] + hj;
-                    ok = self.propagate(problem, start, true, steps);
-                }
-                self.trial[j] = self.x[j];
-                if !ok {
-                    if self.over_budget(steps) {
-                        return false;
-                    }
-                    continue;
-                }
-                let mut goal = std::mem::take(&mut self.goal_fd);
-                Self::goal_residual(problem, self.target.as_ref(), self.fd.last().expect("recorded"), &mut goal);
-                for (i, (a, b)) in goal.iter().zip(&self.goal_r).enumerate() {
-                    self.jac[i * n + j] = (a - b) / hj;
-                }
-                self.goal_fd = goal;
-                // a control moves only the states after its step
-                let first = j / m + 1;
-                for (row, r) in self.rows.iter().enumerate() {
-                    if r.k < first {
-                        continue;
-                    }
-                    let d = match r.kind {
-                        RowKind::Clearance(grad) => {
-                            let (p, q) = (self.poses[r.k], sys.pose(self.fd.state(r.k)));
-                            let dp = [(q.x - p.x) / hj, (q.y - p.y) / hj, wrap_angle(q.theta - p.theta) / hj];
-                            CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>()
-                        }
-                        RowKind::Bound { dim, upper } => {
-                            let dv = (self.fd.state(r.k)[dim] - self.traj.state(r.k)[dim]) / hj;
-                            STATE_WEIGHT * if upper { dv } else { -dv }
-                        }
-                    };
-                    self.jac[(ng + row) * n + j] = d;
-                }
-            }
-            // the controls held: at a bound, with the gradient's descent (−Jᵀr) pushing out of
-            // it; their columns are dropped, so δ = J_Fᵀ y leaves them where they are
-            for k in 0..n {
-                let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
-                let g: f64 = (0..nr).map(|a| self.jac[a * n + k] * self.r[a]).sum();
-                if (self.x[k] >= hi && g < 0.0) || (self.x[k] <= lo && g > 0.0) {
-                    for a in 0..nr {
-                        self.jac[a * n + k] = 0.0;
-                    }
-                }
-            }
-            // (J_F J_Fᵀ + λI) y = r, in the residual's space (fewer rows than controls): the
-            // Gram matrix once, a Cholesky per damping
-            let gram = self.gram(nr, n);
-            let rhs = nalgebra::DVector::from_column_slice(&self.r);
-            let mut improved = false;
-            for _ in 0..8 {
-                let mut a = gram.clone();
-                for i in 0..nr {
-                    a[(i, i)] += lambda;
-                }
-                let Some(y) = a.cholesky().map(|c| c.solve(&rhs)) else {
-                    lambda *= 10.0;
-                    continue;
-                };
-                self.trial.clone_from(&self.x);
-                for k in 0..n {
-                    let d: f64 = (0..nr).map(|a| self.jac[a * n + k] * y[a]).sum();
-                    let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
-                    self.trial[k] = (self.x[k] - d).clamp(lo, hi);
-                }
-                if self.propagate(problem, start, true, steps) {
-                    if let Some(mt) = self.merit(problem, true) {
-                        if mt < merit {
-                            std::mem::swap(&mut self.x, &mut self.trial);
-                            std::mem::swap(&mut self.traj, &mut self.fd);
-                            merit = self.merit(problem, false).unwrap_or(mt);
-                            lambda = (lambda * 0.3).max(1e-9);
-                            improved = true;
-                            break;
-                        }
-                    }
-                } else if self.over_budget(steps) {
-                    return false;
-                }
-                lambda *= 10.0;
-            }
-            if !improved {
-                break;
+            let Some(nr) = self.jacobian(problem, start, steps) else { return false };
+            self.hold_bounded_controls(sys.control_bounds(), nr);
+            match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit) {
+                Step::Improved => {}
+                Step::NoGain => break,
+                Step::OverBudget => return false,
             }
         }
         let end = self.traj.last().expect("recorded");
         Self::goal_met(problem, self.target.as_ref(), end) && problem.validity.first_invalid(sys, &self.traj).is_none()
+    }
+
+    /// The residual (the goal's, then the hinge rows') into `r` and its Jacobian into `jac` by
+    /// forward differences, one rollout per control (stepping inward from a control bound, and
+    /// the other way when a state bound refuses the rollout); the number of rows, or `None`
+    /// when the attempt's steps ran out.
+    fn jacobian(&mut self, problem: &Problem, start: &[f64], steps: usize) -> Option<usize> {
+        let sys = &*problem.system;
+        let bounds = sys.control_bounds();
+        let (m, n) = (bounds.dim(), self.x.len());
+        self.collect_rows(problem);
+        let ng = self.goal_r.len();
+        let nr = ng + self.rows.len();
+        self.r.clear();
+        self.r.extend_from_slice(&self.goal_r);
+        self.r.extend(self.rows.iter().map(|row| row.value));
+        self.jac.clear();
+        self.jac.resize(nr * n, 0.0);
+        self.trial.clone_from(&self.x);
+        for j in 0..n {
+            let (lo, hi) = (bounds.lo()[j % m], bounds.hi()[j % m]);
+            let h = CONTROL_FD * (hi - lo).max(1e-9);
+            let mut hj = if self.x[j] + h <= hi { h } else { -h };
+            self.trial[j] = self.x[j] + hj;
+            let mut ok = self.propagate(problem, start, true, steps);
+            if !ok && (lo..=hi).contains(&(self.x[j] - hj)) && !self.over_budget(steps) {
+                hj = -hj;
+                self.trial[j] = self.x[j] + hj;
+                ok = self.propagate(problem, start, true, steps);
+            }
+            self.trial[j] = self.x[j];
+            if !ok {
+                if self.over_budget(steps) {
+                    return None;
+                }
+                continue;
+            }
+            let mut goal = std::mem::take(&mut self.goal_fd);
+            Self::goal_residual(problem, self.target.as_ref(), self.fd.last().expect("recorded"), &mut goal);
+            for (i, (a, b)) in goal.iter().zip(&self.goal_r).enumerate() {
+                self.jac[i * n + j] = (a - b) / hj;
+            }
+            self.goal_fd = goal;
+            // a control moves only the states after its step
+            let first = j / m + 1;
+            for (row, r) in self.rows.iter().enumerate() {
+                if r.k < first {
+                    continue;
+                }
+                let d = match r.kind {
+                    RowKind::Clearance(grad) => {
+                        let (p, q) = (self.poses[r.k], sys.pose(self.fd.state(r.k)));
+                        let dp = [(q.x - p.x) / hj, (q.y - p.y) / hj, wrap_angle(q.theta - p.theta) / hj];
+                        CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>()
+                    }
+                    RowKind::Bound { dim, upper } => {
+                        let dv = (self.fd.state(r.k)[dim] - self.traj.state(r.k)[dim]) / hj;
+                        STATE_WEIGHT * if upper { dv } else { -dv }
+                    }
+                };
+                self.jac[(ng + row) * n + j] = d;
+            }
+        }
+        Some(nr)
+    }
+
+    /// The controls held: at a bound, with the gradient's descent (−Jᵀr) pushing out of it;
+    /// their columns are dropped, so δ = J_Fᵀ y leaves them where they are.
+    fn hold_bounded_controls(&mut self, bounds: &tread_core::Bounds, nr: usize) {
+        let (m, n) = (bounds.dim(), self.x.len());
+        for k in 0..n {
+            let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
+            let g: f64 = (0..nr).map(|a| self.jac[a * n + k] * self.r[a]).sum();
+            if (self.x[k] >= hi && g < 0.0) || (self.x[k] <= lo && g > 0.0) {
+                for a in 0..nr {
+                    self.jac[a * n + k] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// One damped step: (J_F J_Fᵀ + λI) y = r in the residual's space (fewer rows than
+    /// controls), the Gram matrix once and a Cholesky per damping, taken when it lowers the
+    /// merit (λ falls), else λ grows, up to 8 tries.
+    fn damped_step(
+        &mut self,
+        problem: &Problem,
+        start: &[f64],
+        steps: usize,
+        nr: usize,
+        lambda: &mut f64,
+        merit: &mut f64,
+    ) -> Step {
+        let bounds = problem.system.control_bounds();
+        let (m, n) = (bounds.dim(), self.x.len());
+        let gram = self.gram(nr, n);
+        let rhs = nalgebra::DVector::from_column_slice(&self.r);
+        for _ in 0..8 {
+            let mut a = gram.clone();
+            for i in 0..nr {
+                a[(i, i)] += *lambda;
+            }
+            let Some(y) = a.cholesky().map(|c| c.solve(&rhs)) else {
+                *lambda *= 10.0;
+                continue;
+            };
+            self.trial.clone_from(&self.x);
+            for k in 0..n {
+                let d: f64 = (0..nr).map(|a| self.jac[a * n + k] * y[a]).sum();
+                let (lo, hi) = (bounds.lo()[k % m], bounds.hi()[k % m]);
+                self.trial[k] = (self.x[k] - d).clamp(lo, hi);
+            }
+            if self.propagate(problem, start, true, steps) {
+                if let Some(mt) = self.merit(problem, true) {
+                    if mt < *merit {
+                        std::mem::swap(&mut self.x, &mut self.trial);
+                        std::mem::swap(&mut self.traj, &mut self.fd);
+                        *merit = self.merit(problem, false).unwrap_or(mt);
+                        *lambda = (*lambda * 0.3).max(1e-9);
+                        return Step::Improved;
+                    }
+                }
+            } else if self.over_budget(steps) {
+                return Step::OverBudget;
+            }
+            *lambda *= 10.0;
+        }
+        Step::NoGain
     }
 
     /// `J Jᵀ` of the Jacobian's `nr` rows of `n` columns.

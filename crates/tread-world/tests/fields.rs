@@ -269,14 +269,22 @@ fn following_the_cost_field_reaches_the_goal_with_falling_h() {
     }
 }
 
-#[test]
-fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
+/// A generated city (1 m cells), its clearance, and the any-angle (Theta*) paths from every cell
+/// with a cell of room to its goal, the goal.
+fn city_and_any_angle_paths() -> (OccupancyGrid, FeatureTransform, CostField, (f64, f64)) {
     let g = citygen::generate(&citygen::CityParams::default(), 4, 1.0);
     let ft = FeatureTransform::of_obstacles(&g);
     let f = *g.frame();
     let rate: Vec<f64> = (0..f.len()).map(|i| if ft.distance_cells(i) >= 1.0 { 1.0 } else { f64::INFINITY }).collect();
     let goal = (60.5, 60.5);
     let th = CostField::theta_star(f, rate, goal, 0.0, 0.0).unwrap();
+    (g, ft, th, goal)
+}
+
+#[test]
+fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
+    let (g, ft, th, goal) = city_and_any_angle_paths();
+    let f = *g.frame();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     let mut checked = 0;
     while checked < 100 {
@@ -297,12 +305,8 @@ fn lower_bound_is_below_the_any_angle_path_and_above_the_straight_line() {
 #[test]
 fn the_geodesic_bound_is_lower_bound_from_every_pose_below_a_feasible_path_and_knows_the_streets() {
     use tread_core::CostToGo;
-    let g = citygen::generate(&citygen::CityParams::default(), 4, 1.0);
-    let ft = FeatureTransform::of_obstacles(&g);
+    let (g, ft, th, goal) = city_and_any_angle_paths();
     let f = *g.frame();
-    let rate: Vec<f64> = (0..f.len()).map(|i| if ft.distance_cells(i) >= 1.0 { 1.0 } else { f64::INFINITY }).collect();
-    let goal = (60.5, 60.5);
-    let th = CostField::theta_star(f, rate, goal, 0.0, 0.0).unwrap();
     let (v, radius) = (0.7, 1.5);
     let bound = tread_world::GeodesicBound::new(&g, &ft, 0.3, goal, radius, v).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);

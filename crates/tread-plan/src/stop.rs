@@ -39,8 +39,9 @@ pub enum Reclaim {
     /// When what the planner holds reaches the memory budget (the default). Growth goes on
     /// while reclaiming frees room; it stops (and the run ends once the optimiser rests,
     /// [`StopReason::Memory`]) when a reclaim is not worth making: the best cost has not fallen
-    /// since the last one and the tree has grown by less than an eighth since. A run that never
-    /// reaches its budget is not affected.
+    /// and the tree has not grown by an eighth since the last one, or the pass would free less
+    /// than 1 / [`crate::kit::RECLAIM_AT_LEAST`] of the tree. A run that never reaches its
+    /// budget is not affected.
     #[default]
     AtBound,
     /// Also whenever the tree has grown by half since the last reclaim (and by at least

@@ -941,10 +941,9 @@ pub(crate) fn is_default_reclaim(r: &tread_plan::Reclaim) -> bool {
 pub const MAX_MEMORY_MIB: f64 = 1_048_576.0;
 
 /// The most one run's planner holds by default (MiB): 1 GiB, about a million nodes of a
-/// learned first-order drive. A 1024² city's tree grows by about 1 MiB a second, and its cost
-/// moves little with the size (1.138x the lower bound at 30 s, 1.119x at 300 s), so a run
-/// left overnight reaches its bound after a quarter of an hour and then holds its memory flat
-/// instead of growing for hours.
+/// learned first-order drive. On a 1024² city a run filled it in 48 minutes, and its cost had
+/// stopped falling after 5 (the soak in `docs/performance.md`), so a run left overnight ends
+/// at the bound with its best solution instead of growing for hours.
 pub const DEFAULT_RUN_MEMORY_MIB: f64 = 1024.0;
 
 /// The memory budget of a run that sets none (MiB): [`DEFAULT_RUN_MEMORY_MIB`], or the

@@ -392,8 +392,9 @@ def plan(
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
     no edge after which a node gives up its dominance-informed region (default 8; 0: never).
     ``max_memory_mib``: the memory budget of what the planner holds, by its own count (default:
-    half the machine's memory); at it the planner reclaims the nodes that cannot help, and the
-    run stops with its best solution and ``Result.stop == "memory"`` when that frees too little.
+    1024, or half the machine's memory where that is less); at it the planner reclaims the nodes
+    that cannot help, and the run stops with its best solution and ``Result.stop == "memory"``
+    when that frees too little.
     ``reclaim``: when the planner gives back the nodes that can no longer lead to a cheaper
     solution (g + the admissible bound >= the best cost): ``"off"``, ``"at_bound"`` (the
     default: at the memory budget) or ``"always"`` (also whenever the tree has grown by half).

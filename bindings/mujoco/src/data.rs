@@ -86,6 +86,13 @@ impl Data {
         &self.model
     }
 
+    /// Bytes MuJoCo allocated for this state: its main buffer (`nbuffer`) and its stack arena
+    /// (`nstack` numbers).
+    pub fn heap_bytes(&self) -> usize {
+        let raw = self.raw();
+        raw.nbuffer.max(0) as usize + raw.nstack.max(0) as usize * std::mem::size_of::<f64>()
+    }
+
     /// The raw data, for fields this wrapper does not expose.
     pub fn raw(&self) -> &sys::mjData {
         // SAFETY: ptr is valid for the life of self.

@@ -69,6 +69,13 @@ pub trait System: Send + Sync {
         false
     }
 
+    /// Bytes one of its propagators holds ([`System::propagator`]: a simulator's `mjData`), which
+    /// a planner counts toward its memory budget once per propagator it keeps. Default 0 (an
+    /// analytic model keeps a few numbers).
+    fn propagator_bytes(&self) -> usize {
+        0
+    }
+
     /// The bounds a state's numbers must keep, as `(index, lo, hi)`: a propagation that takes
     /// one outside fails with [`crate::InvalidReason::StateBound`]. Optimisers keep clear of
     /// them. Default: none.

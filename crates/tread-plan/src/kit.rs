@@ -259,6 +259,12 @@ impl Start {
                 control_dim,
             });
         }
+        // the propagators a run keeps: the planner's, one per thread, the finisher's and the
+        // optimiser's (a simulator's mjData each)
+        let workers = Workers::new(sys, threads);
+        let pool = if workers.threads() > 1 { workers.threads() } else { 0 };
+        let propagators = 2 + pool + usize::from(run.finishing.is_some()) + usize::from(run.optimising.is_some());
+        run.fixed_bytes = sys.propagator_bytes() * propagators;
         run.offer(&tree, root);
         Start {
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -266,7 +272,7 @@ impl Start {
             nn,
             root_stored_at,
             propagator: sys.propagator(),
-            workers: Workers::new(sys, threads),
+            workers,
             run,
             control_dim,
         }
@@ -366,6 +372,9 @@ pub struct Run {
     pub stalled: Option<String>,
     /// What the planner holds now and the most it held, by its count ([`Run::hold`]; bytes).
     held_bytes: usize,
+    /// What the run holds whatever the tree: its propagators' simulator data
+    /// ([`tread_core::System::propagator_bytes`]), added to every [`Run::hold`].
+    pub fixed_bytes: usize,
     peak_held_bytes: usize,
     /// Why the run stopped, once it has.
     stop: Option<StopReason>,
@@ -429,6 +438,7 @@ impl Run {
             broken: (0, 0, None),
             stalled: None,
             held_bytes: 0,
+            fixed_bytes: 0,
             peak_held_bytes: 0,
             stop: None,
             tree_len: 1,
@@ -441,10 +451,12 @@ impl Run {
     /// Tells the run how many bytes the planner holds now: its tree, its per-node data, its
     /// stores, its neighbour index and the observer's buffers ([`Observer::held_bytes`]), in
     /// use (a buffer's spare capacity is not counted: the allocator maps large buffers lazily,
-    /// so it is not resident until written). A planner calls it once an iteration, before
+    /// so it is not resident until written); the run adds its propagators'
+    /// [`Run::fixed_bytes`]. A planner calls it once an iteration, before
     /// [`Run::done`] compares it with the stop condition's memory budget. The built-in planners
     /// count in O(1) per iteration.
     pub fn hold(&mut self, bytes: usize) {
+        let bytes = bytes + self.fixed_bytes;
         self.held_bytes = bytes;
         self.peak_held_bytes = self.peak_held_bytes.max(bytes);
     }

@@ -538,9 +538,13 @@ fn stopping_steps_is_the_time_a_robot_takes_to_come_to_rest_from_speed() {
 fn every_planner_stops_at_its_memory_budget_with_its_best_solution() {
     use tread_plan::StopReason;
     // the first-order drive solves the open field well inside 1 MiB; the Segway's nodes hold a
-    // MuJoCo snapshot and the poses along their edges, so 256 KiB is a few dozen of them
-    for (name, bound, solves) in [("first-order", 1usize << 20, true), ("segway", 256 << 10, false)] {
+    // MuJoCo snapshot and the poses along their edges, so 256 KiB is a few dozen of them, on top
+    // of what its two propagators' mjData hold (the planner's and the workers')
+    for (name, tree_bound, solves) in [("first-order", 1usize << 20, true), ("segway", 256 << 10, false)] {
         let r = robot(name);
+        let fixed = 2 * r.system.propagator_bytes();
+        assert_eq!(fixed > 0, name == "segway", "{name}: {fixed} bytes of propagators");
+        let bound = tree_bound + fixed;
         let p = problem(&r, false);
         for mut planner in planners(&r) {
             let what = format!("{} {name}", planner.name());

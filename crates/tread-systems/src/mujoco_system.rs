@@ -236,6 +236,10 @@ impl System for MujocoSystem {
             }
         }
     }
+    fn propagator_bytes(&self) -> usize {
+        // one mjData made for the count (once per run): MuJoCo sizes its buffer itself
+        Data::new(self.model.clone()).map_or(0, |d| d.heap_bytes() + std::mem::size_of::<MujocoPropagator>())
+    }
     fn propagator(&self) -> Box<dyn Propagator> {
         match self.mujoco_propagator() {
             Ok(p) => Box::new(p),

@@ -258,3 +258,18 @@ fn the_tuned_model_drives_like_the_one_before_tuning_within_that_ones_own_time_s
     }
     assert!(tour_5s < 0.1, "the tour's first 5 s (straight, then an arc) end {tour_5s:.3} m apart");
 }
+
+#[test]
+fn a_propagator_counts_the_mjdata_it_holds() {
+    // the MJCF asks for a stack of 20 000 numbers (`<size nstack>`): an mjData holds at least
+    // that, and MuJoCo's main buffer beside it, but not ten times it
+    let r = segway();
+    let bytes = r.system.propagator_bytes();
+    assert!(bytes >= 20_000 * 8 && bytes <= 10 * 20_000 * 8, "{bytes} bytes");
+    eprintln!("the Segway's propagator holds {bytes} bytes");
+    // the analytic drives hold a few numbers
+    for name in ["first-order", "second-order"] {
+        let d = tread_systems::builtin::robot(name).unwrap().unwrap();
+        assert_eq!(d.system.propagator_bytes(), 0, "{name}");
+    }
+}

@@ -265,7 +265,7 @@ fn a_propagator_counts_the_mjdata_it_holds() {
     // that, and MuJoCo's main buffer beside it, but not ten times it
     let r = segway();
     let bytes = r.system.propagator_bytes();
-    assert!(bytes >= 20_000 * 8 && bytes <= 10 * 20_000 * 8, "{bytes} bytes");
+    assert!((20_000 * 8..=10 * 20_000 * 8).contains(&bytes), "{bytes} bytes");
     eprintln!("the Segway's propagator holds {bytes} bytes");
     // the analytic drives hold a few numbers
     for name in ["first-order", "second-order"] {

@@ -37,6 +37,10 @@ impl Observer for PyObserver {
     fn reads_edge_poses(&self) -> bool {
         false
     }
+    // the events kept for a recording count toward the memory budget
+    fn held_bytes(&self) -> usize {
+        self.events.held_bytes()
+    }
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
         self.events.node_added(tree, node, iteration);
     }

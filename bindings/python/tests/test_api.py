@@ -475,6 +475,8 @@ def test_a_memory_budget_stops_the_run_where_the_command_line_stops_it(tmp_path,
     summary = cli_plan(
         tread_bin, tmp_path / "cli.json", "--map", CITY, "--start", "8,8,0", "--goal", "80,80",
         "--expansion", "random", "--iterations", "1000000", "--max-memory-mib", "1", "--seed", "4", "--threads", "1",
+        # a Python result keeps its events for a recording, as the command line does when it records
+        "--record", str(tmp_path / "run.rrd"),
     )
     # counted, not timed: the command line stops at the same iteration, with the same tree
     assert summary["stop"] == "memory"

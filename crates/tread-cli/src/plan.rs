@@ -181,6 +181,10 @@ impl Observer for Progress {
     fn reads_edge_poses(&self) -> bool {
         false
     }
+    // the recording's events count toward the memory budget
+    fn held_bytes(&self) -> usize {
+        self.events.as_ref().map_or(0, Observer::held_bytes)
+    }
     fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
         if let Some(e) = &mut self.events {
             e.node_added(tree, node, iteration);

@@ -522,8 +522,9 @@ impl Run {
             self.stop = Some(StopReason::Stalled);
             return true;
         }
-        // at the memory bound the tree stops growing: the optimiser (which holds one solution)
-        // works on the best solution until it rests or the budget ends, then the run ends
+        // at the memory bound, once reclaiming frees too little, the tree stops growing: the
+        // optimiser (which holds one solution) works on the best solution until it rests or the
+        // budget ends, then the run ends
         let at_bound = stop.max_memory_bytes.is_some_and(|m| self.held_bytes >= m);
         // at the budget, first reclaim what branch-and-bound has proved useless, when that may
         // free enough to grow on (the planner does it before its next iteration)

@@ -315,7 +315,9 @@ impl PlanArgs<'_, '_> {
         let reclaim = match self.reclaim {
             None => tread::plan::Reclaim::default(),
             Some(name) => tread::plan::Reclaim::from_name(name).ok_or_else(|| {
-                errors::config(py, "reclaim", format!("is {name:?}; the policies are off, at_bound and always"))
+                let names: Vec<&str> = tread::plan::Reclaim::ALL.map(tread::plan::Reclaim::name).to_vec();
+                let (last, rest) = names.split_last().expect("policies");
+                errors::config(py, "reclaim", format!("is {name:?}; the policies are {} and {last}", rest.join(", ")))
             })?,
         };
         Ok(Budget::given(self.iterations, self.time, self.first_solution.unwrap_or(false))

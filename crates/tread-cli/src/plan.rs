@@ -126,10 +126,10 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     max_memory_mib: Option<f64>,
     /// When the planner gives back the nodes that can no longer lead to a cheaper solution
-    /// (g + admissible bound >= the best cost): off, at_bound (at the memory budget), or always
-    /// (also whenever the tree has grown by half)
-    #[arg(long, default_value = "at_bound", value_parser = ["off", "at_bound", "always"])]
-    reclaim: String,
+    /// (g + admissible bound >= the best cost): off, at_bound (at the memory budget; the
+    /// default), or always (also whenever the tree has grown by half)
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread_plan::Reclaim::ALL.map(tread_plan::Reclaim::name)))]
+    reclaim: Option<String>,
     /// Planner seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -307,7 +307,7 @@ impl Args {
         };
         let budget = Budget::given(self.iterations, self.time, self.first_solution)
             .with_memory_mib(self.max_memory_mib)
-            .with_reclaim(tread_plan::Reclaim::from_name(&self.reclaim).unwrap_or_default());
+            .with_reclaim(self.reclaim.as_deref().and_then(tread_plan::Reclaim::from_name).unwrap_or_default());
         Ok(RunConfig {
             robot: self.robot.clone(),
             world,

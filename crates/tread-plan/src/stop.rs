@@ -54,6 +54,9 @@ impl Reclaim {
     /// The fewest nodes added since the last reclaim before [`Reclaim::Always`] reclaims again.
     pub const MIN_GROWTH: usize = 4096;
 
+    /// Every policy, in the order the command line lists them.
+    pub const ALL: [Reclaim; 3] = [Reclaim::Off, Reclaim::AtBound, Reclaim::Always];
+
     /// Its name in files and on the command line (`off`, `at_bound`, `always`).
     pub fn name(self) -> &'static str {
         match self {
@@ -65,7 +68,7 @@ impl Reclaim {
 
     /// The policy of that name ([`Reclaim::name`]).
     pub fn from_name(name: &str) -> Option<Self> {
-        [Reclaim::Off, Reclaim::AtBound, Reclaim::Always].into_iter().find(|r| r.name() == name)
+        Reclaim::ALL.into_iter().find(|r| r.name() == name)
     }
 }
 

@@ -424,7 +424,8 @@ impl Tree {
             if let EdgePoses::Kept(arena) = &mut self.poses {
                 let (a, b) = (arena.start[i] as usize, arena.start[i + 1] as usize);
                 arena.poses.copy_within(a..b, pose_at);
-                // start[kept] already holds where the kept poses end (set by the last kept node)
+                // the poses' new bounds; in place since kept <= i: an entry a later node reads is
+                // either not written here or (nothing removed before it) written with its own value
                 arena.start[kept] = pose_at as u32;
                 pose_at += b - a;
                 arena.start[kept + 1] = pose_at as u32;

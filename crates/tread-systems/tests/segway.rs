@@ -266,7 +266,6 @@ fn a_propagator_counts_the_mjdata_it_holds() {
     let r = segway();
     let bytes = r.system.propagator_bytes();
     assert!((20_000 * 8..=10 * 20_000 * 8).contains(&bytes), "{bytes} bytes");
-    eprintln!("the Segway's propagator holds {bytes} bytes");
     // the analytic drives hold a few numbers
     for name in ["first-order", "second-order"] {
         let d = tread_systems::builtin::robot(name).unwrap().unwrap();

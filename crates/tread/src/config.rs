@@ -987,24 +987,12 @@ impl Default for Budget {
 impl Budget {
     /// Stop after `n` iterations.
     pub fn iterations(n: u64) -> Self {
-        Budget {
-            iterations: Some(n),
-            time_secs: None,
-            first_solution: false,
-            max_memory_mib: None,
-            reclaim: Default::default(),
-        }
+        Budget { iterations: Some(n), time_secs: None, ..Budget::default() }
     }
 
     /// Stop after `secs` seconds.
     pub fn time_secs(secs: f64) -> Self {
-        Budget {
-            iterations: None,
-            time_secs: Some(secs),
-            first_solution: false,
-            max_memory_mib: None,
-            reclaim: Default::default(),
-        }
+        Budget { time_secs: Some(secs), ..Budget::default() }
     }
 
     /// The limits a user gave (flags, keyword arguments), with tread's [`DEFAULT_TIME_SECS`]
@@ -1012,7 +1000,7 @@ impl Budget {
     pub fn given(iterations: Option<u64>, time_secs: Option<f64>, first_solution: bool) -> Self {
         match (iterations, time_secs) {
             (None, None) => Budget { first_solution, ..Budget::default() },
-            _ => Budget { iterations, time_secs, first_solution, max_memory_mib: None, reclaim: Default::default() },
+            _ => Budget { iterations, time_secs, first_solution, ..Budget::default() },
         }
     }
 

@@ -28,6 +28,7 @@ fn _tread(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::PyResult_>()?;
     m.add_class::<run::PyTree>()?;
     m.add_function(wrap_pyfunction!(run::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(run::planners, m)?)?;
     m.add_function(wrap_pyfunction!(run::record, m)?)?;
     m.add_function(wrap_pyfunction!(run::check_dynobench, m)?)?;
     m.add_function(wrap_pyfunction!(objects::propagate, m)?)?;

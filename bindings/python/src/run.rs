@@ -78,13 +78,7 @@ struct PlanArgs<'a, 'py> {
     goal: Option<&'a Bound<'py, PyAny>>,
     planner: Option<&'a str>,
     expansion: Option<&'a str>,
-    blossom: Option<usize>,
-    prune: Option<bool>,
-    store_mib: Option<usize>,
-    give_up_after: Option<u32>,
-    goal_bias: Option<f64>,
-    delta_bn: Option<f64>,
-    delta_s: Option<f64>,
+    tunables: Option<&'a Bound<'py, PyDict>>,
     heuristic: Option<&'a str>,
     time: Option<f64>,
     iterations: Option<u64>,
@@ -116,14 +110,8 @@ impl PlanArgs<'_, '_> {
             || self.start.is_some()
             || self.goal.is_some()
             || self.planner.is_some()
+            || self.tunables.is_some_and(|t| !t.is_empty())
             || self.expansion.is_some()
-            || self.blossom.is_some()
-            || self.prune.is_some()
-            || self.store_mib.is_some()
-            || self.give_up_after.is_some()
-            || self.goal_bias.is_some()
-            || self.delta_bn.is_some()
-            || self.delta_s.is_some()
             || self.heuristic.is_some()
             || self.time.is_some()
             || self.iterations.is_some()
@@ -220,60 +208,16 @@ impl PlanArgs<'_, '_> {
         })
     }
 
-    /// The planner and its tunables; a tunable of another planner is refused.
+    /// The planner and its tunables (the keyword arguments `plan` does not name itself), read by
+    /// the planner's own declaration: a tunable it does not declare is refused.
     fn planner(&self, py: Python<'_>) -> PyResult<PlannerConfig> {
-        let planner_name = self.planner.unwrap_or("dirt");
-        let mut planner = PlannerConfig::from_name(planner_name).map_err(|e| errors::to_py(py, e))?;
-        let misplaced =
-            |name: &str| errors::config(py, name, format!("is not a parameter of the {planner_name} planner"));
-        match &mut planner {
-            PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => {
-                if let Some(b) = self.blossom {
-                    *blossom = Some(b);
-                }
-                if let Some(p) = self.prune {
-                    *prune = p;
-                }
-                if let Some(m) = self.store_mib {
-                    *store_mib = m;
-                }
-                if let Some(n) = self.give_up_after {
-                    *give_up_after = n;
-                }
-                for (name, given) in
-                    [("goal_bias", self.goal_bias), ("delta_bn", self.delta_bn), ("delta_s", self.delta_s)]
-                {
-                    if given.is_some() {
-                        return Err(misplaced(name));
-                    }
-                }
-            }
-            PlannerConfig::Rrt { goal_bias } => {
-                if let Some(g) = self.goal_bias {
-                    *goal_bias = g;
-                }
-                if self.blossom.is_some()
-                    || self.prune.is_some()
-                    || self.store_mib.is_some()
-                    || self.give_up_after.is_some()
-                    || self.delta_bn.is_some()
-                    || self.delta_s.is_some()
-                {
-                    return Err(misplaced("blossom, prune, store_mib, give_up_after, delta_bn or delta_s"));
-                }
-            }
-            PlannerConfig::Sst { delta_bn, delta_s } => {
-                *delta_bn = self.delta_bn;
-                *delta_s = self.delta_s;
-                if self.blossom.is_some()
-                    || self.prune.is_some()
-                    || self.store_mib.is_some()
-                    || self.give_up_after.is_some()
-                    || self.goal_bias.is_some()
-                {
-                    return Err(misplaced("blossom, prune, store_mib, give_up_after or goal_bias"));
-                }
-            }
+        let mut planner = match self.planner {
+            Some(name) => PlannerConfig::from_name(name).map_err(|e| errors::to_py(py, e))?,
+            None => PlannerConfig::default(),
+        };
+        for (key, value) in self.tunables.into_iter().flat_map(|t| t.iter()) {
+            let name: String = key.extract()?;
+            planner = planner.with(&name, tunable_value(py, &name, &value)?);
         }
         Ok(planner)
     }
@@ -326,6 +270,30 @@ impl PlanArgs<'_, '_> {
     }
 }
 
+/// A tunable's value from Python: a bool, an int, a float or a str (`None` leaves it unset).
+fn tunable_value(py: Python<'_>, name: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    use pyo3::types::{PyBool, PyFloat, PyInt};
+    if value.is_instance_of::<PyBool>() {
+        Ok(toml::Value::Boolean(value.extract()?))
+    } else if value.is_instance_of::<PyInt>() {
+        let v: i64 = value.extract().map_err(|_| errors::config(py, name, "is an integer out of range"))?;
+        Ok(toml::Value::Integer(v))
+    } else if value.is_instance_of::<PyFloat>() {
+        Ok(toml::Value::Float(value.extract()?))
+    } else if value.is_instance_of::<PyString>() {
+        Ok(toml::Value::String(value.extract()?))
+    } else {
+        Err(errors::config(
+            py,
+            name,
+            format!(
+                "is a {}; a planner's tunable is a bool, an int, a float or a str (or not a keyword of plan)",
+                value.get_type().name()?
+            ),
+        ))
+    }
+}
+
 /// A configuration given as a dict (a run configuration's tables), or TOML or JSON text.
 fn config_arg(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<RunConfig> {
     let text: String = if obj.is_instance_of::<PyDict>() {
@@ -360,10 +328,10 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
 #[pyfunction]
 #[pyo3(signature = (
     robot=None, world=None, start=None, goal=None, *, config=None, planner=None, expansion=None,
-    blossom=None, prune=None, store_mib=None, give_up_after=None, goal_bias=None, delta_bn=None, delta_s=None, heuristic=None, time=None,
+    heuristic=None, time=None,
     iterations=None, first_solution=None, max_memory_mib=None, reclaim=None, seed=None, rlc_policy=None, slc_policy=None, policy_dirs=None,
     first_goal=None, first=None, later=None, safety_margin=None, problem=None, problem_seed=None,
-    threads=None, goal_tolerance=None, disc_goal=None, optimise=None, gates=None
+    threads=None, goal_tolerance=None, disc_goal=None, optimise=None, gates=None, **tunables
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -375,13 +343,6 @@ pub fn plan<'py>(
     config: Option<&Bound<'py, PyAny>>,
     planner: Option<&str>,
     expansion: Option<&str>,
-    blossom: Option<usize>,
-    prune: Option<bool>,
-    store_mib: Option<usize>,
-    give_up_after: Option<u32>,
-    goal_bias: Option<f64>,
-    delta_bn: Option<f64>,
-    delta_s: Option<f64>,
     heuristic: Option<&str>,
     time: Option<f64>,
     iterations: Option<u64>,
@@ -403,6 +364,7 @@ pub fn plan<'py>(
     disc_goal: Option<bool>,
     optimise: Option<bool>,
     gates: Option<bool>,
+    tunables: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<PyResult_> {
     let args = PlanArgs {
         robot,
@@ -411,13 +373,7 @@ pub fn plan<'py>(
         goal,
         planner,
         expansion,
-        blossom,
-        prune,
-        store_mib,
-        give_up_after,
-        goal_bias,
-        delta_bn,
-        delta_s,
+        tunables,
         heuristic,
         time,
         iterations,
@@ -949,4 +905,29 @@ fn record_result(py: Python<'_>, r: &PyResult_, path: &std::path::Path) -> PyRes
 #[pyfunction]
 pub fn record(py: Python<'_>, result: &PyResult_, path: PathBuf) -> PyResult<()> {
     record_result(py, result, &path)
+}
+
+/// The planners `plan` can run, with their declared tunables: a list of dicts, each with
+/// `name`, `summary` and `params` (a list of dicts: `name`, `kind`, `default`, `range`, `doc`).
+#[pyfunction]
+pub fn planners(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyList>> {
+    let list = pyo3::types::PyList::empty(py);
+    for entry in tread::planners::PLANNERS {
+        let d = PyDict::new(py);
+        d.set_item("name", entry.name())?;
+        d.set_item("summary", entry.summary())?;
+        let params = pyo3::types::PyList::empty(py);
+        for p in entry.params() {
+            let pd = PyDict::new(py);
+            pd.set_item("name", p.name)?;
+            pd.set_item("kind", p.kind)?;
+            pd.set_item("default", p.default)?;
+            pd.set_item("range", p.range)?;
+            pd.set_item("doc", p.doc)?;
+            params.append(pd)?;
+        }
+        d.set_item("params", params)?;
+        list.append(d)?;
+    }
+    Ok(list)
 }

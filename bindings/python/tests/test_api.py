@@ -495,3 +495,27 @@ def test_a_memory_budget_stops_the_run_where_the_command_line_stops_it(tmp_path,
         tread.plan("first-order", CITY, START, GOAL, iterations=10, max_memory_mib=0)
     with pytest.raises(tread.ConfigError, match=r"budget\.max_memory_mib: is inf"):
         tread.plan("first-order", CITY, START, GOAL, iterations=10, max_memory_mib=float("inf"))
+
+
+def tunables_block() -> str:
+    """The stub's list of every planner's tunables, as ``tread.planners()`` declares them."""
+    import textwrap
+
+    lines = []
+    for p in tread.planners():
+        lines += textwrap.wrap(f"- ``{p['name']}``: {p['summary']}.", width=92, subsequent_indent="  ")
+        for q in p["params"]:
+            rng = f", in {q['range']}" if q["range"] else ""
+            text = f"``{q['name']}`` ({q['kind']}, default {q['default']}{rng}): {q['doc']}"
+            lines += textwrap.wrap(text, width=92, initial_indent="  - ", subsequent_indent="    ")
+    return textwrap.indent("\n".join(lines), "    ")
+
+
+def test_the_stub_lists_every_planners_tunables_as_they_are_declared():
+    stub = (Path(tread.__file__).parent / "_tread.pyi").read_text()
+    block = tunables_block()
+    assert block in stub, "the stub's list of tunables is out of date; it should read:\n" + block
+    names = {p["name"] for p in tread.planners()}
+    assert {"dirt", "rrt", "sst", "greedy"} <= names
+    # the stub's Literal of planner names is the registry's
+    assert 'planner: Literal["' + '", "'.join(p["name"] for p in tread.planners()) + '"]' in stub

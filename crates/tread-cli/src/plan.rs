@@ -71,9 +71,16 @@ pub struct Args {
     /// Seed of the generated problem set.
     #[arg(long, default_value_t = 1)]
     problem_seed: u64,
-    /// Planner: dirt, rrt or sst.
-    #[arg(long, default_value = "dirt")]
-    planner: String,
+    /// Planner [default: dirt]; --list-params lists its tunables, --set sets them.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread::planners::names()))]
+    planner: Option<String>,
+    /// Set one of the planner's tunables, NAME=VALUE (repeatable: `--set blossom=8 --set
+    /// prune=true`); the rest keep their declared defaults.
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    set: Vec<String>,
+    /// List the planner's tunables (name, type, default, range, what it does) and exit.
+    #[arg(long)]
+    list_params: bool,
     /// Expansion: auto (rlc when the robot has a learned controller, random otherwise, with a
     /// note), random (random controls), rlc (the learned RL controller toward local goals: φ
     /// first, random ones after) or slc (the supervised controller, the same way). The ablation
@@ -96,17 +103,6 @@ pub struct Args {
     /// SLC policy card (default: the shipped SLC of the robot).
     #[arg(long)]
     slc_policy: Option<PathBuf>,
-    /// Blossom number (DIRT; default: the learned controller's card's measured best, else 5).
-    #[arg(long, allow_negative_numbers = true)]
-    blossom: Option<usize>,
-    /// MiB the edges waiting at DIRT's nodes may hold; beyond it the waiting edge of highest
-    /// f = g + cost + h is dropped (default 4).
-    #[arg(long, allow_negative_numbers = true)]
-    store_mib: Option<usize>,
-    /// DIRT: selections in a row that add no edge after which a node gives up its
-    /// dominance-informed region (0: never; default 8).
-    #[arg(long, allow_negative_numbers = true)]
-    give_up_after: Option<u32>,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
     #[arg(long, default_value = "field")]
     heuristic: String,
@@ -229,6 +225,21 @@ fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> 
 }
 
 impl Args {
+    /// The planner (`--planner`, default DIRT) with the tunables `--set` sets.
+    fn planner(&self) -> Result<PlannerConfig> {
+        let mut planner = match &self.planner {
+            Some(name) => PlannerConfig::from_name(name)?,
+            None => PlannerConfig::default(),
+        };
+        for item in &self.set {
+            let Some((name, value)) = item.split_once('=') else {
+                bail!("--set takes NAME=VALUE (a tunable of the {} planner; --list-params lists them), not {item:?}", planner.name());
+            };
+            planner = planner.with(name.trim(), tread::planners::parse_value(value.trim()));
+        }
+        Ok(planner)
+    }
+
     /// The run configuration the flags describe.
     pub(crate) fn run_config(&self) -> Result<RunConfig> {
         if let Some(path) = &self.config {
@@ -270,22 +281,7 @@ impl Args {
             }
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
-        let mut planner = PlannerConfig::from_name(&self.planner)?;
-        if let PlannerConfig::Dirt { blossom, store_mib, give_up_after, .. } = &mut planner {
-            *blossom = self.blossom;
-            if let Some(m) = self.store_mib {
-                *store_mib = m;
-            }
-            if let Some(n) = self.give_up_after {
-                *give_up_after = n;
-            }
-        } else if self.blossom.is_some() {
-            bail!("--blossom is DIRT's; the {} planner has none", self.planner);
-        } else if self.store_mib.is_some() {
-            bail!("--store-mib is DIRT's; the {} planner has none", self.planner);
-        } else if self.give_up_after.is_some() {
-            bail!("--give-up-after is DIRT's; the {} planner has none", self.planner);
-        }
+        let planner = self.planner()?;
         let first_goal = self
             .first_goal
             .as_deref()
@@ -327,6 +323,9 @@ impl Args {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    if args.list_params {
+        return list_params(&args.planner()?);
+    }
     let cfg = args.run_config()?;
     if args.print_config {
         out!("{}", toml::to_string(&cfg).context("the configuration as TOML")?);
@@ -409,6 +408,23 @@ pub(crate) fn run(args: Args) -> Result<()> {
     if cancel.load(std::sync::atomic::Ordering::SeqCst) {
         eprintln!("interrupted after {} iterations; the results above are what was found", out.outcome.iterations);
         std::process::exit(130);
+    }
+    Ok(())
+}
+
+/// `--list-params`: the planner's declared tunables.
+fn list_params(planner: &PlannerConfig) -> Result<()> {
+    let entry = planner.entry()?;
+    outln!("{}: {}", entry.name(), entry.summary());
+    let params = entry.params();
+    let width = params.iter().map(|p| p.name.len()).max().unwrap_or(0);
+    for p in &params {
+        let range = p.range.as_deref().map(|r| format!(" in {r}")).unwrap_or_default();
+        outln!("  {:width$}  {}, default {}{range}", p.name, p.kind, p.default);
+        outln!("  {:width$}  {}", "", p.doc);
+    }
+    if params.is_empty() {
+        outln!("  (no tunables)");
     }
     Ok(())
 }
@@ -529,10 +545,12 @@ impl<'a> Figures<'a> {
             map: setup.world().label(),
             robot: setup.robot().system.name(),
             expansion: cfg.expansion.name(),
-            blossom: match cfg.planner {
-                PlannerConfig::Dirt { blossom, .. } => blossom,
-                _ => None,
-            },
+            blossom: cfg
+                .planner
+                .resolved()
+                .ok()
+                .and_then(|t| t.get("blossom").and_then(toml::Value::as_integer))
+                .and_then(|b| usize::try_from(b).ok()),
         }
     }
 }

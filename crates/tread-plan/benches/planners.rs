@@ -16,7 +16,7 @@ use std::sync::Arc;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use tread_core::Pose2;
 use tread_plan::{
-    Dirt, DirtParams, GoalRegion, Optimiser, OptimiserParams, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams,
+    Dirt, DirtParams, GoalRegion, Optimiser, OptimiserParams, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams,
     StopCondition,
 };
 use tread_world::{CollisionChecker, OccupancyGrid};
@@ -48,7 +48,7 @@ fn planners(c: &mut Criterion) {
         let e = RandomExpansion::new(robot.hold_steps);
         match name {
             "dirt" => Box::new(Dirt::new(DirtParams::default(), e)),
-            "rrt" => Box::new(Rrt::new(e, 0.05)),
+            "rrt" => Box::new(Rrt::new(RrtParams::default(), e)),
             _ => Box::new(Sst::new(SstParams::default(), e)),
         }
     };

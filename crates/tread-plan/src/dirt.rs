@@ -5,69 +5,44 @@ use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::kit::{build_candidate, sample_point, Candidate, Run, Start};
+use crate::kit::{build_candidate, sample_point, search, Candidate, Loop, Steps};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
+use crate::params::{Build, Registered};
 use crate::problem::Problem;
 use crate::stop::StopCondition;
 use crate::tree::{NodeId, Remap, Tree};
 use crate::{Outcome, Planner};
 
-/// DIRT's tunables.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct DirtParams {
-    /// Edges generated on a node's first expansion (the Blossom number); later expansions of the
-    /// same node generate one.
-    pub blossom: usize,
-    /// Drop an edge whose end lies inside the region of a node that dominates it (lower f).
-    pub prune: bool,
-    /// Bytes the edges waiting at nodes for their later selections may hold, all told (their
-    /// plans, and a simulator's end states and poses). Beyond it the waiting edge with the highest
-    /// f = g + cost + h is dropped (its node propagates a new edge when it is next selected), so
-    /// a long run's memory grows with its tree only. A run that stays below it is not affected.
-    #[serde(default = "DirtParams::default_store_bytes")]
-    pub store_bytes: usize,
-    /// Selections in a row that add no edge (none valid, none waiting) after which a node gives
-    /// up its dominance-informed region (radius 0; 0: never). A dead end nearest the goal
-    /// otherwise keeps dominating its neighbourhood, and the nodes it covers, often the root, are
-    /// hardly selected again. With a region of radius 0 it is still chosen when it is the node
-    /// nearest a sample (regions only shrink, so it keeps radius 0 even if it adds an edge later).
-    #[serde(default = "DirtParams::default_give_up_after")]
-    pub give_up_after: u32,
+crate::tunables! {
+    /// DIRT's tunables.
+    #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct DirtParams {
+        /// Edges propagated on a node's first expansion (the Blossom number; later ones propagate
+        /// one). Unset: the learned controller's card's measured best, else 5.
+        pub blossom: usize = 5, in [1, 1024];
+        /// Drop an edge whose end lies inside the region of a node that dominates it (lower f).
+        pub prune: bool = false;
+        // 4 MiB hold about 8 000 first-order learned edges; a larger store did not lower the
+        // cost of 20 s runs on a 1024² city
+        /// MiB the edges waiting at nodes for their later selections may hold, all told; beyond it
+        /// the waiting edge of highest f = g + cost + h is dropped (its node propagates anew when
+        /// next selected).
+        pub store_mib: f64 = 4.0, in [0.0, 1048576.0];
+        // 8, side by side on the Segway (RLC, 10 s): the pillar room's median cost fell from
+        // 1.34x to 1.26x the lower bound (3 failures: 1.23x), and the city maps were solved in 86
+        // of 90 runs (3: 84; never: 85)
+        /// Selections in a row that add no edge after which a node gives up its dominance-informed
+        /// region (0: never), so that a dead end stops dominating its neighbourhood.
+        pub give_up_after: u32 = 8;
+    }
 }
 
 impl DirtParams {
-    /// The Blossom number where neither the run nor the controller's card sets one.
-    pub const DEFAULT_BLOSSOM: usize = 5;
-
-    /// The default [`DirtParams::store_bytes`]: 4 MiB (about 8 000 waiting first-order learned
-    /// edges; a larger store did not lower the cost of 20 s runs on a 1024² city).
-    pub const DEFAULT_STORE_BYTES: usize = 4 << 20;
-
-    /// The default [`DirtParams::give_up_after`]: 8 failed selections. Side by side on the
-    /// Segway (RLC, 10 s), the pillar room's median cost fell from 1.34x to 1.26x the lower bound
-    /// (3 failures: 1.23x), and the city maps were solved in 86 of 90 runs (3 failures: 84;
-    /// never: 85). Giving up after 3 likely took its tries from the entrance of a narrow street,
-    /// which fails often before an edge gets in.
-    pub const DEFAULT_GIVE_UP_AFTER: u32 = 8;
-
-    fn default_store_bytes() -> usize {
-        Self::DEFAULT_STORE_BYTES
-    }
-
-    fn default_give_up_after() -> u32 {
-        Self::DEFAULT_GIVE_UP_AFTER
-    }
-}
-
-impl Default for DirtParams {
-    fn default() -> Self {
-        DirtParams {
-            blossom: Self::DEFAULT_BLOSSOM,
-            prune: false,
-            store_bytes: Self::DEFAULT_STORE_BYTES,
-            give_up_after: Self::DEFAULT_GIVE_UP_AFTER,
-        }
+    /// The bytes [`DirtParams::store_mib`] allows.
+    pub fn store_bytes(&self) -> usize {
+        (self.store_mib * f64::from(1u32 << 20)) as usize
     }
 }
 
@@ -119,6 +94,16 @@ impl<E: Expansion> Dirt<E> {
     /// The expansion.
     pub fn expansion(&self) -> &E {
         &self.expansion
+    }
+}
+
+impl Registered for Dirt<Box<dyn Expansion>> {
+    type Params = DirtParams;
+    const NAME: &'static str = "dirt";
+    const SUMMARY: &'static str =
+        "dominance-informed region trees with Blossom expansion (the paper's planner; asymptotically optimal)";
+    fn build(params: DirtParams, with: Build) -> Self {
+        Dirt::new(params, with.expansion).threads(with.threads)
     }
 }
 
@@ -382,11 +367,10 @@ fn f_of(tree: &Tree, n: NodeId) -> f64 {
     node.g + node.h
 }
 
-/// A DIRT run's state: the tree and everything kept in step with it, and the iteration's
-/// reused buffers. [`Planner::solve`] drives it one phase at a time.
+/// A DIRT run's state: everything kept in step with the tree, and the iteration's reused
+/// buffers; its [`Steps`] are DIRT's selection, Blossom expansion and regions.
 struct DirtRun {
     params: DirtParams,
-    tree: Tree,
     nn: NearestNeighbours,
     /// Per node: whether it was expanded, and its selections in a row that added no edge.
     expanded: Vec<bool>,
@@ -406,20 +390,19 @@ struct DirtRun {
     plans: Vec<Proposal>,
     near: Vec<(u32, f64)>,
     cands: Vec<u32>,
-    /// The selected node's state.
-    state: Vec<f64>,
+    /// The region radius and f of the node about to be added ([`DirtRun::region_of`]).
+    adding: (f64, f64),
 }
 
 impl DirtRun {
-    fn new(params: DirtParams, problem: &Problem, tree: Tree, nn: NearestNeighbours) -> Self {
+    fn new(params: DirtParams, problem: &Problem, nn: NearestNeighbours) -> Self {
         DirtRun {
             params,
-            tree,
             nn,
             expanded: vec![false],
             fails: vec![0],
             r_dir: Regions(vec![0.0]),
-            store: Store::new(params.store_bytes),
+            store: Store::new(params.store_bytes()),
             blossom: Vec::new(),
             fresh: Vec::new(),
             again: problem.system.cheap_to_propagate(),
@@ -429,47 +412,14 @@ impl DirtRun {
             plans: Vec::new(),
             near: Vec::new(),
             cands: Vec::new(),
-            state: Vec::with_capacity(problem.system.state_dim()),
+            adding: (0.0, 0.0),
         }
-    }
-
-    /// A reclaim, when the run asks for one: the node data follows the tree.
-    fn reclaim(&mut self, run: &mut Run, stop: &StopCondition, observer: &mut dyn Observer) {
-        if let Some(remap) = run.reclaim_if_due(stop, &mut self.tree, |_, _| false, observer) {
-            remap.retain(&mut self.expanded);
-            remap.retain(&mut self.fails);
-            remap.retain(&mut self.r_dir.0);
-            self.store.renumber(&remap);
-            self.next = self.next.and_then(|n| remap.get(n));
-            self.nn.rebuild(&self.tree, |_| true, None);
-        }
-    }
-
-    /// The node to expand: greedy descent's next, else a sample's.
-    fn select(&mut self, problem: &Problem, rng: &mut ChaCha8Rng) -> NodeId {
-        let sel = match self.next.take() {
-            Some(n) => n,
-            None => {
-                select(problem, &self.tree, &self.r_dir, &self.nn, self.r_max, rng, &mut self.near, &mut self.cands)
-            }
-        };
-        self.state.clear();
-        self.state.extend_from_slice(self.tree.state(sel));
-        sel
     }
 
     /// Unless edges wait at `sel`, proposes its Blossom (`blossom` edges on its first
     /// expansion, one after) and propagates the plans the expansion did not, into `fresh`, best
     /// h last.
-    fn propose<E: Expansion>(
-        &mut self,
-        sel: NodeId,
-        problem: &Problem,
-        expansion: &mut E,
-        workers: &crate::Workers,
-        rng: &mut ChaCha8Rng,
-        run: &mut Run,
-    ) {
+    fn propose(&mut self, lp: &mut Loop<'_>, sel: NodeId) {
         self.fresh.clear();
         if self.store.has_waiting(sel) {
             return;
@@ -477,8 +427,9 @@ impl DirtRun {
         let k_first = !self.expanded[sel.index()];
         let k = if k_first { self.params.blossom.max(1) } else { 1 };
         self.expanded[sel.index()] = true;
-        let ctx = ExpansionContext { problem, pose: self.tree.node(sel).pose, first_expansion: k_first, workers };
-        expansion.propose(&ctx, &self.state, k, rng, &mut self.plans);
+        let (problem, workers) = (lp.problem, &lp.workers);
+        let ctx = ExpansionContext { problem, pose: lp.tree.node(sel).pose, first_expansion: k_first, workers };
+        lp.expansion.propose(&ctx, &lp.state, k, &mut lp.rng, &mut self.plans);
         if self.blossom.len() < self.plans.len() {
             self.blossom.resize_with(self.plans.len(), BlossomEdge::default);
         }
@@ -487,17 +438,17 @@ impl DirtRun {
             std::mem::swap(&mut b.proposal, p);
         }
         // the plans an expansion did not propagate are propagated here, on the threads
-        let state = &self.state;
+        let state = &lp.state;
         workers.for_each(blossom_k, |prop, b| {
             b.ok = build_candidate(problem, prop, state, &mut b.proposal, &mut b.cand);
         });
         for (i, b) in blossom_k.iter().enumerate() {
             let slot = self.store.take();
-            run.propagations += 1;
+            lp.run.propagations += 1;
             if b.ok {
                 self.fresh.push((slot, i as u32));
             } else {
-                run.refused(b.cand.refused.as_ref());
+                lp.run.refused(b.cand.refused.as_ref());
                 self.store.release(slot);
             }
         }
@@ -511,15 +462,9 @@ impl DirtRun {
     /// about to be added), then the edges stored at earlier selections (checked when they were
     /// stored, or propagated again and checked now). An edge's slot is freed as it comes off its
     /// list, whatever becomes of it: its data is read before any slot is taken again.
-    fn add_first_edge(
-        &mut self,
-        sel: NodeId,
-        problem: &Problem,
-        propagator: &mut dyn tread_core::Propagator,
-        run: &mut Run,
-    ) -> Option<NodeId> {
-        let g_sel = self.tree.node(sel).g;
-        let best = run.best_cost();
+    fn add_first_edge(&mut self, lp: &mut Loop<'_>, sel: NodeId) -> Option<NodeId> {
+        let g_sel = lp.tree.node(sel).g;
+        let best = lp.run.best_cost();
         loop {
             let (slot, fresh_i) = if let Some((slot, i)) = self.fresh.pop() {
                 (slot, Some(i as usize))
@@ -538,12 +483,13 @@ impl DirtRun {
                 None if !e.valid => continue,
                 None => EdgeView { cost: e.cost, h: e.h, h_bound: e.h_bound, end_pose: e.end_pose },
             };
-            if g_sel + view.cost + view.h_bound > best || !self.still_valid(slot, fresh_i, problem, propagator, run) {
+            if g_sel + view.cost + view.h_bound > best || !self.still_valid(lp, slot, fresh_i) {
                 continue;
             }
-            let Some(r) = self.region_of(sel, g_sel, &view) else { continue };
-            let id = self.add(sel, slot, fresh_i, problem);
-            self.added(id, g_sel + view.cost + view.h, r, &view);
+            let Some(r) = self.region_of(&lp.tree, sel, g_sel, &view) else { continue };
+            self.adding = (r, g_sel + view.cost + view.h);
+            let id = self.add(&mut lp.tree, sel, slot, fresh_i, lp.problem);
+            lp.added(self, id);
             return Some(id);
         }
     }
@@ -551,26 +497,20 @@ impl DirtRun {
     /// Whether an edge about to be added is valid: a fresh one checked now, a waiting one
     /// propagated again and checked (the same propagation as when it was stored, bit for bit:
     /// its plan is already cut at the goal; cost and heuristics are kept) or checked when stored.
-    fn still_valid(
-        &mut self,
-        slot: u32,
-        fresh_i: Option<usize>,
-        problem: &Problem,
-        propagator: &mut dyn tread_core::Propagator,
-        run: &mut Run,
-    ) -> bool {
+    fn still_valid(&mut self, lp: &mut Loop<'_>, slot: u32, fresh_i: Option<usize>) -> bool {
+        let problem = lp.problem;
         match fresh_i {
             Some(i) => {
                 let valid = self.blossom[i].cand.is_valid(problem);
                 if !valid {
-                    run.rejected();
+                    lp.run.rejected();
                 }
                 valid
             }
             None => {
                 let e = &self.store.slots[slot as usize];
                 !e.again
-                    || (propagator.propagate(&self.state, &e.plan, &mut self.retaken).is_ok()
+                    || (lp.propagator.propagate(&lp.state, &e.plan, &mut self.retaken).is_ok()
                         && problem.validity.first_invalid(&*problem.system, &self.retaken).is_none())
             }
         }
@@ -579,15 +519,15 @@ impl DirtRun {
     /// The new node's region radius: its distance to the parent, shrunk to the distance of every
     /// node near its end with a lower f; `None` when (with `prune`) one of those covers the end
     /// with its region. Leaves the nodes near the end in `near`.
-    fn region_of(&mut self, sel: NodeId, g_sel: f64, view: &EdgeView) -> Option<f64> {
+    fn region_of(&mut self, tree: &Tree, sel: NodeId, g_sel: f64, view: &EdgeView) -> Option<f64> {
         let end = [view.end_pose.x, view.end_pose.y];
         let f_new = g_sel + view.cost + view.h;
-        let mut r = view.end_pose.distance(&self.tree.node(sel).pose);
+        let mut r = view.end_pose.distance(&tree.node(sel).pose);
         self.nn.within(end, r.max(self.r_max), &mut self.near);
         let mut dominated = false;
         for &(n, d) in self.near.iter() {
             let n = NodeId(n);
-            if f_of(&self.tree, n) < f_new {
+            if f_of(tree, n) < f_new {
                 r = r.min(d);
                 dominated |= d <= self.r_dir.of(n);
             }
@@ -596,46 +536,29 @@ impl DirtRun {
     }
 
     /// Adds the node of the edge in `slot` (fresh: the Blossom's candidate `fresh_i`).
-    fn add(&mut self, sel: NodeId, slot: u32, fresh_i: Option<usize>, problem: &Problem) -> NodeId {
+    fn add(&self, tree: &mut Tree, sel: NodeId, slot: u32, fresh_i: Option<usize>, problem: &Problem) -> NodeId {
         let sys = &*problem.system;
         let e = &self.store.slots[slot as usize];
         match fresh_i {
-            Some(i) => self.tree.add_candidate(sel, &self.blossom[i].cand, sys),
+            Some(i) => tree.add_candidate(sel, &self.blossom[i].cand, sys),
             None if e.again => {
                 let end = self.retaken.last().expect("a propagation records its start");
                 let poses = self.retaken.states().map(|s| sys.pose(s));
-                self.tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+                tree.add(sel, end, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
             }
             None => {
                 let poses = e.poses.iter().map(|p| Pose2::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])));
-                self.tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
+                tree.add(sel, &e.end_state, e.end_pose, &e.plan, poses, e.cost, e.h, e.h_bound, e.in_goal)
             }
         }
-    }
-
-    /// The new node's data: its region (radius `r`), and the regions it shrinks: the nodes
-    /// near its end (in `near`) with a higher f than its `f_new`.
-    fn added(&mut self, id: NodeId, f_new: f64, r: f64, view: &EdgeView) {
-        self.r_dir.0.push(r);
-        self.r_max = self.r_max.max(r);
-        for &(n, d) in self.near.iter() {
-            let n = NodeId(n);
-            if f_new < f_of(&self.tree, n) && d < self.r_dir.of(n) {
-                self.r_dir.0[n.index()] = d;
-            }
-        }
-        self.nn.insert([view.end_pose.x, view.end_pose.y], id.0);
-        self.expanded.push(false);
-        self.fails.push(0);
-        self.store.add_node();
     }
 
     /// What is left of the fresh Blossom waits for the node's next selections, without its
     /// trajectory: a simulator's edge is checked now and keeps its end state and poses, an edge
     /// propagated again is checked then (an invalid edge keeps only its slot, and is dropped
     /// when it comes up). (`fresh` holds the best h last, and each goes first on the list.)
-    fn store_the_rest(&mut self, sel: NodeId, problem: &Problem) {
-        let g_sel = self.tree.node(sel).g;
+    fn store_the_rest(&mut self, tree: &Tree, sel: NodeId, problem: &Problem) {
+        let g_sel = tree.node(sel).g;
         for &(slot, i) in &self.fresh {
             let c = &self.blossom[i as usize].cand;
             let e = &mut self.store.slots[slot as usize];
@@ -648,10 +571,50 @@ impl DirtRun {
             self.store.wait(sel, slot, f);
         }
     }
+}
 
-    /// After the selection of `sel`: its failure count (a dead end gives up its region), the
-    /// new node reported and, if it improves on `sel`'s h, expanded next.
-    fn after(&mut self, sel: NodeId, added: Option<NodeId>, run: &mut Run, observer: &mut dyn Observer) {
+impl Steps for DirtRun {
+    /// Greedy descent's next, else a sample's.
+    fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
+        Some(match self.next.take() {
+            Some(n) => n,
+            None => {
+                select(lp.problem, &lp.tree, &self.r_dir, &self.nn, self.r_max, &mut lp.rng, &mut self.near, &mut self.cands)
+            }
+        })
+    }
+
+    /// The Blossom (or the edges waiting at `sel`): the first that survives is added, the rest
+    /// wait.
+    fn expand(&mut self, lp: &mut Loop<'_>, sel: NodeId) -> Option<NodeId> {
+        self.propose(lp, sel);
+        let added = self.add_first_edge(lp, sel);
+        self.store_the_rest(&lp.tree, sel, lp.problem);
+        added
+    }
+
+    /// The new node's region (and the regions it shrinks: the nodes near its end, in `near`,
+    /// with a higher f).
+    fn on_added(&mut self, tree: &mut Tree, id: NodeId) {
+        let (r, f_new) = self.adding;
+        self.r_dir.0.push(r);
+        self.r_max = self.r_max.max(r);
+        for &(n, d) in self.near.iter() {
+            let n = NodeId(n);
+            if f_new < f_of(tree, n) && d < self.r_dir.of(n) {
+                self.r_dir.0[n.index()] = d;
+            }
+        }
+        let p = tree.node(id).pose;
+        self.nn.insert([p.x, p.y], id.0);
+        self.expanded.push(false);
+        self.fails.push(0);
+        self.store.add_node();
+    }
+
+    /// `sel`'s failure count (a dead end gives up its region); the new node, if it improves on
+    /// `sel`'s h, is expanded next.
+    fn after(&mut self, tree: &Tree, sel: NodeId, added: Option<NodeId>) {
         // (no edge added means none waits either: the loop above took them all)
         let failed = &mut self.fails[sel.index()];
         *failed = if added.is_some() { 0 } else { failed.saturating_add(1) };
@@ -659,21 +622,24 @@ impl DirtRun {
             self.r_dir.0[sel.index()] = 0.0;
         }
         if let Some(id) = added {
-            run.added(&self.tree, id, observer);
-            if self.tree.node(id).h < self.tree.node(sel).h && !self.tree.node(id).in_goal {
+            if tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
                 self.next = Some(id);
             }
         }
     }
 
-    /// What DIRT holds: the tree, the index, its per-node data and the store.
+    fn on_reclaimed(&mut self, tree: &Tree, remap: &Remap) {
+        remap.retain(&mut self.expanded);
+        remap.retain(&mut self.fails);
+        remap.retain(&mut self.r_dir.0);
+        self.store.renumber(remap);
+        self.next = self.next.and_then(|n| remap.get(n));
+        self.nn.rebuild(tree, |_| true, None);
+    }
+
+    /// The index, the per-node data and the store.
     fn held_bytes(&self) -> usize {
-        self.tree.used_bytes()
-            + self.nn.used_bytes()
-            + self.r_dir.0.len() * 8
-            + self.fails.len() * 4
-            + self.expanded.len()
-            + self.store.held()
+        self.nn.used_bytes() + self.r_dir.0.len() * 8 + self.fails.len() * 4 + self.expanded.len() + self.store.held()
     }
 }
 
@@ -683,21 +649,10 @@ impl<E: Expansion> Planner for Dirt<E> {
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
-        let Start { mut rng, tree, nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::with_threads(problem, seed, self.threads, observer);
-        let mut d = DirtRun::new(self.params, problem, tree, nn);
-        while !run.done_with(stop, &mut self.expansion, &workers) {
-            d.reclaim(&mut run, stop, observer);
-            run.iterations += 1;
-            let sel = d.select(problem, &mut rng);
-            d.propose(sel, problem, &mut self.expansion, &workers, &mut rng, &mut run);
-            let added = d.add_first_edge(sel, problem, &mut *propagator, &mut run);
-            d.store_the_rest(sel, problem);
-            d.after(sel, added, &mut run, observer);
-            run.hold(d.held_bytes() + observer.held_bytes());
-            observer.iteration_done(run.iterations, d.tree.len());
-        }
-        run.finish(d.tree, cdim)
+        let params = self.params;
+        search(problem, stop, seed, self.threads, &mut self.expansion, observer, |nn, _| {
+            DirtRun::new(params, problem, nn)
+        })
     }
 }
 

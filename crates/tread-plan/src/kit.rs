@@ -22,7 +22,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
 
-use crate::expansion::{Expansion, Proposal};
+use crate::expansion::{Expansion, ExpansionContext, Proposal};
 use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
 use crate::nn::NearestNeighbours;
 use crate::optimise::{Optimiser, OptimiserStats};
@@ -776,4 +776,184 @@ impl Run {
             reclaimed: self.reclaimed,
         }
     }
+}
+
+/// The steps of a tree search that the kit's loop ([`search`]) calls. A planner overrides what
+/// makes it different: how it selects a node, whether it accepts an edge, and the node data it
+/// keeps in step with the tree ([`Steps::on_added`], [`Steps::on_reclaimed`]); the loop does the
+/// rest the same way for every planner (the stop condition and the optimiser's work between
+/// iterations, reclaiming, counting iterations, propagations and refusals, reporting every node
+/// and every iteration to the observer, the memory count).
+///
+/// One iteration: [`Steps::select`] a node (its state is then in [`Loop::state`]),
+/// [`Steps::expand`] it (by default [`Loop::one_edge`]: one edge from the expansion, added when
+/// valid and [`Steps::accept`]ed), [`Steps::after`].
+pub trait Steps {
+    /// The node to expand this iteration; `None` ends the run (nothing is left to expand).
+    fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId>;
+
+    /// Expands `sel` and returns the node it added last, if any. The default proposes one plan,
+    /// and adds its edge when it is valid and accepted ([`Loop::one_edge`]).
+    fn expand(&mut self, lp: &mut Loop<'_>, sel: NodeId) -> Option<NodeId>
+    where
+        Self: Sized,
+    {
+        lp.one_edge(self, sel)
+    }
+
+    /// Whether to add `edge` (valid in the world) from `sel`. The default accepts every edge.
+    fn accept(&mut self, _tree: &Tree, _sel: NodeId, _edge: &Candidate) -> bool {
+        true
+    }
+
+    /// Node `id` was just added to `tree`: the planner's node data grows with it. Called
+    /// before the node is reported and offered as a solution.
+    fn on_added(&mut self, _tree: &mut Tree, _id: NodeId) {}
+
+    /// The iteration's expansion of `sel` ended, having added `added` (its last node).
+    fn after(&mut self, _tree: &Tree, _sel: NodeId, _added: Option<NodeId>) {}
+
+    /// Whether node `n` is already dead for the planner (SST's pruned nodes), so that a
+    /// reclaim removes it with the nodes that cannot lead to a cheaper solution.
+    fn gone(&self, _tree: &Tree, _n: NodeId) -> bool {
+        false
+    }
+
+    /// The tree was compacted ([`Run::reclaim_if_due`]): the planner's node data follows
+    /// `remap`, and its neighbour indices are rebuilt from `tree`.
+    fn on_reclaimed(&mut self, _tree: &Tree, _remap: &Remap) {}
+
+    /// What the planner holds besides the tree (its node data, stores and indices; bytes, in
+    /// O(1)): the loop adds the tree's and the observer's ([`Run::hold`]).
+    fn held_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// What a planner's steps work with: the problem, the generator, the tree, the propagators, the
+/// expansion, the run's book-keeping and the iteration's reused buffers.
+pub struct Loop<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// The stop condition.
+    pub stop: &'a StopCondition,
+    /// The planner's only source of randomness.
+    pub rng: ChaCha8Rng,
+    /// The tree.
+    pub tree: Tree,
+    /// The planner thread's propagator.
+    pub propagator: Box<dyn Propagator>,
+    /// The propagation threads.
+    pub workers: Workers,
+    /// The book-keeping.
+    pub run: Run,
+    /// The expansion.
+    pub expansion: &'a mut dyn Expansion,
+    /// The selected node's state.
+    pub state: Vec<f64>,
+    /// The expansion's proposals ([`Loop::propose`]).
+    pub plans: Vec<Proposal>,
+    /// The edge last built ([`Loop::try_edge`]).
+    pub edge: Candidate,
+    observer: &'a mut dyn Observer,
+}
+
+impl Loop<'_> {
+    /// Asks the expansion for `k` plans from `sel` (its state in [`Loop::state`]) into
+    /// [`Loop::plans`].
+    pub fn propose(&mut self, sel: NodeId, k: usize, first_expansion: bool) {
+        let ctx = ExpansionContext {
+            problem: self.problem,
+            pose: self.tree.node(sel).pose,
+            first_expansion,
+            workers: &self.workers,
+        };
+        self.expansion.propose(&ctx, &self.state, k, &mut self.rng, &mut self.plans);
+    }
+
+    /// Makes proposal `i`'s edge from [`Loop::state`] into [`Loop::edge`] and counts it: true
+    /// when it propagated and is valid in the world (a refusal and an invalid edge are counted
+    /// toward [`BROKEN_LIMIT`]).
+    pub fn try_edge(&mut self, i: usize) -> bool {
+        self.run.propagations += 1;
+        if !build_candidate(self.problem, &mut *self.propagator, &self.state, &mut self.plans[i], &mut self.edge) {
+            self.run.refused(self.edge.refused.as_ref());
+            return false;
+        }
+        if !self.edge.is_valid(self.problem) {
+            self.run.rejected();
+            return false;
+        }
+        true
+    }
+
+    /// Adds [`Loop::edge`] from `parent` to the tree ([`Loop::added`]).
+    pub fn add_edge<S: Steps + ?Sized>(&mut self, steps: &mut S, parent: NodeId) -> NodeId {
+        let id = self.tree.add_candidate(parent, &self.edge, &*self.problem.system);
+        self.added(steps, id);
+        id
+    }
+
+    /// Node `id` was added to the tree (by [`Loop::add_edge`], or by the planner itself): the
+    /// planner's [`Steps::on_added`], then the observer's report and the solution's offer.
+    pub fn added<S: Steps + ?Sized>(&mut self, steps: &mut S, id: NodeId) {
+        steps.on_added(&mut self.tree, id);
+        self.run.added(&self.tree, id, &mut *self.observer);
+    }
+
+    /// The default expansion: one plan from `sel`, its edge added when valid and accepted.
+    pub fn one_edge<S: Steps + ?Sized>(&mut self, steps: &mut S, sel: NodeId) -> Option<NodeId> {
+        self.propose(sel, 1, true);
+        if !self.try_edge(0) || !steps.accept(&self.tree, sel, &self.edge) {
+            return None;
+        }
+        Some(self.add_edge(steps, sel))
+    }
+}
+
+/// Runs a tree search: the problem from `seed`, on `threads` propagation threads (0: every
+/// core), until `stop`; `make` builds the planner's steps from the neighbour index that holds the
+/// root (and where the root is stored in it). Every planner here is this loop with its own
+/// [`Steps`].
+pub fn search<S: Steps>(
+    problem: &Problem,
+    stop: &StopCondition,
+    seed: u64,
+    threads: usize,
+    expansion: &mut dyn Expansion,
+    observer: &mut dyn Observer,
+    make: impl FnOnce(NearestNeighbours, [f64; 2]) -> S,
+) -> Outcome {
+    let Start { rng, tree, nn, root_stored_at, propagator, workers, run, control_dim } =
+        Start::with_threads(problem, seed, threads, observer);
+    let mut steps = make(nn, root_stored_at);
+    let mut lp = Loop {
+        problem,
+        stop,
+        rng,
+        tree,
+        propagator,
+        workers,
+        run,
+        expansion,
+        state: Vec::with_capacity(problem.system.state_dim()),
+        plans: Vec::new(),
+        edge: Candidate::default(),
+        observer,
+    };
+    while !lp.run.done_with(stop, &mut *lp.expansion, &lp.workers) {
+        let remap = lp.run.reclaim_if_due(stop, &mut lp.tree, |t, n| steps.gone(t, n), &mut *lp.observer);
+        if let Some(remap) = remap {
+            steps.on_reclaimed(&lp.tree, &remap);
+        }
+        lp.run.iterations += 1;
+        let Some(sel) = steps.select(&mut lp) else { break };
+        lp.state.clear();
+        lp.state.extend_from_slice(lp.tree.state(sel));
+        let added = steps.expand(&mut lp, sel);
+        steps.after(&lp.tree, sel, added);
+        lp.run.hold(lp.tree.used_bytes() + steps.held_bytes() + lp.observer.held_bytes());
+        lp.observer.iteration_done(lp.run.iterations, lp.tree.len());
+    }
+    lp.run.finish(lp.tree, control_dim)
 }

@@ -1,24 +1,78 @@
 //! [`Rrt`]: kinodynamic RRT.
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::kit::{build_candidate, sample_point, Candidate, Start};
+use crate::expansion::Expansion;
+use crate::kit::{sample_point, search, Loop, Steps};
+use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
+use crate::params::{Build, Registered};
 use crate::problem::Problem;
 use crate::stop::StopCondition;
-use crate::tree::NodeId;
+use crate::tree::{NodeId, Remap, Tree};
 use crate::{Outcome, Planner};
+
+crate::tunables! {
+    /// RRT's tunables.
+    #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct RrtParams {
+        /// Chance that a sample is the goal's centre.
+        pub goal_bias: f64 = 0.05, in [0.0, 1.0];
+    }
+}
 
 /// Kinodynamic RRT (LaValle & Kuffner 2001): extend the node nearest to a random workspace
 /// sample by one edge from the expansion. Not asymptotically optimal: a baseline.
 pub struct Rrt<E: Expansion> {
     expansion: E,
-    goal_bias: f64,
+    params: RrtParams,
 }
 
 impl<E: Expansion> Rrt<E> {
-    /// RRT over `expansion`; `goal_bias` is the chance a sample is the goal's centre.
-    pub fn new(expansion: E, goal_bias: f64) -> Self {
-        Rrt { expansion, goal_bias }
+    /// RRT over `expansion`.
+    pub fn new(params: RrtParams, expansion: E) -> Self {
+        Rrt { expansion, params }
+    }
+}
+
+impl Registered for Rrt<Box<dyn Expansion>> {
+    type Params = RrtParams;
+    const NAME: &'static str = "rrt";
+    const SUMMARY: &'static str =
+        "kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a baseline)";
+    fn build(params: RrtParams, with: Build) -> Self {
+        Rrt::new(params, with.expansion)
+    }
+}
+
+/// RRT's steps: every node in the neighbour index.
+struct RrtSteps {
+    params: RrtParams,
+    nn: NearestNeighbours,
+}
+
+impl Steps for RrtSteps {
+    fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
+        let problem = lp.problem;
+        let target = if rand::Rng::random_bool(&mut lp.rng, self.params.goal_bias) {
+            [problem.goal.x, problem.goal.y]
+        } else {
+            sample_point(problem, &mut lp.rng)
+        };
+        let (near, _) = self.nn.nearest(target).expect("the root is indexed");
+        Some(NodeId(near))
+    }
+
+    fn on_added(&mut self, tree: &mut Tree, id: NodeId) {
+        let p = tree.node(id).pose;
+        self.nn.insert([p.x, p.y], id.0);
+    }
+
+    fn on_reclaimed(&mut self, tree: &Tree, _remap: &Remap) {
+        self.nn.rebuild(tree, |_| true, None);
+    }
+
+    fn held_bytes(&self) -> usize {
+        self.nn.used_bytes()
     }
 }
 
@@ -28,42 +82,7 @@ impl<E: Expansion> Planner for Rrt<E> {
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
-        let sys = &*problem.system;
-        let Start { mut rng, mut tree, mut nn, root_stored_at: _, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::new(problem, seed, observer);
-        let mut plans: Vec<Proposal> = Vec::new();
-        let mut cand = Candidate::default();
-        let mut state = Vec::new();
-        while !run.done_with(stop, &mut self.expansion, &workers) {
-            if run.reclaim_if_due(stop, &mut tree, |_, _| false, observer).is_some() {
-                nn.rebuild(&tree, |_| true, None);
-            }
-            run.iterations += 1;
-            let target = if rand::Rng::random_bool(&mut rng, self.goal_bias) {
-                [problem.goal.x, problem.goal.y]
-            } else {
-                sample_point(problem, &mut rng)
-            };
-            let (near, _) = nn.nearest(target).expect("the root is indexed");
-            let near = NodeId(near);
-            state.clear();
-            state.extend_from_slice(tree.state(near));
-            let ctx =
-                ExpansionContext { problem, pose: tree.node(near).pose, first_expansion: true, workers: &workers };
-            self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
-            run.propagations += 1;
-            if !build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand) {
-                run.refused(cand.refused.as_ref());
-            } else if cand.is_valid(problem) {
-                let id = tree.add_candidate(near, &cand, sys);
-                nn.insert([cand.end_pose.x, cand.end_pose.y], id.0);
-                run.added(&tree, id, observer);
-            } else {
-                run.rejected();
-            }
-            run.hold(tree.used_bytes() + nn.used_bytes() + observer.held_bytes());
-            observer.iteration_done(run.iterations, tree.len());
-        }
-        run.finish(tree, cdim)
+        let params = self.params;
+        search(problem, stop, seed, 1, &mut self.expansion, observer, |nn, _| RrtSteps { params, nn })
     }
 }

@@ -1,26 +1,31 @@
 //! [`Sst`]: Stable Sparse RRT (Li, Littlefield & Bekris, IJRR 2016).
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::kit::{build_candidate, sample_point, Candidate, Start};
+use crate::expansion::Expansion;
+use crate::kit::{sample_point, search, Candidate, Loop, Steps};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
+use crate::params::{Build, Registered};
 use crate::problem::Problem;
 use crate::stop::StopCondition;
-use crate::tree::NodeId;
+use crate::tree::{NodeId, Remap, Tree};
 use crate::{Outcome, Planner};
 
-/// SST's radii (m, in the workspace projection).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SstParams {
-    /// Best-near selection radius δ_BN.
-    pub delta_bn: f64,
-    /// Witness radius δ_s.
-    pub delta_s: f64,
+crate::tunables! {
+    /// SST's radii (m, in the workspace projection).
+    #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct SstParams {
+        /// Best-near selection radius δ_BN (m; auto: twice the world's cell size).
+        pub delta_bn: Option<f64> = None, in [0.001, 1e6];
+        /// Witness radius δ_s (m; auto: the world's cell size).
+        pub delta_s: Option<f64> = None, in [0.001, 1e6];
+    }
 }
 
-impl Default for SstParams {
-    fn default() -> Self {
-        SstParams { delta_bn: 1.0, delta_s: 0.5 }
+impl SstParams {
+    /// The radii (δ_BN, δ_s), those left auto from the cell size `cell_m`.
+    pub fn radii(&self, cell_m: f64) -> (f64, f64) {
+        (self.delta_bn.unwrap_or(2.0 * cell_m), self.delta_s.unwrap_or(cell_m))
     }
 }
 
@@ -31,12 +36,107 @@ impl Default for SstParams {
 pub struct Sst<E: Expansion> {
     params: SstParams,
     expansion: E,
+    cell_m: f64,
 }
 
 impl<E: Expansion> Sst<E> {
-    /// SST over `expansion`.
+    /// SST over `expansion`; radii left auto are those of a 0.5 m cell (see [`Sst::cell`]).
     pub fn new(params: SstParams, expansion: E) -> Self {
-        Sst { params, expansion }
+        Sst { params, expansion, cell_m: 0.5 }
+    }
+
+    /// The cell size (m) that the radii left auto scale with.
+    #[must_use]
+    pub fn cell(mut self, cell_m: f64) -> Self {
+        self.cell_m = cell_m;
+        self
+    }
+}
+
+impl Registered for Sst<Box<dyn Expansion>> {
+    type Params = SstParams;
+    const NAME: &'static str = "sst";
+    const SUMMARY: &'static str =
+        "stable sparse RRT: the cheapest active node near a sample, one edge, one node per witness ball";
+    fn build(params: SstParams, with: Build) -> Self {
+        Sst::new(params, with.expansion).cell(with.cell_m)
+    }
+}
+
+/// SST's steps: the active nodes in the neighbour index, the witnesses and their
+/// representatives, and whether each node is still selectable.
+struct SstSteps {
+    delta_bn: f64,
+    delta_s: f64,
+    active: NearestNeighbours,
+    stored_at: Vec<[f64; 2]>,
+    witnesses: NearestNeighbours,
+    rep: Vec<Option<NodeId>>,
+    is_active: Vec<bool>,
+    near: Vec<(u32, f64)>,
+    /// The witness of the edge last accepted.
+    witness: usize,
+}
+
+impl Steps for SstSteps {
+    fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
+        let s = sample_point(lp.problem, &mut lp.rng);
+        self.active.within(s, self.delta_bn, &mut self.near);
+        let tree = &lp.tree;
+        let sel = self
+            .near
+            .iter()
+            .map(|(n, _)| NodeId(*n))
+            .min_by(|a, b| tree.node(*a).g.total_cmp(&tree.node(*b).g).then(a.cmp(b)))
+            .unwrap_or_else(|| NodeId(self.active.nearest(s).expect("the root stays active").0));
+        Some(sel)
+    }
+
+    /// Kept only if it is the cheapest in its witness's ball (a new witness when none is near).
+    fn accept(&mut self, tree: &Tree, sel: NodeId, edge: &Candidate) -> bool {
+        let end = [edge.end_pose.x, edge.end_pose.y];
+        let g_new = tree.node(sel).g + edge.cost;
+        self.witness = match self.witnesses.nearest(end) {
+            Some((w, d)) if d <= self.delta_s => w as usize,
+            _ => {
+                self.witnesses.insert(end, self.rep.len() as u32);
+                self.rep.push(None);
+                self.rep.len() - 1
+            }
+        };
+        !self.rep[self.witness].is_some_and(|r| tree.node(r).g <= g_new)
+    }
+
+    fn on_added(&mut self, tree: &mut Tree, id: NodeId) {
+        let p = tree.node(id).pose;
+        self.stored_at.push(self.active.insert([p.x, p.y], id.0));
+        self.is_active.push(true);
+        if let Some(old) = self.rep[self.witness].replace(id) {
+            deactivate(tree, old, &mut self.active, &self.stored_at, &mut self.is_active);
+        }
+    }
+
+    /// SST's pruned nodes go with the useless ones.
+    fn gone(&self, tree: &Tree, n: NodeId) -> bool {
+        is_pruned(tree, n, &self.is_active)
+    }
+
+    fn on_reclaimed(&mut self, tree: &Tree, remap: &Remap) {
+        remap.retain(&mut self.is_active);
+        for r in &mut self.rep {
+            *r = r.and_then(|n| remap.get(n));
+        }
+        let is_active = &self.is_active;
+        self.active.rebuild(tree, |n| is_active[n.index()], Some(&mut self.stored_at));
+    }
+
+    fn held_bytes(&self) -> usize {
+        // every node was indexed once; kiddo keeps what a removal frees
+        self.stored_at.len() * crate::nn::NN_BYTES_PER_POINT
+            + self.witnesses.used_bytes()
+            + self.stored_at.len() * 16
+            + self.rep.len() * std::mem::size_of::<Option<NodeId>>()
+            + self.is_active.len()
     }
 }
 
@@ -46,97 +146,30 @@ impl<E: Expansion> Planner for Sst<E> {
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
-        let sys = &*problem.system;
-        let Start { mut rng, mut tree, nn, root_stored_at, mut propagator, workers, mut run, control_dim: cdim } =
-            Start::new(problem, seed, observer);
-        let mut active = nn;
-        let mut stored_at: Vec<[f64; 2]> = vec![root_stored_at];
-        let p0 = sys.pose(&problem.start);
-        let mut witnesses = NearestNeighbours::new();
-        witnesses.insert([p0.x, p0.y], 0);
-        let mut rep: Vec<Option<NodeId>> = vec![Some(NodeId(0))];
-        // SST's own node data: whether each node is still selectable
-        let mut is_active: Vec<bool> = vec![true];
-        let (mut plans, mut near): (Vec<Proposal>, Vec<(u32, f64)>) = (Vec::new(), Vec::new());
-        let mut cand = Candidate::default();
-        let mut state = Vec::new();
-        while !run.done_with(stop, &mut self.expansion, &workers) {
-            // SST's pruned nodes go with the useless ones
-            let pruned = |t: &crate::Tree, n: NodeId| is_pruned(t, n, &is_active);
-            if let Some(remap) = run.reclaim_if_due(stop, &mut tree, pruned, observer) {
-                remap.retain(&mut is_active);
-                for r in &mut rep {
-                    *r = r.and_then(|n| remap.get(n));
-                }
-                active.rebuild(&tree, |n| is_active[n.index()], Some(&mut stored_at));
+        let (delta_bn, delta_s) = self.params.radii(self.cell_m);
+        let p0 = problem.system.pose(&problem.start);
+        search(problem, stop, seed, 1, &mut self.expansion, observer, |active, root_stored_at| {
+            let mut witnesses = NearestNeighbours::new();
+            witnesses.insert([p0.x, p0.y], 0);
+            SstSteps {
+                delta_bn,
+                delta_s,
+                active,
+                stored_at: vec![root_stored_at],
+                witnesses,
+                rep: vec![Some(NodeId(0))],
+                is_active: vec![true],
+                near: Vec::new(),
+                witness: 0,
             }
-            run.iterations += 1;
-            let s = sample_point(problem, &mut rng);
-            active.within(s, self.params.delta_bn, &mut near);
-            let sel = near
-                .iter()
-                .map(|(n, _)| NodeId(*n))
-                .min_by(|a, b| tree.node(*a).g.total_cmp(&tree.node(*b).g).then(a.cmp(b)))
-                .unwrap_or_else(|| NodeId(active.nearest(s).expect("the root stays active").0));
-            state.clear();
-            state.extend_from_slice(tree.state(sel));
-            let ctx = ExpansionContext { problem, pose: tree.node(sel).pose, first_expansion: true, workers: &workers };
-            self.expansion.propose(&ctx, &state, 1, &mut rng, &mut plans);
-            run.propagations += 1;
-            let built = build_candidate(problem, &mut *propagator, &state, &mut plans[0], &mut cand);
-            let valid = built && cand.is_valid(problem);
-            if !built {
-                run.refused(cand.refused.as_ref());
-            } else if !valid {
-                run.rejected();
-            }
-            if !valid {
-                observer.iteration_done(run.iterations, tree.len());
-                continue;
-            }
-            let end = [cand.end_pose.x, cand.end_pose.y];
-            let g_new = tree.node(sel).g + cand.cost;
-            let w = match witnesses.nearest(end) {
-                Some((w, d)) if d <= self.params.delta_s => w as usize,
-                _ => {
-                    witnesses.insert(end, rep.len() as u32);
-                    rep.push(None);
-                    rep.len() - 1
-                }
-            };
-            if rep[w].is_some_and(|r| tree.node(r).g <= g_new) {
-                observer.iteration_done(run.iterations, tree.len());
-                continue;
-            }
-            let id = tree.add_candidate(sel, &cand, sys);
-            stored_at.push(active.insert(end, id.0));
-            is_active.push(true);
-            if let Some(old) = rep[w].replace(id) {
-                deactivate(&mut tree, old, &mut active, &stored_at, &mut is_active);
-            }
-            run.added(&tree, id, observer);
-            // what SST holds (it changes only here: an iteration that adds no node adds no
-            // witness either)
-            run.hold(
-                tree.used_bytes()
-                    // every node was indexed once; kiddo keeps what a removal frees
-                    + stored_at.len() * crate::nn::NN_BYTES_PER_POINT
-                    + witnesses.used_bytes()
-                    + stored_at.len() * 16
-                    + rep.len() * std::mem::size_of::<Option<NodeId>>()
-                    + is_active.len()
-                    + observer.held_bytes(),
-            );
-            observer.iteration_done(run.iterations, tree.len());
-        }
-        run.finish(tree, cdim)
+        })
     }
 }
 
 /// Deactivates `old`, a representative dominated by a new node, and prunes it and its inactive
 /// ancestors while they are leaves out of the goal (their parents count one child fewer).
 fn deactivate(
-    tree: &mut crate::Tree,
+    tree: &mut Tree,
     old: NodeId,
     active: &mut NearestNeighbours,
     stored_at: &[[f64; 2]],
@@ -163,7 +196,7 @@ fn deactivate(
 
 /// Whether SST has pruned node `n`: an inactive leaf (by its count of children) out of the
 /// goal, not the root. [`deactivate`] prunes exactly those.
-fn is_pruned(tree: &crate::Tree, n: NodeId, is_active: &[bool]) -> bool {
+fn is_pruned(tree: &Tree, n: NodeId, is_active: &[bool]) -> bool {
     let node = tree.node(n);
     !is_active[n.index()] && node.children == 0 && !node.in_goal && node.parent.is_some()
 }

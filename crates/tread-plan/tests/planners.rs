@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use tread_core::{Footprint, Pose2, Validity};
 use tread_plan::{
-    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, Sst, SstParams, StopCondition,
+    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams, StopCondition,
 };
 use tread_systems::{builtin, Robot};
 use tread_world::{CollisionChecker, OccupancyGrid};
@@ -37,7 +37,7 @@ fn problem(r: &Robot, wall: bool) -> Problem {
 fn planners(r: &Robot) -> Vec<Box<dyn Planner>> {
     vec![
         Box::new(Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps))),
-        Box::new(Rrt::new(RandomExpansion::new(r.hold_steps), 0.05)),
+        Box::new(Rrt::new(RrtParams::default(), RandomExpansion::new(r.hold_steps))),
         Box::new(Sst::new(SstParams::default(), RandomExpansion::new(r.hold_steps))),
     ]
 }
@@ -345,7 +345,7 @@ fn dirt_stores_waiting_edges_either_way_with_the_same_tree() {
         assert_ne!(p.system.cheap_to_propagate(), q.system.cheap_to_propagate());
         // (an unbounded store: the two ways hold different bytes per edge, so a budget would fill
         // at different points)
-        let params = DirtParams { store_bytes: usize::MAX, ..DirtParams::default() };
+        let params = DirtParams { store_mib: 1e12, ..DirtParams::default() };
         let run = |p: &Problem| {
             Dirt::new(params, RandomExpansion::new(r.hold_steps)).solve(p, &StopCondition::iterations(4000), 7, &mut ())
         };
@@ -371,11 +371,11 @@ fn a_full_store_drops_waiting_edges_and_dirt_still_solves_deterministically() {
         let r = robot(name);
         let p = problem(&r, true);
         let run =
-            |store_bytes: usize| {
-                Dirt::new(DirtParams { store_bytes, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+            |store_mib: f64| {
+                Dirt::new(DirtParams { store_mib, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
                     .solve(&p, &StopCondition::iterations(6000), 11, &mut ())
             };
-        let (small, again, unbounded) = (run(64 << 10), run(64 << 10), run(usize::MAX));
+        let (small, again, unbounded) = (run(1.0 / 16.0), run(1.0 / 16.0), run(1e12));
         check(&small, &p, name);
         check(&unbounded, &p, name);
         assert_eq!(small.tree.len(), again.tree.len(), "{name}");
@@ -460,7 +460,7 @@ fn a_dead_end_nearest_the_goal_gives_up_its_region_and_stops_starving_the_tree()
             (t.len(), dirt.expansion().asked_at_dead_end)
         };
         let (kept, asked_kept) = run(0);
-        let (given, asked_given) = run(DirtParams::DEFAULT_GIVE_UP_AFTER);
+        let (given, asked_given) = run(DirtParams::default().give_up_after);
         // (measured: asked 225-248 times keeping its region, 90-159 giving it up; the dead end
         // is still chosen as the node nearest a sample)
         assert!(

@@ -530,129 +530,94 @@ impl Query {
     }
 }
 
-/// The planner and its parameters (OMPL's declared parameters: every one typed, with its range
-/// checked by [`RunConfig::validate`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum PlannerConfig {
-    /// DIRT with Blossom expansion.
-    Dirt {
-        /// Edges propagated on a node's first expansion (1..=1024). `None`: the learned
-        /// controller's card's measured best ([`tread_policy::CardPlanner`]), else
-        /// [`tread_plan::DirtParams::DEFAULT_BLOSSOM`] ([`Setup`](crate::Setup) settles it).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        blossom: Option<usize>,
-        /// Drop edges that end inside a dominating node's region.
-        #[serde(default)]
-        prune: bool,
-        /// MiB the edges waiting at nodes for their later selections may hold (0..=1 048 576);
-        /// beyond it the one of highest f goes (see [`tread_plan::DirtParams::store_bytes`]).
-        #[serde(default = "store_mib")]
-        store_mib: usize,
-        /// Selections in a row that add no edge after which a node gives up its region (0:
-        /// never; see [`tread_plan::DirtParams::give_up_after`]).
-        #[serde(default = "give_up_after")]
-        give_up_after: u32,
-    },
-    /// Kinodynamic RRT.
-    Rrt {
-        /// Chance that a sample is the goal's centre, in [0, 1].
-        #[serde(default = "goal_bias")]
-        goal_bias: f64,
-    },
-    /// Stable sparse RRT.
-    Sst {
-        /// Best-near selection radius (m); default twice the world's cell size.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        delta_bn: Option<f64>,
-        /// Witness radius (m); default the world's cell size.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        delta_s: Option<f64>,
-    },
+/// The planner and the tunables set for it: `planner = { kind = "dirt", blossom = 8 }`.
+///
+/// `kind` names a registered planner ([`crate::planners::PLANNERS`]); the other keys are its
+/// tunables, read by the planner's own declaration ([`tread_plan::tunables!`]), so a key it does
+/// not declare is refused and a tunable left out takes its declared default
+/// ([`PlannerConfig::resolved`]). `tread plan --list-params` lists them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerConfig {
+    /// The planner's name (`dirt`, `rrt`, `sst`, `greedy`).
+    pub kind: String,
+    /// The tunables set, by name.
+    #[serde(flatten)]
+    pub set: toml::Table,
 }
 
-fn store_mib() -> usize {
-    DEFAULT_STORE_MIB
-}
-fn give_up_after() -> u32 {
-    tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER
-}
-
-/// The default [`PlannerConfig::Dirt`] `store_mib`.
-pub const DEFAULT_STORE_MIB: usize = tread_plan::DirtParams::DEFAULT_STORE_BYTES >> 20;
-/// Largest `store_mib` (1 TiB).
-pub const MAX_STORE_MIB: usize = 1 << 20;
-fn goal_bias() -> f64 {
-    0.05
+impl Default for PlannerConfig {
+    /// DIRT with its defaults.
+    fn default() -> Self {
+        PlannerConfig { kind: "dirt".to_owned(), set: toml::Table::new() }
+    }
 }
 
-/// Largest Blossom number.
-pub const MAX_BLOSSOM: usize = 1024;
+impl PlannerConfig {
+    /// The registered planner `name` with its defaults.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a name no planner has.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        crate::planners::planner(name)?;
+        Ok(PlannerConfig { kind: name.to_owned(), set: toml::Table::new() })
+    }
+
+    /// The planner `P` with every one of `params` set.
+    ///
+    /// # Errors
+    /// [`Error::Config`] when the tunables do not serialise to a table.
+    pub fn of<P: tread_plan::Registered>(params: &P::Params) -> Result<Self, Error> {
+        let set = toml::Table::try_from(params).map_err(|e| Error::config("planner", format!("{}: {e}", P::NAME)))?;
+        Ok(PlannerConfig { kind: P::NAME.to_owned(), set })
+    }
+
+    /// The planner's name.
+    pub fn name(&self) -> &str {
+        &self.kind
+    }
+
+    /// Sets the tunable `name` to `value` (checked by [`RunConfig::validate`]).
+    #[must_use]
+    pub fn with(mut self, name: &str, value: impl Into<toml::Value>) -> Self {
+        self.set.insert(name.to_owned(), value.into());
+        self
+    }
+
+    /// The registry's entry of the planner.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a name no planner has.
+    pub fn entry(&self) -> Result<&'static dyn crate::planners::PlannerEntry, Error> {
+        crate::planners::planner(&self.kind)
+    }
+
+    /// Every tunable's value: those set, the rest their declared defaults.
+    ///
+    /// # Errors
+    /// As [`PlannerConfig::validate`].
+    pub fn resolved(&self) -> Result<toml::Table, Error> {
+        self.entry()?.resolve(&self.set)
+    }
+
+    /// The Blossom number set (DIRT's, or another planner's tunable of that name), if any.
+    pub fn blossom(&self) -> Option<usize> {
+        self.set.get("blossom").and_then(toml::Value::as_integer).and_then(|b| usize::try_from(b).ok())
+    }
+
+    /// Checks the name and every tunable set.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the tunable and its limit.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.resolved().map(|_| ())
+    }
+}
 
 /// The time budget of a run that sets none (s): the command line, Python and run configurations
 /// alike. The first-order drive's first solution comes in tens of milliseconds and most of its
 /// improvement within a few seconds; the Segway's first solution on a generated city comes after
 /// 0.3-6 s (18 runs, Blossom 5: median 1.95 s), so 1 s would leave it unsolved in most runs.
 pub const DEFAULT_TIME_SECS: f64 = 5.0;
-
-impl Default for PlannerConfig {
-    fn default() -> Self {
-        PlannerConfig::Dirt {
-            blossom: None,
-            prune: false,
-            store_mib: DEFAULT_STORE_MIB,
-            give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,
-        }
-    }
-}
-
-impl PlannerConfig {
-    /// Parses a planner name (`dirt`, `rrt`, `sst`) with its default parameters.
-    ///
-    /// # Errors
-    /// [`Error::Config`] for another name.
-    pub fn from_name(name: &str) -> Result<Self, Error> {
-        Ok(match name {
-            "dirt" => PlannerConfig::default(),
-            "rrt" => PlannerConfig::Rrt { goal_bias: goal_bias() },
-            "sst" => PlannerConfig::Sst { delta_bn: None, delta_s: None },
-            other => return Err(Error::config("planner", format!("is dirt, rrt or sst, not {other:?}"))),
-        })
-    }
-
-    /// `dirt`, `rrt` or `sst`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            PlannerConfig::Dirt { .. } => "dirt",
-            PlannerConfig::Rrt { .. } => "rrt",
-            PlannerConfig::Sst { .. } => "sst",
-        }
-    }
-
-    fn validate(&self) -> Result<(), Error> {
-        match *self {
-            PlannerConfig::Dirt { blossom: Some(blossom), .. } if blossom == 0 || blossom > MAX_BLOSSOM => Err(
-                Error::config("planner.blossom", format!("is {blossom}; the Blossom number is in 1..={MAX_BLOSSOM}")),
-            ),
-            PlannerConfig::Dirt { store_mib, .. } if store_mib > MAX_STORE_MIB => Err(Error::config(
-                "planner.store_mib",
-                format!("is {store_mib}; the waiting edges' store is 0..={MAX_STORE_MIB} MiB"),
-            )),
-            PlannerConfig::Rrt { goal_bias } if !(0.0..=1.0).contains(&goal_bias) => {
-                Err(Error::config("planner.goal_bias", format!("is {}; a probability is in [0, 1]", num(goal_bias))))
-            }
-            PlannerConfig::Sst { delta_bn, delta_s } => {
-                for (name, v) in [("planner.delta_bn", delta_bn), ("planner.delta_s", delta_s)] {
-                    if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
-                        return Err(Error::config(name, format!("is {}; a radius is a finite number > 0 (m)", num(v))));
-                    }
-                }
-                Ok(())
-            }
-            _ => Ok(()),
-        }
-    }
-}
 
 /// The heuristic that orders the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -57,13 +57,12 @@ pub struct Variant {
     pub first: Option<ControllerSpec>,
     /// Ablation: the later plans' controller.
     pub later: Option<ControllerSpec>,
-    /// Blossom number (default: the experiment's).
-    pub blossom: Option<usize>,
+    /// The planner's tunables for this variant, over the experiment's (`planner = { blossom =
+    /// 1 }`); with a `kind`, another planner with these tunables alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<toml::Table>,
     /// Safety margin (m) kept around the footprint (default: the experiment's).
     pub safety_margin_m: Option<f64>,
-    /// Ablation: DIRT's [`tread_plan::DirtParams::give_up_after`] (0: a dead end keeps its
-    /// region; default tread's).
-    pub give_up_after: Option<u32>,
     /// Plan to the paper's goal disc even where the problem's goal is a pose (a dynobench
     /// problem), to compare the two.
     #[serde(default)]
@@ -101,8 +100,17 @@ pub struct Quick {
     pub maps: Option<Vec<String>>,
 }
 
-fn dirt() -> String {
-    "dirt".to_owned()
+/// A planner given by its name alone, or as a table with its tunables.
+fn planner_name_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PlannerConfig, D::Error> {
+    use serde::de::Error as _;
+    match toml::Value::deserialize(d)? {
+        toml::Value::String(name) => Ok(PlannerConfig { kind: name, set: toml::Table::new() }),
+        v @ toml::Value::Table(_) => PlannerConfig::deserialize(v).map_err(|e| D::Error::custom(e.message())),
+        other => Err(D::Error::custom(format!(
+            "planner is a name or a table (kind = \"dirt\", tunables…), not {}",
+            other.type_str()
+        ))),
+    }
 }
 fn one() -> f64 {
     1.0
@@ -122,13 +130,10 @@ pub struct Experiment {
     pub description: String,
     /// Robot (built-in name or MJCF file).
     pub robot: String,
-    /// Planner (dirt, rrt, sst).
-    #[serde(default = "dirt")]
-    pub planner: String,
-    /// Blossom number (default: the learned controller's card's measured best, else
-    /// [`tread_plan::DirtParams::DEFAULT_BLOSSOM`]).
-    #[serde(default)]
-    pub blossom: Option<usize>,
+    /// The planner: a name (`planner = "dirt"`) or a name with tunables (`planner = { kind =
+    /// "dirt", blossom = 5 }`; see [`PlannerConfig`]). Default: DIRT with its defaults.
+    #[serde(default, deserialize_with = "planner_name_or_table")]
+    pub planner: PlannerConfig,
     /// Seeds per problem (1..=seeds).
     pub seeds: u64,
     /// Problems per map (generated with `problem_seed`).
@@ -388,6 +393,25 @@ impl Experiment {
         })
     }
 
+    /// The planner of variant `v`: the experiment's, with the variant's tunables over it (or the
+    /// variant's own planner when it names another).
+    pub fn planner_of(&self, v: &Variant) -> PlannerConfig {
+        let mut planner = self.planner.clone();
+        if let Some(set) = &v.planner {
+            let mut set = set.clone();
+            match set.remove("kind") {
+                Some(toml::Value::String(kind)) if kind != planner.kind => planner = PlannerConfig { kind, set },
+                Some(toml::Value::String(_)) | None => planner.set.extend(set),
+                // a kind that is not a name: the planner's check refuses it
+                Some(other) => {
+                    planner.set.insert("kind".into(), other);
+                    planner.set.extend(set);
+                }
+            }
+        }
+        planner
+    }
+
     /// The configuration of one run.
     ///
     /// # Errors
@@ -414,15 +438,7 @@ impl Experiment {
             }
             _ => Some(Query::Generated { index: run.problem, seed: self.problem_seed }),
         };
-        let planner = match PlannerConfig::from_name(&self.planner)? {
-            PlannerConfig::Dirt { prune, store_mib, give_up_after, .. } => PlannerConfig::Dirt {
-                blossom: v.blossom.or(self.blossom),
-                prune,
-                store_mib,
-                give_up_after: v.give_up_after.unwrap_or(give_up_after),
-            },
-            other => other,
-        };
+        let planner = self.planner_of(v);
         let robot = match world {
             WorldSpec::Scene { .. } | WorldSpec::Dynobench { .. } => None,
             _ => Some(self.robot.clone()),

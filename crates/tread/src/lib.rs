@@ -52,6 +52,7 @@ mod error;
 pub mod experiment;
 mod field;
 mod load;
+pub mod planners;
 pub mod metrics;
 mod setup;
 pub mod slurm;

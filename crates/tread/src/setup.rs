@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use tread_core::{InvalidReason, Plan, Pose2, Trajectory};
 use tread_plan::{
-    Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
-    RandomExpansion, Rrt, Sst, SstParams,
+    Build, Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
+    RandomExpansion, Tunables as _,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
@@ -279,26 +279,8 @@ impl Setup {
     ) -> Result<Box<dyn Planner>, Error> {
         let exp = self.expansion(expansion)?;
         // the grid's own (a scene's, a dynobench problem's exact one, or the configuration's)
-        let res = self.world.checker.grid().frame().resolution_m;
-        Ok(match *planner {
-            PlannerConfig::Dirt { blossom, prune, store_mib, give_up_after } => Box::new(
-                Dirt::new(
-                    DirtParams {
-                        blossom: blossom.unwrap_or(DirtParams::DEFAULT_BLOSSOM),
-                        prune,
-                        store_bytes: store_mib << 20,
-                        give_up_after,
-                    },
-                    exp,
-                )
-                .threads(threads.unwrap_or(0)),
-            ),
-            PlannerConfig::Rrt { goal_bias } => Box::new(Rrt::new(exp, goal_bias)),
-            PlannerConfig::Sst { delta_bn, delta_s } => Box::new(Sst::new(
-                SstParams { delta_bn: delta_bn.unwrap_or(2.0 * res), delta_s: delta_s.unwrap_or(res) },
-                exp,
-            )),
-        })
+        let cell_m = self.world.checker.grid().frame().resolution_m;
+        planner.entry()?.build(&planner.set, Build { expansion: exp, threads: threads.unwrap_or(0), cell_m })
     }
 
     /// The problem an expansion `spec` plans on: [`Setup::problem`], with the local-goal field
@@ -408,7 +390,9 @@ impl Setup {
 /// a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
-    let blossom_unset = matches!(config.planner, PlannerConfig::Dirt { blossom: None, .. });
+    // the card's measured Blossom is DIRT's
+    let is_dirt = config.planner.kind == <Dirt<Box<dyn tread_plan::Expansion>> as tread_plan::Registered>::NAME;
+    let blossom_unset = is_dirt && config.planner.blossom().is_none() && !config.planner.set.contains_key("blossom");
     let spec = &mut config.expansion;
     // the controller's card is read only when something is left to settle (a settled
     // configuration, as `Setup::run_config` is given, reads nothing)
@@ -426,29 +410,21 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
             ));
         }
     }
-    if let PlannerConfig::Dirt { blossom: blossom @ None, .. } = &mut config.planner {
+    if blossom_unset {
         let card = rlc.as_ref().filter(|_| config.expansion.kind == ExpansionKind::Rlc);
-        let measured = card.and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom));
-        if let (Some(b), Some(m)) = (measured, card) {
-            if b == 0 || b > crate::config::MAX_BLOSSOM {
-                return Err(Error::config(
-                    "planner.blossom",
-                    format!(
-                        "policy card {}: planner.blossom is {b}; the Blossom number is in 1..={}",
-                        m.label(),
-                        crate::config::MAX_BLOSSOM
-                    ),
-                ));
-            }
-        }
-        *blossom = Some(measured.unwrap_or(DirtParams::DEFAULT_BLOSSOM));
-        if let Some(b) = measured {
+        if let Some((b, m)) = card.and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom).map(|b| (b, m))) {
+            DirtParams { blossom: b, ..DirtParams::default() }.check().map_err(|e| {
+                Error::config("planner.blossom", format!("policy card {}: planner.blossom is {}; {}", m.label(), e.value, e.limit))
+            })?;
+            config.planner.set.insert("blossom".into(), toml::Value::Integer(b as i64));
             notes.push(format!(
                 "Blossom {b}: measured best with robot {}'s learned controller (its card)",
                 robot.model.model_name()
             ));
         }
     }
+    // every tunable's value is recorded, so that a solution file or a record says what ran
+    config.planner.set = config.planner.resolved()?;
     config.validate()?;
     Ok((config, notes))
 }

@@ -32,7 +32,7 @@ proptest! {
         time in prop::num::f64::ANY, index in any::<usize>(), x in prop::num::f64::ANY,
     ) {
         let mut cfg = RunConfig::new("first-order", WorldSpec::City { seed: 1, size, resolution_m: res });
-        cfg.planner = tread::PlannerConfig::Dirt { blossom: Some(blossom), prune: false, store_mib: tread::config::DEFAULT_STORE_MIB, give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER };
+        cfg.planner = tread::PlannerConfig::default().with("blossom", i64::try_from(blossom).unwrap_or(i64::MAX));
         cfg.budget = tread::Budget::time_secs(time);
         cfg.query = Some(if index % 2 == 0 {
             tread::Query::Generated { index, seed: 1 }
@@ -42,7 +42,7 @@ proptest! {
         if cfg.validate().is_ok() {
             prop_assert!((8..=tread::config::MAX_GRID_SIDE).contains(&size));
             prop_assert!(res.is_finite() && res >= 1e-3);
-            prop_assert!((1..=tread::config::MAX_BLOSSOM).contains(&blossom));
+            prop_assert!((1..=1024).contains(&blossom));
             prop_assert!(time.is_finite() && (0.0..=tread::config::MAX_TIME_SECS).contains(&time));
         }
     }

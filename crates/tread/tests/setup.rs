@@ -21,7 +21,7 @@ fn config_error(cfg: RunConfig) -> (String, String) {
 fn a_configuration_reads_back_from_json_and_toml_unchanged() {
     let mut cfg = RunConfig::new("second-order", WorldSpec::Terrain { seed: 2, size: 48, resolution_m: 0.5 });
     cfg.query = Some(Query::Given { start: [3.0, 4.0, 0.5], goal: [20.0, 21.0] });
-    cfg.planner = PlannerConfig::Sst { delta_bn: Some(1.5), delta_s: None };
+    cfg.planner = PlannerConfig::from_name("sst").unwrap().with("delta_bn", 1.5);
     cfg.expansion = ExpansionSpec { later: Some(ControllerSpec::Random), ..ExpansionSpec::of(ExpansionKind::Rlc) };
     cfg.heuristic = Heuristic::Euclidean;
     cfg.budget = Budget {
@@ -58,15 +58,21 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
     assert_eq!(field, "world.size");
     assert!(msg.contains("200000") && msg.contains("16384"), "{msg}");
     cfg.world = city(96);
-    cfg.planner = PlannerConfig::Dirt {
-        blossom: Some(0),
-        prune: false,
-        store_mib: tread::config::DEFAULT_STORE_MIB,
-        give_up_after: tread_plan::DirtParams::DEFAULT_GIVE_UP_AFTER,
-    };
+    cfg.planner = PlannerConfig::default().with("blossom", 0);
     let (field, msg) = config_error(cfg.clone());
     assert_eq!(field, "planner.blossom");
-    assert!(msg.contains("is 0") && msg.contains("1..="), "{msg}");
+    assert!(msg.contains("is 0") && msg.contains("[1, 1024]"), "{msg}");
+    // a tunable the planner does not declare, one of the wrong type, and one not finite
+    cfg.planner = PlannerConfig::default().with("goal_bias", 0.5);
+    let (field, msg) = config_error(cfg.clone());
+    assert_eq!(field, "planner");
+    assert!(msg.contains("goal_bias") && msg.contains("blossom"), "{msg}");
+    cfg.planner = PlannerConfig::default().with("prune", 3);
+    let (field, msg) = config_error(cfg.clone());
+    assert!(field == "planner" && msg.contains("boolean"), "{field}: {msg}");
+    cfg.planner = PlannerConfig::from_name("rrt").unwrap().with("goal_bias", f64::NAN);
+    let (field, msg) = config_error(cfg.clone());
+    assert!(field == "planner.goal_bias" && msg.contains("NaN"), "{field}: {msg}");
     cfg.planner = PlannerConfig::default();
     for t in [-1.0, f64::NAN, f64::INFINITY] {
         cfg.budget = Budget::time_secs(t);

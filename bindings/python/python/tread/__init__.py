@@ -54,6 +54,7 @@ from ._tread import (  # noqa: E402
     __version__,
     check_dynobench,
     plan,
+    planners,
     propagate,
     record,
 )
@@ -75,6 +76,7 @@ __all__ = [
     "Result",
     "Tree",
     "plan",
+    "planners",
     "propagate",
     "record",
     "check_dynobench",

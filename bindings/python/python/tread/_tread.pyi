@@ -6,7 +6,7 @@ at y = (iy + 0.5) × resolution (y up: draw them with ``origin="lower"``).
 
 from collections.abc import Sequence
 from os import PathLike
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -335,15 +335,8 @@ def plan(
     goal: _Floats | None = None,
     *,
     config: dict[str, Any] | str | None = None,
-    planner: Literal["dirt", "rrt", "sst"] | None = None,
+    planner: Literal["dirt", "rrt", "sst", "greedy"] | None = None,
     expansion: Literal["auto", "rlc", "slc", "random"] | None = None,
-    blossom: int | None = None,
-    prune: bool | None = None,
-    store_mib: int | None = None,
-    give_up_after: int | None = None,
-    goal_bias: float | None = None,
-    delta_bn: float | None = None,
-    delta_s: float | None = None,
     heuristic: Literal["field", "euclidean"] | None = None,
     time: float | None = None,
     iterations: int | None = None,
@@ -365,6 +358,7 @@ def plan(
     disc_goal: bool | None = None,
     optimise: bool | None = None,
     gates: bool | None = None,
+    **tunables: bool | int | float | str,
 ) -> Result:
     """Plans on ``world`` for ``robot`` (default: the scene's or the dynobench problem's robot,
     else ``first-order``) from ``start`` (x, y, θ; at rest) to the goal disc around ``goal``
@@ -399,6 +393,39 @@ def plan(
     solution (g + the admissible bound >= the best cost): ``"off"``, ``"at_bound"`` (the
     default: at the memory budget) or ``"always"`` (also whenever the tree has grown by half).
 
+    Any other keyword argument is a tunable of the planner, read by the planner's own declaration
+    (the same as ``tread plan --set NAME=VALUE`` and a run configuration's ``[planner]`` table; a
+    tunable the planner does not declare is refused with ``tread.ConfigError``). Those not given
+    keep their defaults. ``tread.planners()`` lists them; they are:
+
+    - ``dirt``: dominance-informed region trees with Blossom expansion (the paper's planner;
+      asymptotically optimal).
+      - ``blossom`` (integer, default 5, in [1, 1024]): Edges propagated on a node's first
+        expansion (the Blossom number; later ones propagate one). Unset: the learned
+        controller's card's measured best, else 5.
+      - ``prune`` (bool, default false): Drop an edge whose end lies inside the region of a node
+        that dominates it (lower f).
+      - ``store_mib`` (number, default 4, in [0, 1048576]): MiB the edges waiting at nodes for
+        their later selections may hold, all told; beyond it the waiting edge of highest f = g +
+        cost + h is dropped (its node propagates anew when next selected).
+      - ``give_up_after`` (integer, default 8): Selections in a row that add no edge after which
+        a node gives up its dominance-informed region (0: never), so that a dead end stops
+        dominating its neighbourhood.
+    - ``rrt``: kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a
+      baseline).
+      - ``goal_bias`` (number, default 0.05, in [0, 1]): Chance that a sample is the goal's
+        centre.
+    - ``sst``: stable sparse RRT: the cheapest active node near a sample, one edge, one node per
+      witness ball.
+      - ``delta_bn`` (number or auto, default auto, in [0.001, 1000000]): Best-near selection
+        radius δ_BN (m; auto: twice the world's cell size).
+      - ``delta_s`` (number or auto, default auto, in [0.001, 1000000]): Witness radius δ_s (m;
+        auto: the world's cell size).
+    - ``greedy``: greedy best-first search: the open node of lowest h, every valid edge of its
+      Blossom, branch-and-bound after the first solution (not optimal).
+      - ``blossom`` (integer, default 3, in [1, 1024]): Plans proposed at each expansion; every
+        valid one is added.
+
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.
 
@@ -408,6 +435,26 @@ def plan(
     collision), ``tread.PolicyError`` (e.g. a card for another robot), with the command line's
     messages.
     """
+
+class PlannerParam(TypedDict):
+    """A declared tunable of a planner."""
+
+    name: str
+    kind: Literal["integer", "number", "bool", "number or auto"]
+    default: str
+    range: str | None
+    doc: str
+
+class PlannerInfo(TypedDict):
+    """A planner ``plan`` can run."""
+
+    name: str
+    summary: str
+    params: list[PlannerParam]
+
+def planners() -> list[PlannerInfo]:
+    """The planners ``plan(planner=...)`` runs, each with its declared tunables (name, kind,
+    default, range, doc), as ``tread plan --list-params`` lists them."""
 
 def propagate(
     robot: Robot | str,

@@ -416,8 +416,8 @@ fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
         "corridor",
         "--expansion",
         "rlc",
-        "--blossom",
-        "1",
+        "--set",
+        "blossom=1",
         "--iterations",
         "300",
         "--first-solution",
@@ -511,7 +511,7 @@ fn a_first_order_solution_round_trips_through_its_file() {
 
 #[test]
 fn a_segway_solution_round_trips_through_its_file() {
-    round_trip("rt-segway", &["--scene", "corridor", "--expansion", "rlc", "--blossom", "1", "--iterations", "60"]);
+    round_trip("rt-segway", &["--scene", "corridor", "--expansion", "rlc", "--set", "blossom=1", "--iterations", "60"]);
 }
 
 #[test]
@@ -540,7 +540,7 @@ fn a_binary_copied_out_of_the_source_tree_keeps_its_scenes_policies_and_experime
     let run = |args: &[&str]| {
         std::process::Command::new(&bin).args(args).current_dir(&dir).env("RUST_LOG", "warn").output().unwrap()
     };
-    let o = run(&["plan", "--scene", "corridor", "--iterations", "5", "--blossom", "1"]);
+    let o = run(&["plan", "--scene", "corridor", "--iterations", "5", "--set", "blossom=1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("scene:corridor"), "{}", stdout(&o));
     let o = run(&["plan", "--map", "city:1:96", "--expansion", "rlc", "--iterations", "300"]);
@@ -839,7 +839,7 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let (v, err) = run(&["--robot", "segway", "--rlc-policy", card_arg]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("rlc"), Some(2)), "{v}");
     assert!(err.contains("note: Blossom 2: measured best with robot segway_rmp440le"), "{err}");
-    let (v, _) = run(&["--robot", "segway", "--rlc-policy", card_arg, "--blossom", "3"]);
+    let (v, _) = run(&["--robot", "segway", "--rlc-policy", card_arg, "--set", "blossom=3"]);
     assert_eq!(v["blossom"].as_u64(), Some(3), "{v}");
     // the shipped Segway card carries the Blossom its city sweep measured best
     let (v, err) = run(&["--robot", "segway"]);
@@ -872,4 +872,73 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let secs = v["plan_secs"].as_f64().unwrap_or(f64::NAN);
     assert!((4.99..8.0).contains(&secs), "a default run took {secs} s: {v}");
+}
+
+/// ARCHITECTURE.md's recipe for a new planner, followed: `greedy` is written outside
+/// `tread-plan` (in the facade, over the public kit) and registered by one line; the command
+/// line lists and sets its tunables and runs it by name, and an experiment file names it, with a
+/// variant that sets its tunable.
+#[test]
+fn a_planner_registered_outside_the_planners_crate_is_reachable_by_name_everywhere() {
+    let o = tread(&["plan", "--planner", "greedy", "--list-params"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let listed = stdout(&o);
+    assert!(listed.starts_with("greedy: greedy best-first search"), "{listed}");
+    assert!(listed.contains("blossom  integer, default 3 in [1, 1024]"), "{listed}");
+    // every registered planner lists its declared tunables
+    for (planner, tunables) in [
+        ("dirt", &["blossom", "prune", "store_mib", "give_up_after"][..]),
+        ("rrt", &["goal_bias"]),
+        ("sst", &["delta_bn", "delta_s"]),
+    ] {
+        let text = stdout(&tread(&["plan", "--planner", planner, "--list-params"]));
+        for t in tunables {
+            assert!(text.contains(&format!("  {t} ")), "{planner}: {t} in {text}");
+        }
+    }
+    let o = tread(&[
+        "plan",
+        "--planner",
+        "greedy",
+        "--set",
+        "blossom=4",
+        "--map",
+        "city:2:96",
+        "--expansion",
+        "random",
+        "--iterations",
+        "3000",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(
+        (v["planner"].as_str(), v["blossom"].as_u64(), v["solved"].as_bool()),
+        (Some("greedy"), Some(4), Some(true))
+    );
+    assert_eq!(v["config"]["planner"], serde_json::json!({"kind": "greedy", "blossom": 4}));
+    // an experiment file: the planner by name, and a variant that sets its tunable
+    let dir = scratch("greedy-experiment");
+    let exp = dir.join("greedy.toml");
+    std::fs::write(
+        &exp,
+        "name = \"greedy\"\nrobot = \"first-order\"\nplanner = \"greedy\"\nseeds = 1\nproblems = 2\niterations = 2000\nmaps = [\"city:2:96\"]\n\
+         [[variant]]\nname = \"Blossom 3\"\nexpansion = \"random\"\n\
+         [[variant]]\nname = \"Blossom 8\"\nexpansion = \"random\"\nplanner = { blossom = 8 }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o =
+        tread(&["bench", "run", exp.to_str().unwrap(), "--jobs", "1", "--no-plots", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary.contains("Blossom 3") && summary.contains("Blossom 8"), "{summary}");
+    let runs = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    assert_eq!(runs.lines().count(), 4, "{runs}");
+    // a variant's tunable the planner does not declare is refused before the first run
+    std::fs::write(&exp, std::fs::read_to_string(&exp).unwrap().replace("blossom = 8", "give_up_after = 0")).unwrap();
+    let o = tread(&["bench", "run", exp.to_str().unwrap(), "--out", dir.join("out2").to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("greedy: unknown field `give_up_after`"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
 }

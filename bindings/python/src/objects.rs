@@ -230,7 +230,7 @@ impl PyWorld {
 impl PyWorld {
     /// A Moving AI `.map` file at `resolution` metres per cell.
     #[staticmethod]
-    #[pyo3(signature = (path, resolution=1.0))]
+    #[pyo3(signature = (path, resolution=tread::config::DEFAULT_RESOLUTION_M))]
     fn moving_ai(py: Python<'_>, path: std::path::PathBuf, resolution: f64) -> PyResult<PyWorld> {
         let spec = WorldSpec::Map { path, resolution_m: resolution };
         require_world_files(&spec)?;
@@ -239,7 +239,7 @@ impl PyWorld {
 
     /// A generated city (a seeded street grid) of `size` × `size` cells.
     #[staticmethod]
-    #[pyo3(signature = (seed=1, size=128, resolution=1.0))]
+    #[pyo3(signature = (seed=1, size=128, resolution=tread::config::DEFAULT_RESOLUTION_M))]
     fn city(py: Python<'_>, seed: u64, size: usize, resolution: f64) -> PyResult<PyWorld> {
         PyWorld::new(py, WorldSpec::City { seed, size, resolution_m: resolution })
     }
@@ -247,7 +247,7 @@ impl PyWorld {
     /// A cost map: a PGM/PNG image (black easy, white impassable) or a shipped one by name
     /// (`terrain_1`, `terrain_2`, `terrain_3`).
     #[staticmethod]
-    #[pyo3(signature = (path_or_name, resolution=1.0))]
+    #[pyo3(signature = (path_or_name, resolution=tread::config::DEFAULT_RESOLUTION_M))]
     fn costmap(py: Python<'_>, path_or_name: std::path::PathBuf, resolution: f64) -> PyResult<PyWorld> {
         let spec = WorldSpec::CostMap { path: path_or_name, resolution_m: resolution };
         require_world_files(&spec)?;
@@ -256,7 +256,7 @@ impl PyWorld {
 
     /// Generated terrain (a seeded cost map) of `size` × `size` cells.
     #[staticmethod]
-    #[pyo3(signature = (seed=1, size=128, resolution=1.0))]
+    #[pyo3(signature = (seed=1, size=128, resolution=tread::config::DEFAULT_RESOLUTION_M))]
     fn terrain(py: Python<'_>, seed: u64, size: usize, resolution: f64) -> PyResult<PyWorld> {
         PyWorld::new(py, WorldSpec::Terrain { seed, size, resolution_m: resolution })
     }
@@ -308,7 +308,7 @@ impl PyWorld {
     /// `passage:KIND:WIDTH[:SEED]`, `scene:NAME`, a shipped cost map's name, a `.pgm`/`.png`
     /// cost map or a `.map` file.
     #[staticmethod]
-    #[pyo3(signature = (spec, resolution=1.0))]
+    #[pyo3(signature = (spec, resolution=tread::config::DEFAULT_RESOLUTION_M))]
     fn parse(py: Python<'_>, spec: &str, resolution: f64) -> PyResult<PyWorld> {
         let w = parse_world(py, spec, resolution)?;
         PyWorld::new(py, w)

@@ -149,9 +149,12 @@ impl PlanArgs<'_, '_> {
             query,
             planner,
             expansion,
-            heuristic: Heuristic::from_name(self.heuristic.unwrap_or("field")).map_err(|e| errors::to_py(py, e))?,
+            heuristic: match self.heuristic {
+                Some(name) => Heuristic::from_name(name).map_err(|e| errors::to_py(py, e))?,
+                None => Heuristic::default(),
+            },
             budget,
-            seed: self.seed.unwrap_or(1),
+            seed: self.seed.unwrap_or(tread::config::DEFAULT_SEED),
             safety_margin_m: self.safety_margin,
             goal_tolerance: self.goal_tolerance,
             disc_goal: self.disc_goal.unwrap_or(false),
@@ -174,7 +177,7 @@ impl PlanArgs<'_, '_> {
                     let s: String = w.extract().map_err(|_| {
                         errors::config(py, "world", "must be a tread.World or a world string such as \"city:1\"")
                     })?;
-                    parse_world(py, &s, 1.0)
+                    parse_world(py, &s, tread::config::DEFAULT_RESOLUTION_M)
                 }
             },
         }
@@ -203,7 +206,10 @@ impl PlanArgs<'_, '_> {
                 })
             }
             (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
-            (None, None) => Some(Query::Generated { index: problem, seed: self.problem_seed.unwrap_or(1) }),
+            (None, None) => Some(Query::Generated {
+                index: problem,
+                seed: self.problem_seed.unwrap_or(tread::config::DEFAULT_PROBLEM_SEED),
+            }),
             _ => return Err(errors::config(py, "start", "and goal go together: give both or neither")),
         })
     }

@@ -217,7 +217,7 @@ def test_start_in_collision_raises_world_error():
 def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
     with pytest.raises(tread.ConfigError) as e:
         tread.plan("first-order", CITY, blossom=0)
-    run = subprocess.run([str(tread_bin), "plan", "--map", CITY, "--blossom", "0"], capture_output=True, text=True)
+    run = subprocess.run([str(tread_bin), "plan", "--map", CITY, "--set", "blossom=0"], capture_output=True, text=True)
     assert run.returncode != 0
     assert str(e.value) in run.stderr  # the same message
     with pytest.raises(tread.ConfigError, match="time_secs"):
@@ -232,18 +232,27 @@ def test_bad_values_raise_config_errors_with_the_cli_messages(tread_bin):
         tread.plan("first-order", CITY, START)
     with pytest.raises(tread.ConfigError, match="other arguments"):
         tread.plan("first-order", config={"world": {"kind": "city", "seed": 1}})
-    with pytest.raises(tread.ConfigError, match="blossom"):
+    # a planner's tunables are read by its own declaration, as the command line's --set
+    with pytest.raises(tread.ConfigError, match="rrt: unknown field `blossom`, expected `goal_bias`"):
         tread.plan("first-order", CITY, planner="rrt", blossom=3)
-    with pytest.raises(tread.ConfigError, match="store_mib"):
+    with pytest.raises(tread.ConfigError, match="sst: unknown field `store_mib`"):
         tread.plan("first-order", CITY, planner="sst", store_mib=3)
-    with pytest.raises(tread.ConfigError, match="planner.store_mib: is 2000000"):
+    with pytest.raises(tread.ConfigError, match=r"planner.store_mib: is 2000000; store_mib is in \[0, 1048576\]"):
         tread.plan("first-order", CITY, store_mib=2_000_000)
-    with pytest.raises(OverflowError):
+    with pytest.raises(tread.ConfigError, match="planner.store_mib: is -1"):
         tread.plan("first-order", CITY, store_mib=-1)
-    with pytest.raises(tread.ConfigError, match="give_up_after"):
+    with pytest.raises(tread.ConfigError, match="planner.store_mib: is NaN"):
+        tread.plan("first-order", CITY, store_mib=float("nan"))
+    with pytest.raises(tread.ConfigError, match="rrt: unknown field `give_up_after`"):
         tread.plan("first-order", CITY, planner="rrt", give_up_after=0)
-    with pytest.raises(OverflowError):
+    with pytest.raises(tread.ConfigError, match="planner.give_up_after: is 4294967296"):
         tread.plan("first-order", CITY, give_up_after=2**32)
+    with pytest.raises(tread.ConfigError, match="planner.prune: is 3"):
+        tread.plan("first-order", CITY, prune=3)
+    with pytest.raises(tread.ConfigError, match="a planner's tunable is a bool, an int, a float or a str"):
+        tread.plan("first-order", CITY, blossom=[3])
+    with pytest.raises(tread.ConfigError, match="dirt: unknown field `tme`"):
+        tread.plan("first-order", CITY, tme=5)
     with pytest.raises(tread.ConfigError, match="world.size"):
         tread.World.city(1, 10**6)
     with pytest.raises(tread.ConfigError, match="steps"):
@@ -342,7 +351,13 @@ def test_the_stub_names_what_the_module_has_and_nothing_else():
     import tread._tread as native
 
     stub = ast.parse((Path(tread.__file__).parent / "_tread.pyi").read_text())
+    # the TypedDicts describe the dicts the module returns: types for checkers, not the module's
+    typed_dicts = {
+        n.name for n in stub.body if isinstance(n, ast.ClassDef) and any(getattr(b, "id", "") == "TypedDict" for b in n.bases)
+    }
     for node in stub.body:
+        if isinstance(node, ast.ClassDef) and node.name in typed_dicts:
+            continue
         if isinstance(node, ast.ClassDef):
             cls = getattr(native, node.name)
             stubbed = {n.name for n in node.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
@@ -352,7 +367,7 @@ def test_the_stub_names_what_the_module_has_and_nothing_else():
         elif isinstance(node, ast.FunctionDef):
             assert callable(getattr(native, node.name)), node.name
     public = {n for n in dir(native) if not n.startswith("_")}
-    stubbed = {n.name for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    stubbed = {n.name for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))} - typed_dicts
     assert public == stubbed
 
 
@@ -519,3 +534,18 @@ def test_the_stub_lists_every_planners_tunables_as_they_are_declared():
     assert {"dirt", "rrt", "sst", "greedy"} <= names
     # the stub's Literal of planner names is the registry's
     assert 'planner: Literal["' + '", "'.join(p["name"] for p in tread.planners()) + '"]' in stub
+
+
+def test_a_planner_registered_outside_the_planners_crate_runs_by_name_with_its_tunables(tmp_path, tread_bin):
+    # greedy best-first search is written in the facade over tread-plan's kit, and registered
+    # there by one line: Python reaches it by name and sets its tunable like any planner's
+    kw = dict(robot="first-order", world=CITY, expansion="random", iterations=3000, seed=3)
+    r = tread.plan(**kw, planner="greedy", blossom=4)
+    assert r.solved and r.config["planner"] == {"kind": "greedy", "blossom": 4}
+    assert r.cost >= r.lower_bound
+    # the same run as the command line's, bit for bit
+    cli = cli_plan(tread_bin, tmp_path / "g.json", "--robot", "first-order", "--map", CITY, "--expansion", "random",
+                   "--iterations", "3000", "--seed", "3", "--planner", "greedy", "--set", "blossom=4")
+    assert cli["cost"] == r.cost and cli["nodes"] == len(r.tree.states)
+    listed = {p["name"]: p for p in tread.planners()}["greedy"]
+    assert [(q["name"], q["default"], q["range"]) for q in listed["params"]] == [("blossom", "3", "[1, 1024]")]

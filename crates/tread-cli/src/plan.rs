@@ -20,7 +20,7 @@ pub struct Args {
     /// Obstacle map: a `.map` file, `city:SEED[:SIZE]` or a narrow-passage problem
     /// `passage:KIND:WIDTH[:SEED]` (KIND door, slot, alley or rooms; the opening WIDTH × the
     /// robot's width; its own start and goal).
-    #[arg(long, default_value = "city:1")]
+    #[arg(long, default_value = tread::config::DEFAULT_MAP)]
     map: String,
     /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap` (the Segway's built-in
     /// scenes) or a scene MJCF file. The robot is the scene's (simulated with its obstacles), the
@@ -54,7 +54,7 @@ pub struct Args {
     #[arg(long)]
     costmap: Option<String>,
     /// Metres per cell.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = tread::config::DEFAULT_RESOLUTION_M)]
     resolution: f64,
     /// Start "x,y,theta" (with --goal); default: a generated problem.
     #[arg(long, allow_hyphen_values = true, requires = "goal")]
@@ -69,7 +69,7 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     index: usize,
     /// Seed of the generated problem set.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = tread::config::DEFAULT_PROBLEM_SEED)]
     problem_seed: u64,
     /// Planner [default: dirt]; --list-params lists its tunables, --set sets them.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread::planners::names()))]
@@ -85,8 +85,8 @@ pub struct Args {
     /// note), random (random controls), rlc (the learned RL controller toward local goals: φ
     /// first, random ones after) or slc (the supervised controller, the same way). The ablation
     /// flags below override parts of it.
-    #[arg(long, default_value = "auto")]
-    expansion: String,
+    #[arg(long, default_value_t = ExpansionKind::default(), value_parser = |s: &str| ExpansionKind::from_name(s))]
+    expansion: ExpansionKind,
     /// Ablation: the first Blossom plan's local goal: pursued (φ read again at every decision,
     /// RLC's default), informed (φ at the node, fixed: the paper's) or random.
     #[arg(long)]
@@ -104,8 +104,8 @@ pub struct Args {
     #[arg(long)]
     slc_policy: Option<PathBuf>,
     /// Ordering heuristic: field (medial axis or Theta*, the paper's) or euclidean.
-    #[arg(long, default_value = "field")]
-    heuristic: String,
+    #[arg(long, default_value_t = Heuristic::default(), value_parser = |s: &str| Heuristic::from_name(s))]
+    heuristic: Heuristic,
     /// Iteration budget.
     #[arg(long, allow_negative_numbers = true)]
     iterations: Option<u64>,
@@ -127,7 +127,7 @@ pub struct Args {
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread_plan::Reclaim::ALL.map(tread_plan::Reclaim::name)))]
     reclaim: Option<String>,
     /// Planner seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = tread::config::DEFAULT_SEED)]
     seed: u64,
     /// Clearance (m) the robot keeps from obstacles on top of its footprint (default: the
     /// robot's tread:safety_margin, 0 unless its MJCF sets one).
@@ -233,7 +233,10 @@ impl Args {
         };
         for item in &self.set {
             let Some((name, value)) = item.split_once('=') else {
-                bail!("--set takes NAME=VALUE (a tunable of the {} planner; --list-params lists them), not {item:?}", planner.name());
+                bail!(
+                    "--set takes NAME=VALUE (a tunable of the {} planner; --list-params lists them), not {item:?}",
+                    planner.name()
+                );
             };
             planner = planner.with(name.trim(), tread::planners::parse_value(value.trim()));
         }
@@ -290,7 +293,7 @@ impl Args {
             })
             .transpose()?;
         let expansion = ExpansionSpec {
-            kind: ExpansionKind::from_name(&self.expansion)?,
+            kind: self.expansion,
             first_goal,
             first: controller(&self.first, "--first")?,
             later: controller(&self.later, "--later")?,
@@ -310,7 +313,7 @@ impl Args {
             query,
             planner,
             expansion,
-            heuristic: Heuristic::from_name(&self.heuristic)?,
+            heuristic: self.heuristic,
             budget,
             seed: self.seed,
             safety_margin_m: self.safety_margin,

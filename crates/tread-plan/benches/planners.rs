@@ -16,8 +16,8 @@ use std::sync::Arc;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use tread_core::Pose2;
 use tread_plan::{
-    Dirt, DirtParams, GoalRegion, Optimiser, OptimiserParams, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams,
-    StopCondition,
+    Dirt, DirtParams, GoalRegion, Optimiser, OptimiserParams, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst,
+    SstParams, StopCondition,
 };
 use tread_world::{CollisionChecker, OccupancyGrid};
 

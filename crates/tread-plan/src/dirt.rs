@@ -578,9 +578,16 @@ impl Steps for DirtRun {
     fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
         Some(match self.next.take() {
             Some(n) => n,
-            None => {
-                select(lp.problem, &lp.tree, &self.r_dir, &self.nn, self.r_max, &mut lp.rng, &mut self.near, &mut self.cands)
-            }
+            None => select(
+                lp.problem,
+                &lp.tree,
+                &self.r_dir,
+                &self.nn,
+                self.r_max,
+                &mut lp.rng,
+                &mut self.near,
+                &mut self.cands,
+            ),
         })
     }
 

@@ -2,19 +2,23 @@
 //! written in another crate with the same guarantees (deterministic for a seed, the same edges,
 //! costs and goal cuts, the same trace and observer events):
 //!
-//! - [`Start`]: the seeded generator, a [`Tree`] holding the root, the neighbour index holding the
-//!   root's position, a propagator and the [`Run`] book-keeping;
+//! - [`search`], the one planning loop, over a planner's [`Steps`]: the planner overrides how it
+//!   selects a node, how it expands it (by default one edge, [`Loop::one_edge`]), whether it
+//!   accepts an edge, and the node data it keeps in step with the tree; the loop owns the rest
+//!   (the stop condition and the optimiser's work between iterations, reclaiming, the counts,
+//!   the observer's events on every path, the memory count). RRT, SST and DIRT are their steps;
+//!   `crates/tread/src/planners/greedy.rs` is a planner written outside this crate the same way.
+//! - [`Loop`]: what the steps work with (the problem, the generator, the tree, the propagators,
+//!   the expansion, the book-keeping), with [`Loop::propose`], [`Loop::try_edge`] and
+//!   [`Loop::add_edge`] for an expansion of its own.
 //! - [`build_candidate`] and [`Candidate`]: one edge propagated from a node, cut where it first
-//!   enters the goal, with its cost and heuristics; [`Tree::add_candidate`] adds it;
+//!   enters the goal, with its cost and heuristics; [`Tree::add_candidate`] adds it.
 //! - [`Run`]: iterations, propagations, the best solution, the anytime trace, and the stop
-//!   condition; [`Run::added`] reports a node, [`Run::finish`] makes the [`Outcome`];
+//!   condition; [`Run::added`] reports a node, [`Run::finish`] makes the [`Outcome`].
+//! - [`Start`]: what a run starts from (the seeded generator, the tree holding the root, the
+//!   neighbour index holding the root's position, the propagators, the book-keeping), for a
+//!   planner that writes its own loop.
 //! - [`sample_point`]: a uniform workspace sample.
-//!
-//! A planner's loop is then: `while !run.done_with(stop, &mut expansion, &workers) {
-//! run.iterations += 1; … build_candidate … tree.add_candidate … run.added(…);
-//! observer.iteration_done(…) } run.finish(tree, control_dim)` (`done_with` also lets the
-//! optimiser work between iterations, with the expansion's controller; `done` without it).
-//! `crates/tread/examples/greedy_planner.rs` is one written outside this crate.
 
 use std::time::Instant;
 

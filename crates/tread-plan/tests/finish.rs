@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use tread_core::{wrap_angle, Pose2, Trajectory, Validity};
 use tread_plan::{
-    Dirt, DirtParams, GoalPose, GoalRegion, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams, StopCondition,
+    Dirt, DirtParams, GoalPose, GoalRegion, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams,
+    StopCondition,
 };
 use tread_systems::{builtin, Robot};
 use tread_world::{CollisionChecker, OccupancyGrid};
@@ -61,7 +62,10 @@ fn every_planner_reaches_the_goal_pose_to_3_cm_for_both_unicycles() {
         let planners: Vec<Box<dyn Planner>> = vec![
             Box::new(Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps))),
             Box::new(Rrt::new(RrtParams::default(), RandomExpansion::new(r.hold_steps))),
-            Box::new(Sst::new(SstParams { delta_bn: Some(0.2), delta_s: Some(0.1) }, RandomExpansion::new(r.hold_steps))),
+            Box::new(Sst::new(
+                SstParams { delta_bn: Some(0.2), delta_s: Some(0.1) },
+                RandomExpansion::new(r.hold_steps),
+            )),
         ];
         for mut planner in planners {
             let what = format!("{name} {}", planner.name());

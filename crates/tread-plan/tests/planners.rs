@@ -4,7 +4,8 @@ use std::sync::Arc;
 
 use tread_core::{Footprint, Pose2, Validity};
 use tread_plan::{
-    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams, StopCondition,
+    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams,
+    StopCondition,
 };
 use tread_systems::{builtin, Robot};
 use tread_world::{CollisionChecker, OccupancyGrid};
@@ -370,11 +371,14 @@ fn a_full_store_drops_waiting_edges_and_dirt_still_solves_deterministically() {
     for name in ["first-order", "second-order"] {
         let r = robot(name);
         let p = problem(&r, true);
-        let run =
-            |store_mib: f64| {
-                Dirt::new(DirtParams { store_mib, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
-                    .solve(&p, &StopCondition::iterations(6000), 11, &mut ())
-            };
+        let run = |store_mib: f64| {
+            Dirt::new(DirtParams { store_mib, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps)).solve(
+                &p,
+                &StopCondition::iterations(6000),
+                11,
+                &mut (),
+            )
+        };
         let (small, again, unbounded) = (run(1.0 / 16.0), run(1.0 / 16.0), run(1e12));
         check(&small, &p, name);
         check(&unbounded, &p, name);

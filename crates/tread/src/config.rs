@@ -141,8 +141,22 @@ pub fn check_threads(threads: usize) -> Result<(), Error> {
 }
 
 fn one() -> u64 {
-    1
+    DEFAULT_SEED
 }
+
+/// The planner's seed of a run that sets none: the command line, Python, run configurations
+/// and experiment files alike (every default a user meets is a constant or a `Default` here:
+/// [`DEFAULT_SEED`], [`DEFAULT_PROBLEM_SEED`], [`DEFAULT_RESOLUTION_M`], [`DEFAULT_MAP`],
+/// [`DEFAULT_TIME_SECS`], [`DEFAULT_GATES`], [`default_memory_mib`], [`PlannerConfig::default`]
+/// with the planners' declared tunables, [`ExpansionKind::default`], [`Heuristic::default`],
+/// [`Optimise::default`]).
+pub const DEFAULT_SEED: u64 = 1;
+/// The seed of the generated problem set where none is given.
+pub const DEFAULT_PROBLEM_SEED: u64 = 1;
+/// Metres per cell of a map that gives none.
+pub const DEFAULT_RESOLUTION_M: f64 = 1.0;
+/// The world of `tread plan` without one: generated city 1.
+pub const DEFAULT_MAP: &str = "city:1";
 
 impl RunConfig {
     /// A run with tread's defaults, of generated problem 0 on `world` for `robot`: DIRT, the
@@ -157,7 +171,7 @@ impl RunConfig {
             expansion: ExpansionSpec::default(),
             heuristic: Heuristic::default(),
             budget: Budget::default(),
-            seed: 1,
+            seed: DEFAULT_SEED,
             safety_margin_m: None,
             goal_tolerance: None,
             disc_goal: false,
@@ -295,7 +309,7 @@ pub(crate) fn num(v: f64) -> String {
 }
 
 fn one_m() -> f64 {
-    1.0
+    DEFAULT_RESOLUTION_M
 }
 fn city_size() -> usize {
     128
@@ -642,6 +656,26 @@ impl Heuristic {
             "euclidean" => Ok(Heuristic::Euclidean),
             other => Err(Error::config("heuristic", format!("is field or euclidean, not {other:?}"))),
         }
+    }
+
+    /// `field` or `euclidean`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Heuristic::Field => "field",
+            Heuristic::Euclidean => "euclidean",
+        }
+    }
+}
+
+impl std::fmt::Display for Heuristic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::fmt::Display for ExpansionKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

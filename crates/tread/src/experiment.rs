@@ -113,10 +113,10 @@ fn planner_name_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Plann
     }
 }
 fn one() -> f64 {
-    1.0
+    crate::config::DEFAULT_RESOLUTION_M
 }
 fn seed_one() -> u64 {
-    1
+    crate::config::DEFAULT_PROBLEM_SEED
 }
 
 /// An experiment file.

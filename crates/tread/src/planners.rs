@@ -58,9 +58,22 @@ impl<P> Entry<P> {
 
 impl<P: Registered> Entry<P> {
     fn params_of(set: &toml::Table) -> Result<P::Params, Error> {
-        let params = P::Params::deserialize(toml::Value::Table(set.clone()))
-            .map_err(|e| Error::config("planner", format!("{}: {}", P::NAME, e.message())))?;
-        params.check().map_err(|e| Error::config(&format!("planner.{}", e.name), format!("is {}; {}", e.value, e.limit)))?;
+        let params = P::Params::deserialize(toml::Value::Table(set.clone())).map_err(|e| {
+            // named by the tunable that fails alone, when one does (a value of the wrong type)
+            let culprit = set.iter().find_map(|(k, v)| {
+                let one = toml::Table::from_iter([(k.clone(), v.clone())]);
+                P::Params::deserialize(toml::Value::Table(one)).err().map(|e| (k, e))
+            });
+            match culprit {
+                Some((k, e)) if P::Params::params().iter().any(|p| p.name == k) => {
+                    Error::config(&format!("planner.{k}"), format!("is {v}: {}", e.message(), v = set[k]))
+                }
+                _ => Error::config("planner", format!("{}: {}", P::NAME, e.message())),
+            }
+        })?;
+        params
+            .check()
+            .map_err(|e| Error::config(&format!("planner.{}", e.name), format!("is {}; {}", e.value, e.limit)))?;
         Ok(params)
     }
 }

@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use tread_core::{InvalidReason, Plan, Pose2, Trajectory};
 use tread_plan::{
-    Build, Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner, Problem,
-    RandomExpansion, Tunables as _,
+    Build, Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner,
+    Problem, RandomExpansion, Tunables as _,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
@@ -414,7 +414,10 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
         let card = rlc.as_ref().filter(|_| config.expansion.kind == ExpansionKind::Rlc);
         if let Some((b, m)) = card.and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom).map(|b| (b, m))) {
             DirtParams { blossom: b, ..DirtParams::default() }.check().map_err(|e| {
-                Error::config("planner.blossom", format!("policy card {}: planner.blossom is {}; {}", m.label(), e.value, e.limit))
+                Error::config(
+                    "planner.blossom",
+                    format!("policy card {}: planner.blossom is {}; {}", m.label(), e.value, e.limit),
+                )
             })?;
             config.planner.set.insert("blossom".into(), toml::Value::Integer(b as i64));
             notes.push(format!(

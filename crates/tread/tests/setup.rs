@@ -69,7 +69,7 @@ fn bad_numbers_are_refused_with_the_field_the_value_and_the_limit() {
     assert!(msg.contains("goal_bias") && msg.contains("blossom"), "{msg}");
     cfg.planner = PlannerConfig::default().with("prune", 3);
     let (field, msg) = config_error(cfg.clone());
-    assert!(field == "planner" && msg.contains("boolean"), "{field}: {msg}");
+    assert!(field == "planner.prune" && msg.contains("is 3") && msg.contains("boolean"), "{field}: {msg}");
     cfg.planner = PlannerConfig::from_name("rrt").unwrap().with("goal_bias", f64::NAN);
     let (field, msg) = config_error(cfg.clone());
     assert!(field == "planner.goal_bias" && msg.contains("NaN"), "{field}: {msg}");

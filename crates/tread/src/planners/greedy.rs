@@ -51,7 +51,10 @@ impl Planner for Greedy {
         let blossom = self.params.blossom;
         search(problem, stop, seed, 1, &mut self.expansion, observer, |_, _| GreedySteps {
             blossom,
-            open: BinaryHeap::from([Open(problem.heuristic.cost_to_go(&problem.system.pose(&problem.start)), NodeId(0))]),
+            open: BinaryHeap::from([Open(
+                problem.heuristic.cost_to_go(&problem.system.pose(&problem.start)),
+                NodeId(0),
+            )]),
         })
     }
 }

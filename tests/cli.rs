@@ -850,7 +850,7 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     std::fs::write(&card_path, card.to_string()).unwrap();
     let o = tread(&["plan", "--map", "city:1:64", "--robot", "segway", "--rlc-policy", card_arg, "--iterations", "5"]);
     assert!(!o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("planner.blossom is 0; the Blossom number is in 1..=1024"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("planner.blossom is 0; blossom is in [1, 1024]"), "{}", stderr(&o));
     assert!(stderr(&o).contains("sac.card.json"), "{}", stderr(&o));
     // a robot of the user's with no controller (every built-in robot ships one): random
     // controls, and a note that says so

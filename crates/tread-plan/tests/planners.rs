@@ -552,7 +552,10 @@ fn every_planner_stops_at_its_memory_budget_with_its_best_solution() {
         let p = problem(&r, false);
         for mut planner in planners(&r) {
             let what = format!("{} {name}", planner.name());
-            let stop = StopCondition::iterations(1_000_000).or_memory_bytes(bound);
+            // without reclaiming: SST, which prunes as it goes, reclaims enough to stay under the
+            // bound for good (the test below)
+            let stop =
+                StopCondition::iterations(1_000_000).or_memory_bytes(bound).with_reclaim(tread_plan::Reclaim::Off);
             let out = planner.solve(&p, &stop, 1, &mut ());
             assert_eq!(
                 out.stop,
@@ -647,7 +650,12 @@ fn at_the_memory_budget_every_planner_reclaims_the_nodes_that_cannot_help_and_gr
         let off = planner.solve(&p, &stop.clone().with_reclaim(Reclaim::Off), 1, &mut ());
         let mut witness = ReclaimWitness::default();
         let on = planner.solve(&p, &stop, 1, &mut witness);
-        assert_eq!((off.stop, on.stop), (StopReason::Memory, StopReason::Memory), "{what}");
+        assert_eq!(off.stop, StopReason::Memory, "{what}");
+        // SST prunes as it goes: what reclaiming frees at the bound keeps its tree under it for
+        // good, and it runs its whole budget; the others stop there once a pass frees too little
+        let expected = if what == "sst" { StopReason::Iterations } else { StopReason::Memory };
+        assert_eq!(on.stop, expected, "{what}");
+        assert!(on.peak_held_bytes <= bound + (64 << 10), "{what}: held {} of {bound}", on.peak_held_bytes);
         assert_eq!(off.reclaimed.reclaims, 0, "{what}");
         // it removed nodes, each proved useless by the best cost then (SST also drops its pruned
         // leaves, which it had already cut off), and grew on into the room they left

@@ -942,3 +942,53 @@ fn a_planner_registered_outside_the_planners_crate_is_reachable_by_name_everywhe
     assert!(stderr(&o).contains("greedy: unknown field `give_up_after`"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A round of nodes expanded together (`--set round=4`) runs its Blossoms on the threads, and
+/// gives the same tree and solution on one thread and on two, for the learned controllers of the
+/// analytic drives and the MuJoCo Segway.
+#[test]
+fn a_round_plans_the_same_on_one_and_two_threads_for_every_robot() {
+    let dir = scratch("rounds");
+    for (robot, map, iterations) in
+        [("first-order", "city:3:96", "1500"), ("second-order", "city:2:96", "1500"), ("segway", "city:1:64", "300")]
+    {
+        let run = |threads: &str| {
+            let out = dir.join(format!("{robot}-{threads}.json"));
+            let o = tread(&[
+                "plan",
+                "--robot",
+                robot,
+                "--map",
+                map,
+                "--expansion",
+                "rlc",
+                "--set",
+                "round=4",
+                "--iterations",
+                iterations,
+                "--threads",
+                threads,
+                "--json",
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{robot}: {}", stderr(&o));
+            let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+            let states = std::fs::read_to_string(&out)
+                .ok()
+                .map(|t| serde_json::from_str::<serde_json::Value>(&t).unwrap()["states"].clone());
+            (
+                v["nodes"].clone(),
+                v["propagations"].clone(),
+                v["cost"].clone(),
+                v["config"]["planner"]["round"].clone(),
+                states,
+            )
+        };
+        let (one, two) = (run("1"), run("2"));
+        assert_eq!(one, two, "{robot}");
+        assert_eq!(one.3, serde_json::json!(4), "{robot}: the round recorded in the configuration");
+        assert!(one.0.as_u64().unwrap() > 20, "{robot}: {:?}", one.0);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -133,8 +133,10 @@ pub struct Args {
     /// robot's tread:safety_margin, 0 unless its MJCF sets one).
     #[arg(long, allow_negative_numbers = true)]
     safety_margin: Option<f64>,
-    /// DIRT's propagation threads (default: every core). The tree is the same whatever the
-    /// number; the analytic drives propagate on one.
+    /// Propagation threads (default: every core). The tree is the same whatever the number: a
+    /// simulator's Blossom runs on them; with a planner's round above 1 (--set round=N), each
+    /// round's expansions do, for every robot (one node at a time, the analytic drives propagate on
+    /// one).
     #[arg(long)]
     threads: Option<usize>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).

@@ -36,6 +36,11 @@ crate::tunables! {
         /// Selections in a row that add no edge after which a node gives up its dominance-informed
         /// region (0: never), so that a dead end stops dominating its neighbourhood.
         pub give_up_after: u32 = 8;
+        /// Nodes selected and expanded together in a round: their Blossoms are proposed and
+        /// propagated at once (on the propagation threads), then merged into the tree in order. The
+        /// tree depends on it, never on the number of threads; 1 is the paper's DIRT, one node at
+        /// a time.
+        pub round: usize = 1, in [1, 256];
     }
 }
 
@@ -343,6 +348,19 @@ struct BlossomEdge {
     cand: Candidate,
     /// Whether its propagation succeeded.
     ok: bool,
+    /// In a round: whether it is valid in the world (checked on the threads).
+    valid: bool,
+}
+
+/// One selected node's Blossom: its edges, those that propagated (slot, edge; best h last) and
+/// the node's state. A round holds one per node; one node at a time uses the first.
+#[derive(Default)]
+struct DirtItem {
+    blossom: Vec<BlossomEdge>,
+    fresh: Vec<(u32, u32)>,
+    /// Edges in `blossom` this time.
+    len: usize,
+    state: Vec<f64>,
 }
 
 /// What DIRT needs of an edge to decide whether to add it.
@@ -377,10 +395,12 @@ struct DirtRun {
     fails: Vec<u32>,
     r_dir: Regions,
     store: Store,
-    /// This iteration's Blossom: the proposals, propagated into reused candidates; `fresh`
-    /// holds (slot, candidate) of the successful propagations, best h last.
-    blossom: Vec<BlossomEdge>,
-    fresh: Vec<(u32, u32)>,
+    /// This iteration's Blossoms (one per node of a round): the proposals, propagated into reused
+    /// candidates, and the node being merged.
+    items: Vec<DirtItem>,
+    cur: usize,
+    /// Whether the fresh edges were checked on the threads (a round), not as they are added.
+    prechecked: bool,
     /// Whether waiting edges are propagated again when taken (a system cheap to propagate).
     again: bool,
     retaken: tread_core::Trajectory,
@@ -394,6 +414,16 @@ struct DirtRun {
     adding: (f64, f64),
 }
 
+impl DirtItem {
+    /// Orders the fresh edges best h last, so that they come off the end in order (ties: the
+    /// lower slot first).
+    fn sort_fresh(&mut self) {
+        let blossom = &self.blossom;
+        self.fresh
+            .sort_by(|a, b| blossom[b.1 as usize].cand.h.total_cmp(&blossom[a.1 as usize].cand.h).then(b.0.cmp(&a.0)));
+    }
+}
+
 impl DirtRun {
     fn new(params: DirtParams, problem: &Problem, nn: NearestNeighbours) -> Self {
         DirtRun {
@@ -403,8 +433,9 @@ impl DirtRun {
             fails: vec![0],
             r_dir: Regions(vec![0.0]),
             store: Store::new(params.store_bytes()),
-            blossom: Vec::new(),
-            fresh: Vec::new(),
+            items: vec![DirtItem::default()],
+            cur: 0,
+            prechecked: false,
             again: problem.system.cheap_to_propagate(),
             retaken: tread_core::Trajectory::default(),
             r_max: 0.0,
@@ -420,7 +451,9 @@ impl DirtRun {
     /// expansion, one after) and propagates the plans the expansion did not, into `fresh`, best
     /// h last.
     fn propose(&mut self, lp: &mut Loop<'_>, sel: NodeId) {
-        self.fresh.clear();
+        self.cur = 0;
+        let item = &mut self.items[0];
+        item.fresh.clear();
         if self.store.has_waiting(sel) {
             return;
         }
@@ -430,10 +463,11 @@ impl DirtRun {
         let (problem, workers) = (lp.problem, &lp.workers);
         let ctx = ExpansionContext { problem, pose: lp.tree.node(sel).pose, first_expansion: k_first, workers };
         lp.expansion.propose(&ctx, &lp.state, k, &mut lp.rng, &mut self.plans);
-        if self.blossom.len() < self.plans.len() {
-            self.blossom.resize_with(self.plans.len(), BlossomEdge::default);
+        let item = &mut self.items[0];
+        if item.blossom.len() < self.plans.len() {
+            item.blossom.resize_with(self.plans.len(), BlossomEdge::default);
         }
-        let blossom_k = &mut self.blossom[..self.plans.len()];
+        let blossom_k = &mut item.blossom[..self.plans.len()];
         for (b, p) in blossom_k.iter_mut().zip(self.plans.iter_mut()) {
             std::mem::swap(&mut b.proposal, p);
         }
@@ -446,16 +480,13 @@ impl DirtRun {
             let slot = self.store.take();
             lp.run.propagations += 1;
             if b.ok {
-                self.fresh.push((slot, i as u32));
+                item.fresh.push((slot, i as u32));
             } else {
                 lp.run.refused(b.cand.refused.as_ref());
                 self.store.release(slot);
             }
         }
-        // best h last, so edges come off the end in order
-        let blossom = &self.blossom;
-        self.fresh
-            .sort_by(|a, b| blossom[b.1 as usize].cand.h.total_cmp(&blossom[a.1 as usize].cand.h).then(b.0.cmp(&a.0)));
+        item.sort_fresh();
     }
 
     /// Adds the first edge that survives: the fresh Blossom first (checked here, only the edges
@@ -466,7 +497,7 @@ impl DirtRun {
         let g_sel = lp.tree.node(sel).g;
         let best = lp.run.best_cost();
         loop {
-            let (slot, fresh_i) = if let Some((slot, i)) = self.fresh.pop() {
+            let (slot, fresh_i) = if let Some((slot, i)) = self.items[self.cur].fresh.pop() {
                 (slot, Some(i as usize))
             } else if let Some(slot) = self.store.pop(sel) {
                 (slot, None)
@@ -477,7 +508,7 @@ impl DirtRun {
             let e = &self.store.slots[slot as usize];
             let view = match fresh_i {
                 Some(i) => {
-                    let c = &self.blossom[i].cand;
+                    let c = &self.items[self.cur].blossom[i].cand;
                     EdgeView { cost: c.cost, h: c.h, h_bound: c.h_bound, end_pose: c.end_pose }
                 }
                 None if !e.valid => continue,
@@ -501,7 +532,8 @@ impl DirtRun {
         let problem = lp.problem;
         match fresh_i {
             Some(i) => {
-                let valid = self.blossom[i].cand.is_valid(problem);
+                let b = &self.items[self.cur].blossom[i];
+                let valid = if self.prechecked { b.valid } else { b.cand.is_valid(problem) };
                 if !valid {
                     lp.run.rejected();
                 }
@@ -540,7 +572,7 @@ impl DirtRun {
         let sys = &*problem.system;
         let e = &self.store.slots[slot as usize];
         match fresh_i {
-            Some(i) => tree.add_candidate(sel, &self.blossom[i].cand, sys),
+            Some(i) => tree.add_candidate(sel, &self.items[self.cur].blossom[i].cand, sys),
             None if e.again => {
                 let end = self.retaken.last().expect("a propagation records its start");
                 let poses = self.retaken.states().map(|s| sys.pose(s));
@@ -559,10 +591,12 @@ impl DirtRun {
     /// when it comes up). (`fresh` holds the best h last, and each goes first on the list.)
     fn store_the_rest(&mut self, tree: &Tree, sel: NodeId, problem: &Problem) {
         let g_sel = tree.node(sel).g;
-        for &(slot, i) in &self.fresh {
-            let c = &self.blossom[i as usize].cand;
+        let item = &self.items[self.cur];
+        for &(slot, i) in &item.fresh {
+            let b = &item.blossom[i as usize];
+            let c = &b.cand;
             let e = &mut self.store.slots[slot as usize];
-            e.valid = self.again || c.is_valid(problem);
+            e.valid = self.again || if self.prechecked { b.valid } else { c.is_valid(problem) };
             if e.valid {
                 e.keep(c, &*problem.system, self.again);
             }
@@ -573,7 +607,80 @@ impl DirtRun {
     }
 }
 
+impl DirtRun {
+    /// A round's Blossoms: each node's plans proposed at once, then propagated (where the
+    /// expansion did not) and checked on the threads, a node's whole Blossom on one; the slots
+    /// are taken in the round's order.
+    fn prepare(&mut self, lp: &mut Loop<'_>) {
+        let n = lp.sels.len();
+        let (store, expanded, blossom) = (&self.store, &mut self.expanded, self.params.blossom.max(1));
+        lp.fill_round(|_, sel| {
+            if store.has_waiting(sel) {
+                return (0, false);
+            }
+            let first = !expanded[sel.index()];
+            expanded[sel.index()] = true;
+            (if first { blossom } else { 1 }, first)
+        });
+        lp.propose_round();
+        if self.items.len() < n {
+            self.items.resize_with(n, DirtItem::default);
+        }
+        for (item, r) in self.items.iter_mut().zip(&mut lp.round[..n]) {
+            item.fresh.clear();
+            item.len = if r.k > 0 { r.out.len() } else { 0 };
+            if item.blossom.len() < item.len {
+                item.blossom.resize_with(item.len, BlossomEdge::default);
+            }
+            for (b, p) in item.blossom.iter_mut().zip(r.out.iter_mut()).take(item.len) {
+                std::mem::swap(&mut b.proposal, p);
+            }
+            std::mem::swap(&mut item.state, &mut r.state);
+        }
+        let problem = lp.problem;
+        lp.workers.for_each_coarse(&mut self.items[..n], |_, prop, item| {
+            for b in &mut item.blossom[..item.len] {
+                b.ok = build_candidate(problem, prop, &item.state, &mut b.proposal, &mut b.cand);
+                b.valid = b.ok && b.cand.is_valid(problem);
+            }
+        });
+        for item in &mut self.items[..n] {
+            for (i, b) in item.blossom[..item.len].iter().enumerate() {
+                let slot = self.store.take();
+                lp.run.propagations += 1;
+                if b.ok {
+                    item.fresh.push((slot, i as u32));
+                } else {
+                    lp.run.refused(b.cand.refused.as_ref());
+                    self.store.release(slot);
+                }
+            }
+            item.sort_fresh();
+        }
+    }
+}
+
 impl Steps for DirtRun {
+    fn round(&self) -> usize {
+        self.params.round
+    }
+
+    fn prepare_round(&mut self, lp: &mut Loop<'_>) {
+        self.prepare(lp);
+    }
+
+    /// Node `i` of the round: as one node's iteration, with its Blossom already propagated and
+    /// checked.
+    fn merge(&mut self, lp: &mut Loop<'_>, i: usize, sel: NodeId) -> Option<NodeId> {
+        (self.cur, self.prechecked) = (i, true);
+        lp.state.clear();
+        lp.state.extend_from_slice(&self.items[i].state);
+        let added = self.add_first_edge(lp, sel);
+        self.store_the_rest(&lp.tree, sel, lp.problem);
+        (self.cur, self.prechecked) = (0, false);
+        added
+    }
+
     /// Greedy descent's next, else a sample's.
     fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
         Some(match self.next.take() {
@@ -628,8 +735,10 @@ impl Steps for DirtRun {
         if *failed == self.params.give_up_after && *failed > 0 {
             self.r_dir.0[sel.index()] = 0.0;
         }
+        // in a round, the earliest node whose child improved goes on descending (one node at a
+        // time, `next` is always free here)
         if let Some(id) = added {
-            if tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
+            if self.next.is_none() && tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
                 self.next = Some(id);
             }
         }

@@ -66,6 +66,22 @@ pub fn reset_proposals(out: &mut Vec<Proposal>, k: usize, dim: usize) {
     out.resize_with(k, || Proposal { plan: Plan::new(dim), ..Proposal::default() });
 }
 
+/// One node of a round of expansions ([`Expansion::propose_round`]): what the expansion is told
+/// of it, and its proposals. Keep the items and reuse them: their buffers grow once.
+#[derive(Debug, Clone, Default)]
+pub struct RoundItem {
+    /// The node's workspace pose.
+    pub pose: Pose2,
+    /// Whether this is the node's first expansion ([`ExpansionContext::first_expansion`]).
+    pub first_expansion: bool,
+    /// The node's state.
+    pub state: Vec<f64>,
+    /// How many plans to propose (0: none; the item is skipped).
+    pub k: usize,
+    /// The proposals ([`Expansion::propose`]'s `out`).
+    pub out: Vec<Proposal>,
+}
+
 /// Proposes the plans of new edges out of a node.
 pub trait Expansion: Send {
     /// Short name (`random`, `rlc`, `slc`).
@@ -82,6 +98,19 @@ pub trait Expansion: Send {
         rng: &mut ChaCha8Rng,
         out: &mut Vec<Proposal>,
     );
+
+    /// Proposes for every node of a round at once (items with `k` 0 are skipped). The default is
+    /// [`Expansion::propose`] for each item in turn. An expansion that propagates as it decides
+    /// may instead run the items' rollouts on `workers`' threads (the learned controllers do, a
+    /// node's Blossom on one thread); it must draw from `rng` in the items' order, never from a
+    /// thread, and compute nothing whose floats depend on which thread ran it, so that a round
+    /// gives the same proposals whatever the number of threads.
+    fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
+        for item in round.iter_mut().filter(|i| i.k > 0) {
+            let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
+            self.propose(&ctx, &item.state, item.k, rng, &mut item.out);
+        }
+    }
 
     /// Drives from `state` toward the workspace pose `goal` for at most `max_steps` steps with
     /// the expansion's goal-reaching controller (a controller trained on pose goals steers to
@@ -157,6 +186,10 @@ impl Expansion for Box<dyn Expansion> {
         out: &mut Vec<Proposal>,
     ) {
         (**self).propose(ctx, state, k, rng, out);
+    }
+
+    fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
+        (**self).propose_round(problem, workers, round, rng);
     }
 
     fn drive_toward(

@@ -15,8 +15,10 @@
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Gate, Pose2};
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal};
+use crate::expansion::{Expansion, ExpansionContext, Proposal, RoundItem};
 use crate::finish::{still_control, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
+use crate::problem::Problem;
+use crate::workers::Workers;
 
 /// The settings of [`Gates`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,20 +166,10 @@ impl<E: Expansion> Gates<E> {
     }
 }
 
-impl<E: Expansion> Expansion for Gates<E> {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-
-    fn propose(
-        &mut self,
-        ctx: &ExpansionContext<'_>,
-        state: &[f64],
-        k: usize,
-        rng: &mut ChaCha8Rng,
-        out: &mut Vec<Proposal>,
-    ) {
-        self.inner.propose(ctx, state, k, rng, out);
+impl<E: Expansion> Gates<E> {
+    /// After the inner expansion proposed `out` from `state`: near a passage, one more plan, to
+    /// its next gate pose.
+    fn add_gate(&mut self, ctx: &ExpansionContext<'_>, state: &[f64], out: &mut Vec<Proposal>) {
         self.inner_steps += out.iter().map(|p| p.plan.total_steps()).sum::<u64>();
         let Some(gate) = ctx.problem.local_goals.as_ref().and_then(|f| f.gate(&ctx.pose)) else { return };
         // a node outside a passage tries its mouth once, within the work share; a node in the
@@ -229,6 +221,32 @@ impl<E: Expansion> Expansion for Gates<E> {
         } else {
             self.tally[i].2 += 1;
             self.failed_from.insert(from);
+        }
+    }
+}
+
+impl<E: Expansion> Expansion for Gates<E> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn propose(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Proposal>,
+    ) {
+        self.inner.propose(ctx, state, k, rng, out);
+        self.add_gate(ctx, state, out);
+    }
+
+    fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
+        self.inner.propose_round(problem, workers, round, rng);
+        for item in round.iter_mut().filter(|i| i.k > 0) {
+            let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
+            self.add_gate(&ctx, &item.state, &mut item.out);
         }
     }
 

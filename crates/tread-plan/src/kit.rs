@@ -26,7 +26,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Invalid, InvalidReason, Plan, Pose2, Propagator, System, Trajectory};
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal};
+use crate::expansion::{Expansion, ExpansionContext, Proposal, RoundItem};
 use crate::finish::{Finish, Finisher, FinisherParams, GoalPose};
 use crate::nn::NearestNeighbours;
 use crate::optimise::{Optimiser, OptimiserStats};
@@ -266,9 +266,7 @@ impl Start {
         // the propagators a run keeps: the planner's, one per thread, the finisher's and the
         // optimiser's (a simulator's mjData each)
         let workers = Workers::new(sys, threads);
-        let pool = if workers.threads() > 1 { workers.threads() } else { 0 };
-        let propagators = 2 + pool + usize::from(run.finishing.is_some()) + usize::from(run.optimising.is_some());
-        run.fixed_bytes = sys.propagator_bytes() * propagators;
+        run.count_propagators(sys, &workers);
         run.offer(&tree, root);
         Start {
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -463,6 +461,14 @@ impl Run {
         let bytes = bytes + self.fixed_bytes;
         self.held_bytes = bytes;
         self.peak_held_bytes = self.peak_held_bytes.max(bytes);
+    }
+
+    /// Sets [`Run::fixed_bytes`] to the simulator data of the propagators the run keeps: the
+    /// planner's, one per thread of `workers`, the finisher's and the optimiser's.
+    pub fn count_propagators(&mut self, sys: &dyn System, workers: &Workers) {
+        let pool = if workers.coarse_threads() > 1 { workers.coarse_threads() } else { 0 };
+        let propagators = 2 + pool + usize::from(self.finishing.is_some()) + usize::from(self.optimising.is_some());
+        self.fixed_bytes = sys.propagator_bytes() * propagators;
     }
 
     /// The bytes the planner last said it holds ([`Run::hold`]).
@@ -805,6 +811,34 @@ pub trait Steps {
         lp.one_edge(self, sel)
     }
 
+    /// Nodes selected and expanded together in a round (1, the default: one at a time). With more,
+    /// the loop selects that many nodes from the tree as it is, [`Steps::prepare_round`]
+    /// proposes and propagates for all of them at once (the expansions on the threads), and
+    /// [`Steps::merge`] adds each one's edges in the round's order. The tree depends on the round's
+    /// size, never on the number of threads.
+    fn round(&self) -> usize {
+        1
+    }
+
+    /// Proposes and propagates for every node of the round ([`Loop::sels`]). The default: one
+    /// plan each from the expansion at once ([`crate::Expansion::propose_round`]), their edges
+    /// built and checked on the threads ([`Loop::prepare_one_edge_round`]).
+    fn prepare_round(&mut self, lp: &mut Loop<'_>)
+    where
+        Self: Sized,
+    {
+        lp.prepare_one_edge_round();
+    }
+
+    /// Adds the edges of the round's node `i` (`sel`), returning the last node added. The
+    /// default: its edge when it is valid and accepted ([`Loop::merge_one_edge`]).
+    fn merge(&mut self, lp: &mut Loop<'_>, i: usize, sel: NodeId) -> Option<NodeId>
+    where
+        Self: Sized,
+    {
+        lp.merge_one_edge(self, i, sel)
+    }
+
     /// Whether to add `edge` (valid in the world) from `sel`. The default accepts every edge.
     fn accept(&mut self, _tree: &Tree, _sel: NodeId, _edge: &Candidate) -> bool {
         true
@@ -859,7 +893,25 @@ pub struct Loop<'a> {
     pub plans: Vec<Proposal>,
     /// The edge last built ([`Loop::try_edge`]).
     pub edge: Candidate,
+    /// This round's selected nodes (with [`Steps::round`] above 1).
+    pub sels: Vec<NodeId>,
+    /// This round's nodes as the expansion sees them ([`crate::Expansion::propose_round`]).
+    pub round: Vec<RoundItem>,
+    /// This round's edges, one per node, for the default one-edge round.
+    round_edges: Vec<RoundEdge>,
+    threads: usize,
     observer: &'a mut dyn Observer,
+}
+
+/// One node's edge in a one-edge round: its state and proposal (moved out of the round's item),
+/// the edge built of it, and whether it propagated and is valid.
+#[derive(Default)]
+struct RoundEdge {
+    state: Vec<f64>,
+    proposal: Proposal,
+    edge: Candidate,
+    built: bool,
+    valid: bool,
 }
 
 impl Loop<'_> {
@@ -905,6 +957,74 @@ impl Loop<'_> {
         self.run.added(&self.tree, id, &mut *self.observer);
     }
 
+    /// Fills [`Loop::round`] with the round's nodes ([`Loop::sels`]): each one's pose, state and
+    /// `k(i, node)` plans (`first_expansion` as `first(i, node)` says).
+    pub fn fill_round(&mut self, mut k: impl FnMut(usize, NodeId) -> (usize, bool)) {
+        let n = self.sels.len();
+        if self.round.len() < n {
+            self.round.resize_with(n, RoundItem::default);
+        }
+        for (i, &sel) in self.sels.iter().enumerate() {
+            let item = &mut self.round[i];
+            let node = self.tree.node(sel);
+            item.pose = node.pose;
+            (item.k, item.first_expansion) = k(i, sel);
+            item.state.clear();
+            item.state.extend_from_slice(self.tree.state(sel));
+        }
+    }
+
+    /// Asks the expansion for the round's plans at once ([`crate::Expansion::propose_round`]).
+    pub fn propose_round(&mut self) {
+        let n = self.sels.len();
+        self.expansion.propose_round(self.problem, &self.workers, &mut self.round[..n], &mut self.rng);
+    }
+
+    /// The default round: one plan per node from the expansion, each edge built and checked on
+    /// the threads (a node's whole edge on one thread), for [`Loop::merge_one_edge`].
+    pub fn prepare_one_edge_round(&mut self) {
+        self.fill_round(|_, _| (1, true));
+        self.propose_round();
+        let n = self.sels.len();
+        if self.round_edges.len() < n {
+            self.round_edges.resize_with(n, RoundEdge::default);
+        }
+        for (item, e) in self.round[..n].iter_mut().zip(&mut self.round_edges) {
+            std::mem::swap(&mut e.state, &mut item.state);
+            std::mem::swap(&mut e.proposal, &mut item.out[0]);
+        }
+        let problem = self.problem;
+        self.workers.for_each_coarse(&mut self.round_edges[..n], |_, propagator, e| {
+            e.built = build_candidate(problem, propagator, &e.state, &mut e.proposal, &mut e.edge);
+            e.valid = e.built && e.edge.is_valid(problem);
+        });
+    }
+
+    /// Adds node `i`'s edge of the default round from `sel`, when it is valid and accepted
+    /// (counted as [`Loop::try_edge`] counts).
+    pub fn merge_one_edge<S: Steps + ?Sized>(&mut self, steps: &mut S, i: usize, sel: NodeId) -> Option<NodeId> {
+        self.run.propagations += 1;
+        let e = &mut self.round_edges[i];
+        if !e.built {
+            self.run.refused(e.edge.refused.as_ref());
+            return None;
+        }
+        if !e.valid {
+            self.run.rejected();
+            return None;
+        }
+        std::mem::swap(&mut self.edge, &mut e.edge);
+        if !steps.accept(&self.tree, sel, &self.edge) {
+            return None;
+        }
+        Some(self.add_edge(steps, sel))
+    }
+
+    /// The threads a round's expansions run on (what the planner asked for; 0: every core).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
     /// The default expansion: one plan from `sel`, its edge added when valid and accepted.
     pub fn one_edge<S: Steps + ?Sized>(&mut self, steps: &mut S, sel: NodeId) -> Option<NodeId> {
         self.propose(sel, 1, true);
@@ -928,9 +1048,15 @@ pub fn search<S: Steps>(
     observer: &mut dyn Observer,
     make: impl FnOnce(NearestNeighbours, [f64; 2]) -> S,
 ) -> Outcome {
-    let Start { rng, tree, nn, root_stored_at, propagator, workers, run, control_dim } =
+    let Start { rng, tree, nn, root_stored_at, propagator, mut workers, mut run, control_dim } =
         Start::with_threads(problem, seed, threads, observer);
     let mut steps = make(nn, root_stored_at);
+    let round = steps.round().max(1);
+    if round > 1 {
+        // whole expansions go to the threads, whatever the system
+        workers = Workers::for_rounds(&*problem.system, threads);
+        run.count_propagators(&*problem.system, &workers);
+    }
     let mut lp = Loop {
         problem,
         stop,
@@ -943,12 +1069,22 @@ pub fn search<S: Steps>(
         state: Vec::with_capacity(problem.system.state_dim()),
         plans: Vec::new(),
         edge: Candidate::default(),
+        sels: Vec::with_capacity(round),
+        round: Vec::new(),
+        round_edges: Vec::new(),
+        threads,
         observer,
     };
     while !lp.run.done_with(stop, &mut *lp.expansion, &lp.workers) {
         let remap = lp.run.reclaim_if_due(stop, &mut lp.tree, |t, n| steps.gone(t, n), &mut *lp.observer);
         if let Some(remap) = remap {
             steps.on_reclaimed(&lp.tree, &remap);
+        }
+        if round > 1 {
+            if !one_round(&mut lp, &mut steps, round) {
+                break;
+            }
+            continue;
         }
         lp.run.iterations += 1;
         let Some(sel) = steps.select(&mut lp) else { break };
@@ -960,4 +1096,34 @@ pub fn search<S: Steps>(
         lp.observer.iteration_done(lp.run.iterations, lp.tree.len());
     }
     lp.run.finish(lp.tree, control_dim)
+}
+
+/// One round of `round` selections (fewer where the iteration budget ends, or where there is
+/// nothing left to select): each node is one iteration, merged in order. Returns false when
+/// nothing was selected.
+fn one_round<S: Steps>(lp: &mut Loop<'_>, steps: &mut S, round: usize) -> bool {
+    let left = lp.stop.max_iterations.map_or(u64::MAX, |m| m.saturating_sub(lp.run.iterations).max(1));
+    let n = round.min(usize::try_from(left).unwrap_or(usize::MAX));
+    let base = lp.run.iterations;
+    lp.sels.clear();
+    for _ in 0..n {
+        match steps.select(lp) {
+            Some(sel) => lp.sels.push(sel),
+            None => break,
+        }
+    }
+    if lp.sels.is_empty() {
+        lp.run.iterations += 1;
+        return false;
+    }
+    steps.prepare_round(lp);
+    for i in 0..lp.sels.len() {
+        let sel = lp.sels[i];
+        lp.run.iterations = base + i as u64 + 1;
+        let added = steps.merge(lp, i, sel);
+        steps.after(&lp.tree, sel, added);
+        lp.run.hold(lp.tree.used_bytes() + steps.held_bytes() + lp.observer.held_bytes());
+        lp.observer.iteration_done(lp.run.iterations, lp.tree.len());
+    }
+    true
 }

@@ -17,6 +17,10 @@ crate::tunables! {
     pub struct RrtParams {
         /// Chance that a sample is the goal's centre.
         pub goal_bias: f64 = 0.05, in [0.0, 1.0];
+        /// Nodes selected and extended together in a round (their edges proposed and propagated
+        /// at once on the threads, then added in order); the tree depends on it, not on the number
+        /// of threads. 1: one at a time.
+        pub round: usize = 1, in [1, 256];
     }
 }
 
@@ -25,12 +29,21 @@ crate::tunables! {
 pub struct Rrt<E: Expansion> {
     expansion: E,
     params: RrtParams,
+    threads: usize,
 }
 
 impl<E: Expansion> Rrt<E> {
     /// RRT over `expansion`.
     pub fn new(params: RrtParams, expansion: E) -> Self {
-        Rrt { expansion, params }
+        Rrt { expansion, params, threads: 1 }
+    }
+
+    /// Extends a round's nodes on `threads` threads (0: every core; 1, the default: the calling
+    /// thread). The tree does not depend on it.
+    #[must_use]
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
     }
 }
 
@@ -40,7 +53,7 @@ impl Registered for Rrt<Box<dyn Expansion>> {
     const SUMMARY: &'static str =
         "kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a baseline)";
     fn build(params: RrtParams, with: Build) -> Self {
-        Rrt::new(params, with.expansion)
+        Rrt::new(params, with.expansion).threads(with.threads)
     }
 }
 
@@ -51,6 +64,10 @@ struct RrtSteps {
 }
 
 impl Steps for RrtSteps {
+    fn round(&self) -> usize {
+        self.params.round
+    }
+
     fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
         let problem = lp.problem;
         let target = if rand::Rng::random_bool(&mut lp.rng, self.params.goal_bias) {
@@ -82,7 +99,9 @@ impl<E: Expansion> Planner for Rrt<E> {
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
+        // one edge at a time runs on the calling thread: its single expansion has nothing to share
+        let threads = if self.params.round > 1 { self.threads } else { 1 };
         let params = self.params;
-        search(problem, stop, seed, 1, &mut self.expansion, observer, |nn, _| RrtSteps { params, nn })
+        search(problem, stop, seed, threads, &mut self.expansion, observer, |nn, _| RrtSteps { params, nn })
     }
 }

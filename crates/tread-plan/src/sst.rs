@@ -19,6 +19,10 @@ crate::tunables! {
         pub delta_bn: Option<f64> = None, in [0.001, 1e6];
         /// Witness radius δ_s (m; auto: the world's cell size).
         pub delta_s: Option<f64> = None, in [0.001, 1e6];
+        /// Nodes selected and extended together in a round (their edges proposed and propagated
+        /// at once on the threads, then kept or not in order); the tree depends on it, not on the
+        /// number of threads. 1: one at a time.
+        pub round: usize = 1, in [1, 256];
     }
 }
 
@@ -37,12 +41,21 @@ pub struct Sst<E: Expansion> {
     params: SstParams,
     expansion: E,
     cell_m: f64,
+    threads: usize,
 }
 
 impl<E: Expansion> Sst<E> {
     /// SST over `expansion`; radii left auto are those of a 0.5 m cell (see [`Sst::cell`]).
     pub fn new(params: SstParams, expansion: E) -> Self {
-        Sst { params, expansion, cell_m: 0.5 }
+        Sst { params, expansion, cell_m: 0.5, threads: 1 }
+    }
+
+    /// Extends a round's nodes on `threads` threads (0: every core; 1, the default: the calling
+    /// thread). The tree does not depend on it.
+    #[must_use]
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
     }
 
     /// The cell size (m) that the radii left auto scale with.
@@ -59,13 +72,14 @@ impl Registered for Sst<Box<dyn Expansion>> {
     const SUMMARY: &'static str =
         "stable sparse RRT: the cheapest active node near a sample, one edge, one node per witness ball";
     fn build(params: SstParams, with: Build) -> Self {
-        Sst::new(params, with.expansion).cell(with.cell_m)
+        Sst::new(params, with.expansion).cell(with.cell_m).threads(with.threads)
     }
 }
 
 /// SST's steps: the active nodes in the neighbour index, the witnesses and their
 /// representatives, and whether each node is still selectable.
 struct SstSteps {
+    round: usize,
     delta_bn: f64,
     delta_s: f64,
     active: NearestNeighbours,
@@ -79,6 +93,10 @@ struct SstSteps {
 }
 
 impl Steps for SstSteps {
+    fn round(&self) -> usize {
+        self.round
+    }
+
     fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
         let s = sample_point(lp.problem, &mut lp.rng);
         self.active.within(s, self.delta_bn, &mut self.near);
@@ -146,12 +164,16 @@ impl<E: Expansion> Planner for Sst<E> {
     }
 
     fn solve(&mut self, problem: &Problem, stop: &StopCondition, seed: u64, observer: &mut dyn Observer) -> Outcome {
+        // one edge at a time runs on the calling thread: its single expansion has nothing to share
+        let threads = if self.params.round > 1 { self.threads } else { 1 };
         let (delta_bn, delta_s) = self.params.radii(self.cell_m);
+        let round = self.params.round;
         let p0 = problem.system.pose(&problem.start);
-        search(problem, stop, seed, 1, &mut self.expansion, observer, |active, root_stored_at| {
+        search(problem, stop, seed, threads, &mut self.expansion, observer, |active, root_stored_at| {
             let mut witnesses = NearestNeighbours::new();
             witnesses.insert([p0.x, p0.y], 0);
             SstSteps {
+                round,
                 delta_bn,
                 delta_s,
                 active,

@@ -63,7 +63,7 @@ fn every_planner_reaches_the_goal_pose_to_3_cm_for_both_unicycles() {
             Box::new(Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps))),
             Box::new(Rrt::new(RrtParams::default(), RandomExpansion::new(r.hold_steps))),
             Box::new(Sst::new(
-                SstParams { delta_bn: Some(0.2), delta_s: Some(0.1) },
+                SstParams { delta_bn: Some(0.2), delta_s: Some(0.1), ..SstParams::default() },
                 RandomExpansion::new(r.hold_steps),
             )),
         ];

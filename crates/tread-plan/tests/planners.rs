@@ -705,3 +705,68 @@ fn reclaiming_always_keeps_the_tree_small_and_the_runs_deterministic() {
         assert_eq!((a.cost, a.plan), (b.cost, b.plan), "{what}");
     }
 }
+
+/// The same tree, bit for bit: parents, states, costs, edge poses and the counts.
+fn same_tree(a: &Outcome, b: &Outcome, what: &str) {
+    assert_eq!(a.tree.len(), b.tree.len(), "{what}: nodes");
+    assert_eq!((a.iterations, a.propagations), (b.iterations, b.propagations), "{what}: counts");
+    for ((ia, na), (ib, nb)) in a.tree.nodes().zip(b.tree.nodes()) {
+        assert_eq!(na.parent, nb.parent, "{what}");
+        assert_eq!(na.g.to_bits(), nb.g.to_bits(), "{what}");
+        assert!(a.tree.state(ia).iter().zip(b.tree.state(ib)).all(|(x, y)| x.to_bits() == y.to_bits()), "{what}");
+        assert_eq!(a.tree.edge_poses(ia), b.tree.edge_poses(ib), "{what}");
+    }
+    assert_eq!(a.solution.as_ref().map(|s| s.cost.to_bits()), b.solution.as_ref().map(|s| s.cost.to_bits()), "{what}");
+}
+
+#[test]
+fn rounds_give_the_same_tree_whatever_the_threads_for_every_planner_and_robot() {
+    for name in ["first-order", "second-order", "segway"] {
+        let r = robot(name);
+        let p = problem(&r, true);
+        let iterations = if name == "segway" { 300 } else { 3000 };
+        let run = |planner: &str, threads: usize| -> Outcome {
+            let e = RandomExpansion::new(r.hold_steps);
+            let mut pl: Box<dyn Planner> = match planner {
+                "dirt" => Box::new(Dirt::new(DirtParams { round: 4, ..DirtParams::default() }, e).threads(threads)),
+                "rrt" => Box::new(Rrt::new(RrtParams { round: 4, ..RrtParams::default() }, e).threads(threads)),
+                _ => Box::new(Sst::new(SstParams { round: 4, ..SstParams::default() }, e).threads(threads)),
+            };
+            pl.solve(&p, &StopCondition::iterations(iterations), 5, &mut ())
+        };
+        for planner in ["dirt", "rrt", "sst"] {
+            let (one, two) = (run(planner, 1), run(planner, 2));
+            let what = format!("{planner} {name}, round 4");
+            same_tree(&one, &two, &what);
+            assert_eq!(one.iterations, iterations, "{what}: the budget exactly");
+            assert!(one.tree.len() > 10, "{what}: {} nodes", one.tree.len());
+            if let Some(s) = &one.solution {
+                s.validate(&p).unwrap_or_else(|e| panic!("{what}: {e}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_round_of_one_is_the_planner_one_node_at_a_time() {
+    // `round: 1` (the default) is the loop without rounds: the threads change nothing either
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let run = |threads: usize| {
+        Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps)).threads(threads).solve(
+            &p,
+            &StopCondition::iterations(3000),
+            5,
+            &mut (),
+        )
+    };
+    same_tree(&run(1), &run(2), "dirt, round 1");
+    // and a round of 4 is another tree of the same problem, as good
+    let four = Dirt::new(DirtParams { round: 4, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps)).solve(
+        &p,
+        &StopCondition::iterations(3000),
+        5,
+        &mut (),
+    );
+    check(&four, &p, "dirt, round 4");
+}

@@ -23,7 +23,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{follow_local_goals, Plan, Pose2, Propagator, System, Trajectory};
-use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal};
+use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal, RoundItem, Workers};
 use tread_systems::Robot;
 
 use crate::card::PolicyKind;
@@ -114,25 +114,115 @@ fn controller_name(c: Controller) -> &'static str {
 
 /// A policy with everything needed to run it on one robot.
 struct Learned {
-    policy: Policy,
-    features: FeatureBuilder,
+    /// The session of the planner's own thread (one node's Blossom in lockstep).
+    main: Session,
     map: ActionMap,
     tolerance_m: f64,
     goal_distance_m: [f64; 2],
     heading_weight: Option<f64>,
     decision_steps: u32,
     plan_max_steps: u32,
-    /// One session per planner thread, for rollouts that run on the threads (simulators).
+    /// One session per planner thread, for rollouts that run on the threads (simulators, and
+    /// the Blossoms of a round).
     sessions: Vec<Mutex<Session>>,
     /// The robot, for the sessions' feature builders.
     robot: Robot,
 }
 
-/// An inference session of one planner thread, with its own feature scratch and input.
+/// An inference session of one planner thread, with its own feature scratch, input and output,
+/// and the rows of its batch.
 struct Session {
     policy: Policy,
     features: FeatureBuilder,
     input: Vec<f32>,
+    outputs: Vec<f32>,
+    batch: Vec<usize>,
+}
+
+impl Session {
+    fn new(model: &PolicyModel, robot: &Robot) -> Result<Session, PolicyError> {
+        let features = FeatureBuilder::new(model.card(), robot, model.label())?;
+        Ok(Session { policy: model.session()?, features, input: Vec::new(), outputs: Vec::new(), batch: Vec::new() })
+    }
+
+    /// Runs the features of the jobs in `batch` through the policy into `outputs`; on failure
+    /// counts it and returns false.
+    fn infer(&mut self, jobs: &[Job], system: &dyn System, failures: &mut u64) -> bool {
+        let n = self.features.len();
+        self.input.resize(self.batch.len() * n, 0.0);
+        for (row, &j) in self.batch.iter().enumerate() {
+            let job = &jobs[j];
+            let pose = system.pose(&job.state);
+            if let Err(e) = self.features.write(&job.state, &pose, &job.goal, &mut self.input[row * n..(row + 1) * n]) {
+                tracing::warn!("policy input: {e}");
+                *failures += 1;
+                return false;
+            }
+        }
+        match self.policy.run(&self.input, self.batch.len()) {
+            Ok(out) => {
+                self.outputs.clear();
+                self.outputs.extend_from_slice(out);
+                true
+            }
+            Err(e) => {
+                if *failures == 0 {
+                    tracing::warn!("{e}; falling back to random controls");
+                }
+                *failures += 1;
+                false
+            }
+        }
+    }
+
+    /// One Blossom's rollouts of controller `which` in lockstep: one batched inference per
+    /// decision step for all of them, then each job's step (`step_all` steps the deciding ones).
+    #[allow(clippy::too_many_arguments, reason = "a lockstep's inputs, all borrowed")]
+    fn lockstep(
+        &mut self,
+        jobs: &mut [Job],
+        which: Controller,
+        r: RolloutParams,
+        map: &ActionMap,
+        problem: &Problem,
+        failures: &mut u64,
+        mut step_all: impl FnMut(&mut [Job]),
+    ) {
+        let sys = &*problem.system;
+        let dim = sys.control_bounds().dim();
+        let m = self.policy.card().onnx.output_dim;
+        // one inference per decision step for the whole Blossom; at most max_steps of them
+        for _ in 0..=r.max_steps {
+            self.batch.clear();
+            for (i, job) in jobs.iter_mut().enumerate() {
+                if job.active && job.controller == which {
+                    job.pursue(r, problem);
+                    self.batch.push(i);
+                }
+            }
+            if self.batch.is_empty() {
+                break;
+            }
+            let ok = self.infer(jobs, sys, failures);
+            for (row, &j) in self.batch.iter().enumerate() {
+                let job = &mut jobs[j];
+                if !ok {
+                    job.active = false;
+                    continue;
+                }
+                job.raw.resize(dim, 0.0);
+                job.decide(&self.outputs[row * m..(row + 1) * m], r, map);
+                job.deciding = true;
+            }
+            step_all(jobs);
+            for job in jobs.iter_mut().filter(|j| j.deciding) {
+                job.deciding = false;
+                if job.finished(r, sys) {
+                    job.active = false;
+                }
+            }
+        }
+    }
 }
 
 /// What a rollout on a thread needs to know of its controller.
@@ -162,10 +252,8 @@ impl Learned {
                 format!("is a {:?} policy; this use needs a {want:?}", card.kind),
             ));
         }
-        let features = FeatureBuilder::new(card, robot, model.label())?;
         Ok(Learned {
-            policy: model.session()?,
-            features,
+            main: Session::new(model, robot)?,
             map: ActionMap::new(card, &*robot.system),
             tolerance_m: card.goal.tolerance_m,
             goal_distance_m: card.goal.distance_m,
@@ -180,9 +268,8 @@ impl Learned {
     /// Opens sessions until there is one for each of `threads` threads.
     fn sessions_for(&mut self, threads: usize) -> Result<(), PolicyError> {
         while self.sessions.len() < threads {
-            let model = self.policy.model();
-            let features = FeatureBuilder::new(model.card(), &self.robot, model.label())?;
-            self.sessions.push(Mutex::new(Session { policy: model.session()?, features, input: Vec::new() }));
+            let session = Session::new(self.main.policy.model(), &self.robot)?;
+            self.sessions.push(Mutex::new(session));
         }
         Ok(())
     }
@@ -385,6 +472,13 @@ impl Job {
     }
 }
 
+/// One node's Blossom in a round, and the inference failures of its rollouts.
+#[derive(Debug, Default)]
+struct Group {
+    jobs: Vec<Job>,
+    failures: u64,
+}
+
 /// The learned Blossom expansion. One per planner thread (it owns inference sessions).
 pub struct LearnedExpansion {
     name: String,
@@ -396,9 +490,8 @@ pub struct LearnedExpansion {
     max_steps: u32,
     backoff_steps: u32,
     jobs: Vec<Job>,
-    batch: Vec<usize>,
-    input: Vec<f32>,
-    outputs: Vec<f32>,
+    /// A round's Blossoms, one group of jobs per node.
+    groups: Vec<Group>,
     control: Vec<f64>,
     failures: u64,
     warned_no_field: bool,
@@ -464,9 +557,7 @@ impl LearnedExpansion {
             max_steps: robot.hold_steps.1.max(1),
             backoff_steps,
             jobs: Vec::new(),
-            batch: Vec::new(),
-            input: Vec::new(),
-            outputs: Vec::new(),
+            groups: Vec::new(),
             failures: 0,
             warned_no_field: false,
             drive: Job::default(),
@@ -497,43 +588,6 @@ impl LearnedExpansion {
         let heading = if pose_goals { rng.random_range(-PI..PI) } else { 0.0 };
         Pose2::new(pose.x + r * a.cos(), pose.y + r * a.sin(), heading)
     }
-
-    /// Runs the batch's features through a policy; on failure counts it and returns false.
-    fn infer(
-        learned: &mut Learned,
-        jobs: &[Job],
-        batch: &[usize],
-        system: &dyn System,
-        input: &mut Vec<f32>,
-        outputs: &mut Vec<f32>,
-        failures: &mut u64,
-    ) -> bool {
-        let n = learned.features.len();
-        input.resize(batch.len() * n, 0.0);
-        for (row, &j) in batch.iter().enumerate() {
-            let job = &jobs[j];
-            let pose = system.pose(&job.state);
-            if let Err(e) = learned.features.write(&job.state, &pose, &job.goal, &mut input[row * n..(row + 1) * n]) {
-                tracing::warn!("policy input: {e}");
-                *failures += 1;
-                return false;
-            }
-        }
-        match learned.policy.run(input, batch.len()) {
-            Ok(out) => {
-                outputs.clear();
-                outputs.extend_from_slice(out);
-                true
-            }
-            Err(e) => {
-                if *failures == 0 {
-                    tracing::warn!("{e}; falling back to random controls");
-                }
-                *failures += 1;
-                false
-            }
-        }
-    }
 }
 
 impl Expansion for LearnedExpansion {
@@ -549,11 +603,121 @@ impl Expansion for LearnedExpansion {
         rng: &mut ChaCha8Rng,
         out: &mut Vec<Proposal>,
     ) {
+        let mut jobs = std::mem::take(&mut self.jobs);
+        self.set_up(&mut jobs, ctx, state, k, rng, out);
+        self.jobs = jobs;
+        // a simulator's rollouts are checked as they go, and run whole on the planner's threads
+        // (see the module's documentation)
+        let check = !self.system.cheap_to_propagate();
+        if check {
+            self.roll_out_on_threads(ctx);
+        } else {
+            self.roll_out_in_lockstep(ctx);
+        }
+        let mut jobs = std::mem::take(&mut self.jobs);
+        self.hand_over(&mut jobs, check, rng, out);
+        self.jobs = jobs;
+    }
+
+    /// The round's Blossoms set up in order (what they draw from `rng`), then rolled out on the
+    /// threads, a node's whole Blossom on one (in lockstep with that thread's session for a system
+    /// cheap to propagate, each rollout whole for a simulator: no float depends on the threads),
+    /// then handed over in order.
+    fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
+        if round.len() < 2 || self.rlc.is_none() && self.slc.is_none() {
+            for item in round.iter_mut().filter(|i| i.k > 0) {
+                let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
+                self.propose(&ctx, &item.state, item.k, rng, &mut item.out);
+            }
+            return;
+        }
+        if self.groups.len() < round.len() {
+            self.groups.resize_with(round.len(), Group::default);
+        }
+        for (g, item) in round.iter_mut().enumerate() {
+            let mut jobs = std::mem::take(&mut self.groups[g].jobs);
+            jobs.truncate(if item.k > 0 { jobs.len() } else { 0 });
+            if item.k > 0 {
+                let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
+                self.set_up(&mut jobs, &ctx, &item.state, item.k, rng, &mut item.out);
+            }
+            self.groups[g].jobs = jobs;
+        }
+        self.roll_out_groups(problem, workers, round.len());
+        for (g, item) in round.iter_mut().enumerate() {
+            if item.k > 0 {
+                let mut jobs = std::mem::take(&mut self.groups[g].jobs);
+                self.hand_over(&mut jobs, !self.system.cheap_to_propagate(), rng, &mut item.out);
+                self.groups[g].jobs = jobs;
+            }
+        }
+    }
+
+    fn drive_toward(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        goal: &Pose2,
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        let Some(learned) = self.rlc.as_mut() else { return false };
+        if max_steps == 0 || learned.sessions_for(1).is_err() {
+            return false;
+        }
+        let dim = self.system.control_bounds().dim();
+        let job = &mut self.drive;
+        std::mem::swap(&mut job.proposal, out);
+        job.proposal.clear(dim);
+        job.proposal.traj.reset(self.system.state_dim(), self.system.step_secs());
+        job.proposal.traj.push(state);
+        if job.step_plan.control_dim() != dim {
+            job.step_plan = Plan::new(dim);
+        }
+        job.goal = *goal;
+        job.pursued = false;
+        job.controller = Controller::Rlc;
+        job.state.clear();
+        job.state.extend_from_slice(state);
+        job.steps = 0;
+        job.active = true;
+        job.in_goal = false;
+        job.hit = false;
+        job.ok = true;
+        let r = learned.rollout_params(Controller::Rlc, max_steps, 0);
+        let propagator = self.drive_propagator.get_or_insert_with(|| self.system.propagator());
+        {
+            let mut session = learned.sessions[0].lock().unwrap_or_else(PoisonError::into_inner);
+            job.rollout(&mut **propagator, &mut session, r, &learned.map, ctx.problem, false);
+        }
+        job.active = false;
+        self.failures += std::mem::take(&mut job.failures);
+        job.failure = None;
+        std::mem::swap(&mut job.proposal, out);
+        out.propagated = true;
+        out.checked = false;
+        !out.plan.is_empty()
+    }
+}
+
+impl LearnedExpansion {
+    /// Sets `jobs` up for `k` plans out of `state` (the proposals' buffers moved from `out` into
+    /// them): each one's controller and local goal, and random controls for the random ones
+    /// (drawn from `rng`).
+    fn set_up(
+        &mut self,
+        jobs: &mut Vec<Job>,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        k: usize,
+        rng: &mut ChaCha8Rng,
+        out: &mut Vec<Proposal>,
+    ) {
         let dim = self.system.control_bounds().dim();
         let (state_dim, step_secs) = (self.system.state_dim(), self.system.step_secs());
         reset_proposals(out, k, dim);
-        self.jobs.resize_with(k, Job::default);
-        for (i, job) in self.jobs.iter_mut().enumerate() {
+        jobs.resize_with(k, Job::default);
+        for (i, job) in jobs.iter_mut().enumerate() {
             // the job works on the proposal's buffers; they go back to `out` at the end
             std::mem::swap(&mut job.proposal, &mut out[i]);
             // the informed plan only on a node's first expansion: a deterministic controller toward
@@ -620,15 +784,12 @@ impl Expansion for LearnedExpansion {
             job.proposal.traj.push(state);
             job.active = true;
         }
-        // a simulator's rollouts are checked as they go, and run whole on the planner's threads
-        // (see the module's documentation)
-        let check = !self.system.cheap_to_propagate();
-        if check {
-            self.roll_out_on_threads(ctx);
-        } else {
-            self.roll_out_in_lockstep(ctx);
-        }
-        for (job, slot) in self.jobs.iter_mut().zip(out.iter_mut()) {
+    }
+
+    /// Hands the jobs' plans back to `out`: a rollout's with its trajectory (`checked` when it
+    /// was checked as it went), random controls (from `rng`) where inference failed.
+    fn hand_over(&mut self, jobs: &mut [Job], check: bool, rng: &mut ChaCha8Rng, out: &mut [Proposal]) {
+        for (job, slot) in jobs.iter_mut().zip(out.iter_mut()) {
             let p = &mut job.proposal;
             if p.plan.is_empty() {
                 // inference failed, or invalid at once: random controls, for the planner to propagate
@@ -641,54 +802,57 @@ impl Expansion for LearnedExpansion {
         }
     }
 
-    fn drive_toward(
-        &mut self,
-        ctx: &ExpansionContext<'_>,
-        state: &[f64],
-        goal: &Pose2,
-        max_steps: u32,
-        out: &mut Proposal,
-    ) -> bool {
-        let Some(learned) = self.rlc.as_mut() else { return false };
-        if max_steps == 0 || learned.sessions_for(1).is_err() {
-            return false;
+    /// The first `n` groups' rollouts, a group (a node's Blossom) on one thread with that
+    /// thread's session.
+    fn roll_out_groups(&mut self, problem: &Problem, workers: &Workers, n: usize) {
+        let check = !self.system.cheap_to_propagate();
+        for which in [Controller::Slc, Controller::Rlc] {
+            let learned = match which {
+                Controller::Slc => self.slc.as_mut(),
+                _ => self.rlc.as_mut(),
+            };
+            let Some(learned) = learned else { continue };
+            if let Err(e) = learned.sessions_for(workers.coarse_threads()) {
+                if self.failures == 0 {
+                    tracing::warn!("{e}; falling back to random controls");
+                }
+                self.failures += 1;
+                for g in &mut self.groups[..n] {
+                    g.jobs.iter_mut().filter(|j| j.controller == which).for_each(|j| j.active = false);
+                }
+                continue;
+            }
+            let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
+            let (map, sessions) = (&learned.map, &learned.sessions);
+            workers.for_each_coarse(&mut self.groups[..n], |thread, propagator, g| {
+                let mut session = sessions[thread].lock().unwrap_or_else(PoisonError::into_inner);
+                if check {
+                    for job in g.jobs.iter_mut().filter(|j| j.active && j.controller == which) {
+                        job.rollout(propagator, &mut session, r, map, problem, true);
+                        job.active = false;
+                    }
+                } else {
+                    session.lockstep(&mut g.jobs, which, r, map, problem, &mut g.failures, |jobs| {
+                        for job in jobs.iter_mut().filter(|j| j.deciding) {
+                            job.step(propagator, map, problem, false);
+                        }
+                    });
+                }
+            });
+            for g in &mut self.groups[..n] {
+                self.failures += std::mem::take(&mut g.failures);
+                for job in &mut g.jobs {
+                    if let Some(message) = job.failure.take() {
+                        if self.failures == 0 {
+                            tracing::warn!("{message}; falling back to random controls");
+                        }
+                    }
+                    self.failures += std::mem::take(&mut job.failures);
+                }
+            }
         }
-        let dim = self.system.control_bounds().dim();
-        let job = &mut self.drive;
-        std::mem::swap(&mut job.proposal, out);
-        job.proposal.clear(dim);
-        job.proposal.traj.reset(self.system.state_dim(), self.system.step_secs());
-        job.proposal.traj.push(state);
-        if job.step_plan.control_dim() != dim {
-            job.step_plan = Plan::new(dim);
-        }
-        job.goal = *goal;
-        job.pursued = false;
-        job.controller = Controller::Rlc;
-        job.state.clear();
-        job.state.extend_from_slice(state);
-        job.steps = 0;
-        job.active = true;
-        job.in_goal = false;
-        job.hit = false;
-        job.ok = true;
-        let r = learned.rollout_params(Controller::Rlc, max_steps, 0);
-        let propagator = self.drive_propagator.get_or_insert_with(|| self.system.propagator());
-        {
-            let mut session = learned.sessions[0].lock().unwrap_or_else(PoisonError::into_inner);
-            job.rollout(&mut **propagator, &mut session, r, &learned.map, ctx.problem, false);
-        }
-        job.active = false;
-        self.failures += std::mem::take(&mut job.failures);
-        job.failure = None;
-        std::mem::swap(&mut job.proposal, out);
-        out.propagated = true;
-        out.checked = false;
-        !out.plan.is_empty()
     }
-}
 
-impl LearnedExpansion {
     /// Each active job's whole rollout on one of the planner's threads, with that thread's
     /// session.
     fn roll_out_on_threads(&mut self, ctx: &ExpansionContext<'_>) {
@@ -728,59 +892,21 @@ impl LearnedExpansion {
     /// The rollouts in lockstep: one batched inference per decision step for all of them, then
     /// each job's step (on the planner's threads, which for a cheap system is the calling one).
     fn roll_out_in_lockstep(&mut self, ctx: &ExpansionContext<'_>) {
-        let dim = self.system.control_bounds().dim();
         for which in [Controller::Slc, Controller::Rlc] {
             let learned = match which {
                 Controller::Slc => self.slc.as_mut(),
                 _ => self.rlc.as_mut(),
             };
             let Some(learned) = learned else { continue };
-            let m = learned.policy.card().onnx.output_dim;
             let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
-            // one inference per decision step for the whole Blossom; at most max_steps of them
-            for _ in 0..=self.max_steps {
-                self.batch.clear();
-                for (i, job) in self.jobs.iter_mut().enumerate() {
-                    if job.active && job.controller == which {
-                        job.pursue(r, ctx.problem);
-                        self.batch.push(i);
-                    }
-                }
-                if self.batch.is_empty() {
-                    break;
-                }
-                let ok = LearnedExpansion::infer(
-                    learned,
-                    &self.jobs,
-                    &self.batch,
-                    &*self.system,
-                    &mut self.input,
-                    &mut self.outputs,
-                    &mut self.failures,
-                );
-                for (row, &j) in self.batch.iter().enumerate() {
-                    let job = &mut self.jobs[j];
-                    if !ok {
-                        job.active = false;
-                        continue;
-                    }
-                    job.raw.resize(dim, 0.0);
-                    job.decide(&self.outputs[row * m..(row + 1) * m], r, &learned.map);
-                    job.deciding = true;
-                }
-                let (map, problem) = (&learned.map, ctx.problem);
-                ctx.workers.for_each(&mut self.jobs, |propagator, job| {
+            let (map, problem) = (&learned.map, ctx.problem);
+            learned.main.lockstep(&mut self.jobs, which, r, map, problem, &mut self.failures, |jobs| {
+                ctx.workers.for_each(jobs, |propagator, job| {
                     if job.deciding {
                         job.step(propagator, map, problem, false);
                     }
                 });
-                for job in self.jobs.iter_mut().filter(|j| j.deciding) {
-                    job.deciding = false;
-                    if job.finished(r, &*self.system) {
-                        job.active = false;
-                    }
-                }
-            }
+            });
         }
     }
 }

@@ -334,3 +334,51 @@ fn a_controller_trained_on_pose_goals_arrives_with_the_heading_it_is_given() {
         assert_eq!(exp.failures(), 0);
     }
 }
+
+/// A round of `n` nodes (the start, and points around it), each a Blossom of `k`.
+fn round_items(problem: &Problem, n: usize, k: usize) -> Vec<tread_plan::RoundItem> {
+    (0..n)
+        .map(|i| {
+            let mut state = problem.start.clone();
+            state[0] += i as f64 * 0.7;
+            state[1] -= i as f64 * 0.4;
+            let pose = problem.system.pose(&state);
+            tread_plan::RoundItem { pose, first_expansion: i % 3 != 2, state, k, out: Vec::new() }
+        })
+        .collect()
+}
+
+#[test]
+fn a_round_proposes_what_its_nodes_would_one_by_one_on_any_number_of_threads() {
+    for name in ["first-order", "second-order", "segway"] {
+        for cfg in [ExpansionConfig::RLC, ExpansionConfig { later: Controller::Random, ..ExpansionConfig::SLC }] {
+            let (robot, problem, mut exp) = setup(name, cfg, [2.0, 1.0]);
+            // one by one, with one generator: what a round must give
+            let mut rng = ChaCha8Rng::seed_from_u64(21);
+            let inline = Workers::inline(&*robot.system);
+            let mut expected = round_items(&problem, 4, 5);
+            for item in &mut expected {
+                let ctx = ExpansionContext {
+                    problem: &problem,
+                    pose: item.pose,
+                    first_expansion: item.first_expansion,
+                    workers: &inline,
+                };
+                exp.propose(&ctx, &item.state, item.k, &mut rng, &mut item.out);
+            }
+            let after = rand::Rng::random::<u64>(&mut rng);
+            for threads in [1, 2, 3] {
+                let workers = Workers::for_rounds(&*robot.system, threads);
+                assert_eq!(workers.coarse_threads(), threads, "{name}: a round's expansions go to the threads");
+                let mut round = round_items(&problem, 4, 5);
+                let mut rng = ChaCha8Rng::seed_from_u64(21);
+                exp.propose_round(&problem, &workers, &mut round, &mut rng);
+                let what = format!("{name} {} on {threads} threads", cfg.name());
+                for (a, b) in round.iter().zip(&expected) {
+                    assert_eq!(a.out, b.out, "{what}");
+                }
+                assert_eq!(rand::Rng::random::<u64>(&mut rng), after, "{what}: the generator drawn as one by one");
+            }
+        }
+    }
+}

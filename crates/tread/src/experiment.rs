@@ -580,9 +580,11 @@ pub fn run_memory_mib(exp: &Experiment, jobs: usize) -> Result<f64, Error> {
 pub struct SweepOptions {
     /// Run only shard `(k, n)`: the runs whose index is k modulo n.
     pub shard: Option<(usize, usize)>,
-    /// Runs in parallel (default: all cores).
+    /// Runs in parallel (default: the cores over the threads per run; see [`sweep_jobs`]).
     pub jobs: Option<usize>,
-    /// Propagation threads of each run (default: one; the runs themselves fill the cores).
+    /// Propagation threads of each run (default: one; the runs themselves fill the cores). A
+    /// planner's `round` above 1 runs each round's expansions on them; the tree is the same
+    /// whatever the number.
     pub threads_per_run: Option<usize>,
     /// Set to true to stop: runs under way stop at once and are not written (a resume redoes
     /// them), no new one starts.
@@ -605,6 +607,29 @@ impl SweepOptions {
         }
         Ok(())
     }
+}
+
+/// The runs a sweep runs side by side: `jobs`, or as many as the cores hold at
+/// `threads_per_run` threads each. The runs' threads may not outnumber the cores (one run may
+/// use more threads than there are cores, as `tread plan --threads` may).
+///
+/// # Errors
+/// [`Error::Config`] when `jobs` × `threads_per_run` is more than the machine's cores.
+pub fn sweep_jobs(opts: &SweepOptions) -> Result<usize, Error> {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let threads = opts.threads_per_run.unwrap_or(1).max(1);
+    let jobs = opts.jobs.unwrap_or((cores / threads).max(1)).max(1);
+    if jobs > 1 && jobs * threads > cores {
+        return Err(Error::config(
+            "jobs",
+            format!(
+                "is {jobs} runs of {threads} threads each: {} threads on {cores} cores; give at most {} jobs, or fewer threads per run",
+                jobs * threads,
+                (cores / threads).max(1)
+            ),
+        ));
+    }
+    Ok(jobs)
 }
 
 /// What a sweep did.
@@ -768,7 +793,7 @@ pub fn run_sweep(
     let todo: Vec<RunKey> = mine.iter().filter(|r| !done.contains(&exp.record_key(r))).copied().collect();
     let (total, already_done) = (mine.len(), mine.len() - todo.len());
     tracing::info!("{}: {} runs, {} to do, into {}", exp.name, total, todo.len(), path.display());
-    let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let jobs = sweep_jobs(opts)?;
     let memory_mib = run_memory_mib(exp, jobs.min(todo.len().max(1)))?;
     let writer = Mutex::new(file);
     let cache: SetupCache = Mutex::new(HashMap::new());

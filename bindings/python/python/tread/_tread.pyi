@@ -411,16 +411,26 @@ def plan(
       - ``give_up_after`` (integer, default 8): Selections in a row that add no edge after which
         a node gives up its dominance-informed region (0: never), so that a dead end stops
         dominating its neighbourhood.
+      - ``round`` (integer, default 1, in [1, 256]): Nodes selected and expanded together in a
+        round: their Blossoms are proposed and propagated at once (on the propagation threads),
+        then merged into the tree in order. The tree depends on it, never on the number of
+        threads; 1 is the paper's DIRT, one node at a time.
     - ``rrt``: kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a
       baseline).
       - ``goal_bias`` (number, default 0.05, in [0, 1]): Chance that a sample is the goal's
         centre.
+      - ``round`` (integer, default 1, in [1, 256]): Nodes selected and extended together in a
+        round (their edges proposed and propagated at once on the threads, then added in order);
+        the tree depends on it, not on the number of threads. 1: one at a time.
     - ``sst``: stable sparse RRT: the cheapest active node near a sample, one edge, one node per
       witness ball.
       - ``delta_bn`` (number or auto, default auto, in [0.001, 1000000]): Best-near selection
         radius δ_BN (m; auto: twice the world's cell size).
       - ``delta_s`` (number or auto, default auto, in [0.001, 1000000]): Witness radius δ_s (m;
         auto: the world's cell size).
+      - ``round`` (integer, default 1, in [1, 256]): Nodes selected and extended together in a
+        round (their edges proposed and propagated at once on the threads, then kept or not in
+        order); the tree depends on it, not on the number of threads. 1: one at a time.
     - ``greedy``: greedy best-first search: the open node of lowest h, every valid edge of its
       Blossom, branch-and-bound after the first solution (not optimal).
       - ``blossom`` (integer, default 3, in [1, 1024]): Plans proposed at each expansion; every

@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Pose2};
 
 use crate::expansion::{Expansion, ExpansionContext, Proposal};
-use crate::kit::{build_candidate, sample_point, search, Candidate, Loop, Steps};
+use crate::kit::{build_candidate, sample_point, search, Candidate, Loop, Run, Steps};
 use crate::nn::NearestNeighbours;
 use crate::observer::Observer;
 use crate::params::{Build, Registered};
@@ -405,8 +405,9 @@ struct DirtRun {
     again: bool,
     retaken: tread_core::Trajectory,
     r_max: f64,
-    /// The node greedy descent expands next.
-    next: Option<NodeId>,
+    /// The nodes greedy descent expands next, in order: one at a time, the child that improved on
+    /// its parent's h; in a round, each such child of the round (at most a round's worth).
+    next: std::collections::VecDeque<NodeId>,
     plans: Vec<Proposal>,
     near: Vec<(u32, f64)>,
     cands: Vec<u32>,
@@ -415,6 +416,23 @@ struct DirtRun {
 }
 
 impl DirtItem {
+    /// Takes a store slot for each of the Blossom's `len` edges, in order (each counted as a
+    /// propagation): the edges that propagated go to `fresh`, best h last; the others are counted
+    /// as refused and their slots freed again.
+    fn take_slots(&mut self, store: &mut Store, run: &mut Run) {
+        for (i, b) in self.blossom[..self.len].iter().enumerate() {
+            let slot = store.take();
+            run.propagations += 1;
+            if b.ok {
+                self.fresh.push((slot, i as u32));
+            } else {
+                run.refused(b.cand.refused.as_ref());
+                store.release(slot);
+            }
+        }
+        self.sort_fresh();
+    }
+
     /// Orders the fresh edges best h last, so that they come off the end in order (ties: the
     /// lower slot first).
     fn sort_fresh(&mut self) {
@@ -439,7 +457,7 @@ impl DirtRun {
             again: problem.system.cheap_to_propagate(),
             retaken: tread_core::Trajectory::default(),
             r_max: 0.0,
-            next: Some(NodeId(0)),
+            next: std::collections::VecDeque::from([NodeId(0)]),
             plans: Vec::new(),
             near: Vec::new(),
             cands: Vec::new(),
@@ -476,17 +494,8 @@ impl DirtRun {
         workers.for_each(blossom_k, |prop, b| {
             b.ok = build_candidate(problem, prop, state, &mut b.proposal, &mut b.cand);
         });
-        for (i, b) in blossom_k.iter().enumerate() {
-            let slot = self.store.take();
-            lp.run.propagations += 1;
-            if b.ok {
-                item.fresh.push((slot, i as u32));
-            } else {
-                lp.run.refused(b.cand.refused.as_ref());
-                self.store.release(slot);
-            }
-        }
-        item.sort_fresh();
+        item.len = self.plans.len();
+        item.take_slots(&mut self.store, &mut lp.run);
     }
 
     /// Adds the first edge that survives: the fresh Blossom first (checked here, only the edges
@@ -645,17 +654,7 @@ impl DirtRun {
             }
         });
         for item in &mut self.items[..n] {
-            for (i, b) in item.blossom[..item.len].iter().enumerate() {
-                let slot = self.store.take();
-                lp.run.propagations += 1;
-                if b.ok {
-                    item.fresh.push((slot, i as u32));
-                } else {
-                    lp.run.refused(b.cand.refused.as_ref());
-                    self.store.release(slot);
-                }
-            }
-            item.sort_fresh();
+            item.take_slots(&mut self.store, &mut lp.run);
         }
     }
 }
@@ -683,7 +682,7 @@ impl Steps for DirtRun {
 
     /// Greedy descent's next, else a sample's.
     fn select(&mut self, lp: &mut Loop<'_>) -> Option<NodeId> {
-        Some(match self.next.take() {
+        Some(match self.next.pop_front() {
             Some(n) => n,
             None => select(
                 lp.problem,
@@ -735,11 +734,11 @@ impl Steps for DirtRun {
         if *failed == self.params.give_up_after && *failed > 0 {
             self.r_dir.0[sel.index()] = 0.0;
         }
-        // in a round, the earliest node whose child improved goes on descending (one node at a
-        // time, `next` is always free here)
+        // in a round, every node whose child improved goes on descending in the next (one node at
+        // a time, `next` is always empty here)
         if let Some(id) = added {
-            if self.next.is_none() && tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
-                self.next = Some(id);
+            if self.next.len() < self.params.round && tree.node(id).h < tree.node(sel).h && !tree.node(id).in_goal {
+                self.next.push_back(id);
             }
         }
     }
@@ -749,7 +748,8 @@ impl Steps for DirtRun {
         remap.retain(&mut self.fails);
         remap.retain(&mut self.r_dir.0);
         self.store.renumber(remap);
-        self.next = self.next.and_then(|n| remap.get(n));
+        let next = std::mem::take(&mut self.next);
+        self.next = next.into_iter().filter_map(|n| remap.get(n)).collect();
         self.nn.rebuild(tree, |_| true, None);
     }
 

@@ -82,6 +82,13 @@ pub struct RoundItem {
     pub out: Vec<Proposal>,
 }
 
+impl RoundItem {
+    /// What an expansion of this node sees ([`Expansion::propose`]'s context).
+    pub fn context<'a>(&self, problem: &'a Problem, workers: &'a Workers) -> ExpansionContext<'a> {
+        ExpansionContext { problem, pose: self.pose, first_expansion: self.first_expansion, workers }
+    }
+}
+
 /// Proposes the plans of new edges out of a node.
 pub trait Expansion: Send {
     /// Short name (`random`, `rlc`, `slc`).
@@ -107,8 +114,7 @@ pub trait Expansion: Send {
     /// gives the same proposals whatever the number of threads.
     fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
         for item in round.iter_mut().filter(|i| i.k > 0) {
-            let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
-            self.propose(&ctx, &item.state, item.k, rng, &mut item.out);
+            self.propose(&item.context(problem, workers), &item.state, item.k, rng, &mut item.out);
         }
     }
 

@@ -245,8 +245,7 @@ impl<E: Expansion> Expansion for Gates<E> {
     fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
         self.inner.propose_round(problem, workers, round, rng);
         for item in round.iter_mut().filter(|i| i.k > 0) {
-            let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
-            self.add_gate(&ctx, &item.state, &mut item.out);
+            self.add_gate(&item.context(problem, workers), &item.state, &mut item.out);
         }
     }
 

@@ -626,8 +626,7 @@ impl Expansion for LearnedExpansion {
     fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
         if round.len() < 2 || self.rlc.is_none() && self.slc.is_none() {
             for item in round.iter_mut().filter(|i| i.k > 0) {
-                let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
-                self.propose(&ctx, &item.state, item.k, rng, &mut item.out);
+                self.propose(&item.context(problem, workers), &item.state, item.k, rng, &mut item.out);
             }
             return;
         }
@@ -636,10 +635,10 @@ impl Expansion for LearnedExpansion {
         }
         for (g, item) in round.iter_mut().enumerate() {
             let mut jobs = std::mem::take(&mut self.groups[g].jobs);
-            jobs.truncate(if item.k > 0 { jobs.len() } else { 0 });
             if item.k > 0 {
-                let ctx = ExpansionContext { problem, pose: item.pose, first_expansion: item.first_expansion, workers };
-                self.set_up(&mut jobs, &ctx, &item.state, item.k, rng, &mut item.out);
+                self.set_up(&mut jobs, &item.context(problem, workers), &item.state, item.k, rng, &mut item.out);
+            } else {
+                jobs.clear();
             }
             self.groups[g].jobs = jobs;
         }

@@ -276,7 +276,7 @@ impl PlanArgs<'_, '_> {
     }
 }
 
-/// A tunable's value from Python: a bool, an int, a float or a str (`None` leaves it unset).
+/// A tunable's value from Python: a bool, an int, a float or a str.
 fn tunable_value(py: Python<'_>, name: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     use pyo3::types::{PyBool, PyFloat, PyInt};
     if value.is_instance_of::<PyBool>() {

@@ -71,9 +71,13 @@ pub struct Args {
     /// Seed of the generated problem set.
     #[arg(long, default_value_t = tread::config::DEFAULT_PROBLEM_SEED)]
     problem_seed: u64,
-    /// Planner [default: dirt]; --list-params lists its tunables, --set sets them.
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread::planners::names()))]
-    planner: Option<String>,
+    /// Planner; --list-params lists its tunables, --set sets them.
+    #[arg(
+        long,
+        default_value_t = PlannerConfig::default().kind,
+        value_parser = clap::builder::PossibleValuesParser::new(tread::planners::names())
+    )]
+    planner: String,
     /// Set one of the planner's tunables, NAME=VALUE (repeatable: `--set blossom=8 --set
     /// prune=true`); the rest keep their declared defaults.
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
@@ -227,12 +231,9 @@ fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> 
 }
 
 impl Args {
-    /// The planner (`--planner`, default DIRT) with the tunables `--set` sets.
+    /// The planner (`--planner`) with the tunables `--set` sets.
     fn planner(&self) -> Result<PlannerConfig> {
-        let mut planner = match &self.planner {
-            Some(name) => PlannerConfig::from_name(name)?,
-            None => PlannerConfig::default(),
-        };
+        let mut planner = PlannerConfig::from_name(&self.planner)?;
         for item in &self.set {
             let Some((name, value)) = item.split_once('=') else {
                 bail!(

@@ -465,19 +465,27 @@ impl DirtRun {
         }
     }
 
+    /// How many plans `sel` is expanded with now, and whether it is its first expansion (then
+    /// marked done): none while edges wait at it, `blossom` the first time, one after.
+    fn blossom_of(&mut self, sel: NodeId) -> (usize, bool) {
+        if self.store.has_waiting(sel) {
+            return (0, false);
+        }
+        let first = !self.expanded[sel.index()];
+        self.expanded[sel.index()] = true;
+        (if first { self.params.blossom.max(1) } else { 1 }, first)
+    }
+
     /// Unless edges wait at `sel`, proposes its Blossom (`blossom` edges on its first
     /// expansion, one after) and propagates the plans the expansion did not, into `fresh`, best
     /// h last.
     fn propose(&mut self, lp: &mut Loop<'_>, sel: NodeId) {
         self.cur = 0;
-        let item = &mut self.items[0];
-        item.fresh.clear();
-        if self.store.has_waiting(sel) {
+        self.items[0].fresh.clear();
+        let (k, k_first) = self.blossom_of(sel);
+        if k == 0 {
             return;
         }
-        let k_first = !self.expanded[sel.index()];
-        let k = if k_first { self.params.blossom.max(1) } else { 1 };
-        self.expanded[sel.index()] = true;
         let (problem, workers) = (lp.problem, &lp.workers);
         let ctx = ExpansionContext { problem, pose: lp.tree.node(sel).pose, first_expansion: k_first, workers };
         lp.expansion.propose(&ctx, &lp.state, k, &mut lp.rng, &mut self.plans);
@@ -622,15 +630,7 @@ impl DirtRun {
     /// are taken in the round's order.
     fn prepare(&mut self, lp: &mut Loop<'_>) {
         let n = lp.sels.len();
-        let (store, expanded, blossom) = (&self.store, &mut self.expanded, self.params.blossom.max(1));
-        lp.fill_round(|_, sel| {
-            if store.has_waiting(sel) {
-                return (0, false);
-            }
-            let first = !expanded[sel.index()];
-            expanded[sel.index()] = true;
-            (if first { blossom } else { 1 }, first)
-        });
+        lp.fill_round(|_, sel| self.blossom_of(sel));
         lp.propose_round();
         if self.items.len() < n {
             self.items.resize_with(n, DirtItem::default);

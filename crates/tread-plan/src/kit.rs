@@ -899,7 +899,6 @@ pub struct Loop<'a> {
     pub round: Vec<RoundItem>,
     /// This round's edges, one per node, for the default one-edge round.
     round_edges: Vec<RoundEdge>,
-    threads: usize,
     observer: &'a mut dyn Observer,
 }
 
@@ -957,8 +956,8 @@ impl Loop<'_> {
         self.run.added(&self.tree, id, &mut *self.observer);
     }
 
-    /// Fills [`Loop::round`] with the round's nodes ([`Loop::sels`]): each one's pose, state and
-    /// `k(i, node)` plans (`first_expansion` as `first(i, node)` says).
+    /// Fills [`Loop::round`] with the round's nodes ([`Loop::sels`]): each one's pose and state,
+    /// and `k(i, node)`'s plans to propose and whether it is the node's first expansion.
     pub fn fill_round(&mut self, mut k: impl FnMut(usize, NodeId) -> (usize, bool)) {
         let n = self.sels.len();
         if self.round.len() < n {
@@ -1020,11 +1019,6 @@ impl Loop<'_> {
         Some(self.add_edge(steps, sel))
     }
 
-    /// The threads a round's expansions run on (what the planner asked for; 0: every core).
-    pub fn threads(&self) -> usize {
-        self.threads
-    }
-
     /// The default expansion: one plan from `sel`, its edge added when valid and accepted.
     pub fn one_edge<S: Steps + ?Sized>(&mut self, steps: &mut S, sel: NodeId) -> Option<NodeId> {
         self.propose(sel, 1, true);
@@ -1072,7 +1066,6 @@ pub fn search<S: Steps>(
         sels: Vec::with_capacity(round),
         round: Vec::new(),
         round_edges: Vec::new(),
-        threads,
         observer,
     };
     while !lp.run.done_with(stop, &mut *lp.expansion, &lp.workers) {

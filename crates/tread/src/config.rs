@@ -613,11 +613,6 @@ impl PlannerConfig {
         self.entry()?.resolve(&self.set)
     }
 
-    /// The Blossom number set (DIRT's, or another planner's tunable of that name), if any.
-    pub fn blossom(&self) -> Option<usize> {
-        self.set.get("blossom").and_then(toml::Value::as_integer).and_then(|b| usize::try_from(b).ok())
-    }
-
     /// Checks the name and every tunable set.
     ///
     /// # Errors

@@ -11,6 +11,7 @@
 
 use std::marker::PhantomData;
 
+use serde::Deserialize as _;
 use tread_plan::{Build, Dirt, Expansion, Param, Planner, Registered, Rrt, Sst, Tunables};
 
 use crate::error::Error;
@@ -77,8 +78,6 @@ impl<P: Registered> Entry<P> {
         Ok(params)
     }
 }
-
-use serde::Deserialize as _;
 
 impl<P: Registered> PlannerEntry for Entry<P> {
     fn name(&self) -> &'static str {

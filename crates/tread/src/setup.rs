@@ -386,13 +386,13 @@ impl Setup {
 /// the learned RL controller when the robot has a SAC policy (the card given, a shipped one, or
 /// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
-/// [`DirtParams::DEFAULT_BLOSSOM`]. Returns the settled configuration and a note for each choice
+/// DIRT's declared default. Returns the settled configuration and a note for each choice
 /// a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
     // the card's measured Blossom is DIRT's
     let is_dirt = config.planner.kind == <Dirt<Box<dyn tread_plan::Expansion>> as tread_plan::Registered>::NAME;
-    let blossom_unset = is_dirt && config.planner.blossom().is_none() && !config.planner.set.contains_key("blossom");
+    let blossom_unset = is_dirt && !config.planner.set.contains_key("blossom");
     let spec = &mut config.expansion;
     // the controller's card is read only when something is left to settle (a settled
     // configuration, as `Setup::run_config` is given, reads nothing)

@@ -862,8 +862,15 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let (v, err) = run(&["--robot", mine.to_str().unwrap()]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");
     assert!(err.contains("note: random controls: robot my_unicycle has no learned controller"), "{err}");
-    // dynobench's unicycles ship theirs
-    let (v, _) = run(&["--robot", "unicycle1_v0"]);
+    // dynobench's unicycles ship theirs; the first-order ones' cards ask for bang-bang later
+    // plans (measured best with them), the second order's for the RLC's own; a flag overrides
+    let (v, err) = run(&["--robot", "unicycle1_v0"]);
+    assert_eq!(v["expansion"].as_str(), Some("pursued-rlc-bang"), "{v}");
+    assert!(err.contains("note: later Blossom plans by bang: measured best with robot unicycle1_v0"), "{err}");
+    let (v, err) = run(&["--robot", "unicycle1_v0", "--later", "rlc"]);
+    assert_eq!(v["expansion"].as_str(), Some("rlc"), "{v}");
+    assert!(!err.contains("later Blossom plans"), "{err}");
+    let (v, _) = run(&["--robot", "unicycle2_v0"]);
     assert_eq!(v["expansion"].as_str(), Some("rlc"), "{v}");
     // an explicit expansion is kept, and without a budget a run takes tread's default time
     let (v, _) = run(&["--expansion", "random"]);

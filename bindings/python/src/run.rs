@@ -64,8 +64,13 @@ impl Observer for PyObserver {
 
 fn controller(py: Python<'_>, s: Option<&str>, what: &str) -> PyResult<Option<ControllerSpec>> {
     s.map(|name| {
-        ControllerSpec::from_name(name)
-            .ok_or_else(|| errors::config(py, what, format!("is rlc, slc or random, not {name:?}")))
+        ControllerSpec::from_name(name).ok_or_else(|| {
+            errors::config(
+                py,
+                what,
+                format!("is one of {}, not {name:?}", ControllerSpec::ALL.map(ControllerSpec::name).join(", ")),
+            )
+        })
     })
     .transpose()
 }

@@ -462,6 +462,13 @@ def test_the_defaults_are_the_command_lines_and_say_what_they_chose(tmp_path):
     mine.write_text(xml)
     r = tread.plan(str(mine), "city:1:64", iterations=5)
     assert any(n.startswith("random controls: robot my_unicycle has no learned controller") for n in r.notes), r.notes
+    # a card's later Blossom plans (the first-order unicycles': bang-bang), said so; an
+    # argument overrides them, as --later does
+    r = tread.plan("unicycle1_v1", "city:1:64", iterations=5)
+    assert r.config["expansion"]["later"] == "bang"
+    assert any(n.startswith("later Blossom plans by bang: measured best with robot unicycle1_v1") for n in r.notes), r.notes
+    r = tread.plan("unicycle1_v1", "city:1:64", iterations=5, later="rlc")
+    assert r.config["expansion"]["later"] == "rlc" and not any("later Blossom" in n for n in r.notes), r.notes
 
 
 def test_a_passage_world_plans_through_its_opening_with_gates_and_refuses_bad_widths():

@@ -95,10 +95,13 @@ pub struct Args {
     /// RLC's default), informed (φ at the node, fixed: the paper's) or random.
     #[arg(long)]
     first_goal: Option<String>,
-    /// Ablation: the first plan's controller, rlc, slc or random.
+    /// Ablation: the first plan's controller, rlc, slc, random or bang (a corner of the control
+    /// bounds held long).
     #[arg(long)]
     first: Option<String>,
-    /// Ablation: the later Blossom plans' controller, rlc, slc or random.
+    /// The later Blossom plans' controller, rlc, slc, random or bang (a corner of the control
+    /// bounds held long) [default: the expansion's, or the one the controller's card measured
+    /// best].
     #[arg(long)]
     later: Option<String>,
     /// RL policy card (default: the shipped SAC policy of the robot).
@@ -225,7 +228,9 @@ fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
 fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> {
     s.as_deref()
         .map(|name| {
-            ControllerSpec::from_name(name).ok_or_else(|| anyhow!("{flag} is rlc, slc or random, not {name:?}"))
+            ControllerSpec::from_name(name).ok_or_else(|| {
+                anyhow!("{flag} is one of {}, not {name:?}", ControllerSpec::ALL.map(ControllerSpec::name).join(", "))
+            })
         })
         .transpose()
 }

@@ -60,6 +60,15 @@ impl Bounds {
         }
     }
 
+    /// Writes a corner of the box into `out`, each coordinate its lower or its upper bound with
+    /// equal odds (a fixed coordinate, lo = hi, draws nothing): a bang-bang control, at the turn
+    /// rate's and the speed's limits at once (no allocation).
+    pub fn sample_corner_into<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
+        for ((v, l), h) in out.iter_mut().zip(&self.lo).zip(&self.hi) {
+            *v = if l < h && rng.random_bool(0.5) { *h } else { *l };
+        }
+    }
+
     /// Maps `a` in `[-1, 1]^d` affinely onto the bounds (the convention of exported policies).
     pub fn from_unit(&self, a: &[f64], out: &mut [f64]) {
         for (((o, x), l), h) in out.iter_mut().zip(a).zip(&self.lo).zip(&self.hi) {
@@ -85,6 +94,22 @@ mod tests {
             below += usize::from(x[0] < 0.0);
         }
         assert!((400..600).contains(&below), "{below}");
+    }
+
+    #[test]
+    fn corners_are_at_the_bounds_and_all_four_come_up() {
+        let b = Bounds::new(vec![0.25, -0.5, 1.0], vec![0.5, 0.5, 1.0]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut x = [0.0; 3];
+        let mut seen = [0usize; 4];
+        for _ in 0..400 {
+            b.sample_corner_into(&mut rng, &mut x);
+            assert!(x[0] == 0.25 || x[0] == 0.5, "{x:?}");
+            assert!(x[1] == -0.5 || x[1] == 0.5, "{x:?}");
+            assert_eq!(x[2], 1.0, "a fixed coordinate stays at its one value");
+            seen[usize::from(x[0] == 0.5) * 2 + usize::from(x[1] == 0.5)] += 1;
+        }
+        assert!(seen.iter().all(|&n| (60..140).contains(&n)), "{seen:?}");
     }
 
     #[test]

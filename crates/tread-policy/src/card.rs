@@ -196,6 +196,10 @@ pub struct Card {
 pub struct CardPlanner {
     /// DIRT's Blossom number (1..=1024).
     pub blossom: Option<usize>,
+    /// The controller of the later Blossom plans (absent: the RLC's own, toward random local
+    /// goals).
+    #[serde(default)]
+    pub later: Option<crate::Controller>,
     /// Where it was measured (a results folder of the repository).
     pub measured_in: Option<String>,
 }

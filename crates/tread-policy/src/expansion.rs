@@ -50,8 +50,9 @@ pub enum FirstGoal {
     Random,
 }
 
-/// What makes a plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What makes a plan (named in a card's `planner.later` in snake case: `rlc`, `bang`, …).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Controller {
     /// The RL policy, closed-loop toward the local goal (RLC).
     Rlc,
@@ -60,7 +61,20 @@ pub enum Controller {
     /// A random control held for a random number of steps (no local goal).
     #[default]
     Random,
+    /// A bang-bang control: a random corner of the control bounds (every control at its lower
+    /// or upper limit) held for up to [`BANG_HOLD_FACTOR`] times the robot's longest random hold
+    /// (no local goal). The tightest turns a robot has, held long enough to turn it round: what
+    /// a robot that cannot stop or reverse needs to leave a pocket it faces into (dynobench's
+    /// `unicycle1_v1`), and what neither a controller trained on point goals nor uniform random
+    /// controls produce (docs/results.md, "Bang-bang plans").
+    Bang,
 }
+
+/// How many times the robot's longest random hold (`tread:hold_steps`) a bang-bang control
+/// ([`Controller::Bang`]) may be held: for dynobench's unicycles 60 steps, 6 s at 0.5 rad/s, a
+/// turn of 3 rad, so that one edge nearly turns the robot round at its least speed (the
+/// reference solution of `unicycle1_v1/kink_0` holds one corner for 6 s).
+pub const BANG_HOLD_FACTOR: u32 = 3;
 
 /// Which controller makes which plan (the paper's expansions and its ablations, Section V-C).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,6 +123,7 @@ fn controller_name(c: Controller) -> &'static str {
         Controller::Rlc => "rlc",
         Controller::Slc => "slc",
         Controller::Random => "random",
+        Controller::Bang => "bang",
     }
 }
 
@@ -507,6 +522,14 @@ fn random_plan(system: &dyn System, hold: (u32, u32), rng: &mut ChaCha8Rng, cont
     plan.push(control, rng.random_range(lo..=hold.1.max(lo)));
 }
 
+/// A bang-bang control ([`Controller::Bang`]): a corner of the control bounds, held for a number
+/// of steps drawn uniformly from `hold.0..=BANG_HOLD_FACTOR * hold.1`.
+fn bang_plan(system: &dyn System, hold: (u32, u32), rng: &mut ChaCha8Rng, control: &mut [f64], plan: &mut Plan) {
+    system.control_bounds().sample_corner_into(rng, control);
+    let lo = hold.0.max(1);
+    plan.push(control, rng.random_range(lo..=hold.1.saturating_mul(BANG_HOLD_FACTOR).max(lo)));
+}
+
 impl std::fmt::Debug for LearnedExpansion {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LearnedExpansion").field("name", &self.name).field("cfg", &self.cfg).finish()
@@ -735,10 +758,11 @@ impl LearnedExpansion {
             let learned = match c {
                 Controller::Rlc => self.rlc.as_ref(),
                 Controller::Slc => self.slc.as_ref(),
-                Controller::Random => None,
+                Controller::Random | Controller::Bang => None,
             };
             let Some(learned) = learned else {
-                random_plan(&*self.system, self.hold_steps, rng, &mut self.control, &mut job.proposal.plan);
+                let draw = if c == Controller::Bang { bang_plan } else { random_plan };
+                draw(&*self.system, self.hold_steps, rng, &mut self.control, &mut job.proposal.plan);
                 continue;
             };
             // an SLC plan is one decision: toward φ, as the paper's
@@ -793,7 +817,7 @@ impl LearnedExpansion {
             if p.plan.is_empty() {
                 // inference failed, or invalid at once: random controls, for the planner to propagate
                 random_plan(&*self.system, self.hold_steps, rng, &mut self.control, &mut p.plan);
-            } else if job.controller != Controller::Random {
+            } else if matches!(job.controller, Controller::Rlc | Controller::Slc) {
                 p.propagated = true;
                 p.checked = check;
             }

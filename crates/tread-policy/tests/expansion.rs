@@ -96,6 +96,45 @@ fn same_seed_same_blossom_and_ablations_switch_the_parts() {
     assert_eq!(cfg.name(), "pursued-rlc-random");
 }
 
+#[test]
+fn bang_bang_later_plans_hold_a_corner_of_the_control_bounds_up_to_three_random_holds() {
+    // the robot that cannot stop or reverse, for which the card asks for them
+    let robot = builtin::robot("unicycle1_v1").expect("built in").expect("loads");
+    let mut problem = Problem::new(
+        robot.system.clone(),
+        Arc::new(AlwaysValid),
+        Pose2::new(0.0, 0.0, 0.0),
+        GoalRegion::new(50.0, 50.0, 0.5),
+        [-100.0, -100.0, 100.0, 100.0],
+    );
+    problem.local_goals = Some(Arc::new(Fixed([1.0, 1.0])));
+    let rlc = shipped::policy("unicycle1_v1", "sac").expect("shipped").expect("valid");
+    let cfg = ExpansionConfig { later: Controller::Bang, ..ExpansionConfig::RLC };
+    assert_eq!(cfg.name(), "pursued-rlc-bang");
+    let mut exp = LearnedExpansion::new(&robot, cfg, Some(&rlc), None).expect("fits");
+    let b = robot.system.control_bounds().clone();
+    let (lo, hi) = (robot.hold_steps.0, robot.hold_steps.1 * tread_policy::BANG_HOLD_FACTOR);
+    let mut corners = std::collections::BTreeSet::new();
+    let mut longest = 0;
+    for seed in 0..40 {
+        let plans = propose(&mut exp, &problem, 5, seed);
+        for p in &plans[1..] {
+            assert_eq!(p.len(), 1, "one control, held");
+            let seg = p.segment(0);
+            let (u, steps) = (seg.control, seg.steps);
+            for (i, v) in u.iter().enumerate() {
+                assert!(*v == b.lo()[i] || *v == b.hi()[i], "control {i} = {v} is at a bound");
+            }
+            assert!((u64::from(lo)..=u64::from(hi)).contains(&u64::from(steps)), "held {steps} steps");
+            corners.insert(u.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            longest = longest.max(steps);
+        }
+    }
+    assert_eq!(corners.len(), 4, "all four corners of (v, ω) come up");
+    assert!(longest > robot.hold_steps.1, "longer than a random control's longest hold ({longest})");
+    assert_eq!(exp.failures(), 0);
+}
+
 /// A straight street's φ: the point one metre further down the x axis.
 struct Lane;
 impl LocalGoals for Lane {

@@ -709,16 +709,50 @@ pub enum ControllerSpec {
     Slc,
     /// Random controls.
     Random,
+    /// Bang-bang controls: a corner of the control bounds held long
+    /// ([`tread_policy::Controller::Bang`]).
+    Bang,
 }
 
 impl ControllerSpec {
-    /// `rlc`, `slc` or `random`; `None` for another name.
+    /// Every controller, in the order error messages list them.
+    pub const ALL: [ControllerSpec; 4] =
+        [ControllerSpec::Rlc, ControllerSpec::Slc, ControllerSpec::Random, ControllerSpec::Bang];
+
+    /// `rlc`, `slc`, `random` or `bang`; `None` for another name.
     pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "rlc" => Some(ControllerSpec::Rlc),
-            "slc" => Some(ControllerSpec::Slc),
-            "random" => Some(ControllerSpec::Random),
-            _ => None,
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerSpec::Rlc => "rlc",
+            ControllerSpec::Slc => "slc",
+            ControllerSpec::Random => "random",
+            ControllerSpec::Bang => "bang",
+        }
+    }
+
+    /// The spec of `controller`.
+    pub fn of(controller: tread_policy::Controller) -> Self {
+        use tread_policy::Controller;
+        match controller {
+            Controller::Rlc => ControllerSpec::Rlc,
+            Controller::Slc => ControllerSpec::Slc,
+            Controller::Random => ControllerSpec::Random,
+            Controller::Bang => ControllerSpec::Bang,
+        }
+    }
+
+    /// The controller it names.
+    pub fn controller(self) -> tread_policy::Controller {
+        use tread_policy::Controller;
+        match self {
+            ControllerSpec::Rlc => Controller::Rlc,
+            ControllerSpec::Slc => Controller::Slc,
+            ControllerSpec::Random => Controller::Random,
+            ControllerSpec::Bang => Controller::Bang,
         }
     }
 }
@@ -742,7 +776,8 @@ pub struct ExpansionSpec {
     /// Ablation: the first plan's controller.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first: Option<ControllerSpec>,
-    /// Ablation: the later plans' controller.
+    /// The later plans' controller (unset: the one the RLC's card measured best, its
+    /// `planner.later`, else the expansion's own; the paper's ablations set it too).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub later: Option<ControllerSpec>,
     /// The RL policy's card (default: the shipped one trained on this robot's model, then one in
@@ -854,11 +889,6 @@ impl ExpansionSpec {
             ExpansionKind::Rlc | ExpansionKind::Auto => ExpansionConfig::RLC,
             ExpansionKind::Slc => ExpansionConfig::SLC,
         };
-        let controller = |c: ControllerSpec| match c {
-            ControllerSpec::Rlc => Controller::Rlc,
-            ControllerSpec::Slc => Controller::Slc,
-            ControllerSpec::Random => Controller::Random,
-        };
         if let Some(g) = self.first_goal {
             cfg.first_goal = match g {
                 FirstGoal::Pursued => tread_policy::FirstGoal::Pursued,
@@ -867,10 +897,10 @@ impl ExpansionSpec {
             };
         }
         if let Some(c) = self.first {
-            cfg.first = controller(c);
+            cfg.first = c.controller();
         }
         if let Some(c) = self.later {
-            cfg.later = controller(c);
+            cfg.later = c.controller();
         }
         (cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg)
     }
@@ -890,10 +920,11 @@ impl ExpansionSpec {
         if self.slc_policy.is_some() && !uses(tread_policy::Controller::Slc) {
             return Err(Error::config("expansion.slc_policy", "is given, but no plan of this expansion uses the SLC"));
         }
-        if self.first_goal.is_some() && learned.is_none_or(|l| l.first == tread_policy::Controller::Random) {
+        let goalless = |c| matches!(c, tread_policy::Controller::Random | tread_policy::Controller::Bang);
+        if self.first_goal.is_some() && learned.is_none_or(|l| goalless(l.first)) {
             return Err(Error::config(
                 "expansion.first_goal",
-                "is given, but the first plan is random controls, which have no goal",
+                "is given, but the first plan is random or bang-bang controls, which have no goal",
             ));
         }
         Ok(())

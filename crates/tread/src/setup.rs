@@ -18,7 +18,7 @@ use tread_world::{
     ProblemSet,
 };
 
-use crate::config::{ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
+use crate::config::{ControllerSpec, ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
 use crate::field::Field;
 use crate::load::World;
 use crate::Error;
@@ -386,7 +386,8 @@ impl Setup {
 /// the learned RL controller when the robot has a SAC policy (the card given, a shipped one, or
 /// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
-/// DIRT's declared default. Returns the settled configuration and a note for each choice
+/// DIRT's declared default; the later Blossom plans' controller, when unset, the one the card
+/// measured best (`planner.later`), else the RLC's own. Returns the settled configuration and a note for each choice
 /// a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
@@ -396,7 +397,9 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
     let spec = &mut config.expansion;
     // the controller's card is read only when something is left to settle (a settled
     // configuration, as `Setup::run_config` is given, reads nothing)
-    let rlc = if spec.kind == ExpansionKind::Auto || (spec.kind == ExpansionKind::Rlc && blossom_unset) {
+    let later_unset = spec.later.is_none();
+    let rlc = if spec.kind == ExpansionKind::Auto || (spec.kind == ExpansionKind::Rlc && (blossom_unset || later_unset))
+    {
         policy_model(spec.rlc_policy.as_deref(), robot, "sac", &spec.policy_dirs)?
     } else {
         None
@@ -410,8 +413,20 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
             ));
         }
     }
+    let card = rlc.as_ref().filter(|_| config.expansion.kind == ExpansionKind::Rlc);
+    if let Some((later, m)) =
+        card.filter(|_| later_unset).and_then(|m| m.card().planner.as_ref().and_then(|p| p.later).map(|c| (c, m)))
+    {
+        let spec = ControllerSpec::of(later);
+        config.expansion.later = Some(spec);
+        notes.push(format!(
+            "later Blossom plans by {}: measured best with robot {}'s learned controller (its card {})",
+            spec.name(),
+            robot.model.model_name(),
+            m.label()
+        ));
+    }
     if blossom_unset {
-        let card = rlc.as_ref().filter(|_| config.expansion.kind == ExpansionKind::Rlc);
         if let Some((b, m)) = card.and_then(|m| m.card().planner.as_ref().and_then(|p| p.blossom).map(|b| (b, m))) {
             DirtParams { blossom: b, ..DirtParams::default() }.check().map_err(|e| {
                 Error::config(

@@ -75,6 +75,37 @@ fn every_problem_is_solved_to_dynobenchs_rules() {
     }
 }
 
+/// The robot that cannot stop or reverse, facing into its pocket: with the defaults (its learned
+/// controller first, the bang-bang later plans its card asks for) every seed turns round and
+/// solves, to dynobench's rules; with the RLC's own later plans this problem failed in 4 of 10
+/// seeds at 30 s (docs/results.md).
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn the_unicycle_that_cannot_stop_turns_out_of_its_pocket_with_bang_bang_plans() {
+    let path = root().join("envs/unicycle1_v1/kink_0.yaml");
+    let problem = DynobenchProblem::load(&path).unwrap();
+    for seed in 1..=4 {
+        let mut cfg = RunConfig::new("unused", WorldSpec::Dynobench { path: path.clone() });
+        cfg.robot = None;
+        cfg.seed = seed;
+        cfg.budget = Budget::iterations(40_000);
+        cfg.budget.first_solution = true;
+        cfg.optimise = tread::Optimise::Off;
+        let (setup, out) = tread::run(cfg).unwrap();
+        assert_eq!(setup.config().expansion.later, Some(tread::ControllerSpec::Bang), "the card's later plans");
+        let sol = DynobenchSolution::from_run(&setup, &out).unwrap_or_else(|| {
+            panic!(
+                "seed {seed}: no solution in {} iterations ({} nodes)",
+                out.outcome.iterations,
+                out.outcome.tree.len()
+            )
+        });
+        let f = sol.check(&problem, setup.robot()).unwrap();
+        assert!(f.feasible(), "seed {seed}: {:?} ({f:?})", f.first_failure());
+        eprintln!("seed {seed}: cost {:.1} s after {} iterations", sol.cost(setup.robot()), out.outcome.iterations);
+    }
+}
+
 /// The optimiser on dynobench's worlds (its clearance is the boxes' and `min`/`max`'s): a
 /// random-control solution of the first-order bugtrap and the second-order parallel park,
 /// tightened, still passes dynobench's rules; the optimiser lowered the cost, and the run ends

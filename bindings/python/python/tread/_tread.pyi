@@ -348,8 +348,8 @@ def plan(
     slc_policy: _Path | None = None,
     policy_dirs: Sequence[_Path] | None = None,
     first_goal: Literal["pursued", "informed", "random"] | None = None,
-    first: Literal["rlc", "slc", "random"] | None = None,
-    later: Literal["rlc", "slc", "random"] | None = None,
+    first: Literal["rlc", "slc", "random", "bang"] | None = None,
+    later: Literal["rlc", "slc", "random", "bang"] | None = None,
     safety_margin: float | None = None,
     problem: int | None = None,
     problem_seed: int | None = None,
@@ -378,7 +378,9 @@ def plan(
     the learned controller (``rlc``: the shipped policy for built-in robots, else
     ``rlc_policy`` or one in ``policy_dirs``, default ``training/policies``) when the robot has
     one, random controls otherwise (``Result.notes`` says so); the Blossom number a card gives
-    for that controller (its ``planner`` section), else 5; the field heuristic, seed 1, and a
+    for that controller (its ``planner`` section), else 5; the later Blossom plans' controller
+    the card names there (``later``: ``"bang"`` for ``unicycle1_v1``, a corner of the control
+    bounds held long), else the RLC toward random local goals; the field heuristic, seed 1, and a
     budget of 5 s when neither ``time`` nor ``iterations`` is given (both: whichever comes
     first). ``threads``: DIRT's
     propagation threads (default: every core; the tree is the same whatever the number).

@@ -17,5 +17,5 @@ pub mod shipped;
 
 pub use card::{Card, CardPlanner, PolicyKind};
 pub use error::PolicyError;
-pub use expansion::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion};
+pub use expansion::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, BANG_HOLD_FACTOR};
 pub use policy::{Policy, PolicyModel};

@@ -462,7 +462,11 @@ fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
     assert!(!o.status.success() && stderr(&o).contains("--scene"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).ok();
     let o = tread(&["plan", "--scene", "no_such_scene"]);
-    assert!(!o.status.success() && stderr(&o).contains("built-in scene (corridor, pillars, gap)"), "{}", stderr(&o));
+    assert!(
+        !o.status.success() && stderr(&o).contains("built-in scene (corridor, pillars, gap, ridge, valley, bumps)"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// `tread plan --out` then `tread propagate --plan-file`: the replay ends at the file's last state
@@ -862,8 +866,9 @@ fn the_defaults_pick_the_learned_controller_and_its_cards_blossom_and_say_when_t
     let (v, err) = run(&["--robot", mine.to_str().unwrap()]);
     assert_eq!((v["expansion"].as_str(), v["blossom"].as_u64()), (Some("random"), Some(5)), "{v}");
     assert!(err.contains("note: random controls: robot my_unicycle has no learned controller"), "{err}");
-    // dynobench's unicycles ship theirs; the first-order ones' cards ask for bang-bang later
-    // plans (measured best with them), the second order's for the RLC's own; a flag overrides
+    // dynobench's unicycles ship theirs; unicycle1_v0's and unicycle1_v1's cards ask for
+    // bang-bang later plans (measured best with them), the others keep the RLC's own; a flag
+    // overrides
     let (v, err) = run(&["--robot", "unicycle1_v0"]);
     assert_eq!(v["expansion"].as_str(), Some("pursued-rlc-bang"), "{v}");
     assert!(err.contains("note: later Blossom plans by bang: measured best with robot unicycle1_v0"), "{err}");

@@ -31,7 +31,7 @@ mod state;
 
 pub use data::Data;
 pub use error::{MujocoError, Warning};
-pub use model::{GeomKind, JointKind, Model, ObjectKind};
+pub use model::{GeomKind, HeightField, JointKind, Model, ObjectKind};
 pub use state::StateLayout;
 
 /// The raw bindings, for what the wrapper does not cover yet. Calling into them is `unsafe`.

@@ -78,6 +78,46 @@ pub enum GeomKind {
     Other(i32),
 }
 
+/// A height field's elevation grid, borrowed from the model (`hfield_*`): `nrow` rows of `ncol`
+/// samples, row-major, row 0 at local y = -`half_x_y[1]`, column 0 at local x = -`half_x_y[0]`.
+/// A sample `s` (in [0, 1]) stands `s * top` above the geom's frame.
+#[derive(Debug, Clone, Copy)]
+pub struct HeightField<'a> {
+    /// Rows (along local y).
+    pub nrow: usize,
+    /// Columns (along local x).
+    pub ncol: usize,
+    /// Half extents in local x and y (m).
+    pub half_x_y: [f64; 2],
+    /// Elevation of a sample of 1 (m).
+    pub top: f64,
+    /// Depth of the base below the frame (m; MuJoCo's `size[3]`).
+    pub base: f64,
+    /// The samples, `nrow * ncol`, each in [0, 1].
+    pub data: &'a [f32],
+}
+
+impl HeightField<'_> {
+    /// The height (m, in the geom's frame) at local (x, y), bilinear between the four samples of
+    /// its cell; `None` outside the field. MuJoCo collides with two triangles per cell instead:
+    /// the two agree at the samples and on the cell's edges, and inside a cell differ by at most a
+    /// quarter of its twist (|h00 + h11 - h01 - h10| / 4).
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        let [hx, hy] = self.half_x_y;
+        if !(x.abs() <= hx && y.abs() <= hy) || self.nrow < 2 || self.ncol < 2 {
+            return None;
+        }
+        let fc = (x + hx) / (2.0 * hx) * (self.ncol - 1) as f64;
+        let fr = (y + hy) / (2.0 * hy) * (self.nrow - 1) as f64;
+        let (c0, r0) = ((fc.floor() as usize).min(self.ncol - 2), (fr.floor() as usize).min(self.nrow - 2));
+        let (tc, tr) = (fc - c0 as f64, fr - r0 as f64);
+        let at = |r: usize, c: usize| f64::from(self.data[r * self.ncol + c]);
+        let low = at(r0, c0) * (1.0 - tc) + at(r0, c0 + 1) * tc;
+        let high = at(r0 + 1, c0) * (1.0 - tc) + at(r0 + 1, c0 + 1) * tc;
+        Some((low * (1.0 - tr) + high * tr) * self.top)
+    }
+}
+
 /// Kind of a joint (`mjtJoint`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
@@ -161,15 +201,16 @@ impl Model {
         Self::from_xml_files(VFS_FILE, &[(VFS_FILE, xml)])
     }
 
-    /// Compiles an MJCF document held in memory together with the files it `<include>`s, all
-    /// given as `(file name, text)` in an in-memory file system (MuJoCo's VFS). `main` names the
-    /// document to compile. MuJoCo's VFS matches file names without their folders, so an
-    /// `<include file="../robot.xml"/>` finds the file given as `robot.xml`.
+    /// Compiles an MJCF document held in memory together with the files it `<include>`s or loads
+    /// (height fields, textures), all given as `(file name, bytes)` in an in-memory file system
+    /// (MuJoCo's VFS). `main` names the document to compile. MuJoCo's VFS matches file names
+    /// without their folders, so an `<include file="../robot.xml"/>` finds the file given as
+    /// `robot.xml`.
     ///
     /// # Errors
     /// [`MujocoError::Load`] if `main` is not among `files`, a file is too large or its name too
     /// long for the VFS, or the model does not compile (with MuJoCo's message).
-    pub fn from_xml_files(main: &str, files: &[(&str, &str)]) -> Result<Model, MujocoError> {
+    pub fn from_xml_files<T: AsRef<[u8]>>(main: &str, files: &[(&str, T)]) -> Result<Model, MujocoError> {
         let origin = if main == VFS_FILE { "<string>".to_owned() } else { format!("<embedded {main}>") };
         let load_error = |message: String| MujocoError::Load { origin: origin.clone(), message };
         if !files.iter().any(|(n, _)| *n == main) {
@@ -186,6 +227,7 @@ impl Model {
         let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
         let mut result = Ok(());
         for (name, text) in files {
+            let text = text.as_ref();
             let added = (|| {
                 let len = i32::try_from(text.len()).map_err(|_| format!("{name}: larger than 2 GiB"))?;
                 if name.len() >= sys::mjMAXVFSNAME as usize {
@@ -412,6 +454,36 @@ impl Model {
         assert!(i < self.ngeom(), "geom {i} out of range");
         // SAFETY: geom_rbound has ngeom entries.
         unsafe { *self.raw().geom_rbound.add(i) }
+    }
+
+    /// The height field of geom `i`, if it is one ([`GeomKind::HeightField`]).
+    pub fn geom_height_field(&self, i: usize) -> Option<HeightField<'_>> {
+        if self.geom_kind(i) != GeomKind::HeightField {
+            return None;
+        }
+        let m = self.raw();
+        // SAFETY: i < ngeom (checked by geom_kind); a height-field geom's dataid indexes the
+        // model's height fields, whose size has 4 entries each, and whose data are nrow * ncol
+        // floats from hfield_adr, inside the nhfielddata floats of hfield_data.
+        unsafe {
+            let id = usize::try_from(*m.geom_dataid.add(i)).ok().filter(|&h| h < m.nhfield as usize)?;
+            let nrow = *m.hfield_nrow.add(id) as usize;
+            let ncol = *m.hfield_ncol.add(id) as usize;
+            let adr = *m.hfield_adr.add(id) as usize;
+            let size = std::slice::from_raw_parts(m.hfield_size.add(4 * id), 4);
+            if adr + nrow * ncol > m.nhfielddata as usize {
+                return None;
+            }
+            let data = std::slice::from_raw_parts(m.hfield_data.add(adr), nrow * ncol);
+            Some(HeightField { nrow, ncol, half_x_y: [size[0], size[1]], top: size[2], base: size[3], data })
+        }
+    }
+
+    /// Friction coefficients of geom `i` (`geom_friction`: sliding, torsional, rolling).
+    pub fn geom_friction(&self, i: usize) -> [f64; 3] {
+        assert!(i < self.ngeom(), "geom {i} out of range");
+        // SAFETY: geom_friction has 3*ngeom entries.
+        unsafe { *(self.raw().geom_friction.add(3 * i) as *const [f64; 3]) }
     }
 
     /// Body that geom `i` belongs to.

@@ -261,7 +261,7 @@ impl PyWorld {
         PyWorld::new(py, WorldSpec::Terrain { seed, size, resolution_m: resolution })
     }
 
-    /// A MuJoCo scene: a built-in one (`corridor`, `pillars`, `gap`) or a scene MJCF file. It
+    /// A MuJoCo scene: a built-in one (`corridor`, `pillars`, `gap`; the terrains `ridge`, `valley`, `bumps`) or a scene MJCF file. It
     /// brings its robot, start and goal.
     #[staticmethod]
     fn scene(py: Python<'_>, name_or_path: &str) -> PyResult<PyWorld> {

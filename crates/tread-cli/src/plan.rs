@@ -22,8 +22,8 @@ pub struct Args {
     /// robot's width; its own start and goal).
     #[arg(long, default_value = tread::config::DEFAULT_MAP)]
     map: String,
-    /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap` (the Segway's built-in
-    /// scenes) or a scene MJCF file. The robot is the scene's (simulated with its obstacles), the
+    /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap`, or the terrains `ridge`,
+    /// `valley`, `bumps` (the Segway's built-in scenes) or a scene MJCF file. The robot is the scene's (simulated with its obstacles), the
     /// grid is derived from the scene's geoms, and the start and goal default to the scene's.
     #[arg(long, conflicts_with_all = ["costmap"])]
     scene: Option<String>,
@@ -491,9 +491,22 @@ fn write_pictures(
         canvas.save(png).with_context(|| format!("writing {}", png.display()))?;
     }
     if let Some(png) = &args.png {
-        let bg = match &setup.world().costmap {
-            Some(m) => tread_pictures::Background::Costs(m),
-            None => tread_pictures::Background::Obstacles(setup.world().checker.grid(), medial),
+        let grid = setup.world().checker.grid();
+        // a terrain scene's ground, cell by cell
+        let terrain = setup.world().scene.as_ref().filter(|s| !s.ground.is_flat()).map(|s| {
+            let f = *grid.frame();
+            let centres = (0..f.len()).map(|i| {
+                let (ix, iy) = f.coords(i);
+                f.center(ix, iy)
+            });
+            let heights: Vec<f64> = centres.clone().map(|(x, y)| s.ground.height_at(x, y)).collect();
+            let patch: Vec<bool> = centres.map(|(x, y)| s.ground.patch_at(x, y).is_some()).collect();
+            (heights, patch)
+        });
+        let bg = match (&setup.world().costmap, &terrain) {
+            (Some(m), _) => tread_pictures::Background::Costs(m),
+            (None, Some((heights, patch))) => tread_pictures::Background::Terrain { grid, heights, patch },
+            (None, None) => tread_pictures::Background::Obstacles(grid, medial),
         };
         tread_pictures::plan_picture(
             bg,

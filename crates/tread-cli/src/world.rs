@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use tread_world::{
     movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams, OccupancyGrid,
-    ProblemSet,
+    ProblemSet, Terrain, TerrainKind, SHIPPED_TERRAINS,
 };
 
 /// `tread world` subcommands.
@@ -28,6 +28,31 @@ pub enum Command {
     Costmaps {
         /// Output folder.
         #[arg(long, default_value = "crates/tread-world/data/costmaps")]
+        out_dir: PathBuf,
+    },
+    /// Write a terrain's height field as MuJoCo's height-field file (for a scene's
+    /// `<hfield file="….bin">`): generated and seeded, or from a grey-scale image.
+    Terrain {
+        /// Generator: hills, ridge, valley or bumps (not with --from-image).
+        #[arg(long, default_value = "hills", conflicts_with = "from_image")]
+        kind: String,
+        /// Generator seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Samples along each side (2 to 4096).
+        #[arg(long, default_value_t = 129)]
+        size: usize,
+        /// A grey-scale PGM or PNG (black low, white high; its top row north) instead.
+        #[arg(long)]
+        from_image: Option<PathBuf>,
+        /// Output file (`.bin`).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Regenerate the shipped terrain scenes' height fields into a folder.
+    Terrains {
+        /// Output folder.
+        #[arg(long, default_value = "mjcf/scenes/terrain")]
         out_dir: PathBuf,
     },
     /// Generate a problem set: start/goal pairs for a robot on a map.
@@ -151,6 +176,25 @@ pub(crate) fn run(cmd: Command) -> Result<()> {
                 let path = out_dir.join(format!("terrain_{seed}.pgm"));
                 m.save_pgm(&path)?;
                 outln!("wrote {}", path.display());
+            }
+        }
+        Command::Terrain { kind, seed, size, from_image, out } => {
+            let t = match from_image {
+                Some(path) => {
+                    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+                    Terrain::from_image_bytes(&bytes, &path.display().to_string())?
+                }
+                None => Terrain::generate(TerrainKind::from_name(&kind)?, size, size, seed)?,
+            };
+            tread::write_atomically(&out, &t.to_mujoco_hfield())?;
+            outln!("wrote {} ({} x {} samples)", out.display(), t.nrow(), t.ncol());
+        }
+        Command::Terrains { out_dir } => {
+            std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+            for (file, kind, seed, size) in SHIPPED_TERRAINS {
+                let path = out_dir.join(file);
+                tread::write_atomically(&path, &Terrain::generate(kind, size, size, seed)?.to_mujoco_hfield())?;
+                outln!("wrote {} ({} seed {seed}, {size} x {size})", path.display(), kind.name());
             }
         }
         Command::Problems { map, resolution, robot, n, min_separation, seed, out } => {

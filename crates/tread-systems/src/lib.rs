@@ -32,6 +32,7 @@
 mod diff_drive;
 mod error;
 mod features;
+pub mod ground;
 mod mjcf;
 mod mujoco_system;
 mod robot;
@@ -42,7 +43,7 @@ mod unicycle;
 pub use diff_drive::{DiffDriveParams, FirstOrderDiffDrive, SecondOrderDiffDrive};
 pub use error::RobotError;
 pub use features::VelocityFeatures;
-pub use mjcf::MAX_SUBSTEPS;
+pub use mjcf::{GeomRole, MAX_SUBSTEPS};
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
 pub use robot::{load_robot, load_robot_str, Robot, RobotKind, MAX_GOAL_RADIUS_M, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M};
 pub use scene::{load_scene, load_scene_str, Scene};
@@ -78,18 +79,32 @@ pub mod builtin {
     }
 
     /// `(name, MJCF text)` of every built-in scene (`mjcf/scenes/segway_<name>.xml`); each
-    /// includes the Segway's file.
-    pub const SCENES: [(&str, &str); 3] = [
+    /// includes the Segway's file. The flat ones (`corridor`, `pillars`, `gap`) have obstacles;
+    /// the terrain ones (`ridge`, `valley`, `bumps`) have height fields ([`TERRAIN_FILES`]).
+    pub const SCENES: [(&str, &str); 6] = [
         ("corridor", include_str!("../../../mjcf/scenes/segway_corridor.xml")),
         ("pillars", include_str!("../../../mjcf/scenes/segway_pillars.xml")),
         ("gap", include_str!("../../../mjcf/scenes/segway_gap.xml")),
+        ("ridge", include_str!("../../../mjcf/scenes/segway_ridge.xml")),
+        ("valley", include_str!("../../../mjcf/scenes/segway_valley.xml")),
+        ("bumps", include_str!("../../../mjcf/scenes/segway_bumps.xml")),
     ];
 
-    /// Loads a built-in scene by name (`corridor`, `pillars`, `gap`) from the embedded files: the
-    /// Segway simulated with the scene's obstacles, and the scene.
+    /// `(file name, bytes)` of the terrain scenes' height fields (`mjcf/scenes/terrain/`,
+    /// MuJoCo's height-field files, written by `tread world terrains`).
+    pub const TERRAIN_FILES: [(&str, &[u8]); 3] = [
+        ("ridge.bin", include_bytes!("../../../mjcf/scenes/terrain/ridge.bin")),
+        ("valley.bin", include_bytes!("../../../mjcf/scenes/terrain/valley.bin")),
+        ("bumps.bin", include_bytes!("../../../mjcf/scenes/terrain/bumps.bin")),
+    ];
+
+    /// Loads a built-in scene by name ([`SCENES`]) from the embedded files: the Segway simulated
+    /// with the scene's obstacles and ground, and the scene.
     pub fn scene(name: &str) -> Option<Result<(Robot, Scene), RobotError>> {
         let (name, xml) = SCENES.iter().find(|(n, _)| *n == name)?;
         let segway = ROBOTS[2].1;
-        Some(crate::load_scene_str(&format!("segway_{name}"), xml, &[("segway_rmp440le.xml", segway)]))
+        let mut files: Vec<(&str, &[u8])> = vec![("segway_rmp440le.xml", segway.as_bytes())];
+        files.extend(TERRAIN_FILES.iter().filter(|(f, _)| xml.contains(*f)).copied());
+        Some(crate::load_scene_str(&format!("segway_{name}"), xml, &files))
     }
 }

@@ -12,6 +12,60 @@ use crate::error::RobotError;
 /// Most integration or MuJoCo steps per planner step (`tread:substeps`).
 pub const MAX_SUBSTEPS: u32 = 10_000;
 
+/// What a geom is to the planner: ground the robot drives on, an obstacle it must not touch, or
+/// part of the robot (its base body, the chassis, or another of its bodies: wheels and the like).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeomRole {
+    /// A world-body plane or height field, or a world-body geom named in the scene's
+    /// `tread:ground` text (a patch of other friction lying on the floor).
+    Ground,
+    /// Any other world-body geom: touching it is invalid.
+    Obstacle,
+    /// A geom of the robot's base body: touching the ground with it is invalid (the chassis
+    /// grounded on a crest or a bump).
+    Chassis,
+    /// A geom of another of the robot's bodies (a wheel, a tyre).
+    Wheel,
+}
+
+/// The role of every geom of `model` ([`GeomRole`]), for the robot whose base body is `base`.
+///
+/// # Errors
+/// [`RobotError::Model`] when `tread:ground` names a geom that does not exist or is not a
+/// world-body geom.
+pub fn geom_roles(model: &Model, base: usize) -> Result<Vec<GeomRole>, RobotError> {
+    let mut roles: Vec<GeomRole> = (0..model.ngeom())
+        .map(|g| {
+            let body = model.geom_body(g);
+            if body == 0 {
+                match model.geom_kind(g) {
+                    GeomKind::Plane | GeomKind::HeightField => GeomRole::Ground,
+                    _ => GeomRole::Obstacle,
+                }
+            } else if body == base {
+                GeomRole::Chassis
+            } else {
+                GeomRole::Wheel
+            }
+        })
+        .collect();
+    for name in model.text("tread:ground").unwrap_or("").split_whitespace() {
+        let g = model.id(ObjectKind::Geom, name).ok_or_else(|| {
+            RobotError::model(model.origin(), format!("tread:ground names geom {name:?}, which does not exist"))
+        })?;
+        if model.geom_body(g) != 0 {
+            return Err(RobotError::model(
+                model.origin(),
+                format!(
+                    "tread:ground names geom {name:?}, which is not a world-body geom (ground lies in <worldbody>)"
+                ),
+            ));
+        }
+        roles[g] = GeomRole::Ground;
+    }
+    Ok(roles)
+}
+
 pub(crate) fn scalar(model: &Model, name: &str) -> Result<f64, RobotError> {
     match model.numeric(name) {
         Some([v]) if v.is_finite() => Ok(*v),

@@ -6,7 +6,7 @@ use tread_core::{Bounds, Footprint, Invalid, InvalidReason, Plan, Pose2, Propaga
 use tread_mujoco::{Data, JointKind, Model, MujocoError, StateLayout};
 
 use crate::error::RobotError;
-use crate::mjcf::{base_body, control_bounds, footprint, scalar_or, MAX_SUBSTEPS};
+use crate::mjcf::{base_body, control_bounds, footprint, geom_roles, scalar_or, GeomRole, MAX_SUBSTEPS};
 
 /// Where the base pose lives in qpos.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,8 +25,9 @@ enum PoseMap {
 /// timesteps (default 1); the trajectory records the state after each planner step.
 ///
 /// A step is invalid when MuJoCo raises a warning (bad qacc and the like, or a full contact
-/// buffer) or an error, when qpos/qvel hold a non-finite number, or when the base tilts more
-/// than `tread:max_tilt` radians (if the model sets it).
+/// buffer) or an error, when qpos/qvel hold a non-finite number, when the base tilts more
+/// than `tread:max_tilt` radians (if the model sets it), when a robot geom touches an obstacle,
+/// or when a geom of the base body (the chassis) touches the ground ([`GeomRole`]).
 pub struct MujocoSystem {
     model: Arc<Model>,
     layout: StateLayout,
@@ -37,7 +38,9 @@ pub struct MujocoSystem {
     max_speed: f64,
     max_tilt: Option<f64>,
     name: String,
-    obstacle_geom: Arc<[bool]>,
+    roles: Arc<[GeomRole]>,
+    /// The world's height fields: a robot at rest is stood on them ([`System::rest_state`]).
+    ground: crate::ground::Ground,
 }
 
 impl std::fmt::Debug for MujocoSystem {
@@ -87,12 +90,13 @@ impl MujocoSystem {
             "" => "mujoco".to_owned(),
             n => n.to_owned(),
         };
-        // obstacles: world-body geoms other than planes (the floor); touching one is invalid
-        let obstacle_geom: Arc<[bool]> = (0..model.ngeom())
-            .map(|g| model.geom_body(g) == 0 && model.geom_kind(g) != tread_mujoco::GeomKind::Plane)
-            .collect();
+        // obstacles: world-body geoms other than the ground; touching one is invalid, and so is
+        // the chassis touching the ground
+        let roles: Arc<[GeomRole]> = geom_roles(&model, base)?.into();
+        let ground = crate::ground::Ground { fields: crate::ground::height_fields(&model)?, patches: Vec::new() };
         Ok(MujocoSystem {
-            obstacle_geom,
+            roles,
+            ground,
             layout: model.state_layout(),
             model,
             controls,
@@ -132,14 +136,19 @@ impl MujocoSystem {
             substeps: self.substeps,
             pose_map: self.pose_map,
             max_tilt: self.max_tilt,
-            obstacles: self.obstacle_geom.iter().any(|&o| o).then(|| self.obstacle_geom.clone()),
+            roles: self.roles.clone(),
         })
     }
 
-    /// Whether geom `g` is an obstacle (a world-body geom other than a plane): a MuJoCo contact
+    /// Whether geom `g` is an obstacle (a world-body geom that is not ground): a MuJoCo contact
     /// between the robot and one makes the state invalid.
     pub fn is_obstacle_geom(&self, g: usize) -> bool {
-        self.obstacle_geom.get(g).copied().unwrap_or(false)
+        self.roles.get(g) == Some(&GeomRole::Obstacle)
+    }
+
+    /// What geom `g` is to the planner (`None` past the model's geoms).
+    pub fn geom_role(&self, g: usize) -> Option<GeomRole> {
+        self.roles.get(g).copied()
     }
 }
 
@@ -226,6 +235,18 @@ impl System for MujocoSystem {
             PoseMap::Free { adr } => {
                 qpos[adr] = pose.x;
                 qpos[adr + 1] = pose.y;
+                // on a height field, lifted by the highest ground under its footprint, so that it
+                // starts on the ground or just above it and settles (never inside it)
+                if !self.ground.is_flat() {
+                    let (s, c) = pose.theta.sin_cos();
+                    let lift = self
+                        .footprint
+                        .vertices()
+                        .iter()
+                        .map(|v| self.ground.height_at(pose.x + c * v[0] - s * v[1], pose.y + s * v[0] + c * v[1]))
+                        .fold(self.ground.height_at(pose.x, pose.y), f64::max);
+                    qpos[adr + 2] += lift;
+                }
                 let (s, c) = (0.5 * pose.theta).sin_cos();
                 qpos[adr + 3..adr + 7].copy_from_slice(&[c, 0.0, 0.0, s]);
             }
@@ -257,7 +278,7 @@ pub struct MujocoPropagator {
     substeps: usize,
     pose_map: PoseMap,
     max_tilt: Option<f64>,
-    obstacles: Option<Arc<[bool]>>,
+    roles: Arc<[GeomRole]>,
 }
 
 impl MujocoPropagator {
@@ -284,20 +305,28 @@ impl MujocoPropagator {
             }
         }
         // contacts are those of the last step (a restored start state has none computed yet)
-        if let (Some(obs), true) = (&self.obstacles, index > 0) {
+        if index > 0 {
             for i in 0..d.ncon() {
                 let (a, b) = d.contact_geoms(i);
-                let (oa, ob) = (obs[a], obs[b]);
-                // obstacle against a robot geom (world geoms never collide with each other)
-                let robot_geom = |g: usize| d.model().geom_body(g) != 0;
-                if (oa && robot_geom(b)) || (ob && robot_geom(a)) {
-                    let (o, r) = if oa { (a, b) } else { (b, a) };
-                    let name = |g| d.model().name(tread_mujoco::ObjectKind::Geom, g).unwrap_or("?").to_owned();
-                    return Err(Invalid {
-                        state_index: index,
-                        reason: InvalidReason::Rule(format!("robot geom {:?} touches obstacle {:?}", name(r), name(o))),
-                    });
-                }
+                let (ra, rb) = (self.roles[a], self.roles[b]);
+                let name = |g| d.model().name(tread_mujoco::ObjectKind::Geom, g).unwrap_or("?").to_owned();
+                let rule = match (ra, rb) {
+                    // an obstacle against a robot geom (world geoms never collide with each other)
+                    (GeomRole::Obstacle, GeomRole::Chassis | GeomRole::Wheel) => {
+                        format!("robot geom {:?} touches obstacle {:?}", name(b), name(a))
+                    }
+                    (GeomRole::Chassis | GeomRole::Wheel, GeomRole::Obstacle) => {
+                        format!("robot geom {:?} touches obstacle {:?}", name(a), name(b))
+                    }
+                    (GeomRole::Ground, GeomRole::Chassis) => {
+                        format!("the chassis ({:?}) touches the ground ({:?})", name(b), name(a))
+                    }
+                    (GeomRole::Chassis, GeomRole::Ground) => {
+                        format!("the chassis ({:?}) touches the ground ({:?})", name(a), name(b))
+                    }
+                    _ => continue,
+                };
+                return Err(Invalid { state_index: index, reason: InvalidReason::Rule(rule) });
             }
         }
         Ok(())

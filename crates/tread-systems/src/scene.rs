@@ -4,61 +4,23 @@
 //!
 //! A scene's `<custom>` numerics: `tread:workspace` (x0 y0 x1 y1, m), `tread:resolution` (m per
 //! grid cell), and optionally `tread:start` (x y θ) and `tread:goal` (x y).
+//!
+//! **Terrain.** The ground is the world body's planes and height fields (`<hfield>` assets, from a
+//! grey-scale PNG, or MuJoCo's own file as `tread world terrain` generates it), and the world-body geoms the text
+//! `tread:ground` names (patches of other friction lying on the floor). They are not obstacles:
+//! the robot drives on them, and a state is invalid where its chassis touches them
+//! ([`crate::MujocoSystem`]). [`Scene::ground`] samples them for the planner's grid.
 
 use std::path::Path;
 use std::sync::Arc;
 
 use tread_core::Pose2;
-use tread_mujoco::{Data, GeomKind, Model};
+use tread_mujoco::Model;
 
+use crate::ground::{world_geoms, WorldGeoms};
+pub use crate::ground::{Ground, GroundField, GroundPatch, Obstacle, Shape};
 use crate::robot::{build, sha256_hex};
 use crate::{Robot, RobotError};
-
-/// The 2D shape of one obstacle geom, seen from above.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
-    /// A box of half-sizes `hx`, `hy` in its own frame.
-    Rect {
-        /// Half-size along the box's x.
-        hx: f64,
-        /// Half-size along the box's y.
-        hy: f64,
-    },
-    /// A vertical cylinder, a sphere, or a capsule standing up: a disk.
-    Disk {
-        /// Radius.
-        r: f64,
-    },
-}
-
-/// An obstacle: a world-body geom (other than the floor plane) that reaches the robot's height.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Obstacle {
-    /// The geom's name.
-    pub name: String,
-    /// The geom's index in the model.
-    pub geom: usize,
-    /// Centre and yaw in the plane.
-    pub pose: Pose2,
-    /// Its outline.
-    pub shape: Shape,
-}
-
-impl Obstacle {
-    /// Signed distance from a point to the outline (negative inside).
-    pub fn distance(&self, x: f64, y: f64) -> f64 {
-        let (dx, dy) = (x - self.pose.x, y - self.pose.y);
-        match self.shape {
-            Shape::Disk { r } => dx.hypot(dy) - r,
-            Shape::Rect { hx, hy } => {
-                let (s, c) = self.pose.theta.sin_cos();
-                let (lx, ly) = ((c * dx + s * dy).abs() - hx, (-s * dx + c * dy).abs() - hy);
-                let outside = lx.max(0.0).hypot(ly.max(0.0));
-                outside + lx.max(ly).min(0.0)
-            }
-        }
-    }
-}
 
 /// A scene: the robot in it (simulated with the obstacles) and the planning query it defines.
 #[derive(Debug, Clone)]
@@ -75,51 +37,47 @@ pub struct Scene {
     pub start: Option<Pose2>,
     /// The scene's default goal.
     pub goal: Option<(f64, f64)>,
+    /// The ground it has besides the flat floor: height fields and friction patches (empty for
+    /// a flat scene).
+    pub ground: Ground,
+    /// The steepest slope the robot can stand on (rad): its `tread:max_tilt`, if it has one. A
+    /// cell of the planner's grid is blocked where the ground is steeper ([`Scene::blocks_cell`]).
+    pub max_slope_rad: Option<f64>,
+    /// The baseline (m) a cell's slope is measured over: the robot's footprint's inscribed
+    /// diameter, the shortest span its wheels stand on.
+    pub slope_baseline_m: f64,
 }
 
 impl Scene {
     /// Whether a cell centred at (x, y) of side `cell` touches an obstacle (conservative: the cell
-    /// counts as blocked when an obstacle comes within half its diagonal of the centre).
+    /// counts as blocked when an obstacle comes within half its diagonal of the centre), or lies
+    /// on ground steeper than the robot can stand on ([`Scene::too_steep`]).
     pub fn blocks_cell(&self, x: f64, y: f64, cell: f64) -> bool {
         let reach = cell * std::f64::consts::FRAC_1_SQRT_2;
-        self.obstacles.iter().any(|o| o.distance(x, y) <= reach)
+        self.obstacles.iter().any(|o| o.distance(x, y) <= reach) || self.too_steep(x, y)
+    }
+
+    /// Whether the ground at (x, y) is steeper, over the robot's [`Scene::slope_baseline_m`], than
+    /// its [`Scene::max_slope_rad`]: standing there would tilt its base past the limit at which a
+    /// state is invalid, so (to the first order of the ground's curvature over the baseline) no
+    /// valid state has its centre there, and blocking the cell keeps the lower bound and the
+    /// fields' h* admissible. Never on flat ground or for a robot without a tilt limit.
+    pub fn too_steep(&self, x: f64, y: f64) -> bool {
+        match self.max_slope_rad {
+            Some(limit) if !self.ground.is_flat() => self.ground.slope_at(x, y, self.slope_baseline_m) > limit,
+            _ => false,
+        }
     }
 }
 
-/// The world-body geoms that stand in the robot's way, with their poses from MuJoCo's kinematics.
+/// The world-body geoms that stand in the robot's way (every one that is not ground,
+/// [`crate::GeomRole`]), with their poses from MuJoCo's kinematics.
 ///
 /// # Errors
-/// A geom type with no 2D outline here (mesh, height field, ellipsoid, tilted shapes).
+/// A geom type with no 2D outline here (mesh, ellipsoid, tilted shapes), or a `tread:ground`
+/// that names no world-body geom.
 pub fn obstacles(model: &Arc<Model>) -> Result<Vec<Obstacle>, RobotError> {
-    let origin = model.origin().to_owned();
-    let mut data = Data::new(model.clone())?;
-    data.forward()?;
-    let mut out = Vec::new();
-    for g in 0..model.ngeom() {
-        if model.geom_body(g) != 0 || model.geom_kind(g) == GeomKind::Plane {
-            continue;
-        }
-        let name = model.name(tread_mujoco::ObjectKind::Geom, g).map_or(format!("geom {g}"), str::to_owned);
-        let [cx, cy, _] = data.geom_xpos(g);
-        let m = data.geom_xmat(g); // row-major, columns are the geom's axes in the world
-        let size = model.geom_size(g);
-        // only upright shapes have an exact outline from above
-        let upright = (m[8] - 1.0).abs() < 1e-9;
-        let shape = match model.geom_kind(g) {
-            GeomKind::Box if upright => Shape::Rect { hx: size[0], hy: size[1] },
-            GeomKind::Cylinder | GeomKind::Capsule if upright => Shape::Disk { r: size[0] },
-            GeomKind::Sphere => Shape::Disk { r: size[0] },
-            other => {
-                return Err(RobotError::model(
-                    &origin,
-                    format!("obstacle {name:?}: a {other:?} that is not upright has no outline from above; use upright boxes, cylinders, capsules or spheres"),
-                ))
-            }
-        };
-        let yaw = m[3].atan2(m[0]);
-        out.push(Obstacle { name, geom: g, pose: Pose2::new(cx, cy, yaw), shape });
-    }
-    Ok(out)
+    Ok(world_geoms(model)?.obstacles)
 }
 
 /// Finds the robot file a scene includes (the first `<include file="…">`), relative to the scene.
@@ -151,19 +109,19 @@ pub fn load_scene(path: impl AsRef<Path>) -> Result<(Robot, Scene), RobotError> 
     scene_from_model(model, &robot_bytes, &origin)
 }
 
-/// Loads a scene held in memory: `scene_xml` with the files it includes given as
-/// `(file name, text)` (matched without folders, as MuJoCo's VFS does). The robot's
-/// `model_sha256` is that of the first included file (the robot's), or of the scene itself when
-/// it includes nothing.
+/// Loads a scene held in memory: `scene_xml` with the files it includes or loads (the robot's
+/// MJCF, height fields) given as `(file name, bytes)` (matched without folders, as MuJoCo's VFS
+/// does). The robot's `model_sha256` is that of the first included file (the robot's), or of
+/// the scene itself when it includes nothing.
 ///
 /// # Errors
 /// As [`load_scene`].
-pub fn load_scene_str(name: &str, scene_xml: &str, includes: &[(&str, &str)]) -> Result<(Robot, Scene), RobotError> {
+pub fn load_scene_str(name: &str, scene_xml: &str, includes: &[(&str, &[u8])]) -> Result<(Robot, Scene), RobotError> {
     let main = format!("{name}.xml");
-    let mut files: Vec<(&str, &str)> = vec![(main.as_str(), scene_xml)];
+    let mut files: Vec<(&str, &[u8])> = vec![(main.as_str(), scene_xml.as_bytes())];
     files.extend_from_slice(includes);
     let model = Arc::new(Model::from_xml_files(&main, &files)?);
-    let robot_bytes = includes.first().map_or(scene_xml, |(_, text)| *text).as_bytes();
+    let robot_bytes = includes.first().map_or(scene_xml.as_bytes(), |(_, bytes)| *bytes);
     scene_from_model(model, robot_bytes, &format!("built-in scene {name}"))
 }
 
@@ -171,7 +129,7 @@ fn scene_from_model(model: Arc<Model>, robot_bytes: &[u8], origin: &str) -> Resu
     let mut robot = build(model.clone(), robot_bytes)?;
     robot.model_sha256 = sha256_hex(robot_bytes);
     robot.origin = origin.to_owned();
-    let obstacles = obstacles(&model)?;
+    let WorldGeoms { obstacles, ground } = world_geoms(&model)?;
     let ws = match model.numeric("tread:workspace") {
         Some(&[x0, y0, x1, y1]) if x1 > x0 && y1 > y0 => [x0, y0, x1, y1],
         _ => {
@@ -196,5 +154,10 @@ fn scene_from_model(model: Arc<Model>, robot_bytes: &[u8], origin: &str) -> Resu
         Some(_) => return Err(RobotError::model(origin, "tread:goal is \"x y\"")),
     };
     let name = model.model_name().to_owned();
-    Ok((robot, Scene { name, obstacles, workspace: ws, resolution_m, start, goal }))
+    let max_slope_rad = model.numeric("tread:max_tilt").and_then(|v| v.first().copied());
+    let slope_baseline_m = 2.0 * robot.system.footprint().inscribed_radius();
+    Ok((
+        robot,
+        Scene { name, obstacles, workspace: ws, resolution_m, start, goal, ground, max_slope_rad, slope_baseline_m },
+    ))
 }

@@ -14,6 +14,8 @@
 //! - [`ProblemSet`]: seeded, saved start/goal pairs;
 //! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
 //! - [`lower_bound`]: the physical limit every planner result is compared against.
+//! - [`Terrain`]: the height fields of terrain scenes, generated (seeded) or from images, in
+//!   MuJoCo's height-field file.
 
 pub mod citygen;
 mod collision;
@@ -29,6 +31,7 @@ mod medial;
 pub mod movingai;
 pub mod passages;
 mod problems;
+pub mod terrain;
 mod thetastar;
 
 pub use collision::{CollisionChecker, DEFAULT_TOLERANCE_M, MAX_CLEARANCE_SETTING_M};
@@ -44,6 +47,7 @@ pub use problems::{
     check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
 };
 pub use problems::{Problem, ProblemSet};
+pub use terrain::{Terrain, TerrainKind, SHIPPED_TERRAINS};
 pub use thetastar::{
     lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, GeodesicBound, MAX_LINE_CELLS,
 };

@@ -271,7 +271,7 @@ pub enum WorldSpec {
         #[serde(default = "one_m")]
         resolution_m: f64,
     },
-    /// A MuJoCo scene: a built-in name (`corridor`, `pillars`, `gap`) or a scene MJCF file. Its
+    /// A MuJoCo scene: a built-in name (`corridor`, `pillars`, `gap`; the terrains `ridge`, `valley`, `bumps`) or a scene MJCF file. Its
     /// grid's resolution is the scene's own.
     Scene {
         /// Name or file.

@@ -35,7 +35,7 @@ pub fn load_robot(spec: &str) -> Result<Robot, Error> {
     Ok(tread_systems::load_robot(spec)?)
 }
 
-/// Loads a scene: a built-in name (`corridor`, `pillars`, `gap`, embedded in the binary) or a
+/// Loads a scene: a built-in name (`corridor`, `pillars`, `gap`, `ridge`, `valley`, `bumps`, embedded in the binary) or a
 /// scene MJCF file.
 ///
 /// # Errors

@@ -324,6 +324,17 @@ pub enum Background<'a> {
     Obstacles(&'a OccupancyGrid, Option<&'a MedialAxisField>),
     /// A cost map.
     Costs(&'a CostMap),
+    /// A terrain scene: its grid (obstacles and the cells too steep to stand on, dark), each
+    /// cell's ground height (m, `frame.index` order; shaded from light low to dark high) and
+    /// whether a friction patch covers it (blue).
+    Terrain {
+        /// The planner's grid.
+        grid: &'a OccupancyGrid,
+        /// Ground height per cell (m).
+        heights: &'a [f64],
+        /// Cells under a friction patch.
+        patch: &'a [bool],
+    },
 }
 
 /// A planning run: the map, the tree's edges (thin), the solution's path (thick red) with the
@@ -337,7 +348,7 @@ pub fn plan_picture(
     max_px: u32,
 ) -> Canvas {
     let frame = match &background {
-        Background::Obstacles(g, _) => *g.frame(),
+        Background::Obstacles(g, _) | Background::Terrain { grid: g, .. } => *g.frame(),
         Background::Costs(m) => *m.frame(),
     };
     let (w, h) = frame.extent_m();
@@ -366,6 +377,22 @@ pub fn plan_picture(
                 let (ix, iy) = frame.coords(i);
                 let v = f64::from(m.costs()[i]);
                 let col = if v >= 1.0 { OBSTACLE } else { ramp(v) };
+                c.rect(ix as f64 * r, iy as f64 * r, (ix + 1) as f64 * r, (iy + 1) as f64 * r, col);
+            }
+        }
+        Background::Terrain { grid, heights, patch } => {
+            let top = heights.iter().copied().fold(0.0f64, f64::max).max(1e-9);
+            for i in 0..frame.len() {
+                let (ix, iy) = frame.coords(i);
+                let t = (heights.get(i).copied().unwrap_or(0.0) / top).clamp(0.0, 1.0);
+                let shade = |lo: u8, hi: u8| (f64::from(lo) + (f64::from(hi) - f64::from(lo)) * t).round() as u8;
+                let col = if grid.cells()[i] {
+                    [90, 70, 60, 255]
+                } else if patch.get(i).copied().unwrap_or(false) {
+                    [shade(150, 80), shade(185, 110), shade(235, 170), 255]
+                } else {
+                    [shade(236, 120), shade(230, 100), shade(205, 70), 255]
+                };
                 c.rect(ix as f64 * r, iy as f64 * r, (ix + 1) as f64 * r, (iy + 1) as f64 * r, col);
             }
         }

@@ -92,7 +92,8 @@ class World:
         """A generated cost map."""
     @staticmethod
     def scene(name_or_path: str) -> World:
-        """A MuJoCo scene (``corridor``, ``pillars``, ``gap`` or a scene MJCF file); it brings its
+        """A MuJoCo scene (``corridor``, ``pillars``, ``gap``; the terrains ``ridge``, ``valley``,
+        ``bumps``; or a scene MJCF file, whose ``<hfield>`` height fields are ground); it brings its
         robot, start and goal."""
     @staticmethod
     def dynobench(path: _Path) -> World:

@@ -1,0 +1,142 @@
+//! The Segway on MuJoCo terrain: the built-in terrain scenes' ground (height fields and a
+//! friction patch, none of them obstacles), a robot stood on the ground at rest, the chassis
+//! touching the ground made invalid, and the steep cells of the planner's grid.
+
+use tread_core::{InvalidReason, Plan, Pose2, Trajectory};
+use tread_systems::{builtin, GeomRole, Robot, RobotKind, Scene};
+use tread_world::{Terrain, SHIPPED_TERRAINS};
+
+fn scene(name: &str) -> (Robot, Scene) {
+    builtin::scene(name).expect("built in").expect("loads")
+}
+
+fn state_at(r: &Robot, pose: Pose2) -> Vec<f64> {
+    let mut s = vec![0.0; r.system.state_dim()];
+    r.system.rest_state(pose, &mut s);
+    s
+}
+
+fn hold(r: &Robot, start: &[f64], control: [f64; 2], secs: f64) -> Result<Trajectory, tread_core::Invalid> {
+    let mut plan = Plan::new(2);
+    plan.push(&control, (secs / r.system.step_secs()).round() as u32);
+    let mut t = Trajectory::default();
+    r.system.propagator().propagate(start, &plan, &mut t).map(|()| t)
+}
+
+/// The base's height (qpos z of the free joint: state[0] is time, qpos starts at 1).
+fn base_z(state: &[f64]) -> f64 {
+    state[1 + 2]
+}
+
+#[test]
+fn the_shipped_height_fields_are_the_generators_and_the_ground_is_no_obstacle() {
+    for (file, kind, seed, size) in SHIPPED_TERRAINS {
+        let bytes = builtin::TERRAIN_FILES.iter().find(|(f, _)| *f == file).expect("embedded").1;
+        let shipped = Terrain::from_mujoco_hfield(bytes, file).expect("reads");
+        assert_eq!(
+            shipped,
+            Terrain::generate(kind, size, size, seed).unwrap(),
+            "{file}: `tread world terrains` writes it"
+        );
+    }
+    for name in ["ridge", "valley", "bumps"] {
+        let (r, s) = scene(name);
+        assert_eq!(r.kind, RobotKind::Mujoco);
+        assert!(s.obstacles.is_empty(), "{name}: {:?}", s.obstacles);
+        assert_eq!(s.ground.fields.len(), 1, "{name}");
+        assert!(!s.ground.is_flat());
+        assert_eq!(s.max_slope_rad, Some(0.6), "{name}: the Segway's tread:max_tilt");
+    }
+    let (_, valley) = scene("valley");
+    let patch = valley.ground.patch_at(10.0, 10.0).expect("the valley's floor is the slippery patch");
+    assert_eq!((patch.name.as_str(), patch.friction), ("slippery_floor", 0.3));
+    assert!(valley.ground.patch_at(10.0, 17.0).is_none());
+    // the flat scenes have none
+    let (_, pillars) = scene("pillars");
+    assert!(pillars.ground.is_flat() && pillars.ground.patches.is_empty());
+}
+
+#[test]
+fn a_robot_at_rest_stands_on_the_ground_and_stays_valid_at_a_standstill() {
+    let (r, s) = scene("ridge");
+    // a spot on the ridge's flank well above the floor and gentle enough to stand on
+    let res = s.resolution_m;
+    let (x, y) = (0..200)
+        .flat_map(|i| (0..200).map(move |j| (res * (i as f64 + 0.5), res * (j as f64 + 0.5))))
+        .find(|&(x, y)| {
+            (3.0..17.0).contains(&x) && s.ground.height_at(x, y) > 0.4 && s.ground.slope_at(x, y, 1.5) < 0.15
+        })
+        .expect("the ridge has a gentle spot 0.4 m up");
+    let ground = s.ground.height_at(x, y);
+    let start = state_at(&r, Pose2::new(x, y, 0.0));
+    assert!(base_z(&start) >= 0.3493 + ground - 1e-9, "lifted onto the ground: {}", base_z(&start));
+    let t = hold(&r, &start, [0.0, 0.0], 2.0).expect("standing still on gentle ground is valid");
+    // it settled onto the ground, not through it: the base stays its rest height above it
+    let z = base_z(t.last().unwrap());
+    assert!((z - (0.3493 + ground)).abs() < 0.1, "base at {z} over ground {ground} at {x},{y}");
+    // and driving over the bumps keeps it valid
+    let (r, _) = scene("bumps");
+    let start = state_at(&r, Pose2::new(2.0, 2.0, 0.785));
+    hold(&r, &start, [4.0, 4.0], 3.0).expect("the chassis clears 0.15 m bumps");
+}
+
+#[test]
+fn the_chassis_touching_the_ground_is_invalid() {
+    // a step of ground (named in tread:ground) 0.25 m high between the wheels, under a chassis
+    // whose underside is 0.21 m up: high-centred
+    let scene = r#"<mujoco model="step">
+      <include file="segway_rmp440le.xml"/>
+      <custom>
+        <numeric name="tread:workspace" data="0 0 4 4"/>
+        <numeric name="tread:resolution" data="0.1"/>
+        <text name="tread:ground" data="step"/>
+      </custom>
+      <worldbody>
+        <geom name="step" type="box" size="0.15 0.2 0.125" pos="2 2 0.125" contype="0" conaffinity="3"/>
+      </worldbody>
+    </mujoco>"#;
+    let segway = builtin::ROBOTS.iter().find(|(n, _)| *n == "segway").expect("built in").1;
+    let (r, s) = tread_systems::load_scene_str("step", scene, &[("segway_rmp440le.xml", segway.as_bytes())]).unwrap();
+    assert!(s.obstacles.is_empty(), "the step is ground");
+    assert_eq!(s.ground.patches.len(), 1);
+    let sys = tread_systems::MujocoSystem::new(r.model.clone()).expect("the scene's robot");
+    let chassis = (0..r.model.ngeom()).find(|&g| sys.geom_role(g) == Some(GeomRole::Chassis)).expect("a chassis geom");
+    assert!(!sys.is_obstacle_geom(chassis));
+    let start = state_at(&r, Pose2::new(2.0, 2.0, 0.0));
+    let e = hold(&r, &start, [0.0, 0.0], 0.5).unwrap_err();
+    assert!(
+        matches!(e.reason, InvalidReason::Rule(ref m) if m.contains("the chassis (\"chassis\") touches the ground (\"step\")")),
+        "{e}"
+    );
+    // beside the step it stands
+    let start = state_at(&r, Pose2::new(1.0, 1.0, 0.0));
+    hold(&r, &start, [0.0, 0.0], 0.5).expect("on the flat floor beside it");
+}
+
+#[test]
+fn the_planners_grid_blocks_the_ridges_steep_flanks_and_not_its_pass_or_the_flat() {
+    let (_, s) = scene("ridge");
+    let res = s.resolution_m;
+    let steep: Vec<(f64, f64)> = (0..200)
+        .flat_map(|i| (0..200).map(move |j| (res * (i as f64 + 0.5), res * (j as f64 + 0.5))))
+        .filter(|&(x, y)| s.too_steep(x, y))
+        .collect();
+    assert!(!steep.is_empty(), "the ridge has flanks steeper than 0.6 rad");
+    // every blocked cell is steeper than the limit by the scene's own measure, and lies on the ridge
+    for &(x, y) in &steep {
+        assert!(s.ground.slope_at(x, y, s.slope_baseline_m) > 0.6);
+        assert!(s.ground.height_at(x, y) > 0.05, "{x},{y}");
+    }
+    // start and goal are on open ground, and a way across exists: some column of the field has no
+    // steep cell (the pass)
+    let (sx, sy) = (s.start.unwrap().x, s.start.unwrap().y);
+    assert!(!s.blocks_cell(sx, sy, res));
+    let open_column = (0..200).any(|i| {
+        let x = res * (i as f64 + 0.5);
+        (0..200).all(|j| !s.too_steep(x, res * (j as f64 + 0.5)))
+    });
+    assert!(open_column, "the pass leaves a column open");
+    // a flat scene blocks nothing for steepness
+    let (_, flat) = scene("pillars");
+    assert!(!flat.too_steep(1.0, 1.0));
+}

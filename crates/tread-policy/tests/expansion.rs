@@ -18,7 +18,8 @@ impl LocalGoals for Fixed {
     }
 }
 
-fn setup(name: &str, cfg: ExpansionConfig, goal: [f64; 2]) -> (Robot, Problem, LearnedExpansion) {
+/// An open world for `name`'s robot, from the origin, with φ fixed at `goal`.
+fn open_problem(name: &str, goal: [f64; 2]) -> (Robot, Problem) {
     let robot = builtin::robot(name).expect("built in").expect("loads");
     let mut problem = Problem::new(
         robot.system.clone(),
@@ -28,6 +29,11 @@ fn setup(name: &str, cfg: ExpansionConfig, goal: [f64; 2]) -> (Robot, Problem, L
         [-100.0, -100.0, 100.0, 100.0],
     );
     problem.local_goals = Some(Arc::new(Fixed(goal)));
+    (robot, problem)
+}
+
+fn setup(name: &str, cfg: ExpansionConfig, goal: [f64; 2]) -> (Robot, Problem, LearnedExpansion) {
+    let (robot, problem) = open_problem(name, goal);
     let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
     let slc = shipped::policy(name, "slc").expect("shipped").expect("valid");
     let exp = LearnedExpansion::new(&robot, cfg, Some(&rlc), Some(&slc)).expect("fits");
@@ -99,15 +105,7 @@ fn same_seed_same_blossom_and_ablations_switch_the_parts() {
 #[test]
 fn bang_bang_later_plans_hold_a_corner_of_the_control_bounds_up_to_three_random_holds() {
     // the robot that cannot stop or reverse, for which the card asks for them
-    let robot = builtin::robot("unicycle1_v1").expect("built in").expect("loads");
-    let mut problem = Problem::new(
-        robot.system.clone(),
-        Arc::new(AlwaysValid),
-        Pose2::new(0.0, 0.0, 0.0),
-        GoalRegion::new(50.0, 50.0, 0.5),
-        [-100.0, -100.0, 100.0, 100.0],
-    );
-    problem.local_goals = Some(Arc::new(Fixed([1.0, 1.0])));
+    let (robot, problem) = open_problem("unicycle1_v1", [1.0, 1.0]);
     let rlc = shipped::policy("unicycle1_v1", "sac").expect("shipped").expect("valid");
     let cfg = ExpansionConfig { later: Controller::Bang, ..ExpansionConfig::RLC };
     assert_eq!(cfg.name(), "pursued-rlc-bang");

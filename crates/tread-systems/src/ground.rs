@@ -101,7 +101,7 @@ pub struct GroundPatch {
     pub friction: f64,
 }
 
-/// The ground of a scene beyond the flat floor ([`Scene::ground`]).
+/// The ground of a scene beyond the flat floor ([`crate::Scene::ground`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Ground {
     /// Its height fields.

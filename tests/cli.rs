@@ -309,7 +309,11 @@ fn a_policy_for_another_robot_is_refused_before_planning() {
     let e = stderr(&o);
     assert!(e.contains("sac.card.json") && e.contains("SHA-256") && e.contains("input layout"), "{e}");
     let o = tread(&["plan", "--robot", "first-order", "--expansion", "rlc", "--later", "bogus"]);
-    assert!(!o.status.success() && stderr(&o).contains("--later is rlc, slc or random"), "{}", stderr(&o));
+    assert!(
+        !o.status.success() && stderr(&o).contains("--later is one of rlc, slc, random, bang, not \"bogus\""),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

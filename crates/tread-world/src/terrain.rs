@@ -82,11 +82,7 @@ impl Terrain {
     /// samples is not `nrow * ncol`, or a sample is not a finite number in [0, 1] (named by row
     /// and column).
     pub fn new(nrow: usize, ncol: usize, data: Vec<f32>) -> Result<Self, WorldError> {
-        for (what, n) in [("rows", nrow), ("columns", ncol)] {
-            if !(2..=MAX_TERRAIN_SIDE).contains(&n) {
-                return Err(WorldError::Invalid(format!("a terrain has {n} {what}; it needs 2 to {MAX_TERRAIN_SIDE}")));
-            }
-        }
+        check_sides(nrow, ncol)?;
         if data.len() != nrow * ncol {
             return Err(WorldError::Invalid(format!(
                 "a terrain of {nrow} x {ncol} needs {} samples, got {}",
@@ -132,7 +128,7 @@ impl Terrain {
     /// # Errors
     /// [`WorldError::Invalid`] for a side out of range.
     pub fn generate(kind: TerrainKind, nrow: usize, ncol: usize, seed: u64) -> Result<Self, WorldError> {
-        Terrain::new(nrow, ncol, vec![0.0; nrow * ncol])?;
+        check_sides(nrow, ncol)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let hill = |rng: &mut rand_chacha::ChaCha8Rng, sigma: (f64, f64), amp: (f64, f64)| {
             (
@@ -247,6 +243,16 @@ impl Terrain {
         let data = bytes[8..].chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
         Terrain::new(r, c, data).map_err(|e| bad(e.to_string()))
     }
+}
+
+/// Refuses a side out of 2..=[`MAX_TERRAIN_SIDE`], naming it, before anything is allocated.
+fn check_sides(nrow: usize, ncol: usize) -> Result<(), WorldError> {
+    for (what, n) in [("rows", nrow), ("columns", ncol)] {
+        if !(2..=MAX_TERRAIN_SIDE).contains(&n) {
+            return Err(WorldError::Invalid(format!("a terrain has {n} {what}; it needs 2 to {MAX_TERRAIN_SIDE}")));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -261,8 +261,8 @@ impl PyWorld {
         PyWorld::new(py, WorldSpec::Terrain { seed, size, resolution_m: resolution })
     }
 
-    /// A MuJoCo scene: a built-in one (`corridor`, `pillars`, `gap`; the terrains `ridge`, `valley`, `bumps`) or a scene MJCF file. It
-    /// brings its robot, start and goal.
+    /// A MuJoCo scene: a built-in one (`corridor`, `pillars`, `gap`; the terrains `ridge`,
+    /// `valley`, `bumps`) or a scene MJCF file. It brings its robot, start and goal.
     #[staticmethod]
     fn scene(py: Python<'_>, name_or_path: &str) -> PyResult<PyWorld> {
         if tread::systems::builtin::scene(name_or_path).is_none() {

@@ -64,13 +64,8 @@ impl Observer for PyObserver {
 
 fn controller(py: Python<'_>, s: Option<&str>, what: &str) -> PyResult<Option<ControllerSpec>> {
     s.map(|name| {
-        ControllerSpec::from_name(name).ok_or_else(|| {
-            errors::config(
-                py,
-                what,
-                format!("is one of {}, not {name:?}", ControllerSpec::ALL.map(ControllerSpec::name).join(", ")),
-            )
-        })
+        ControllerSpec::from_name(name)
+            .ok_or_else(|| errors::config(py, what, format!("is one of {}, not {name:?}", ControllerSpec::names())))
     })
     .transpose()
 }

@@ -23,8 +23,9 @@ pub struct Args {
     #[arg(long, default_value = tread::config::DEFAULT_MAP)]
     map: String,
     /// A MuJoCo scene instead of a map: `corridor`, `pillars`, `gap`, or the terrains `ridge`,
-    /// `valley`, `bumps` (the Segway's built-in scenes) or a scene MJCF file. The robot is the scene's (simulated with its obstacles), the
-    /// grid is derived from the scene's geoms, and the start and goal default to the scene's.
+    /// `valley`, `bumps` (the Segway's built-in scenes) or a scene MJCF file. The robot is the
+    /// scene's (simulated with its obstacles and ground), the grid is derived from the scene's
+    /// geoms, and the start and goal default to the scene's.
     #[arg(long, conflicts_with_all = ["costmap"])]
     scene: Option<String>,
     /// A dynobench problem file (`envs/<model>/<name>.yaml`) instead of a map: its boxes and
@@ -228,9 +229,8 @@ fn parse(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
 fn controller(s: &Option<String>, flag: &str) -> Result<Option<ControllerSpec>> {
     s.as_deref()
         .map(|name| {
-            ControllerSpec::from_name(name).ok_or_else(|| {
-                anyhow!("{flag} is one of {}, not {name:?}", ControllerSpec::ALL.map(ControllerSpec::name).join(", "))
-            })
+            ControllerSpec::from_name(name)
+                .ok_or_else(|| anyhow!("{flag} is one of {}, not {name:?}", ControllerSpec::names()))
         })
         .transpose()
 }
@@ -492,17 +492,7 @@ fn write_pictures(
     }
     if let Some(png) = &args.png {
         let grid = setup.world().checker.grid();
-        // a terrain scene's ground, cell by cell
-        let terrain = setup.world().scene.as_ref().filter(|s| !s.ground.is_flat()).map(|s| {
-            let f = *grid.frame();
-            let centres = (0..f.len()).map(|i| {
-                let (ix, iy) = f.coords(i);
-                f.center(ix, iy)
-            });
-            let heights: Vec<f64> = centres.clone().map(|(x, y)| s.ground.height_at(x, y)).collect();
-            let patch: Vec<bool> = centres.map(|(x, y)| s.ground.patch_at(x, y).is_some()).collect();
-            (heights, patch)
-        });
+        let terrain = setup.world().ground_cells();
         let bg = match (&setup.world().costmap, &terrain) {
             (Some(m), _) => tread_pictures::Background::Costs(m),
             (None, Some((heights, patch))) => tread_pictures::Background::Terrain { grid, heights, patch },

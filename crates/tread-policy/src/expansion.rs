@@ -50,8 +50,9 @@ pub enum FirstGoal {
     Random,
 }
 
-/// What makes a plan (named in a card's `planner.later` in snake case: `rlc`, `bang`, …).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+/// What makes a plan, named `rlc`, `slc`, `random` or `bang` wherever it is read or written (a
+/// card's `planner.later`, a run configuration's `expansion.first`/`later`, `--first`/`--later`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Controller {
     /// The RL policy, closed-loop toward the local goal (RLC).
@@ -66,8 +67,33 @@ pub enum Controller {
     /// (no local goal). The tightest turns a robot has, held long enough to turn it round: what
     /// a robot that cannot stop or reverse needs to leave a pocket it faces into (dynobench's
     /// `unicycle1_v1`), and what neither a controller trained on point goals nor uniform random
-    /// controls produce (docs/results.md, "Bang-bang plans").
+    /// controls produce (docs/results.md, "Bang-bang later plans").
     Bang,
+}
+
+impl Controller {
+    /// Every controller, in the order messages list them.
+    pub const ALL: [Controller; 4] = [Controller::Rlc, Controller::Slc, Controller::Random, Controller::Bang];
+
+    /// `rlc`, `slc`, `random` or `bang`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Controller::Rlc => "rlc",
+            Controller::Slc => "slc",
+            Controller::Random => "random",
+            Controller::Bang => "bang",
+        }
+    }
+
+    /// The controller named `name`; `None` for another name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The names, comma-separated, for messages (`rlc, slc, random, bang`).
+    pub fn names() -> String {
+        Self::ALL.map(Controller::name).join(", ")
+    }
 }
 
 /// How many times the robot's longest random hold (`tread:hold_steps`) a bang-bang control
@@ -107,23 +133,14 @@ impl ExpansionConfig {
                     FirstGoal::Informed => "informed",
                     FirstGoal::Random => "randgoal",
                 },
-                controller_name(c.first),
-                controller_name(c.later)
+                c.first.name(),
+                c.later.name()
             ),
         }
     }
 
     fn uses(&self, c: Controller) -> bool {
         self.first == c || self.later == c
-    }
-}
-
-fn controller_name(c: Controller) -> &'static str {
-    match c {
-        Controller::Rlc => "rlc",
-        Controller::Slc => "slc",
-        Controller::Random => "random",
-        Controller::Bang => "bang",
     }
 }
 
@@ -554,9 +571,8 @@ impl LearnedExpansion {
             if !cfg.uses(c) {
                 return Ok(None);
             }
-            let m = m.ok_or_else(|| {
-                PolicyError::card(controller_name(c), "this expansion needs that policy, and none was given")
-            })?;
+            let m =
+                m.ok_or_else(|| PolicyError::card(c.name(), "this expansion needs that policy, and none was given"))?;
             Learned::new(m, robot, kind).map(Some)
         };
         let rlc = need(rlc, Controller::Rlc, PolicyKind::Controller)?;

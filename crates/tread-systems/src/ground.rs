@@ -28,7 +28,7 @@ pub enum Shape {
     },
 }
 
-/// An obstacle: a world-body geom (other than the floor plane) that reaches the robot's height.
+/// An obstacle: a world-body geom that is not ground ([`GeomRole::Obstacle`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
     /// The geom's name.

@@ -6,9 +6,9 @@
 //! grid cell), and optionally `tread:start` (x y θ) and `tread:goal` (x y).
 //!
 //! **Terrain.** The ground is the world body's planes and height fields (`<hfield>` assets, from a
-//! grey-scale PNG, or MuJoCo's own file as `tread world terrain` generates it), and the world-body geoms the text
-//! `tread:ground` names (patches of other friction lying on the floor). They are not obstacles:
-//! the robot drives on them, and a state is invalid where its chassis touches them
+//! grey-scale PNG, or MuJoCo's own file as `tread world terrain` writes it), and the world-body
+//! geoms the text `tread:ground` names (patches of other friction lying on the floor). They are
+//! not obstacles: the robot drives on them, and a state is invalid where its chassis touches them
 //! ([`crate::MujocoSystem`]). [`Scene::ground`] samples them for the planner's grid.
 
 use std::path::Path;

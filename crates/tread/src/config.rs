@@ -271,8 +271,8 @@ pub enum WorldSpec {
         #[serde(default = "one_m")]
         resolution_m: f64,
     },
-    /// A MuJoCo scene: a built-in name (`corridor`, `pillars`, `gap`; the terrains `ridge`, `valley`, `bumps`) or a scene MJCF file. Its
-    /// grid's resolution is the scene's own.
+    /// A MuJoCo scene: a built-in name (`corridor`, `pillars`, `gap`; the terrains `ridge`,
+    /// `valley`, `bumps`) or a scene MJCF file. Its grid's resolution is the scene's own.
     Scene {
         /// Name or file.
         scene: String,
@@ -699,63 +699,9 @@ impl FirstGoal {
     }
 }
 
-/// A controller of Blossom plans.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerSpec {
-    /// The RL policy, closed loop.
-    Rlc,
-    /// The supervised plan predictor.
-    Slc,
-    /// Random controls.
-    Random,
-    /// Bang-bang controls: a corner of the control bounds held long
-    /// ([`tread_policy::Controller::Bang`]).
-    Bang,
-}
-
-impl ControllerSpec {
-    /// Every controller, in the order error messages list them.
-    pub const ALL: [ControllerSpec; 4] =
-        [ControllerSpec::Rlc, ControllerSpec::Slc, ControllerSpec::Random, ControllerSpec::Bang];
-
-    /// `rlc`, `slc`, `random` or `bang`; `None` for another name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-
-    /// Its name.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerSpec::Rlc => "rlc",
-            ControllerSpec::Slc => "slc",
-            ControllerSpec::Random => "random",
-            ControllerSpec::Bang => "bang",
-        }
-    }
-
-    /// The spec of `controller`.
-    pub fn of(controller: tread_policy::Controller) -> Self {
-        use tread_policy::Controller;
-        match controller {
-            Controller::Rlc => ControllerSpec::Rlc,
-            Controller::Slc => ControllerSpec::Slc,
-            Controller::Random => ControllerSpec::Random,
-            Controller::Bang => ControllerSpec::Bang,
-        }
-    }
-
-    /// The controller it names.
-    pub fn controller(self) -> tread_policy::Controller {
-        use tread_policy::Controller;
-        match self {
-            ControllerSpec::Rlc => Controller::Rlc,
-            ControllerSpec::Slc => Controller::Slc,
-            ControllerSpec::Random => Controller::Random,
-            ControllerSpec::Bang => Controller::Bang,
-        }
-    }
-}
+/// A controller of Blossom plans (`rlc`, `slc`, `random`, `bang`): the policy crate's
+/// [`tread_policy::Controller`], as a run configuration names it.
+pub type ControllerSpec = tread_policy::Controller;
 
 /// Where `scripts/train` writes a robot's policies (`<model name>/<algo>.card.json`), relative to
 /// the source tree's root: the policy folder the command line and the Python package search by
@@ -897,10 +843,10 @@ impl ExpansionSpec {
             };
         }
         if let Some(c) = self.first {
-            cfg.first = c.controller();
+            cfg.first = c;
         }
         if let Some(c) = self.later {
-            cfg.later = c.controller();
+            cfg.later = c;
         }
         (cfg.first != Controller::Random || cfg.later != Controller::Random).then_some(cfg)
     }

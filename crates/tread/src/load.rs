@@ -35,8 +35,8 @@ pub fn load_robot(spec: &str) -> Result<Robot, Error> {
     Ok(tread_systems::load_robot(spec)?)
 }
 
-/// Loads a scene: a built-in name (`corridor`, `pillars`, `gap`, `ridge`, `valley`, `bumps`, embedded in the binary) or a
-/// scene MJCF file.
+/// Loads a scene: a built-in name (`corridor`, `pillars`, `gap`, `ridge`, `valley`, `bumps`,
+/// embedded in the binary) or a scene MJCF file.
 ///
 /// # Errors
 /// [`Error::Robot`] with the loader's message; a name that is neither says so.
@@ -380,6 +380,21 @@ impl World {
     pub fn workspace(&self) -> [f64; 4] {
         let (w, h) = self.checker.grid().frame().extent_m();
         [0.0, 0.0, w, h]
+    }
+
+    /// A terrain scene's ground sampled at the centre of every cell of the grid (`frame.index`
+    /// order): its height (m) and whether a friction patch covers it; `None` for a flat world.
+    /// What pictures of the world are shaded by.
+    pub fn ground_cells(&self) -> Option<(Vec<f64>, Vec<bool>)> {
+        let ground = &self.scene.as_ref().filter(|s| !s.ground.is_flat())?.ground;
+        let f = *self.checker.grid().frame();
+        let centres = (0..f.len()).map(|i| {
+            let (ix, iy) = f.coords(i);
+            f.center(ix, iy)
+        });
+        let heights = centres.clone().map(|(x, y)| ground.height_at(x, y)).collect();
+        let patch = centres.map(|(x, y)| ground.patch_at(x, y).is_some()).collect();
+        Some((heights, patch))
     }
 
     /// What decides whether a trajectory is valid in this world. In a scene without a safety

@@ -18,7 +18,7 @@ use tread_world::{
     ProblemSet,
 };
 
-use crate::config::{ControllerSpec, ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
+use crate::config::{ExpansionKind, ExpansionSpec, Heuristic, PlannerConfig, Query, RunConfig};
 use crate::field::Field;
 use crate::load::World;
 use crate::Error;
@@ -387,8 +387,8 @@ impl Setup {
 /// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
 /// DIRT's declared default; the later Blossom plans' controller, when unset, the one the card
-/// measured best (`planner.later`), else the RLC's own. Returns the settled configuration and a note for each choice
-/// a user may not expect.
+/// measured best (`planner.later`), else the RLC's own. Returns the settled configuration and a
+/// note for each choice a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
     // the card's measured Blossom is DIRT's
@@ -417,11 +417,10 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
     if let Some((later, m)) =
         card.filter(|_| later_unset).and_then(|m| m.card().planner.as_ref().and_then(|p| p.later).map(|c| (c, m)))
     {
-        let spec = ControllerSpec::of(later);
-        config.expansion.later = Some(spec);
+        config.expansion.later = Some(later);
         notes.push(format!(
             "later Blossom plans by {}: measured best with robot {}'s learned controller (its card {})",
-            spec.name(),
+            later.name(),
             robot.model.model_name(),
             m.label()
         ));

@@ -6,6 +6,9 @@
   <custom>
     <numeric name="tread:workspace" data="0 0 20 20"/>
     <numeric name="tread:resolution" data="0.1"/>
+    <!-- a wheel off the ground for longer than this (s) makes a state invalid: the robot is
+         hung up on a crest or a bump -->
+    <numeric name="tread:max_airborne" data="0.5"/>
     <numeric name="tread:start" data="2 2 0.785"/>
     <numeric name="tread:goal" data="18 18"/>
   </custom>

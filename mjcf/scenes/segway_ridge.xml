@@ -8,6 +8,9 @@
   <custom>
     <numeric name="tread:workspace" data="0 0 20 20"/>
     <numeric name="tread:resolution" data="0.1"/>
+    <!-- a wheel off the ground for longer than this (s) makes a state invalid: the robot is
+         hung up on a crest or a bump -->
+    <numeric name="tread:max_airborne" data="0.5"/>
     <numeric name="tread:start" data="4 3 1.5708"/>
     <numeric name="tread:goal" data="16 17"/>
   </custom>

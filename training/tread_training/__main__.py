@@ -32,6 +32,11 @@ def main(argv: list[str] | None = None) -> int:
         choices=["auto", "point", "pose"],
         help="goals of the task: points (any heading), poses, or auto: poses for robots whose file gives tread:goal_weights",
     )
+    t.add_argument(
+        "--terrain",
+        action="store_true",
+        help="train on generated terrain (a MuJoCo robot: height fields, friction, a flat-to-rough curriculum); writes <algo>_terrain.*",
+    )
     t.add_argument("--plan-problems", type=int, default=5, help="then plan with the new card on this many generated city problems (0: no)")
 
     e = sub.add_parser("export", help="export a finished run (ONNX + card) without training again")
@@ -72,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.cmd == "train":
         card = pipeline.train_and_export(
-            args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:], args.slc_model, args.goals
+            args.robot, args.algo, args.config, args.seed, args.runs, args.out, args.trials, argv or sys.argv[1:], args.slc_model, args.goals, args.terrain
         )
         if args.plan_problems > 0 and args.algo in ("sac", "slc"):
             _plan_check(card, "city:1", 1.0, args.plan_problems, 1.0, 1, required=False)

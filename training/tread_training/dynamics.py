@@ -287,15 +287,41 @@ def quat_tilt(q: np.ndarray) -> float:
     return math.acos(max(-1.0, min(1.0, zz)))
 
 
+def quat_roll_pitch(q: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (rad) of a unit quaternion (w, x, y, z): its Z-Y-X Euler angles after the
+    yaw, as the Rust `roll_pitch_of_quat`. Pitch is about the body's y axis (to the left),
+    positive with the nose down; roll about x (forward), positive with the left side up."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
+
+
 class MujocoDrive:
     """A MuJoCo-simulated vehicle with a free-joint base. State = (qpos, qvel, act, ctrl,
     qacc_warmstart) flattened; stepping restores it into one `mjData`, so a batch is stepped state
-    by state. Invalid: non-finite state, MuJoCo warnings, or tilt beyond `tread:max_tilt`."""
+    by state. Invalid: non-finite state, MuJoCo warnings, or tilt beyond `tread:max_tilt`.
 
-    def __init__(self, spec: RobotSpec, warmup_secs: tuple[float, float] = (0.0, 1.5)):
+    With `terrain`, the robot drives on a height field (`terrain.py`) whose ground
+    `set_ground` changes; a state is then also invalid when the chassis touches the ground, as
+    the planner rules, and the velocity features gain the base's roll and pitch."""
+
+    def __init__(self, spec: RobotSpec, warmup_secs: tuple[float, float] = (0.0, 1.5), terrain: bool = False):
         assert spec.kind == MUJOCO
         self.spec = spec
-        self.model = load_model(spec.path)
+        self.terrain = terrain
+        if terrain:
+            from . import terrain as tr
+
+            assets = {spec.path.name: spec.path.read_bytes()}
+            try:
+                self.model = mujoco.MjModel.from_xml_string(tr.scene_xml(spec.path.name), assets)
+            except ValueError as e:
+                raise ValueError(f"{spec.path}: MuJoCo does not load the terrain scene around it: {e}") from e
+            self.hfield = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_HFIELD, tr.NAME)
+            self.ground_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, tr.NAME)
+        else:
+            self.model = load_model(spec.path)
         self.data = mujoco.MjData(self.model)
         m = self.model
         free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
@@ -306,7 +332,16 @@ class MujocoDrive:
         self.base_body = int(m.jnt_bodyid[free[0]])
         self.nq, self.nv, self.na, self.nu = m.nq, m.nv, m.na, m.nu
         self.state_dim = self.nq + self.nv + self.na + self.nu + self.nv
-        self.velocity_dim = 3 + self.nu
+        self.velocity_dim = 3 + self.nu + (2 if terrain else 0)
+        # ground (planes and height fields of the world body) and chassis (the base body's geoms)
+        world_ground = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and m.geom_type[g] in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD)]
+        self.ground_geoms = np.array(world_ground, dtype=int)
+        self.chassis_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] == self.base_body], dtype=int)
+        self.ground = None
+        if terrain:
+            from . import terrain as tr
+
+            self.set_ground(tr.flat())
         self.warmup_secs = warmup_secs
         ranges = np.abs(np.concatenate([spec.ctrl_lo, spec.ctrl_hi]))
         self.actuator_scale = float(np.max(ranges))
@@ -327,25 +362,59 @@ class MujocoDrive:
         d.qacc_warmstart[:] = s[i : i + self.nv]
         d.time = 0.0
 
-    def rest_state(self) -> np.ndarray:
+    def set_ground(self, ground) -> None:
+        """Terrain only: the heights and friction of the following episodes (`terrain.Ground`)."""
+        from . import terrain as tr
+
+        assert self.terrain, "set_ground needs a terrain drive"
+        m = self.model
+        adr = m.hfield_adr[self.hfield]
+        m.hfield_data[adr : adr + tr.SAMPLES * tr.SAMPLES] = (ground.heights / tr.MAX_HEIGHT_M).astype(np.float32).ravel()
+        m.geom_friction[self.ground_geom, 0] = ground.friction
+        self.ground = ground
+
+    def rest_state(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+        """The robot at rest; on terrain at (x, y) heading `yaw`, lowered onto the ground under it
+        (dropped from just above its highest point under the footprint, then settled 0.5 s with
+        the wheels held)."""
         mujoco.mj_resetData(self.model, self.data)
+        if not self.terrain:
+            mujoco.mj_forward(self.model, self.data)
+            return self.save()
+        d, a = self.data, self.qadr
+        z0 = float(d.qpos[a + 2])
+        c, s = math.cos(yaw), math.sin(yaw)
+        # the footprint: the wheels' span (1.2 m x 1.2 m) sampled every 0.1 m
+        u, v = np.meshgrid(np.linspace(-0.6, 0.6, 13), np.linspace(-0.6, 0.6, 13))
+        top = float(self.ground.height_at(x + c * u - s * v, y + s * u + c * v).max())
+        d.qpos[a : a + 3] = [x, y, z0 + top + 0.02]
+        d.qpos[a + 3 : a + 7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
         mujoco.mj_forward(self.model, self.data)
-        return self.save()
+        s0 = self.save()
+        settled, _ = self.step(s0[None, :], np.zeros((1, self.nu)), int(round(0.5 / self.spec.step_secs)), check=False)
+        return settled[0]
 
     def sample_initial(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """From rest, a random constant control for a random time, then the pose moved back to
         the origin with heading 0 (velocities rotated with it): a physically consistent moving
-        state, as the paper samples velocities."""
+        state, as the paper samples velocities. On terrain the ground under the robot matters, so
+        the robot starts at rest at a random point within 1.5 m of the field's centre, heading
+        random, and the state is not moved (goals are placed relative to it: `start_points`)."""
         out = np.zeros((n, self.state_dim))
         for k in range(n):
-            s = self.rest_state()
+            if self.terrain:
+                x, y = rng.uniform(-1.5, 1.5, size=2)
+                start = (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            else:
+                start = (0.0, 0.0, 0.0)
+            s = self.rest_state(*start)
             secs = rng.uniform(*self.warmup_secs)
             steps = int(round(secs / self.spec.step_secs))
             if steps > 0:
                 ctrl = rng.uniform(self.spec.ctrl_lo, self.spec.ctrl_hi)
-                s, ok = self.step(s[None, :], ctrl[None, :], steps)
-                s = s[0] if ok[0] else self.rest_state()
-            out[k] = self.recentre(s)
+                s2, ok = self.step(s[None, :], ctrl[None, :], steps)
+                s = s2[0] if ok[0] else self.rest_state(*start)
+            out[k] = s if self.terrain else self.recentre(s)
         return out
 
     def recentre(self, s: np.ndarray) -> np.ndarray:
@@ -366,7 +435,20 @@ class MujocoDrive:
         s[vo], s[vo + 1] = cy * vx - sy * vy, sy * vx + cy * vy
         return s
 
-    def step(self, states: np.ndarray, controls: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    def chassis_grounded(self) -> bool:
+        """Whether a chassis geom touches a ground geom in the current contacts."""
+        con = self.data.contact
+        if self.data.ncon == 0:
+            return False
+        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
+        c1, c2 = np.isin(g1, self.chassis_geoms), np.isin(g2, self.chassis_geoms)
+        e1, e2 = np.isin(g1, self.ground_geoms), np.isin(g2, self.ground_geoms)
+        return bool(np.any((c1 & e2) | (c2 & e1)))
+
+    def step(self, states: np.ndarray, controls: np.ndarray, steps: int, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """`steps` planner steps of each state under its control; whether each stayed valid (on
+        terrain the chassis is checked after every planner step, as the planner does; `check`
+        False: tilt and chassis are not checked, only finiteness and MuJoCo's warnings)."""
         out = np.empty_like(states)
         ok = np.ones(len(states), dtype=bool)
         controls = np.clip(controls, self.spec.ctrl_lo, self.spec.ctrl_hi)
@@ -375,11 +457,16 @@ class MujocoDrive:
             self.restore(states[k])
             d.ctrl[:] = controls[k]
             d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 0
-            for _ in range(steps * self.spec.substeps):
-                mujoco.mj_step(m, d)
+            grounded = False
+            for _ in range(steps):
+                for _ in range(self.spec.substeps):
+                    mujoco.mj_step(m, d)
+                if self.terrain and check and self.chassis_grounded():
+                    grounded = True
+                    break
             s = self.save()
-            bad = not np.all(np.isfinite(s)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-            if not bad:
+            bad = grounded or not np.all(np.isfinite(s)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+            if not bad and check:
                 bad = quat_tilt(d.qpos[self.qadr + 3 : self.qadr + 7]) > self.max_tilt
             ok[k] = not bad
             out[k] = s
@@ -406,7 +493,9 @@ class MujocoDrive:
             mujoco.mj_forward(self.model, self.data)
             act_v = np.array(self.data.actuator_velocity)
             out[k, :3] = [fwd / self.max_speed, lat / self.max_speed, wz / math.pi]
-            out[k, 3:] = act_v / self.actuator_scale
+            out[k, 3 : 3 + self.nu] = act_v / self.actuator_scale
+            if self.terrain:
+                out[k, 3 + self.nu :] = np.array(quat_roll_pitch(s[self.qadr + 3 : self.qadr + 7])) / self.max_tilt
         return out
 
     def velocity_feature_names(self) -> list[dict[str, object]]:
@@ -418,11 +507,18 @@ class MujocoDrive:
         for i in range(self.nu):
             nm = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"actuator{i}"
             names.append({"name": f"{nm}_velocity", "unit": "actuator", "scale": self.actuator_scale, "source": f"actuator_velocity[{i}]"})
+        if self.terrain:
+            names += [
+                {"name": "roll", "unit": "rad", "scale": self.max_tilt, "source": "base roll: Z-Y-X Euler angle about x (forward), left side up positive"},
+                {"name": "pitch", "unit": "rad", "scale": self.max_tilt, "source": "base pitch: Z-Y-X Euler angle about y (left), nose down positive"},
+            ]
         return names
 
 
-def make_dynamics(spec: RobotSpec):
-    """The dynamics of a robot of any kind."""
+def make_dynamics(spec: RobotSpec, terrain: bool = False):
+    """The dynamics of a robot of any kind (`terrain`: a MuJoCo robot on a height field)."""
+    if terrain and spec.kind != MUJOCO:
+        raise ValueError(f"{spec.path}: terrain training needs a MuJoCo-simulated robot, not {spec.kind}")
     if spec.kind == FIRST_ORDER:
         return FirstOrderDrive(spec)
     if spec.kind == SECOND_ORDER:
@@ -431,4 +527,4 @@ def make_dynamics(spec: RobotSpec):
         return Unicycle1(spec)
     if spec.kind == UNICYCLE2:
         return Unicycle2(spec)
-    return MujocoDrive(spec)
+    return MujocoDrive(spec, terrain=terrain)

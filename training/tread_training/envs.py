@@ -40,6 +40,9 @@ class TaskParams:
     #: Pose goals: metres per radian of heading error in the goal distance (`None`: the goal is
     #: a point, reached at any heading).
     heading_weight: float | None = None
+    #: Episodes on generated terrain (`terrain.py`; MuJoCo robots only): a new ground every
+    #: episode, its roughness raised by the curriculum in training, full in the evaluation.
+    terrain: bool = False
 
     @staticmethod
     def default_for(spec: RobotSpec, goals: str = "auto") -> "TaskParams":
@@ -55,6 +58,10 @@ class TaskParams:
             w = spec.goal_weights[1] if spec.goal_weights is not None else 0.5
             return TaskParams(task.tolerance_m, task.goal_distance_m, task.decision_steps, task.episode_decisions, heading_weight=w)
         return task
+
+    def on_terrain(self) -> "TaskParams":
+        """The same task on generated terrain."""
+        return TaskParams(self.tolerance_m, self.goal_distance_m, self.decision_steps, self.episode_decisions, self.heading_weight, terrain=True)
 
     @staticmethod
     def _default_for(spec: RobotSpec) -> "TaskParams":
@@ -115,6 +122,16 @@ def sample_goals(rng: np.random.Generator, n: int, task: TaskParams) -> np.ndarr
     return g
 
 
+def place_goals(dyn, initial: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Goals drawn around the origin (`sample_goals`), moved to the start states they belong to:
+    on terrain the robot starts where it stands (a flat start is at the origin: unchanged)."""
+    if not getattr(dyn, "terrain", False):
+        return goals
+    goals = goals.copy()
+    goals[:, :2] += dyn.pose(initial)[:, :2]
+    return goals
+
+
 def goal_distance(achieved: np.ndarray, desired: np.ndarray, heading_weight: float | None = None) -> np.ndarray:
     """Distance between goals over the last axis: points (x, y), or with `heading_weight`, poses
     as (x, y, cos theta, sin theta) (how the environment writes them, so that HER can relabel)."""
@@ -145,7 +162,9 @@ class GoalReachEnv(gym.Env):
         super().__init__()
         self.spec_robot = robot if isinstance(robot, RobotSpec) else load_robot(robot)
         self.task = task or TaskParams.default_for(self.spec_robot)
-        self.dyn = make_dynamics(self.spec_robot)
+        self.dyn = make_dynamics(self.spec_robot, terrain=self.task.terrain)
+        #: Terrain episodes: the roughness of the next episode's ground (the curriculum sets it).
+        self.roughness = 1.0
         m = self.spec_robot.control_dim
         self.discrete = discrete
         self.table = discrete_actions(m)
@@ -170,8 +189,12 @@ class GoalReachEnv(gym.Env):
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if self.task.terrain:
+            from . import terrain
+
+            self.dyn.set_ground(terrain.generate(self.np_random, self.roughness))
         self._state = self.dyn.sample_initial(self.np_random, 1)
-        self._goal = sample_goals(self.np_random, 1, self.task)[0]
+        self._goal = place_goals(self.dyn, self._state, sample_goals(self.np_random, 1, self.task))[0]
         if options and "goal" in options:
             self._goal = np.asarray(options["goal"], dtype=np.float64)
         self._t = 0
@@ -194,6 +217,10 @@ class GoalReachEnv(gym.Env):
         d = goal_distance(achieved_goal, desired_goal, self.task.heading_weight)
         r = -(d > self.task.tolerance_m).astype(np.float64)
         return r if np.ndim(r) else float(r)
+
+    def set_roughness(self, roughness: float) -> None:
+        """Terrain episodes: the roughness of the grounds drawn from the next reset on."""
+        self.roughness = float(roughness)
 
     # -- helpers ---------------------------------------------------------------------------------
     def control_of(self, action) -> np.ndarray:

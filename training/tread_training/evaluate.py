@@ -14,6 +14,7 @@ Two reference lines come with every evaluation, on the same goals:
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import asdict, dataclass
 from typing import Callable
@@ -21,9 +22,11 @@ from typing import Callable
 import numpy as np
 
 from .dynamics import make_dynamics
-from .envs import TaskParams, sample_goals
+from .envs import TaskParams, place_goals, sample_goals
 from .features import features_of_states
 from .robots import FIRST_ORDER, MUJOCO, SECOND_ORDER, UNICYCLE1, UNICYCLE2, RobotSpec
+
+log = logging.getLogger("tread_training")
 
 #: A controller: features (n, f) float32 -> actions (n, m) in [-1, 1].
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -179,6 +182,8 @@ def evaluate(
     """The protocol: `trials` x `goals` goal-reaching episodes, with the two reference lines.
     With `plans_max_steps`, `policy` is an SLC (features -> plans) run as the planner runs it.
     With `report` (a label), the controller's rollout shows its progress (see `progress`)."""
+    if task.terrain:
+        return _evaluate_terrain(spec, task, policy, trials, goals, seed, plans_max_steps, report)
     dyn = make_dynamics(spec)
     initial, g = protocol_goals(spec, task, trials, goals, seed, dyn)
     episode = task.episode_decisions * task.decision_steps * spec.step_secs
@@ -194,7 +199,35 @@ def evaluate(
 
         times = rollout_plans(spec, task, policy, initial, g, plans_max_steps)
     base = rollout(spec, task, turn_then_drive(spec, task), initial, g, dyn)
-    dist = np.linalg.norm(g[:, :2], axis=1)
+    return _score(spec, task, trials, goals, g[:, :2], times, base)
+
+
+def _evaluate_terrain(spec, task, policy, trials, goals, seed, plans_max_steps, report) -> Score:
+    """The protocol on terrain: every trial on its own ground at full roughness (seeded by the
+    trial), its `goals` episodes starting on it; the baseline on the same grounds and goals."""
+    from . import terrain
+
+    if plans_max_steps is not None:
+        raise ValueError("terrain evaluation runs controllers (SAC, TD3, DQN), not SLC plans")
+    dyn = make_dynamics(spec, terrain=True)
+    times, base, rel = [], [], []
+    for t in range(trials):
+        rng = np.random.default_rng([seed, t])
+        dyn.set_ground(terrain.generate(rng, 1.0))
+        initial = dyn.sample_initial(rng, goals)
+        g0 = sample_goals(rng, goals, task)
+        g = place_goals(dyn, initial, g0)
+        times.append(rollout(spec, task, policy, initial, g, dyn))
+        base.append(rollout(spec, task, turn_then_drive(spec, task), initial, g, dyn))
+        rel.append(g0[:, :2])
+        if report is not None:
+            log.info("%s: trial %d of %d on terrain", report, t + 1, trials)
+    return _score(spec, task, trials, goals, np.concatenate(rel), np.concatenate(times), np.concatenate(base))
+
+
+def _score(spec, task, trials: int, goals: int, rel_goals: np.ndarray, times: np.ndarray, base: np.ndarray) -> Score:
+    episode = task.episode_decisions * task.decision_steps * spec.step_secs
+    dist = np.linalg.norm(rel_goals, axis=1)
     lb = np.maximum(dist - task.tolerance_m, 0.0) / spec.max_speed_mps()
     ok = np.isfinite(times)
     return Score(

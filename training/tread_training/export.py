@@ -76,7 +76,7 @@ def check_onnx_matches(module: nn.Module, path: Path, n_in: int, seed: int = 0, 
 
 def observation_layout(spec: RobotSpec, task: TaskParams) -> list[dict[str, Any]]:
     """The input vector, entry by entry."""
-    dyn = make_dynamics(spec)
+    dyn = make_dynamics(spec, terrain=task.terrain)
     s = task.goal_scale
     goal = "the local goal relative to the robot, in the robot's frame; (goal_x, goal_y) clipped to length goal_scale_m (direction kept), then divided by it"
     layout: list[dict[str, Any]] = [
@@ -187,6 +187,15 @@ def write_card(
         "versions": versions(),
         "evaluation": evaluation,
     }
+    if task.terrain:
+        from . import terrain
+
+        card["terrain"] = {
+            "text": "trained on generated height fields (training/tread_training/terrain.py), a new ground every episode; roll and pitch in the input",
+            "side_m": terrain.SIDE_M,
+            "samples": terrain.SAMPLES,
+            "friction": list(terrain.FRICTION),
+        }
     if kind == "plan":
         assert plan_steps is not None
         card["plan"] = {

@@ -49,19 +49,23 @@ def train_and_export(
     argv: list[str],
     slc_model: str = "index",
     goals: str = "auto",
+    terrain: bool = False,
 ) -> Path:
     """Train `algo` on `robot`, evaluate it with the paper's protocol, write ONNX + card. An SLC
     is `slc_model` (`index`, the default, written as `slc.*`; `mse`, the paper's, as `slc_mse.*`).
-    `goals`: `point`, `pose` or `auto` (see `TaskParams.default_for`)."""
+    `goals`: `point`, `pose` or `auto` (see `TaskParams.default_for`). `terrain`: trained and
+    evaluated on generated terrain (`terrain.py`), written as `<algo>_terrain.*`."""
     # the robot's file is read once, here, and passed on to every stage
     spec = load_robot(robot)
     out = out or default_out(spec)
     if algo == "slc":
+        if terrain:
+            raise ValueError("the SLC is trained on the flat only; train sac, td3 or dqn on terrain")
         stem = slc_stem(slc_model)
         return _train_export_slc(spec, config, seed, runs / spec.name / stem, out, trials, argv, slc_model, stem)
-    run = runs / spec.name / algo
-    log.info("training %s on %s (%s configuration, %d steps)", algo, spec.name, config, CONFIGS[config].steps)
-    train_rl(spec, algo, config, seed, run, goals)
+    run = runs / spec.name / (f"{algo}_terrain" if terrain else algo)
+    log.info("training %s on %s (%s configuration, %d steps%s)", algo, spec.name, config, CONFIGS[config].steps, ", terrain" if terrain else "")
+    train_rl(spec, algo, config, seed, run, goals, terrain)
     meta = json.loads((run / "run.json").read_text())
     meta["command"] = command_line(argv)
     (run / "run.json").write_text(json.dumps(meta, indent=2))
@@ -83,7 +87,8 @@ def export_run(run: Path, out: Path, trials: int, spec: RobotSpec | None = None)
     actor = actor_of(model, algo, spec.control_dim)
     goal_inputs = 4 if task.pose_goals else 2  # (x, y) [+ (cos, sin) of the heading]
     n_in = goal_inputs + model.observation_space["observation"].shape[0] - POSE_DIM
-    onnx_path = out / f"{algo}.onnx"
+    stem = f"{algo}_terrain" if task.terrain else algo
+    onnx_path = out / f"{stem}.onnx"
     export_onnx(actor, n_in, onnx_path, "controller")
     err = check_onnx_matches(actor, onnx_path, n_in)
     log.info("exported %s (ONNX Runtime vs torch: %.2e)", onnx_path, err)
@@ -103,10 +108,29 @@ def export_run(run: Path, out: Path, trials: int, spec: RobotSpec | None = None)
         "threads": 1,
         "command": meta.get("command", f"python -m tread_training train --robot {meta['robot']} --algo {algo} --config {meta['config']['name']} --seed {meta['seed']}"),
     }
-    evaluation = {**score.to_dict(), "protocol": "paper, Section V-A", "random_policy": rnd.to_dict(), "onnx_vs_torch_max_abs": err}
-    card = write_card(out, algo, f"{algo}+her", "controller", spec, task, onnx_path, n_in, training, evaluation)
+    protocol = "paper, Section V-A" + (", every trial on its own generated terrain at full roughness" if task.terrain else "")
+    evaluation = {**score.to_dict(), "protocol": protocol, "random_policy": rnd.to_dict(), "onnx_vs_torch_max_abs": err}
+    if task.terrain:
+        # the same controller's figures on the flat, beside the flat card's
+        flat = TaskParams(task.tolerance_m, task.goal_distance_m, task.decision_steps, task.episode_decisions, task.heading_weight)
+        flat_actor = actor_of(model, algo, spec.control_dim)
+        evaluation["flat"] = evaluate(spec, flat, _drop_tilt(as_policy(flat_actor), n_in), trials=trials, goals=100).to_dict()
+        training["curriculum"] = meta.get("curriculum")
+    card = write_card(out, stem, f"{algo}+her", "controller", spec, task, onnx_path, n_in, training, evaluation)
     validate_card_file(card)
     return card
+
+
+def _drop_tilt(policy, n_in: int):
+    """A terrain controller scored by the flat protocol, whose features have no roll and pitch
+    (the last two inputs): they are given as 0, the level chassis (the planner computes them)."""
+    import numpy as np
+
+    def run(features):
+        f = np.asarray(features, dtype=np.float32)
+        return policy(np.concatenate([f, np.zeros((len(f), n_in - f.shape[1]), dtype=np.float32)], axis=1))
+
+    return run
 
 
 def slc_stem(model: str) -> str:

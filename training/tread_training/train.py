@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from stable_baselines3 import DQN, SAC, TD3, HerReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 
 from .envs import GoalReachEnv, TaskParams
@@ -26,6 +26,7 @@ from .features import RelativeGoalExtractor
 from .policies import actor_of, as_policy
 from .progress import Progress
 from .robots import RobotSpec, load_robot
+from .terrain import Curriculum
 
 ALGORITHMS = ("sac", "td3", "dqn")
 
@@ -131,18 +132,41 @@ class CurveCallback(BaseCallback):
         return True
 
 
-def train_rl(robot: str | Path | RobotSpec, algo: str, config: str, seed: int, out: Path, goals: str = "auto") -> Path:
+class CurriculumCallback(BaseCallback):
+    """Terrain training: sets the environment's roughness from the step count (`Curriculum`)."""
+
+    def __init__(self, total: int, curriculum: Curriculum):
+        super().__init__()
+        self.total, self.curriculum = total, curriculum
+
+    def _on_step(self) -> bool:
+        r = self.curriculum.roughness(self.num_timesteps, self.total)
+        self.training_env.env_method("set_roughness", r)
+        return True
+
+
+def train_rl(
+    robot: str | Path | RobotSpec, algo: str, config: str, seed: int, out: Path, goals: str = "auto", terrain: bool = False
+) -> Path:
     """Train one controller; writes `model.zip`, `curve.csv` and `run.json` into `out`. `goals`:
-    as `TaskParams.default_for` takes it."""
+    as `TaskParams.default_for` takes it; `terrain`: on generated terrain, its roughness raised by
+    the curriculum (`terrain.Curriculum`), the learning curve scored on full-roughness ground."""
     torch.set_num_threads(1)
     cfg = CONFIGS[config]
     spec = load_robot(robot)
-    env = GoalReachEnv(spec, TaskParams.default_for(spec, goals), discrete=(algo == "dqn"))
+    task = TaskParams.default_for(spec, goals)
+    if terrain:
+        task = task.on_terrain()
+    env = GoalReachEnv(spec, task, discrete=(algo == "dqn"))
     model = make_model(algo, env, cfg, seed)
+    curriculum = Curriculum()
+    if terrain:
+        env.set_roughness(0.0)
     t = time.time()
-    with Progress(f"training {algo} on {spec.name}", cfg.steps, "steps") as progress:
+    with Progress(f"training {algo} on {spec.name}" + (" on terrain" if terrain else ""), cfg.steps, "steps") as progress:
         cb = CurveCallback(spec, env.task, algo, cfg.eval_every, cfg.eval_trials, progress)
-        model.learn(total_timesteps=cfg.steps, callback=cb)
+        callbacks = CallbackList([cb, CurriculumCallback(cfg.steps, curriculum)]) if terrain else cb
+        model.learn(total_timesteps=cfg.steps, callback=callbacks)
     wall = time.time() - t - cb.eval_secs
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
@@ -160,5 +184,7 @@ def train_rl(robot: str | Path | RobotSpec, algo: str, config: str, seed: int, o
         "steps_per_s": cfg.steps / wall,
         "planner_steps": cfg.steps * env.task.decision_steps,
     }
+    if terrain:
+        meta["curriculum"] = asdict(curriculum)
     (out / "run.json").write_text(json.dumps(meta, indent=2))
     return out

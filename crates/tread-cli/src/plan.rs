@@ -486,6 +486,7 @@ fn write_pictures(
             tree: Some(&out.outcome.tree),
             solution: path_poses,
             goal: Some((goal.x, goal.y, goal.radius_m)),
+            ground: v.ground.as_ref(),
         };
         let (canvas, _) = tread_pictures::scene_3d_picture(&view, &tread_pictures::Camera::default(), args.png_size);
         canvas.save(png).with_context(|| format!("writing {}", png.display()))?;

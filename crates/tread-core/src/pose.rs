@@ -111,10 +111,46 @@ pub fn yaw_of_quat(q: &[f64]) -> f64 {
     (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
+/// Roll and pitch of a unit quaternion `(w, x, y, z)`, its Z-Y-X Euler angles after the yaw
+/// (`q = yaw · pitch · roll`): roll about the body's x axis (forward), positive with the left side
+/// up, in (-π, π]; pitch about its y axis (left), positive with the nose down, in [-π/2, π/2].
+#[inline]
+pub fn roll_pitch_of_quat(q: &[f64]) -> (f64, f64) {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    (roll, pitch)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
+
+    /// The Hamilton product a ⊗ b of quaternions (w, x, y, z).
+    fn mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+        [
+            a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+        ]
+    }
+
+    #[test]
+    fn roll_pitch_and_yaw_come_back_from_the_quaternion_they_make() {
+        for &(yaw, pitch, roll) in &[(0.0, 0.0, 0.0), (1.0, 0.3, -0.2), (-2.5, -0.5, 0.4), (3.0, 0.05, 0.55)] {
+            let (h, p, r) = (yaw / 2.0_f64, pitch / 2.0_f64, roll / 2.0_f64);
+            let q = mul(mul([h.cos(), 0.0, 0.0, h.sin()], [p.cos(), 0.0, p.sin(), 0.0]), [r.cos(), r.sin(), 0.0, 0.0]);
+            let (r2, p2) = roll_pitch_of_quat(&q);
+            assert!((r2 - roll).abs() < 1e-12 && (p2 - pitch).abs() < 1e-12, "{roll} {pitch}: {r2} {p2}");
+            assert!((yaw_of_quat(&q) - yaw).abs() < 1e-12);
+        }
+        // a positive pitch puts the nose (the body's x axis) below the horizon: its world z is
+        // the rotation matrix's entry (3, 1) = 2 (xz - wy)
+        let q = [0.2_f64.cos(), 0.0, 0.2_f64.sin(), 0.0];
+        assert!(2.0 * (q[1] * q[3] - q[0] * q[2]) < 0.0 && roll_pitch_of_quat(&q).1 > 0.0);
+    }
 
     #[test]
     fn the_screw_motion_follows_the_circle_through_both_poses() {

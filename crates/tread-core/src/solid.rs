@@ -97,3 +97,78 @@ mod tests {
         assert_eq!(Pose3::IDENTITY.apply([4.0, 5.0, 6.0]), [4.0, 5.0, 6.0]);
     }
 }
+
+/// Ground heights sampled on a regular grid, for pictures and recordings of terrain: sample
+/// (i, j) stands at (`x0` + i·`step`, `y0` + j·`step`), `heights[j * nx + i]` (m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightGrid {
+    /// x of the first column (m).
+    pub x0: f64,
+    /// y of the first row (m).
+    pub y0: f64,
+    /// Spacing of the samples (m).
+    pub step: f64,
+    /// Samples along x.
+    pub nx: usize,
+    /// Samples along y.
+    pub ny: usize,
+    /// The heights, row by row (y), `nx` per row.
+    pub heights: Vec<f64>,
+}
+
+impl HeightGrid {
+    /// Samples `height` over `[x0, y0, x1, y1]` every `step` m from (x0, y0), until the extent is
+    /// covered (the last row and column reach x1 and y1 or a little past them; at least 2 × 2).
+    pub fn sample(extent: [f64; 4], step: f64, height: impl Fn(f64, f64) -> f64) -> HeightGrid {
+        let [x0, y0, x1, y1] = extent;
+        let n = |len: f64| ((len / step).ceil().max(1.0) as usize) + 1;
+        let (nx, ny) = (n(x1 - x0), n(y1 - y0));
+        let heights = (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| (x0 + i as f64 * step, y0 + j as f64 * step)))
+            .map(|(x, y)| height(x, y))
+            .collect();
+        HeightGrid { x0, y0, step, nx, ny, heights }
+    }
+
+    /// The sample (i, j) as a point (x, y, z).
+    pub fn vertex(&self, i: usize, j: usize) -> [f64; 3] {
+        [self.x0 + i as f64 * self.step, self.y0 + j as f64 * self.step, self.heights[j * self.nx + i]]
+    }
+
+    /// The height at (x, y), bilinear between the samples (clamped to the grid's edge).
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        let u = ((x - self.x0) / self.step).clamp(0.0, (self.nx - 1) as f64);
+        let v = ((y - self.y0) / self.step).clamp(0.0, (self.ny - 1) as f64);
+        let (i, j) = ((u as usize).min(self.nx.saturating_sub(2)), (v as usize).min(self.ny.saturating_sub(2)));
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let h = |i: usize, j: usize| self.heights[(j.min(self.ny - 1)) * self.nx + i.min(self.nx - 1)];
+        (h(i, j) * (1.0 - fu) + h(i + 1, j) * fu) * (1.0 - fv) + (h(i, j + 1) * (1.0 - fu) + h(i + 1, j + 1) * fu) * fv
+    }
+
+    /// The lowest and highest sample.
+    pub fn range(&self) -> (f64, f64) {
+        self.heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
+    }
+}
+
+#[cfg(test)]
+mod height_grid_tests {
+    use super::HeightGrid;
+
+    #[test]
+    fn a_sampled_plane_is_interpolated_exactly_and_clamped_at_the_edge() {
+        let plane = |x: f64, y: f64| 0.5 * x - 0.25 * y + 1.0;
+        let g = HeightGrid::sample([0.0, 0.0, 10.0, 4.0], 0.5, plane);
+        assert_eq!((g.nx, g.ny), (21, 9));
+        for &(x, y) in &[(0.0, 0.0), (3.33, 1.7), (10.0, 4.0), (9.99, 0.01)] {
+            assert!((g.height_at(x, y) - plane(x, y)).abs() < 1e-9, "{x} {y}");
+        }
+        assert!((g.height_at(-5.0, 2.0) - g.height_at(0.0, 2.0)).abs() < 1e-12);
+        assert_eq!(g.vertex(20, 8), [10.0, 4.0, plane(10.0, 4.0)]);
+        assert_eq!(g.range(), (0.0, 6.0));
+        // an extent that is not a whole number of steps is covered past its edge
+        let g = HeightGrid::sample([0.0, 0.0, 1.0, 1.0], 0.3, plane);
+        assert_eq!((g.nx, g.ny), (5, 5));
+        assert!(g.vertex(4, 4)[0] >= 1.0);
+    }
+}

@@ -206,13 +206,17 @@ pub struct CardPlanner {
 
 /// The input names tread computes for a robot, in order (the card's layout must match them):
 /// the goal's position, its heading relative to the robot's for a policy trained on pose goals
-/// (`pose_goals`), then the robot's velocity features.
-pub fn expected_layout(robot: &Robot, pose_goals: bool) -> Vec<String> {
+/// (`pose_goals`), then the robot's velocity features, and for a policy trained on terrain
+/// (`tilt`) the base's roll and pitch.
+pub fn expected_layout(robot: &Robot, pose_goals: bool, tilt: bool) -> Vec<String> {
     let mut names = vec!["goal_x".to_owned(), "goal_y".to_owned()];
     if pose_goals {
         names.extend(["goal_cos".to_owned(), "goal_sin".to_owned()]);
     }
     names.extend(robot.velocity_feature_names());
+    if tilt {
+        names.extend(robot.tilt_feature_names().iter().map(|n| (*n).to_owned()));
+    }
     names
 }
 
@@ -253,6 +257,13 @@ impl Card {
     /// Whether the policy was trained on pose goals (its card gives `goal.heading_weight`).
     pub fn pose_goals(&self) -> bool {
         self.goal.heading_weight.is_some()
+    }
+
+    /// Whether the policy sees the base's tilt (a controller trained on terrain): its input ends
+    /// with `roll` and `pitch`.
+    pub fn tilt_features(&self) -> bool {
+        let n = self.observation.layout.len();
+        n >= 2 && self.observation.layout[n - 2].name == "roll" && self.observation.layout[n - 1].name == "pitch"
     }
 
     /// The ONNX file a card at `card_path` refers to.
@@ -309,7 +320,7 @@ impl Card {
                 problems.push(format!("goal.heading_weight must be finite and >= 0, not {w}"));
             }
         }
-        let want = expected_layout(robot, self.pose_goals());
+        let want = expected_layout(robot, self.pose_goals(), self.tilt_features());
         let have: Vec<&str> = self.observation.layout.iter().map(|e| e.name.as_str()).collect();
         if have != want {
             problems.push(format!("input layout {have:?}; tread computes {want:?} for this robot"));

@@ -10,7 +10,8 @@ use crate::PolicyError;
 
 /// Writes the input vector of one policy for a robot: the goal in the robot's frame, for a
 /// policy trained on pose goals the goal's heading relative to the robot's as (cos, sin), then
-/// the robot's velocity features ([`VelocityFeatures`]), each over the card's scale.
+/// the robot's velocity features ([`VelocityFeatures`]; for a policy trained on terrain with the
+/// base's roll and pitch), each over the card's scale.
 pub struct FeatureBuilder {
     goal_scale: f64,
     /// Whether the input holds the goal's heading (a card with `goal.heading_weight`).
@@ -37,7 +38,9 @@ impl FeatureBuilder {
         let pose_goals = card.pose_goals();
         let goal_inputs = if pose_goals { 4 } else { 2 };
         let scales: Vec<f64> = card.observation.layout.iter().skip(goal_inputs).map(|e| e.scale).collect();
-        let velocity = VelocityFeatures::new(robot).map_err(|e| PolicyError::card(label, e.to_string()))?;
+        let velocity =
+            if card.tilt_features() { VelocityFeatures::with_tilt(robot) } else { VelocityFeatures::new(robot) }
+                .map_err(|e| PolicyError::card(label, e.to_string()))?;
         if velocity.len() != scales.len() {
             return Err(PolicyError::card(
                 label,

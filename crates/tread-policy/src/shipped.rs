@@ -47,3 +47,12 @@ pub fn for_robot(robot: &tread_systems::Robot, algo: &str) -> Option<Result<Poli
         matches.then(|| policy(r, a).expect("listed"))
     })
 }
+
+/// The names of the shipped cards trained on this robot's model (`sac`, `slc`, …), in order.
+pub fn names_for_robot(robot: &tread_systems::Robot) -> Vec<&'static str> {
+    POLICIES
+        .iter()
+        .filter(|(r, _, card, _)| crate::Card::parse(card, r).is_ok_and(|c| c.robot.sha256 == robot.model_sha256))
+        .map(|(_, a, _, _)| *a)
+        .collect()
+}

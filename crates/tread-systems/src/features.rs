@@ -6,9 +6,10 @@
 //! - second-order drive: `v_left`, `v_right` (the track speeds in the state);
 //! - MuJoCo robot with a free base: `v_forward`, `v_lateral` (the base's velocity in its heading
 //!   frame), `yaw_rate`, and `<actuator>_velocity` for every actuator (MuJoCo's
-//!   `actuator_velocity` after `mj_forward`).
+//!   `actuator_velocity` after `mj_forward`); for a controller trained on terrain also `roll`
+//!   and `pitch` (the base's tilt, [`VelocityFeatures::with_tilt`]).
 
-use tread_core::yaw_of_quat;
+use tread_core::{roll_pitch_of_quat, yaw_of_quat};
 use tread_mujoco::{Data, JointKind, ObjectKind};
 
 use crate::{Robot, RobotError, RobotKind};
@@ -51,6 +52,17 @@ impl Robot {
         }
     }
 
+    /// The names of the tilt features a terrain-trained controller sees after the velocity
+    /// features (`roll`, `pitch`, in radians; [`tread_core::roll_pitch_of_quat`]): a MuJoCo robot
+    /// with a free base has them, the analytic drives (always level) do not.
+    pub fn tilt_feature_names(&self) -> &'static [&'static str] {
+        if self.kind == RobotKind::Mujoco && free_base(self).is_some() {
+            &["roll", "pitch"]
+        } else {
+            &[]
+        }
+    }
+
     /// Moves a MuJoCo robot's free base to the origin with heading 0, rotating its velocity
     /// along, so the state is the same motion seen from the robot's own start frame. The analytic
     /// drives' states are left as they are (their dynamics do not depend on where they are).
@@ -82,6 +94,8 @@ pub struct VelocityFeatures {
     names: Vec<String>,
     base: Option<FreeBase>,
     data: Option<Data>,
+    /// Whether `roll` and `pitch` follow the velocities.
+    tilt: bool,
 }
 
 impl std::fmt::Debug for VelocityFeatures {
@@ -105,7 +119,27 @@ impl VelocityFeatures {
         } else {
             (None, None)
         };
-        Ok(VelocityFeatures { kind: robot.kind, names: robot.velocity_feature_names(), base, data })
+        Ok(VelocityFeatures { kind: robot.kind, names: robot.velocity_feature_names(), base, data, tilt: false })
+    }
+
+    /// The features of `robot` followed by its base's `roll` and `pitch` (rad), what a controller
+    /// trained on terrain sees.
+    ///
+    /// # Errors
+    /// As [`VelocityFeatures::new`]; [`RobotError::Model`] for a robot without tilt features (the
+    /// analytic drives, [`Robot::tilt_feature_names`]).
+    pub fn with_tilt(robot: &Robot) -> Result<VelocityFeatures, RobotError> {
+        let mut f = VelocityFeatures::new(robot)?;
+        let tilt = robot.tilt_feature_names();
+        if tilt.is_empty() {
+            return Err(RobotError::model(
+                &robot.origin,
+                "roll and pitch are features of a MuJoCo robot's free base only",
+            ));
+        }
+        f.names.extend(tilt.iter().map(|n| (*n).to_owned()));
+        f.tilt = true;
+        Ok(f)
     }
 
     /// The features' names, in order.
@@ -144,10 +178,16 @@ impl VelocityFeatures {
                 out[0] = c * vx + s * vy;
                 out[1] = -s * vx + c * vy;
                 out[2] = state[base.qvel + 5];
-                data.restore_state(state)?;
+                // the MuJoCo snapshot: a state may carry the wheels' airborne times after it
+                data.restore_state(&state[..data.state_layout().len().min(state.len())])?;
                 data.forward()?;
-                let nu = self.names.len() - 3;
+                let nu = self.names.len() - 3 - if self.tilt { 2 } else { 0 };
                 out[3..3 + nu].copy_from_slice(&data.actuator_velocity()[..nu]);
+                if self.tilt {
+                    let (roll, pitch) = roll_pitch_of_quat(&state[base.qpos + 3..base.qpos + 7]);
+                    out[3 + nu] = roll;
+                    out[4 + nu] = pitch;
+                }
             }
         }
         Ok(())

@@ -46,7 +46,7 @@ pub use features::VelocityFeatures;
 pub use mjcf::{GeomRole, MAX_SUBSTEPS};
 pub use mujoco_system::{MujocoPropagator, MujocoSystem};
 pub use robot::{load_robot, load_robot_str, Robot, RobotKind, MAX_GOAL_RADIUS_M, MAX_HOLD_STEPS, MAX_SAFETY_MARGIN_M};
-pub use scene::{load_scene, load_scene_str, Scene};
+pub use scene::{load_scene, load_scene_str, Scene, SLOPE_RATE_WEIGHT};
 pub use solids::Solids;
 pub use unicycle::{Unicycle1, Unicycle2};
 

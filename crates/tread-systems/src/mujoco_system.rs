@@ -27,7 +27,21 @@ enum PoseMap {
 /// A step is invalid when MuJoCo raises a warning (bad qacc and the like, or a full contact
 /// buffer) or an error, when qpos/qvel hold a non-finite number, when the base tilts more
 /// than `tread:max_tilt` radians (if the model sets it), when a robot geom touches an obstacle,
-/// or when a geom of the base body (the chassis) touches the ground ([`GeomRole`]).
+/// when a geom of the base body (the chassis) touches the ground ([`GeomRole`]), or, if the
+/// model sets `tread:max_airborne`, when the robot has lost its support: more wheels off the
+/// ground for longer than the set time than the robot can stand without.
+///
+/// **Wheels off the ground.** `tread:max_airborne` holds `secs [hanging]`: a wheel (a robot body
+/// other than the base whose geoms may touch the ground) off the ground for longer than `secs`
+/// counts as lost, and the state is invalid when more than `hanging` wheels are lost at once.
+/// `hanging` defaults to all wheels but two: a rigid chassis on twisted ground stands on three
+/// wheels or, balanced, on two diagonal ones (the Segway at rest on the ridge's flank does, for
+/// seconds), which is no danger; on two wheels of one side it tips (the tilt rule), and with fewer
+/// than two on the ground it is in the air. `secs 0` is the strict reading: every wheel on the
+/// ground within `secs`. With the rule, the state has one more number per wheel after the snapshot: the
+/// seconds since that wheel last touched the ground, as recorded at the planner steps (0 at
+/// rest). It travels with the tree's states, so a wheel lifted across two edges counts its
+/// whole time, and the independent replay finds the same.
 pub struct MujocoSystem {
     model: Arc<Model>,
     layout: StateLayout,
@@ -41,6 +55,72 @@ pub struct MujocoSystem {
     roles: Arc<[GeomRole]>,
     /// The world's height fields: a robot at rest is stood on them ([`System::rest_state`]).
     ground: crate::ground::Ground,
+    /// The wheels' airborne rule, if the model sets `tread:max_airborne`.
+    airborne: Option<Arc<Airborne>>,
+}
+
+/// The rule on wheels off the ground: `tread:max_airborne` and the wheels.
+#[derive(Debug)]
+struct Airborne {
+    /// Longest time a wheel may be off the ground before it counts as lost (s).
+    max_secs: f64,
+    /// How many wheels may be lost at once.
+    hanging: usize,
+    /// For every geom, the wheel it belongs to.
+    wheel_of_geom: Vec<Option<usize>>,
+    /// The wheels' body names.
+    names: Vec<String>,
+}
+
+impl Airborne {
+    fn of(model: &Model, base: usize, roles: &[GeomRole]) -> Result<Option<Airborne>, RobotError> {
+        if model.numeric("tread:max_airborne").is_none() {
+            return Ok(None);
+        }
+        let data = model.numeric("tread:max_airborne").unwrap_or(&[]);
+        let bad = |what: String| Err(RobotError::model(model.origin(), format!("tread:max_airborne is {data:?}: {what}")));
+        if !(1..=2).contains(&data.len()) {
+            return bad("it holds `secs` or `secs hanging` (one or two numbers)".into());
+        }
+        let max_secs = data[0];
+        if !(max_secs.is_finite() && max_secs > 0.0) {
+            return bad(format!("its time {max_secs} must be finite and > 0 (s)"));
+        }
+        let mut bodies: Vec<usize> = Vec::new();
+        let mut wheel_of_geom = vec![None; model.ngeom()];
+        for (g, slot) in wheel_of_geom.iter_mut().enumerate() {
+            let body = model.geom_body(g);
+            if roles[g] == GeomRole::Wheel && body != base {
+                let w = bodies.iter().position(|&b| b == body).unwrap_or_else(|| {
+                    bodies.push(body);
+                    bodies.len() - 1
+                });
+                *slot = Some(w);
+            }
+        }
+        if bodies.is_empty() {
+            return Err(RobotError::model(
+                model.origin(),
+                "tread:max_airborne is set, but the robot has no wheels (bodies besides its base)",
+            ));
+        }
+        let hanging = match data.get(1) {
+            None => bodies.len().saturating_sub(2),
+            Some(&h) if h >= 0.0 && h.fract() == 0.0 && (h as usize) < bodies.len() => h as usize,
+            Some(&h) => {
+                return bad(format!(
+                    "its wheels that may hang, {h}, must be a whole number from 0 to {} (the robot has {} wheels)",
+                    bodies.len() - 1,
+                    bodies.len()
+                ))
+            }
+        };
+        let names = bodies
+            .iter()
+            .map(|&b| model.name(tread_mujoco::ObjectKind::Body, b).map_or(format!("body{b}"), str::to_owned))
+            .collect();
+        Ok(Some(Airborne { max_secs, hanging, wheel_of_geom, names }))
+    }
 }
 
 impl std::fmt::Debug for MujocoSystem {
@@ -94,7 +174,9 @@ impl MujocoSystem {
         // the chassis touching the ground
         let roles: Arc<[GeomRole]> = geom_roles(&model, base)?.into();
         let ground = crate::ground::Ground { fields: crate::ground::height_fields(&model)?, patches: Vec::new() };
+        let airborne = Airborne::of(&model, base, &roles)?.map(Arc::new);
         Ok(MujocoSystem {
+            airborne,
             roles,
             ground,
             layout: model.state_layout(),
@@ -137,7 +219,22 @@ impl MujocoSystem {
             pose_map: self.pose_map,
             max_tilt: self.max_tilt,
             roles: self.roles.clone(),
+            step_secs: self.step_secs(),
+            airborne: self.airborne.clone(),
+            off_ground: vec![0.0; self.wheel_count()],
+            touching: vec![false; self.wheel_count()],
         })
+    }
+
+    /// The wheels the airborne rule watches (0 without `tread:max_airborne`): the state's last
+    /// numbers, one per wheel.
+    pub fn wheel_count(&self) -> usize {
+        self.airborne.as_ref().map_or(0, |a| a.names.len())
+    }
+
+    /// `tread:max_airborne` (s), if the model sets it.
+    pub fn max_airborne_secs(&self) -> Option<f64> {
+        self.airborne.as_ref().map(|a| a.max_secs)
     }
 
     /// Whether geom `g` is an obstacle (a world-body geom that is not ground): a MuJoCo contact
@@ -200,7 +297,7 @@ impl System for MujocoSystem {
         &self.name
     }
     fn state_dim(&self) -> usize {
-        self.layout.len()
+        self.layout.len() + self.wheel_count()
     }
     fn state_names(&self) -> Vec<String> {
         let l = self.layout;
@@ -210,6 +307,9 @@ impl System for MujocoSystem {
         names.extend((0..l.na).map(|i| format!("act[{i}]")));
         names.extend((0..l.nu).map(|i| format!("ctrl[{i}]")));
         names.extend((0..l.nv).map(|i| format!("qacc_warmstart[{i}]")));
+        if let Some(a) = &self.airborne {
+            names.extend(a.names.iter().map(|n| format!("airborne_s[{n}]")));
+        }
         names
     }
     fn control_bounds(&self) -> &Bounds {
@@ -279,6 +379,12 @@ pub struct MujocoPropagator {
     pose_map: PoseMap,
     max_tilt: Option<f64>,
     roles: Arc<[GeomRole]>,
+    step_secs: f64,
+    airborne: Option<Arc<Airborne>>,
+    /// Seconds each wheel has been off the ground, at the last state.
+    off_ground: Vec<f64>,
+    /// Scratch: which wheels touch the ground at this step.
+    touching: Vec<bool>,
 }
 
 impl MujocoPropagator {
@@ -331,11 +437,58 @@ impl MujocoPropagator {
         }
         Ok(())
     }
+
+    /// The airborne rule after step `index` (> 0): each wheel's time off the ground advanced by a
+    /// planner step, or set to 0 where it touches the ground; invalid past the limit.
+    fn check_airborne(&mut self, index: usize) -> Result<(), Invalid> {
+        let Some(a) = &self.airborne else { return Ok(()) };
+        self.touching.fill(false);
+        let d = &self.data;
+        for i in 0..d.ncon() {
+            let (g1, g2) = d.contact_geoms(i);
+            for (g, other) in [(g1, g2), (g2, g1)] {
+                if let (Some(w), GeomRole::Ground) = (a.wheel_of_geom[g], self.roles[other]) {
+                    self.touching[w] = true;
+                }
+            }
+        }
+        for (w, t) in self.off_ground.iter_mut().enumerate() {
+            *t = if self.touching[w] { 0.0 } else { *t + self.step_secs };
+        }
+        let lost = self.off_ground.iter().filter(|&&t| t > a.max_secs + 1e-9).count();
+        if lost <= a.hanging {
+            return Ok(());
+        }
+        let mut which = String::new();
+        for (w, &t) in self.off_ground.iter().enumerate().filter(|&(_, &t)| t > a.max_secs + 1e-9) {
+            use std::fmt::Write;
+            let _ = write!(which, "{}{:?} for {t:.2} s", if which.is_empty() { "" } else { ", " }, a.names[w]);
+        }
+        Err(Invalid {
+            state_index: index,
+            reason: InvalidReason::Rule(format!(
+                "{lost} wheels off the ground for longer than tread:max_airborne {} s ({which}); at most {} may hang",
+                a.max_secs, a.hanging
+            )),
+        })
+    }
+}
+
+impl MujocoPropagator {
+    /// Appends the current state (the snapshot, then the wheels' times off the ground).
+    fn push_state(&self, out: &mut Trajectory) {
+        let (data, n, off) = (&self.data, self.layout.len(), &self.off_ground);
+        out.push_with(|slot| {
+            data.save_state(&mut slot[..n]).expect("slot has the layout's length");
+            slot[n..].copy_from_slice(off);
+        });
+    }
 }
 
 impl Propagator for MujocoPropagator {
     fn propagate(&mut self, start: &[f64], plan: &Plan, out: &mut Trajectory) -> Result<(), Invalid> {
-        let dim = self.layout.len();
+        let snapshot = self.layout.len();
+        let dim = snapshot + self.off_ground.len();
         out.reset(dim, self.data.model().timestep_secs() * self.substeps as f64);
         let bad = |what| Invalid { state_index: 0, reason: InvalidReason::BadInput(what) };
         if plan.control_dim() != self.controls.dim() {
@@ -344,7 +497,11 @@ impl Propagator for MujocoPropagator {
         if plan.segments().any(|s| !self.controls.contains(s.control)) {
             return Err(bad("control outside the actuators' ctrlrange"));
         }
-        self.data.restore_state(start).map_err(|_| bad("start state of wrong dimension"))?;
+        if start.len() != dim {
+            return Err(bad("start state of wrong dimension"));
+        }
+        self.data.restore_state(&start[..snapshot]).map_err(|_| bad("start state of wrong dimension"))?;
+        self.off_ground.copy_from_slice(&start[snapshot..]);
         out.reserve(plan.total_steps() as usize + 1);
         out.push(start);
         self.check(0)?;
@@ -354,10 +511,11 @@ impl Propagator for MujocoPropagator {
             for _ in 0..seg.steps {
                 index += 1;
                 let stepped = if self.substeps == 1 { self.data.step() } else { self.data.step_n(self.substeps) };
-                let data = &self.data;
-                out.push_with(|slot| {
-                    data.save_state(slot).expect("slot has the layout's length");
-                });
+                if stepped.is_ok() {
+                    // before the state is written: it records the wheels' times
+                    self.check_airborne(index).inspect_err(|_| self.push_state(out))?;
+                }
+                self.push_state(out);
                 if let Err(e) = stepped {
                     return Err(Invalid { state_index: index, reason: InvalidReason::Simulator(e.to_string()) });
                 }

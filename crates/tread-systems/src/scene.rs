@@ -68,7 +68,38 @@ impl Scene {
             _ => false,
         }
     }
+
+    /// Whether the local-goal field should weigh the ground's slope: the scene has terrain and
+    /// the robot a tilt limit.
+    pub fn has_slopes(&self) -> bool {
+        self.max_slope_rad.is_some() && !self.ground.is_flat()
+    }
+
+    /// The local-goal field's cost per metre at (x, y) ([`Scene::has_slopes`]): 1 on level ground,
+    /// rising with the square of the slope over the robot's limit, to 1 + [`SLOPE_RATE_WEIGHT`] at
+    /// the limit; ∞ beyond it ([`Scene::too_steep`]). Climbing is not slower for the Segway (its
+    /// wheel torque lifts it at full speed up the slopes it can stand on), so this weight guides
+    /// the field toward gentler ground only; the planner's admissible bound and lower bound
+    /// stay the plain shortest path around the cells that are too steep.
+    pub fn slope_rate(&self, x: f64, y: f64) -> f64 {
+        match self.max_slope_rad {
+            Some(limit) if !self.ground.is_flat() => {
+                let s = self.ground.slope_at(x, y, self.slope_baseline_m) / limit;
+                if s > 1.0 {
+                    f64::INFINITY
+                } else {
+                    1.0 + SLOPE_RATE_WEIGHT * s * s
+                }
+            }
+            _ => 1.0,
+        }
+    }
 }
+
+/// How much more a metre at the robot's slope limit costs the local-goal field than a level
+/// metre ([`Scene::slope_rate`]): a climb at the limit is taken over a level detour up to 3 times
+/// as long.
+pub const SLOPE_RATE_WEIGHT: f64 = 2.0;
 
 /// The world-body geoms that stand in the robot's way (every one that is not ground,
 /// [`crate::GeomRole`]), with their poses from MuJoCo's kinematics.

@@ -77,7 +77,9 @@ impl Solids {
     /// # Errors
     /// A state of the wrong length, or a MuJoCo error from `mj_forward`.
     pub fn robot_poses(&mut self, state: &[f64], out: &mut Vec<Pose3>) -> Result<(), MujocoError> {
-        self.data.restore_state(state)?;
+        // the MuJoCo snapshot: a state may carry the wheels' airborne times after it
+        let n = self.data.state_layout().len().min(state.len());
+        self.data.restore_state(&state[..n])?;
         self.data.forward()?;
         out.clear();
         out.extend(self.robot.iter().map(|&g| self.pose(g)));

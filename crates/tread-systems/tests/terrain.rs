@@ -140,3 +140,118 @@ fn the_planners_grid_blocks_the_ridges_steep_flanks_and_not_its_pass_or_the_flat
     let (_, flat) = scene("pillars");
     assert!(!flat.too_steep(1.0, 1.0));
 }
+
+/// The built-in Segway in a flat scene whose `<custom>` holds `custom` (a workspace and a
+/// resolution are added).
+fn segway_scene(custom: &str) -> Result<(Robot, Scene), tread_systems::RobotError> {
+    let xml = format!(
+        r#"<mujoco model="flat">
+      <include file="segway_rmp440le.xml"/>
+      <custom>
+        <numeric name="tread:workspace" data="0 0 4 4"/>
+        <numeric name="tread:resolution" data="0.1"/>
+        {custom}
+      </custom>
+    </mujoco>"#
+    );
+    let segway = builtin::ROBOTS.iter().find(|(n, _)| *n == "segway").expect("built in").1;
+    tread_systems::load_scene_str("flat", &xml, &[("segway_rmp440le.xml", segway.as_bytes())])
+}
+
+/// `start` lifted `dz` metres, at rest.
+fn lifted(start: &[f64], dz: f64) -> Vec<f64> {
+    let mut s = start.to_vec();
+    s[1 + 2] += dz;
+    s
+}
+
+#[test]
+fn wheels_off_the_ground_too_long_make_a_state_invalid_and_their_time_travels_with_the_state() {
+    let (r, _) = scene("ridge");
+    let names = r.system.state_names();
+    let timers: Vec<&String> = names.iter().filter(|n| n.starts_with("airborne_s[")).collect();
+    assert_eq!(
+        timers,
+        ["airborne_s[front_left]", "airborne_s[rear_left]", "airborne_s[front_right]", "airborne_s[rear_right]"]
+    );
+    assert_eq!(names.len(), r.system.state_dim());
+    // on open ground near the ridge scene's corner, at rest: every timer 0
+    let start = state_at(&r, Pose2::new(1.5, 1.5, 0.0));
+    assert!(start[start.len() - 4..].iter().all(|&t| t == 0.0));
+    // dropped from 1.6 m: free fall takes sqrt(2 · 1.6 / 9.81) = 0.57 s > 0.5 s, so all four
+    // wheels are lost at the first planner step past 0.5 s
+    let e = hold(&r, &lifted(&start, 1.6), [0.0, 0.0], 1.5).unwrap_err();
+    let step = r.system.step_secs();
+    assert_eq!(e.state_index, (0.5 / step).floor() as usize + 1, "{e}");
+    assert!(
+        matches!(e.reason, InvalidReason::Rule(ref m) if m.starts_with("4 wheels off the ground for longer than tread:max_airborne 0.5 s (\"front_left\" for 0.55 s")),
+        "{e}"
+    );
+    // dropped from 0.6 m (0.35 s in the air) it lands and stands: valid, timers back to 0
+    let t = hold(&r, &lifted(&start, 0.6), [0.0, 0.0], 1.5).expect("a short drop lands within the limit");
+    let last = t.last().unwrap();
+    assert!(last[last.len() - 4..].iter().all(|&t| t == 0.0), "{:?}", &last[last.len() - 4..]);
+    // the time counts across edges: 0.3 s of the 1.6 m fall, then the rest from its last state,
+    // fails where the whole fall did; the same state with its timers cleared lands in time
+    // (0.27 s more)
+    let first = hold(&r, &lifted(&start, 1.6), [0.0, 0.0], 0.3).expect("0.3 s in the air is allowed");
+    let mid = first.last().unwrap().to_vec();
+    assert!(mid[mid.len() - 4..].iter().all(|&t| (t - 0.3).abs() < 1e-9), "{:?}", &mid[mid.len() - 4..]);
+    let e = hold(&r, &mid, [0.0, 0.0], 1.2).unwrap_err();
+    assert_eq!(e.state_index, (0.2 / step).floor() as usize + 1, "{e}");
+    let mut cleared = mid.clone();
+    let n = cleared.len();
+    cleared[n - 4..].fill(0.0);
+    hold(&r, &cleared, [0.0, 0.0], 1.2).expect("the rest of the fall alone is within the limit");
+    // the same start and plan give the same trajectory, bit for bit
+    let a = hold(&r, &lifted(&start, 0.6), [2.0, -2.0], 1.0).unwrap();
+    let b = hold(&r, &lifted(&start, 0.6), [2.0, -2.0], 1.0).unwrap();
+    assert_eq!(a.states().collect::<Vec<_>>(), b.states().collect::<Vec<_>>());
+}
+
+#[test]
+fn the_airborne_rule_reads_its_settings_and_refuses_bad_ones() {
+    // without it the state is MuJoCo's snapshot alone, and a 2.5 m fall is valid
+    let (plain, _) = segway_scene("").unwrap();
+    let (strict, _) = segway_scene(r#"<numeric name="tread:max_airborne" data="0.5 0"/>"#).unwrap();
+    assert_eq!(strict.system.state_dim(), plain.system.state_dim() + 4);
+    let start = state_at(&plain, Pose2::new(2.0, 2.0, 0.0));
+    hold(&plain, &lifted(&start, 2.5), [0.0, 0.0], 1.5).expect("no rule, no limit");
+    // `0.5 0`: no wheel may hang; standing on the flat floor all four touch, so it stays valid
+    let s = state_at(&strict, Pose2::new(2.0, 2.0, 0.0));
+    hold(&strict, &s, [3.0, 3.0], 2.0).expect("all four wheels on the flat floor");
+    for (data, expect) in [
+        ("0", "its time 0 must be finite and > 0 (s)"),
+        ("-1", "its time -1 must be finite and > 0 (s)"),
+        ("0.5 4", "its wheels that may hang, 4, must be a whole number from 0 to 3 (the robot has 4 wheels)"),
+        ("0.5 1.5", "its wheels that may hang, 1.5, must be a whole number"),
+        ("0.5 1 2", "it holds `secs` or `secs hanging` (one or two numbers)"),
+    ] {
+        let e = segway_scene(&format!(r#"<numeric name="tread:max_airborne" data="{data}"/>"#)).unwrap_err();
+        assert!(e.to_string().contains("tread:max_airborne is [") && e.to_string().contains(expect), "{data}: {e}");
+    }
+}
+
+#[test]
+fn the_fields_slope_rate_is_one_on_the_level_rises_with_slope_and_is_infinite_past_the_limit() {
+    let (_, s) = scene("ridge");
+    assert!(s.has_slopes());
+    let res = s.resolution_m;
+    let cells: Vec<(f64, f64)> = (0..200)
+        .flat_map(|i| (0..200).map(move |j| (res * (i as f64 + 0.5), res * (j as f64 + 0.5))))
+        .collect();
+    for &(x, y) in &cells {
+        let slope = s.ground.slope_at(x, y, s.slope_baseline_m) / 0.6;
+        let rate = s.slope_rate(x, y);
+        if slope > 1.0 {
+            assert!(rate.is_infinite() && s.too_steep(x, y), "{x},{y}");
+        } else {
+            assert!((rate - (1.0 + tread_systems::SLOPE_RATE_WEIGHT * slope * slope)).abs() < 1e-12);
+        }
+    }
+    assert!(cells.iter().any(|&(x, y)| (s.slope_rate(x, y) - 1.0).abs() < 1e-3), "level ground");
+    assert!(cells.iter().any(|&(x, y)| s.slope_rate(x, y) > 2.0 && s.slope_rate(x, y).is_finite()), "climbable slopes");
+    // flat scenes, and robots without a tilt limit, weigh nothing
+    let (_, flat) = scene("pillars");
+    assert!(!flat.has_slopes() && flat.slope_rate(1.0, 1.0) == 1.0);
+}

@@ -726,8 +726,9 @@ pub struct ExpansionSpec {
     /// `planner.later`, else the expansion's own; the paper's ablations set it too).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub later: Option<ControllerSpec>,
-    /// The RL policy's card (default: the shipped one trained on this robot's model, then one in
-    /// `policy_dirs`).
+    /// The RL policy's card: a file, or `shipped:NAME` for the shipped card `NAME` trained on
+    /// this robot's model (`shipped:sac_terrain`, the Segway's terrain controller). Default: the
+    /// shipped one trained on this robot's model, then one in `policy_dirs`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rlc_policy: Option<PathBuf>,
     /// The SLC's card (default as for `rlc_policy`).

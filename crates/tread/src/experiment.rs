@@ -78,6 +78,10 @@ pub struct Variant {
     /// Gate edges through narrow passages ([`crate::ExpansionSpec::gates`]; on by default).
     #[serde(default = "crate::config::default_gates")]
     pub gates: bool,
+    /// The RLC's card ([`crate::ExpansionSpec::rlc_policy`]: a file, or `shipped:NAME` for a
+    /// shipped card of the robot such as `shipped:sac_terrain`; default: the robot's own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rlc_policy: Option<PathBuf>,
 }
 
 fn optimise_off() -> crate::Optimise {
@@ -161,7 +165,8 @@ pub struct Experiment {
     /// Maps: `shared:FILE` (in the shared Moving AI folder, see [`shared_maps_dir`]),
     /// `city:SEED:SIZE`, a `.map` file, `terrain:SEED[:SIZE]` or `costmap:FILE` (cost maps;
     /// `costmap:terrain_1` is a shipped one), `scene:NAME` (a MuJoCo scene; its own start and goal
-    /// are problem 0, so use `problems = 1`), `passage:KIND:WIDTH` (a narrow-passage problem,
+    /// are problem 0, problem `i` ≥ 1 is problem `i − 1` of the set generated on the scene's grid
+    /// with `problem_seed`), `passage:KIND:WIDTH` (a narrow-passage problem,
     /// [`tread_world::passages`]; problem `i` is the layout of seed `problem_seed + i`).
     pub maps: Vec<String>,
     /// The goal pose's tolerance (dynobench problems; default [`crate::config::DEFAULT_GOAL_TOLERANCE`]).
@@ -425,10 +430,9 @@ impl Experiment {
         }
         let query = match world {
             WorldSpec::Passage { .. } => None,
+            // a scene's own problem first, then generated ones on its grid
             WorldSpec::Scene { .. } if run.problem == 0 => None,
-            WorldSpec::Scene { .. } => {
-                return Err(Error::config("experiment.problems", "a scene has one problem (its own): use problems = 1"))
-            }
+            WorldSpec::Scene { .. } => Some(Query::Generated { index: run.problem - 1, seed: self.problem_seed }),
             WorldSpec::Dynobench { .. } if run.problem == 0 => None,
             WorldSpec::Dynobench { .. } => {
                 return Err(Error::config(
@@ -454,6 +458,7 @@ impl Experiment {
                 first: v.first,
                 later: v.later,
                 gates: v.gates,
+                rlc_policy: v.rlc_policy.clone(),
                 ..ExpansionSpec::default()
             },
             heuristic: crate::config::Heuristic::Field,

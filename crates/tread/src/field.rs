@@ -1,5 +1,5 @@
 //! [`Field`]: a world's local-goal field, the medial-axis field among obstacles or Theta\* on
-//! cost maps, behind one type.
+//! cost maps and over terrain, behind one type.
 
 use std::sync::Arc;
 
@@ -8,13 +8,15 @@ use tread_world::{CostField, MedialAxisField};
 
 use crate::Error;
 
-/// The local-goal field of a world: the medial-axis field among obstacles, Theta\* on cost maps.
+/// The local-goal field of a world: the medial-axis field among obstacles, Theta\* on cost maps
+/// and on terrain scenes.
 #[derive(Clone)]
 pub enum Field {
     /// Among obstacles.
     MedialAxis(Arc<MedialAxisField>),
-    /// On a cost map.
-    CostMap(Arc<CostField>),
+    /// Modified Theta\* over each cell's cost per metre: a cost map's exp(K·c_tv), or a terrain
+    /// scene's slope rate ([`tread_systems::Scene::slope_rate`]).
+    CostField(Arc<CostField>),
 }
 
 /// Longest lookahead [`Field::pursuit_goal`] takes (m).
@@ -25,7 +27,7 @@ impl Field {
     pub fn heap_bytes(&self) -> usize {
         match self {
             Field::MedialAxis(f) => f.heap_bytes(),
-            Field::CostMap(f) => f.heap_bytes(),
+            Field::CostField(f) => f.heap_bytes(),
         }
     }
 
@@ -33,7 +35,7 @@ impl Field {
     pub fn frame(&self) -> &tread_world::GridFrame {
         match self {
             Field::MedialAxis(f) => f.frame(),
-            Field::CostMap(f) => f.frame(),
+            Field::CostField(f) => f.frame(),
         }
     }
 
@@ -41,7 +43,7 @@ impl Field {
     pub fn goal(&self) -> (f64, f64) {
         match self {
             Field::MedialAxis(f) => f.goal(),
-            Field::CostMap(f) => f.goal(),
+            Field::CostField(f) => f.goal(),
         }
     }
 
@@ -50,7 +52,7 @@ impl Field {
     pub fn h_cell(&self, i: usize) -> f64 {
         match self {
             Field::MedialAxis(f) => f.h_cell(i),
-            Field::CostMap(f) => f.h_cell(i),
+            Field::CostField(f) => f.h_cell(i),
         }
     }
 
@@ -58,7 +60,7 @@ impl Field {
     pub fn local_goal(&self, x: f64, y: f64) -> Option<(f64, f64)> {
         match self {
             Field::MedialAxis(f) => f.local_goal(x, y).map(|g| (g.x, g.y)),
-            Field::CostMap(f) => f.local_goal(x, y),
+            Field::CostField(f) => f.local_goal(x, y),
         }
     }
 
@@ -82,16 +84,16 @@ impl Field {
         let pose = Pose2::new(x, y, 0.0);
         let g = match self {
             Field::MedialAxis(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
-            Field::CostMap(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
+            Field::CostField(f) => LocalGoals::pursuit_goal(&**f, &pose, lookahead_m),
         };
         Ok(g.map(|g| (g[0], g[1])))
     }
 
-    /// Whether cell `i` is on the medial axis (never on cost maps).
+    /// Whether cell `i` is on the medial axis (never in a [`Field::CostField`]).
     pub fn is_medial(&self, i: usize) -> bool {
         match self {
             Field::MedialAxis(f) => f.is_medial(i),
-            Field::CostMap(_) => false,
+            Field::CostField(_) => false,
         }
     }
 
@@ -99,7 +101,7 @@ impl Field {
     pub fn local_goals(&self) -> Arc<dyn LocalGoals> {
         match self {
             Field::MedialAxis(f) => f.clone(),
-            Field::CostMap(f) => f.clone(),
+            Field::CostField(f) => f.clone(),
         }
     }
 }

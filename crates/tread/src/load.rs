@@ -158,6 +158,10 @@ pub struct Dynobench {
     pub world: DynobenchWorld,
 }
 
+/// The relative tolerance of the terrain field's any-angle shortcuts ([`CostField::theta_star`]):
+/// as on cost maps.
+const TERRAIN_THETA_TOLERANCE: f64 = 0.02;
+
 /// The padding (m) around a dynobench environment when no robot is known: dynobench's box's
 /// reach (half its 0.5 m × 0.25 m diagonal) and a margin.
 pub const DYNOBENCH_PAD_M: f64 = 0.35;
@@ -429,7 +433,9 @@ impl World {
     /// The local-goal field toward `goal` (x, y in m) that a run of `robot` in this world uses:
     /// the medial-axis field with the robot's inscribed radius as clearance among obstacles (and
     /// its gates from the footprint's drive-through width and bounding radius), modified
-    /// Theta\* on cost maps. It holds h\* and φ for every cell.
+    /// Theta\* on cost maps, and on terrain scenes modified Theta\* over the cells with that
+    /// clearance, each metre weighted by the slope ([`tread_systems::Scene::slope_rate`]), so φ
+    /// leads around a climb a level detour makes up for. It holds h\* and φ for every cell.
     ///
     /// # Errors
     /// [`Error::Config`] (`world`) when the field cannot be built (a goal off the map, a goal
@@ -438,9 +444,32 @@ impl World {
         if !(goal.0.is_finite() && goal.1.is_finite()) {
             return Err(Error::config("goal", format!("holds {} {}; every number must be finite", goal.0, goal.1)));
         }
-        match &self.costmap {
-            Some(m) => CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostMap(Arc::new(f))),
-            None => {
+        let terrain = self.scene.as_ref().filter(|sc| sc.has_slopes());
+        match (&self.costmap, terrain) {
+            (Some(m), _) => {
+                CostField::on_cost_map(m, goal, tread_world::DEFAULT_K).map(|f| Field::CostField(Arc::new(f)))
+            }
+            (None, Some(sc)) => {
+                // the medial-axis field's usable cells (the footprint's inscribed radius clear of
+                // every obstacle), each at its slope's rate
+                let grid = self.checker.grid();
+                let frame = *grid.frame();
+                let clearance = robot.system.footprint().inscribed_radius();
+                let ft = self.checker.clearance();
+                let rates = (0..frame.len())
+                    .map(|i| {
+                        let (ix, iy) = frame.coords(i);
+                        if grid.cells()[i] || ft.distance_cells(i) * frame.resolution_m < clearance {
+                            return f64::INFINITY;
+                        }
+                        let (x, y) = frame.center(ix, iy);
+                        sc.slope_rate(x, y)
+                    })
+                    .collect();
+                CostField::theta_star(frame, rates, goal, TERRAIN_THETA_TOLERANCE, 2.0)
+                    .map(|f| Field::CostField(Arc::new(f)))
+            }
+            (None, None) => {
                 let fp = robot.system.footprint();
                 let params = MedialAxisParams {
                     clearance_m: fp.inscribed_radius(),

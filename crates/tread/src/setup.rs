@@ -120,7 +120,7 @@ impl Setup {
             if setup.config.heuristic == Heuristic::Field {
                 setup.problem.heuristic = match field {
                     Field::MedialAxis(f) => Arc::new(MedialAxisCostToGo { field: f, v_max_mps: v_max }),
-                    Field::CostMap(f) => Arc::new(CostFieldCostToGo { field: f, v_max_mps: v_max }),
+                    Field::CostField(f) => Arc::new(CostFieldCostToGo { field: f, v_max_mps: v_max }),
                 };
             }
         }
@@ -502,22 +502,40 @@ fn probe_propagation(robot: &Robot, start: Pose2) -> Result<(), Error> {
     )))
 }
 
+/// A card given as `shipped:NAME` is the shipped card `NAME` of the robot ([`policy_model`]).
+pub const SHIPPED_PREFIX: &str = "shipped:";
+
 /// How long [`probe_propagation`] holds each control (planner steps): as long as the longer
 /// edges the planners propagate.
 const PROBE_HOLD_STEPS: u32 = 20;
 
-/// A policy from a card file; else the shipped one trained on this robot's model (matched by its
-/// SHA-256: the built-in robots, and scenes that include them); else `<dir>/<model name>/<algo>.card.json`
-/// in one of `dirs` (what `scripts/train` writes).
+/// A policy from a card file (or `shipped:NAME`, the shipped card `NAME` of this robot); else the
+/// shipped one trained on this robot's model (matched by its SHA-256: the built-in robots, and
+/// scenes that include them); else `<dir>/<model name>/<algo>.card.json` in one of `dirs` (what
+/// `scripts/train` writes).
 ///
 /// # Errors
-/// A card that cannot be read or whose ONNX file does not match it.
+/// A card that cannot be read or whose ONNX file does not match it; a `shipped:NAME` that names
+/// no shipped card of this robot.
 pub fn policy_model(
     card: Option<&Path>,
     robot: &Robot,
     algo: &str,
     dirs: &[PathBuf],
 ) -> Result<Option<PolicyModel>, Error> {
+    if let Some(name) = card.and_then(|c| c.to_str()).and_then(|c| c.strip_prefix(SHIPPED_PREFIX)) {
+        return match tread_policy::shipped::for_robot(robot, name) {
+            Some(m) => Ok(Some(m?)),
+            None => Err(Error::config(
+                "expansion.rlc_policy",
+                format!(
+                    "is {SHIPPED_PREFIX}{name}; robot {} has no shipped card {name:?} (it has: {})",
+                    robot.model.model_name(),
+                    tread_policy::shipped::names_for_robot(robot).join(", ")
+                ),
+            )),
+        };
+    }
     if let Some(path) = card {
         return Ok(Some(PolicyModel::load(path)?));
     }

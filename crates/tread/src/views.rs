@@ -1,12 +1,12 @@
 //! [`SceneViews`]: what the 3D views of a MuJoCo scene show (the rerun recording's `world3d` and
 //! `tread plan --png-3d`), as plain data.
 
-use tread_core::{Pose3, Solid, Trajectory};
+use tread_core::{HeightGrid, Pose3, Solid, Trajectory};
 use tread_systems::{Robot, RobotError, Scene, Solids};
 
 use crate::Error;
 
-/// A scene's obstacles, and the robot's solids posed at every state of a trajectory.
+/// A scene's obstacles and ground, and the robot's solids posed at every state of a trajectory.
 #[derive(Debug, Clone)]
 pub struct SceneViews {
     /// The scene's workspace `[x0, y0, x1, y1]` (m).
@@ -17,7 +17,12 @@ pub struct SceneViews {
     pub robot: Vec<Solid>,
     /// Per state of the trajectory: its time (s) and the pose of each of `robot`'s solids.
     pub frames: Vec<(f64, Vec<Pose3>)>,
+    /// The terrain's heights every [`GROUND_VIEW_STEP_M`] over the workspace (`None`: flat).
+    pub ground: Option<HeightGrid>,
 }
+
+/// Spacing of the terrain's samples in the 3D views (m).
+pub const GROUND_VIEW_STEP_M: f64 = 0.25;
 
 impl SceneViews {
     /// The views of `scene` (loaded with `robot`), with the robot posed along `replay` by MuJoCo's
@@ -36,6 +41,13 @@ impl SceneViews {
                 frames.push((i as f64 * t.step_secs(), poses));
             }
         }
-        Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames })
+        let ground = (!scene.ground.is_flat())
+            .then(|| HeightGrid::sample(scene.workspace, GROUND_VIEW_STEP_M, |x, y| scene.ground.height_at(x, y)));
+        Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames, ground })
+    }
+
+    /// The ground's height at (x, y) (m; 0 on a flat scene), for drawing on it.
+    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
+        self.ground.as_ref().map_or(0.0, |g| g.height_at(x, y))
     }
 }

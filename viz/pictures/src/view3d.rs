@@ -1,9 +1,10 @@
 //! A 3D picture of a MuJoCo scene: an orthographic view from above and to the side, drawn with
 //! the painter's algorithm (faces sorted far to near, back faces culled, Lambert shading). The
-//! floor shows the workspace's 1 m grid, the tree projected on it and the solution's trace;
-//! the obstacles and the robot's bodies at instants along the solution stand on it.
+//! floor shows the workspace's 1 m grid (a terrain its shaded surface instead), the tree
+//! projected on it and the solution's trace; the obstacles and the robot's bodies at instants
+//! along the solution stand on it.
 
-use tread_core::{Pose2, Pose3, Solid, SolidShape};
+use tread_core::{HeightGrid, Pose2, Pose3, Solid, SolidShape};
 
 use crate::{Canvas, Rgba};
 
@@ -64,6 +65,35 @@ pub struct Scene3d<'a> {
     pub solution: Option<&'a [Pose2]>,
     /// The goal disk (x, y, radius).
     pub goal: Option<(f64, f64, f64)>,
+    /// A terrain's heights (`None`: the flat floor).
+    pub ground: Option<&'a HeightGrid>,
+}
+
+/// The terrain's quads, shaded by their slope toward the light and tinted by height (green low,
+/// brown high), far to near.
+fn ground_faces(cam: &Camera, g: &HeightGrid) -> Vec<Face> {
+    let (lo, hi) = g.range();
+    let span = (hi - lo).max(1e-9);
+    let mut out = Vec::with_capacity((g.nx - 1) * (g.ny - 1));
+    for j in 0..g.ny - 1 {
+        for i in 0..g.nx - 1 {
+            let q = [g.vertex(i, j), g.vertex(i + 1, j), g.vertex(i + 1, j + 1), g.vertex(i, j + 1)];
+            // the quad's normal from its diagonals
+            let (a, b) = (
+                [q[2][0] - q[0][0], q[2][1] - q[0][1], q[2][2] - q[0][2]],
+                [q[3][0] - q[1][0], q[3][1] - q[1][1], q[3][2] - q[1][2]],
+            );
+            let n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+            let len = dot(n, n).sqrt().max(1e-12);
+            let n = n.map(|v| v / len);
+            let t = ((q.iter().map(|v| v[2]).sum::<f64>() / 4.0 - lo) / span) as f32;
+            let rgba = [0.47 + 0.12 * t, 0.63 - 0.16 * t, 0.39 - 0.08 * t, 1.0];
+            let depth = q.iter().map(|&v| cam.depth(v)).sum::<f64>() / 4.0;
+            out.push(Face { depth, pts: q.iter().map(|&v| cam.project(v)).collect(), fill: shade(rgba, n, 255) });
+        }
+    }
+    out.sort_by(|a, b| a.depth.total_cmp(&b.depth));
+    out
 }
 
 struct Face {
@@ -171,8 +201,10 @@ pub fn scene_3d_picture(scene: &Scene3d<'_>, cam: &Camera, max_px: u32) -> (Canv
     // the picture's extent: the floor and every face
     let [x0, y0, x1, y1] = scene.workspace;
     let floor = [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]];
+    let ground = scene.ground.map(|g| ground_faces(&cam, g)).unwrap_or_default();
     let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
-    for p in floor.iter().map(|&w| cam.project(w)).chain(faces_out.iter().flat_map(|f| f.pts.iter().copied())) {
+    let all_faces = faces_out.iter().chain(&ground);
+    for p in floor.iter().map(|&w| cam.project(w)).chain(all_faces.flat_map(|f| f.pts.iter().copied())) {
         lo = (lo.0.min(p.0), lo.1.min(p.1));
         hi = (hi.0.max(p.0), hi.1.max(p.1));
     }
@@ -182,18 +214,32 @@ pub fn scene_3d_picture(scene: &Scene3d<'_>, cam: &Camera, max_px: u32) -> (Canv
     let ppm = f64::from(max_px) / w.max(h);
     let mut c = Canvas::new(w, h, ppm).expect("a scene has an extent");
     let to_canvas = move |p: (f64, f64)| (p.0 - ox, p.1 - oy);
-    let on_floor = |x: f64, y: f64| to_canvas(cam.project([x, y, 0.0]));
-    c.polygon(&floor.map(|f| to_canvas(cam.project(f))), Some([236, 236, 232, 255]), Some((1.5, [150, 150, 150, 255])));
-    // 1 m grid
-    let mut x = x0.ceil();
-    while x <= x1 {
-        c.polyline(&[on_floor(x, y0), on_floor(x, y1)], 0.6, [205, 205, 200, 255]);
-        x += 1.0;
+    // on the floor, or 2 cm above the terrain
+    let on_floor = |x: f64, y: f64| {
+        let z = scene.ground.map_or(0.0, |g| g.height_at(x, y) + 0.02);
+        to_canvas(cam.project([x, y, z]))
+    };
+    if ground.is_empty() {
+        c.polygon(
+            &floor.map(|f| to_canvas(cam.project(f))),
+            Some([236, 236, 232, 255]),
+            Some((1.5, [150, 150, 150, 255])),
+        );
+        // 1 m grid
+        let mut x = x0.ceil();
+        while x <= x1 {
+            c.polyline(&[on_floor(x, y0), on_floor(x, y1)], 0.6, [205, 205, 200, 255]);
+            x += 1.0;
+        }
+        let mut y = y0.ceil();
+        while y <= y1 {
+            c.polyline(&[on_floor(x0, y), on_floor(x1, y)], 0.6, [205, 205, 200, 255]);
+            y += 1.0;
+        }
     }
-    let mut y = y0.ceil();
-    while y <= y1 {
-        c.polyline(&[on_floor(x0, y), on_floor(x1, y)], 0.6, [205, 205, 200, 255]);
-        y += 1.0;
+    for f in &ground {
+        let pts: Vec<(f64, f64)> = f.pts.iter().map(|&p| to_canvas(p)).collect();
+        c.polygon(&pts, Some(f.fill), Some((0.3, f.fill)));
     }
     if let Some(tree) = scene.tree {
         let mut pts = Vec::new();

@@ -34,6 +34,7 @@ fn geoms_are_drawn_where_mujoco_poses_them() {
         tree: None,
         solution: None,
         goal: None,
+        ground: None,
     };
     let (canvas, pixel) = scene_3d_picture(&view, &Camera::default(), 900);
     let at = |p: [f64; 3]| {

@@ -11,8 +11,9 @@
 //! A [`Recorder`] is an [`Observer`] for the planners, which know nothing of rerun.
 //!
 //! A MuJoCo scene adds a 3D view under `world3d` (metres, z up): the obstacles and the robot's
-//! bodies as solids, the robot moving along the solution on the `sim_time` timeline, and the
-//! tree projected on the floor ([`Recorder::log_obstacles_3d`], [`Recorder::log_tree_3d`],
+//! bodies as solids, the robot moving along the solution on the `sim_time` timeline, a terrain's
+//! surface as a mesh, and the tree projected on the floor or the terrain
+//! ([`Recorder::log_obstacles_3d`], [`Recorder::log_ground_3d`], [`Recorder::log_tree_3d`],
 //! [`Recorder::log_robot_motion`]).
 //!
 //! Inspect a recording with the viewer from the PyPI `rerun-sdk` of the same version
@@ -26,13 +27,13 @@ pub use blueprint::Layout;
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::archetypes::Scalars;
 use re_sdk_types::archetypes::{
-    Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Points2D, Transform3D,
-    ViewCoordinates,
+    Arrows2D, Boxes3D, Capsules3D, Cylinders3D, Ellipsoids3D, Image, LineStrips2D, LineStrips3D, Mesh3D, Points2D,
+    Transform3D, ViewCoordinates,
 };
 use re_sdk_types::components::{Color, DrawOrder, FillMode, Radius};
 use re_sdk_types::AsComponents;
 use tread::{RunOutput, SceneViews, Setup};
-use tread_core::{Footprint, Pose2, Pose3, Solid, SolidShape};
+use tread_core::{Footprint, HeightGrid, Pose2, Pose3, Solid, SolidShape};
 use tread_plan::{EventLog, GoalRegion, NodeId, Observer, Tree};
 use tread_world::{CostMap, GridFrame, MedialAxisField, OccupancyGrid};
 
@@ -385,23 +386,63 @@ impl Recorder {
         self.log_solids("obstacles", &solids)
     }
 
-    /// Logs the whole tree projected on the floor (z = 1 cm) under `world3d/tree`, and the
-    /// solution (when given, world poses) above it.
+    /// Logs a terrain's surface under `world3d/ground`: a triangle mesh through the samples,
+    /// coloured by height (green low, brown high).
     ///
     /// # Errors
     /// [`RecordError::Rerun`].
-    pub fn log_tree_3d(&mut self, tree: &Tree, solution: Option<&[Pose2]>) -> Result<(), RecordError> {
+    pub fn log_ground_3d(&mut self, ground: &HeightGrid) -> Result<(), RecordError> {
+        let (nx, ny) = (ground.nx, ground.ny);
+        let (lo, hi) = ground.range();
+        let span = (hi - lo).max(1e-9);
+        let mut positions = Vec::with_capacity(nx * ny);
+        let mut colors = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                let v = ground.vertex(i, j);
+                positions.push(v.map(|c| c as f32));
+                let t = ((v[2] - lo) / span) as f32;
+                let mix = |a: f32, b: f32| (a + (b - a) * t).round() as u8;
+                colors.push(Color::from_rgb(mix(120.0, 150.0), mix(160.0, 120.0), mix(100.0, 80.0)));
+            }
+        }
+        let at = |i: usize, j: usize| (j * nx + i) as u32;
+        let triangles: Vec<[u32; 3]> = (0..ny - 1)
+            .flat_map(|j| {
+                (0..nx - 1).flat_map(move |i| {
+                    [[at(i, j), at(i + 1, j), at(i + 1, j + 1)], [at(i, j), at(i + 1, j + 1), at(i, j + 1)]]
+                })
+            })
+            .collect();
+        let mesh = Mesh3D::new(positions).with_triangle_indices(triangles).with_vertex_colors(colors);
+        self.rec.log_static("world3d/ground", &mesh).map_err(|e| self.err(e))
+    }
+
+    /// Logs the whole tree projected on the floor, or on the terrain when `ground` is given (1 cm
+    /// above it), under `world3d/tree`, and the solution (when given, world poses) above it.
+    ///
+    /// # Errors
+    /// [`RecordError::Rerun`].
+    pub fn log_tree_3d(
+        &mut self,
+        tree: &Tree,
+        solution: Option<&[Pose2]>,
+        ground: Option<&HeightGrid>,
+    ) -> Result<(), RecordError> {
+        let z = |x: f64, y: f64| ground.map_or(0.0, |g| g.height_at(x, y)) as f32;
         let strips: Vec<Vec<[f32; 3]>> = tree
             .nodes()
             .filter(|(_, n)| n.edge.is_some())
-            .map(|(id, _)| tree.edge_poses(id).iter().map(|p| [p[0], p[1], 0.01]).collect())
+            .map(|(id, _)| {
+                tree.edge_poses(id).iter().map(|p| [p[0], p[1], z(f64::from(p[0]), f64::from(p[1])) + 0.01]).collect()
+            })
             .collect();
         let arch = LineStrips3D::new(strips)
             .with_colors([Color::from_unmultiplied_rgba(70, 110, 170, 200)])
             .with_radii([0.01]);
         self.rec.log_static("world3d/tree", &arch).map_err(|e| self.err(e))?;
         if let Some(path) = solution {
-            let strip: Vec<[f32; 3]> = path.iter().map(|p| [p.x as f32, p.y as f32, 0.02]).collect();
+            let strip: Vec<[f32; 3]> = path.iter().map(|p| [p.x as f32, p.y as f32, z(p.x, p.y) + 0.02]).collect();
             let arch = LineStrips3D::new([strip]).with_colors([color(SOLUTION)]).with_radii([0.03]);
             self.rec.log_static("world3d/solution", &arch).map_err(|e| self.err(e))?;
         }
@@ -474,7 +515,10 @@ impl Recorder {
         if let Some(scene) = &world.scene {
             let views = SceneViews::new(setup.robot(), scene, replay)?;
             self.log_obstacles_3d(views.workspace, &views.obstacles)?;
-            self.log_tree_3d(tree, path.as_deref())?;
+            if let Some(g) = &views.ground {
+                self.log_ground_3d(g)?;
+            }
+            self.log_tree_3d(tree, path.as_deref(), views.ground.as_ref())?;
             if !views.frames.is_empty() {
                 self.log_robot_motion(&views.robot, &views.frames)?;
             }

@@ -6,7 +6,9 @@
   through Debian's MuJoCo 2.2.2 there and through the `mujoco` wheel here, and the test bounds
   the measured difference over a short horizon.
 - `features/<robot>.json`: robot states and local goals with the policy input this package
-  computes for them (what the Rust expansion must build).
+  computes for them (what the Rust expansion must build); `features/segway_terrain.json` the
+  same for the Segway standing and driving on generated terrain, with roll and pitch (the
+  terrain card's input), written once the terrain card is shipped.
 - `onnx/<robot>_<algo>.json`: inputs and ONNX Runtime's outputs for every shipped policy.
 """
 
@@ -134,9 +136,34 @@ def features_fixture(robot: str, n: int = 20) -> dict:
     return {"robot": spec.name, "goal_scale_m": task.goal_scale, "cases": rows}
 
 
+def terrain_features_fixture(robot: str = "segway", n: int = 20) -> dict:
+    """States of `robot` on generated terrain (roughness 1, a new ground every 5 states, so they
+    tilt every way) and goals around them, with the terrain card's input (roll and pitch after
+    the velocities)."""
+    from . import terrain
+
+    spec = load_robot(robot)
+    task = TaskParams.default_for(spec).on_terrain()
+    dyn = MujocoDrive(spec, terrain=True)
+    rng = np.random.default_rng(13)
+    states = []
+    for _ in range(0, n, 5):
+        dyn.set_ground(terrain.generate(rng, 1.0))
+        states.append(dyn.sample_initial(rng, 5))
+    states = np.concatenate(states)[:n]
+    goals = sample_goals(rng, n, TaskParamsWide(task))
+    goals[:, :2] += dyn.pose(states)[:, :2]
+    feats = features_of_states(dyn, states, goals, task.goal_scale)
+    rows = [
+        {"goal": g.tolist(), "features": [float(v) for v in f], "qpos": st[: dyn.nq].tolist(), "qvel": st[dyn.nq : dyn.nq + dyn.nv].tolist()}
+        for st, g, f in zip(states, goals, feats)
+    ]
+    return {"robot": spec.name, "goal_scale_m": task.goal_scale, "cases": rows}
+
+
 def TaskParamsWide(task: TaskParams) -> TaskParams:
     """Goals up to twice the scale, so the clipping is exercised."""
-    return TaskParams(task.tolerance_m, (0.0, 2.0 * task.goal_scale), task.decision_steps, task.episode_decisions, task.heading_weight)
+    return TaskParams(task.tolerance_m, (0.0, 2.0 * task.goal_scale), task.decision_steps, task.episode_decisions, task.heading_weight, task.terrain)
 
 
 def onnx_fixture(card_path: Path, n: int = 100) -> dict:
@@ -163,6 +190,8 @@ def write_fixtures(out: Path) -> None:
     for robot in BUILTIN:
         (out / "dynamics" / f"{robot}.json").write_text(json.dumps(dynamics_fixture(robot)) + "\n")
         (out / "features" / f"{robot}.json").write_text(json.dumps(features_fixture(robot)) + "\n")
+    if (POLICIES / "segway_rmp440le" / "sac_terrain.card.json").is_file():
+        (out / "features" / "segway_terrain.json").write_text(json.dumps(terrain_features_fixture()) + "\n")
     for card in sorted(POLICIES.glob("*/*.card.json")):
         name = f"{card.parent.name}_{card.name.split('.')[0]}.json"
         (out / "onnx" / name).write_text(json.dumps(onnx_fixture(card)) + "\n")

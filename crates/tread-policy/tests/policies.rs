@@ -56,39 +56,58 @@ fn onnx_outputs_match_onnx_runtime_in_python() {
     }
 }
 
+/// The largest difference between the inputs `model` builds on `robot` and the fixture's.
+fn input_difference(fixture: &str, robot: &tread_systems::Robot, model: &tread_policy::PolicyModel) -> f64 {
+    let fx = json(&repo().join(fixture));
+    let mut fb = FeatureBuilder::new(model.card(), robot, model.label()).expect("fits the robot");
+    let sys = &robot.system;
+    let mut worst = 0.0f64;
+    for case in fx["cases"].as_array().expect("cases") {
+        let mut state = vec![0.0; sys.state_dim()];
+        if let Some(s) = case.get("state") {
+            state.copy_from_slice(&floats(s));
+        } else {
+            let layout = robot.model.state_layout();
+            state[layout.qpos()].copy_from_slice(&floats(&case["qpos"]));
+            state[layout.qvel()].copy_from_slice(&floats(&case["qvel"]));
+        }
+        let g = floats(&case["goal"]);
+        let pose: Pose2 = sys.pose(&state);
+        let mut out = vec![0.0f32; fb.len()];
+        let goal = Pose2::new(g[0], g[1], g.get(2).copied().unwrap_or(0.0));
+        assert_eq!(fb.pose_goals(), g.len() == 3, "{fixture}: the card's goals are poses iff the fixture's");
+        fb.write(&state, &pose, &goal, &mut out).expect("features");
+        let want = floats(&case["features"]);
+        assert_eq!(out.len(), want.len(), "{fixture}: as many inputs");
+        for (a, b) in out.iter().zip(want) {
+            worst = worst.max((f64::from(*a) - b).abs());
+        }
+    }
+    worst
+}
+
 #[test]
 fn policy_inputs_match_python() {
     // every built-in robot ships a SAC policy: the paper's three (point goals) and dynobench's
     // four unicycles (pose goals: the goal's heading is in the input)
     for (robot_name, _) in &builtin::ROBOTS {
-        let fx = json(&repo().join(format!("tests/fixtures/features/{robot_name}.json")));
         let robot = builtin::robot(robot_name).expect("built in").expect("loads");
         let model = shipped::policy(robot_name, "sac").expect("shipped").expect("valid");
-        let mut fb = FeatureBuilder::new(model.card(), &robot, model.label()).expect("fits the robot");
-        let sys = &robot.system;
-        let mut worst = 0.0f64;
-        for case in fx["cases"].as_array().expect("cases") {
-            let mut state = vec![0.0; sys.state_dim()];
-            if let Some(s) = case.get("state") {
-                state.copy_from_slice(&floats(s));
-            } else {
-                let layout = robot.model.state_layout();
-                state[layout.qpos()].copy_from_slice(&floats(&case["qpos"]));
-                state[layout.qvel()].copy_from_slice(&floats(&case["qvel"]));
-            }
-            let g = floats(&case["goal"]);
-            let pose: Pose2 = sys.pose(&state);
-            let mut out = vec![0.0f32; fb.len()];
-            let goal = Pose2::new(g[0], g[1], g.get(2).copied().unwrap_or(0.0));
-            assert_eq!(fb.pose_goals(), g.len() == 3, "{robot_name}: the card's goals are poses iff the fixture's");
-            fb.write(&state, &pose, &goal, &mut out).expect("features");
-            for (a, b) in out.iter().zip(floats(&case["features"])) {
-                worst = worst.max((f64::from(*a) - b).abs());
-            }
-        }
+        let worst = input_difference(&format!("tests/fixtures/features/{robot_name}.json"), &robot, &model);
         eprintln!("{robot_name}: largest |Rust - Python| input {worst:.1e}");
         assert!(worst <= 2e-6, "{robot_name}: inputs differ by {worst}");
     }
+}
+
+#[test]
+fn the_terrain_cards_inputs_with_roll_and_pitch_match_python() {
+    // the Segway tilted on generated terrain: the velocities, then roll and pitch
+    let robot = builtin::robot("segway").expect("built in").expect("loads");
+    let model = shipped::policy("segway", "sac_terrain").expect("shipped").expect("valid");
+    assert!(model.card().tilt_features());
+    let worst = input_difference("tests/fixtures/features/segway_terrain.json", &robot, &model);
+    eprintln!("segway on terrain: largest |Rust - Python| input {worst:.1e}");
+    assert!(worst <= 2e-6, "inputs differ by {worst}");
 }
 
 #[test]

@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 18] = [
+pub const BUILTIN: [(&str, &str); 19] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -39,6 +39,7 @@ pub const BUILTIN: [(&str, &str); 18] = [
     ("narrow_passages_first_order", include_str!("../experiments/narrow_passages_first_order.toml")),
     ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),
     ("narrow_passages_segway", include_str!("../experiments/narrow_passages_segway.toml")),
+    ("segway_terrain", include_str!("../experiments/segway_terrain.toml")),
 ];
 
 /// A planner variant of an experiment.

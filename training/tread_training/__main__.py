@@ -67,6 +67,11 @@ def main(argv: list[str] | None = None) -> int:
     wv.add_argument("--spacing", type=float, nargs="+", default=[0.5, 1.0, 2.0, 3.0, 5.0], help="goal spacing / look-ahead (m)")
     wv.add_argument("--lane", type=float, default=60.0, help="lane length (m)")
 
+    ev = sub.add_parser("evaluate", help="score a card's controller under the paper's protocol, on the flat or on generated terrain")
+    ev.add_argument("--card", type=Path, required=True)
+    ev.add_argument("--terrain", action="store_true", help="every trial on its own generated terrain (full roughness)")
+    ev.add_argument("--trials", type=int, default=30)
+
     fx = sub.add_parser("fixtures", help="write the parity fixtures the Rust tests read")
     fx.add_argument("--out", type=Path, default=Path("tests/fixtures"))
 
@@ -98,6 +103,12 @@ def main(argv: list[str] | None = None) -> int:
         from .weave import main as weave_main
 
         return weave_main(str(args.card), args.spacing, args.lane)
+    elif args.cmd == "evaluate":
+        import json
+
+        from .evaluate import evaluate_card
+
+        print(json.dumps(evaluate_card(args.card, args.terrain, args.trials).to_dict(), indent=1))
     elif args.cmd == "fixtures":
         from .fixtures import write_fixtures
 

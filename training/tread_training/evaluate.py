@@ -249,3 +249,37 @@ def random_policy(dim: int, seed: int = 0) -> Policy:
 
 
 __all__ = ["Score", "evaluate", "rollout", "turn_then_drive", "random_policy", "protocol_goals", "MUJOCO"]
+
+
+def evaluate_card(card_path, terrain: bool, trials: int = 30, goals: int = 100, seed: int = 2024) -> Score:
+    """A shipped or trained card's controller (its ONNX file, through ONNX Runtime) under the
+    protocol, on the flat or (`terrain`) on generated terrain. A card without roll and pitch in
+    its input is fed the terrain features without them (what a flat-ground card sees when the
+    planner drives it over terrain); a terrain card on the flat gets them as 0."""
+    import json
+    from pathlib import Path
+
+    import onnxruntime as ort
+
+    from .plan_check import card_robot
+    from .robots import load_robot
+
+    card = json.loads(Path(card_path).read_text())
+    if card["kind"] != "controller":
+        raise ValueError(f"{card_path}: a {card['kind']} card; only controllers run under this protocol")
+    sess = ort.InferenceSession(str(Path(card_path).parent / card["onnx"]["file"]), providers=["CPUExecutionProvider"])
+    name, n_in = card["onnx"]["input"], card["onnx"]["input_dim"]
+    spec = load_robot(card_robot(card_path))
+    task = TaskParams.default_for(spec)
+    if terrain:
+        task = task.on_terrain()
+
+    def policy(features):
+        f = np.asarray(features, dtype=np.float32)
+        if f.shape[1] > n_in:
+            f = f[:, :n_in]
+        elif f.shape[1] < n_in:
+            f = np.concatenate([f, np.zeros((len(f), n_in - f.shape[1]), dtype=np.float32)], axis=1)
+        return sess.run(None, {name: f})[0]
+
+    return evaluate(spec, task, policy, trials=trials, goals=goals, seed=seed)

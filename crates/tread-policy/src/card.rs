@@ -155,6 +155,10 @@ pub struct CardEvaluation {
     pub success_rate: f64,
     /// Mean time to goal, failures at the episode length (s).
     pub mean_cost_s: f64,
+    /// For a card trained on terrain (whose figures above are on generated terrain): the same
+    /// protocol on the flat.
+    #[serde(default)]
+    pub flat: Option<Box<CardEvaluation>>,
 }
 
 /// A policy card.

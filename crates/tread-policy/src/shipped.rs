@@ -1,7 +1,8 @@
 //! The policies shipped with tread, embedded in the binary, from `training/policies/` (each card
 //! names the command that retrains it): SAC (RLC) and SLC for the paper's three robots, and SAC
 //! for dynobench's four unicycles (on pose goals for `unicycle1_v0` and `unicycle2_v0`, on point
-//! goals for `unicycle1_v1` and `_v2`, which cannot stop; see `docs/training.md`).
+//! goals for `unicycle1_v1` and `_v2`, which cannot stop; see `docs/training.md`), and for the
+//! Segway also `sac_terrain`, trained on generated terrain (roll and pitch in its input).
 
 use crate::{PolicyError, PolicyModel};
 
@@ -18,14 +19,14 @@ macro_rules! shipped {
 shipped! {
     "first-order", "diff_drive_first_order", ["sac", "slc"];
     "second-order", "diff_drive_second_order", ["sac", "slc"];
-    "segway", "segway_rmp440le", ["sac", "slc"];
+    "segway", "segway_rmp440le", ["sac", "slc", "sac_terrain"];
     "unicycle1_v0", "unicycle1_v0", ["sac"];
     "unicycle1_v1", "unicycle1_v1", ["sac"];
     "unicycle1_v2", "unicycle1_v2", ["sac"];
     "unicycle2_v0", "unicycle2_v0", ["sac"];
 }
 
-/// The shipped policy `algo` (`sac` or `slc`) of a built-in robot, if there is one.
+/// The shipped policy `algo` (`sac`, `slc`, `sac_terrain`) of a built-in robot, if there is one.
 ///
 /// # Errors
 /// [`PolicyError::Card`] if the embedded card is malformed (a build defect).

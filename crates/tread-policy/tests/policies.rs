@@ -117,12 +117,14 @@ fn shipped_policies_reach_goals_as_their_cards_say() {
         let model = shipped::policy(robot_name, algo).expect("shipped").expect("valid");
         let episodes = if *robot_name == "segway" { 300 } else { 1500 };
         let score = tread_policy::evaluate::evaluate(&robot, &model, episodes, 1).expect("evaluates");
-        let card = model.card().evaluation.success_rate;
+        // the evaluation here is on the flat: a terrain card's flat figures
+        let eval = model.card().evaluation.flat.as_deref().unwrap_or(&model.card().evaluation);
+        let card = eval.success_rate;
         eprintln!(
             "{robot_name}/{algo}: Rust success {:.3} over {episodes} episodes (card {card:.3}), cost {:.2} s (card {:.2} s)",
             score.success_rate,
             score.mean_cost_s,
-            model.card().evaluation.mean_cost_s
+            eval.mean_cost_s
         );
         assert!(
             (score.success_rate - card).abs() <= 0.05,

@@ -523,6 +523,60 @@ fn a_segway_solution_round_trips_through_its_file() {
 }
 
 #[test]
+fn a_terrain_solution_with_the_terrain_card_round_trips_through_its_file() {
+    // the replay is MuJoCo's on the height field, the wheels' times off the ground in the state
+    round_trip(
+        "rt-terrain",
+        &[
+            "--scene",
+            "valley",
+            "--expansion",
+            "rlc",
+            "--rlc-policy",
+            "shipped:sac_terrain",
+            "--set",
+            "blossom=1",
+            "--iterations",
+            "60",
+        ],
+    );
+}
+
+#[test]
+fn a_terrain_scene_records_its_ground_in_3d_and_a_wrong_shipped_card_is_named() {
+    let dir = scratch("terrain3d");
+    let (png, rrd) = (dir.join("ridge3d.png"), dir.join("ridge.rrd"));
+    let o = tread(&[
+        "plan",
+        "--scene",
+        "ridge",
+        "--iterations",
+        "100",
+        "--first-solution",
+        "--json",
+        "--png-3d",
+        png.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["solved"], true, "{v}");
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    if let Some(rerun) = rerun_cli() {
+        let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(&rrd).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        for needle in ["world3d/ground", "Mesh3D:vertex_positions", "Mesh3D:triangle_indices", "world3d/tree"] {
+            assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
+        }
+    }
+    let o = tread(&["plan", "--scene", "ridge", "--iterations", "5", "--rlc-policy", "shipped:sac_hills"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("has no shipped card \"sac_hills\" (it has: sac, slc, sac_terrain)"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_replay_refuses_a_plan_for_another_robot() {
     let dir = scratch("rt-other");
     let file = dir.join("plan.json");

@@ -141,7 +141,8 @@ def needs_shared(text: str) -> bool:
 
 
 def needs_torch(text: str) -> bool:
-    return "scripts/train" in text or "training/tests" in text
+    # training, its tests, and scoring a card under the protocol (the environments import torch)
+    return "scripts/train" in text or "training/tests" in text or "tread_training evaluate" in text
 
 
 def cases(kinds: set[str], torch: bool) -> list:

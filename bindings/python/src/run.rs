@@ -206,6 +206,10 @@ impl PlanArgs<'_, '_> {
                 })
             }
             (None, None) if is_scene && self.problem.is_none() && self.problem_seed.is_none() => None,
+            // a scene's problem N: 0 its own, N >= 1 generated on its grid (as experiments number them)
+            (None, None) if matches!(world, WorldSpec::Scene { .. }) => {
+                Query::of_scene(problem, self.problem_seed.unwrap_or(tread::config::DEFAULT_PROBLEM_SEED))
+            }
             (None, None) => Some(Query::Generated {
                 index: problem,
                 seed: self.problem_seed.unwrap_or(tread::config::DEFAULT_PROBLEM_SEED),
@@ -239,7 +243,7 @@ impl PlanArgs<'_, '_> {
             })
             .transpose()?;
         for card in [&self.rlc_policy, &self.slc_policy].into_iter().flatten() {
-            require_file("policy card", &card.to_string_lossy())?;
+            require_card(card)?;
         }
         Ok(ExpansionSpec {
             kind: match self.expansion {
@@ -324,9 +328,19 @@ fn check_files(cfg: &RunConfig) -> PyResult<()> {
         require_file("query", &path.to_string_lossy())?;
     }
     for card in [&cfg.expansion.rlc_policy, &cfg.expansion.slc_policy].into_iter().flatten() {
-        require_file("policy card", &card.to_string_lossy())?;
+        require_card(card)?;
     }
     Ok(())
+}
+
+/// A policy card given by the user: a file that must exist, or `shipped:NAME` (a shipped card of
+/// the robot, which the set-up looks up and names in its error when there is none).
+fn require_card(card: &std::path::Path) -> PyResult<()> {
+    let name = card.to_string_lossy();
+    if name.starts_with(tread::SHIPPED_PREFIX) {
+        return Ok(());
+    }
+    require_file("policy card", &name)
 }
 
 /// Plans: sets the run up (robot, world, query, field, bounds, policies) and runs it with the

@@ -66,7 +66,9 @@ pub struct Args {
     /// A problem set (JSON from `tread world problems`) to take the problem from.
     #[arg(long, conflicts_with = "start")]
     problems: Option<PathBuf>,
-    /// Index of the problem in the set (or in the generated set).
+    /// Index of the problem in the set (or in the generated set). With --scene: 0 is the
+    /// scene's own problem, N >= 1 problem N - 1 of the set generated on its grid (an
+    /// experiment's problem N).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     index: usize,
     /// Seed of the generated problem set.
@@ -105,7 +107,9 @@ pub struct Args {
     /// best].
     #[arg(long)]
     later: Option<String>,
-    /// RL policy card (default: the shipped SAC policy of the robot).
+    /// RL policy card: a card file, or `shipped:NAME` for another shipped card of the robot, such
+    /// as the Segway's `shipped:sac_terrain` (trained on terrain) (default: the shipped SAC policy
+    /// of the robot).
     #[arg(long)]
     rlc_policy: Option<PathBuf>,
     /// SLC policy card (default: the shipped SLC of the robot).
@@ -285,11 +289,10 @@ impl Args {
                 })
             }
             (_, _, Some(path)) => Some(Query::File { path: path.clone(), index: self.index }),
-            _ if (self.scene.is_some() || self.problem.is_some() || matches!(world, WorldSpec::Passage { .. }))
-                && self.index == 0 =>
-            {
-                None
-            }
+            // a scene's problem N >= 1 is problem N - 1 of the set generated on its grid, as in
+            // an experiment (problem 0 is its own)
+            _ if self.scene.is_some() => Query::of_scene(self.index, self.problem_seed),
+            _ if (self.problem.is_some() || matches!(world, WorldSpec::Passage { .. })) && self.index == 0 => None,
             _ => Some(Query::Generated { index: self.index, seed: self.problem_seed }),
         };
         let planner = self.planner()?;

@@ -119,16 +119,28 @@ pub struct HeightGrid {
 impl HeightGrid {
     /// Samples `height` over `[x0, y0, x1, y1]` every `step` m from (x0, y0), until the extent is
     /// covered (the last row and column reach x1 and y1 or a little past them; at least 2 × 2).
-    pub fn sample(extent: [f64; 4], step: f64, height: impl Fn(f64, f64) -> f64) -> HeightGrid {
+    /// `None`, before anything is allocated, for a step that is not finite and > 0, an extent that
+    /// is not finite or is empty, or more than [`HeightGrid::MAX_SAMPLES`] samples.
+    pub fn sample(extent: [f64; 4], step: f64, height: impl Fn(f64, f64) -> f64) -> Option<HeightGrid> {
         let [x0, y0, x1, y1] = extent;
-        let n = |len: f64| ((len / step).ceil().max(1.0) as usize) + 1;
+        if !(step.is_finite() && step > 0.0 && extent.iter().all(|v| v.is_finite()) && x1 > x0 && y1 > y0) {
+            return None;
+        }
+        let n = |len: f64| (len / step).ceil().max(1.0) + 1.0;
         let (nx, ny) = (n(x1 - x0), n(y1 - y0));
+        if nx * ny > Self::MAX_SAMPLES as f64 {
+            return None;
+        }
+        let (nx, ny) = (nx as usize, ny as usize);
         let heights = (0..ny)
             .flat_map(|j| (0..nx).map(move |i| (x0 + i as f64 * step, y0 + j as f64 * step)))
             .map(|(x, y)| height(x, y))
             .collect();
-        HeightGrid { x0, y0, step, nx, ny, heights }
+        Some(HeightGrid { x0, y0, step, nx, ny, heights })
     }
+
+    /// The most samples [`HeightGrid::sample`] takes (4 Mi: 32 MiB of heights).
+    pub const MAX_SAMPLES: usize = 1 << 22;
 
     /// The sample (i, j) as a point (x, y, z).
     pub fn vertex(&self, i: usize, j: usize) -> [f64; 3] {
@@ -158,7 +170,7 @@ mod height_grid_tests {
     #[test]
     fn a_sampled_plane_is_interpolated_exactly_and_clamped_at_the_edge() {
         let plane = |x: f64, y: f64| 0.5 * x - 0.25 * y + 1.0;
-        let g = HeightGrid::sample([0.0, 0.0, 10.0, 4.0], 0.5, plane);
+        let g = HeightGrid::sample([0.0, 0.0, 10.0, 4.0], 0.5, plane).unwrap();
         assert_eq!((g.nx, g.ny), (21, 9));
         for &(x, y) in &[(0.0, 0.0), (3.33, 1.7), (10.0, 4.0), (9.99, 0.01)] {
             assert!((g.height_at(x, y) - plane(x, y)).abs() < 1e-9, "{x} {y}");
@@ -167,8 +179,15 @@ mod height_grid_tests {
         assert_eq!(g.vertex(20, 8), [10.0, 4.0, plane(10.0, 4.0)]);
         assert_eq!(g.range(), (0.0, 6.0));
         // an extent that is not a whole number of steps is covered past its edge
-        let g = HeightGrid::sample([0.0, 0.0, 1.0, 1.0], 0.3, plane);
+        let g = HeightGrid::sample([0.0, 0.0, 1.0, 1.0], 0.3, plane).unwrap();
         assert_eq!((g.nx, g.ny), (5, 5));
         assert!(g.vertex(4, 4)[0] >= 1.0);
+        // nothing is sampled from a bad step or extent, or past the limit
+        for step in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(HeightGrid::sample([0.0, 0.0, 1.0, 1.0], step, plane).is_none(), "{step}");
+        }
+        assert!(HeightGrid::sample([0.0, 0.0, f64::INFINITY, 1.0], 0.5, plane).is_none());
+        assert!(HeightGrid::sample([0.0, 0.0, 0.0, 1.0], 0.5, plane).is_none());
+        assert!(HeightGrid::sample([0.0, 0.0, 1e6, 1e6], 0.25, |_, _| unreachable!()).is_none());
     }
 }

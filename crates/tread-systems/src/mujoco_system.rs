@@ -78,7 +78,8 @@ impl Airborne {
             return Ok(None);
         }
         let data = model.numeric("tread:max_airborne").unwrap_or(&[]);
-        let bad = |what: String| Err(RobotError::model(model.origin(), format!("tread:max_airborne is {data:?}: {what}")));
+        let bad =
+            |what: String| Err(RobotError::model(model.origin(), format!("tread:max_airborne is {data:?}: {what}")));
         if !(1..=2).contains(&data.len()) {
             return bad("it holds `secs` or `secs hanging` (one or two numbers)".into());
         }

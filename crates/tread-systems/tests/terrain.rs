@@ -237,9 +237,8 @@ fn the_fields_slope_rate_is_one_on_the_level_rises_with_slope_and_is_infinite_pa
     let (_, s) = scene("ridge");
     assert!(s.has_slopes());
     let res = s.resolution_m;
-    let cells: Vec<(f64, f64)> = (0..200)
-        .flat_map(|i| (0..200).map(move |j| (res * (i as f64 + 0.5), res * (j as f64 + 0.5))))
-        .collect();
+    let cells: Vec<(f64, f64)> =
+        (0..200).flat_map(|i| (0..200).map(move |j| (res * (i as f64 + 0.5), res * (j as f64 + 0.5)))).collect();
     for &(x, y) in &cells {
         let slope = s.ground.slope_at(x, y, s.slope_baseline_m) / 0.6;
         let rate = s.slope_rate(x, y);

@@ -531,6 +531,14 @@ fn check_query_numbers(start: &[f64], goal: &[f64]) -> Result<(), Error> {
 pub const MAX_GENERATED_PROBLEMS: usize = 10_000;
 
 impl Query {
+    /// Problem `n` of a MuJoCo scene, numbered as experiments, `tread plan --scene … --index`
+    /// and Python's `problem=` number it: 0 is the scene's own start and goal (`None`: the
+    /// default query), `n` ≥ 1 problem `n − 1` of the set generated on the scene's grid with
+    /// `seed`.
+    pub fn of_scene(n: usize, seed: u64) -> Option<Query> {
+        n.checked_sub(1).map(|index| Query::Generated { index, seed })
+    }
+
     fn validate(&self) -> Result<(), Error> {
         match self {
             Query::Given { start, goal } => check_query_numbers(start, goal),

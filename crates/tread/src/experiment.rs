@@ -432,8 +432,7 @@ impl Experiment {
         let query = match world {
             WorldSpec::Passage { .. } => None,
             // a scene's own problem first, then generated ones on its grid
-            WorldSpec::Scene { .. } if run.problem == 0 => None,
-            WorldSpec::Scene { .. } => Some(Query::Generated { index: run.problem - 1, seed: self.problem_seed }),
+            WorldSpec::Scene { .. } => Query::of_scene(run.problem, self.problem_seed),
             WorldSpec::Dynobench { .. } if run.problem == 0 => None,
             WorldSpec::Dynobench { .. } => {
                 return Err(Error::config(

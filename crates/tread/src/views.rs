@@ -17,12 +17,17 @@ pub struct SceneViews {
     pub robot: Vec<Solid>,
     /// Per state of the trajectory: its time (s) and the pose of each of `robot`'s solids.
     pub frames: Vec<(f64, Vec<Pose3>)>,
-    /// The terrain's heights every [`GROUND_VIEW_STEP_M`] over the workspace (`None`: flat).
+    /// The terrain's heights every [`GROUND_VIEW_STEP_M`] over the workspace (coarser on a large
+    /// one; `None`: flat).
     pub ground: Option<HeightGrid>,
 }
 
-/// Spacing of the terrain's samples in the 3D views (m).
+/// Spacing of the terrain's samples in the 3D views (m), on workspaces up to
+/// [`MAX_GROUND_VIEW_SIDE`] × that a side.
 pub const GROUND_VIEW_STEP_M: f64 = 0.25;
+
+/// The most samples a side of the 3D views' terrain has.
+pub const MAX_GROUND_VIEW_SIDE: usize = 1024;
 
 impl SceneViews {
     /// The views of `scene` (loaded with `robot`), with the robot posed along `replay` by MuJoCo's
@@ -41,8 +46,13 @@ impl SceneViews {
                 frames.push((i as f64 * t.step_secs(), poses));
             }
         }
+        // every GROUND_VIEW_STEP_M, or coarser on a workspace of more than MAX_GROUND_VIEW_SIDE
+        // samples a side
+        let [x0, y0, x1, y1] = scene.workspace;
+        let step = GROUND_VIEW_STEP_M.max((x1 - x0).max(y1 - y0) / MAX_GROUND_VIEW_SIDE as f64);
         let ground = (!scene.ground.is_flat())
-            .then(|| HeightGrid::sample(scene.workspace, GROUND_VIEW_STEP_M, |x, y| scene.ground.height_at(x, y)));
+            .then(|| HeightGrid::sample(scene.workspace, step, |x, y| scene.ground.height_at(x, y)))
+            .flatten();
         Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames, ground })
     }
 

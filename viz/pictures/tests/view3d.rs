@@ -56,3 +56,58 @@ fn geoms_are_drawn_where_mujoco_poses_them() {
     let (w, h) = canvas.size();
     assert!((899..=901).contains(&w.max(h)), "{w}x{h}");
 }
+
+#[test]
+fn a_terrain_is_drawn_as_its_surface_tinted_by_height_with_the_robot_on_it() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mjcf/scenes/segway_ridge.xml");
+    let (robot, scene) = load_scene(path).unwrap();
+    let ground = tread_core::HeightGrid::sample(scene.workspace, 0.25, |x, y| scene.ground.height_at(x, y)).unwrap();
+    let (lo, hi) = ground.range();
+    assert!(hi - lo > 0.5, "the ridge stands {} m", hi - lo);
+    let mut solids = Solids::new(robot.model.clone()).unwrap();
+    let parts = solids.robot();
+    let start = scene.start.expect("the scene's start");
+    let mut state = vec![0.0; robot.system.state_dim()];
+    robot.system.rest_state(start, &mut state);
+    let mut poses = Vec::new();
+    solids.robot_poses(&state, &mut poses).unwrap();
+    let snapshots = vec![poses.clone()];
+    let view = Scene3d {
+        workspace: scene.workspace,
+        obstacles: &[],
+        robot: &parts,
+        snapshots: &snapshots,
+        tree: None,
+        solution: None,
+        goal: None,
+        ground: Some(&ground),
+    };
+    let (canvas, pixel) = scene_3d_picture(&view, &Camera::default(), 900);
+    let at = |p: [f64; 3]| {
+        let (x, y) = pixel(p);
+        canvas.pixel(x.round() as u32, y.round() as u32).unwrap_or_else(|| panic!("{p:?} is off the picture"))
+    };
+    // the highest sample is brown (red over green), the lowest green (green over red), shaded;
+    // neither is the flat floor's grey
+    let (mut top, mut low) = ([0.0; 3], [0.0, 0.0, f64::INFINITY]);
+    for j in 0..ground.ny {
+        for i in 0..ground.nx {
+            let v = ground.vertex(i, j);
+            if v[2] > top[2] {
+                top = v;
+            }
+            // a low point well inside the picture, away from the robot
+            if v[2] < low[2] && (v[0] - start.x).hypot(v[1] - start.y) > 3.0 && v[0] > 2.0 && v[1] > 2.0 {
+                low = v;
+            }
+        }
+    }
+    let (t, l) = (at(top), at(low));
+    assert!(t[0] > t[1] && t[1] > t[2], "the ridge's top is brown: {t:?}");
+    assert!(l[1] > l[0] && l[0] > l[2], "the floor is green: {l:?}");
+    assert_ne!(l, [236, 236, 232, 255], "no flat floor under a terrain");
+    // the robot stands on the ground, drawn over it: its chassis top in its own colour
+    let chassis_top = poses[0].apply([0.0, 0.0, 0.14]);
+    assert!(chassis_top[2] > ground.height_at(start.x, start.y) + 0.3, "the chassis stands on the ground");
+    assert!(looks_like(at(chassis_top), parts[0].rgba), "chassis top {:?}", at(chassis_top));
+}

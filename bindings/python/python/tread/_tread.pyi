@@ -365,7 +365,9 @@ def plan(
     else ``first-order``) from ``start`` (x, y, θ; at rest) to the goal disc around ``goal``
     (x, y), or to the goal pose ``goal`` (x, y, θ) within ``goal_tolerance`` in the robot's
     weighted distance (default dynobench's 0.03); without them, generated problem ``problem``
-    (seed ``problem_seed``), or a scene's or a dynobench problem's own start and goal.
+    (seed ``problem_seed``), or a scene's or a dynobench problem's own start and goal (on a
+    scene, ``problem=0`` is its own and ``problem=N`` problem ``N - 1`` of the set generated on
+    its grid, as experiments number them).
     ``disc_goal=True`` plans to the disc even where the goal is a pose. ``optimise``
     (default ``True``): every new best solution is shortened by the optimiser (the whole plan
     tightened into fewer steps, then shortcuts, by forward propagation, each kept only when
@@ -377,7 +379,9 @@ def plan(
 
     Defaults, the same as ``tread plan``'s and a run configuration's: DIRT; ``expansion="auto"``,
     the learned controller (``rlc``: the shipped policy for built-in robots, else
-    ``rlc_policy`` or one in ``policy_dirs``, default ``training/policies``) when the robot has
+    ``rlc_policy`` or one in ``policy_dirs``, default ``training/policies``; ``rlc_policy`` may
+    also name a shipped card of the robot as ``"shipped:NAME"``, such as the Segway's
+    ``"shipped:sac_terrain"``, trained on terrain) when the robot has
     one, random controls otherwise (``Result.notes`` says so); the Blossom number a card gives
     for that controller (its ``planner`` section), else 5; the later Blossom plans' controller
     the card names there (``later``: ``"bang"`` for ``unicycle1_v1``, a corner of the control

@@ -16,6 +16,24 @@ fn scratch(tag: &str) -> std::path::PathBuf {
     dir
 }
 
+/// Runs `tread args`, which must succeed, and reads its standard output as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let o = tread(args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).unwrap()
+}
+
+/// Asserts that the recording `rrd` holds every one of `needles` in rerun's verbose print
+/// (when the rerun CLI is there; CI must have it).
+fn assert_recording_has(rrd: &std::path::Path, needles: &[&str]) {
+    let Some(rerun) = rerun_cli() else { return };
+    let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(rrd).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in needles {
+        assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
+    }
+}
+
 #[test]
 fn straight_plan_ends_where_the_closed_form_says() {
     let o = tread(&["propagate", "--robot", "first-order", "--start", "1,2,0.5", "--plan", "0.5,0.5:20", "--json"]);
@@ -414,7 +432,7 @@ fn the_dynobench_experiments_quick_variant_runs_and_checks_every_solution() {
 fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
     let dir = scratch("scene");
     let (png, rrd) = (dir.join("scene3d.png"), dir.join("scene.rrd"));
-    let o = tread(&[
+    let v = json_of(&[
         "plan",
         "--scene",
         "corridor",
@@ -431,27 +449,24 @@ fn plan_runs_a_segway_scene_by_name_with_its_3d_views() {
         "--record",
         rrd.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(v["solved"], true, "{v}");
     assert_eq!(v["robot"], "segway_corridor");
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000, "{} bytes", bytes.len());
-    if let Some(rerun) = rerun_cli() {
-        let out = std::process::Command::new(&rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
-        assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
-        let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(&rrd).output().unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
-        // the chassis moves on the sim_time timeline; the tree and the obstacles are on the floor
-        for needle in [
+    // the chassis moves on the sim_time timeline; the tree and the obstacles are on the floor
+    assert_recording_has(
+        &rrd,
+        &[
             "world3d/robot/00_chassis",
             "world3d/tree",
             "world3d/obstacles/00_inner_block",
             "sim_time",
             "\"tread-layout-scene-field\"",
-        ] {
-            assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
-        }
+        ],
+    );
+    if let Some(rerun) = rerun_cli() {
+        let out = std::process::Command::new(&rerun).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+        assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
         // one chassis pose per planner step of the solution: its chunks hold many rows
         let out = std::process::Command::new(&rerun).args(["rrd", "print"]).arg(&rrd).output().unwrap();
         let rows: usize = String::from_utf8_lossy(&out.stdout)
@@ -546,7 +561,8 @@ fn a_terrain_solution_with_the_terrain_card_round_trips_through_its_file() {
 fn a_terrain_scene_records_its_ground_in_3d_and_a_wrong_shipped_card_is_named() {
     let dir = scratch("terrain3d");
     let (png, rrd) = (dir.join("ridge3d.png"), dir.join("ridge.rrd"));
-    let o = tread(&[
+    let (png_arg, rrd_arg) = (png.to_str().unwrap(), rrd.to_str().unwrap());
+    let v = json_of(&[
         "plan",
         "--scene",
         "ridge",
@@ -555,21 +571,16 @@ fn a_terrain_scene_records_its_ground_in_3d_and_a_wrong_shipped_card_is_named() 
         "--first-solution",
         "--json",
         "--png-3d",
-        png.to_str().unwrap(),
+        png_arg,
         "--record",
-        rrd.to_str().unwrap(),
+        rrd_arg,
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(v["solved"], true, "{v}");
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
-    if let Some(rerun) = rerun_cli() {
-        let out = std::process::Command::new(&rerun).args(["rrd", "print", "-vv"]).arg(&rrd).output().unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
-        for needle in ["world3d/ground", "Mesh3D:vertex_positions", "Mesh3D:triangle_indices", "world3d/tree"] {
-            assert!(text.contains(needle), "the recording lacks {needle}:\n{}", &text[..text.len().min(3000)]);
-        }
-    }
+    assert_recording_has(
+        &rrd,
+        &["world3d/ground", "Mesh3D:vertex_positions", "Mesh3D:triangle_indices", "world3d/tree"],
+    );
     let o = tread(&["plan", "--scene", "ridge", "--iterations", "5", "--rlc-policy", "shipped:sac_hills"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("has no shipped card \"sac_hills\" (it has: sac, slc, sac_terrain)"), "{}", stderr(&o));

@@ -254,3 +254,42 @@ fn the_fields_slope_rate_is_one_on_the_level_rises_with_slope_and_is_infinite_pa
     let (_, flat) = scene("pillars");
     assert!(!flat.has_slopes() && flat.slope_rate(1.0, 1.0) == 1.0);
 }
+
+#[test]
+fn random_drives_over_the_terrains_end_only_by_the_rules_never_in_a_full_contact_buffer() {
+    // the Segway's MJCF sizes MuJoCo's contact buffer for the flat floor (nconmax 64), and each
+    // tyre meets several of a height field's prisms: 4 s random plans from open starts on each
+    // terrain end valid or by a rule (tilt, wheels), never by a MuJoCo warning
+    use rand::{Rng, SeedableRng};
+    for name in ["ridge", "valley", "bumps"] {
+        let (r, s) = scene(name);
+        let sys = &r.system;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut p = sys.propagator();
+        let mut t = Trajectory::default();
+        let [_, _, w, h] = s.workspace;
+        let (mut valid, mut by_rule, mut tried) = (0, 0, 0);
+        while tried < 100 {
+            let (x, y) = (rng.random_range(1.5..w - 1.5), rng.random_range(1.5..h - 1.5));
+            if s.too_steep(x, y) {
+                continue;
+            }
+            tried += 1;
+            let start = state_at(&r, Pose2::new(x, y, rng.random_range(-3.0..3.0)));
+            let mut plan = Plan::new(2);
+            let mut u = [0.0; 2];
+            for _ in 0..4 {
+                sys.control_bounds().sample_into(&mut rng, &mut u);
+                plan.push(&u, 20);
+            }
+            match p.propagate(&start, &plan, &mut t) {
+                Ok(()) => valid += 1,
+                Err(e) => {
+                    assert!(matches!(e.reason, InvalidReason::Rule(_)), "{name}: {e}");
+                    by_rule += 1;
+                }
+            }
+        }
+        assert!(valid >= 50, "{name}: {valid} of 100 random drives valid ({by_rule} ended by a rule)");
+    }
+}

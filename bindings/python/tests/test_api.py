@@ -556,3 +556,35 @@ def test_a_planner_registered_outside_the_planners_crate_runs_by_name_with_its_t
     assert cli["cost"] == r.cost and cli["nodes"] == len(r.tree.states)
     listed = {p["name"]: p for p in tread.planners()}["greedy"]
     assert [(q["name"], q["default"], q["range"]) for q in listed["params"]] == [("blossom", "3", "[1, 1024]")]
+
+
+def test_a_scenes_problems_are_numbered_alike_here_and_on_the_command_line(tread_bin):
+    # problem 0 is the scene's own, problem N >= 1 the (N - 1)th generated on its grid: the same
+    # problem (told apart by its lower bound) from Python's problem=N and the CLI's --index N
+    w = tread.World.scene("ridge")
+    robot = w.robot()
+    bounds = []
+    for problem in (None, 0, 1, 2):
+        kw = {} if problem is None else {"problem": problem}
+        r = tread.plan(robot, w, expansion="random", iterations=1, seed=1, **kw)
+        bounds.append(r.lower_bound)
+    assert bounds[0] == bounds[1], "problem 0 is the scene's own"
+    assert len(set(bounds[1:])) == 3, f"three problems: {bounds}"
+    for n in (0, 2):
+        run = subprocess.run(
+            [str(tread_bin), "plan", "--scene", "ridge", "--index", str(n), "--iterations", "1", "--json"],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        assert run.returncode == 0, run.stderr
+        assert json.loads(run.stdout)["lower_bound"] == bounds[n + 1]
+
+
+def test_a_shipped_card_is_named_shipped_name():
+    w = tread.World.scene("valley")
+    robot = w.robot()
+    r = tread.plan(robot, w, expansion="rlc", rlc_policy="shipped:sac_terrain", blossom=1, iterations=60, seed=1)
+    assert r.solved
+    with pytest.raises(tread.ConfigError, match=r'has no shipped card "nonesuch" \(it has: sac, slc, sac_terrain\)'):
+        tread.plan(robot, w, expansion="rlc", rlc_policy="shipped:nonesuch", iterations=5)

@@ -251,6 +251,16 @@ def random_policy(dim: int, seed: int = 0) -> Policy:
 __all__ = ["Score", "evaluate", "rollout", "turn_then_drive", "random_policy", "protocol_goals", "MUJOCO"]
 
 
+def fit_input(features, n_in: int) -> np.ndarray:
+    """`features` (n, k) as float32 inputs of a policy of `n_in` inputs: the last columns cut
+    (roll and pitch, for a flat card on terrain) or zeros appended (a level chassis, for a terrain
+    card on the flat)."""
+    f = np.asarray(features, dtype=np.float32)
+    if f.shape[1] >= n_in:
+        return f[:, :n_in]
+    return np.concatenate([f, np.zeros((len(f), n_in - f.shape[1]), dtype=np.float32)], axis=1)
+
+
 def evaluate_card(card_path, terrain: bool, trials: int = 30, goals: int = 100, seed: int = 2024) -> Score:
     """A shipped or trained card's controller (its ONNX file, through ONNX Runtime) under the
     protocol, on the flat or (`terrain`) on generated terrain. A card without roll and pitch in
@@ -275,11 +285,6 @@ def evaluate_card(card_path, terrain: bool, trials: int = 30, goals: int = 100, 
         task = task.on_terrain()
 
     def policy(features):
-        f = np.asarray(features, dtype=np.float32)
-        if f.shape[1] > n_in:
-            f = f[:, :n_in]
-        elif f.shape[1] < n_in:
-            f = np.concatenate([f, np.zeros((len(f), n_in - f.shape[1]), dtype=np.float32)], axis=1)
-        return sess.run(None, {name: f})[0]
+        return sess.run(None, {name: fit_input(features, n_in)})[0]
 
     return evaluate(spec, task, policy, trials=trials, goals=goals, seed=seed)

@@ -13,7 +13,7 @@ import torch
 
 from .card import validate_card_file
 from .envs import GoalReachEnv, TaskParams
-from .evaluate import evaluate, random_policy
+from .evaluate import evaluate, fit_input, random_policy
 from .export import check_onnx_matches, export_onnx, write_card
 from .features import POSE_DIM
 from .policies import actor_of, as_policy
@@ -124,11 +124,8 @@ def export_run(run: Path, out: Path, trials: int, spec: RobotSpec | None = None)
 def _drop_tilt(policy, n_in: int):
     """A terrain controller scored by the flat protocol, whose features have no roll and pitch
     (the last two inputs): they are given as 0, the level chassis (the planner computes them)."""
-    import numpy as np
-
     def run(features):
-        f = np.asarray(features, dtype=np.float32)
-        return policy(np.concatenate([f, np.zeros((len(f), n_in - f.shape[1]), dtype=np.float32)], axis=1))
+        return policy(fit_input(features, n_in))
 
     return run
 

@@ -161,6 +161,14 @@ impl HeightGrid {
     pub fn range(&self) -> (f64, f64) {
         self.heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
     }
+
+    /// The colour (RGBA in [0, 1]) the 3D views give height `z` of a ground whose samples span
+    /// `range` ([`HeightGrid::range`]): green at the lowest, brown at the highest.
+    pub fn tint(z: f64, range: (f64, f64)) -> [f32; 4] {
+        let (lo, hi) = range;
+        let t = ((z - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0) as f32;
+        [0.47 + 0.12 * t, 0.63 - 0.16 * t, 0.39 - 0.08 * t, 1.0]
+    }
 }
 
 #[cfg(test)]

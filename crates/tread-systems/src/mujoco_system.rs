@@ -37,11 +37,11 @@ enum PoseMap {
 /// `hanging` defaults to all wheels but two: a rigid chassis on twisted ground stands on three
 /// wheels or, balanced, on two diagonal ones (the Segway at rest on the ridge's flank does, for
 /// seconds), which is no danger; on two wheels of one side it tips (the tilt rule), and with fewer
-/// than two on the ground it is in the air. `secs 0` is the strict reading: every wheel on the
-/// ground within `secs`. With the rule, the state has one more number per wheel after the snapshot: the
-/// seconds since that wheel last touched the ground, as recorded at the planner steps (0 at
-/// rest). It travels with the tree's states, so a wheel lifted across two edges counts its
-/// whole time, and the independent replay finds the same.
+/// than two on the ground it is in the air. `hanging` 0 is the strict reading: every wheel on the
+/// ground within `secs`. With the rule, the state has one more number per wheel after the
+/// snapshot: the seconds since that wheel last touched the ground, as recorded at the planner
+/// steps (0 at rest). It travels with the tree's states, so a wheel lifted across two edges counts
+/// its whole time, and the independent replay finds the same.
 pub struct MujocoSystem {
     model: Arc<Model>,
     layout: StateLayout,
@@ -74,10 +74,7 @@ struct Airborne {
 
 impl Airborne {
     fn of(model: &Model, base: usize, roles: &[GeomRole]) -> Result<Option<Airborne>, RobotError> {
-        if model.numeric("tread:max_airborne").is_none() {
-            return Ok(None);
-        }
-        let data = model.numeric("tread:max_airborne").unwrap_or(&[]);
+        let Some(data) = model.numeric("tread:max_airborne") else { return Ok(None) };
         let bad =
             |what: String| Err(RobotError::model(model.origin(), format!("tread:max_airborne is {data:?}: {what}")));
         if !(1..=2).contains(&data.len()) {
@@ -456,12 +453,13 @@ impl MujocoPropagator {
         for (w, t) in self.off_ground.iter_mut().enumerate() {
             *t = if self.touching[w] { 0.0 } else { *t + self.step_secs };
         }
-        let lost = self.off_ground.iter().filter(|&&t| t > a.max_secs + 1e-9).count();
+        let is_lost = |t: f64| t > a.max_secs + 1e-9;
+        let lost = self.off_ground.iter().filter(|&&t| is_lost(t)).count();
         if lost <= a.hanging {
             return Ok(());
         }
         let mut which = String::new();
-        for (w, &t) in self.off_ground.iter().enumerate().filter(|&(_, &t)| t > a.max_secs + 1e-9) {
+        for (w, &t) in self.off_ground.iter().enumerate().filter(|&(_, &t)| is_lost(t)) {
             use std::fmt::Write;
             let _ = write!(which, "{}{:?} for {t:.2} s", if which.is_empty() { "" } else { ", " }, a.names[w]);
         }

@@ -77,10 +77,11 @@ impl Scene {
 
     /// The local-goal field's cost per metre at (x, y) ([`Scene::has_slopes`]): 1 on level ground,
     /// rising with the square of the slope over the robot's limit, to 1 + [`SLOPE_RATE_WEIGHT`] at
-    /// the limit; ∞ beyond it ([`Scene::too_steep`]). Climbing is not slower for the Segway (its
-    /// wheel torque lifts it at full speed up the slopes it can stand on), so this weight guides
-    /// the field toward gentler ground only; the planner's admissible bound and lower bound
-    /// stay the plain shortest path around the cells that are too steep.
+    /// the limit; ∞ beyond it ([`Scene::too_steep`]). The weight guides the field toward gentler
+    /// ground only (by its model the Segway needs about 40 of its 100 N m a wheel to hold top
+    /// speed up a slope at its limit, so a climb costs it little time); the planner's admissible
+    /// bound and lower bound stay the plain shortest path at top speed around the cells that are
+    /// too steep.
     pub fn slope_rate(&self, x: f64, y: f64) -> f64 {
         match self.max_slope_rad {
             Some(limit) if !self.ground.is_flat() => {

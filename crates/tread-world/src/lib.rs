@@ -50,4 +50,5 @@ pub use problems::{Problem, ProblemSet};
 pub use terrain::{Terrain, TerrainKind, SHIPPED_TERRAINS};
 pub use thetastar::{
     lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, GeodesicBound, MAX_LINE_CELLS,
+    THETA_STAR_MIN_LEN_CELLS, THETA_STAR_TOLERANCE,
 };

@@ -34,6 +34,13 @@ pub const MAX_LINE_CELLS: f64 = 32.0;
 /// Longest octile path over the straight line it follows: 1 / cos(22.5°).
 const OCTILE_RATIO: f64 = 1.082_392_200_292_394;
 
+/// The modified Theta\*'s relative tolerance on the cost rate's monotonicity
+/// ([`CostField::theta_star`]), on cost maps and on terrain.
+pub const THETA_STAR_TOLERANCE: f64 = 0.02;
+
+/// The modified Theta\*'s shortest any-angle shortcut taken regardless of the rate (cells).
+pub const THETA_STAR_MIN_LEN_CELLS: f64 = 2.0;
+
 impl CostField {
     /// Bytes its per-cell arrays hold (capacity).
     pub fn heap_bytes(&self) -> usize {
@@ -79,7 +86,7 @@ impl CostField {
     /// # Errors
     /// As [`CostField::theta_star`].
     pub fn on_cost_map(map: &CostMap, goal: (f64, f64), k: f64) -> Result<Self, WorldError> {
-        Self::theta_star(*map.frame(), cost_map_rates(map, k), goal, 0.02, 2.0)
+        Self::theta_star(*map.frame(), cost_map_rates(map, k), goal, THETA_STAR_TOLERANCE, THETA_STAR_MIN_LEN_CELLS)
     }
 
     fn search(

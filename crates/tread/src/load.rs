@@ -158,10 +158,6 @@ pub struct Dynobench {
     pub world: DynobenchWorld,
 }
 
-/// The relative tolerance of the terrain field's any-angle shortcuts ([`CostField::theta_star`]):
-/// as on cost maps.
-const TERRAIN_THETA_TOLERANCE: f64 = 0.02;
-
 /// The padding (m) around a dynobench environment when no robot is known: dynobench's box's
 /// reach (half its 0.5 m × 0.25 m diagonal) and a margin.
 pub const DYNOBENCH_PAD_M: f64 = 0.35;
@@ -466,8 +462,14 @@ impl World {
                         sc.slope_rate(x, y)
                     })
                     .collect();
-                CostField::theta_star(frame, rates, goal, TERRAIN_THETA_TOLERANCE, 2.0)
-                    .map(|f| Field::CostField(Arc::new(f)))
+                CostField::theta_star(
+                    frame,
+                    rates,
+                    goal,
+                    tread_world::THETA_STAR_TOLERANCE,
+                    tread_world::THETA_STAR_MIN_LEN_CELLS,
+                )
+                .map(|f| Field::CostField(Arc::new(f)))
             }
             (None, None) => {
                 let fp = robot.system.footprint();

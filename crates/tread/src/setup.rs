@@ -527,7 +527,7 @@ pub fn policy_model(
         return match tread_policy::shipped::for_robot(robot, name) {
             Some(m) => Ok(Some(m?)),
             None => Err(Error::config(
-                "expansion.rlc_policy",
+                if algo == "slc" { "expansion.slc_policy" } else { "expansion.rlc_policy" },
                 format!(
                     "is {SHIPPED_PREFIX}{name}; robot {} has no shipped card {name:?} (it has: {})",
                     robot.model.model_name(),

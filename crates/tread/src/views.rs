@@ -55,9 +55,4 @@ impl SceneViews {
             .flatten();
         Ok(SceneViews { workspace: scene.workspace, obstacles, robot: solids.robot(), frames, ground })
     }
-
-    /// The ground's height at (x, y) (m; 0 on a flat scene), for drawing on it.
-    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
-        self.ground.as_ref().map_or(0.0, |g| g.height_at(x, y))
-    }
 }

@@ -72,8 +72,7 @@ pub struct Scene3d<'a> {
 /// The terrain's quads, shaded by their slope toward the light and tinted by height (green low,
 /// brown high), far to near.
 fn ground_faces(cam: &Camera, g: &HeightGrid) -> Vec<Face> {
-    let (lo, hi) = g.range();
-    let span = (hi - lo).max(1e-9);
+    let range = g.range();
     let mut out = Vec::with_capacity((g.nx - 1) * (g.ny - 1));
     for j in 0..g.ny - 1 {
         for i in 0..g.nx - 1 {
@@ -86,8 +85,7 @@ fn ground_faces(cam: &Camera, g: &HeightGrid) -> Vec<Face> {
             let n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
             let len = dot(n, n).sqrt().max(1e-12);
             let n = n.map(|v| v / len);
-            let t = ((q.iter().map(|v| v[2]).sum::<f64>() / 4.0 - lo) / span) as f32;
-            let rgba = [0.47 + 0.12 * t, 0.63 - 0.16 * t, 0.39 - 0.08 * t, 1.0];
+            let rgba = HeightGrid::tint(q.iter().map(|v| v[2]).sum::<f64>() / 4.0, range);
             let depth = q.iter().map(|&v| cam.depth(v)).sum::<f64>() / 4.0;
             out.push(Face { depth, pts: q.iter().map(|&v| cam.project(v)).collect(), fill: shade(rgba, n, 255) });
         }

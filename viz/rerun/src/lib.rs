@@ -70,6 +70,12 @@ pub(crate) fn color(c: [u8; 3]) -> Color {
     Color::from_rgb(c[0], c[1], c[2])
 }
 
+/// An RGBA colour in [0, 1] (a solid's, a ground's tint).
+fn rgba_color(rgba: [f32; 4]) -> Color {
+    let [r, g, b, a] = rgba.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+    Color::from_unmultiplied_rgba(r, g, b, a)
+}
+
 // Draw order in the 2D view, bottom to top.
 const ORDER_MAP: f32 = -10.0;
 const ORDER_FIELD: f32 = 5.0;
@@ -330,8 +336,7 @@ impl Recorder {
     fn log_solids(&mut self, group: &str, solids: &[(Solid, Option<Pose3>)]) -> Result<(), RecordError> {
         for (k, (s, pose)) in solids.iter().enumerate() {
             let entity = format!("world3d/{group}/{k:02}_{}", s.name);
-            let [r, g, b, a] = s.rgba.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
-            let color = Color::from_unmultiplied_rgba(r, g, b, a);
+            let color = rgba_color(s.rgba);
             let (pos, cols) = match pose {
                 Some(p) => (p.pos.map(|v| v as f32), p.columns().map(|c| c.map(|v| v as f32))),
                 None => ([0.0; 3], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
@@ -393,17 +398,14 @@ impl Recorder {
     /// [`RecordError::Rerun`].
     pub fn log_ground_3d(&mut self, ground: &HeightGrid) -> Result<(), RecordError> {
         let (nx, ny) = (ground.nx, ground.ny);
-        let (lo, hi) = ground.range();
-        let span = (hi - lo).max(1e-9);
+        let range = ground.range();
         let mut positions = Vec::with_capacity(nx * ny);
         let mut colors = Vec::with_capacity(nx * ny);
         for j in 0..ny {
             for i in 0..nx {
                 let v = ground.vertex(i, j);
                 positions.push(v.map(|c| c as f32));
-                let t = ((v[2] - lo) / span) as f32;
-                let mix = |a: f32, b: f32| (a + (b - a) * t).round() as u8;
-                colors.push(Color::from_rgb(mix(120.0, 150.0), mix(160.0, 120.0), mix(100.0, 80.0)));
+                colors.push(rgba_color(HeightGrid::tint(v[2], range)));
             }
         }
         let at = |i: usize, j: usize| (j * nx + i) as u32;

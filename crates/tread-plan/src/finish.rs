@@ -257,8 +257,17 @@ impl Finisher {
     }
 
     /// Tries to finish the path to `node` onto `goal`; returns the finished path when its
-    /// trajectory is valid and ends within the tolerance.
-    pub fn finish(&mut self, problem: &Problem, goal: &GoalPose, tree: &Tree, node: NodeId) -> Option<Finish> {
+    /// trajectory is valid and ends within the tolerance. A horizon that could not end the
+    /// whole path below `below` (its duration times the cost's [`tread_core::Cost::min_rate`],
+    /// after the ancestor's cost-to-come) is not tried: `f64::INFINITY` tries every one.
+    pub fn finish(
+        &mut self,
+        problem: &Problem,
+        goal: &GoalPose,
+        tree: &Tree,
+        node: NodeId,
+        below: f64,
+    ) -> Option<Finish> {
         self.attempts += 1;
         self.steps_used = 0;
         let sys = &*problem.system;
@@ -291,6 +300,9 @@ impl Finisher {
         }
         let start = tree.state(from).to_vec();
         let t0 = base.len() / m;
+        // the cost a horizon of t steps adds is at least t times this
+        let step_floor = sys.step_secs() * problem.cost.min_rate();
+        let room = below - tree.node(from).g;
         let mut best: Option<Finish> = None;
         // a longer horizon is padded by holding the last control, or holding still
         let still = still_control(sys);
@@ -300,6 +312,9 @@ impl Finisher {
                 continue;
             }
             let t = t as usize;
+            if t as f64 * step_floor >= room {
+                continue;
+            }
             for pad_still in [false, true] {
                 if pad_still && t <= t0 {
                     continue;

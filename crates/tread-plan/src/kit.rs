@@ -692,7 +692,7 @@ impl Run {
             if tree.node(p.node).g >= best {
                 continue;
             }
-            let Some(finish) = f.finisher.finish(&f.problem, &f.goal, tree, p.node) else { continue };
+            let Some(finish) = f.finisher.finish(&f.problem, &f.goal, tree, p.node, best) else { continue };
             let cost = tree.node(finish.from).g + finish.cost;
             if cost < best {
                 self.best = Some((cost, p.node));

@@ -106,8 +106,12 @@ impl TightenParams {
     }
 }
 
-/// The weight of a clearance row against the goal's (per metre).
-const CLEARANCE_WEIGHT: f64 = 2.0;
+/// The weight of a clearance row against the goal's (per metre). A state touching an obstacle
+/// weighs as much as 5 mm of the end's miss (0.05 m × 0.1), a tenth of dynobench's tolerance:
+/// the rows keep the steps off the walls, and no longer outweigh the goal. At 2.0 (a state on
+/// the wall as heavy as 0.1 m of miss) plans through narrow gaps stopped tightening while
+/// many states were near a wall (dynobench's kinks and parallel parks; docs/results.md).
+const CLEARANCE_WEIGHT: f64 = 0.1;
 /// The forward-difference step of the clearance's gradient (m, and rad for the heading).
 const CLEARANCE_FD: f64 = 1e-4;
 /// The forward-difference step of a control, as a share of its range.

@@ -359,3 +359,37 @@ fn tightening_keeps_a_second_order_plan_inside_its_speed_bounds() {
         assert!(replay.states().all(|st| (lo..=hi).contains(&st[i])), "state {i} out of [{lo}, {hi}]");
     }
 }
+
+/// The finisher tries no horizon that could not beat the cost it is given: with nothing to beat
+/// it finishes a node of the goal region; asked to beat a cost no finish can (the node's own
+/// cost-to-come, less than any of its finishes, which leave the tree at an ancestor and drive
+/// the rest again), it propagates nothing; asked to beat its own finish, it returns a cheaper
+/// one or none.
+#[test]
+fn the_finisher_tries_no_horizon_that_cannot_beat_the_best() {
+    let r = robot("unicycle1_v0");
+    let p = problem(&r, 0.0);
+    let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+    let out = d.solve(&p, &StopCondition::iterations(20_000).or_first_solution(), 3, &mut ());
+    assert!(out.solution.is_some(), "solved");
+    let goal = p.pose_goal.clone().expect("a pose goal");
+    let mut finisher = tread_plan::Finisher::new(&p, tread_plan::FinisherParams::default());
+    // the nodes of the region, cheapest first
+    let mut region: Vec<_> = out.tree.nodes().filter(|(_, n)| p.goal.contains(&n.pose)).map(|(id, _)| id).collect();
+    region.sort_by(|a, b| out.tree.node(*a).g.total_cmp(&out.tree.node(*b).g));
+    let (node, f) = region
+        .iter()
+        .find_map(|&id| finisher.finish(&p, &goal, &out.tree, id, f64::INFINITY).map(|f| (id, f)))
+        .expect("some region node is finished");
+    let total = out.tree.node(f.from).g + f.cost;
+    assert!(goal.reached(&*p.system, f.traj.last().unwrap()));
+    // nothing below the ancestor's cost-to-come can be beaten: no propagation at all
+    let steps = finisher.total_steps;
+    assert!(finisher.finish(&p, &goal, &out.tree, node, out.tree.node(f.from).g).is_none());
+    assert_eq!(finisher.total_steps, steps, "a horizon was tried that could not beat the best");
+    // below its own finish: only a cheaper one may come back
+    if let Some(g) = finisher.finish(&p, &goal, &out.tree, node, total) {
+        let cheaper = out.tree.node(g.from).g + g.cost;
+        assert!(cheaper < total, "{cheaper} is not below {total}");
+    }
+}

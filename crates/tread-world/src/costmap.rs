@@ -350,4 +350,9 @@ impl Cost for CostMapCost {
         }
         total
     }
+
+    /// exp(K·c) with c in [0, 1]: at least 1 per second for K ≥ 0, exp(K) for K < 0.
+    fn min_rate(&self) -> f64 {
+        self.k.min(0.0).exp()
+    }
 }

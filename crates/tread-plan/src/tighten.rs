@@ -112,6 +112,8 @@ impl TightenParams {
 /// the wall as heavy as 0.1 m of miss) plans through narrow gaps stopped tightening while
 /// many states were near a wall (dynobench's kinks and parallel parks; docs/results.md).
 const CLEARANCE_WEIGHT: f64 = 0.1;
+/// The share of a goal pose's tolerance a tightened plan must end within.
+const GOAL_AIM: f64 = 0.9;
 /// The forward-difference step of the clearance's gradient (m, and rad for the heading).
 const CLEARANCE_FD: f64 = 1e-4;
 /// The forward-difference step of a control, as a share of its range.
@@ -345,8 +347,10 @@ impl Tightener {
     fn goal_met(problem: &Problem, target: Option<&GoalPose>, state: &[f64]) -> bool {
         let sys = &*problem.system;
         match target {
-            // aimed inside the tolerance, so that a checker's own rounding cannot tip it over
-            Some(g) => g.distance(sys, state) <= 0.5 * g.tolerance,
+            // aimed a tenth inside the tolerance (3 mm of dynobench's 3 cm, far above any
+            // checker's rounding): at half of it, the last steps of a plan's tightening failed
+            // where the goal pose allowed them (parallel parks, docs/results.md)
+            Some(g) => g.distance(sys, state) <= GOAL_AIM * g.tolerance,
             None => problem.goal.contains(&sys.pose(state)),
         }
     }

@@ -21,8 +21,13 @@
 //! time, which suits a first-order robot), or the plan without the steps nearest holding still
 //! (turning in place, cruising: the velocity profile elsewhere is kept, so a second-order robot
 //! still ends at rest, only short of the goal).
-//! A result counts only when its whole trajectory passes the problem's exact check and ends in
-//! the goal; the caller then keeps it only if it costs less.
+//! A one-step cut that reaches the goal through an obstacle (the clearance rows weigh little
+//! against the goal's, and a pose inside an obstacle has no clearance gradient, so the goal's
+//! pull can cut a corner through one) is run again from the same guess, guarded: once its
+//! trajectory passes the problem's exact check, no step that would make it fail is taken
+//! (the first two such second runs of a run, later ones while one in four succeeds). A result
+//! counts only when its whole trajectory passes the check and ends in the goal; the caller then
+//! keeps it only if it costs less.
 //!
 //! It is for systems cheap to propagate (one rollout per control and iteration), in worlds
 //! that measure clearance: where [`tread_core::Validity::spare_clearance`] gives `None`, every
@@ -169,6 +174,8 @@ pub(crate) struct Tightener {
     /// The system's state bounds with their bands: `(index, lo + band, hi − band)`.
     state_edges: Vec<(usize, f64, f64)>,
     x: Vec<f64>,
+    /// The attempt's first guess, kept for a guarded second run.
+    first: Vec<f64>,
     trial: Vec<f64>,
     plan: Plan,
     traj: Trajectory,
@@ -186,6 +193,12 @@ pub(crate) struct Tightener {
     order: Vec<(f64, usize)>,
     dropped: Vec<bool>,
     steps_used: u64,
+    /// Whether the current trajectory passes the problem's exact check: once it does, no step
+    /// that fails it is taken.
+    valid: bool,
+    /// Guarded second runs tried, and those that succeeded ([`Tightener::retry_pays`]).
+    retries: u32,
+    retries_won: u32,
     /// Propagation steps of every attempt.
     pub total_steps: u64,
 }
@@ -206,6 +219,7 @@ impl Tightener {
             propagator: problem.system.propagator(),
             state_edges,
             x: Vec::new(),
+            first: Vec::new(),
             trial: Vec::new(),
             plan: Plan::new(problem.system.control_bounds().dim()),
             traj: Trajectory::default(),
@@ -221,6 +235,9 @@ impl Tightener {
             order: Vec::new(),
             dropped: Vec::new(),
             steps_used: 0,
+            valid: false,
+            retries: 0,
+            retries_won: 0,
             total_steps: 0,
         }
     }
@@ -297,7 +314,22 @@ impl Tightener {
                 }
             }
         }
-        let found = self.optimise(problem, start, steps);
+        self.first.clone_from(&self.x);
+        let mut found = self.optimise(problem, start, steps, false);
+        if !found
+            && cut == 1
+            && !self.valid
+            && self.end_in_goal(problem)
+            && self.retry_pays()
+            && !self.over_budget(steps)
+        {
+            // it reached the goal through an obstacle, at the last cut before the tightening
+            // ends: again from the same guess, never leaving the valid set
+            std::mem::swap(&mut self.x, &mut self.first);
+            found = self.optimise(problem, start, steps, true);
+            self.retries += 1;
+            self.retries_won += u32::from(found);
+        }
         if found {
             out.clear();
             out.extend_from_slice(&self.x);
@@ -435,30 +467,50 @@ impl Tightener {
         }
     }
 
-    fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize) -> bool {
+    /// Whether a guarded second run is worth its rollouts: the first two of a run are tried,
+    /// later ones while at least one in four has succeeded. It costs a whole attempt, and tried
+    /// after every such failure, on long plans where it seldom won, it took the allowance the
+    /// shortcuts would have had (docs/results.md).
+    fn retry_pays(&self) -> bool {
+        self.retries < 2 || self.retries_won * 4 >= self.retries
+    }
+
+    /// Whether the current trajectory ends in the attempt's goal.
+    fn end_in_goal(&self, problem: &Problem) -> bool {
+        self.traj.last().is_some_and(|end| Self::goal_met(problem, self.target.as_ref(), end))
+    }
+
+    /// Levenberg–Marquardt from the guess in `x`; with `guard`, a step that would make a valid
+    /// trajectory invalid is not taken. Leaves `valid` false only when it ended with a
+    /// trajectory that fails the problem's check.
+    fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize, guard: bool) -> bool {
         let sys = &*problem.system;
+        self.valid = true;
         if !self.propagate(problem, start, false, steps) {
             return false;
         }
         let Some(mut merit) = self.merit(problem, false) else { return false };
+        if guard {
+            self.valid = problem.validity.first_invalid(sys, &self.traj).is_none();
+        }
         let mut lambda = 1e-3;
         for _ in 0..self.params.iterations {
             let end = self.traj.last().expect("recorded");
             if Self::goal_met(problem, self.target.as_ref(), end)
-                && problem.validity.first_invalid(sys, &self.traj).is_none()
+                && (if guard { self.valid } else { problem.validity.first_invalid(sys, &self.traj).is_none() })
             {
                 return true;
             }
             let Some(nr) = self.jacobian(problem, start, steps) else { return false };
             self.hold_bounded_controls(sys.control_bounds(), nr);
-            match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit) {
+            match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit, guard) {
                 Step::Improved => {}
                 Step::NoGain => break,
                 Step::OverBudget => return false,
             }
         }
-        let end = self.traj.last().expect("recorded");
-        Self::goal_met(problem, self.target.as_ref(), end) && problem.validity.first_invalid(sys, &self.traj).is_none()
+        self.valid = problem.validity.first_invalid(sys, &self.traj).is_none();
+        self.valid && self.end_in_goal(problem)
     }
 
     /// The residual (the goal's, then the hinge rows') into `r` and its Jacobian into `jac` by
@@ -542,7 +594,8 @@ impl Tightener {
 
     /// One damped step: (J_F J_Fᵀ + λI) y = r in the residual's space (fewer rows than
     /// controls), the Gram matrix once and a Cholesky per damping, taken when it lowers the
-    /// merit (λ falls), else λ grows, up to 8 tries.
+    /// merit (and, with `guard`, from a valid trajectory keeps it valid) (λ falls), else λ
+    /// grows, up to 8 tries.
     fn damped_step(
         &mut self,
         problem: &Problem,
@@ -551,8 +604,10 @@ impl Tightener {
         nr: usize,
         lambda: &mut f64,
         merit: &mut f64,
+        guard: bool,
     ) -> Step {
-        let bounds = problem.system.control_bounds();
+        let sys = &*problem.system;
+        let bounds = sys.control_bounds();
         let (m, n) = (bounds.dim(), self.x.len());
         let gram = self.gram(nr, n);
         let rhs = nalgebra::DVector::from_column_slice(&self.r);
@@ -572,8 +627,14 @@ impl Tightener {
                 self.trial[k] = (self.x[k] - d).clamp(lo, hi);
             }
             if self.propagate(problem, start, true, steps) {
-                if let Some(mt) = self.merit(problem, true) {
+                // guarded, a valid trajectory stays valid: the clearance rows weigh little
+                // against the goal's (CLEARANCE_WEIGHT), and a pose inside an obstacle has no
+                // clearance gradient, so an unguarded step may cut a corner through an
+                // obstacle and stay there
+                let trial_valid = guard.then(|| problem.validity.first_invalid(sys, &self.fd).is_none());
+                if let Some(mt) = self.merit(problem, true).filter(|_| trial_valid != Some(false) || !self.valid) {
                     if mt < *merit {
+                        self.valid = trial_valid.unwrap_or(self.valid);
                         std::mem::swap(&mut self.x, &mut self.trial);
                         std::mem::swap(&mut self.traj, &mut self.fd);
                         *merit = self.merit(problem, false).unwrap_or(mt);

@@ -140,3 +140,81 @@ fn tightened_solutions_pass_dynobenchs_rules() {
         assert!(f.feasible(), "{name}: {:?} ({f:?})", f.first_failure());
     }
 }
+
+/// The first solution DIRT + RLC finds for `unicycle1_v0/parallelpark_0` (every seed's first
+/// expansions give it): 31 steps, an S at full speed that slows to a stop while still turning.
+const PARK_31: [[f64; 2]; 31] = [
+    [0.5, -0.44956056440581],
+    [0.5, -0.45529114129093173],
+    [0.5, -0.4621028013339475],
+    [0.5, -0.46998427329825154],
+    [0.5, -0.4789223380564925],
+    [0.5, -0.48890177757947234],
+    [0.5, -0.49990531148362866],
+    [0.5, -0.33485094138990484],
+    [0.5, -0.4093450791250428],
+    [0.5, -0.4064375362985695],
+    [0.5, -0.4092767250130775],
+    [0.5, -0.4108844612809238],
+    [0.5, -0.35659574711046516],
+    [0.5, -0.36200186537527806],
+    [0.5, -0.26367945645504237],
+    [0.5, 0.2786356061856133],
+    [0.5, 0.040203093937563196],
+    [0.5, 0.10557069952917511],
+    [0.5, 0.17884011644565967],
+    [0.5, 0.2697464498048453],
+    [0.5, 0.33232420836024146],
+    [0.5, 0.3835432250657084],
+    [0.5, 0.4307363031198073],
+    [0.5, 0.4731021386949195],
+    [0.4364058306225108, 0.5],
+    [0.36524687232314834, 0.5],
+    [0.21539518831383866, 0.5],
+    [0.13964043829528727, 0.5],
+    [0.06340088039305274, 0.5],
+    [-0.013005764776819438, 0.5],
+    [-0.08926083702516097, 0.5],
+];
+
+/// Tightening that plan by one step pulled a state into a box: the goal's pull outweighs the
+/// clearance rows, and a state inside the box has no clearance gradient to leave by, so the
+/// attempt ended 4.6 mm from the goal with a state in the box, and the plan stayed at 31 steps
+/// in every seed. Such an attempt now runs again, never taking a step that would make a valid
+/// trajectory invalid; the plan then tightens to 30 steps (3.0 s), and dynobench's rules accept
+/// it.
+#[test]
+#[cfg_attr(not(shared_dynobench), ignore = "needs dynobench's problems in ../shared/data/dynobench, absent here")]
+fn tightening_the_parallel_park_keeps_clear_of_the_boxes_and_takes_a_step_off() {
+    use tread::plan::{Optimiser, OptimiserParams};
+    let path = root().join("envs/unicycle1_v0/parallelpark_0.yaml");
+    let mut cfg = RunConfig::new("unused", WorldSpec::Dynobench { path });
+    cfg.robot = None;
+    let setup = tread::Setup::new(cfg).unwrap();
+    let (problem, d) = (setup.problem(), setup.world().dynobench.clone().expect("a dynobench world"));
+    let dynobench = |plan: &tread::core::Plan| {
+        let mut traj = tread::core::Trajectory::default();
+        problem.system.propagator().propagate(&problem.start, plan, &mut traj).unwrap();
+        let states = traj.states().map(|s| d.world.to_dynobench(s)).collect();
+        let mut actions = Vec::new();
+        plan.push_step_controls(0..u64::MAX, &mut actions);
+        let sol = DynobenchSolution { states, actions: actions.chunks(2).map(<[f64]>::to_vec).collect() };
+        sol.check(&d.problem, setup.robot()).unwrap()
+    };
+    let mut plan = tread::core::Plan::new(2);
+    for u in PARK_31 {
+        plan.push(&u, 1);
+    }
+    let before = dynobench(&plan);
+    assert!(before.feasible(), "the plan offered: {:?}", before.first_failure());
+    let mut o = Optimiser::new(problem, OptimiserParams::default(), 1);
+    assert!(o.offer(problem, &plan, 3.1));
+    while o.tightening() {
+        o.round(problem);
+    }
+    let tight = o.plan(2);
+    assert_eq!(tight.total_steps(), 30, "{:?}", o.stats);
+    assert!((o.cost() - 3.0).abs() < 1e-9, "{}", o.cost());
+    let after = dynobench(&tight);
+    assert!(after.feasible(), "the tightened plan: {:?} ({after:?})", after.first_failure());
+}

@@ -196,6 +196,8 @@ pub(crate) struct Tightener {
     /// Whether the current trajectory passes the problem's exact check: once it does, no step
     /// that fails it is taken.
     valid: bool,
+    /// Whether the current run is guarded ([`Tightener::optimise`]).
+    guard: bool,
     /// Guarded second runs tried, and those that succeeded ([`Tightener::retry_pays`]).
     retries: u32,
     retries_won: u32,
@@ -236,6 +238,7 @@ impl Tightener {
             dropped: Vec::new(),
             steps_used: 0,
             valid: false,
+            guard: false,
             retries: 0,
             retries_won: 0,
             total_steps: 0,
@@ -486,6 +489,7 @@ impl Tightener {
     fn optimise(&mut self, problem: &Problem, start: &[f64], steps: usize, guard: bool) -> bool {
         let sys = &*problem.system;
         self.valid = true;
+        self.guard = guard;
         if !self.propagate(problem, start, false, steps) {
             return false;
         }
@@ -503,7 +507,7 @@ impl Tightener {
             }
             let Some(nr) = self.jacobian(problem, start, steps) else { return false };
             self.hold_bounded_controls(sys.control_bounds(), nr);
-            match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit, guard) {
+            match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit) {
                 Step::Improved => {}
                 Step::NoGain => break,
                 Step::OverBudget => return false,
@@ -594,8 +598,8 @@ impl Tightener {
 
     /// One damped step: (J_F J_Fᵀ + λI) y = r in the residual's space (fewer rows than
     /// controls), the Gram matrix once and a Cholesky per damping, taken when it lowers the
-    /// merit (and, with `guard`, from a valid trajectory keeps it valid) (λ falls), else λ
-    /// grows, up to 8 tries.
+    /// merit (and, guarded, from a valid trajectory keeps it valid) (λ falls), else λ grows,
+    /// up to 8 tries.
     fn damped_step(
         &mut self,
         problem: &Problem,
@@ -604,7 +608,6 @@ impl Tightener {
         nr: usize,
         lambda: &mut f64,
         merit: &mut f64,
-        guard: bool,
     ) -> Step {
         let sys = &*problem.system;
         let bounds = sys.control_bounds();
@@ -631,7 +634,7 @@ impl Tightener {
                 // against the goal's (CLEARANCE_WEIGHT), and a pose inside an obstacle has no
                 // clearance gradient, so an unguarded step may cut a corner through an
                 // obstacle and stay there
-                let trial_valid = guard.then(|| problem.validity.first_invalid(sys, &self.fd).is_none());
+                let trial_valid = self.guard.then(|| problem.validity.first_invalid(sys, &self.fd).is_none());
                 if let Some(mt) = self.merit(problem, true).filter(|_| trial_valid != Some(false) || !self.valid) {
                     if mt < *merit {
                         self.valid = trial_valid.unwrap_or(self.valid);

@@ -513,7 +513,10 @@ impl Tightener {
                 Step::OverBudget => return false,
             }
         }
-        self.valid = problem.validity.first_invalid(sys, &self.traj).is_none();
+        if !guard {
+            // guarded, every step taken kept `valid` up to date
+            self.valid = problem.validity.first_invalid(sys, &self.traj).is_none();
+        }
         self.valid && self.end_in_goal(problem)
     }
 

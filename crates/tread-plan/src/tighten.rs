@@ -10,12 +10,14 @@
 //! its bound that the step would push out is held there), while every state whose clearance is
 //! under [`TightenParams::clearance_m`] is pushed away from the obstacle by a hinge residual.
 //! A state near one of the system's state bounds ([`tread_core::System::state_bounds`]: the
-//! second-order models' speeds) is held inside it the same way. The Jacobian is by forward
-//! differences of the propagation, one rollout per control: the goal's rows from the rollout's
-//! end, a near state's row from the gradient of the world's clearance at its pose
-//! ([`tread_core::Validity::spare_clearance`], three more queries) times the rollout's move of
-//! that pose, or from the rollout's move of the bounded number. It needs no derivatives of the
-//! system and no steering function.
+//! second-order models' speeds) is held inside it the same way. The Jacobian is by the chain
+//! rule over single steps: each step's sensitivities to the state before it and to its control
+//! by forward differences of one step, carried back from every row's state by an adjoint sweep;
+//! a row's own derivative by its state is by forward differences too (the goal's residual; the
+//! world's clearance, its gradient at the pose by three more queries of
+//! [`tread_core::Validity::spare_clearance`]; the bounded number). So a Jacobian costs a few
+//! propagation steps per step of the plan, not a rollout per control, and needs no derivatives
+//! of the system and no steering function.
 //!
 //! Two first guesses: the controls resampled into fewer steps (the whole plan compressed in
 //! time, which suits a first-order robot), or the plan without the steps nearest holding still
@@ -29,7 +31,7 @@
 //! counts only when its whole trajectory passes the check and ends in the goal; the caller then
 //! keeps it only if it costs less.
 //!
-//! It is for systems cheap to propagate (one rollout per control and iteration), in worlds
+//! It is for systems cheap to propagate (every merit evaluation is a rollout of the plan), in worlds
 //! that measure clearance: where [`tread_core::Validity::spare_clearance`] gives `None`, every
 //! attempt fails and the plan is left to the shortcuts.
 
@@ -123,6 +125,8 @@ const GOAL_AIM: f64 = 0.9;
 const CLEARANCE_FD: f64 = 1e-4;
 /// The forward-difference step of a control, as a share of its range.
 const CONTROL_FD: f64 = 1e-6;
+/// The forward-difference step of a state's number, as a share of its size (at least 1).
+const STATE_FD: f64 = 1e-7;
 /// The band inside a state bound in which a state is pushed back, as a share of its range.
 const STATE_BAND: f64 = 0.02;
 /// The weight of a state-bound row (per unit of the bounded number).
@@ -190,6 +194,18 @@ pub(crate) struct Tightener {
     target: Option<GoalPose>,
     r: Vec<f64>,
     jac: Vec<f64>,
+    /// Every step's `[A_j | B_j]` ([`Tightener::step_sensitivities`]).
+    sens: Vec<f64>,
+    /// Each row's derivative by the state it is measured at, and its costate in the sweep.
+    covectors: Vec<f64>,
+    costates: Vec<f64>,
+    /// The state each row is measured at.
+    row_state: Vec<usize>,
+    /// A state and a control to difference, the step's undisturbed result, and a costate.
+    probe: Vec<f64>,
+    probe_u: Vec<f64>,
+    base: Vec<f64>,
+    scratch: Vec<f64>,
     order: Vec<(f64, usize)>,
     dropped: Vec<bool>,
     steps_used: u64,
@@ -234,6 +250,14 @@ impl Tightener {
             target: None,
             r: Vec::new(),
             jac: Vec::new(),
+            sens: Vec::new(),
+            covectors: Vec::new(),
+            costates: Vec::new(),
+            row_state: Vec::new(),
+            probe: Vec::new(),
+            probe_u: Vec::new(),
+            base: Vec::new(),
+            scratch: Vec::new(),
             order: Vec::new(),
             dropped: Vec::new(),
             steps_used: 0,
@@ -505,7 +529,7 @@ impl Tightener {
             {
                 return true;
             }
-            let Some(nr) = self.jacobian(problem, start, steps) else { return false };
+            let Some(nr) = self.jacobian(problem, steps) else { return false };
             self.hold_bounded_controls(sys.control_bounds(), nr);
             match self.damped_step(problem, start, steps, nr, &mut lambda, &mut merit) {
                 Step::Improved => {}
@@ -520,68 +544,163 @@ impl Tightener {
         self.valid && self.end_in_goal(problem)
     }
 
-    /// The residual (the goal's, then the hinge rows') into `r` and its Jacobian into `jac` by
-    /// forward differences, one rollout per control (stepping inward from a control bound, and
-    /// the other way when a state bound refuses the rollout); the number of rows, or `None`
-    /// when the attempt's steps ran out.
-    fn jacobian(&mut self, problem: &Problem, start: &[f64], steps: usize) -> Option<usize> {
+    /// The residual (the goal's, then the hinge rows') into `r` and its Jacobian into `jac`; the
+    /// number of rows, or `None` when the attempt's steps ran out.
+    ///
+    /// The Jacobian is by the chain rule over single steps, not by one rollout per control:
+    /// each step's sensitivities to its state and control ([`Tightener::step_sensitivities`],
+    /// forward differences of one step each) are carried back from every row's state
+    /// (an adjoint sweep), so a Jacobian costs (state dimension + control dimension + 1)
+    /// propagation steps per step of the plan instead of one whole rollout per control: for a
+    /// 1 500-step first-order plan, 9 000 steps instead of 4.5 million. A row's dependence on
+    /// its own state (the goal's residual, the pose's clearance, a bounded number) is by forward
+    /// differences too, so nothing of the system but propagation is needed.
+    fn jacobian(&mut self, problem: &Problem, steps: usize) -> Option<usize> {
         let sys = &*problem.system;
-        let bounds = sys.control_bounds();
-        let (m, n) = (bounds.dim(), self.x.len());
+        let (m, n, nx) = (sys.control_bounds().dim(), self.x.len(), sys.state_dim());
+        if !self.step_sensitivities(problem, steps) {
+            return None;
+        }
         self.collect_rows(problem);
         let ng = self.goal_r.len();
         let nr = ng + self.rows.len();
         self.r.clear();
         self.r.extend_from_slice(&self.goal_r);
         self.r.extend(self.rows.iter().map(|row| row.value));
+        // each row's covector: its value's derivative by the state it is measured at
+        self.covectors.clear();
+        self.covectors.resize(nr * nx, 0.0);
+        self.row_state.clear();
+        self.row_state.extend(std::iter::repeat_n(steps, ng));
+        self.row_state.extend(self.rows.iter().map(|row| row.k));
+        let end = self.traj.state(steps);
+        self.probe.clear();
+        self.probe.extend_from_slice(end);
+        for (t, &v) in end.iter().enumerate() {
+            let h = STATE_FD * v.abs().max(1.0);
+            self.probe[t] = v + h;
+            Self::goal_residual(problem, self.target.as_ref(), &self.probe, &mut self.goal_fd);
+            self.probe[t] = v;
+            for i in 0..ng {
+                self.covectors[i * nx + t] = (self.goal_fd[i] - self.goal_r[i]) / h;
+            }
+        }
+        for (row, r) in self.rows.iter().enumerate() {
+            let c = &mut self.covectors[(ng + row) * nx..(ng + row + 1) * nx];
+            match r.kind {
+                RowKind::Clearance(grad) => {
+                    let state = self.traj.state(r.k);
+                    let p = self.poses[r.k];
+                    self.probe.clear();
+                    self.probe.extend_from_slice(state);
+                    for (t, ct) in c.iter_mut().enumerate() {
+                        let h = STATE_FD * state[t].abs().max(1.0);
+                        self.probe[t] = state[t] + h;
+                        let q = sys.pose(&self.probe);
+                        self.probe[t] = state[t];
+                        let dp = [(q.x - p.x) / h, (q.y - p.y) / h, wrap_angle(q.theta - p.theta) / h];
+                        *ct = CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>();
+                    }
+                }
+                RowKind::Bound { dim, upper } => c[dim] = if upper { STATE_WEIGHT } else { -STATE_WEIGHT },
+            }
+        }
+        // the adjoint sweep, from the plan's end back: a row measured at state k joins at step
+        // k − 1 with its covector as its costate λ; each live row's λ
+        // gives its control columns λ·B_j, then becomes λ·A_j
         self.jac.clear();
         self.jac.resize(nr * n, 0.0);
-        self.trial.clone_from(&self.x);
-        for j in 0..n {
-            let (lo, hi) = (bounds.lo()[j % m], bounds.hi()[j % m]);
-            let h = CONTROL_FD * (hi - lo).max(1e-9);
-            let mut hj = if self.x[j] + h <= hi { h } else { -h };
-            self.trial[j] = self.x[j] + hj;
-            let mut ok = self.propagate(problem, start, true, steps);
-            if !ok && (lo..=hi).contains(&(self.x[j] - hj)) && !self.over_budget(steps) {
-                hj = -hj;
-                self.trial[j] = self.x[j] + hj;
-                ok = self.propagate(problem, start, true, steps);
-            }
-            self.trial[j] = self.x[j];
-            if !ok {
-                if self.over_budget(steps) {
-                    return None;
+        self.costates.clone_from(&self.covectors);
+        let w = nx + m;
+        self.scratch.resize(nx, 0.0);
+        for j in (0..steps).rev() {
+            let s = &self.sens[j * nx * w..(j + 1) * nx * w];
+            for a in (0..nr).filter(|&a| self.row_state[a] > j) {
+                let lam = &mut self.costates[a * nx..(a + 1) * nx];
+                for i in 0..m {
+                    self.jac[a * n + j * m + i] = (0..nx).map(|r| lam[r] * s[r * w + nx + i]).sum();
                 }
-                continue;
-            }
-            let mut goal = std::mem::take(&mut self.goal_fd);
-            Self::goal_residual(problem, self.target.as_ref(), self.fd.last().expect("recorded"), &mut goal);
-            for (i, (a, b)) in goal.iter().zip(&self.goal_r).enumerate() {
-                self.jac[i * n + j] = (a - b) / hj;
-            }
-            self.goal_fd = goal;
-            // a control moves only the states after its step
-            let first = j / m + 1;
-            for (row, r) in self.rows.iter().enumerate() {
-                if r.k < first {
-                    continue;
+                for t in 0..nx {
+                    self.scratch[t] = (0..nx).map(|r| lam[r] * s[r * w + t]).sum();
                 }
-                let d = match r.kind {
-                    RowKind::Clearance(grad) => {
-                        let (p, q) = (self.poses[r.k], sys.pose(self.fd.state(r.k)));
-                        let dp = [(q.x - p.x) / hj, (q.y - p.y) / hj, wrap_angle(q.theta - p.theta) / hj];
-                        CLEARANCE_WEIGHT * grad.iter().zip(dp).map(|(g, d)| g * d).sum::<f64>()
-                    }
-                    RowKind::Bound { dim, upper } => {
-                        let dv = (self.fd.state(r.k)[dim] - self.traj.state(r.k)[dim]) / hj;
-                        STATE_WEIGHT * if upper { dv } else { -dv }
-                    }
-                };
-                self.jac[(ng + row) * n + j] = d;
+                lam.copy_from_slice(&self.scratch);
             }
         }
         Some(nr)
+    }
+
+    /// Every step's sensitivities at the current trajectory, into `sens`: for step `j`, the
+    /// state after it differentiated by the state before it and by its control, `[A_j | B_j]`
+    /// (row-major, state dimension × (state + control dimension)), by forward differences of
+    /// one step from the recorded state (stepping inward from a control bound, the other way
+    /// when the step is refused; a column that neither way gives is left 0). A heading's
+    /// difference is taken the short way round. False when the attempt's steps ran out.
+    fn step_sensitivities(&mut self, problem: &Problem, steps: usize) -> bool {
+        let sys = &*problem.system;
+        let bounds = sys.control_bounds();
+        let (m, nx) = (bounds.dim(), sys.state_dim());
+        let w = nx + m;
+        self.sens.clear();
+        self.sens.resize(steps * nx * w, 0.0);
+        for j in 0..steps {
+            if self.over_budget(w + 1) {
+                return false;
+            }
+            self.steps_used += (w + 1) as u64;
+            self.total_steps += (w + 1) as u64;
+            self.probe.clear();
+            self.probe.extend_from_slice(self.traj.state(j));
+            self.probe_u.clear();
+            self.probe_u.extend_from_slice(&self.x[j * m..(j + 1) * m]);
+            if !one_step(&mut *self.propagator, &mut self.plan, &mut self.fd, &self.probe, &self.probe_u) {
+                continue;
+            }
+            self.base.clear();
+            self.base.extend_from_slice(self.fd.last().expect("recorded"));
+            for t in 0..w {
+                let (v, h0, range) = if t < nx {
+                    (self.probe[t], STATE_FD * self.probe[t].abs().max(1.0), None)
+                } else {
+                    let (lo, hi) = (bounds.lo()[t - nx], bounds.hi()[t - nx]);
+                    (self.probe_u[t - nx], CONTROL_FD * (hi - lo).max(1e-9), Some((lo, hi)))
+                };
+                let mut h = match range {
+                    Some((_, hi)) if v + h0 > hi => -h0,
+                    _ => h0,
+                };
+                let mut ok = false;
+                for _ in 0..2 {
+                    if t < nx {
+                        self.probe[t] = v + h;
+                    } else {
+                        self.probe_u[t - nx] = v + h;
+                    }
+                    ok = one_step(&mut *self.propagator, &mut self.plan, &mut self.fd, &self.probe, &self.probe_u);
+                    if ok || range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&(v - h))) {
+                        break;
+                    }
+                    h = -h;
+                }
+                if t < nx {
+                    self.probe[t] = v;
+                } else {
+                    self.probe_u[t - nx] = v;
+                }
+                if !ok {
+                    continue;
+                }
+                let y = self.fd.last().expect("recorded");
+                let s = &mut self.sens[j * nx * w..(j + 1) * nx * w];
+                for r in 0..nx {
+                    let mut d = y[r] - self.base[r];
+                    if d.abs() > std::f64::consts::PI {
+                        d = wrap_angle(d);
+                    }
+                    s[r * w + t] = d / h;
+                }
+            }
+        }
+        true
     }
 
     /// The controls held: at a bound, with the gradient's descent (−Jᵀr) pushing out of it;
@@ -656,19 +775,11 @@ impl Tightener {
         Step::NoGain
     }
 
-    /// `J Jᵀ` of the Jacobian's `nr` rows of `n` columns.
+    /// `J Jᵀ` of the Jacobian's `nr` rows of `n` columns, by nalgebra's matrix product (blocked
+    /// and vectorised, which dot products row by row are not: long plans have hundreds of rows).
     fn gram(&self, nr: usize, n: usize) -> nalgebra::DMatrix<f64> {
-        let mut g = nalgebra::DMatrix::zeros(nr, nr);
-        for a in 0..nr {
-            let ra = &self.jac[a * n..(a + 1) * n];
-            for c in a..nr {
-                let rc = &self.jac[c * n..(c + 1) * n];
-                let v: f64 = ra.iter().zip(rc).map(|(x, y)| x * y).sum();
-                g[(a, c)] = v;
-                g[(c, a)] = v;
-            }
-        }
-        g
+        let jt = nalgebra::DMatrixView::from_slice(&self.jac[..nr * n], n, nr);
+        jt.transpose() * jt
     }
 }
 
@@ -676,4 +787,144 @@ impl Tightener {
 /// `None` when the world does not measure clearance.
 fn hinge(problem: &Problem, band: f64, pose: &Pose2) -> Option<f64> {
     problem.validity.spare_clearance(pose, band).map(|c| (band - c).max(0.0))
+}
+
+/// One step of `control` from `state` into `out`; false when the propagator refuses it.
+fn one_step(
+    propagator: &mut dyn Propagator,
+    plan: &mut Plan,
+    out: &mut Trajectory,
+    state: &[f64],
+    control: &[f64],
+) -> bool {
+    plan.clear();
+    plan.push(control, 1);
+    propagator.propagate(state, plan, out).is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use tread_core::{Plan, Pose2, Trajectory, Validity};
+    use tread_systems::builtin;
+    use tread_world::{CollisionChecker, OccupancyGrid};
+
+    use super::*;
+    use crate::GoalRegion;
+
+    /// A 6 m × 4 m field with a 0.5 m × 2 m wall in its middle (0.05 m cells); the start 1 m
+    /// before the wall's top, heading along it at the height where the footprint clears the
+    /// wall by 2 cm, and the goal disc beyond where the test plans end (so the goal rows count).
+    fn problem(robot: &str) -> Problem {
+        let r = builtin::robot(robot).unwrap().unwrap();
+        let mut g = OccupancyGrid::free(120, 80, 0.05);
+        for iy in 0..40 {
+            for ix in 55..65 {
+                g.set_blocked(ix, iy, true);
+            }
+        }
+        let validity: Arc<dyn Validity> = Arc::new(CollisionChecker::new(g, r.system.footprint()));
+        let y = (0..400)
+            .map(|i| 2.0 + 0.0025 * f64::from(i))
+            .find(|&y| validity.spare_clearance(&Pose2::new(3.0, y, 0.0), 1.0).is_some_and(|c| c >= 0.02))
+            .expect("a height that clears the wall");
+        Problem::new(
+            r.system.clone(),
+            validity,
+            Pose2::new(2.0, y, 0.0),
+            GoalRegion::new(5.7, y + 0.9, r.goal_radius_m),
+            [0.0, 0.0, 6.0, 4.0],
+        )
+    }
+
+    /// The value of every row of `t`'s Jacobian at a trajectory, measured afresh: the goal's
+    /// residual, then each row's own quantity (the clearance's hinge at the state's pose, or the
+    /// bounded number's excess), in the rows' order.
+    fn row_values(t: &Tightener, p: &Problem, traj: &Trajectory, out: &mut Vec<f64>) {
+        Tightener::goal_residual(p, None, traj.last().unwrap(), out);
+        for row in &t.rows {
+            let s = traj.state(row.k);
+            out.push(match row.kind {
+                RowKind::Clearance(_) => CLEARANCE_WEIGHT * hinge(p, t.params.clearance_m, &p.system.pose(s)).unwrap(),
+                RowKind::Bound { dim, upper } => {
+                    let (_, lo, hi) = *t.state_edges.iter().find(|e| e.0 == dim).unwrap();
+                    STATE_WEIGHT * if upper { s[dim] - hi } else { lo - s[dim] }
+                }
+            });
+        }
+    }
+
+    /// The adjoint sweep's Jacobian against whole rollouts: each control moved by a small step
+    /// and the plan propagated again from the start, every row measured afresh at the new
+    /// trajectory (no linearisation of the clearance, no step sensitivities). Both unicycles,
+    /// a plan that brushes past the wall's top (clearance rows) and, for the second order, runs
+    /// near its speed bound (bound rows).
+    #[test]
+    fn the_adjoint_jacobian_matches_rollout_differences() {
+        for robot in ["unicycle1_v0", "unicycle2_v0"] {
+            let p = problem(robot);
+            let sys = &*p.system;
+            let m = sys.control_bounds().dim();
+            let mut t = Tightener::new(&p, TightenParams::default());
+            // along the wall's top, weaving a little (and, for the second order, speeding up
+            // to near its speed bound, then coasting)
+            let mut plan = Plan::new(m);
+            if robot == "unicycle1_v0" {
+                plan.push(&[0.5, 0.02], 20);
+                plan.push(&[0.5, -0.03], 20);
+                plan.push(&[0.5, 0.01], 20);
+            } else {
+                plan.push(&[0.25, 0.01], 19);
+                plan.push(&[0.05, -0.01], 2);
+                plan.push(&[0.0, -0.005], 20);
+                plan.push(&[-0.05, 0.01], 20);
+            }
+            t.x.clear();
+            plan.push_step_controls(0..u64::MAX, &mut t.x);
+            let steps = t.x.len() / m;
+            let start = p.start.clone();
+            assert!(t.propagate(&p, &start, false, steps), "{robot}: the plan propagates");
+            t.merit(&p, false).unwrap();
+            let nr = t.jacobian(&p, steps).unwrap();
+            let ng = t.goal_r.len();
+            let clearance = t.rows.iter().filter(|r| matches!(r.kind, RowKind::Clearance(_))).count();
+            let bound = t.rows.len() - clearance;
+            assert!(clearance > 0, "{robot}: no state within the clearance band");
+            assert!(robot == "unicycle1_v0" || bound > 0, "{robot}: no state near the speed bound");
+            let n = t.x.len();
+            let (mut base, mut moved) = (Vec::new(), Vec::new());
+            row_values(&t, &p, &t.traj, &mut base);
+            assert_eq!(base.len(), nr);
+            for (a, (b, r)) in base.iter().zip(&t.r).enumerate() {
+                assert!((b - r).abs() <= 1e-12, "{robot}: row {a} measured {b}, the tightener's {r}");
+            }
+            let mut worst = 0.0f64;
+            let mut scale = 0.0f64;
+            let mut prop = sys.propagator();
+            let mut traj = Trajectory::default();
+            for j in 0..n {
+                let hi = sys.control_bounds().hi()[j % m];
+                let h = if t.x[j] + 1e-6 > hi { -1e-6 } else { 1e-6 };
+                let mut x = t.x.clone();
+                x[j] += h;
+                let mut pl = Plan::new(m);
+                for c in x.chunks_exact(m) {
+                    pl.push(c, 1);
+                }
+                prop.propagate(&start, &pl, &mut traj).unwrap();
+                row_values(&t, &p, &traj, &mut moved);
+                for a in 0..nr {
+                    let fd = (moved[a] - base[a]) / h;
+                    worst = worst.max((fd - t.jac[a * n + j]).abs());
+                    scale = scale.max(fd.abs());
+                }
+            }
+            assert!(scale > 0.1, "{robot}: a Jacobian of {scale} at most");
+            assert!(
+                worst <= 1e-4 * scale,
+                "{robot}: off by {worst} (largest entry {scale}; {ng} goal rows, {clearance} clearance, {bound} bound)"
+            );
+        }
+    }
 }

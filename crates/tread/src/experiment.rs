@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 19] = [
+pub const BUILTIN: [(&str, &str); 21] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -40,6 +40,8 @@ pub const BUILTIN: [(&str, &str); 19] = [
     ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),
     ("narrow_passages_segway", include_str!("../experiments/narrow_passages_segway.toml")),
     ("segway_terrain", include_str!("../experiments/segway_terrain.toml")),
+    ("rounds_first_order", include_str!("../experiments/rounds_first_order.toml")),
+    ("rounds_second_order", include_str!("../experiments/rounds_second_order.toml")),
 ];
 
 /// A planner variant of an experiment.

@@ -164,6 +164,8 @@ impl PlanArgs<'_, '_> {
                 Some(true) => tread::Optimise::On,
                 None => tread::Optimise::default(),
             },
+            // the run configuration's default (a config=... sets it)
+            prune_with: tread::plan::PruneWith::default(),
         })
     }
 

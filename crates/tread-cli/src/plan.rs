@@ -46,6 +46,11 @@ pub struct Args {
     /// solutions as in the paper [default: on, the run configuration's].
     #[arg(long, value_parser = ["on", "off"])]
     optimise: Option<String>,
+    /// What branch-and-bound prunes with while the optimiser works: `optimised` (the optimised
+    /// cost goes back into the planner) or `tree` (the tree keeps its own best, and every
+    /// solution it finds is optimised) [default: the run configuration's]
+    #[arg(long, value_parser = ["optimised", "tree"])]
+    prune_with: Option<String>,
     /// Gate edges through passages too narrow to turn in: from a node near one, one more Blossom
     /// edge that reaches the passage's next gate pose aligned (Levenberg–Marquardt over forward
     /// propagation): `on`, or `off` for the paper's expansions as they were [default: on]
@@ -332,6 +337,11 @@ impl Args {
             disc_goal: self.disc_goal,
             threads: self.threads,
             optimise: self.optimise.as_deref().map(tread::Optimise::from_name).transpose()?.unwrap_or_default(),
+            prune_with: match self.prune_with.as_deref() {
+                Some("tree") => tread::plan::PruneWith::Tree,
+                // clap takes only optimised or tree
+                _ => tread::plan::PruneWith::default(),
+            },
         })
     }
 }
@@ -663,7 +673,7 @@ fn report(
     }
     let op = &o.optimiser;
     if op.solutions > 0 {
-        let gain = match (tree_best(o), o.solution.as_ref()) {
+        let gain = match (Some(o.tree_best_cost).filter(|c| c.is_finite()), o.solution.as_ref()) {
             (Some(t), Some(s)) if s.cost < t - 1e-9 => format!(", {:.2} -> {:.2}", t, s.cost),
             _ => String::new(),
         };
@@ -684,10 +694,4 @@ fn report(
     if let (Some(path), Some(_)) = (&args.out, file) {
         outln!("solution     written to {}", path.display());
     }
-}
-
-/// The best cost the tree (or the finisher) reached on its own: the lowest of the trace rows not
-/// from the optimiser.
-fn tree_best(o: &tread_plan::Outcome) -> Option<f64> {
-    o.trace.iter().filter(|r| !r.optimised && r.best_cost.is_finite()).map(|r| r.best_cost).reduce(f64::min)
 }

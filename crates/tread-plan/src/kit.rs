@@ -348,8 +348,15 @@ pub struct Run {
     /// Edges propagated: every plan an expansion proposes counts once, whether its expansion or
     /// the planner propagated it (the planner counts them).
     pub propagations: u64,
-    /// The best solution so far: its cost and goal node.
+    /// The best solution so far: its cost and goal node. With the optimiser and
+    /// [`crate::PruneWith::Optimised`] its cost is the optimised one (what branch-and-bound prunes
+    /// with); with [`crate::PruneWith::Tree`] it stays the tree's, and the run's best is the lower of it
+    /// and the optimiser's.
     pub best: Option<(f64, NodeId)>,
+    /// The best cost the trace has reported (∞ before the first solution).
+    reported: f64,
+    /// The cheapest solution the tree (or the finisher) found by itself.
+    tree_best: f64,
     /// A row at every improvement of the best cost.
     pub trace: Vec<TraceRow>,
     /// With a goal pose: the finisher, and the finished tail of the best solution.
@@ -431,6 +438,8 @@ impl Run {
             iterations: 0,
             propagations: 0,
             best: None,
+            reported: f64::INFINITY,
+            tree_best: f64::INFINITY,
             trace: Vec::new(),
             finishing: None,
             best_finish: None,
@@ -553,10 +562,16 @@ impl Run {
                 if !o.optimiser.round_with(&o.problem, connector) {
                     continue;
                 }
-                // a row at each gain, at the time it was made
+                // a row at each gain of the run's best, at the time it was made
                 let cost = o.optimiser.cost();
-                if let Some(best) = &mut self.best {
-                    best.0 = cost;
+                if cost >= self.reported {
+                    continue;
+                }
+                self.reported = cost;
+                if o.optimiser.prune_with() == crate::PruneWith::Optimised {
+                    if let Some(best) = &mut self.best {
+                        best.0 = cost;
+                    }
                 }
                 self.trace.push(TraceRow {
                     time_secs: self.start.elapsed().as_secs_f64(),
@@ -714,14 +729,19 @@ impl Run {
     /// A trace row for the new best (from the tree or the finisher), which goes to the
     /// optimiser.
     fn improved(&mut self, tree: &Tree) {
-        self.trace.push(TraceRow {
-            time_secs: self.start.elapsed().as_secs_f64(),
-            iteration: self.iterations,
-            best_cost: self.best_cost(),
-            nodes: tree.len(),
-            optimised: false,
-            stop: None,
-        });
+        let cost = self.best_cost();
+        self.tree_best = self.tree_best.min(cost);
+        if cost < self.reported {
+            self.reported = cost;
+            self.trace.push(TraceRow {
+                time_secs: self.start.elapsed().as_secs_f64(),
+                iteration: self.iterations,
+                best_cost: cost,
+                nodes: tree.len(),
+                optimised: false,
+                stop: None,
+            });
+        }
         self.hand_to_optimiser(tree);
     }
 
@@ -744,7 +764,7 @@ impl Run {
         self.trace.push(TraceRow {
             time_secs: elapsed,
             iteration: self.iterations,
-            best_cost: self.best_cost(),
+            best_cost: self.reported.min(self.best_cost()),
             nodes: tree.len(),
             optimised: false,
             stop: Some(stop),
@@ -784,6 +804,7 @@ impl Run {
             stop,
             peak_held_bytes: self.peak_held_bytes,
             reclaimed: self.reclaimed,
+            tree_best_cost: self.tree_best,
         }
     }
 }

@@ -57,7 +57,7 @@ pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use gates::{Gates, GatesParams};
 pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};
 pub use observer::{EventLog, Observer};
-pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats};
+pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats, PruneWith};
 pub use params::{Build, Param, ParamError, Registered, Tunables};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::{Rrt, RrtParams};
@@ -126,6 +126,10 @@ pub struct Outcome {
     pub peak_held_bytes: usize,
     /// What reclaiming the useless nodes did ([`StopCondition::reclaim`]).
     pub reclaimed: ReclaimStats,
+    /// The cheapest solution the tree (or the finisher) found by itself, before the optimiser
+    /// (∞ without one). With [`PruneWith::Tree`] the trace shows only what lowered the run's best,
+    /// so the tree's own best is kept here.
+    pub tree_best_cost: f64,
 }
 
 /// What reclaiming did in a run ([`Reclaim`]).

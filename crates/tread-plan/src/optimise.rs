@@ -74,6 +74,34 @@ pub struct OptimiserParams {
     /// tried first on every new solution, before the shortcuts.
     #[serde(default)]
     pub tighten: TightenParams,
+    /// What the tree's branch-and-bound prunes with ([`PruneWith`]).
+    #[serde(default)]
+    pub prune_with: PruneWith,
+}
+
+/// What the planner's branch-and-bound prunes with while the optimiser works.
+///
+/// Measured side by side on dynobench's unicycles with the learned controllers (10 seeds × 30 s,
+/// docs/results.md): [`PruneWith::Tree`] ends cheaper at 30 s (the first-order bugtrap 20.95 →
+/// 20.80, the second-order kink 17.50 → 17.20, the wall 18.35 → 18.10) but costlier at 1 s on
+/// three problems (`unicycle1_v1`'s kink 23.75 → 29.10), since every new solution of the tree
+/// takes the optimiser from the one it was tightening. So [`PruneWith::Optimised`] stays the
+/// default, and a run with the time to spend asks for the tree's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PruneWith {
+    /// The optimised cost: an optimised solution goes back into the planner as its best cost,
+    /// so the tree only looks for solutions cheaper than it, and hands each to the optimiser.
+    /// A solution of another branch must beat the optimised cost unoptimised before the
+    /// optimiser sees it.
+    #[default]
+    Optimised,
+    /// The tree's own best: the tree searches as it would without the optimiser, and every
+    /// solution it finds cheaper than its own best is handed to the optimiser, which keeps the
+    /// cheapest plan it has made from any of them. A solution of another branch that is
+    /// costlier than the optimised best as the tree found it, but optimises below it, is then
+    /// found and optimised.
+    Tree,
 }
 
 fn default_refund() -> f64 {
@@ -91,6 +119,7 @@ impl Default for OptimiserParams {
             patience: 400,
             iterations: 20,
             tighten: TightenParams::default(),
+            prune_with: PruneWith::default(),
         }
     }
 }
@@ -173,7 +202,15 @@ pub struct Optimiser {
     controls: Vec<f64>,
     /// The states after each step (`controls.len() / m + 1` of them).
     traj: Trajectory,
-    cost: f64,
+    /// The cost of the solution worked on.
+    working_cost: f64,
+    /// The cost of the last solution offered and taken (as the tree found it).
+    offered: f64,
+    /// The cheapest plan made so far (one control per step), its states and cost: the solution
+    /// worked on, or one made from an earlier solution ([`PruneWith::Tree`]).
+    best_controls: Vec<f64>,
+    best_traj: Trajectory,
+    best_cost: f64,
     idle_rounds: u32,
     // scratch, reused
     trial: Vec<f64>,
@@ -192,7 +229,7 @@ pub struct Optimiser {
 
 impl std::fmt::Debug for Optimiser {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Optimiser").field("cost", &self.cost).field("stats", &self.stats).finish()
+        f.debug_struct("Optimiser").field("cost", &self.best_cost).field("stats", &self.stats).finish()
     }
 }
 
@@ -224,7 +261,11 @@ impl Optimiser {
             start: problem.start.clone(),
             controls: Vec::new(),
             traj: Trajectory::default(),
-            cost: f64::INFINITY,
+            working_cost: f64::INFINITY,
+            offered: f64::INFINITY,
+            best_controls: Vec::new(),
+            best_traj: Trajectory::default(),
+            best_cost: f64::INFINITY,
             idle_rounds: 0,
             trial: Vec::new(),
             guess: Vec::new(),
@@ -238,9 +279,14 @@ impl Optimiser {
         }
     }
 
-    /// The cost of the solution it holds (∞ before the first).
+    /// The cost of the cheapest plan it has made (∞ before the first solution).
     pub fn cost(&self) -> f64 {
-        self.cost
+        self.best_cost
+    }
+
+    /// What the planner's branch-and-bound prunes with ([`OptimiserParams::prune_with`]).
+    pub fn prune_with(&self) -> PruneWith {
+        self.params.prune_with
     }
 
     /// Whether it rests: no solution, or `patience` rounds in a row without a gain.
@@ -270,9 +316,10 @@ impl Optimiser {
     }
 
     /// Takes a new solution (its plan from the problem's start, and its cost) when it is cheaper
-    /// than the one held; returns whether it took it.
+    /// than the last one it took (with [`PruneWith::Optimised`], the planner offers only solutions
+    /// cheaper than the optimised one); returns whether it took it. It is worked on from then.
     pub fn offer(&mut self, problem: &Problem, plan: &Plan, cost: f64) -> bool {
-        if cost >= self.cost {
+        if cost >= self.offered {
             return false;
         }
         let m = plan.control_dim();
@@ -285,7 +332,9 @@ impl Optimiser {
             self.controls.clear();
             return false;
         }
-        self.cost = problem.cost.trajectory_cost(&*problem.system, &self.traj);
+        self.working_cost = problem.cost.trajectory_cost(&*problem.system, &self.traj);
+        self.offered = cost;
+        self.keep_if_best();
         self.slack_fresh = false;
         self.idle_rounds = 0;
         self.tighten_at = 0;
@@ -560,14 +609,24 @@ impl Optimiser {
             return false;
         }
         let cost = problem.cost.trajectory_cost(sys, &self.trial_traj);
-        if cost >= self.cost {
+        if cost >= self.working_cost {
             return false;
         }
         std::mem::swap(&mut self.controls, &mut self.trial);
         std::mem::swap(&mut self.traj, &mut self.trial_traj);
-        self.cost = cost;
+        self.working_cost = cost;
+        self.keep_if_best();
         self.slack_fresh = false;
         true
+    }
+
+    /// The solution worked on becomes the cheapest plan made when it is.
+    fn keep_if_best(&mut self) {
+        if self.working_cost < self.best_cost {
+            self.best_cost = self.working_cost;
+            self.best_controls.clone_from(&self.controls);
+            self.best_traj.clone_from(&self.traj);
+        }
     }
 
     /// The cumulative slack: step k's is 1 − (its displacement / the top speed's), at least a
@@ -590,16 +649,16 @@ impl Optimiser {
         self.slack_fresh = true;
     }
 
-    /// The held solution's plan (runs of equal controls merged into segments).
+    /// The cheapest plan made (runs of equal controls merged into segments).
     pub fn plan(&self, control_dim: usize) -> Plan {
         let mut plan = Plan::new(control_dim);
-        Self::plan_of(&mut plan, &self.controls, control_dim);
+        Self::plan_of(&mut plan, &self.best_controls, control_dim);
         plan
     }
 
-    /// The held solution's end state.
+    /// The cheapest plan's end state.
     pub fn end_state(&self) -> Option<&[f64]> {
-        self.traj.last()
+        self.best_traj.last()
     }
 
     fn plan_of(plan: &mut Plan, controls: &[f64], m: usize) {

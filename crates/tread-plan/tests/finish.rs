@@ -167,20 +167,34 @@ fn the_segway_reaches_a_goal_pose_and_the_finisher_keeps_to_its_share() {
     assert_eq!(bits(&out), bits(&again));
 }
 
-/// The optimiser: on random-control solutions (full of slack) it makes them cheaper than the
-/// tree's, every kept plan replays valid into the goal through a fresh propagator, its trace
-/// rows say so, the cost never rises, and the same seed gives the same optimised solution.
-/// (Whether a run with it ends cheaper than one without is the benchmarks' question: its cost
-/// prunes the tree, which then grows otherwise.)
+/// The optimiser, with either pruning rule: on random-control solutions (full of slack) it makes
+/// them cheaper than the tree's, every kept plan replays valid into the goal through a fresh
+/// propagator, its trace rows say so, the cost never rises, and the same seed gives the same
+/// optimised solution. Pruning with the tree's own best, the tree is the one the planner grows
+/// without the optimiser, node for node (the optimiser works between iterations and draws
+/// nothing from the planner). (Whether a run with it ends cheaper than one without is the
+/// benchmarks' question: with the optimised cost pruning, the tree grows otherwise.)
 #[test]
 fn the_optimiser_shortens_solutions_never_worsens_them_and_is_deterministic() {
-    for (name, pose) in [("unicycle1_v0", true), ("first-order", false), ("second-order", false)] {
+    for (name, pose, prune) in [
+        ("unicycle1_v0", true, tread_plan::PruneWith::Optimised),
+        ("first-order", false, tread_plan::PruneWith::Optimised),
+        ("second-order", false, tread_plan::PruneWith::Optimised),
+        ("unicycle1_v0", true, tread_plan::PruneWith::Tree),
+        ("first-order", false, tread_plan::PruneWith::Tree),
+        ("second-order", false, tread_plan::PruneWith::Tree),
+    ] {
         let r = robot(name);
         let mut p = problem(&r, std::f64::consts::FRAC_PI_2);
         if !pose {
             p.pose_goal = None;
         }
-        p.optimise = Some(tread_plan::OptimiserParams::default());
+        let name = format!("{name}, prune {prune:?}");
+        let plain = {
+            let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
+            d.solve(&p, &StopCondition::iterations(6_000), 5, &mut ())
+        };
+        p.optimise = Some(tread_plan::OptimiserParams { prune_with: prune, ..tread_plan::OptimiserParams::default() });
         let run = || {
             let mut d = Dirt::new(DirtParams::default(), RandomExpansion::new(r.hold_steps));
             d.solve(&p, &StopCondition::iterations(6_000), 5, &mut ())
@@ -194,6 +208,11 @@ fn the_optimiser_shortens_solutions_never_worsens_them_and_is_deterministic() {
         assert!(opt.solutions >= 1 && opt.rounds >= opt.improvements, "{name}: {opt:?}");
         assert!(opt.improvements >= 1, "{name}: no shortcut kept ({opt:?})");
         assert!(s.cost <= tree_best, "{name}: optimised {} against the tree's {tree_best}", s.cost);
+        let plain_cost = plain.solution.as_ref().map_or(f64::INFINITY, |s| s.cost);
+        if prune == tread_plan::PruneWith::Tree {
+            assert_eq!(out.tree.len(), plain.tree.len(), "{name}: the tree grew otherwise than without the optimiser");
+            assert!(s.cost <= plain_cost, "{name}: {} against the tree's own {plain_cost}", s.cost);
+        }
         // the best cost never rises along the trace, and each optimised row lowered it
         let costs: Vec<f64> = out.trace.iter().map(|t| t.best_cost).collect();
         assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{name}: {costs:?}");

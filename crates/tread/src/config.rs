@@ -80,6 +80,14 @@ pub struct RunConfig {
     /// tree's.
     #[serde(default)]
     pub optimise: Optimise,
+    /// What the planner's branch-and-bound prunes with while it optimises
+    /// ([`tread_plan::PruneWith`]: `optimised`, the default, or `tree`).
+    #[serde(default, skip_serializing_if = "is_default_prune_with")]
+    pub prune_with: tread_plan::PruneWith,
+}
+
+fn is_default_prune_with(p: &tread_plan::PruneWith) -> bool {
+    *p == tread_plan::PruneWith::default()
 }
 
 /// Whether a run optimises its solutions ([`RunConfig::optimise`]).
@@ -177,6 +185,7 @@ impl RunConfig {
             disc_goal: false,
             threads: None,
             optimise: Optimise::default(),
+            prune_with: tread_plan::PruneWith::default(),
         }
     }
 

@@ -74,6 +74,10 @@ pub struct Variant {
     /// experiments keep the paper's planners and a variant turns it on.
     #[serde(default = "optimise_off")]
     pub optimise: crate::Optimise,
+    /// What the planner's branch-and-bound prunes with while it optimises
+    /// ([`tread_plan::PruneWith`]; default `optimised`).
+    #[serde(default)]
+    pub prune_with: tread_plan::PruneWith,
     /// When the planner gives back the nodes that cannot help ([`Budget::reclaim`]; default
     /// `at_bound`).
     #[serde(default, skip_serializing_if = "crate::config::is_default_reclaim")]
@@ -477,6 +481,7 @@ impl Experiment {
             disc_goal: v.disc_goal,
             threads: Some(1),
             optimise: v.optimise,
+            prune_with: v.prune_with,
         })
     }
 

@@ -332,7 +332,8 @@ impl Setup {
             return Err(Error::config("run", "the configuration is of another problem than the set-up's"));
         }
         let mut problem = self.problem_for(&config.expansion)?;
-        if let Some(params) = config.optimise.params() {
+        if let Some(mut params) = config.optimise.params() {
+            params.prune_with = config.prune_with;
             problem.to_mut().optimise = Some(params);
         }
         // a memory budget below what the set-up already holds for the run (the local-goal

@@ -49,7 +49,7 @@ pub struct Args {
     /// What branch-and-bound prunes with while the optimiser works: `optimised` (the optimised
     /// cost goes back into the planner) or `tree` (the tree keeps its own best, and every
     /// solution it finds is optimised) [default: the run configuration's]
-    #[arg(long, value_parser = ["optimised", "tree"])]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(tread_plan::PruneWith::ALL.map(tread_plan::PruneWith::name)))]
     prune_with: Option<String>,
     /// Gate edges through passages too narrow to turn in: from a node near one, one more Blossom
     /// edge that reaches the passage's next gate pose aligned (Levenberg–Marquardt over forward
@@ -337,11 +337,7 @@ impl Args {
             disc_goal: self.disc_goal,
             threads: self.threads,
             optimise: self.optimise.as_deref().map(tread::Optimise::from_name).transpose()?.unwrap_or_default(),
-            prune_with: match self.prune_with.as_deref() {
-                Some("tree") => tread::plan::PruneWith::Tree,
-                // clap takes only optimised or tree
-                _ => tread::plan::PruneWith::default(),
-            },
+            prune_with: self.prune_with.as_deref().and_then(tread_plan::PruneWith::from_name).unwrap_or_default(),
         })
     }
 }

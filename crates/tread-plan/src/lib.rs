@@ -127,7 +127,7 @@ pub struct Outcome {
     /// What reclaiming the useless nodes did ([`StopCondition::reclaim`]).
     pub reclaimed: ReclaimStats,
     /// The cheapest solution the tree (or the finisher) found by itself, before the optimiser
-    /// (∞ without one). With [`PruneWith::Tree`] the trace shows only what lowered the run's best,
+    /// (∞ before its first). With [`PruneWith::Tree`] the trace shows only what lowered the run's best,
     /// so the tree's own best is kept here.
     pub tree_best_cost: f64,
 }

@@ -104,6 +104,24 @@ pub enum PruneWith {
     Tree,
 }
 
+impl PruneWith {
+    /// Every rule, in the order the command line lists them.
+    pub const ALL: [PruneWith; 2] = [PruneWith::Optimised, PruneWith::Tree];
+
+    /// Its name in files and on the command line (`optimised`, `tree`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PruneWith::Optimised => "optimised",
+            PruneWith::Tree => "tree",
+        }
+    }
+
+    /// The rule of that name ([`PruneWith::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        PruneWith::ALL.into_iter().find(|p| p.name() == name)
+    }
+}
+
 fn default_refund() -> f64 {
     4.0
 }

@@ -1024,9 +1024,10 @@ fn a_planner_registered_outside_the_planners_crate_is_reachable_by_name_everywhe
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A round of nodes expanded together (`--set round=4`) runs its Blossoms on the threads, and
-/// gives the same tree and solution on one thread and on two, for the learned controllers of the
-/// analytic drives and the MuJoCo Segway.
+/// A round of nodes expanded together (`--set round=40`, from the start: `round_start=0`) runs
+/// its Blossoms on the threads (for the analytic drives in groups whose inference is batched,
+/// three groups here, the last a short one), and gives the same tree and solution on one thread
+/// and on two, for the learned controllers of the analytic drives and the MuJoCo Segway.
 #[test]
 fn a_round_plans_the_same_on_one_and_two_threads_for_every_robot() {
     let dir = scratch("rounds");
@@ -1044,7 +1045,9 @@ fn a_round_plans_the_same_on_one_and_two_threads_for_every_robot() {
                 "--expansion",
                 "rlc",
                 "--set",
-                "round=4",
+                "round=40",
+                "--set",
+                "round_start=0",
                 "--iterations",
                 iterations,
                 "--threads",
@@ -1068,7 +1071,7 @@ fn a_round_plans_the_same_on_one_and_two_threads_for_every_robot() {
         };
         let (one, two) = (run("1"), run("2"));
         assert_eq!(one, two, "{robot}");
-        assert_eq!(one.3, serde_json::json!(4), "{robot}: the round recorded in the configuration");
+        assert_eq!(one.3, serde_json::json!(40), "{robot}: the round recorded in the configuration");
         assert!(one.0.as_u64().unwrap() > 20, "{robot}: {:?}", one.0);
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -39,8 +39,15 @@ crate::tunables! {
         /// Nodes selected and expanded together in a round: their Blossoms are proposed and
         /// propagated at once (on the propagation threads), then merged into the tree in order. The
         /// tree depends on it, never on the number of threads; 1 is the paper's DIRT, one node at
-        /// a time.
+        /// a time. Unset in a run: 32 with the learned controller on an analytic drive, else 1.
         pub round: usize = 1, in [1, 256];
+        // 2000: the first-order and second-order cities' first solutions come within a few
+        // hundred iterations one node at a time, and 3-6x as many in rounds of 32
+        /// With a round above 1: iterations one node at a time before rounds begin, unless the
+        /// first solution comes sooner. A round's nodes are chosen before any of them is added, so
+        /// a greedy descent goes one node per round; one node at a time finds the first solution
+        /// in a fraction of the iterations.
+        pub round_start: u64 = 2000, in [0, 1000000000];
     }
 }
 
@@ -662,6 +669,10 @@ impl DirtRun {
 impl Steps for DirtRun {
     fn round(&self) -> usize {
         self.params.round
+    }
+
+    fn round_start(&self) -> u64 {
+        self.params.round_start
     }
 
     fn prepare_round(&mut self, lp: &mut Loop<'_>) {

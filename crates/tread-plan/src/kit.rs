@@ -841,6 +841,13 @@ pub trait Steps {
         1
     }
 
+    /// With a [`Steps::round`] above 1: the iterations one node at a time before the rounds
+    /// begin, unless the run finds its first solution sooner (0, the default: rounds from the
+    /// start). Counted, never timed, so the tree still depends only on the round.
+    fn round_start(&self) -> u64 {
+        0
+    }
+
     /// Proposes and propagates for every node of the round ([`Loop::sels`]). The default: one
     /// plan each from the expansion at once ([`crate::Expansion::propose_round`]), their edges
     /// built and checked on the threads ([`Loop::prepare_one_edge_round`]).
@@ -1094,7 +1101,7 @@ pub fn search<S: Steps>(
         if let Some(remap) = remap {
             steps.on_reclaimed(&lp.tree, &remap);
         }
-        if round > 1 {
+        if round > 1 && (lp.run.best.is_some() || lp.run.iterations >= steps.round_start()) {
             if !one_round(&mut lp, &mut steps, round) {
                 break;
             }

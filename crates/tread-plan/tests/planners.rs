@@ -728,7 +728,9 @@ fn rounds_give_the_same_tree_whatever_the_threads_for_every_planner_and_robot() 
         let run = |planner: &str, threads: usize| -> Outcome {
             let e = RandomExpansion::new(r.hold_steps);
             let mut pl: Box<dyn Planner> = match planner {
-                "dirt" => Box::new(Dirt::new(DirtParams { round: 4, ..DirtParams::default() }, e).threads(threads)),
+                "dirt" => Box::new(
+                    Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, e).threads(threads),
+                ),
                 "rrt" => Box::new(Rrt::new(RrtParams { round: 4, ..RrtParams::default() }, e).threads(threads)),
                 _ => Box::new(Sst::new(SstParams { round: 4, ..SstParams::default() }, e).threads(threads)),
             };
@@ -769,4 +771,41 @@ fn a_round_of_one_is_the_planner_one_node_at_a_time() {
         &mut (),
     );
     check(&four, &p, "dirt, round 4");
+}
+
+#[test]
+fn dirt_rounds_begin_at_the_first_solution() {
+    // before its first solution a run with rounds goes one node at a time (`round_start` is
+    // far off here), so it finds that solution at the same iteration, with the same nodes, as
+    // the planner without rounds; then the rounds begin and the trees part
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let stop = StopCondition::iterations(6000);
+    let run = |round: usize, round_start: u64, threads: usize| {
+        let params = DirtParams { round, round_start, ..DirtParams::default() };
+        Dirt::new(params, RandomExpansion::new(r.hold_steps)).threads(threads).solve(&p, &stop, 3, &mut ())
+    };
+    let one = run(1, 0, 1);
+    let first = one.trace.first().expect("round 1 solves the wall in 6000 iterations").clone();
+    assert!(first.iteration > 50, "a first solution after {} iterations is too soon to tell", first.iteration);
+    for threads in [1, 2] {
+        let rounds = run(8, 1_000_000, threads);
+        let what = format!("round 8 on {threads} threads");
+        let f = &rounds.trace[0];
+        assert_eq!(
+            (f.iteration, f.best_cost.to_bits(), f.nodes),
+            (first.iteration, first.best_cost.to_bits(), first.nodes),
+            "{what}"
+        );
+        for i in 0..first.nodes {
+            let n = tread_plan::NodeId(i as u32);
+            assert_eq!(one.tree.node(n).parent, rounds.tree.node(n).parent, "{what}: node {i}");
+            assert_eq!(one.tree.node(n).g.to_bits(), rounds.tree.node(n).g.to_bits(), "{what}: node {i}");
+        }
+        assert_ne!(one.tree.len(), rounds.tree.len(), "{what}: the rounds began after the first solution");
+        check(&rounds, &p, &what);
+    }
+    // rounds from the start take another way to the first solution
+    let from_start = run(8, 0, 1);
+    assert_ne!(from_start.trace[0].iteration, first.iteration, "round 8 from the start");
 }

@@ -1,10 +1,12 @@
 //! Policy inference and the learned expansion, side by side in one run:
-//! - one query, a batched Blossom of 5 queries, and 5 single queries one after the other
+//! - one query, a batched Blossom of 5 queries, 40 and 160 queries (a round's Blossoms) in one
+//!   call, and 5 single queries one after the other
 //!   (the shipped first-order SAC policy, one ONNX Runtime thread);
 //! - the SLC's Blossom of 5 queries, batched, for each built-in robot: the shipped lookup SLC
 //!   (`slc.card.json`) against the paper's MSE regression (`slc_mse.card.json`) beside it;
 //! - DIRT iterations per second with the RLC, SLC and Random expansions on one problem
-//!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field).
+//!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field), and with
+//!   the RLC in rounds of 32 (its inference batched across a round's nodes), on one thread.
 //!
 //! Run: `cargo bench -p tread-policy --bench inference`.
 
@@ -27,6 +29,11 @@ fn inference(c: &mut Criterion) {
     let mut g = c.benchmark_group("inference");
     g.bench_function("single", |b| b.iter(|| policy.run(black_box(&one), 1).unwrap()[0]));
     g.bench_function("blossom_5_batched", |b| b.iter(|| policy.run(black_box(&five), 5).unwrap()[0]));
+    // a round's Blossoms in one call (8 and 32 nodes of 5 plans): the cost per row against 5
+    for rows in [40usize, 160] {
+        let many: Vec<f32> = (0..rows * n).map(|i| 0.05 * (i % (5 * n)) as f32 - 0.3).collect();
+        g.bench_function(format!("batched_{rows}"), |b| b.iter(|| policy.run(black_box(&many), rows).unwrap()[0]));
+    }
     g.bench_function("blossom_5_one_by_one", |b| {
         b.iter(|| {
             let mut s = 0.0;
@@ -36,6 +43,25 @@ fn inference(c: &mut Criterion) {
             s
         })
     });
+    g.finish();
+    // the same 40-row call on one thread, and on two threads at once with a session each (a
+    // round's groups on the planner's threads): the time of 200 calls per thread
+    let mut g = c.benchmark_group("inference_threads");
+    let rows = 40;
+    let many: Vec<f32> = (0..rows * n).map(|i| 0.05 * (i % (5 * n)) as f32 - 0.3).collect();
+    for threads in [1usize, 2] {
+        let mut sessions: Vec<_> = (0..threads).map(|_| model.session().unwrap()).collect();
+        g.bench_function(format!("batched_{rows}_x200_on_{threads}"), |b| {
+            b.iter(|| {
+                std::thread::scope(|s| {
+                    for p in sessions.iter_mut() {
+                        let many = &many;
+                        s.spawn(move || (0..200).map(|_| p.run(black_box(many), rows).unwrap()[0]).sum::<f32>());
+                    }
+                })
+            })
+        });
+    }
     g.finish();
 }
 
@@ -80,16 +106,24 @@ fn dirt(c: &mut Criterion) {
     let slc = shipped::policy("first-order", "slc").unwrap().unwrap();
     let make = |name: &str| -> Dirt<Box<dyn Expansion>> {
         let e: Box<dyn Expansion> = match name {
-            "rlc" => Box::new(LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).unwrap()),
+            "rlc" | "rlc_round_32" => {
+                Box::new(LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).unwrap())
+            }
             "slc" => Box::new(LearnedExpansion::new(&robot, ExpansionConfig::SLC, None, Some(&slc)).unwrap()),
             _ => Box::new(RandomExpansion::new(robot.hold_steps)),
         };
-        Dirt::new(DirtParams::default(), e)
+        // rounds of 32 from the start (the run's default waits for the first solution)
+        let params = if name == "rlc_round_32" {
+            DirtParams { round: 32, round_start: 0, ..DirtParams::default() }
+        } else {
+            DirtParams::default()
+        };
+        Dirt::new(params, e)
     };
     let mut g = c.benchmark_group(format!("dirt_{ITERS}_iterations"));
     g.sample_size(10);
     g.throughput(Throughput::Elements(ITERS));
-    for name in ["random", "slc", "rlc"] {
+    for name in ["random", "slc", "rlc", "rlc_round_32"] {
         let out = make(name).solve(&p, &StopCondition::iterations(ITERS), 1, &mut ());
         eprintln!(
             "{name}: {} nodes, best cost {:?}, {} propagations",

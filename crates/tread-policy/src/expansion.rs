@@ -7,7 +7,10 @@
 //! closed-loop rollouts in lockstep with one call per decision step. Between two calls the
 //! rollouts propagate on the planner's threads ([`tread_plan::Workers`]), each from its own
 //! state; the inference stays one call on the planner's thread, so the batches, and with them
-//! every float the policy returns, are the same whatever the number of threads.
+//! every float the policy returns, are the same whatever the number of threads. In a planner's
+//! round ([`Expansion::propose_round`]), the Blossoms of [`ROUND_BATCH`] consecutive nodes share
+//! one call per decision step for a system cheap to propagate: an inference call costs far more
+//! than a row, so this is what makes a round of an analytic drive fast on one thread too.
 //!
 //! A rollout's trajectory is handed to the planner with its plan ([`Proposal::propagated`]), so
 //! a learned edge is propagated once. A rollout stops at the first state in the goal. For a
@@ -504,12 +507,26 @@ impl Job {
     }
 }
 
-/// One node's Blossom in a round, and the inference failures of its rollouts.
+/// Consecutive nodes of a round whose Blossoms share a thread (and, for a system cheap to
+/// propagate, one inference call per decision step: [`ROUND_BATCH`]): their jobs in the nodes'
+/// order, and the inference failures of their rollouts.
 #[derive(Debug, Default)]
 struct Group {
+    /// The jobs; the first `len` are this round's (the rest keep their buffers for later rounds).
     jobs: Vec<Job>,
+    len: usize,
     failures: u64,
 }
+
+/// How many consecutive nodes of a round roll their Blossoms out together, in lockstep with one
+/// inference call per decision step for all their rollouts, for a system cheap to propagate (the
+/// analytic drives). An inference call has a fixed cost that dwarfs a row's (the first-order
+/// SAC policy: 5.0 µs for one Blossom's 5 rows, 6.6 µs for 40, 15.4 µs for 160; `cargo bench -p
+/// tread-policy --bench inference`), so a round batches across its nodes. The batches are fixed
+/// by the round, never by the threads (a batch runs whole on one thread), so the floats the
+/// policy returns, and the tree, do not depend on the number of threads. A simulator's rollouts
+/// run whole, one row per call, a node's Blossom per thread.
+pub const ROUND_BATCH: usize = 16;
 
 /// The learned Blossom expansion. One per planner thread (it owns inference sessions).
 pub struct LearnedExpansion {
@@ -522,7 +539,9 @@ pub struct LearnedExpansion {
     max_steps: u32,
     backoff_steps: u32,
     jobs: Vec<Job>,
-    /// A round's Blossoms, one group of jobs per node.
+    /// The jobs of one node's Blossom; the first `jobs_len` are this expansion's.
+    jobs_len: usize,
+    /// A round's Blossoms, one group of jobs per [`ROUND_BATCH`] nodes (per node for a simulator).
     groups: Vec<Group>,
     control: Vec<f64>,
     failures: u64,
@@ -596,6 +615,7 @@ impl LearnedExpansion {
             max_steps: robot.hold_steps.1.max(1),
             backoff_steps,
             jobs: Vec::new(),
+            jobs_len: 0,
             groups: Vec::new(),
             failures: 0,
             warned_no_field: false,
@@ -643,8 +663,12 @@ impl Expansion for LearnedExpansion {
         out: &mut Vec<Proposal>,
     ) {
         let mut jobs = std::mem::take(&mut self.jobs);
-        self.set_up(&mut jobs, ctx, state, k, rng, out);
+        if jobs.len() < k {
+            jobs.resize_with(k, Job::default);
+        }
+        self.set_up(&mut jobs[..k], ctx, state, rng, out);
         self.jobs = jobs;
+        self.jobs_len = k;
         // a simulator's rollouts are checked as they go, and run whole on the planner's threads
         // (see the module's documentation)
         let check = !self.system.cheap_to_propagate();
@@ -654,14 +678,15 @@ impl Expansion for LearnedExpansion {
             self.roll_out_in_lockstep(ctx);
         }
         let mut jobs = std::mem::take(&mut self.jobs);
-        self.hand_over(&mut jobs, check, rng, out);
+        self.hand_over(&mut jobs[..k], check, rng, out);
         self.jobs = jobs;
     }
 
     /// The round's Blossoms set up in order (what they draw from `rng`), then rolled out on the
-    /// threads, a node's whole Blossom on one (in lockstep with that thread's session for a system
-    /// cheap to propagate, each rollout whole for a simulator: no float depends on the threads),
-    /// then handed over in order.
+    /// threads, a group of nodes' Blossoms on one: for a system cheap to propagate, the
+    /// [`ROUND_BATCH`] nodes of a group in lockstep with that thread's session, one inference
+    /// call per decision step for all their rollouts; for a simulator, a node's Blossom, each
+    /// rollout whole. No float depends on the threads. Then handed over in order.
     fn propose_round(&mut self, problem: &Problem, workers: &Workers, round: &mut [RoundItem], rng: &mut ChaCha8Rng) {
         if round.len() < 2 || self.rlc.is_none() && self.slc.is_none() {
             for item in round.iter_mut().filter(|i| i.k > 0) {
@@ -669,25 +694,36 @@ impl Expansion for LearnedExpansion {
             }
             return;
         }
-        if self.groups.len() < round.len() {
-            self.groups.resize_with(round.len(), Group::default);
+        let check = !self.system.cheap_to_propagate();
+        let per = if check { 1 } else { ROUND_BATCH };
+        let groups = round.len().div_ceil(per);
+        if self.groups.len() < groups {
+            self.groups.resize_with(groups, Group::default);
         }
-        for (g, item) in round.iter_mut().enumerate() {
+        for (g, items) in round.chunks_mut(per).enumerate() {
             let mut jobs = std::mem::take(&mut self.groups[g].jobs);
-            if item.k > 0 {
-                self.set_up(&mut jobs, &item.context(problem, workers), &item.state, item.k, rng, &mut item.out);
-            } else {
-                jobs.clear();
+            let len: usize = items.iter().map(|i| i.k).sum();
+            if jobs.len() < len {
+                jobs.resize_with(len, Job::default);
+            }
+            let mut at = 0;
+            for item in items.iter_mut().filter(|i| i.k > 0) {
+                let ctx = item.context(problem, workers);
+                self.set_up(&mut jobs[at..at + item.k], &ctx, &item.state, rng, &mut item.out);
+                at += item.k;
             }
             self.groups[g].jobs = jobs;
+            self.groups[g].len = len;
         }
-        self.roll_out_groups(problem, workers, round.len());
-        for (g, item) in round.iter_mut().enumerate() {
-            if item.k > 0 {
-                let mut jobs = std::mem::take(&mut self.groups[g].jobs);
-                self.hand_over(&mut jobs, !self.system.cheap_to_propagate(), rng, &mut item.out);
-                self.groups[g].jobs = jobs;
+        self.roll_out_groups(problem, workers, groups);
+        for (g, items) in round.chunks_mut(per).enumerate() {
+            let mut jobs = std::mem::take(&mut self.groups[g].jobs);
+            let mut at = 0;
+            for item in items.iter_mut().filter(|i| i.k > 0) {
+                self.hand_over(&mut jobs[at..at + item.k], check, rng, &mut item.out);
+                at += item.k;
             }
+            self.groups[g].jobs = jobs;
         }
     }
 
@@ -739,22 +775,20 @@ impl Expansion for LearnedExpansion {
 }
 
 impl LearnedExpansion {
-    /// Sets `jobs` up for `k` plans out of `state` (the proposals' buffers moved from `out` into
-    /// them): each one's controller and local goal, and random controls for the random ones
+    /// Sets `jobs` up for as many plans out of `state` (the proposals' buffers moved from `out`
+    /// into them): each one's controller and local goal, and random controls for the random ones
     /// (drawn from `rng`).
     fn set_up(
         &mut self,
-        jobs: &mut Vec<Job>,
+        jobs: &mut [Job],
         ctx: &ExpansionContext<'_>,
         state: &[f64],
-        k: usize,
         rng: &mut ChaCha8Rng,
         out: &mut Vec<Proposal>,
     ) {
         let dim = self.system.control_bounds().dim();
         let (state_dim, step_secs) = (self.system.state_dim(), self.system.step_secs());
-        reset_proposals(out, k, dim);
-        jobs.resize_with(k, Job::default);
+        reset_proposals(out, jobs.len(), dim);
         for (i, job) in jobs.iter_mut().enumerate() {
             // the job works on the proposal's buffers; they go back to `out` at the end
             std::mem::swap(&mut job.proposal, &mut out[i]);
@@ -841,8 +875,8 @@ impl LearnedExpansion {
         }
     }
 
-    /// The first `n` groups' rollouts, a group (a node's Blossom) on one thread with that
-    /// thread's session.
+    /// The first `n` groups' rollouts, a group (see [`Group`]) on one thread with that thread's
+    /// session.
     fn roll_out_groups(&mut self, problem: &Problem, workers: &Workers, n: usize) {
         let check = !self.system.cheap_to_propagate();
         for which in [Controller::Slc, Controller::Rlc] {
@@ -857,7 +891,7 @@ impl LearnedExpansion {
                 }
                 self.failures += 1;
                 for g in &mut self.groups[..n] {
-                    g.jobs.iter_mut().filter(|j| j.controller == which).for_each(|j| j.active = false);
+                    g.jobs[..g.len].iter_mut().filter(|j| j.controller == which).for_each(|j| j.active = false);
                 }
                 continue;
             }
@@ -865,13 +899,14 @@ impl LearnedExpansion {
             let (map, sessions) = (&learned.map, &learned.sessions);
             workers.for_each_coarse(&mut self.groups[..n], |thread, propagator, g| {
                 let mut session = sessions[thread].lock().unwrap_or_else(PoisonError::into_inner);
+                let jobs = &mut g.jobs[..g.len];
                 if check {
-                    for job in g.jobs.iter_mut().filter(|j| j.active && j.controller == which) {
+                    for job in jobs.iter_mut().filter(|j| j.active && j.controller == which) {
                         job.rollout(propagator, &mut session, r, map, problem, true);
                         job.active = false;
                     }
                 } else {
-                    session.lockstep(&mut g.jobs, which, r, map, problem, &mut g.failures, |jobs| {
+                    session.lockstep(jobs, which, r, map, problem, &mut g.failures, |jobs| {
                         for job in jobs.iter_mut().filter(|j| j.deciding) {
                             job.step(propagator, map, problem, false);
                         }
@@ -880,7 +915,7 @@ impl LearnedExpansion {
             });
             for g in &mut self.groups[..n] {
                 self.failures += std::mem::take(&mut g.failures);
-                for job in &mut g.jobs {
+                for job in &mut g.jobs[..g.len] {
                     if let Some(message) = job.failure.take() {
                         if self.failures == 0 {
                             tracing::warn!("{message}; falling back to random controls");
@@ -910,14 +945,14 @@ impl LearnedExpansion {
             }
             let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
             let (map, sessions, problem) = (&learned.map, &learned.sessions, ctx.problem);
-            ctx.workers.for_each_on(&mut self.jobs, |thread, propagator, job| {
+            ctx.workers.for_each_on(&mut self.jobs[..self.jobs_len], |thread, propagator, job| {
                 if job.active && job.controller == which {
                     let mut session = sessions[thread].lock().unwrap_or_else(PoisonError::into_inner);
                     job.rollout(propagator, &mut session, r, map, problem, true);
                     job.active = false;
                 }
             });
-            for job in &mut self.jobs {
+            for job in &mut self.jobs[..self.jobs_len] {
                 if let Some(message) = job.failure.take() {
                     if self.failures == 0 {
                         tracing::warn!("{message}; falling back to random controls");
@@ -939,13 +974,21 @@ impl LearnedExpansion {
             let Some(learned) = learned else { continue };
             let r = learned.rollout_params(which, self.max_steps, self.backoff_steps);
             let (map, problem) = (&learned.map, ctx.problem);
-            learned.main.lockstep(&mut self.jobs, which, r, map, problem, &mut self.failures, |jobs| {
-                ctx.workers.for_each(jobs, |propagator, job| {
-                    if job.deciding {
-                        job.step(propagator, map, problem, false);
-                    }
-                });
-            });
+            learned.main.lockstep(
+                &mut self.jobs[..self.jobs_len],
+                which,
+                r,
+                map,
+                problem,
+                &mut self.failures,
+                |jobs| {
+                    ctx.workers.for_each(jobs, |propagator, job| {
+                        if job.deciding {
+                            job.step(propagator, map, problem, false);
+                        }
+                    });
+                },
+            );
         }
     }
 }

@@ -17,5 +17,5 @@ pub mod shipped;
 
 pub use card::{Card, CardPlanner, PolicyKind};
 pub use error::PolicyError;
-pub use expansion::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, BANG_HOLD_FACTOR};
+pub use expansion::{Controller, ExpansionConfig, FirstGoal, LearnedExpansion, BANG_HOLD_FACTOR, ROUND_BATCH};
 pub use policy::{Policy, PolicyModel};

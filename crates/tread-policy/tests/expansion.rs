@@ -385,15 +385,31 @@ fn round_items(problem: &Problem, n: usize, k: usize) -> Vec<tread_plan::RoundIt
         .collect()
 }
 
+/// The plans of two proposals alike: the same segments, durations and (to 1e-5) controls, and
+/// the same propagation to 1e-6 m (a batched inference call may round a row's last bit
+/// otherwise than a call of that Blossom alone).
+fn alike(a: &Proposal, b: &Proposal) -> bool {
+    let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * (1.0 + x.abs().max(y.abs()));
+    a.plan.len() == b.plan.len()
+        && (0..a.plan.len()).all(|i| {
+            let (sa, sb) = (a.plan.segment(i), b.plan.segment(i));
+            sa.steps == sb.steps && sa.control.iter().zip(sb.control).all(|(x, y)| close(*x, *y, 1e-5))
+        })
+        && (a.propagated, a.checked, a.traj.len()) == (b.propagated, b.checked, b.traj.len())
+        && a.traj.states().zip(b.traj.states()).all(|(x, y)| x.iter().zip(y).all(|(p, q)| close(*p, *q, 1e-6)))
+}
+
 #[test]
 fn a_round_proposes_what_its_nodes_would_one_by_one_on_any_number_of_threads() {
+    // more nodes than one batch holds, so that a round's groups go to different threads
+    let nodes = 2 * tread_policy::ROUND_BATCH + 3;
     for name in ["first-order", "second-order", "segway"] {
         for cfg in [ExpansionConfig::RLC, ExpansionConfig { later: Controller::Random, ..ExpansionConfig::SLC }] {
             let (robot, problem, mut exp) = setup(name, cfg, [2.0, 1.0]);
             // one by one, with one generator: what a round must give
             let mut rng = ChaCha8Rng::seed_from_u64(21);
             let inline = Workers::inline(&*robot.system);
-            let mut expected = round_items(&problem, 4, 5);
+            let mut expected = round_items(&problem, nodes, 5);
             for item in &mut expected {
                 let ctx = ExpansionContext {
                     problem: &problem,
@@ -404,15 +420,29 @@ fn a_round_proposes_what_its_nodes_would_one_by_one_on_any_number_of_threads() {
                 exp.propose(&ctx, &item.state, item.k, &mut rng, &mut item.out);
             }
             let after = rand::Rng::random::<u64>(&mut rng);
+            let mut on_one: Option<Vec<tread_plan::RoundItem>> = None;
             for threads in [1, 2, 3] {
                 let workers = Workers::for_rounds(&*robot.system, threads);
                 assert_eq!(workers.coarse_threads(), threads, "{name}: a round's expansions go to the threads");
-                let mut round = round_items(&problem, 4, 5);
+                let mut round = round_items(&problem, nodes, 5);
                 let mut rng = ChaCha8Rng::seed_from_u64(21);
                 exp.propose_round(&problem, &workers, &mut round, &mut rng);
                 let what = format!("{name} {} on {threads} threads", cfg.name());
-                for (a, b) in round.iter().zip(&expected) {
-                    assert_eq!(a.out, b.out, "{what}");
+                // the same plans as one by one (a round batches its nodes' inference calls)
+                for (i, (a, b)) in round.iter().zip(&expected).enumerate() {
+                    assert_eq!(a.out.len(), b.out.len(), "{what}: node {i}");
+                    for (j, (pa, pb)) in a.out.iter().zip(&b.out).enumerate() {
+                        assert!(alike(pa, pb), "{what}: node {i}, plan {j}: {pa:?} against {pb:?}");
+                    }
+                }
+                // and bit for bit the same on any number of threads
+                match &on_one {
+                    None => on_one = Some(round),
+                    Some(one) => {
+                        for (i, (a, b)) in round.iter().zip(one).enumerate() {
+                            assert_eq!(a.out, b.out, "{what}: node {i}, against one thread");
+                        }
+                    }
                 }
                 assert_eq!(rand::Rng::random::<u64>(&mut rng), after, "{what}: the generator drawn as one by one");
             }

@@ -28,6 +28,19 @@ use crate::Error;
 /// map in release; see [`Setup::field`]).
 pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 
+/// DIRT's round ([`tread_plan::DirtParams::round`]) where a run leaves it unset and plans with
+/// the learned RL controller on a system cheap to propagate (the analytic drives): a round's
+/// Blossoms share their inference calls ([`tread_policy::ROUND_BATCH`] nodes a call), which makes
+/// an iteration 3-4x cheaper on one thread, and its groups run on the threads. Before its first
+/// solution (or [`tread_plan::DirtParams::round_start`] iterations) the run still goes one node
+/// at a time, so the first solution is the one the paper's DIRT finds. Measured: first-order
+/// cities, 10 s with the optimiser, one thread, round 32 against 1: a mean of 1.082 against 1.091
+/// the lower bound (medians 1.083 and 1.086), cheaper in 26 of 27 runs side by side, 3.3x the
+/// iterations per second (docs/performance.md, "rounds").
+/// A simulator's rollouts are not batched (each runs whole), and one thread gains nothing from a
+/// round, so its default stays 1.
+pub const LEARNED_ROUND: usize = 32;
+
 /// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
 /// cost, heuristic, admissible bound and local goals, the lower bound, and (on demand) the
 /// planner with its expansion and checked policies. Build it once, run it many times (it is
@@ -387,9 +400,11 @@ impl Setup {
 /// the learned RL controller when the robot has a SAC policy (the card given, a shipped one, or
 /// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
-/// DIRT's declared default; the later Blossom plans' controller, when unset, the one the card
-/// measured best (`planner.later`), else the RLC's own. Returns the settled configuration and a
-/// note for each choice a user may not expect.
+/// DIRT's declared default; DIRT's round, when unset, [`LEARNED_ROUND`] with the learned RL
+/// controller on a system cheap to propagate (the analytic drives), else DIRT's declared 1; the
+/// later Blossom plans' controller, when unset, the one the card measured best
+/// (`planner.later`), else the RLC's own. Returns the settled configuration and a note for each
+/// choice a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
     // the card's measured Blossom is DIRT's
@@ -440,6 +455,15 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
                 robot.model.model_name()
             ));
         }
+    }
+    // the learned controller on a system cheap to propagate batches a round's inference: DIRT
+    // goes by rounds unless told otherwise
+    if is_dirt
+        && !config.planner.set.contains_key("round")
+        && config.expansion.kind == ExpansionKind::Rlc
+        && robot.system.cheap_to_propagate()
+    {
+        config.planner.set.insert("round".into(), toml::Value::Integer(LEARNED_ROUND as i64));
     }
     // every tunable's value is recorded, so that a solution file or a record says what ran
     config.planner.set = config.planner.resolved()?;

@@ -421,7 +421,13 @@ def plan(
       - ``round`` (integer, default 1, in [1, 256]): Nodes selected and expanded together in a
         round: their Blossoms are proposed and propagated at once (on the propagation threads),
         then merged into the tree in order. The tree depends on it, never on the number of
-        threads; 1 is the paper's DIRT, one node at a time.
+        threads; 1 is the paper's DIRT, one node at a time. Unset in a run: 32 with the learned
+        controller on an analytic drive, else 1.
+      - ``round_start`` (integer, default 2000, in [0, 1000000000]): With a round above 1:
+        iterations one node at a time before rounds begin, unless the first solution comes
+        sooner. A round's nodes are chosen before any of them is added, so a greedy descent goes
+        one node per round; one node at a time finds the first solution in a fraction of the
+        iterations.
     - ``rrt``: kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a
       baseline).
       - ``goal_bias`` (number, default 0.05, in [0, 1]): Chance that a sample is the goal's

@@ -786,7 +786,7 @@ fn dirt_rounds_begin_at_the_first_solution() {
         Dirt::new(params, RandomExpansion::new(r.hold_steps)).threads(threads).solve(&p, &stop, 3, &mut ())
     };
     let one = run(1, 0, 1);
-    let first = one.trace.first().expect("round 1 solves the wall in 6000 iterations").clone();
+    let first = *one.trace.first().expect("round 1 solves the wall in 6000 iterations");
     assert!(first.iteration > 50, "a first solution after {} iterations is too soon to tell", first.iteration);
     for threads in [1, 2] {
         let rounds = run(8, 1_000_000, threads);

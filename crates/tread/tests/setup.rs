@@ -213,7 +213,12 @@ fn a_cancelled_run_returns_what_it_found() {
         }
     }
     let out = setup.run_config(&cfg, &mut StopAt(flag.clone()), Some(flag)).unwrap();
-    assert!(out.outcome.iterations <= 5001, "{}", out.outcome.iterations);
+    // the flag is read between iterations, and a round's iterations are merged together (the
+    // learned controller on this analytic drive goes by rounds of 32 after its first solution)
+    let round = out.config.planner.set.get("round").and_then(toml::Value::as_integer).unwrap();
+    assert_eq!(round, tread::LEARNED_ROUND as i64, "the run's default round");
+    let ceiling = 5000 + round as u64;
+    assert!(out.outcome.iterations <= ceiling, "{} iterations, the flag at 5000", out.outcome.iterations);
     assert!(out.solution.is_some(), "5000 iterations solve this problem; the solution is kept");
 }
 

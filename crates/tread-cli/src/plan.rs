@@ -151,9 +151,10 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     safety_margin: Option<f64>,
     /// Propagation threads (default: every core). The tree is the same whatever the number: a
-    /// simulator's Blossom runs on them; with a planner's round above 1 (--set round=N), each
-    /// round's expansions do, for every robot (one node at a time, the analytic drives propagate on
-    /// one).
+    /// simulator's Blossom runs on them, and so do a planner's rounds (--set round=N; DIRT with
+    /// the learned controller on an analytic drive toward a goal region goes by rounds of 32
+    /// unless told otherwise),
+    /// for every robot; one node at a time, the analytic drives propagate on one.
     #[arg(long)]
     threads: Option<usize>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).

@@ -39,7 +39,8 @@ crate::tunables! {
         /// Nodes selected and expanded together in a round: their Blossoms are proposed and
         /// propagated at once (on the propagation threads), then merged into the tree in order. The
         /// tree depends on it, never on the number of threads; 1 is the paper's DIRT, one node at
-        /// a time. Unset in a run: 32 with the learned controller on an analytic drive, else 1.
+        /// a time. Unset in a run: 32 with the learned controller on an analytic drive toward a
+        /// goal region, else 1.
         pub round: usize = 1, in [1, 256];
         // 2000: the first-order and second-order cities' first solutions come within a few
         // hundred iterations one node at a time, and 3-6x as many in rounds of 32

@@ -38,7 +38,10 @@ pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 /// the lower bound (medians 1.083 and 1.086), cheaper in 26 of 27 runs side by side, 3.3x the
 /// iterations per second (docs/performance.md, "rounds").
 /// A simulator's rollouts are not batched (each runs whole), and one thread gains nothing from a
-/// round, so its default stays 1.
+/// round, so its default stays 1. Toward a goal pose (dynobench's problems) the finisher and the
+/// optimiser take most of a run, rounds made 1.0-1.4x the iterations, and the costs were mixed
+/// (at 1 s `unicycle1_v1/kink_0` 31.90 against 23.75; at 30 s three problems cheaper, three
+/// costlier), so the default there stays 1 too.
 pub const LEARNED_ROUND: usize = 32;
 
 /// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
@@ -76,15 +79,16 @@ impl Setup {
     pub fn new(config: RunConfig) -> Result<Setup, Error> {
         config.validate()?;
         let (robot, world) = World::load_with_margin(&config.world, config.robot.as_deref(), config.safety_margin_m)?;
-        let (config, notes) = settle(config, &robot)?;
-        let sys = robot.system.clone();
-        let checker = &world.checker;
         let query = config.query.clone().unwrap_or(match (&world.scene, &world.dynobench, &world.passage) {
             (Some(_), _, _) => Query::Scene,
             (_, Some(_), _) | (_, _, Some(_)) => Query::Problem,
             _ => Query::Generated { index: 0, seed: 1 },
         });
         let Endpoints { start, goal_xy, start_state, goal_state } = endpoints(&query, &world, &robot)?;
+        let pose_goal = goal_state.is_some() && !config.disc_goal;
+        let (config, notes) = settle(config, &robot, pose_goal)?;
+        let sys = robot.system.clone();
+        let checker = &world.checker;
         check_pose(checker, "start", &start)?;
         check_goal_region(checker, goal_xy.0, goal_xy.1, 0.0, robot.goal_radius_m)?;
         let goal = GoalRegion::new(goal_xy.0, goal_xy.1, robot.goal_radius_m);
@@ -335,7 +339,7 @@ impl Setup {
         cancel: Option<Arc<AtomicBool>>,
     ) -> Result<RunOutput, Error> {
         config.validate()?;
-        let (settled, _) = settle(config.clone(), &self.robot)?;
+        let (settled, _) = settle(config.clone(), &self.robot, self.problem.pose_goal.is_some())?;
         let config = &settled;
         let same = config.robot == self.config.robot
             && config.world == self.config.world
@@ -401,11 +405,12 @@ impl Setup {
 /// one in the policy folders) and random controls otherwise; DIRT's Blossom number, when unset,
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
 /// DIRT's declared default; DIRT's round, when unset, [`LEARNED_ROUND`] with the learned RL
-/// controller on a system cheap to propagate (the analytic drives), else DIRT's declared 1; the
+/// controller on a system cheap to propagate (the analytic drives) toward a goal region (not a
+/// `pose_goal`), else DIRT's declared 1; the
 /// later Blossom plans' controller, when unset, the one the card measured best
 /// (`planner.later`), else the RLC's own. Returns the settled configuration and a note for each
 /// choice a user may not expect.
-fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String>), Error> {
+fn settle(mut config: RunConfig, robot: &Robot, pose_goal: bool) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
     // the card's measured Blossom is DIRT's
     let is_dirt = config.planner.kind == <Dirt<Box<dyn tread_plan::Expansion>> as tread_plan::Registered>::NAME;
@@ -457,11 +462,13 @@ fn settle(mut config: RunConfig, robot: &Robot) -> Result<(RunConfig, Vec<String
         }
     }
     // the learned controller on a system cheap to propagate batches a round's inference: DIRT
-    // goes by rounds unless told otherwise
+    // goes by rounds unless told otherwise (not toward a goal pose, where they were measured not
+    // to pay)
     if is_dirt
         && !config.planner.set.contains_key("round")
         && config.expansion.kind == ExpansionKind::Rlc
         && robot.system.cheap_to_propagate()
+        && !pose_goal
     {
         config.planner.set.insert("round".into(), toml::Value::Integer(LEARNED_ROUND as i64));
     }

@@ -366,3 +366,29 @@ fn in_a_scene_mujoco_decides_validity_and_the_grid_only_with_a_safety_margin() {
     let (_, invalid) = tread::propagate(&robot, Some(&world), &into, &plan).unwrap();
     assert!(invalid.is_some_and(|m| m.contains("pillar")), "driving into the pillar is a contact");
 }
+
+#[test]
+fn a_run_goes_by_rounds_with_the_learned_controller_toward_a_goal_region_only() {
+    let round = |s: &Setup| s.config().planner.set.get("round").and_then(toml::Value::as_integer);
+    // the learned controller on an analytic drive toward the goal disc: rounds of 32
+    let region = Setup::new(RunConfig::new("first-order", city(96))).unwrap();
+    assert_eq!(round(&region), Some(tread::LEARNED_ROUND as i64));
+    // the same problem toward a goal pose: one node at a time
+    let p = region.problem();
+    let (s, g) = (p.system.pose(&p.start), p.goal);
+    let mut cfg = RunConfig::new("first-order", city(96));
+    cfg.query = Some(Query::Pose { start: [s.x, s.y, s.theta], goal: [g.x, g.y, 0.0] });
+    let pose = Setup::new(cfg.clone()).unwrap();
+    assert!(pose.problem().pose_goal.is_some());
+    assert_eq!(round(&pose), Some(1));
+    // and toward its disc again (--disc-goal), rounds
+    cfg.disc_goal = true;
+    assert_eq!(round(&Setup::new(cfg).unwrap()), Some(tread::LEARNED_ROUND as i64));
+    // random controls, and a round the run sets itself, are left alone
+    let mut random = RunConfig::new("first-order", city(96));
+    random.expansion = ExpansionSpec { kind: ExpansionKind::Random, ..ExpansionSpec::default() };
+    assert_eq!(round(&Setup::new(random).unwrap()), Some(1));
+    let mut set = RunConfig::new("first-order", city(96));
+    set.planner.set.insert("round".into(), toml::Value::Integer(4));
+    assert_eq!(round(&Setup::new(set).unwrap()), Some(4));
+}

@@ -422,7 +422,7 @@ def plan(
         round: their Blossoms are proposed and propagated at once (on the propagation threads),
         then merged into the tree in order. The tree depends on it, never on the number of
         threads; 1 is the paper's DIRT, one node at a time. Unset in a run: 32 with the learned
-        controller on an analytic drive, else 1.
+        controller on an analytic drive toward a goal region, else 1.
       - ``round_start`` (integer, default 2000, in [0, 1000000000]): With a round above 1:
         iterations one node at a time before rounds begin, unless the first solution comes
         sooner. A round's nodes are chosen before any of them is added, so a greedy descent goes

@@ -153,8 +153,8 @@ pub struct Args {
     /// Propagation threads (default: every core). The tree is the same whatever the number: a
     /// simulator's Blossom runs on them, and so do a planner's rounds (--set round=N; DIRT with
     /// the learned controller on an analytic drive toward a goal region goes by rounds of 32
-    /// unless told otherwise),
-    /// for every robot; one node at a time, the analytic drives propagate on one.
+    /// unless told otherwise), for every robot; one node at a time, the analytic drives propagate
+    /// on one.
     #[arg(long)]
     threads: Option<usize>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).

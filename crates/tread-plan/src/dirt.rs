@@ -42,8 +42,9 @@ crate::tunables! {
         /// a time. Unset in a run: 32 with the learned controller on an analytic drive toward a
         /// goal region, else 1.
         pub round: usize = 1, in [1, 256];
-        // 2000: the first-order and second-order cities' first solutions come within a few
-        // hundred iterations one node at a time, and 3-6x as many in rounds of 32
+        // 2000: the first-order city's first solutions came within a few hundred iterations one
+        // node at a time (city:3:256, seeds 1-3: 225, 68, 148), and after 6-20x as many in rounds
+        // of 32 from the start (1 315, 1 380, 1 255)
         /// With a round above 1: iterations one node at a time before rounds begin, unless the
         /// first solution comes sooner. A round's nodes are chosen before any of them is added, so
         /// a greedy descent goes one node per round; one node at a time finds the first solution

@@ -406,10 +406,9 @@ impl Setup {
 /// becomes the one measured best with that controller (its card's `planner.blossom`), else
 /// DIRT's declared default; DIRT's round, when unset, [`LEARNED_ROUND`] with the learned RL
 /// controller on a system cheap to propagate (the analytic drives) toward a goal region (not a
-/// `pose_goal`), else DIRT's declared 1; the
-/// later Blossom plans' controller, when unset, the one the card measured best
-/// (`planner.later`), else the RLC's own. Returns the settled configuration and a note for each
-/// choice a user may not expect.
+/// `pose_goal`), else DIRT's declared 1; the later Blossom plans' controller, when unset, the one
+/// the card measured best (`planner.later`), else the RLC's own. Returns the settled
+/// configuration and a note for each choice a user may not expect.
 fn settle(mut config: RunConfig, robot: &Robot, pose_goal: bool) -> Result<(RunConfig, Vec<String>), Error> {
     let mut notes = Vec::new();
     // the card's measured Blossom is DIRT's

@@ -997,7 +997,7 @@ fn a_planner_registered_outside_the_planners_crate_is_reachable_by_name_everywhe
         (v["planner"].as_str(), v["blossom"].as_u64(), v["solved"].as_bool()),
         (Some("greedy"), Some(4), Some(true))
     );
-    assert_eq!(v["config"]["planner"], serde_json::json!({"kind": "greedy", "blossom": 4}));
+    assert_eq!(v["config"]["planner"], serde_json::json!({"kind": "greedy", "blossom": 4, "trees": 1}));
     // an experiment file: the planner by name, and a variant that sets its tunable
     let dir = scratch("greedy-experiment");
     let exp = dir.join("greedy.toml");
@@ -1021,6 +1021,44 @@ fn a_planner_registered_outside_the_planners_crate_is_reachable_by_name_everywhe
     let o = tread(&["bench", "run", exp.to_str().unwrap(), "--out", dir.join("out2").to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("greedy: unknown field `give_up_after`"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A run of the learned controller on an analytic drive grows two trees by default (a
+/// portfolio, `trees = 2`), a thread each on two threads and taking turns on one, and plans the
+/// same on one, two and three threads; one tree (`--set trees=1`) is another run.
+#[test]
+fn the_default_two_trees_plan_the_same_on_any_number_of_threads() {
+    let dir = scratch("trees");
+    let run = |threads: &str, extra: &[&str]| {
+        let out = dir.join(format!("trees-{threads}-{}.json", extra.len()));
+        let mut args =
+            vec!["plan", "--map", "city:3:96", "--iterations", "8000", "--optimise", "off", "--threads", threads];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--json", "--out", out.to_str().unwrap()]);
+        let o = tread(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+        let states = serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&out).unwrap()).unwrap()
+            ["states"]
+            .clone();
+        (
+            v["config"]["planner"]["trees"].clone(),
+            v["iterations"].clone(),
+            v["propagations"].clone(),
+            v["cost"].clone(),
+            states,
+        )
+    };
+    let one = run("1", &[]);
+    assert_eq!(one.0, serde_json::json!(2), "the default trees");
+    assert_eq!(one.1, serde_json::json!(8000), "the budget over both trees");
+    for threads in ["2", "3"] {
+        assert_eq!(run(threads, &[]), one, "{threads} threads");
+    }
+    let alone = run("2", &["--set", "trees=1"]);
+    assert_eq!(alone.0, serde_json::json!(1));
+    assert_ne!((&alone.2, &alone.4), (&one.2, &one.4), "one tree is another run");
     std::fs::remove_dir_all(&dir).ok();
 }
 

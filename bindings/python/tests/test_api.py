@@ -548,14 +548,15 @@ def test_a_planner_registered_outside_the_planners_crate_runs_by_name_with_its_t
     # there by one line: Python reaches it by name and sets its tunable like any planner's
     kw = dict(robot="first-order", world=CITY, expansion="random", iterations=3000, seed=3)
     r = tread.plan(**kw, planner="greedy", blossom=4)
-    assert r.solved and r.config["planner"] == {"kind": "greedy", "blossom": 4}
+    assert r.solved and r.config["planner"] == {"kind": "greedy", "blossom": 4, "trees": 1}
     assert r.cost >= r.lower_bound
     # the same run as the command line's, bit for bit
     cli = cli_plan(tread_bin, tmp_path / "g.json", "--robot", "first-order", "--map", CITY, "--expansion", "random",
                    "--iterations", "3000", "--seed", "3", "--planner", "greedy", "--set", "blossom=4")
     assert cli["cost"] == r.cost and cli["nodes"] == len(r.tree.states)
     listed = {p["name"]: p for p in tread.planners()}["greedy"]
-    assert [(q["name"], q["default"], q["range"]) for q in listed["params"]] == [("blossom", "3", "[1, 1024]")]
+    assert [(q["name"], q["default"], q["range"]) for q in listed["params"]] == [
+        ("blossom", "3", "[1, 1024]"), ("trees", "1", "[1, 256]")]
 
 
 def test_a_scenes_problems_are_numbered_alike_here_and_on_the_command_line(tread_bin):

@@ -150,11 +150,11 @@ pub struct Args {
     /// robot's tread:safety_margin, 0 unless its MJCF sets one).
     #[arg(long, allow_negative_numbers = true)]
     safety_margin: Option<f64>,
-    /// Propagation threads (default: every core). The tree is the same whatever the number: a
-    /// simulator's Blossom runs on them, and so do a planner's rounds (--set round=N; DIRT with
-    /// the learned controller on an analytic drive toward a goal region goes by rounds of 32
-    /// unless told otherwise), for every robot; one node at a time, the analytic drives propagate
-    /// on one.
+    /// Threads (default: every core). The trees are the same whatever the number. Several
+    /// trees (--set trees=N, a portfolio; DIRT with the learned controller on an analytic drive
+    /// toward a goal region grows 2 at rounds of 32 unless told otherwise) run a thread each,
+    /// taking turns when there are fewer threads; the threads left over propagate a tree's
+    /// rounds (--set round=N) and a simulator's Blossoms.
     #[arg(long)]
     threads: Option<usize>,
     /// Print the summary as JSON (with the solution: plan, states, cost, config).

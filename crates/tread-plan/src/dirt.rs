@@ -521,7 +521,7 @@ impl DirtRun {
     /// list, whatever becomes of it: its data is read before any slot is taken again.
     fn add_first_edge(&mut self, lp: &mut Loop<'_>, sel: NodeId) -> Option<NodeId> {
         let g_sel = lp.tree.node(sel).g;
-        let best = lp.run.best_cost();
+        let best = lp.run.bound();
         loop {
             let (slot, fresh_i) = if let Some((slot, i)) = self.items[self.cur].fresh.pop() {
                 (slot, Some(i as usize))

@@ -395,6 +395,13 @@ pub struct Run {
     reclaim_due: bool,
     /// What reclaiming did.
     reclaimed: ReclaimStats,
+    /// In a [`crate::Portfolio`]: the other trees' lowest best cost at the last exchange (∞
+    /// until then, and on its own).
+    others_best: f64,
+    /// The checkpoint of the last exchange ([`crate::SharedBound::exchange`]).
+    exchanged_at: u64,
+    /// Whether the run has read what the other trees knew when it started.
+    joined: bool,
 }
 
 /// The run's state when it last asked for a reclaim: the best cost, the nodes added so far and
@@ -456,6 +463,9 @@ impl Run {
             mark: ReclaimMark { best: f64::INFINITY, added: 0, len: 0 },
             reclaim_due: false,
             reclaimed: ReclaimStats::default(),
+            others_best: f64::INFINITY,
+            exchanged_at: 0,
+            joined: false,
         }
     }
 
@@ -516,6 +526,32 @@ impl Run {
         self.best.map_or(f64::INFINITY, |b| b.0)
     }
 
+    /// What branch-and-bound prunes with: the best cost, or in a [`crate::Portfolio`] the lower
+    /// of it and the other trees' best at the last exchange.
+    pub fn bound(&self) -> f64 {
+        self.best_cost().min(self.others_best)
+    }
+
+    /// Whether a solution is known: this run's, or in a [`crate::Portfolio`] another tree's.
+    pub fn solved(&self) -> bool {
+        self.best.is_some() || self.others_best.is_finite()
+    }
+
+    /// In a portfolio ([`StopCondition::share`]), at each checkpoint: publishes the best cost
+    /// and takes the other trees'.
+    fn exchange(&mut self, stop: &StopCondition) {
+        let Some(share) = &stop.share else { return };
+        if !self.joined {
+            self.joined = true;
+            self.others_best = share.at_start();
+        }
+        let epoch = self.iterations / share.every();
+        if epoch > self.exchanged_at {
+            self.exchanged_at = epoch;
+            self.others_best = share.exchange(epoch, self.best_cost(), stop.cancel.as_deref());
+        }
+    }
+
     /// Whether the stop condition holds now. With optimisation, first lets the optimiser work
     /// on the best solution while it is within its share of the steps (and the stop condition
     /// does not hold), so that the planner's loop needs no other call.
@@ -530,6 +566,7 @@ impl Run {
     }
 
     fn done_driving(&mut self, stop: &StopCondition, mut drive: Option<(&mut dyn Expansion, &Workers)>) -> bool {
+        self.exchange(stop);
         if self.nodes_added == 0 && self.broken.0 >= BROKEN_LIMIT && self.broken.1 > 0 {
             if self.stalled.is_none() {
                 let first = self.broken.2.as_ref().map_or_else(String::new, |e| format!(" (the first: {e})"));
@@ -594,7 +631,7 @@ impl Run {
             self.stop = Some(StopReason::Memory);
             return true;
         }
-        self.stop = stop.reason(self.iterations, self.start.elapsed(), self.best.is_some());
+        self.stop = stop.reason(self.iterations, self.start.elapsed(), self.solved());
         self.stop.is_some()
     }
 
@@ -602,7 +639,7 @@ impl Run {
     /// may be worth it ([`Reclaim::AtBound`]), and marks the run's state so that it is not asked
     /// again until the best cost falls or the tree grows by an eighth.
     fn ask_reclaim(&mut self, stop: &StopCondition) -> bool {
-        let best = self.best_cost();
+        let best = self.bound();
         // worth a pass over the tree when the best cost has fallen or the tree has grown since
         let worth = best.is_finite() && (best < self.mark.best || self.mark.grown(self.nodes_added, 8, 1));
         if stop.reclaim == Reclaim::Off || !worth {
@@ -629,7 +666,7 @@ impl Run {
         gone: impl Fn(&Tree, NodeId) -> bool,
         observer: &mut dyn Observer,
     ) -> Option<Remap> {
-        let best = self.best_cost();
+        let best = self.bound();
         let periodic = stop.reclaim == Reclaim::Always
             && best.is_finite()
             && self.mark.grown(self.nodes_added, 2, Reclaim::MIN_GROWTH);
@@ -688,7 +725,7 @@ impl Run {
             Some(f) => f.problem.goal.contains(&n.pose),
             None => n.in_goal,
         };
-        if !in_region || n.g >= self.best_cost() {
+        if !in_region || n.g >= self.bound() {
             return false;
         }
         let Some(f) = &mut self.finishing else {
@@ -703,7 +740,7 @@ impl Run {
         let mut improved = false;
         while f.finisher.within_share(self.tree_steps) {
             let Some(p) = f.pending.pop() else { break };
-            let best = self.best.map_or(f64::INFINITY, |b| b.0);
+            let best = self.best.map_or(f64::INFINITY, |b| b.0).min(self.others_best);
             if tree.node(p.node).g >= best {
                 continue;
             }
@@ -1101,7 +1138,7 @@ pub fn search<S: Steps>(
         if let Some(remap) = remap {
             steps.on_reclaimed(&lp.tree, &remap);
         }
-        if round > 1 && (lp.run.best.is_some() || lp.run.iterations >= steps.round_start()) {
+        if round > 1 && (lp.run.solved() || lp.run.iterations >= steps.round_start()) {
             if !one_round(&mut lp, &mut steps, round) {
                 break;
             }

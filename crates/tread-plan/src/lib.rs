@@ -9,6 +9,8 @@
 //!   [`Rrt`] (kinodynamic RRT) and [`Sst`] (stable sparse RRT, Li, Littlefield & Bekris 2016).
 //!   All implement [`Planner`] over an [`Expansion`] plug-in; [`RandomExpansion`] is the
 //!   classic one, and the learned expansions of later crates plug in the same way.
+//! - [`Portfolio`]: several trees on one problem, a thread each, sharing their best costs (the
+//!   way an analytic drive uses several cores).
 //! - [`Tree`]: the search tree, nodes in an arena addressed by [`NodeId`].
 //! - [`Solution`] and [`Solution::validate`]: an independent replay of the plan from the start.
 //! - [`Observer`]: planner events for visualisation and logs. The planners know nothing of rerun.
@@ -42,6 +44,7 @@ mod nn;
 mod observer;
 mod optimise;
 pub mod params;
+mod portfolio;
 mod problem;
 mod rrt;
 mod solution;
@@ -59,6 +62,7 @@ pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};
 pub use observer::{EventLog, Observer};
 pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats, PruneWith};
 pub use params::{Build, Param, ParamError, Registered, Tunables};
+pub use portfolio::{tree_seed, Portfolio, SharedBound, MAX_TREES};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};
 pub use rrt::{Rrt, RrtParams};
 pub use solution::{Solution, ValidationError};
@@ -69,7 +73,7 @@ pub use tree::{Edge, Node, NodeId, Remap, Tree};
 pub use workers::Workers;
 
 /// A planner: builds a tree from the problem's start until the stop condition holds.
-pub trait Planner {
+pub trait Planner: Send {
     /// Short name (`dirt`, `rrt`, `sst`).
     fn name(&self) -> &str;
 

@@ -23,6 +23,10 @@ pub struct StopCondition {
     pub max_memory_bytes: Option<usize>,
     /// When the planner gives back the nodes branch-and-bound has proved useless ([`Reclaim`]).
     pub reclaim: Reclaim,
+    /// In a [`crate::Portfolio`]: this tree's handle on the board where the trees exchange
+    /// their best costs ([`crate::kit::Run::bound`]); `None` for a planner on its own. The
+    /// portfolio sets it.
+    pub share: Option<crate::portfolio::SharedBound>,
 }
 
 /// When a planner removes the nodes that cannot lead to a cheaper solution than its best: those

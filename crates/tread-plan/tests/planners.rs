@@ -4,8 +4,8 @@ use std::sync::Arc;
 
 use tread_core::{Footprint, Pose2, Validity};
 use tread_plan::{
-    Dirt, DirtParams, GoalRegion, Outcome, Planner, Problem, RandomExpansion, Rrt, RrtParams, Sst, SstParams,
-    StopCondition,
+    Dirt, DirtParams, GoalRegion, Outcome, Planner, Portfolio, Problem, RandomExpansion, Rrt, RrtParams, Sst,
+    SstParams, StopCondition,
 };
 use tread_systems::{builtin, Robot};
 use tread_world::{CollisionChecker, OccupancyGrid};
@@ -808,4 +808,162 @@ fn dirt_rounds_begin_at_the_first_solution() {
     // rounds from the start take another way to the first solution
     let from_start = run(8, 0, 1);
     assert_ne!(from_start.trace[0].iteration, first.iteration, "round 8 from the start");
+}
+
+/// A portfolio of `trees` trees of `planner` (DIRT at round 4, RRT or SST, random controls).
+fn portfolio(r: &Robot, planner: &str, trees: usize, threads: usize) -> Portfolio {
+    let make = || -> Box<dyn Planner> {
+        let e = RandomExpansion::new(r.hold_steps);
+        match planner {
+            "dirt" => Box::new(Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, e)),
+            "rrt" => Box::new(Rrt::new(RrtParams::default(), e)),
+            _ => Box::new(Sst::new(SstParams::default(), e)),
+        }
+    };
+    Portfolio::new((0..trees).map(|_| make()).collect()).unwrap().threads(threads)
+}
+
+#[test]
+fn a_portfolio_of_one_tree_is_the_planner_alone() {
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let stop = StopCondition::iterations(3000);
+    let alone =
+        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+            .solve(&p, &stop, 5, &mut ());
+    same_tree(&alone, &portfolio(&r, "dirt", 1, 1).solve(&p, &stop, 5, &mut ()), "a portfolio of one");
+}
+
+#[test]
+fn a_portfolio_gives_the_same_trees_whatever_the_threads_for_every_planner_and_robot() {
+    // three trees exchanging their best costs every 256 iterations: on one thread they take
+    // turns, on three they run at once, and the outcome is the same bit for bit
+    for name in ["first-order", "second-order", "segway"] {
+        let r = robot(name);
+        let p = problem(&r, true);
+        let iterations = if name == "segway" { 900 } else { 9000 };
+        let stop = StopCondition::iterations(iterations);
+        for planner in ["dirt", "rrt", "sst"] {
+            let what = format!("{planner} {name}, 3 trees");
+            let one = portfolio(&r, planner, 3, 1).solve(&p, &stop, 5, &mut ());
+            for threads in [2, 3] {
+                let many = portfolio(&r, planner, 3, threads).solve(&p, &stop, 5, &mut ());
+                same_tree(&one, &many, &format!("{what} on {threads} threads"));
+                // the trace is in time order, whichever tree improved: it only ever falls
+                assert!(many.trace.windows(2).all(|w| w[1].best_cost <= w[0].best_cost), "{what}: {:?}", many.trace);
+            }
+            assert_eq!(one.iterations, iterations, "{what}: the budget exactly, over the trees");
+            assert!(one.tree.len() > 10, "{what}: {} nodes", one.tree.len());
+            if let Some(s) = &one.solution {
+                s.validate(&p).unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!(one.trace.last().unwrap().best_cost, s.cost, "{what}: the last row is the solution's");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_portfolio_takes_its_cheapest_tree_and_the_trees_prune_with_each_others_best() {
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let stop = StopCondition::iterations(12_000);
+    // never exchanging, the portfolio is its trees alone, each seeded as documented, with
+    // half the budget; the cheapest is the outcome
+    let apart = portfolio(&r, "dirt", 2, 2).exchange_every(u64::MAX).others_after(0).solve(&p, &stop, 9, &mut ());
+    let tree = |i: usize| {
+        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+            .solve(&p, &StopCondition::iterations(6000), tread_plan::tree_seed(9, i), &mut ())
+    };
+    let (t0, t1) = (tree(0), tree(1));
+    let cost = |o: &Outcome| o.solution.as_ref().map_or(f64::INFINITY, |s| s.cost);
+    assert_eq!(cost(&apart).to_bits(), cost(&t0).min(cost(&t1)).to_bits());
+    let winner = if cost(&t1) < cost(&t0) { &t1 } else { &t0 };
+    same_tree(
+        &Outcome { iterations: winner.iterations * 2, propagations: apart.propagations, ..clone_outcome(winner) },
+        &apart,
+        "the cheaper tree alone",
+    );
+    assert_eq!(apart.propagations, t0.propagations + t1.propagations);
+    // exchanging, a tree prunes with the other's best: another, smaller tree
+    let shared = portfolio(&r, "dirt", 2, 2).others_after(0).solve(&p, &stop, 9, &mut ());
+    check(&shared, &p, "two trees sharing their best");
+    assert_ne!(shared.propagations, apart.propagations, "the exchange changed nothing");
+}
+
+#[test]
+fn the_other_trees_start_at_the_first_solution_which_is_the_planners_alone() {
+    // tree 0 runs alone until its first solution: the same iteration, cost and nodes as the
+    // planner alone; the others start from there, knowing its cost
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let stop = StopCondition::iterations(12_000);
+    let alone =
+        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+            .solve(&p, &stop, 4, &mut ());
+    let first = alone.trace[0];
+    assert!(first.best_cost.is_finite() && first.iteration > 50, "{first:?}");
+    for threads in [1, 2] {
+        let two = portfolio(&r, "dirt", 2, threads).solve(&p, &stop, 4, &mut ());
+        let f = two.trace[0];
+        assert_eq!(
+            (f.iteration, f.best_cost.to_bits(), f.nodes),
+            (first.iteration, first.best_cost.to_bits(), first.nodes)
+        );
+        assert_eq!(two.iterations, 12_000);
+        check(&two, &p, "two trees");
+    }
+}
+
+/// The parts of an outcome [`same_tree`] compares.
+fn clone_outcome(o: &Outcome) -> Outcome {
+    Outcome {
+        tree: o.tree.clone(),
+        solution: o.solution.clone(),
+        trace: o.trace.clone(),
+        iterations: o.iterations,
+        elapsed_secs: o.elapsed_secs,
+        propagations: o.propagations,
+        finishes: o.finishes,
+        optimiser: o.optimiser,
+        stalled: o.stalled.clone(),
+        stop: o.stop,
+        peak_held_bytes: o.peak_held_bytes,
+        reclaimed: o.reclaimed,
+        tree_best_cost: o.tree_best_cost,
+    }
+}
+
+#[test]
+fn a_portfolio_stops_every_tree_at_the_first_solution_and_on_time_and_on_cancel() {
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let every = Portfolio::EXCHANGE_EVERY;
+    let first =
+        portfolio(&r, "dirt", 2, 2).solve(&p, &StopCondition::iterations(1_000_000).or_first_solution(), 3, &mut ());
+    let found = first.trace[0].iteration;
+    assert_eq!(first.stop, tread_plan::StopReason::FirstSolution);
+    // the other tree learns of it within two exchanges
+    assert!(
+        first.iterations <= 2 * found + 3 * every,
+        "{} iterations for a first solution at {found}",
+        first.iterations
+    );
+    check(&first, &p, "first solution");
+    // on one thread, two trees taking turns share a time budget
+    let t = std::time::Instant::now();
+    let timed = portfolio(&r, "dirt", 2, 1).solve(&p, &StopCondition::time_secs(0.4), 3, &mut ());
+    assert_eq!(timed.stop, tread_plan::StopReason::Time);
+    assert!(t.elapsed().as_secs_f64() < 5.0, "a 0.4 s budget took {:?}", t.elapsed());
+    check(&timed, &p, "0.4 s");
+    // a cancel ends every tree, with what they found
+    let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = cancel.clone();
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        flag.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    let cancelled = portfolio(&r, "dirt", 3, 2).solve(&p, &StopCondition::default().or_cancel(cancel), 3, &mut ());
+    stopper.join().unwrap();
+    assert_eq!(cancelled.stop, tread_plan::StopReason::Cancelled);
+    check(&cancelled, &p, "cancelled");
 }

@@ -68,9 +68,9 @@ pub struct RunConfig {
     /// query's goal is a pose (to compare the two).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub disc_goal: bool,
-    /// Propagation threads of DIRT's Blossom (`None`: every core). The tree is the same whatever
-    /// the number; the analytic drives always propagate on one thread, being cheaper to propagate
-    /// than to hand to another one.
+    /// Threads of the run (`None`: every core): a portfolio's trees (the planner's `trees`) run
+    /// a thread each while threads last, taking turns otherwise, and the threads left over
+    /// propagate a tree's Blossoms and rounds. The trees are the same whatever the number.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
     /// Optimise every new best solution between the planner's iterations, within the
@@ -1057,6 +1057,7 @@ impl Budget {
             cancel: None,
             max_memory_bytes: Some((self.memory_mib() * 1_048_576.0) as usize),
             reclaim: self.reclaim,
+            share: None,
         }
     }
 }

@@ -67,7 +67,8 @@ pub use error::Error;
 pub use field::{Field, MAX_LOOKAHEAD_M};
 pub use load::{check_trajectory_size, load_grid, load_robot, load_scene, World, MAX_TRAJECTORY_NUMBERS};
 pub use setup::{
-    policy_model, run, CheckedSolution, RunOutput, Setup, LARGE_FIELD_CELLS, LEARNED_ROUND, SHIPPED_PREFIX,
+    policy_model, run, CheckedSolution, RunOutput, Setup, LARGE_FIELD_CELLS, LEARNED_ROUND, LEARNED_TREES,
+    SHIPPED_PREFIX,
 };
 pub use solution::{propagate, write_atomically, Replay, RobotRecord, SegmentRecord, SolutionFile, SOLUTION_FORMAT};
 pub use views::{SceneViews, GROUND_VIEW_STEP_M, MAX_GROUND_VIEW_SIDE};

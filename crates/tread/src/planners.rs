@@ -28,13 +28,52 @@ pub static PLANNERS: &[&dyn PlannerEntry] = &[
     &Entry::<Greedy>::NEW,
 ];
 
+/// The tunable every planner takes from the registry: the trees of a [`tread_plan::Portfolio`]
+/// (1: the planner alone). The planner's own tunables are the same for every tree.
+pub const TREES: &str = "trees";
+
+/// The [`TREES`] tunable as listings show it.
+fn trees_param() -> Param {
+    Param {
+        name: TREES,
+        doc: format!(
+            "Trees grown at once, each by this planner and a thread each while threads last, sharing their best costs every {} iterations (a portfolio); the cheapest tree's solution is the run's. The result depends on it, never on the threads. Unset in a run: 2 where round is 32 by default, else 1",
+            tread_plan::Portfolio::EXCHANGE_EVERY
+        ),
+        kind: "integer",
+        default: "1".into(),
+        range: Some(format!("[1, {}]", tread_plan::MAX_TREES)),
+    }
+}
+
+/// The trees `set` asks for ([`TREES`]; 1 when it says nothing), checked.
+///
+/// # Errors
+/// [`Error::Config`] (`planner.trees`) for a value that is not an integer in
+/// `[1, `[`tread_plan::MAX_TREES`]`]`.
+pub fn trees(set: &toml::Table) -> Result<usize, Error> {
+    let Some(v) = set.get(TREES) else { return Ok(1) };
+    let limit = format!("it must be an integer in [1, {}]", tread_plan::MAX_TREES);
+    match v.as_integer() {
+        Some(n) if (1..=tread_plan::MAX_TREES as i64).contains(&n) => Ok(n as usize),
+        _ => Err(Error::config(&format!("planner.{TREES}"), format!("is {v}; {limit}"))),
+    }
+}
+
+/// `set` without [`TREES`]: what the planner itself is built from.
+fn own(set: &toml::Table) -> toml::Table {
+    let mut own = set.clone();
+    own.remove(TREES);
+    own
+}
+
 /// A registered planner as the registry holds it (what [`Entry`] makes of a [`Registered`]).
 pub trait PlannerEntry: Sync {
     /// Its name.
     fn name(&self) -> &'static str;
     /// What it is, in one line.
     fn summary(&self) -> &'static str;
-    /// Its declared tunables.
+    /// Its declared tunables, then [`TREES`].
     fn params(&self) -> Vec<Param>;
     /// Every tunable's value for the settings `set`: those set, the rest their defaults.
     ///
@@ -42,7 +81,8 @@ pub trait PlannerEntry: Sync {
     /// [`Error::Config`] naming the tunable: one the planner does not declare, of the wrong
     /// type, not finite or out of its range.
     fn resolve(&self, set: &toml::Table) -> Result<toml::Table, Error>;
-    /// The planner with the settings `set` over `with`.
+    /// The planner with the settings `set` over `with` (one tree: [`TREES`] is the caller's,
+    /// see [`crate::Setup::planner`]).
     ///
     /// # Errors
     /// As [`PlannerEntry::resolve`].
@@ -89,16 +129,23 @@ impl<P: Registered> PlannerEntry for Entry<P> {
     }
 
     fn params(&self) -> Vec<Param> {
-        P::Params::params()
+        let mut params = P::Params::params();
+        params.push(trees_param());
+        params
     }
 
     fn resolve(&self, set: &toml::Table) -> Result<toml::Table, Error> {
-        let params = Self::params_of(set)?;
-        toml::Table::try_from(&params).map_err(|e| Error::config("planner", format!("{}: {e}", P::NAME)))
+        let trees = trees(set)?;
+        let params = Self::params_of(&own(set))?;
+        let mut table =
+            toml::Table::try_from(&params).map_err(|e| Error::config("planner", format!("{}: {e}", P::NAME)))?;
+        table.insert(TREES.into(), toml::Value::Integer(trees as i64));
+        Ok(table)
     }
 
     fn build(&self, set: &toml::Table, with: Build) -> Result<Box<dyn Planner>, Error> {
-        Ok(Box::new(P::build(Self::params_of(set)?, with)))
+        trees(set)?;
+        Ok(Box::new(P::build(Self::params_of(&own(set))?, with)))
     }
 }
 

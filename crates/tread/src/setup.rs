@@ -9,7 +9,7 @@ use std::time::Instant;
 use tread_core::{InvalidReason, Plan, Pose2, Trajectory};
 use tread_plan::{
     Build, Dirt, DirtParams, Expansion, Gates, GatesParams, GoalPose, GoalRegion, NodeId, Observer, Outcome, Planner,
-    Problem, RandomExpansion, Tunables as _,
+    Portfolio, Problem, RandomExpansion, Tunables as _,
 };
 use tread_policy::{Controller, LearnedExpansion, PolicyModel};
 use tread_systems::Robot;
@@ -43,6 +43,14 @@ pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 /// (at 1 s `unicycle1_v1/kink_0` 31.90 against 23.75; at 30 s three problems cheaper, three
 /// costlier), so the default there stays 1 too.
 pub const LEARNED_ROUND: usize = 32;
+
+/// The trees ([`crate::planners::TREES`], a [`Portfolio`]) of a run that leaves them unset
+/// where [`LEARNED_ROUND`] applies: DIRT with the learned RL controller on a system cheap to
+/// propagate, toward a goal region. A round's selection and merge are serial, so rounds on two
+/// threads made only 1.13-1.31x one thread's iterations; two trees, each on its own thread,
+/// share nothing but their best costs. On one thread the two take turns; the result is the same
+/// on any number of threads. Measured in docs/performance.md ("Every core in one run").
+pub const LEARNED_TREES: usize = 2;
 
 /// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
 /// cost, heuristic, admissible bound and local goals, the lower bound, and (on demand) the
@@ -283,21 +291,42 @@ impl Setup {
         self.planner_on(planner, expansion, self.config.threads)
     }
 
-    /// The planner `planner` over the expansion `expansion`, DIRT propagating on `threads`
-    /// threads (`None`: every core). The tree does not depend on it.
+    /// The planner `planner` over the expansion `expansion` on `threads` threads (`None`: every
+    /// core). With [`crate::planners::TREES`] above 1 it is a [`Portfolio`] of that many trees
+    /// (each with its own expansion), run a tree per thread, the threads left over shared out
+    /// among the trees' propagation; with one tree the planner propagates on all of them. The
+    /// tree does not depend on the threads.
     ///
     /// # Errors
-    /// As [`Setup::expansion`].
+    /// As [`Setup::expansion`]; [`Error::Config`] for a tunable out of its range.
     pub fn planner_on(
         &self,
         planner: &PlannerConfig,
         expansion: &ExpansionSpec,
         threads: Option<usize>,
     ) -> Result<Box<dyn Planner>, Error> {
-        let exp = self.expansion(expansion)?;
+        let entry = planner.entry()?;
+        let trees = crate::planners::trees(&planner.set)?;
         // the grid's own (a scene's, a dynobench problem's exact one, or the configuration's)
         let cell_m = self.world.checker.grid().frame().resolution_m;
-        planner.entry()?.build(&planner.set, Build { expansion: exp, threads: threads.unwrap_or(0), cell_m })
+        if trees == 1 {
+            let exp = self.expansion(expansion)?;
+            return entry.build(&planner.set, Build { expansion: exp, threads: threads.unwrap_or(0), cell_m });
+        }
+        let threads = match threads.unwrap_or(0) {
+            0 => std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+            t => t,
+        };
+        let per_tree = (threads / trees).max(1);
+        let mut planners = Vec::with_capacity(trees);
+        for _ in 0..trees {
+            let exp = self.expansion(expansion)?;
+            planners.push(entry.build(&planner.set, Build { expansion: exp, threads: per_tree, cell_m })?);
+        }
+        let portfolio = Portfolio::new(planners).ok_or_else(|| {
+            Error::config("planner.trees", format!("is {trees}; it must be in [1, {}]", tread_plan::MAX_TREES))
+        })?;
+        Ok(Box::new(portfolio.threads(threads)))
     }
 
     /// The problem an expansion `spec` plans on: [`Setup::problem`], with the local-goal field
@@ -463,13 +492,14 @@ fn settle(mut config: RunConfig, robot: &Robot, pose_goal: bool) -> Result<(RunC
     // the learned controller on a system cheap to propagate batches a round's inference: DIRT
     // goes by rounds unless told otherwise (not toward a goal pose, where they were measured not
     // to pay)
-    if is_dirt
-        && !config.planner.set.contains_key("round")
-        && config.expansion.kind == ExpansionKind::Rlc
-        && robot.system.cheap_to_propagate()
-        && !pose_goal
-    {
+    let learned_cheap =
+        is_dirt && config.expansion.kind == ExpansionKind::Rlc && robot.system.cheap_to_propagate() && !pose_goal;
+    if learned_cheap && !config.planner.set.contains_key("round") {
         config.planner.set.insert("round".into(), toml::Value::Integer(LEARNED_ROUND as i64));
+    }
+    // and grows two trees, which the threads run at once (the same trees on any number of them)
+    if learned_cheap && !config.planner.set.contains_key(crate::planners::TREES) {
+        config.planner.set.insert(crate::planners::TREES.into(), toml::Value::Integer(LEARNED_TREES as i64));
     }
     // every tunable's value is recorded, so that a solution file or a record says what ran
     config.planner.set = config.planner.resolved()?;

@@ -207,17 +207,22 @@ fn a_cancelled_run_returns_what_it_found() {
     struct StopAt(std::sync::Arc<std::sync::atomic::AtomicBool>);
     impl tread::plan::Observer for StopAt {
         fn iteration_done(&mut self, iteration: u64, _: usize) {
-            if iteration == 5000 {
+            // the iterations of all the run's trees (two here), which go up by more than one at
+            // a time when the other tree's come in between
+            if iteration >= 5000 {
                 self.0.store(true, std::sync::atomic::Ordering::SeqCst);
             }
         }
     }
     let out = setup.run_config(&cfg, &mut StopAt(flag.clone()), Some(flag)).unwrap();
     // the flag is read between iterations, and a round's iterations are merged together (the
-    // learned controller on this analytic drive goes by rounds of 32 after its first solution)
-    let round = out.config.planner.set.get("round").and_then(toml::Value::as_integer).unwrap();
-    assert_eq!(round, tread::LEARNED_ROUND as i64, "the run's default round");
-    let ceiling = 5000 + round as u64;
+    // learned controller on this analytic drive goes by rounds of 32 after its first solution,
+    // on two trees): each tree ends its round, and the other's last round may have come in
+    // while the observer was told
+    let get = |k: &str| out.config.planner.set.get(k).and_then(toml::Value::as_integer).unwrap() as u64;
+    let (round, trees) = (get("round"), get("trees"));
+    assert_eq!((round, trees), (tread::LEARNED_ROUND as u64, tread::LEARNED_TREES as u64), "the run's defaults");
+    let ceiling = 5000 + (trees + 1) * round;
     assert!(out.outcome.iterations <= ceiling, "{} iterations, the flag at 5000", out.outcome.iterations);
     assert!(out.solution.is_some(), "5000 iterations solve this problem; the solution is kept");
 }

@@ -387,8 +387,9 @@ def plan(
     the card names there (``later``: ``"bang"`` for ``unicycle1_v1``, a corner of the control
     bounds held long), else the RLC toward random local goals; the field heuristic, seed 1, and a
     budget of 5 s when neither ``time`` nor ``iterations`` is given (both: whichever comes
-    first). ``threads``: DIRT's
-    propagation threads (default: every core; the tree is the same whatever the number).
+    first). ``threads``: the run's threads (default: every core; the trees are the same whatever
+    the number): a portfolio's trees (``trees=``) run a thread each, taking turns when there are
+    fewer, and the threads left over propagate a tree's rounds and a simulator's Blossoms.
     ``store_mib``: MiB DIRT's edges waiting at nodes may hold (default 4; beyond it the one of
     highest f = g + cost + h is dropped). ``give_up_after``: DIRT's selections in a row that add
     no edge after which a node gives up its dominance-informed region (default 8; 0: never).
@@ -428,6 +429,10 @@ def plan(
         sooner. A round's nodes are chosen before any of them is added, so a greedy descent goes
         one node per round; one node at a time finds the first solution in a fraction of the
         iterations.
+      - ``trees`` (integer, default 1, in [1, 256]): Trees grown at once, each by this planner
+        and a thread each while threads last, sharing their best costs every 256 iterations (a
+        portfolio); the cheapest tree's solution is the run's. The result depends on it, never
+        on the threads. Unset in a run: 2 where round is 32 by default, else 1
     - ``rrt``: kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a
       baseline).
       - ``goal_bias`` (number, default 0.05, in [0, 1]): Chance that a sample is the goal's
@@ -435,6 +440,10 @@ def plan(
       - ``round`` (integer, default 1, in [1, 256]): Nodes selected and extended together in a
         round (their edges proposed and propagated at once on the threads, then added in order);
         the tree depends on it, not on the number of threads. 1: one at a time.
+      - ``trees`` (integer, default 1, in [1, 256]): Trees grown at once, each by this planner
+        and a thread each while threads last, sharing their best costs every 256 iterations (a
+        portfolio); the cheapest tree's solution is the run's. The result depends on it, never
+        on the threads. Unset in a run: 2 where round is 32 by default, else 1
     - ``sst``: stable sparse RRT: the cheapest active node near a sample, one edge, one node per
       witness ball.
       - ``delta_bn`` (number or auto, default auto, in [0.001, 1000000]): Best-near selection
@@ -444,10 +453,18 @@ def plan(
       - ``round`` (integer, default 1, in [1, 256]): Nodes selected and extended together in a
         round (their edges proposed and propagated at once on the threads, then kept or not in
         order); the tree depends on it, not on the number of threads. 1: one at a time.
+      - ``trees`` (integer, default 1, in [1, 256]): Trees grown at once, each by this planner
+        and a thread each while threads last, sharing their best costs every 256 iterations (a
+        portfolio); the cheapest tree's solution is the run's. The result depends on it, never
+        on the threads. Unset in a run: 2 where round is 32 by default, else 1
     - ``greedy``: greedy best-first search: the open node of lowest h, every valid edge of its
       Blossom, branch-and-bound after the first solution (not optimal).
       - ``blossom`` (integer, default 3, in [1, 1024]): Plans proposed at each expansion; every
         valid one is added.
+      - ``trees`` (integer, default 1, in [1, 256]): Trees grown at once, each by this planner
+        and a thread each while threads last, sharing their best costs every 256 iterations (a
+        portfolio); the cheapest tree's solution is the run's. The result depends on it, never
+        on the threads. Unset in a run: 2 where round is 32 by default, else 1
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

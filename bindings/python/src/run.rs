@@ -50,6 +50,9 @@ impl Observer for PyObserver {
     fn reclaimed(&mut self, tree: &Tree, remap: &tread::plan::Remap) {
         self.events.reclaimed(tree, remap);
     }
+    fn tree_replaced(&mut self, tree: &Tree, events: &EventLog) {
+        self.events.tree_replaced(tree, events);
+    }
     fn iteration_done(&mut self, _iteration: u64, _nodes: usize) {
         if self.interrupt.is_some() || self.last_check.elapsed() < SIGNAL_CHECK {
             return;

@@ -152,7 +152,7 @@ pub struct Args {
     safety_margin: Option<f64>,
     /// Threads (default: every core). The trees are the same whatever the number. Several
     /// trees (--set trees=N, a portfolio; DIRT with the learned controller on an analytic drive
-    /// toward a goal region grows 2 at rounds of 32 unless told otherwise) run a thread each,
+    /// toward a goal region grows 2, with --optimise off, unless told otherwise) run a thread each,
     /// taking turns when there are fewer threads; the threads left over propagate a tree's
     /// rounds (--set round=N) and a simulator's Blossoms.
     #[arg(long)]
@@ -215,6 +215,11 @@ impl Observer for Progress {
     fn reclaimed(&mut self, tree: &Tree, remap: &tread::plan::Remap) {
         if let Some(e) = &mut self.events {
             e.reclaimed(tree, remap);
+        }
+    }
+    fn tree_replaced(&mut self, tree: &Tree, events: &EventLog) {
+        if let Some(e) = &mut self.events {
+            e.tree_replaced(tree, events);
         }
     }
     fn iteration_done(&mut self, iteration: u64, _nodes: usize) {

@@ -588,7 +588,10 @@ impl Run {
             return false;
         }
         let mark_best = if stop.reclaim == Reclaim::Off { f64::NEG_INFINITY } else { self.mark.best };
-        if let Some(o) = &mut self.optimising {
+        // in a portfolio only the tree holding the lowest cost known optimises (the others'
+        // optimisers would only polish a solution that cannot be the run's)
+        let holds_best = self.reported.min(self.best_cost()) <= self.others_best;
+        if let Some(o) = self.optimising.as_mut().filter(|_| holds_best) {
             while (at_bound
                 || o.optimiser.within_share(self.tree_steps)
                 || o.optimiser.tightening_whole_plan(o.control_dim))

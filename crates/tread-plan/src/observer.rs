@@ -15,6 +15,12 @@ pub trait Observer {
     /// that it is gone). An observer that keeps node ids renumbers them here; the default does
     /// nothing.
     fn reclaimed(&mut self, _tree: &Tree, _remap: &Remap) {}
+    /// The run's tree is another one than the tree this observer was told about: a
+    /// [`crate::Portfolio`] reports its first tree's events as it grows, and, when another tree
+    /// holds the cheapest solution and is the outcome's, hands over that `tree` with its events
+    /// when the run ends. An observer that keeps node ids or events (an [`EventLog`] for a
+    /// recording made afterwards) takes them from here; the default does nothing.
+    fn tree_replaced(&mut self, _tree: &Tree, _events: &EventLog) {}
     /// Whether [`Observer::node_added`] or [`Observer::solution_improved`] read the tree's edge
     /// poses ([`Tree::edge_poses`]) while the tree grows. If not, a planner may leave them out of
     /// the tree of a system that is cheap to propagate and propagate them again when they are
@@ -101,6 +107,9 @@ impl Observer for EventLog {
     }
     fn solution_improved(&mut self, _tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
         self.improvements.push((self.nodes.len(), node, cost, iteration));
+    }
+    fn tree_replaced(&mut self, _tree: &Tree, events: &EventLog) {
+        self.clone_from(events);
     }
 }
 

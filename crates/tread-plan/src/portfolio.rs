@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::Duration;
 
-use crate::observer::Observer;
+use crate::observer::{EventLog, Observer};
 use crate::stop::{StopCondition, StopReason};
 use crate::tree::{NodeId, Remap, Tree};
 use crate::{FinishStats, Outcome, Planner, Problem, ReclaimStats, TraceRow};
@@ -317,9 +317,12 @@ pub fn tree_seed(seed: u64, tree: usize) -> u64 {
 
 /// Several planners on one problem, each growing its own tree on its own thread, sharing their
 /// best costs for branch-and-bound (see the module's doc). The first tree runs on the calling
-/// thread and is the one the observer sees (its nodes, its solutions), told the iterations of
-/// all the trees; the outcome is the cheapest tree's (ties: the lower index), its `tree` that
-/// tree, with the iterations, propagations, the finisher's and the optimiser's counts and the
+/// thread and is the one the observer sees as it grows (its nodes, its solutions), told the
+/// iterations of all the trees; the others keep their events (an [`EventLog`] each, counted in
+/// their memory). The outcome is the cheapest tree's (ties: the lower index), its `tree` that
+/// tree; when it is not the first, the observer is handed it with its events at the end
+/// ([`Observer::tree_replaced`]), so a recording made from the events shows the tree the
+/// solution is in. The outcome has the iterations, propagations, the finisher's and the optimiser's counts and the
 /// memory peaks summed over the trees, and a trace of the improvements of the run's best,
 /// whichever tree made them (a row's `iteration` and `nodes` are that tree's).
 ///
@@ -441,6 +444,9 @@ impl Observer for Counted<'_> {
     fn reclaimed(&mut self, tree: &Tree, remap: &Remap) {
         self.inner.reclaimed(tree, remap);
     }
+    fn tree_replaced(&mut self, tree: &Tree, events: &EventLog) {
+        self.inner.tree_replaced(tree, events);
+    }
     fn reads_edge_poses(&self) -> bool {
         self.inner.reads_edge_poses()
     }
@@ -449,10 +455,12 @@ impl Observer for Counted<'_> {
     }
 }
 
-/// The other trees' view: it only counts their iterations.
+/// The other trees' view: it counts their iterations and keeps their events, for the run's
+/// observer when one of them is the outcome's tree ([`Observer::tree_replaced`]).
 struct Counter<'a> {
     total: &'a AtomicU64,
     seen: u64,
+    events: EventLog,
 }
 
 impl Observer for Counter<'_> {
@@ -460,8 +468,20 @@ impl Observer for Counter<'_> {
         self.total.fetch_add(iteration - self.seen, Ordering::Relaxed);
         self.seen = iteration;
     }
+    fn node_added(&mut self, tree: &Tree, node: NodeId, iteration: u64) {
+        self.events.node_added(tree, node, iteration);
+    }
+    fn solution_improved(&mut self, tree: &Tree, node: NodeId, cost: f64, iteration: u64) {
+        self.events.solution_improved(tree, node, cost, iteration);
+    }
+    fn reclaimed(&mut self, tree: &Tree, remap: &Remap) {
+        self.events.reclaimed(tree, remap);
+    }
     fn reads_edge_poses(&self) -> bool {
         false
+    }
+    fn held_bytes(&self) -> usize {
+        self.events.held_bytes()
     }
 }
 
@@ -488,7 +508,7 @@ impl Planner for Portfolio {
         let total = AtomicU64::new(0);
         let began = std::time::Instant::now();
         let (first, rest) = self.planners.split_at_mut(1);
-        let mut outcomes: Vec<Option<Outcome>> = std::thread::scope(|scope| {
+        let mut outcomes: Vec<Option<(Outcome, EventLog)>> = std::thread::scope(|scope| {
             let handles: Vec<_> = rest
                 .iter_mut()
                 .zip(&stops[1..])
@@ -502,15 +522,15 @@ impl Planner for Portfolio {
                         move || {
                             let _on = OnBoard::start(share, stop.cancel.as_deref());
                             let begun = began.elapsed().as_secs_f64();
-                            let mut out =
-                                planner.solve(problem, stop, tree_seed(seed, k + 1), &mut Counter { total, seen: 0 });
+                            let mut view = Counter { total, seen: 0, events: EventLog::default() };
+                            let mut out = planner.solve(problem, stop, tree_seed(seed, k + 1), &mut view);
                             share.finish(solution_cost(&out));
                             // its times from the portfolio's start, not its own
                             for row in &mut out.trace {
                                 row.time_secs += begun;
                             }
                             out.elapsed_secs += begun;
-                            out
+                            (out, view.events)
                         },
                     );
                     if spawned.is_err() {
@@ -528,7 +548,7 @@ impl Planner for Portfolio {
                 share.finish(solution_cost(&out));
                 out
             };
-            let mut outs = vec![Some(out0)];
+            let mut outs = vec![Some((out0, EventLog::default()))];
             for h in handles {
                 // a tree that could not start (no thread left) or unwound leaves no outcome
                 outs.push(h.ok().and_then(|h| match h.join() {
@@ -538,7 +558,11 @@ impl Planner for Portfolio {
             }
             outs
         });
-        merge(&mut outcomes)
+        let (outcome, events) = merge(&mut outcomes);
+        if let Some(events) = events {
+            observer.tree_replaced(&outcome.tree, &events);
+        }
+        outcome
     }
 }
 
@@ -547,9 +571,10 @@ fn solution_cost(o: &Outcome) -> f64 {
     o.solution.as_ref().map_or(f64::INFINITY, |s| s.cost)
 }
 
-/// The portfolio's outcome from its trees' (the first is always there).
-fn merge(outcomes: &mut [Option<Outcome>]) -> Outcome {
-    let all: Vec<Outcome> = outcomes.iter_mut().filter_map(Option::take).collect();
+/// The portfolio's outcome from its trees' (the first is always there), with the events of its
+/// tree when that is not the first's.
+fn merge(outcomes: &mut [Option<(Outcome, EventLog)>]) -> (Outcome, Option<EventLog>) {
+    let (all, mut logs): (Vec<Outcome>, Vec<EventLog>) = outcomes.iter_mut().filter_map(Option::take).unzip();
     // the cheapest; ties go to the lower index
     let mut winner_at = 0;
     for (i, o) in all.iter().enumerate() {
@@ -601,6 +626,7 @@ fn merge(outcomes: &mut [Option<Outcome>]) -> Outcome {
     };
     let mut all = all;
     let w = all.swap_remove(winner_at);
+    let events = (winner_at > 0).then(|| logs.swap_remove(winner_at));
     trace.push(TraceRow {
         time_secs: elapsed_secs,
         iteration: iterations,
@@ -609,7 +635,7 @@ fn merge(outcomes: &mut [Option<Outcome>]) -> Outcome {
         optimised: false,
         stop: Some(stop),
     });
-    Outcome {
+    let outcome = Outcome {
         tree: w.tree,
         solution: w.solution,
         trace,
@@ -623,7 +649,8 @@ fn merge(outcomes: &mut [Option<Outcome>]) -> Outcome {
         peak_held_bytes,
         reclaimed,
         tree_best_cost,
-    }
+    };
+    (outcome, events)
 }
 
 #[cfg(test)]

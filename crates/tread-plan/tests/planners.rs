@@ -967,3 +967,42 @@ fn a_portfolio_stops_every_tree_at_the_first_solution_and_on_time_and_on_cancel(
     assert_eq!(cancelled.stop, tread_plan::StopReason::Cancelled);
     check(&cancelled, &p, "cancelled");
 }
+
+#[test]
+fn the_observer_is_handed_the_cheapest_trees_events_when_it_is_not_the_first() {
+    // the observer sees tree 0 grow; when tree 1 holds the cheaper solution, the outcome is its
+    // tree and the observer gets its events, so a recording made from them names only nodes of
+    // the outcome's tree and ends at its solution
+    struct Watch {
+        log: tread_plan::EventLog,
+        replaced: bool,
+    }
+    impl tread_plan::Observer for Watch {
+        fn node_added(&mut self, t: &tread_plan::Tree, n: tread_plan::NodeId, i: u64) {
+            self.log.node_added(t, n, i);
+        }
+        fn solution_improved(&mut self, t: &tread_plan::Tree, n: tread_plan::NodeId, c: f64, i: u64) {
+            self.log.solution_improved(t, n, c, i);
+        }
+        fn tree_replaced(&mut self, t: &tread_plan::Tree, e: &tread_plan::EventLog) {
+            self.replaced = true;
+            self.log.tree_replaced(t, e);
+        }
+    }
+    let r = robot("first-order");
+    let p = problem(&r, true);
+    let mut replaced = 0;
+    for seed in 1..=8 {
+        let mut w = Watch { log: tread_plan::EventLog::default(), replaced: false };
+        let out = portfolio(&r, "dirt", 2, 2).solve(&p, &StopCondition::iterations(8000), seed, &mut w);
+        let what = format!("seed {seed}, replaced {}", w.replaced);
+        assert_eq!(w.log.nodes.len(), out.tree.len() - 1, "{what}: an event for every node but the root");
+        assert!(w.log.nodes.iter().all(|&(n, _)| (n.0 as usize) < out.tree.len()), "{what}");
+        if let (Some(s), Some(last)) = (&out.solution, w.log.improvements.last()) {
+            assert_eq!((last.1, last.2.to_bits()), (*s.nodes.last().unwrap(), s.cost.to_bits()), "{what}");
+        }
+        w.log.replay(&out.tree, &mut ());
+        replaced += usize::from(w.replaced);
+    }
+    assert!((1..8).contains(&replaced), "tree 1 won {replaced} of 8 runs: both cases are not covered");
+}

@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 21] = [
+pub const BUILTIN: [(&str, &str); 23] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -42,6 +42,8 @@ pub const BUILTIN: [(&str, &str); 21] = [
     ("segway_terrain", include_str!("../experiments/segway_terrain.toml")),
     ("rounds_first_order", include_str!("../experiments/rounds_first_order.toml")),
     ("rounds_second_order", include_str!("../experiments/rounds_second_order.toml")),
+    ("rounds_costmap", include_str!("../experiments/rounds_costmap.toml")),
+    ("rounds_segway", include_str!("../experiments/rounds_segway.toml")),
 ];
 
 /// A planner variant of an experiment.

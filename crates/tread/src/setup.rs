@@ -45,12 +45,25 @@ pub const LARGE_FIELD_CELLS: usize = 1024 * 1024;
 pub const LEARNED_ROUND: usize = 32;
 
 /// The trees ([`crate::planners::TREES`], a [`Portfolio`]) of a run that leaves them unset
-/// where [`LEARNED_ROUND`] applies: DIRT with the learned RL controller on a system cheap to
-/// propagate, toward a goal region. A round's selection and merge are serial, so rounds on two
-/// threads made only 1.13-1.31x one thread's iterations; two trees, each on its own thread,
-/// share nothing but their best costs. On one thread the two take turns; the result is the same
-/// on any number of threads. Measured in docs/performance.md ("Every core in one run").
+/// where [`LEARNED_ROUND`] applies (DIRT with the learned RL controller on a system cheap to
+/// propagate, toward a goal region) and the optimiser is off. A round's selection and merge are
+/// serial, so rounds on two threads made only 1.20-1.34x one thread's iterations; two trees,
+/// each on its own thread, share nothing but their best costs: 1.95-2.06x the iterations of one
+/// tree on one thread, and cheaper at 1 s than one thread at 2 s. On one thread the two take
+/// turns; the result is the same on any number of threads. With the optimiser (the default),
+/// two trees were level at 10 s on two threads and a little costlier on one (first-order
+/// cities, 27 runs: means 1.079 and 1.083 against 1.080), so such a run keeps one tree.
+/// Measured in docs/performance.md ("Every core in one run").
 pub const LEARNED_TREES: usize = 2;
+
+/// Iterations between a portfolio's exchanges for a system that is not cheap to propagate (a
+/// MuJoCo simulator), in place of [`Portfolio::EXCHANGE_EVERY`]: about as much work (some 20 ms
+/// for the Segway with its learned controller).
+pub const SIMULATOR_EXCHANGE_EVERY: u64 = 16;
+
+/// A simulator's iterations before the other trees of a portfolio start without a first
+/// solution, in place of [`Portfolio::OTHERS_AFTER`] (about 0.1 s of the Segway's work).
+pub const SIMULATOR_OTHERS_AFTER: u64 = 64;
 
 /// A planning problem set up from a [`RunConfig`]: the robot, the world, the problem with its
 /// cost, heuristic, admissible bound and local goals, the lower bound, and (on demand) the
@@ -326,6 +339,14 @@ impl Setup {
         let portfolio = Portfolio::new(planners).ok_or_else(|| {
             Error::config("planner.trees", format!("is {trees}; it must be in [1, {}]", tread_plan::MAX_TREES))
         })?;
+        // a simulator's iteration costs some 30x an analytic drive's (1.3 ms against 40 us for
+        // the Segway and the first order with the learned controller): its trees exchange and
+        // start after as much work, not as many iterations
+        let portfolio = if self.robot.system.cheap_to_propagate() {
+            portfolio
+        } else {
+            portfolio.exchange_every(SIMULATOR_EXCHANGE_EVERY).others_after(SIMULATOR_OTHERS_AFTER)
+        };
         Ok(Box::new(portfolio.threads(threads)))
     }
 
@@ -497,8 +518,12 @@ fn settle(mut config: RunConfig, robot: &Robot, pose_goal: bool) -> Result<(RunC
     if learned_cheap && !config.planner.set.contains_key("round") {
         config.planner.set.insert("round".into(), toml::Value::Integer(LEARNED_ROUND as i64));
     }
-    // and grows two trees, which the threads run at once (the same trees on any number of them)
-    if learned_cheap && !config.planner.set.contains_key(crate::planners::TREES) {
+    // and, with the optimiser off, grows two trees, which the threads run at once (the same
+    // trees on any number of them)
+    if learned_cheap
+        && config.optimise == crate::Optimise::Off
+        && !config.planner.set.contains_key(crate::planners::TREES)
+    {
         config.planner.set.insert(crate::planners::TREES.into(), toml::Value::Integer(LEARNED_TREES as i64));
     }
     // every tunable's value is recorded, so that a solution file or a record says what ran

@@ -216,12 +216,12 @@ fn a_cancelled_run_returns_what_it_found() {
     }
     let out = setup.run_config(&cfg, &mut StopAt(flag.clone()), Some(flag)).unwrap();
     // the flag is read between iterations, and a round's iterations are merged together (the
-    // learned controller on this analytic drive goes by rounds of 32 after its first solution,
-    // on two trees): each tree ends its round, and the other's last round may have come in
-    // while the observer was told
+    // learned controller on this analytic drive goes by rounds of 32 after its first solution;
+    // with the optimiser, on one tree; with two, each tree ends its round, and the other's last
+    // round may have come in while the observer was told)
     let get = |k: &str| out.config.planner.set.get(k).and_then(toml::Value::as_integer).unwrap() as u64;
     let (round, trees) = (get("round"), get("trees"));
-    assert_eq!((round, trees), (tread::LEARNED_ROUND as u64, tread::LEARNED_TREES as u64), "the run's defaults");
+    assert_eq!((round, trees), (tread::LEARNED_ROUND as u64, 1), "the run's defaults with the optimiser");
     let ceiling = 5000 + (trees + 1) * round;
     assert!(out.outcome.iterations <= ceiling, "{} iterations, the flag at 5000", out.outcome.iterations);
     assert!(out.solution.is_some(), "5000 iterations solve this problem; the solution is kept");
@@ -396,4 +396,29 @@ fn a_run_goes_by_rounds_with_the_learned_controller_toward_a_goal_region_only() 
     let mut set = RunConfig::new("first-order", city(96));
     set.planner.set.insert("round".into(), toml::Value::Integer(4));
     assert_eq!(round(&Setup::new(set).unwrap()), Some(4));
+}
+
+#[test]
+fn a_run_grows_two_trees_with_the_learned_controller_toward_a_goal_region_without_the_optimiser() {
+    let trees =
+        |cfg: RunConfig| Setup::new(cfg).unwrap().config().planner.set.get("trees").and_then(toml::Value::as_integer);
+    let mut off = RunConfig::new("first-order", city(96));
+    off.optimise = tread::Optimise::Off;
+    assert_eq!(trees(off.clone()), Some(tread::LEARNED_TREES as i64));
+    // with the optimiser (the default), random controls, a simulator: one tree
+    assert_eq!(trees(RunConfig::new("first-order", city(96))), Some(1));
+    let mut random = off.clone();
+    random.expansion = ExpansionSpec { kind: ExpansionKind::Random, ..ExpansionSpec::default() };
+    assert_eq!(trees(random), Some(1));
+    let mut segway = RunConfig::new("segway", city(64));
+    segway.optimise = tread::Optimise::Off;
+    assert_eq!(trees(segway), Some(1));
+    // and the trees a run sets itself are kept; out of range, refused by name
+    let mut set = off.clone();
+    set.planner.set.insert("trees".into(), toml::Value::Integer(3));
+    assert_eq!(trees(set.clone()), Some(3));
+    set.planner.set.insert("trees".into(), toml::Value::Integer(0));
+    let Err(e) = Setup::new(set) else { panic!("0 trees were accepted") };
+    let e = e.to_string();
+    assert!(e.contains("planner.trees") && e.contains("is 0") && e.contains("[1, 256]"), "{e}");
 }

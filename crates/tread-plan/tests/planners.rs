@@ -810,12 +810,17 @@ fn dirt_rounds_begin_at_the_first_solution() {
     assert_ne!(from_start.trace[0].iteration, first.iteration, "round 8 from the start");
 }
 
+/// DIRT at round 4 from the start, with random controls: the portfolio tests' tree.
+fn dirt4(r: &Robot) -> Dirt<RandomExpansion> {
+    Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
+}
+
 /// A portfolio of `trees` trees of `planner` (DIRT at round 4, RRT or SST, random controls).
 fn portfolio(r: &Robot, planner: &str, trees: usize, threads: usize) -> Portfolio {
     let make = || -> Box<dyn Planner> {
         let e = RandomExpansion::new(r.hold_steps);
         match planner {
-            "dirt" => Box::new(Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, e)),
+            "dirt" => Box::new(dirt4(r)),
             "rrt" => Box::new(Rrt::new(RrtParams::default(), e)),
             _ => Box::new(Sst::new(SstParams::default(), e)),
         }
@@ -828,9 +833,7 @@ fn a_portfolio_of_one_tree_is_the_planner_alone() {
     let r = robot("first-order");
     let p = problem(&r, true);
     let stop = StopCondition::iterations(3000);
-    let alone =
-        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
-            .solve(&p, &stop, 5, &mut ());
+    let alone = dirt4(&r).solve(&p, &stop, 5, &mut ());
     same_tree(&alone, &portfolio(&r, "dirt", 1, 1).solve(&p, &stop, 5, &mut ()), "a portfolio of one");
 }
 
@@ -870,10 +873,7 @@ fn a_portfolio_takes_its_cheapest_tree_and_the_trees_prune_with_each_others_best
     // never exchanging, the portfolio is its trees alone, each seeded as documented, with
     // half the budget; the cheapest is the outcome
     let apart = portfolio(&r, "dirt", 2, 2).exchange_every(u64::MAX).others_after(0).solve(&p, &stop, 9, &mut ());
-    let tree = |i: usize| {
-        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
-            .solve(&p, &StopCondition::iterations(6000), tread_plan::tree_seed(9, i), &mut ())
-    };
+    let tree = |i: usize| dirt4(&r).solve(&p, &StopCondition::iterations(6000), tread_plan::tree_seed(9, i), &mut ());
     let (t0, t1) = (tree(0), tree(1));
     let cost = |o: &Outcome| o.solution.as_ref().map_or(f64::INFINITY, |s| s.cost);
     assert_eq!(cost(&apart).to_bits(), cost(&t0).min(cost(&t1)).to_bits());
@@ -897,9 +897,7 @@ fn the_other_trees_start_at_the_first_solution_which_is_the_planners_alone() {
     let r = robot("first-order");
     let p = problem(&r, true);
     let stop = StopCondition::iterations(12_000);
-    let alone =
-        Dirt::new(DirtParams { round: 4, round_start: 0, ..DirtParams::default() }, RandomExpansion::new(r.hold_steps))
-            .solve(&p, &stop, 4, &mut ());
+    let alone = dirt4(&r).solve(&p, &stop, 4, &mut ());
     let first = alone.trace[0];
     assert!(first.best_cost.is_finite() && first.iteration > 50, "{first:?}");
     for threads in [1, 2] {

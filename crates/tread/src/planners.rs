@@ -37,7 +37,7 @@ fn trees_param() -> Param {
     Param {
         name: TREES,
         doc: format!(
-            "Trees grown at once, each by this planner and a thread each while threads last, sharing their best costs every {} iterations (a portfolio); the cheapest tree's solution is the run's. The result depends on it, never on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off, else 1",
+            "Trees grown at once, each by this planner and a thread each while threads last, sharing their best costs every {} iterations (a portfolio); the cheapest tree's solution is the run's. The result depends on it, never on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off, else 1.",
             tread_plan::Portfolio::EXCHANGE_EVERY
         ),
         kind: "integer",

@@ -433,7 +433,7 @@ def plan(
         and a thread each while threads last, sharing their best costs every 256 iterations (a
         portfolio); the cheapest tree's solution is the run's. The result depends on it, never
         on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off,
-        else 1
+        else 1.
     - ``rrt``: kinodynamic RRT: the node nearest a random sample, one edge from the expansion (a
       baseline).
       - ``goal_bias`` (number, default 0.05, in [0, 1]): Chance that a sample is the goal's
@@ -445,7 +445,7 @@ def plan(
         and a thread each while threads last, sharing their best costs every 256 iterations (a
         portfolio); the cheapest tree's solution is the run's. The result depends on it, never
         on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off,
-        else 1
+        else 1.
     - ``sst``: stable sparse RRT: the cheapest active node near a sample, one edge, one node per
       witness ball.
       - ``delta_bn`` (number or auto, default auto, in [0.001, 1000000]): Best-near selection
@@ -459,7 +459,7 @@ def plan(
         and a thread each while threads last, sharing their best costs every 256 iterations (a
         portfolio); the cheapest tree's solution is the run's. The result depends on it, never
         on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off,
-        else 1
+        else 1.
     - ``greedy``: greedy best-first search: the open node of lowest h, every valid edge of its
       Blossom, branch-and-bound after the first solution (not optimal).
       - ``blossom`` (integer, default 3, in [1, 1024]): Plans proposed at each expansion; every
@@ -468,7 +468,7 @@ def plan(
         and a thread each while threads last, sharing their best costs every 256 iterations (a
         portfolio); the cheapest tree's solution is the run's. The result depends on it, never
         on the threads. Unset in a run: 2 where round is 32 by default and the optimiser is off,
-        else 1
+        else 1.
 
     Or ``config``: a run configuration (``tread::RunConfig``) as a dict or TOML/JSON text, with
     no other argument.

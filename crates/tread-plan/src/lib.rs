@@ -70,7 +70,7 @@ pub use sst::{Sst, SstParams};
 pub use stop::{Reclaim, StopCondition, StopReason};
 pub use tighten::TightenParams;
 pub use tree::{Edge, Node, NodeId, Remap, Tree};
-pub use workers::Workers;
+pub use workers::{resolve_threads, Workers};
 
 /// A planner: builds a tree from the problem's start until the stop condition holds.
 pub trait Planner: Send {

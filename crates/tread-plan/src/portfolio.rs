@@ -322,9 +322,10 @@ pub fn tree_seed(seed: u64, tree: usize) -> u64 {
 /// their memory). The outcome is the cheapest tree's (ties: the lower index), its `tree` that
 /// tree; when it is not the first, the observer is handed it with its events at the end
 /// ([`Observer::tree_replaced`]), so a recording made from the events shows the tree the
-/// solution is in. The outcome has the iterations, propagations, the finisher's and the optimiser's counts and the
-/// memory peaks summed over the trees, and a trace of the improvements of the run's best,
-/// whichever tree made them (a row's `iteration` and `nodes` are that tree's).
+/// solution is in. The outcome has the iterations, propagations, the finisher's and the
+/// optimiser's counts and the memory peaks summed over the trees, and a trace of the
+/// improvements of the run's best, whichever tree made them (a row's `iteration` and `nodes`
+/// are that tree's).
 ///
 /// The stop condition is shared out: each tree gets an equal part of the iteration budget and
 /// of the memory budget, the same time budget and the same cancel flag; with
@@ -398,8 +399,7 @@ impl Portfolio {
     /// on a thread of its own, all but `threads` of them waiting); the result does not depend on
     /// it.
     pub fn threads(mut self, threads: usize) -> Self {
-        self.threads =
-            if threads == 0 { std::thread::available_parallelism().map_or(1, std::num::NonZero::get) } else { threads };
+        self.threads = crate::resolve_threads(threads);
         self
     }
 

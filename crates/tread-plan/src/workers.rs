@@ -35,7 +35,7 @@ impl std::fmt::Debug for Workers {
 }
 
 /// The number of threads `threads` asks for: 0 means every core of the machine.
-fn resolve_threads(threads: usize) -> usize {
+pub fn resolve_threads(threads: usize) -> usize {
     if threads == 0 {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     } else {

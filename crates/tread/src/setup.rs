@@ -326,10 +326,7 @@ impl Setup {
             let exp = self.expansion(expansion)?;
             return entry.build(&planner.set, Build { expansion: exp, threads: threads.unwrap_or(0), cell_m });
         }
-        let threads = match threads.unwrap_or(0) {
-            0 => std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
-            t => t,
-        };
+        let threads = tread_plan::resolve_threads(threads.unwrap_or(0));
         let per_tree = (threads / trees).max(1);
         let mut planners = Vec::with_capacity(trees);
         for _ in 0..trees {

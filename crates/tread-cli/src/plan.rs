@@ -41,8 +41,8 @@ pub struct Args {
     /// goal is a pose.
     #[arg(long)]
     disc_goal: bool,
-    /// Optimise every new best solution (tightening and shortcuts by forward propagation,
-    /// within their share of the run's propagation steps): `on`, or `off` for the tree's
+    /// Optimise every new best solution (tightening, shortcuts and the controller's pursuits,
+    /// all by forward propagation, within their share of the run's propagation steps): `on`, or `off` for the tree's
     /// solutions as in the paper [default: on, the run configuration's].
     #[arg(long, value_parser = ["on", "off"])]
     optimise: Option<String>,
@@ -680,11 +680,13 @@ fn report(
             _ => String::new(),
         };
         outln!(
-            "optimiser    {} of {} rounds kept ({} of {} tightenings) over {} solutions{gain}",
+            "optimiser    {} of {} rounds kept ({} of {} tightenings, {} of {} pursuits) over {} solutions{gain}",
             op.improvements,
             op.rounds,
             op.tightened,
             op.tighten_attempts,
+            op.pursued,
+            op.pursuits,
             op.solutions
         );
     }

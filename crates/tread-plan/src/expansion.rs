@@ -66,6 +66,124 @@ pub fn reset_proposals(out: &mut Vec<Proposal>, k: usize, dim: usize) {
     out.resize_with(k, || Proposal { plan: Plan::new(dim), ..Proposal::default() });
 }
 
+/// A path for a goal-reaching controller to follow ([`Expansion::drive_along`]): a polyline of
+/// workspace positions, and how far along it its follower has come.
+///
+/// The follower's local goal is a carrot: the point [`Track::carrot`]'s lookahead further along
+/// the polyline than the point of it nearest the follower. Progress only moves forward, and the
+/// nearest point is looked for only a little ahead of it, so a path that passes near itself
+/// later is not skipped to. Keep one and reuse it: its buffers grow once.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Track {
+    points: Vec<[f64; 2]>,
+    /// The arc length (m) at each point.
+    along: Vec<f64>,
+    /// The segment the follower was last nearest to (from `points[at]` to `points[at + 1]`).
+    at: usize,
+    /// How far along (m) the follower's nearest point was.
+    s: f64,
+}
+
+impl Track {
+    /// Empties it.
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.along.clear();
+        self.restart();
+    }
+
+    /// Appends a point (one at the last point's position, or not finite, is skipped).
+    pub fn push(&mut self, p: [f64; 2]) {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return;
+        }
+        match self.points.last() {
+            None => self.along.push(0.0),
+            Some(q) => {
+                let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+                if d <= 1e-12 {
+                    return;
+                }
+                self.along.push(self.along.last().copied().unwrap_or(0.0) + d);
+            }
+        }
+        self.points.push(p);
+    }
+
+    /// Its points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// Its length (m).
+    pub fn length_m(&self) -> f64 {
+        self.along.last().copied().unwrap_or(0.0)
+    }
+
+    /// Its last point, if it has one.
+    pub fn end(&self) -> Option<[f64; 2]> {
+        self.points.last().copied()
+    }
+
+    /// The follower starts again from its first point.
+    pub fn restart(&mut self) {
+        self.at = 0;
+        self.s = 0.0;
+    }
+
+    /// How far along (m) the follower has come: the arc length of the point nearest it at the
+    /// last [`Track::carrot`].
+    pub fn progress_m(&self) -> f64 {
+        self.s
+    }
+
+    /// The follower's local goal from position `pos`: the point `lookahead_m` further along than
+    /// the point of the track nearest `pos` (looked for from the follower's progress on, no
+    /// further ahead than twice the lookahead), or the track's end. `None` for an empty track.
+    pub fn carrot(&mut self, pos: [f64; 2], lookahead_m: f64) -> Option<[f64; 2]> {
+        let n = self.points.len();
+        if n == 0 {
+            return None;
+        }
+        if n == 1 {
+            return Some(self.points[0]);
+        }
+        let window = self.s + 2.0 * lookahead_m.max(0.0);
+        let (mut best_d, mut best) = (f64::INFINITY, (self.at, self.s));
+        let mut k = self.at;
+        while k + 1 < n && self.along[k] <= window {
+            let (a, b) = (self.points[k], self.points[k + 1]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = dx * dx + dy * dy;
+            let t = (((pos[0] - a[0]) * dx + (pos[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
+            let (cx, cy) = (a[0] + t * dx, a[1] + t * dy);
+            let d = (pos[0] - cx).hypot(pos[1] - cy);
+            let s = self.along[k] + t * (self.along[k + 1] - self.along[k]);
+            if d < best_d && s >= self.s {
+                (best_d, best) = (d, (k, s));
+            }
+            k += 1;
+        }
+        (self.at, self.s) = best;
+        Some(self.point_at(self.s + lookahead_m.max(0.0)))
+    }
+
+    /// The point at arc length `s` (clamped to the track).
+    pub fn point_at(&self, s: f64) -> [f64; 2] {
+        let n = self.points.len();
+        if n == 0 {
+            return [f64::NAN; 2];
+        }
+        if s >= self.length_m() {
+            return self.points[n - 1];
+        }
+        let k = self.along.partition_point(|&a| a <= s).clamp(1, n - 1) - 1;
+        let (a, b) = (self.points[k], self.points[k + 1]);
+        let t = ((s - self.along[k]) / (self.along[k + 1] - self.along[k])).clamp(0.0, 1.0);
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+}
+
 /// One node of a round of expansions ([`Expansion::propose_round`]): what the expansion is told
 /// of it, and its proposals. Keep the items and reuse them: their buffers grow once.
 #[derive(Debug, Clone, Default)]
@@ -129,6 +247,27 @@ pub trait Expansion: Send {
         _ctx: &ExpansionContext<'_>,
         _state: &[f64],
         _goal: &Pose2,
+        _max_steps: u32,
+        _out: &mut Proposal,
+    ) -> bool {
+        false
+    }
+    /// Drives from `state` along `track` with the expansion's goal-reaching controller for at
+    /// most `max_steps` steps: its local goal at every decision is the track's carrot
+    /// ([`Track::carrot`]) `lookahead` × the controller's own reach ahead (its longest training
+    /// distance; `lookahead` in (0, 1]), so it cuts the track's corners by about that much and
+    /// drives straight through its weaves. It checks the world as it goes (`out.checked`): it
+    /// stops before the first invalid step, on entering the goal region (with a goal pose, on
+    /// reaching the track's end), or at `max_steps`. Writes the plan and its propagation into
+    /// `out`; returns whether it drove. The optimiser's pursuits re-drive a solution's rest this
+    /// way ([`crate::Optimiser`]). The default, for expansions without a controller, does nothing
+    /// and returns `false`.
+    fn drive_along(
+        &mut self,
+        _ctx: &ExpansionContext<'_>,
+        _state: &[f64],
+        _track: &Track,
+        _lookahead: f64,
         _max_steps: u32,
         _out: &mut Proposal,
     ) -> bool {
@@ -207,5 +346,65 @@ impl Expansion for Box<dyn Expansion> {
         out: &mut Proposal,
     ) -> bool {
         (**self).drive_toward(ctx, state, goal, max_steps, out)
+    }
+
+    fn drive_along(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        track: &Track,
+        lookahead: f64,
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        (**self).drive_along(ctx, state, track, lookahead, max_steps, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Track;
+
+    fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+        (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9
+    }
+
+    #[test]
+    fn a_carrot_is_the_lookahead_past_the_nearest_point() {
+        let mut t = Track::default();
+        for p in [[0.0, 0.0], [0.0, 0.0], [4.0, 0.0], [f64::NAN, 1.0], [4.0, 4.0]] {
+            t.push(p);
+        }
+        // the repeated and the non-finite points are skipped
+        assert_eq!(t.points().len(), 3);
+        assert!((t.length_m() - 8.0).abs() < 1e-12);
+        assert!(close(t.carrot([1.0, 0.5], 2.0).expect("points"), [3.0, 0.0]));
+        assert!((t.progress_m() - 1.0).abs() < 1e-12);
+        // round the corner, and at the end the end
+        assert!(close(t.carrot([3.5, -0.2], 2.0).expect("points"), [4.0, 1.5]));
+        assert!(close(t.carrot([4.2, 3.5], 2.0).expect("points"), [4.0, 4.0]));
+        assert!(close(t.point_at(-1.0), [0.0, 0.0]) && close(t.point_at(99.0), [4.0, 4.0]));
+        assert!(Track::default().carrot([0.0, 0.0], 1.0).is_none());
+    }
+
+    #[test]
+    fn progress_never_goes_back_nor_jumps_to_where_the_track_passes_again() {
+        // out 10 m and back 1 m beside itself
+        let mut t = Track::default();
+        for p in [[0.0, 0.0], [10.0, 0.0], [10.0, 1.0], [0.0, 1.0]] {
+            t.push(p);
+        }
+        // near the start, closer to the way back (y = 1) than to the way out: the way out
+        // is the one within reach of the progress
+        let c = t.carrot([0.5, 0.9], 1.0).expect("points");
+        assert!(close(c, [1.5, 0.0]), "{c:?}");
+        t.carrot([5.0, 0.0], 1.0);
+        // behind the progress: it stays where it was
+        let c = t.carrot([2.0, 0.0], 1.0).expect("points");
+        assert!(close(c, [6.0, 0.0]), "{c:?}");
+        t.restart();
+        assert_eq!(t.progress_m(), 0.0);
+        t.clear();
+        assert!(t.points().is_empty() && t.length_m() == 0.0);
     }
 }

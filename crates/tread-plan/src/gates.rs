@@ -259,4 +259,16 @@ impl<E: Expansion> Expansion for Gates<E> {
     ) -> bool {
         self.inner.drive_toward(ctx, state, goal, max_steps, out)
     }
+
+    fn drive_along(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        track: &crate::expansion::Track,
+        lookahead: f64,
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        self.inner.drive_along(ctx, state, track, lookahead, max_steps, out)
+    }
 }

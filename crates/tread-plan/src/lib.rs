@@ -55,7 +55,7 @@ mod tree;
 mod workers;
 
 pub use dirt::{Dirt, DirtParams};
-pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion, RoundItem};
+pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion, RoundItem, Track};
 pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use gates::{Gates, GatesParams};
 pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};

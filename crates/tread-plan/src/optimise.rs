@@ -1,4 +1,5 @@
-//! The anytime optimiser of solutions: tightening and shortcuts, by forward propagation only.
+//! The anytime optimiser of solutions: tightening, shortcuts and pursuits, by forward
+//! propagation only.
 //!
 //! A solution the tree found keeps its detours: a weave between two branches, a late turn, a
 //! slow stretch. [`Optimiser`] takes the best solution as a flat sequence of controls (one per
@@ -12,8 +13,18 @@
 //! whole plan is kept only if the replay from the start is valid by the problem's exact check,
 //! ends in the goal (region or pose) and costs less by the problem's cost. So a result is
 //! never worse nor invalid, for every system: no steering function and no derivatives are
-//! needed, and the Segway's MuJoCo model is optimised like the analytic drives (with the
-//! finisher's blocks of constant control).
+//! needed.
+//!
+//! A window must end at the whole state the plan had there, or the rest of the plan, replayed
+//! open-loop, goes elsewhere. A first-order drive's state is its pose, and its windows join
+//! exactly; a second-order drive's must match its track speeds too, and a simulator's tail
+//! replays from a state whose speeds and contacts differ. So toward a goal region the optimiser
+//! also **pursues** (every other round for a state with speeds, every round for a simulator,
+//! with a controller): the controller re-drives the whole rest of the solution from one of its
+//! states, closed-loop, its local goal a carrot on the rest of the solution's path
+//! ([`Expansion::drive_along`], a [`Track`]), and the plan is kept when it enters the goal in
+//! fewer steps. The carrot cuts corners and straightens weaves, nothing has to join the old plan
+//! again, and a pursuit kept gives a smoother path for the next one to cut.
 //!
 //! Why LM, not iLQR or CEM over the whole plan: the cost is time (or a cost map's integral of
 //! it) and the durations are whole steps, so the gain is in removing steps, which a
@@ -28,7 +39,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Propagator, Trajectory};
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal};
+use crate::expansion::{Expansion, ExpansionContext, Proposal, Track};
 use crate::finish::{Finisher, FinisherParams, GoalPose};
 use crate::problem::Problem;
 use crate::tighten::{Guess, TightenParams, Tightener};
@@ -197,6 +208,25 @@ pub struct OptimiserStats {
     /// Tightenings kept (each also counted in `improvements`).
     #[serde(default)]
     pub tightened: u64,
+    /// Pursuits tried: the controller re-driving the rest of the solution along its path
+    /// ([`crate::Expansion::drive_along`]).
+    #[serde(default)]
+    pub pursuits: u64,
+    /// Pursuits kept (each also counted in `improvements`).
+    #[serde(default)]
+    pub pursued: u64,
+}
+
+/// The lookaheads of the optimiser's pursuits, as fractions of the controller's own reach (its
+/// longest training distance; [`Expansion::drive_along`]): one drawn per pursuit.
+pub const PURSUIT_LOOKAHEADS: [f64; 4] = [0.5, 1.0, 1.5, 2.0];
+
+/// The kinds of the optimiser's rounds after tightening ([`Optimiser::round_with`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RoundKind {
+    Pursuit,
+    Driven,
+    Short,
 }
 
 /// Shortcuts a solution, round by round (see the module's doc). Keep one per run.
@@ -239,6 +269,7 @@ pub struct Optimiser {
     slack: Vec<f64>,
     slack_fresh: bool,
     drive: Proposal,
+    track: Track,
     /// Steps earned back by rounds that paid ([`OptimiserParams::refund`]).
     credit: f64,
     /// Counters.
@@ -292,6 +323,7 @@ impl Optimiser {
             slack: Vec::new(),
             slack_fresh: false,
             drive: Proposal::default(),
+            track: Track::default(),
             credit: 0.0,
             stats: OptimiserStats::default(),
         }
@@ -378,8 +410,12 @@ impl Optimiser {
         let before = self.stats.steps;
         let improved = match connector {
             _ if self.tighten_cut > 0 => self.try_tighten(problem),
-            Some(c) if self.stats.rounds.is_multiple_of(2) => self.try_driven_shortcut(problem, c),
-            _ => self.try_shortcut(problem),
+            Some(c) => match Self::round_kind(problem, self.stats.rounds) {
+                RoundKind::Pursuit => self.try_pursuit(problem, c),
+                RoundKind::Driven => self.try_driven_shortcut(problem, c),
+                RoundKind::Short => self.try_shortcut(problem),
+            },
+            None => self.try_shortcut(problem),
         };
         if improved {
             self.stats.improvements += 1;
@@ -389,6 +425,30 @@ impl Optimiser {
             self.idle_rounds += 1;
         }
         improved
+    }
+
+    /// What round `round` is (with a controller): a system whose state is its pose joins a
+    /// window to its plan again exactly, so it alternates long and short shortcuts; one with
+    /// speeds in its state seldom does (a window must end at them too), so every other round
+    /// pursues; a simulator's windows hardly ever do (the rest of the plan replays open-loop
+    /// from a state whose speeds and contacts differ), so it only pursues. A pursuit drives into
+    /// a goal region, so toward a goal pose every system alternates.
+    fn round_kind(problem: &Problem, round: u64) -> RoundKind {
+        let sys = &*problem.system;
+        let alternate = if round.is_multiple_of(2) { RoundKind::Driven } else { RoundKind::Short };
+        if problem.pose_goal.is_some() {
+            alternate
+        } else if !sys.cheap_to_propagate() {
+            RoundKind::Pursuit
+        } else if sys.state_dim() <= 3 {
+            alternate
+        } else if round.is_multiple_of(2) {
+            RoundKind::Pursuit
+        } else if (round / 2).is_multiple_of(2) {
+            RoundKind::Driven
+        } else {
+            RoundKind::Short
+        }
     }
 
     /// The first cut of a tightening of the held solution's current window (0: not
@@ -590,6 +650,67 @@ impl Optimiser {
         self.accept_trial(problem)
     }
 
+    /// A pursuit: the controller re-drives the solution from the state after step `i` to its
+    /// end, following the rest of its path ([`Expansion::drive_along`]) with a lookahead drawn
+    /// from [`PURSUIT_LOOKAHEADS`], into the goal region, in fewer steps than the rest took. The
+    /// carrot cuts the path's corners and weaves, and since the controller drives the whole
+    /// rest closed-loop, nothing has to join the old plan's states again (what a window of a
+    /// second-order or MuJoCo plan can seldom do: its speeds must match too). Toward a goal pose
+    /// (not scheduled there: [`Optimiser::round_kind`]) a long shortcut is tried instead, as the
+    /// drive does not finish onto the pose.
+    fn try_pursuit(&mut self, problem: &Problem, c: Connector<'_>) -> bool {
+        if problem.pose_goal.is_some() {
+            return self.try_driven_shortcut(problem, c);
+        }
+        let sys = &*problem.system;
+        let m = sys.control_bounds().dim();
+        let total = self.controls.len() / m;
+        let lo = self.params.window_steps.0;
+        if total < 2 * lo {
+            return self.try_shortcut(problem);
+        }
+        self.stats.pursuits += 1;
+        let i = self.rng.random_range(0..=total - lo);
+        let lookahead = PURSUIT_LOOKAHEADS[self.rng.random_range(0..PURSUIT_LOOKAHEADS.len())];
+        self.track.clear();
+        for k in i..self.traj.len() {
+            let p = sys.pose(self.traj.state(k));
+            self.track.push([p.x, p.y]);
+        }
+        // on to the goal region's centre, so that the drive enters the region rather than stop
+        // within the controller's tolerance of the path's end, which may be on its rim
+        self.track.push([problem.goal.x, problem.goal.y]);
+        let from = self.traj.state(i).to_vec();
+        let ctx = ExpansionContext { problem, pose: sys.pose(&from), first_expansion: false, workers: c.workers };
+        let max_steps = (total - i - 1) as u32;
+        if !c.expansion.drive_along(&ctx, &from, &self.track, lookahead, max_steps, &mut self.drive) {
+            self.stats.pursuits -= 1;
+            return self.try_shortcut(problem);
+        }
+        let driven = self.drive.plan.total_steps() as usize;
+        self.stats.steps += driven as u64;
+        let Some(end) = self.drive.traj.last() else { return false };
+        if driven == 0 || driven >= total - i || !problem.goal.contains(&sys.pose(end)) {
+            return false;
+        }
+        // the drive was propagated from the state after step i and checked as it went, and every
+        // system's propagation goes step by step from the state, so the head's states followed
+        // by the drive's are the whole plan's replay, and need not be propagated again
+        self.trial.clear();
+        self.trial.extend_from_slice(&self.controls[..i * m]);
+        self.drive.plan.push_step_controls(0..u64::MAX, &mut self.trial);
+        self.trial_traj.clone_from(&self.traj);
+        self.trial_traj.truncate(i + 1);
+        self.trial_traj.continue_with(&self.drive.traj);
+        let cost = problem.cost.trajectory_cost(sys, &self.trial_traj);
+        if cost >= self.working_cost {
+            return false;
+        }
+        self.take_trial(cost);
+        self.stats.pursued += 1;
+        true
+    }
+
     /// The goal of a shortcut ending at step `j`: the whole state there (the pose, then the
     /// further numbers of an analytic state, each weight 1; a simulator's snapshot by its pose),
     /// to the connection tolerance.
@@ -630,12 +751,17 @@ impl Optimiser {
         if cost >= self.working_cost {
             return false;
         }
+        self.take_trial(cost);
+        true
+    }
+
+    /// The trial plan and its states, which cost `cost`, become the solution worked on.
+    fn take_trial(&mut self, cost: f64) {
         std::mem::swap(&mut self.controls, &mut self.trial);
         std::mem::swap(&mut self.traj, &mut self.trial_traj);
         self.working_cost = cost;
         self.keep_if_best();
         self.slack_fresh = false;
-        true
     }
 
     /// The solution worked on becomes the cheapest plan made when it is.

@@ -612,6 +612,8 @@ fn merge(outcomes: &mut [Option<(Outcome, EventLog)>]) -> (Outcome, Option<Event
         steps: sum(&|o| o.optimiser.steps),
         tighten_attempts: sum(&|o| o.optimiser.tighten_attempts),
         tightened: sum(&|o| o.optimiser.tightened),
+        pursuits: sum(&|o| o.optimiser.pursuits),
+        pursued: sum(&|o| o.optimiser.pursued),
     };
     let reclaimed = ReclaimStats { reclaims: sum(&|o| o.reclaimed.reclaims), nodes: sum(&|o| o.reclaimed.nodes) };
     let peak_held_bytes = all.iter().map(|o| o.peak_held_bytes).sum();

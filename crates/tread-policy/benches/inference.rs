@@ -6,7 +6,10 @@
 //!   (`slc.card.json`) against the paper's MSE regression (`slc_mse.card.json`) beside it;
 //! - DIRT iterations per second with the RLC, SLC and Random expansions on one problem
 //!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field), and with
-//!   the RLC in rounds of 32 (its inference batched across a round's nodes), on one thread.
+//!   the RLC in rounds of 32 (its inference batched across a round's nodes), on one thread;
+//! - the optimiser's pursuit: the RLC driving the whole of a first solution's path again
+//!   (`Expansion::drive_along`, lookahead 1, the world checked as it goes) for each built-in
+//!   robot, in a generated 64 x 64 m city at 0.5 m cells.
 //!
 //! Run: `cargo bench -p tread-policy --bench inference`.
 
@@ -16,7 +19,11 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use tread_plan::{Dirt, DirtParams, Expansion, GoalRegion, Planner, Problem, RandomExpansion, StopCondition};
+use tread_core::Trajectory;
+use tread_plan::{
+    Dirt, DirtParams, Expansion, ExpansionContext, GoalRegion, Planner, Problem, Proposal, RandomExpansion,
+    StopCondition, Track, Workers,
+};
 use tread_policy::{shipped, ExpansionConfig, LearnedExpansion};
 use tread_world::{citygen, CollisionChecker, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet};
 
@@ -86,8 +93,9 @@ fn slc_inference(c: &mut Criterion) {
 
 const ITERS: u64 = 1000;
 
-fn dirt(c: &mut Criterion) {
-    let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
+/// The benches' city problem for `robot`: a generated 64 x 64 m city at 0.5 m, its medial-axis
+/// field as heuristic and local goals.
+fn city_problem(robot: &tread_systems::Robot) -> Problem {
     let params = citygen::CityParams { width: 128, height: 128, ..citygen::CityParams::default() };
     let grid = citygen::generate(&params, 3, 0.5);
     let checker = Arc::new(CollisionChecker::new(grid, robot.system.footprint()));
@@ -102,6 +110,64 @@ fn dirt(c: &mut Criterion) {
     );
     p.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: robot.system.max_speed_mps() });
     p.local_goals = Some(field);
+    p
+}
+
+fn pursuit(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pursuit");
+    g.sample_size(10);
+    for name in ["first-order", "second-order", "segway"] {
+        let robot = tread_systems::builtin::robot(name).unwrap().unwrap();
+        let p = city_problem(&robot);
+        let rlc = shipped::policy(name, "sac").unwrap().unwrap();
+        let exp = || LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).unwrap();
+        let out = Dirt::new(DirtParams::default(), exp()).solve(
+            &p,
+            &StopCondition::iterations(20_000).or_first_solution(),
+            1,
+            &mut (),
+        );
+        let solution = out.solution.expect("a first solution");
+        let mut traj = Trajectory::default();
+        robot.system.propagator().propagate(&p.start, &solution.plan, &mut traj).unwrap();
+        let mut track = Track::default();
+        for s in traj.states() {
+            let q = robot.system.pose(s);
+            track.push([q.x, q.y]);
+        }
+        track.push([p.goal.x, p.goal.y]);
+        let workers = Workers::inline(&*robot.system);
+        let ctx = ExpansionContext {
+            problem: &p,
+            pose: robot.system.pose(&p.start),
+            first_expansion: false,
+            workers: &workers,
+        };
+        let mut e = exp();
+        let mut drive = Proposal::default();
+        let max = (traj.len() * 2) as u32;
+        assert!(e.drive_along(&ctx, &p.start, &track, 0.5, max, &mut drive));
+        let steps = drive.plan.total_steps();
+        eprintln!(
+            "pursuit {name}: the first solution's {} steps ({:.1} m) driven again in {steps} (in the goal: {})",
+            traj.len() - 1,
+            track.length_m(),
+            p.goal.contains(&robot.system.pose(drive.traj.last().unwrap()))
+        );
+        g.throughput(Throughput::Elements(steps));
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                e.drive_along(&ctx, black_box(&p.start), &track, 0.5, max, &mut drive);
+                drive.plan.total_steps()
+            })
+        });
+    }
+    g.finish();
+}
+
+fn dirt(c: &mut Criterion) {
+    let robot = tread_systems::builtin::robot("first-order").unwrap().unwrap();
+    let p = city_problem(&robot);
     let rlc = shipped::policy("first-order", "sac").unwrap().unwrap();
     let slc = shipped::policy("first-order", "slc").unwrap().unwrap();
     let make = |name: &str| -> Dirt<Box<dyn Expansion>> {
@@ -138,5 +204,5 @@ fn dirt(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, inference, slc_inference, dirt);
+criterion_group!(benches, inference, slc_inference, dirt, pursuit);
 criterion_main!(benches);

@@ -26,7 +26,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{follow_local_goals, Plan, Pose2, Propagator, System, Trajectory};
-use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal, RoundItem, Workers};
+use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal, RoundItem, Track, Workers};
 use tread_systems::Robot;
 
 use crate::card::PolicyKind;
@@ -353,6 +353,11 @@ struct Job {
     goal: Pose2,
     /// Whether its goal is φ pursued (read again at each decision).
     pursued: bool,
+    /// Whether its goal is `track`'s carrot, `track_lookahead_m` ahead (read at each decision,
+    /// the first included: [`Expansion::drive_along`]).
+    tracking: bool,
+    track: Track,
+    track_lookahead_m: f64,
     state: Vec<f64>,
     steps: u32,
     active: bool,
@@ -424,6 +429,24 @@ impl Job {
     /// A pursued job's goal, read again from φ at its pose (after its first decision, whose goal
     /// was read at the node).
     fn pursue(&mut self, r: RolloutParams, problem: &Problem) {
+        if self.tracking {
+            let pose = problem.system.pose(&self.state);
+            if let Some(g) = self.track.carrot([pose.x, pose.y], self.track_lookahead_m) {
+                let heading = if r.heading_weight.is_some() {
+                    // along the track at the carrot, or the bearing to its end
+                    let on = self.track.point_at(self.track.progress_m() + self.track_lookahead_m + 0.1);
+                    if (on[0] - g[0]).hypot(on[1] - g[1]) > 1e-9 {
+                        (on[1] - g[1]).atan2(on[0] - g[0])
+                    } else {
+                        (g[1] - pose.y).atan2(g[0] - pose.x)
+                    }
+                } else {
+                    0.0
+                };
+                self.goal = Pose2::new(g[0], g[1], heading);
+            }
+            return;
+        }
         if self.pursued && self.steps > 0 {
             if let Some(f) = problem.local_goals.as_ref() {
                 let pose = problem.system.pose(&self.state);
@@ -735,6 +758,48 @@ impl Expansion for LearnedExpansion {
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {
+        self.drive(ctx, state, max_steps, false, out, |job, _| {
+            job.goal = *goal;
+            job.tracking = false;
+        })
+    }
+
+    fn drive_along(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        track: &Track,
+        lookahead: f64,
+        max_steps: u32,
+        out: &mut Proposal,
+    ) -> bool {
+        if track.points().is_empty() || lookahead.is_nan() || lookahead <= 0.0 {
+            return false;
+        }
+        self.drive(ctx, state, max_steps, true, out, |job, learned| {
+            job.track.clone_from(track);
+            job.track.restart();
+            // never within the controller's tolerance of its carrot before the track's end
+            job.track_lookahead_m = (lookahead.min(4.0) * learned.goal_distance_m[1]).max(2.0 * learned.tolerance_m);
+            job.tracking = true;
+        })
+    }
+}
+
+impl LearnedExpansion {
+    /// The one closed-loop drive of [`Expansion::drive_toward`] and [`Expansion::drive_along`]:
+    /// the RLC from `state` for at most `max_steps` steps on the first session, its goal set by
+    /// `aim`, checking the world as it goes when `check`; the plan and its propagation go to
+    /// `out`. Returns whether it drove (`false` without an RLC).
+    fn drive(
+        &mut self,
+        ctx: &ExpansionContext<'_>,
+        state: &[f64],
+        max_steps: u32,
+        check: bool,
+        out: &mut Proposal,
+        aim: impl FnOnce(&mut Job, &Learned),
+    ) -> bool {
         let Some(learned) = self.rlc.as_mut() else { return false };
         if max_steps == 0 || learned.sessions_for(1).is_err() {
             return false;
@@ -748,7 +813,7 @@ impl Expansion for LearnedExpansion {
         if job.step_plan.control_dim() != dim {
             job.step_plan = Plan::new(dim);
         }
-        job.goal = *goal;
+        aim(job, learned);
         job.pursued = false;
         job.controller = Controller::Rlc;
         job.state.clear();
@@ -762,19 +827,18 @@ impl Expansion for LearnedExpansion {
         let propagator = self.drive_propagator.get_or_insert_with(|| self.system.propagator());
         {
             let mut session = learned.sessions[0].lock().unwrap_or_else(PoisonError::into_inner);
-            job.rollout(&mut **propagator, &mut session, r, &learned.map, ctx.problem, false);
+            job.rollout(&mut **propagator, &mut session, r, &learned.map, ctx.problem, check);
         }
         job.active = false;
+        job.tracking = false;
         self.failures += std::mem::take(&mut job.failures);
         job.failure = None;
         std::mem::swap(&mut job.proposal, out);
         out.propagated = true;
-        out.checked = false;
+        out.checked = check;
         !out.plan.is_empty()
     }
-}
 
-impl LearnedExpansion {
     /// Sets `jobs` up for as many plans out of `state` (the proposals' buffers moved from `out`
     /// into them): each one's controller and local goal, and random controls for the random ones
     /// (drawn from `rng`).

@@ -449,3 +449,65 @@ fn a_round_proposes_what_its_nodes_would_one_by_one_on_any_number_of_threads() {
         }
     }
 }
+
+#[test]
+fn a_drive_along_a_track_follows_it_into_the_goal_and_stops_before_an_obstacle() {
+    // an L: 6 m east, then 6 m north, into a goal disc at its end
+    let mut track = tread_plan::Track::default();
+    for k in 0..=60 {
+        track.push([0.1 * k as f64, 0.0]);
+    }
+    for k in 1..=60 {
+        track.push([6.0, 0.1 * k as f64]);
+    }
+    assert!((track.length_m() - 12.0).abs() < 1e-9);
+    for name in ["first-order", "second-order", "segway"] {
+        let (robot, mut problem) = open_problem(name, [50.0, 50.0]);
+        problem.goal = GoalRegion::new(6.0, 6.0, 0.5);
+        let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
+        let reach = rlc.card().goal.distance_m[1];
+        let mut exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
+        let workers = Workers::inline(&*problem.system);
+        let ctx = ExpansionContext {
+            problem: &problem,
+            pose: Pose2::new(0.0, 0.0, 0.0),
+            first_expansion: false,
+            workers: &workers,
+        };
+        let mut out = Proposal::default();
+        assert!(exp.drive_along(&ctx, &problem.start, &track, 0.5, 4000, &mut out), "{name}: drives");
+        assert!(out.propagated && out.checked, "{name}");
+        let states: Vec<&[f64]> = out.traj.states().collect();
+        let end = robot.system.pose(states[states.len() - 1]);
+        assert!(problem.goal.contains(&end), "{name}: ends in the goal, at {end:?}");
+        // it keeps to the track, cutting its corner by no more than its lookahead
+        let off = |s: &&[f64]| {
+            let p = robot.system.pose(s);
+            let east = if p.x <= 6.0 { p.y.abs() } else { (p.x - 6.0).hypot(p.y.min(0.0)) };
+            let north = if p.y >= 0.0 { (p.x - 6.0).abs() } else { (p.x - 6.0).hypot(p.y) };
+            east.min(north)
+        };
+        let worst = states.iter().map(off).fold(0.0, f64::max);
+        assert!(worst <= 0.5 * reach, "{name}: {worst:.2} m off the track");
+        assert!(worst > 0.05, "{name}: it cuts the corner ({worst:.3} m)");
+        assert_eq!(out.traj, replay(&robot, &problem.start, &out.plan), "{name}: the drive replays bit for bit");
+        // a wall across the first leg: the drive stops before it, every state valid
+        let mut walled = problem.clone();
+        walled.validity = Arc::new(WallAt(3.0));
+        let ctx = ExpansionContext { problem: &walled, ..ctx };
+        let mut stopped = Proposal::default();
+        assert!(exp.drive_along(&ctx, &walled.start, &track, 0.5, 4000, &mut stopped), "{name}: drives");
+        assert!(stopped.traj.states().all(|s| robot.system.pose(s).x <= 3.0), "{name}");
+        assert!(stopped.traj.len() < out.traj.len() && stopped.traj.len() > 2, "{name}: {} states", stopped.traj.len());
+        // no controller, no drive
+        assert!(!tread_plan::RandomExpansion::new((1, 5)).drive_along(
+            &ctx,
+            &walled.start,
+            &track,
+            0.5,
+            100,
+            &mut stopped
+        ));
+        assert_eq!(exp.failures(), 0);
+    }
+}

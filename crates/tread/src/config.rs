@@ -75,9 +75,9 @@ pub struct RunConfig {
     pub threads: Option<usize>,
     /// Optimise every new best solution between the planner's iterations, within the
     /// optimiser's allowance of propagation steps ([`tread_plan::OptimiserParams`]: the whole
-    /// plan tightened into fewer steps, then shortcuts, all by forward propagation, each kept
-    /// only when valid and cheaper). `Off` is the paper's planner, whose solutions are the
-    /// tree's.
+    /// plan tightened into fewer steps, then shortcuts and the controller's pursuits of the
+    /// solution's path, all by forward propagation, each kept only when valid and cheaper).
+    /// `Off` is the paper's planner, whose solutions are the tree's.
     #[serde(default)]
     pub optimise: Optimise,
     /// What the planner's branch-and-bound prunes with while it optimises

@@ -20,7 +20,7 @@ use crate::metrics::RunRecord;
 use crate::{Error, Setup};
 
 /// The experiments shipped with tread: `(name, TOML text)`.
-pub const BUILTIN: [(&str, &str); 23] = [
+pub const BUILTIN: [(&str, &str); 24] = [
     ("city_first_order", include_str!("../experiments/city_first_order.toml")),
     ("city_second_order", include_str!("../experiments/city_second_order.toml")),
     ("costmaps_first_order", include_str!("../experiments/costmaps_first_order.toml")),
@@ -35,6 +35,7 @@ pub const BUILTIN: [(&str, &str); 23] = [
     ("optimiser_segway_city", include_str!("../experiments/optimiser_segway_city.toml")),
     ("optimiser_costmaps", include_str!("../experiments/optimiser_costmaps.toml")),
     ("optimiser_segway_scenes", include_str!("../experiments/optimiser_segway_scenes.toml")),
+    ("optimiser_segway_terrain", include_str!("../experiments/optimiser_segway_terrain.toml")),
     ("dynobench_learned", include_str!("../experiments/dynobench_learned.toml")),
     ("narrow_passages_first_order", include_str!("../experiments/narrow_passages_first_order.toml")),
     ("narrow_passages_second_order", include_str!("../experiments/narrow_passages_second_order.toml")),

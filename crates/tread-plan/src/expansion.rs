@@ -120,11 +120,6 @@ impl Track {
         self.along.last().copied().unwrap_or(0.0)
     }
 
-    /// Its last point, if it has one.
-    pub fn end(&self) -> Option<[f64; 2]> {
-        self.points.last().copied()
-    }
-
     /// The follower starts again from its first point.
     pub fn restart(&mut self) {
         self.at = 0;
@@ -255,7 +250,7 @@ pub trait Expansion: Send {
     /// Drives from `state` along `track` with the expansion's goal-reaching controller for at
     /// most `max_steps` steps: its local goal at every decision is the track's carrot
     /// ([`Track::carrot`]) `lookahead` × the controller's own reach ahead (its longest training
-    /// distance; `lookahead` in (0, 1]), so it cuts the track's corners by about that much and
+    /// distance; `lookahead` > 0, more than 4 taken as 4), so it cuts the track's corners by about that much and
     /// drives straight through its weaves. It checks the world as it goes (`out.checked`): it
     /// stops before the first invalid step, on entering the goal region (with a goal pose, on
     /// reaching the track's end), or at `max_steps`. Writes the plan and its propagation into

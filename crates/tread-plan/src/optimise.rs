@@ -669,7 +669,6 @@ impl Optimiser {
         if total < 2 * lo {
             return self.try_shortcut(problem);
         }
-        self.stats.pursuits += 1;
         let i = self.rng.random_range(0..=total - lo);
         let lookahead = PURSUIT_LOOKAHEADS[self.rng.random_range(0..PURSUIT_LOOKAHEADS.len())];
         self.track.clear();
@@ -684,9 +683,9 @@ impl Optimiser {
         let ctx = ExpansionContext { problem, pose: sys.pose(&from), first_expansion: false, workers: c.workers };
         let max_steps = (total - i - 1) as u32;
         if !c.expansion.drive_along(&ctx, &from, &self.track, lookahead, max_steps, &mut self.drive) {
-            self.stats.pursuits -= 1;
             return self.try_shortcut(problem);
         }
+        self.stats.pursuits += 1;
         let driven = self.drive.plan.total_steps() as usize;
         self.stats.steps += driven as u64;
         let Some(end) = self.drive.traj.last() else { return false };

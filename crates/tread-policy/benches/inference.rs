@@ -8,7 +8,7 @@
 //!   (first-order drive, a generated 64 x 64 m city at 0.5 m cells, medial-axis field), and with
 //!   the RLC in rounds of 32 (its inference batched across a round's nodes), on one thread;
 //! - the optimiser's pursuit: the RLC driving the whole of a first solution's path again
-//!   (`Expansion::drive_along`, lookahead 1, the world checked as it goes) for each built-in
+//!   (`Expansion::drive_along`, lookahead 0.5, the world checked as it goes) for each built-in
 //!   robot, in a generated 64 x 64 m city at 0.5 m cells.
 //!
 //! Run: `cargo bench -p tread-policy --bench inference`.

@@ -389,6 +389,49 @@ impl PyWorld {
         Ok(PyField { field })
     }
 
+    /// The routes from `start` to `goal` (x, y in m each) that the optimiser's route pursuits of
+    /// a run of `robot` here follow: one (n, 2) array of corners per margin off the walls
+    /// (`tread::world::ROUTE_MARGINS_M`), the goal last; an empty list on a cost map.
+    #[pyo3(signature = (start, goal, robot=None))]
+    fn routes<'py>(
+        &self,
+        py: Python<'py>,
+        start: &Bound<'_, PyAny>,
+        goal: &Bound<'_, PyAny>,
+        robot: Option<&PyRobot>,
+    ) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        let s = convert::vector(py, start, "start")?;
+        let g = convert::vector(py, goal, "goal")?;
+        for (what, v) in [("start", &s), ("goal", &g)] {
+            if v.len() != 2 {
+                return Err(errors::config(py, what, format!("has {} numbers; it is x, y", v.len())));
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(errors::config(py, what, format!("holds {v:?}; every number must be finite")));
+            }
+        }
+        let (robot, world) = self.load(py, robot)?;
+        let Some(routes) = py.detach(|| world.routes(&robot, (g[0], g[1]))).map_err(|e| errors::to_py(py, e))? else {
+            return Ok(Vec::new());
+        };
+        let mut path = Vec::new();
+        let mut out = Vec::with_capacity(routes.margins().len());
+        for k in 0..routes.margins().len() {
+            if !routes.route_into(k, s[0], s[1], &mut path) {
+                return Err(errors::config(
+                    py,
+                    "start",
+                    format!(
+                        "{} {}: no route to the goal from there (off the map, in an obstacle, or cut off from the goal)",
+                        s[0], s[1]
+                    ),
+                ));
+            }
+            out.push(convert::array2(py, path.iter().flatten().copied().collect(), path.len(), 2));
+        }
+        Ok(out)
+    }
+
     fn __repr__(&self) -> String {
         format!("tread.World({:?})", self.spec.label())
     }

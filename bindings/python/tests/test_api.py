@@ -160,6 +160,24 @@ def test_world_arrays_match_the_map(tmp_path):
     assert tread.World.costmap("terrain_1").costs().shape[0] > 0
 
 
+def test_routes_go_round_the_blocks_to_the_goal_and_a_cost_map_has_none():
+    w = tread.World.city(1, 96)
+    routes = w.routes(START[:2], GOAL, tread.Robot.builtin("second-order"))
+    assert len(routes) == 3
+    occ = w.occupancy()
+    straight = np.hypot(GOAL[0] - START[0], GOAL[1] - START[1])
+    for r in routes:
+        assert r.shape[1] == 2 and tuple(r[-1]) == tuple(GOAL)
+        assert np.hypot(*np.diff(r, axis=0).T).sum() >= straight
+        # every corner is in a free cell
+        assert not occ[r[:-1, 1].astype(int), r[:-1, 0].astype(int)].any()
+    assert tread.World.costmap("terrain_1").routes((3.0, 3.0), (20.0, 20.0)) == []
+    with pytest.raises(tread.ConfigError, match="finite"):
+        w.routes((float("nan"), 3.0), GOAL)
+    with pytest.raises(tread.ConfigError, match="no route"):
+        w.routes((-5.0, 3.0), GOAL)
+
+
 def test_a_pursuit_keeps_to_the_middle_of_a_narrow_street(tmp_path):
     # a street 2 cells (2 m) wide, its middle at y = 3: φ's goals run half a cell off it, the
     # Segway's pursuit goal (the medial axis in a narrow street) on it

@@ -680,13 +680,15 @@ fn report(
             _ => String::new(),
         };
         outln!(
-            "optimiser    {} of {} rounds kept ({} of {} tightenings, {} of {} pursuits) over {} solutions{gain}",
+            "optimiser    {} of {} rounds kept ({} of {} tightenings, {} of {} pursuits, {} of {} along routes) over {} solutions{gain}",
             op.improvements,
             op.rounds,
             op.tightened,
             op.tighten_attempts,
             op.pursued,
             op.pursuits,
+            op.routed,
+            op.route_pursuits,
             op.solutions
         );
     }

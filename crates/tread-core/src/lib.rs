@@ -38,7 +38,7 @@ pub use cost::{Cost, DurationCost};
 pub use footprint::Footprint;
 pub use plan::{Plan, Segment};
 pub use pose::{roll_pitch_of_quat, wrap_angle, yaw_of_quat, MotionRates, Pose2};
-pub use problem::{follow_local_goals, AlwaysValid, CostToGo, Gate, LocalGoals, Validity};
+pub use problem::{follow_local_goals, AlwaysValid, CostToGo, Gate, LocalGoals, Routes, Validity};
 pub use solid::{HeightGrid, Pose3, Solid, SolidShape};
 pub use system::{Invalid, InvalidReason, Propagator, System};
 pub use trajectory::Trajectory;

@@ -72,6 +72,21 @@ pub trait LocalGoals: Send + Sync {
     }
 }
 
+/// Routes to the goal for a goal-reaching controller to follow: polylines of workspace positions
+/// from any point to the goal that keep clear of obstacles, each route its own trade between
+/// length and clearance (a route that keeps further from walls leaves a follower that cuts its
+/// corners more room). The optimiser's route pursuits drive along them, which can change the
+/// way a solution goes where a pursuit of the solution's own path cannot.
+pub trait Routes: Send + Sync {
+    /// How many routes it offers from every point (`which` in [`Routes::route`] is below this).
+    fn count(&self) -> usize;
+
+    /// Writes route `which` from (x, y) to the goal into `out` (emptied first): positions, the
+    /// goal's last. Returns whether there is one (false off the map, in an obstacle, or where the
+    /// goal cannot be reached). Reuse `out`: its buffer grows once.
+    fn route(&self, which: usize, x: f64, y: f64, out: &mut Vec<[f64; 2]>) -> bool;
+}
+
 /// A pose on the way through a narrow passage ([`LocalGoals::gate`]), to be reached to
 /// `tolerance_m` in the distance ‖Δ(x, y)‖ + `heading_weight`·|Δθ|.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -66,6 +66,27 @@ pub fn reset_proposals(out: &mut Vec<Proposal>, k: usize, dim: usize) {
     out.resize_with(k, || Proposal { plan: Plan::new(dim), ..Proposal::default() });
 }
 
+/// Where a controller driving along a [`Track`] aims ([`Expansion::drive_along`]), in units of
+/// its own reach (its longest training distance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackAim {
+    /// How far ahead along the track the carrot is (> 0; more than 4 is taken as 4): the corners
+    /// are cut by about this much.
+    pub lookahead: f64,
+    /// The least distance of the goal the controller is given: a carrot nearer than this is
+    /// pushed out along its bearing to it (at most 1; 0: the carrot itself). A controller
+    /// trained to stop at its goal slows down for a near one; a goal pushed out keeps it at
+    /// speed while the near carrot keeps it close to the track.
+    pub reach: f64,
+}
+
+impl TrackAim {
+    /// The carrot `lookahead` ahead, given to the controller as it is.
+    pub fn carrot(lookahead: f64) -> Self {
+        TrackAim { lookahead, reach: 0.0 }
+    }
+}
+
 /// A path for a goal-reaching controller to follow ([`Expansion::drive_along`]): a polyline of
 /// workspace positions, and how far along it its follower has come.
 ///
@@ -249,9 +270,10 @@ pub trait Expansion: Send {
     }
     /// Drives from `state` along `track` with the expansion's goal-reaching controller for at
     /// most `max_steps` steps: its local goal at every decision is the track's carrot
-    /// ([`Track::carrot`]) `lookahead` × the controller's own reach ahead (its longest training
-    /// distance; `lookahead` > 0, more than 4 taken as 4), so it cuts the track's corners by about that much and
-    /// drives straight through its weaves. It checks the world as it goes (`out.checked`): it
+    /// ([`Track::carrot`]) `aim.lookahead` × the controller's own reach ahead (its longest
+    /// training distance), pushed out along its bearing to at least `aim.reach` × that reach
+    /// ([`TrackAim`]), so it cuts the track's corners by about the lookahead and drives straight
+    /// through its weaves. It checks the world as it goes (`out.checked`): it
     /// stops before the first invalid step, on entering the goal region (with a goal pose, on
     /// reaching the track's end), or at `max_steps`. Writes the plan and its propagation into
     /// `out`; returns whether it drove. The optimiser's pursuits re-drive a solution's rest this
@@ -262,7 +284,7 @@ pub trait Expansion: Send {
         _ctx: &ExpansionContext<'_>,
         _state: &[f64],
         _track: &Track,
-        _lookahead: f64,
+        _aim: TrackAim,
         _max_steps: u32,
         _out: &mut Proposal,
     ) -> bool {
@@ -348,11 +370,11 @@ impl Expansion for Box<dyn Expansion> {
         ctx: &ExpansionContext<'_>,
         state: &[f64],
         track: &Track,
-        lookahead: f64,
+        aim: TrackAim,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {
-        (**self).drive_along(ctx, state, track, lookahead, max_steps, out)
+        (**self).drive_along(ctx, state, track, aim, max_steps, out)
     }
 }
 

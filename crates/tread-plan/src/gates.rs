@@ -265,10 +265,10 @@ impl<E: Expansion> Expansion for Gates<E> {
         ctx: &ExpansionContext<'_>,
         state: &[f64],
         track: &crate::expansion::Track,
-        lookahead: f64,
+        aim: crate::expansion::TrackAim,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {
-        self.inner.drive_along(ctx, state, track, lookahead, max_steps, out)
+        self.inner.drive_along(ctx, state, track, aim, max_steps, out)
     }
 }

@@ -55,7 +55,9 @@ mod tree;
 mod workers;
 
 pub use dirt::{Dirt, DirtParams};
-pub use expansion::{reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion, RoundItem, Track};
+pub use expansion::{
+    reset_proposals, Expansion, ExpansionContext, Proposal, RandomExpansion, RoundItem, Track, TrackAim,
+};
 pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use gates::{Gates, GatesParams};
 pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};

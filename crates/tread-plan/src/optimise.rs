@@ -26,6 +26,15 @@
 //! fewer steps. The carrot cuts corners and straightens weaves, nothing has to join the old plan
 //! again, and a pursuit kept gives a smoother path for the next one to cut.
 //!
+//! A pursuit follows the solution's own way, and the tree's first ways are seldom the shortest.
+//! With routes on the problem ([`Problem::routes`]: the facade gives every optimised run the
+//! world's routes, Theta\* paths that keep a margin off the walls) the optimiser also drives
+//! **route pursuits**: the controller from one of the solution's states (or the start) along a
+//! route to the goal, which may take other streets; kept, like a pursuit, when it enters the
+//! goal in fewer steps. Its carrot is shorter and pushed out to the controller's reach
+//! ([`TrackAim`]), as a route was never driven: the near carrot keeps the drive on it round the
+//! corners, the far goal keeps a controller trained to stop at its goal at speed.
+//!
 //! Why LM, not iLQR or CEM over the whole plan: the cost is time (or a cost map's integral of
 //! it) and the durations are whole steps, so the gain is in removing steps, which a
 //! fixed-horizon optimiser cannot do (tightening removes them one cut at a time, each cut a
@@ -39,7 +48,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tread_core::{Plan, Propagator, Trajectory};
 
-use crate::expansion::{Expansion, ExpansionContext, Proposal, Track};
+use crate::expansion::{Expansion, ExpansionContext, Proposal, Track, TrackAim};
 use crate::finish::{Finisher, FinisherParams, GoalPose};
 use crate::problem::Problem;
 use crate::tighten::{Guess, TightenParams, Tightener};
@@ -215,16 +224,29 @@ pub struct OptimiserStats {
     /// Pursuits kept (each also counted in `improvements`).
     #[serde(default)]
     pub pursued: u64,
+    /// Route pursuits tried: the controller driving the rest of the solution along one of the
+    /// problem's routes to the goal ([`Problem::routes`]), which may go another way.
+    #[serde(default)]
+    pub route_pursuits: u64,
+    /// Route pursuits kept (each also counted in `improvements`).
+    #[serde(default)]
+    pub routed: u64,
 }
 
 /// The lookaheads of the optimiser's pursuits, as fractions of the controller's own reach (its
 /// longest training distance; [`Expansion::drive_along`]): one drawn per pursuit.
 pub const PURSUIT_LOOKAHEADS: [f64; 4] = [0.5, 1.0, 1.5, 2.0];
 
+/// The lookaheads of the optimiser's route pursuits, as [`PURSUIT_LOOKAHEADS`]: shorter, as a
+/// route, unlike a solution's path, was not driven, and its corners are cut by about the
+/// lookahead.
+pub const ROUTE_LOOKAHEADS: [f64; 3] = [0.25, 0.5, 1.0];
+
 /// The kinds of the optimiser's rounds after tightening ([`Optimiser::round_with`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum RoundKind {
     Pursuit,
+    Route,
     Driven,
     Short,
 }
@@ -270,6 +292,7 @@ pub struct Optimiser {
     slack_fresh: bool,
     drive: Proposal,
     track: Track,
+    route: Vec<[f64; 2]>,
     /// Steps earned back by rounds that paid ([`OptimiserParams::refund`]).
     credit: f64,
     /// Counters.
@@ -324,6 +347,7 @@ impl Optimiser {
             slack_fresh: false,
             drive: Proposal::default(),
             track: Track::default(),
+            route: Vec::new(),
             credit: 0.0,
             stats: OptimiserStats::default(),
         }
@@ -411,7 +435,8 @@ impl Optimiser {
         let improved = match connector {
             _ if self.tighten_cut > 0 => self.try_tighten(problem),
             Some(c) => match Self::round_kind(problem, self.stats.rounds) {
-                RoundKind::Pursuit => self.try_pursuit(problem, c),
+                RoundKind::Pursuit => self.try_pursuit(problem, c, false),
+                RoundKind::Route => self.try_pursuit(problem, c, true),
                 RoundKind::Driven => self.try_driven_shortcut(problem, c),
                 RoundKind::Short => self.try_shortcut(problem),
             },
@@ -427,23 +452,40 @@ impl Optimiser {
         improved
     }
 
-    /// What round `round` is (with a controller): a system whose state is its pose joins a
-    /// window to its plan again exactly, so it alternates long and short shortcuts; one with
-    /// speeds in its state seldom does (a window must end at them too), so every other round
-    /// pursues; a simulator's windows hardly ever do (the rest of the plan replays open-loop
-    /// from a state whose speeds and contacts differ), so it only pursues. A pursuit drives into
-    /// a goal region, so toward a goal pose every system alternates.
+    /// What round `round` is (with a controller), measured per kind of system (docs/results.md,
+    /// "The optimiser of solutions"). A system whose state is its pose joins a window to its
+    /// plan again exactly, so it alternates long and short shortcuts, every long one a route
+    /// pursuit where the problem has routes; one with speeds in its state seldom does (a window
+    /// must end at them too), so every other round pursues, along a route where there are
+    /// routes; a simulator's windows hardly ever do (the rest of the plan replays open-loop from
+    /// a state whose speeds and contacts differ), so it only pursues, every other time along a
+    /// route. A pursuit drives into a goal region, so toward a goal pose every system
+    /// alternates.
     fn round_kind(problem: &Problem, round: u64) -> RoundKind {
         let sys = &*problem.system;
-        let alternate = if round.is_multiple_of(2) { RoundKind::Driven } else { RoundKind::Short };
+        let even = round.is_multiple_of(2);
+        let routes = problem.routes.is_some();
+        let alternate = if even { RoundKind::Driven } else { RoundKind::Short };
         if problem.pose_goal.is_some() {
             alternate
         } else if !sys.cheap_to_propagate() {
-            RoundKind::Pursuit
+            if routes && even {
+                RoundKind::Route
+            } else {
+                RoundKind::Pursuit
+            }
         } else if sys.state_dim() <= 3 {
-            alternate
-        } else if round.is_multiple_of(2) {
-            RoundKind::Pursuit
+            if routes && even {
+                RoundKind::Route
+            } else {
+                alternate
+            }
+        } else if even {
+            if routes {
+                RoundKind::Route
+            } else {
+                RoundKind::Pursuit
+            }
         } else if (round / 2).is_multiple_of(2) {
             RoundKind::Driven
         } else {
@@ -658,7 +700,12 @@ impl Optimiser {
     /// second-order or MuJoCo plan can seldom do: its speeds must match too). Toward a goal pose
     /// (not scheduled there: [`Optimiser::round_kind`]) a long shortcut is tried instead, as the
     /// drive does not finish onto the pose.
-    fn try_pursuit(&mut self, problem: &Problem, c: Connector<'_>) -> bool {
+    ///
+    /// With `route` (and routes on the problem, [`Problem::routes`]) the path followed is instead
+    /// one of the problem's routes from the state after step `i` (a route drawn at random, and
+    /// `i` the start half the time): it may go to the goal another way than the solution, which
+    /// its own path cannot.
+    fn try_pursuit(&mut self, problem: &Problem, c: Connector<'_>, route: bool) -> bool {
         if problem.pose_goal.is_some() {
             return self.try_driven_shortcut(problem, c);
         }
@@ -669,23 +716,44 @@ impl Optimiser {
         if total < 2 * lo {
             return self.try_shortcut(problem);
         }
+        let routes = problem.routes.as_deref().filter(|r| route && r.count() > 0);
         let i = self.rng.random_range(0..=total - lo);
-        let lookahead = PURSUIT_LOOKAHEADS[self.rng.random_range(0..PURSUIT_LOOKAHEADS.len())];
+        let lookahead = if routes.is_some() {
+            ROUTE_LOOKAHEADS[self.rng.random_range(0..ROUTE_LOOKAHEADS.len())]
+        } else {
+            PURSUIT_LOOKAHEADS[self.rng.random_range(0..PURSUIT_LOOKAHEADS.len())]
+        };
         self.track.clear();
-        for k in i..self.traj.len() {
-            let p = sys.pose(self.traj.state(k));
-            self.track.push([p.x, p.y]);
+        if let Some(routes) = routes {
+            let which = self.rng.random_range(0..routes.count());
+            let p = sys.pose(self.traj.state(i));
+            if !routes.route(which, p.x, p.y, &mut self.route) {
+                return false;
+            }
+            for q in &self.route {
+                self.track.push(*q);
+            }
+        } else {
+            for k in i..self.traj.len() {
+                let p = sys.pose(self.traj.state(k));
+                self.track.push([p.x, p.y]);
+            }
+            // on to the goal region's centre, so that the drive enters the region rather than
+            // stop within the controller's tolerance of the path's end, which may be on its rim
+            self.track.push([problem.goal.x, problem.goal.y]);
         }
-        // on to the goal region's centre, so that the drive enters the region rather than stop
-        // within the controller's tolerance of the path's end, which may be on its rim
-        self.track.push([problem.goal.x, problem.goal.y]);
         let from = self.traj.state(i).to_vec();
         let ctx = ExpansionContext { problem, pose: sys.pose(&from), first_expansion: false, workers: c.workers };
         let max_steps = (total - i - 1) as u32;
-        if !c.expansion.drive_along(&ctx, &from, &self.track, lookahead, max_steps, &mut self.drive) {
+        let aim = TrackAim { lookahead, reach: if routes.is_some() { 1.0 } else { 0.0 } };
+        if !c.expansion.drive_along(&ctx, &from, &self.track, aim, max_steps, &mut self.drive) {
             return self.try_shortcut(problem);
         }
-        self.stats.pursuits += 1;
+        if routes.is_some() {
+            self.stats.route_pursuits += 1;
+        } else {
+            self.stats.pursuits += 1;
+        }
         let driven = self.drive.plan.total_steps() as usize;
         self.stats.steps += driven as u64;
         let Some(end) = self.drive.traj.last() else { return false };
@@ -706,7 +774,11 @@ impl Optimiser {
             return false;
         }
         self.take_trial(cost);
-        self.stats.pursued += 1;
+        if routes.is_some() {
+            self.stats.routed += 1;
+        } else {
+            self.stats.pursued += 1;
+        }
         true
     }
 

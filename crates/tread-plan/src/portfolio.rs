@@ -614,6 +614,8 @@ fn merge(outcomes: &mut [Option<(Outcome, EventLog)>]) -> (Outcome, Option<Event
         tightened: sum(&|o| o.optimiser.tightened),
         pursuits: sum(&|o| o.optimiser.pursuits),
         pursued: sum(&|o| o.optimiser.pursued),
+        route_pursuits: sum(&|o| o.optimiser.route_pursuits),
+        routed: sum(&|o| o.optimiser.routed),
     };
     let reclaimed = ReclaimStats { reclaims: sum(&|o| o.reclaimed.reclaims), nodes: sum(&|o| o.reclaimed.nodes) };
     let peak_held_bytes = all.iter().map(|o| o.peak_held_bytes).sum();

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use tread_core::{Cost, CostToGo, DurationCost, LocalGoals, Pose2, System, Validity};
+use tread_core::{Cost, CostToGo, DurationCost, LocalGoals, Pose2, Routes, System, Validity};
 
 /// The goal: a disk in the workspace (x, y), as in the paper's X_G.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -78,6 +78,9 @@ pub struct Problem {
     pub workspace: [f64; 4],
     /// The informed local goals φ for learned expansions (none by default).
     pub local_goals: Option<Arc<dyn LocalGoals>>,
+    /// Routes to the goal the optimiser's route pursuits follow ([`crate::Optimiser`]; none by
+    /// default: the optimiser pursues only the solution's own path).
+    pub routes: Option<Arc<dyn Routes>>,
     /// A goal pose to reach to a tolerance (none by default: the goal region is the goal). With
     /// one, a node in the region counts as a solution only when the [`crate::Finisher`] drives
     /// its path onto the pose.
@@ -119,6 +122,7 @@ impl Problem {
             bound: h,
             workspace,
             local_goals: None,
+            routes: None,
             pose_goal: None,
             optimise: None,
         }

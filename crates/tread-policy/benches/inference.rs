@@ -146,7 +146,7 @@ fn pursuit(c: &mut Criterion) {
         let mut e = exp();
         let mut drive = Proposal::default();
         let max = (traj.len() * 2) as u32;
-        assert!(e.drive_along(&ctx, &p.start, &track, 0.5, max, &mut drive));
+        assert!(e.drive_along(&ctx, &p.start, &track, tread_plan::TrackAim::carrot(0.5), max, &mut drive));
         let steps = drive.plan.total_steps();
         eprintln!(
             "pursuit {name}: the first solution's {} steps ({:.1} m) driven again in {steps} (in the goal: {})",
@@ -157,7 +157,7 @@ fn pursuit(c: &mut Criterion) {
         g.throughput(Throughput::Elements(steps));
         g.bench_function(name, |b| {
             b.iter(|| {
-                e.drive_along(&ctx, black_box(&p.start), &track, 0.5, max, &mut drive);
+                e.drive_along(&ctx, black_box(&p.start), &track, tread_plan::TrackAim::carrot(0.5), max, &mut drive);
                 drive.plan.total_steps()
             })
         });

@@ -26,7 +26,9 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tread_core::{follow_local_goals, Plan, Pose2, Propagator, System, Trajectory};
-use tread_plan::{reset_proposals, Expansion, ExpansionContext, Problem, Proposal, RoundItem, Track, Workers};
+use tread_plan::{
+    reset_proposals, Expansion, ExpansionContext, Problem, Proposal, RoundItem, Track, TrackAim, Workers,
+};
 use tread_systems::Robot;
 
 use crate::card::PolicyKind;
@@ -358,6 +360,8 @@ struct Job {
     tracking: bool,
     track: Track,
     track_lookahead_m: f64,
+    /// The least distance of the tracking goal ([`TrackAim::reach`], m).
+    track_aim_m: f64,
     state: Vec<f64>,
     steps: u32,
     active: bool,
@@ -431,7 +435,7 @@ impl Job {
     fn pursue(&mut self, r: RolloutParams, problem: &Problem) {
         if self.tracking {
             let pose = problem.system.pose(&self.state);
-            if let Some(g) = self.track.carrot([pose.x, pose.y], self.track_lookahead_m) {
+            if let Some(mut g) = self.track.carrot([pose.x, pose.y], self.track_lookahead_m) {
                 let heading = if r.heading_weight.is_some() {
                     // along the track at the carrot, or the bearing to its end
                     let on = self.track.point_at(self.track.progress_m() + self.track_lookahead_m + 0.1);
@@ -443,6 +447,11 @@ impl Job {
                 } else {
                     0.0
                 };
+                let d = (g[0] - pose.x).hypot(g[1] - pose.y);
+                if d < self.track_aim_m && d > 1e-9 {
+                    let k = self.track_aim_m / d;
+                    g = [pose.x + k * (g[0] - pose.x), pose.y + k * (g[1] - pose.y)];
+                }
                 self.goal = Pose2::new(g[0], g[1], heading);
             }
             return;
@@ -769,18 +778,20 @@ impl Expansion for LearnedExpansion {
         ctx: &ExpansionContext<'_>,
         state: &[f64],
         track: &Track,
-        lookahead: f64,
+        aim: TrackAim,
         max_steps: u32,
         out: &mut Proposal,
     ) -> bool {
-        if track.points().is_empty() || lookahead.is_nan() || lookahead <= 0.0 {
+        if track.points().is_empty() || aim.lookahead.is_nan() || aim.lookahead <= 0.0 || aim.reach.is_nan() {
             return false;
         }
         self.drive(ctx, state, max_steps, true, out, |job, learned| {
             job.track.clone_from(track);
             job.track.restart();
+            let reach = learned.goal_distance_m[1];
             // never within the controller's tolerance of its carrot before the track's end
-            job.track_lookahead_m = (lookahead.min(4.0) * learned.goal_distance_m[1]).max(2.0 * learned.tolerance_m);
+            job.track_lookahead_m = (aim.lookahead.min(4.0) * reach).max(2.0 * learned.tolerance_m);
+            job.track_aim_m = aim.reach.clamp(0.0, 1.0) * reach;
             job.tracking = true;
         })
     }

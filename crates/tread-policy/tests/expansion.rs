@@ -475,7 +475,10 @@ fn a_drive_along_a_track_follows_it_into_the_goal_and_stops_before_an_obstacle()
             workers: &workers,
         };
         let mut out = Proposal::default();
-        assert!(exp.drive_along(&ctx, &problem.start, &track, 0.5, 4000, &mut out), "{name}: drives");
+        assert!(
+            exp.drive_along(&ctx, &problem.start, &track, tread_plan::TrackAim::carrot(0.5), 4000, &mut out),
+            "{name}: drives"
+        );
         assert!(out.propagated && out.checked, "{name}");
         let states: Vec<&[f64]> = out.traj.states().collect();
         let end = robot.system.pose(states[states.len() - 1]);
@@ -496,7 +499,10 @@ fn a_drive_along_a_track_follows_it_into_the_goal_and_stops_before_an_obstacle()
         walled.validity = Arc::new(WallAt(3.0));
         let ctx = ExpansionContext { problem: &walled, ..ctx };
         let mut stopped = Proposal::default();
-        assert!(exp.drive_along(&ctx, &walled.start, &track, 0.5, 4000, &mut stopped), "{name}: drives");
+        assert!(
+            exp.drive_along(&ctx, &walled.start, &track, tread_plan::TrackAim::carrot(0.5), 4000, &mut stopped),
+            "{name}: drives"
+        );
         assert!(stopped.traj.states().all(|s| robot.system.pose(s).x <= 3.0), "{name}");
         assert!(stopped.traj.len() < out.traj.len() && stopped.traj.len() > 2, "{name}: {} states", stopped.traj.len());
         // no controller, no drive
@@ -504,7 +510,7 @@ fn a_drive_along_a_track_follows_it_into_the_goal_and_stops_before_an_obstacle()
             &ctx,
             &walled.start,
             &track,
-            0.5,
+            tread_plan::TrackAim::carrot(0.5),
             100,
             &mut stopped
         ));

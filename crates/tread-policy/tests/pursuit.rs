@@ -3,17 +3,21 @@
 //! check. A pursuit kept makes the solution cheaper, the solution replays valid into the goal
 //! through a fresh propagator, and the same seed gives the same solution. Which systems pursue:
 //! those whose windows do not join the plan again (speeds in the state, a simulator), not the
-//! first-order drive.
+//! first-order drive. Route pursuits: the same controller driving along the world's routes to
+//! the goal ([`tread_world::RouteField`]), which may go another way than the solution.
 
 use std::sync::Arc;
 
 use tread_plan::{Dirt, DirtParams, GoalRegion, OptimiserParams, Planner, Problem, StopCondition};
 use tread_policy::{shipped, ExpansionConfig, LearnedExpansion};
-use tread_world::{citygen, CollisionChecker, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet};
+use tread_world::{
+    citygen, CollisionChecker, MedialAxisCostToGo, MedialAxisField, MedialAxisParams, ProblemSet, RouteField,
+    ROUTE_MARGINS_M,
+};
 
 /// A generated 64 x 64 m city at 0.5 m, one of its problems, the medial-axis field as heuristic
-/// and local goals, and the optimiser on.
-fn city_problem(robot: &tread_systems::Robot, index: usize) -> Problem {
+/// and local goals, and the optimiser on; with the city's collision checker.
+fn city_problem(robot: &tread_systems::Robot, index: usize) -> (Problem, Arc<CollisionChecker>) {
     let params = citygen::CityParams { width: 128, height: 128, ..citygen::CityParams::default() };
     let grid = citygen::generate(&params, 3, 0.5);
     let checker = Arc::new(CollisionChecker::new(grid, robot.system.footprint()));
@@ -30,14 +34,14 @@ fn city_problem(robot: &tread_systems::Robot, index: usize) -> Problem {
     p.heuristic = Arc::new(MedialAxisCostToGo { field: field.clone(), v_max_mps: robot.system.max_speed_mps() });
     p.local_goals = Some(field);
     p.optimise = Some(OptimiserParams::default());
-    p
+    (p, checker)
 }
 
 #[test]
 fn pursuits_shorten_second_order_and_segway_solutions_into_valid_plans_and_the_first_order_does_not_pursue() {
     for (name, iterations) in [("second-order", 3_000), ("segway", 400), ("first-order", 3_000)] {
         let robot = tread_systems::builtin::robot(name).expect("built in").expect("loads");
-        let p = city_problem(&robot, 0);
+        let (p, _) = city_problem(&robot, 0);
         let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
         let blossom = if name == "segway" { 1 } else { 5 };
         let run = || {
@@ -72,5 +76,46 @@ fn pursuits_shorten_second_order_and_segway_solutions_into_valid_plans_and_the_f
             (c, s.cost.to_bits(), o.tree.len(), o.optimiser)
         };
         assert_eq!(bits(&out), bits(&again), "{name}: the same seed, the same solution");
+    }
+}
+
+#[test]
+fn route_pursuits_drive_along_the_worlds_routes_into_valid_cheaper_plans_the_same_on_every_run() {
+    for (name, iterations) in [("second-order", 3_000), ("segway", 400), ("first-order", 3_000)] {
+        let robot = tread_systems::builtin::robot(name).expect("built in").expect("loads");
+        let (mut p, checker) = city_problem(&robot, 0);
+        let routes = RouteField::new(
+            checker.grid(),
+            checker.clearance(),
+            robot.system.footprint().inscribed_radius(),
+            (p.goal.x, p.goal.y),
+            &ROUTE_MARGINS_M,
+            |_| 1.0,
+        )
+        .expect("routes");
+        p.routes = Some(Arc::new(routes));
+        let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
+        let blossom = if name == "segway" { 1 } else { 5 };
+        let run = || {
+            let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
+            Dirt::new(DirtParams { blossom, ..DirtParams::default() }, exp).solve(
+                &p,
+                &StopCondition::iterations(iterations),
+                7,
+                &mut (),
+            )
+        };
+        let out = run();
+        let s = out.solution.as_ref().unwrap_or_else(|| panic!("{name}: no solution in {iterations} iterations"));
+        let replay = s.validate(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let cost = p.cost.trajectory_cost(&*robot.system, &replay);
+        assert!((cost - s.cost).abs() < 1e-9, "{name}: replayed {cost}, reported {}", s.cost);
+        let o = out.optimiser;
+        assert!(o.route_pursuits >= 1 && o.routed >= 1 && o.routed <= o.route_pursuits, "{name}: {o:?}");
+        assert!(o.improvements >= o.routed + o.pursued, "{name}: {o:?}");
+        assert!(s.cost < out.tree_best_cost, "{name}: {} against the tree's {}", s.cost, out.tree_best_cost);
+        let again = run();
+        assert_eq!(again.solution.as_ref().map(|s| s.cost.to_bits()), Some(s.cost.to_bits()), "{name}");
+        assert_eq!(again.optimiser, o, "{name}: the same seed, the same rounds");
     }
 }

@@ -13,6 +13,8 @@
 //! - [`passages`]: seeded narrow-passage problems (doors, slots, alleys, rooms) sized to a robot;
 //! - [`ProblemSet`]: seeded, saved start/goal pairs;
 //! - [`MedialAxisField`] and [`CostField`]: the local-goal fields φ(p, p_G) and their cost-to-go h*.
+//! - [`RouteField`]: routes to the goal that keep a margin off the walls, for a controller to
+//!   follow.
 //! - [`lower_bound`]: the physical limit every planner result is compared against.
 //! - [`Terrain`]: the height fields of terrain scenes, generated (seeded) or from images, in
 //!   MuJoCo's height-field file.
@@ -31,6 +33,7 @@ mod medial;
 pub mod movingai;
 pub mod passages;
 mod problems;
+mod route;
 pub mod terrain;
 mod thetastar;
 
@@ -47,6 +50,7 @@ pub use problems::{
     check_goal_region, check_pose, GOAL_SEARCH_BEYOND_M, GOAL_SEARCH_HEADINGS, GOAL_SEARCH_RINGS, GOAL_SEARCH_STEP_M,
 };
 pub use problems::{Problem, ProblemSet};
+pub use route::{RouteField, ROUTE_MARGINS_M, ROUTE_WALL_WEIGHT};
 pub use terrain::{Terrain, TerrainKind, SHIPPED_TERRAINS};
 pub use thetastar::{
     lower_bound, lower_bound_on_cost_map, CostField, CostFieldCostToGo, CostMapBound, GeodesicBound, MAX_LINE_CELLS,

@@ -217,20 +217,29 @@ impl CostField {
     /// The field's path from a point's cell to the goal, as cell centres (the goal last).
     pub fn path_from(&self, x: f64, y: f64) -> Vec<(f64, f64)> {
         let mut out = Vec::new();
-        let Some((ix, iy)) = self.frame.cell_of(x, y) else { return out };
+        self.path_into(x, y, &mut out);
+        out.into_iter().map(|p| (p[0], p[1])).collect()
+    }
+
+    /// [`CostField::path_from`] into `out` (emptied first; its buffer reused): the cell centres
+    /// of the path from the point's cell, then the goal. Empty where the cell is off the grid or
+    /// unreached.
+    pub fn path_into(&self, x: f64, y: f64, out: &mut Vec<[f64; 2]>) {
+        out.clear();
+        let Some((ix, iy)) = self.frame.cell_of(x, y) else { return };
         let mut c = self.frame.index(ix, iy);
         while let Some(n) = self.next_cell(c) {
             let (cx, cy) = self.frame.coords(c);
-            out.push(self.frame.center(cx, cy));
+            let p = self.frame.center(cx, cy);
+            out.push([p.0, p.1]);
             if n == c || out.len() > self.frame.len() {
                 break;
             }
             c = n;
         }
         if !out.is_empty() {
-            out.push(self.goal);
+            out.push([self.goal.0, self.goal.1]);
         }
-        out
     }
 }
 

@@ -10,7 +10,7 @@ use tread_world::dynobench::{DynobenchProblem, DynobenchWorld};
 use tread_world::passages::{self, PassageProblem};
 use tread_world::{
     citygen, movingai, CollisionChecker, CostField, CostMap, CostMapCost, MedialAxisField, MedialAxisParams,
-    OccupancyGrid,
+    OccupancyGrid, RouteField, ROUTE_MARGINS_M,
 };
 
 use crate::config::{WorldSpec, MAX_GRID_CELLS, MAX_GRID_SIDE};
@@ -484,5 +484,38 @@ impl World {
             }
         }
         .map_err(|e| Error::config("world", format!("the local-goal field: {e}")))
+    }
+
+    /// The routes toward `goal` (x, y in m) that the optimiser's route pursuits of a run of
+    /// `robot` follow ([`tread_world::RouteField`], one per margin of
+    /// [`tread_world::ROUTE_MARGINS_M`]): over the cells with the footprint's inscribed radius
+    /// clear of every obstacle, as the local-goal field, each metre at the slope's rate on a
+    /// terrain scene ([`tread_systems::Scene::slope_rate`]). `None` on a cost map, where the
+    /// field's Theta\* path is already the cheapest way and a margin off walls means nothing.
+    ///
+    /// # Errors
+    /// [`Error::Config`] (`world`) when the routes cannot be built (a goal off the map or
+    /// without the clearance).
+    pub fn routes(&self, robot: &Robot, goal: (f64, f64)) -> Result<Option<RouteField>, Error> {
+        if !(goal.0.is_finite() && goal.1.is_finite()) {
+            return Err(Error::config("goal", format!("holds {} {}; every number must be finite", goal.0, goal.1)));
+        }
+        if self.costmap.is_some() {
+            return Ok(None);
+        }
+        let grid = self.checker.grid();
+        let frame = *grid.frame();
+        let terrain = self.scene.as_ref().filter(|sc| sc.has_slopes());
+        let rate = |i: usize| {
+            terrain.map_or(1.0, |sc| {
+                let (ix, iy) = frame.coords(i);
+                let (x, y) = frame.center(ix, iy);
+                sc.slope_rate(x, y)
+            })
+        };
+        let clearance = robot.system.footprint().inscribed_radius();
+        RouteField::new(grid, self.checker.clearance(), clearance, goal, &ROUTE_MARGINS_M, rate)
+            .map(Some)
+            .map_err(|e| Error::config("world", format!("the routes: {e}")))
     }
 }

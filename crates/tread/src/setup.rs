@@ -76,6 +76,9 @@ pub struct Setup {
     problem: Problem,
     lower_bound: f64,
     field: OnceLock<Result<Field, String>>,
+    /// The optimiser's routes, computed on the first run that optimises (`None` where a world
+    /// has none).
+    routes: OnceLock<Result<Option<Arc<dyn tread_core::Routes>>, String>>,
     preprocess_secs: f64,
     notes: Vec<String>,
 }
@@ -149,6 +152,7 @@ impl Setup {
             problem,
             lower_bound: lower,
             field: OnceLock::new(),
+            routes: OnceLock::new(),
             preprocess_secs: 0.0,
             notes,
         };
@@ -190,6 +194,23 @@ impl Setup {
                 tracing::info!("the local-goal field of the {w} x {h} map took {:.1} s", t.elapsed().as_secs_f64());
             }
             field
+        });
+        r.clone().map_err(|e| Error::config("world", e))
+    }
+
+    /// The routes to this problem's goal that the optimiser's route pursuits follow
+    /// ([`World::routes`]), computed on first use (on a 256 × 256 street map, a few tens of
+    /// milliseconds); `None` on a cost map.
+    ///
+    /// # Errors
+    /// The routes' construction failing (a goal without the robot's clearance).
+    pub fn routes(&self) -> Result<Option<Arc<dyn tread_core::Routes>>, Error> {
+        let r = self.routes.get_or_init(|| {
+            let goal = (self.problem.goal.x, self.problem.goal.y);
+            match self.world.routes(&self.robot, goal) {
+                Ok(r) => Ok(r.map(|r| Arc::new(r) as Arc<dyn tread_core::Routes>)),
+                Err(e) => Err(e.to_string()),
+            }
         });
         r.clone().map_err(|e| Error::config("world", e))
     }
@@ -398,7 +419,11 @@ impl Setup {
         let mut problem = self.problem_for(&config.expansion)?;
         if let Some(mut params) = config.optimise.params() {
             params.prune_with = config.prune_with;
-            problem.to_mut().optimise = Some(params);
+            let p = problem.to_mut();
+            p.optimise = Some(params);
+            if config.expansion.resolved().is_some() && p.pose_goal.is_none() {
+                p.routes = self.routes()?;
+            }
         }
         // a memory budget below what the set-up already holds for the run (the local-goal
         // field, the largest part of it) cannot be meant

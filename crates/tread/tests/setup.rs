@@ -142,6 +142,35 @@ fn the_set_up_derives_the_field_heuristic_local_goals_and_lower_bound() {
 }
 
 #[test]
+fn the_set_up_derives_the_optimisers_routes_on_maps_and_none_on_cost_maps() {
+    let setup = Setup::new(RunConfig::new("second-order", city(96))).unwrap();
+    let routes = setup.routes().unwrap().expect("an obstacle map has routes");
+    assert_eq!(routes.count(), tread::world::ROUTE_MARGINS_M.len());
+    let start = setup.start_pose();
+    let metres = setup.lower_bound() * setup.robot().system.max_speed_mps();
+    let checker = &setup.world().checker;
+    let r_in = setup.robot().system.footprint().inscribed_radius();
+    let mut path = Vec::new();
+    for k in 0..routes.count() {
+        assert!(routes.route(k, start.x, start.y, &mut path), "route {k}");
+        let goal = setup.problem().goal;
+        assert_eq!(path.last(), Some(&[goal.x, goal.y]), "route {k} ends at the goal");
+        let len: f64 = path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum();
+        // no path with room for the robot is shorter than the lower bound's, and a route is a
+        // street route, not a detour
+        assert!(len >= metres - 1e-9 && len <= 1.25 * metres, "route {k}: {len:.1} m, the bound's {metres:.1} m");
+        // its corners are cells with the robot's inscribed radius clear of every obstacle
+        for p in &path[..path.len() - 1] {
+            let c = checker.clearance_at(p[0], p[1]);
+            assert!(c >= r_in - 1e-9, "route {k}: a corner at {p:?} has {c} m");
+        }
+    }
+    // a cost map has none: its field's Theta* path is already the cheapest way
+    let terrain = RunConfig::new("first-order", WorldSpec::Terrain { seed: 2, size: 48, resolution_m: 0.5 });
+    assert!(Setup::new(terrain).unwrap().routes().unwrap().is_none());
+}
+
+#[test]
 fn one_set_up_runs_like_a_fresh_one_for_every_variant() {
     let mut cfg = RunConfig::new("first-order", city(96));
     cfg.budget = Budget::iterations(800);

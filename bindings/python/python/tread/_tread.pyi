@@ -126,6 +126,14 @@ class World:
     def field(self, goal: _Floats, robot: Robot | None = None) -> Field:
         """The local-goal field toward ``goal`` (x, y) that a run of ``robot`` here uses."""
 
+    def routes(
+        self, start: _Floats, goal: _Floats, robot: Robot | None = None
+    ) -> list[npt.NDArray[np.float64]]:
+        """The routes from ``start`` to ``goal`` (x, y each) that the optimiser's route
+        pursuits of a run of ``robot`` here follow: one (n, 2) array of corners per margin off
+        the walls (0.5, 1 and 2 m beyond the robot's inscribed radius), the goal last; an empty
+        list on a cost map. Raises ``tread.ConfigError`` for a start with no route."""
+
 class Field:
     """A world's local-goal field toward a goal: h* and φ of every cell."""
 

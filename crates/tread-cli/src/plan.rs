@@ -41,8 +41,9 @@ pub struct Args {
     /// goal is a pose.
     #[arg(long)]
     disc_goal: bool,
-    /// Optimise every new best solution (tightening, shortcuts and the controller's pursuits,
-    /// all by forward propagation, within their share of the run's propagation steps): `on`, or `off` for the tree's
+    /// Optimise every new best solution (tightening, shortcuts and the controller's pursuits of
+    /// the solution's path and of the world's routes to the goal, all by forward propagation,
+    /// within their share of the run's propagation steps): `on`, or `off` for the tree's
     /// solutions as in the paper [default: on, the run configuration's].
     #[arg(long, value_parser = ["on", "off"])]
     optimise: Option<String>,

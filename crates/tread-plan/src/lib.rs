@@ -62,7 +62,9 @@ pub use finish::{Finish, Finisher, FinisherParams, GoalPose, MAX_FINISH_STEPS};
 pub use gates::{Gates, GatesParams};
 pub use nn::{NearestNeighbours, NN_BYTES_PER_POINT};
 pub use observer::{EventLog, Observer};
-pub use optimise::{Connector, Optimiser, OptimiserParams, OptimiserStats, PruneWith};
+pub use optimise::{
+    Connector, Optimiser, OptimiserParams, OptimiserStats, PruneWith, PURSUIT_LOOKAHEADS, ROUTE_LOOKAHEADS,
+};
 pub use params::{Build, Param, ParamError, Registered, Tunables};
 pub use portfolio::{tree_seed, Portfolio, SharedBound, MAX_TREES};
 pub use problem::{EuclideanCostToGo, GoalRegion, Problem};

@@ -702,8 +702,9 @@ impl Optimiser {
     /// drive does not finish onto the pose.
     ///
     /// With `route` (and routes on the problem, [`Problem::routes`]) the path followed is instead
-    /// one of the problem's routes from the state after step `i` (a route drawn at random, and
-    /// `i` the start half the time): it may go to the goal another way than the solution, which
+    /// one of the problem's routes from the state after step `i` (a route drawn at random), with
+    /// a lookahead drawn from [`ROUTE_LOOKAHEADS`] and the carrot pushed out to the controller's
+    /// reach ([`TrackAim::reach`] 1): it may go to the goal another way than the solution, which
     /// its own path cannot.
     fn try_pursuit(&mut self, problem: &Problem, c: Connector<'_>, route: bool) -> bool {
         if problem.pose_goal.is_some() {

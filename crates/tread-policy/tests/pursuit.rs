@@ -37,28 +37,32 @@ fn city_problem(robot: &tread_systems::Robot, index: usize) -> (Problem, Arc<Col
     (p, checker)
 }
 
+/// DIRT + RLC (the card's Blossom) on `p` for `iterations`, seed 7; the solution checked by the
+/// independent replay (valid in the world, in the goal, at the cost reported).
+fn solve_checked(name: &str, robot: &tread_systems::Robot, p: &Problem, iterations: u64) -> tread_plan::Outcome {
+    let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
+    let blossom = if name == "segway" { 1 } else { 5 };
+    let exp = LearnedExpansion::new(robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
+    let out = Dirt::new(DirtParams { blossom, ..DirtParams::default() }, exp).solve(
+        p,
+        &StopCondition::iterations(iterations),
+        7,
+        &mut (),
+    );
+    let s = out.solution.as_ref().unwrap_or_else(|| panic!("{name}: no solution in {iterations} iterations"));
+    let replay = s.validate(p).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let cost = p.cost.trajectory_cost(&*robot.system, &replay);
+    assert!((cost - s.cost).abs() < 1e-9, "{name}: replayed {cost}, reported {}", s.cost);
+    out
+}
+
 #[test]
 fn pursuits_shorten_second_order_and_segway_solutions_into_valid_plans_and_the_first_order_does_not_pursue() {
     for (name, iterations) in [("second-order", 3_000), ("segway", 400), ("first-order", 3_000)] {
         let robot = tread_systems::builtin::robot(name).expect("built in").expect("loads");
         let (p, _) = city_problem(&robot, 0);
-        let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
-        let blossom = if name == "segway" { 1 } else { 5 };
-        let run = || {
-            let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
-            Dirt::new(DirtParams { blossom, ..DirtParams::default() }, exp).solve(
-                &p,
-                &StopCondition::iterations(iterations),
-                7,
-                &mut (),
-            )
-        };
-        let out = run();
-        let s = out.solution.as_ref().unwrap_or_else(|| panic!("{name}: no solution in {iterations} iterations"));
-        // the independent replay: valid in the world, in the goal, at the cost reported
-        let replay = s.validate(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let cost = p.cost.trajectory_cost(&*robot.system, &replay);
-        assert!((cost - s.cost).abs() < 1e-9, "{name}: replayed {cost}, reported {}", s.cost);
+        let out = solve_checked(name, &robot, &p, iterations);
+        let s = out.solution.as_ref().expect("solved");
         let o = out.optimiser;
         if name == "first-order" {
             assert_eq!(o.pursuits, 0, "{name}: its windows join the plan exactly; {o:?}");
@@ -69,7 +73,7 @@ fn pursuits_shorten_second_order_and_segway_solutions_into_valid_plans_and_the_f
         assert!(s.cost < out.tree_best_cost, "{name}: {} against the tree's {}", s.cost, out.tree_best_cost);
         // each optimised row of the trace lowered the best cost
         assert!(out.trace.windows(2).all(|w| !w[1].optimised || w[1].best_cost < w[0].best_cost), "{name}");
-        let again = run();
+        let again = solve_checked(name, &robot, &p, iterations);
         let bits = |o: &tread_plan::Outcome| {
             let s = o.solution.as_ref().expect("solved");
             let c: Vec<u64> = s.plan.segments().flat_map(|g| g.control.iter().map(|v| v.to_bits())).collect();
@@ -94,27 +98,13 @@ fn route_pursuits_drive_along_the_worlds_routes_into_valid_cheaper_plans_the_sam
         )
         .expect("routes");
         p.routes = Some(Arc::new(routes));
-        let rlc = shipped::policy(name, "sac").expect("shipped").expect("valid");
-        let blossom = if name == "segway" { 1 } else { 5 };
-        let run = || {
-            let exp = LearnedExpansion::new(&robot, ExpansionConfig::RLC, Some(&rlc), None).expect("fits");
-            Dirt::new(DirtParams { blossom, ..DirtParams::default() }, exp).solve(
-                &p,
-                &StopCondition::iterations(iterations),
-                7,
-                &mut (),
-            )
-        };
-        let out = run();
-        let s = out.solution.as_ref().unwrap_or_else(|| panic!("{name}: no solution in {iterations} iterations"));
-        let replay = s.validate(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let cost = p.cost.trajectory_cost(&*robot.system, &replay);
-        assert!((cost - s.cost).abs() < 1e-9, "{name}: replayed {cost}, reported {}", s.cost);
+        let out = solve_checked(name, &robot, &p, iterations);
+        let s = out.solution.as_ref().expect("solved");
         let o = out.optimiser;
         assert!(o.route_pursuits >= 1 && o.routed >= 1 && o.routed <= o.route_pursuits, "{name}: {o:?}");
         assert!(o.improvements >= o.routed + o.pursued, "{name}: {o:?}");
         assert!(s.cost < out.tree_best_cost, "{name}: {} against the tree's {}", s.cost, out.tree_best_cost);
-        let again = run();
+        let again = solve_checked(name, &robot, &p, iterations);
         assert_eq!(again.solution.as_ref().map(|s| s.cost.to_bits()), Some(s.cost.to_bits()), "{name}");
         assert_eq!(again.optimiser, o, "{name}: the same seed, the same rounds");
     }

@@ -1,6 +1,7 @@
 //! World benchmarks: pose checks per second (is the pose valid, and its exact clearance up to
-//! 1 m, in one run), and preprocessing time of the medial-axis field and the Theta* cost field
-//! on a 256² map and the same map scaled up 4x to 1024².
+//! 1 m, in one run), and preprocessing time of the medial-axis field, the Theta* cost field and
+//! the optimiser's routes (three Theta* fields) on a 256² map and the same map scaled up 4x to
+//! 1024².
 //!
 //! Uses the shared Boston map when `../shared/data/maps` is present (and says so), a generated
 //! 256² city map otherwise. Run: `cargo bench -p tread-world --bench world`.
@@ -15,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use tread_core::{Footprint, Pose2};
 use tread_world::{
     citygen, movingai, CollisionChecker, CostField, CostMap, FeatureTransform, MedialAxisField, MedialAxisParams,
-    OccupancyGrid,
+    OccupancyGrid, RouteField, ROUTE_MARGINS_M,
 };
 
 fn map256() -> (String, OccupancyGrid) {
@@ -66,6 +67,11 @@ fn preprocessing(c: &mut Criterion) {
         let goal = roomy_cell(&g);
         grp.bench_with_input(BenchmarkId::new("medial_axis_field", side), &g, |b, g| {
             b.iter(|| MedialAxisField::new(black_box(g), goal, MedialAxisParams::default()).unwrap().reachable_cells())
+        });
+        // the optimiser's routes: one Theta* field per margin, for the second order's 0.3 m
+        let ft = FeatureTransform::of_obstacles(&g);
+        grp.bench_with_input(BenchmarkId::new("route_field", side), &g, |b, g| {
+            b.iter(|| RouteField::new(black_box(g), &ft, 0.3, goal, &ROUTE_MARGINS_M, |_| 1.0).unwrap().heap_bytes())
         });
         let f = *g.frame();
         let cost = CostMap::generate(f.width, f.height, f.resolution_m, 18, 0.97, 1);

@@ -76,7 +76,8 @@ pub struct RunConfig {
     /// Optimise every new best solution between the planner's iterations, within the
     /// optimiser's allowance of propagation steps ([`tread_plan::OptimiserParams`]: the whole
     /// plan tightened into fewer steps, then shortcuts and the controller's pursuits of the
-    /// solution's path, all by forward propagation, each kept only when valid and cheaper).
+    /// solution's path and of the world's routes ([`crate::World::routes`]), all by forward
+    /// propagation, each kept only when valid and cheaper).
     /// `Off` is the paper's planner, whose solutions are the tree's.
     #[serde(default)]
     pub optimise: Optimise,

@@ -199,8 +199,9 @@ impl Setup {
     }
 
     /// The routes to this problem's goal that the optimiser's route pursuits follow
-    /// ([`World::routes`]), computed on first use (on a 256 × 256 street map, a few tens of
-    /// milliseconds); `None` on a cost map.
+    /// ([`World::routes`]), computed on first use, before that run's planning starts (74 ms
+    /// on a 256 × 256 street map, 1.1 s at 1024 × 1024: `cargo bench -p tread-world --bench
+    /// world -- route_field`); `None` on a cost map.
     ///
     /// # Errors
     /// The routes' construction failing (a goal without the robot's clearance).

@@ -379,8 +379,8 @@ def plan(
     ``disc_goal=True`` plans to the disc even where the goal is a pose. ``optimise``
     (default ``True``): every new best solution is shortened by the optimiser (the whole plan
     tightened into fewer steps, then shortcuts and, with a learned controller, pursuits that
-    re-drive the rest of the solution along its path; by forward propagation, each kept only
-    when valid and cheaper); ``False`` keeps the tree's
+    re-drive the rest of the solution along its path or along one of the world's routes
+    (``World.routes``); by forward propagation, each kept only when valid and cheaper); ``False`` keeps the tree's
     solutions, as in the paper. ``gates`` (default ``True``): near a passage too narrow for the
     robot to turn in, a node's first Blossom gets one more edge, to the passage's next gate pose
     (on its axis, aligned, by Levenberg–Marquardt over forward propagation); ``False`` leaves

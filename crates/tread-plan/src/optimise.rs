@@ -453,39 +453,27 @@ impl Optimiser {
     }
 
     /// What round `round` is (with a controller), measured per kind of system (docs/results.md,
-    /// "The optimiser of solutions"). A system whose state is its pose joins a window to its
-    /// plan again exactly, so it alternates long and short shortcuts, every long one a route
-    /// pursuit where the problem has routes; one with speeds in its state seldom does (a window
-    /// must end at them too), so every other round pursues, along a route where there are
-    /// routes; a simulator's windows hardly ever do (the rest of the plan replays open-loop from
-    /// a state whose speeds and contacts differ), so it only pursues, every other time along a
-    /// route. A pursuit drives into a goal region, so toward a goal pose every system
-    /// alternates.
+    /// "The optimiser of solutions"). Toward a goal region with routes, every other round is a
+    /// route pursuit. Otherwise: a system whose state is its pose joins a window to its plan
+    /// again exactly, so it alternates long and short shortcuts; one with speeds in its state
+    /// seldom does (a window must end at them too), so every other round pursues; a simulator's
+    /// windows hardly ever do (the rest of the plan replays open-loop from a state whose speeds
+    /// and contacts differ), so it only pursues. A pursuit drives into a goal region, so toward a
+    /// goal pose every system alternates.
     fn round_kind(problem: &Problem, round: u64) -> RoundKind {
         let sys = &*problem.system;
         let even = round.is_multiple_of(2);
-        let routes = problem.routes.is_some();
         let alternate = if even { RoundKind::Driven } else { RoundKind::Short };
         if problem.pose_goal.is_some() {
             alternate
+        } else if problem.routes.is_some() && even {
+            RoundKind::Route
         } else if !sys.cheap_to_propagate() {
-            if routes && even {
-                RoundKind::Route
-            } else {
-                RoundKind::Pursuit
-            }
+            RoundKind::Pursuit
         } else if sys.state_dim() <= 3 {
-            if routes && even {
-                RoundKind::Route
-            } else {
-                alternate
-            }
+            alternate
         } else if even {
-            if routes {
-                RoundKind::Route
-            } else {
-                RoundKind::Pursuit
-            }
+            RoundKind::Pursuit
         } else if (round / 2).is_multiple_of(2) {
             RoundKind::Driven
         } else {

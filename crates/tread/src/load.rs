@@ -454,12 +454,10 @@ impl World {
                 let ft = self.checker.clearance();
                 let rates = (0..frame.len())
                     .map(|i| {
-                        let (ix, iy) = frame.coords(i);
                         if grid.cells()[i] || ft.distance_cells(i) * frame.resolution_m < clearance {
                             return f64::INFINITY;
                         }
-                        let (x, y) = frame.center(ix, iy);
-                        sc.slope_rate(x, y)
+                        cell_slope_rate(sc, &frame, i)
                     })
                     .collect();
                 CostField::theta_star(
@@ -506,16 +504,18 @@ impl World {
         let grid = self.checker.grid();
         let frame = *grid.frame();
         let terrain = self.scene.as_ref().filter(|sc| sc.has_slopes());
-        let rate = |i: usize| {
-            terrain.map_or(1.0, |sc| {
-                let (ix, iy) = frame.coords(i);
-                let (x, y) = frame.center(ix, iy);
-                sc.slope_rate(x, y)
-            })
-        };
+        let rate = |i: usize| terrain.map_or(1.0, |sc| cell_slope_rate(sc, &frame, i));
         let clearance = robot.system.footprint().inscribed_radius();
         RouteField::new(grid, self.checker.clearance(), clearance, goal, &ROUTE_MARGINS_M, rate)
             .map(Some)
             .map_err(|e| Error::config("world", format!("the routes: {e}")))
     }
+}
+
+/// A terrain scene's cost per metre in grid cell `i` ([`Scene::slope_rate`] at its centre): what
+/// the local-goal field and the routes weigh a metre by.
+fn cell_slope_rate(sc: &Scene, frame: &tread_world::GridFrame, i: usize) -> f64 {
+    let (ix, iy) = frame.coords(i);
+    let (x, y) = frame.center(ix, iy);
+    sc.slope_rate(x, y)
 }

@@ -78,10 +78,14 @@ pub struct Setup {
     field: OnceLock<Result<Field, String>>,
     /// The optimiser's routes, computed on the first run that optimises (`None` where a world
     /// has none).
-    routes: OnceLock<Result<Option<Arc<dyn tread_core::Routes>>, String>>,
+    routes: OnceLock<CachedRoutes>,
     preprocess_secs: f64,
     notes: Vec<String>,
 }
+
+/// [`Setup::routes`] once computed; an error kept as its field and message, so that it comes
+/// back as it was made.
+type CachedRoutes = Result<Option<Arc<dyn tread_core::Routes>>, (String, String)>;
 
 impl std::fmt::Debug for Setup {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -210,10 +214,11 @@ impl Setup {
             let goal = (self.problem.goal.x, self.problem.goal.y);
             match self.world.routes(&self.robot, goal) {
                 Ok(r) => Ok(r.map(|r| Arc::new(r) as Arc<dyn tread_core::Routes>)),
-                Err(e) => Err(e.to_string()),
+                Err(Error::Config { field, message }) => Err((field, message)),
+                Err(e) => Err(("world".to_owned(), e.to_string())),
             }
         });
-        r.clone().map_err(|e| Error::config("world", e))
+        r.clone().map_err(|(field, message)| Error::config(&field, message))
     }
 
     /// The configuration it was set up from.
